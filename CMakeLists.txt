@@ -1,0 +1,111 @@
+cmake_minimum_required(VERSION 3.25)
+project(bendray VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+option(BENDRAY_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(BENDRAY_BUILD_BENCHMARKS "Build the Google Benchmark kernels" ON)
+option(BENDRAY_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+# --- dependencies (Debian 12 packages; nothing is downloaded) -------------------------
+find_package(embree 3 CONFIG REQUIRED)
+find_package(TBB CONFIG REQUIRED)
+find_package(glm CONFIG REQUIRED)
+find_package(OpenImageIO CONFIG REQUIRED)
+find_package(assimp CONFIG REQUIRED)
+find_package(tomlplusplus CONFIG REQUIRED)
+find_package(CLI11 CONFIG REQUIRED)
+find_package(fmt CONFIG REQUIRED)
+find_package(Threads REQUIRED)
+
+# OpenImageIO's exported target names /usr/include/opencv4 as an include directory even
+# though nothing of OpenCV is needed to use it; drop directories that do not exist so
+# configuring works without libopencv-dev.
+foreach(prop INTERFACE_INCLUDE_DIRECTORIES INTERFACE_SYSTEM_INCLUDE_DIRECTORIES)
+  get_target_property(_dirs OpenImageIO::OpenImageIO ${prop})
+  if(_dirs)
+    set(_kept "")
+    foreach(d IN LISTS _dirs)
+      if(EXISTS "${d}")
+        list(APPEND _kept "${d}")
+      endif()
+    endforeach()
+    set_target_properties(OpenImageIO::OpenImageIO PROPERTIES ${prop} "${_kept}")
+  endif()
+endforeach()
+
+set(BENDRAY_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
+if(BENDRAY_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# --- the engine -------------------------------------------------------------------------
+set(BENDRAY_MODULES core spacetime geodesic scene image cpu analysis)
+set(BENDRAY_ENGINE_SOURCES "")
+foreach(m IN LISTS BENDRAY_MODULES)
+  file(GLOB _src CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/${m}/*.cpp)
+  list(APPEND BENDRAY_ENGINE_SOURCES ${_src})
+endforeach()
+
+add_library(bendray_engine STATIC ${BENDRAY_ENGINE_SOURCES})
+target_include_directories(bendray_engine PUBLIC ${CMAKE_SOURCE_DIR}/src ${CMAKE_SOURCE_DIR}/kernels)
+target_compile_options(bendray_engine PRIVATE ${BENDRAY_WARNINGS})
+target_compile_definitions(bendray_engine PUBLIC BENDRAY_VERSION="${PROJECT_VERSION}"
+  GLM_FORCE_XYZW_ONLY GLM_ENABLE_EXPERIMENTAL)
+target_link_libraries(bendray_engine PUBLIC embree TBB::tbb glm::glm OpenImageIO::OpenImageIO
+  assimp::assimp tomlplusplus::tomlplusplus fmt::fmt Threads::Threads)
+
+# --- the command line -------------------------------------------------------------------
+file(GLOB BENDRAY_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/app/*.cpp)
+add_executable(bendray ${BENDRAY_APP_SOURCES})
+target_compile_options(bendray PRIVATE ${BENDRAY_WARNINGS})
+target_link_libraries(bendray PRIVATE bendray_engine CLI11::CLI11)
+
+# --- tests ------------------------------------------------------------------------------
+if(BENDRAY_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  set(BENDRAY_TEST_MODULES core spacetime geodesic scene image cpu analysis)
+  foreach(m IN LISTS BENDRAY_TEST_MODULES)
+    file(GLOB _tsrc CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/${m}/*.cpp)
+    if(_tsrc)
+      add_executable(test_${m} ${_tsrc})
+      target_compile_options(test_${m} PRIVATE ${BENDRAY_WARNINGS})
+      target_include_directories(test_${m} PRIVATE ${CMAKE_SOURCE_DIR}/tests)
+      target_compile_definitions(test_${m} PRIVATE
+        BENDRAY_SOURCE_DIR="${CMAKE_SOURCE_DIR}" BENDRAY_BINARY="$<TARGET_FILE:bendray>")
+      target_link_libraries(test_${m} PRIVATE bendray_engine GTest::gtest_main)
+      add_dependencies(test_${m} bendray)
+      gtest_discover_tests(test_${m} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+    endif()
+  endforeach()
+  # Command-line tests drive the real executable.
+  file(GLOB _clisrc CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/cli/*.cpp)
+  if(_clisrc)
+    add_executable(test_cli ${_clisrc})
+    target_include_directories(test_cli PRIVATE ${CMAKE_SOURCE_DIR}/tests)
+    target_compile_definitions(test_cli PRIVATE
+      BENDRAY_SOURCE_DIR="${CMAKE_SOURCE_DIR}" BENDRAY_BINARY="$<TARGET_FILE:bendray>")
+    target_link_libraries(test_cli PRIVATE bendray_engine GTest::gtest_main)
+    add_dependencies(test_cli bendray)
+    gtest_discover_tests(test_cli DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  endif()
+endif()
+
+# --- benchmarks (not part of ctest) -----------------------------------------------------
+if(BENDRAY_BUILD_BENCHMARKS)
+  find_package(benchmark CONFIG QUIET)
+  file(GLOB _bsrc CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/benchmarks/*.cpp)
+  if(benchmark_FOUND AND _bsrc)
+    add_executable(bendray_bench ${_bsrc})
+    target_link_libraries(bendray_bench PRIVATE bendray_engine benchmark::benchmark)
+  endif()
+endif()

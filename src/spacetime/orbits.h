@@ -1,0 +1,30 @@
+// Closed-form orbit radii of a Kerr hole (geometric units, radii in the same unit as M).
+#pragma once
+
+#include <cmath>
+
+namespace bendray {
+
+// Outer horizon r+ = M + sqrt(M^2 - a^2); a = spin * M.
+inline double horizonRadius(double mass, double spin) {
+  const double a = spin * mass;
+  return mass + std::sqrt(mass * mass - a * a);
+}
+
+// Equatorial circular photon orbit (Bardeen, Press & Teukolsky 1972, eq. 2.18):
+// r = 2M (1 + cos(2/3 arccos(-+a/M))), upper sign prograde.
+inline double photonOrbitRadius(double mass, double spin, bool prograde) {
+  const double s = prograde ? -spin : spin;
+  return 2.0 * mass * (1.0 + std::cos(2.0 / 3.0 * std::acos(s)));
+}
+
+// Innermost stable circular orbit (Bardeen, Press & Teukolsky 1972, eq. 2.21).
+inline double iscoRadius(double mass, double spin, bool prograde = true) {
+  const double a = spin;
+  const double z1 = 1.0 + std::cbrt(1.0 - a * a) * (std::cbrt(1.0 + a) + std::cbrt(1.0 - a));
+  const double z2 = std::sqrt(3.0 * a * a + z1 * z1);
+  const double root = std::sqrt((3.0 - z1) * (3.0 + z1 + 2.0 * z2));
+  return mass * (3.0 + z2 + (prograde ? -root : root));
+}
+
+}  // namespace bendray
