@@ -116,6 +116,17 @@ struct ObjectSpec {
   dvec3 normal{0, 1, 0};
 };
 
+enum class VulkanMode { Adaptive, Uniform };
+enum class VulkanPrecision { Fp32, Fp64 };
+
+// [vulkan]: settings only the Vulkan backend reads.
+struct VulkanSettings {
+  VulkanMode mode = VulkanMode::Adaptive;
+  VulkanPrecision precision = VulkanPrecision::Fp32;
+  double uniformStep = 0.1;  // uniform mode: fixed step length, scene units
+  int device = -1;           // -1: the first suitable device
+};
+
 struct Scene {
   std::filesystem::path file;  // the scene file ("" when built in code)
   RenderSettings render;
@@ -123,6 +134,7 @@ struct Scene {
   SpacetimeSettings spacetime;
   IntegratorSettings integrator;
   BackgroundSettings background;
+  VulkanSettings vulkan;
   std::vector<Material> materials;
   std::vector<Light> lights;
   std::vector<ObjectSpec> objects;
