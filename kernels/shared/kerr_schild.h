@@ -1,0 +1,111 @@
+// The physics both renderers integrate: Hamiltonian right-hand sides of null geodesics
+// in Cartesian Kerr-Schild form, and the seed paper's Newtonian model.
+//
+// Kerr in Cartesian Kerr-Schild coordinates (Kerr 1963; Visser 2007, "The Kerr spacetime:
+// a brief introduction", arXiv:0706.0622, eq. 21 ff.), in a mass's local frame (spin
+// along +z), mass M, a = J/M:
+//   r^2 = (rho^2 - a^2)/2 + sqrt((rho^2 - a^2)^2/4 + a^2 z^2),   rho^2 = x^2 + y^2 + z^2
+//   f   = 2 M r^3 / (r^4 + a^2 z^2)
+//   l_mu = (1, (r x + a y)/(r^2 + a^2), (r y - a x)/(r^2 + a^2), z / r)
+//   g^{mu nu} = eta^{mu nu} - f l^mu l^nu,   l^mu = (-1, l_x, l_y, l_z)
+// Null geodesics in Hamiltonian form, H = 1/2 g^{mu nu} p_mu p_nu = 0:
+//   dx^mu/dlambda = eta^{mu nu} p_nu - f (l.p) l^mu
+//   dp_i/dlambda  = 1/2 (d_i f)(l.p)^2 + f (l.p) d_i(l.p)
+// Several masses superpose their terms in the INVERSE metric (g^{mu nu} = eta - sum f l l):
+// exact for one mass, an approximation (not a vacuum solution) for more.
+//
+// Units: G = c = 1; lengths in units of the scene, M in the same units.
+#ifndef BENDRAY_SHARED_KERR_SCHILD_H
+#define BENDRAY_SHARED_KERR_SCHILD_H
+
+#include "shared/compat.h"
+
+BR_NAMESPACE_BEGIN
+
+// One mass's contribution, in that mass's local frame.
+struct KerrSchildTerm {
+  rvec3 velocity;  // added to dx^i/dlambda
+  real dtdl;       // added to dt/dlambda
+  rvec3 force;     // added to dp_i/dlambda = -dH/dx^i
+  real fLp2;       // f (l.p)^2: H = 1/2 (eta p p - sum fLp2)
+};
+
+// Boyer-Lindquist / Kerr-Schild radius r of a local point (see the header comment).
+BR_INLINE real kerrSchildRadius(BR_IN(rvec3) x, real a) {
+  const real a2 = a * a;
+  const real w = dot(x, x) - a2;
+  return sqrt(R(0.5) * w + sqrt(R(0.25) * w * w + a2 * x.z * x.z));
+}
+
+// Kerr term. x, p: local position (relative to the mass) and covariant spatial momentum;
+// pt: covariant p_t; mass M; a = spin * M.
+BR_INLINE KerrSchildTerm kerrTerm(BR_IN(rvec3) x, BR_IN(rvec3) p, real pt, real mass, real a) {
+  const real a2 = a * a;
+  const real z = x.z;
+  const real w = dot(x, x) - a2;
+  const real root = sqrt(R(0.25) * w * w + a2 * z * z);
+  const real r2 = R(0.5) * w + root;
+  const real r = sqrt(r2);
+  const real d = R(2.0) * root;  // = 2 r^2 - rho^2 + a^2
+  const real s = r2 + a2;
+  const real invS = R(1.0) / s;
+  const rvec3 l = rvec3((r * x.x + a * x.y) * invS, (r * x.y - a * x.x) * invS, z / r);
+  const real lp = -pt + dot(l, p);  // l^mu p_mu with l^t = -1
+  const real r4 = r2 * r2;
+  const real den = r4 + a2 * z * z;
+  const real f = R(2.0) * mass * r2 * r / den;
+
+  // grad r from r^4 - (rho^2 - a^2) r^2 - a^2 z^2 = 0.
+  const rvec3 gradR = rvec3(x.x * r / d, x.y * r / d, z * s / (r * d));
+  // grad f = 2 M r^2 [grad r (3 a^2 z^2 - r^4) - 2 a^2 z r e_z] / den^2.
+  const real gf = R(2.0) * mass * r2 / (den * den);
+  rvec3 gradF = gradR * (gf * (R(3.0) * a2 * z * z - r4));
+  gradF.z -= gf * R(2.0) * a2 * z * r;
+  // grad (l.p): l_x, l_y depend on (x, y, r); l_z on (z, r).
+  const real axy = x.x * p.x + x.y * p.y;
+  const real lxy = l.x * p.x + l.y * p.y;
+  rvec3 gradLp = gradR * ((axy - R(2.0) * r * lxy) * invS - p.z * z / r2);
+  gradLp.x += (r * p.x - a * p.y) * invS;
+  gradLp.y += (r * p.y + a * p.x) * invS;
+  gradLp.z += p.z / r;
+
+  KerrSchildTerm t;
+  t.velocity = -f * lp * l;
+  t.dtdl = f * lp;
+  t.force = R(0.5) * lp * lp * gradF + f * lp * gradLp;
+  t.fLp2 = f * lp * lp;
+  return t;
+}
+
+// Schwarzschild term (the a = 0 limit: r = |x|, l = x/r, f = 2M/r), cheaper and
+// independent of the axis.
+BR_INLINE KerrSchildTerm schwarzschildTerm(BR_IN(rvec3) x, BR_IN(rvec3) p, real pt, real mass) {
+  const real r2 = dot(x, x);
+  const real invR = R(1.0) / sqrt(r2);
+  const rvec3 l = x * invR;
+  const real xp = dot(l, p);
+  const real lp = -pt + xp;
+  const real f = R(2.0) * mass * invR;
+  // grad f = -2 M x / r^3; grad(l.p) = (p - (l.p_s) l) / r.
+  const rvec3 gradF = -f * invR * l;
+  const rvec3 gradLp = (p - xp * l) * invR;
+
+  KerrSchildTerm t;
+  t.velocity = -f * lp * l;
+  t.dtdl = f * lp;
+  t.force = R(0.5) * lp * lp * gradF + f * lp * gradLp;
+  t.fLp2 = f * lp * lp;
+  return t;
+}
+
+// The seed paper's Newtonian model (Marvil 2023, sec. 4): a unit-speed particle whose
+// direction d is bent by the Newtonian acceleration a = -M x/|x|^3 (x relative to the
+// mass, G = c = 1):  dx/ds = d,  dd/ds = a - (a.d) d. Returns this mass's acceleration.
+BR_INLINE rvec3 newtonianAcceleration(BR_IN(rvec3) x, real mass) {
+  const real r2 = dot(x, x);
+  return -mass / (r2 * sqrt(r2)) * x;
+}
+
+BR_NAMESPACE_END
+
+#endif  // BENDRAY_SHARED_KERR_SCHILD_H

@@ -1,0 +1,111 @@
+// One step of each integrator, templated on the concrete spacetime so the right-hand
+// side is inlined. State: GeodesicState (spacetime.h); right-hand side:
+// Spacetime::derivatives.
+//
+//  euler   explicit Euler, order 1 (the seed paper's cheap toggle)
+//  rk4     classical Runge-Kutta, order 4
+//  gl4     2-stage Gauss-Legendre, implicit, symplectic, order 4 (Hairer, Lubich & Wanner,
+//          "Geometric Numerical Integration", 2006, sec. II.1.3), solved by fixed-point
+//          iteration to round-off
+//  dopri5  Dormand & Prince 1980, RK5(4) with FSAL, the 4th-order dense output of
+//          Shampine 1986 (coefficients as in Hairer, Norsett & Wanner, "Solving ODEs I",
+//          2nd ed., sec. II.6)
+#pragma once
+
+#include "spacetime/spacetime.h"
+
+#include <algorithm>
+
+namespace bendray {
+
+template <class ST>
+GeodesicState evalRhs(const ST& st, const GeodesicState& y) {
+  GeodesicState d;
+  st.derivatives(y, d);
+  return d;
+}
+
+template <class ST>
+GeodesicState eulerStep(const ST&, const GeodesicState& y, const GeodesicState& k1, double h) {
+  return y + h * k1;
+}
+
+template <class ST>
+GeodesicState rk4Step(const ST& st, const GeodesicState& y, const GeodesicState& k1, double h) {
+  const GeodesicState k2 = evalRhs(st, y + (0.5 * h) * k1);
+  const GeodesicState k3 = evalRhs(st, y + (0.5 * h) * k2);
+  const GeodesicState k4 = evalRhs(st, y + h * k3);
+  return y + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+}
+
+// Returns false when the implicit stages do not converge.
+template <class ST>
+bool gl4Step(const ST& st, const GeodesicState& y, const GeodesicState& k1, double h,
+             GeodesicState& out) {
+  constexpr double s3 = 1.7320508075688772935;  // sqrt(3)
+  constexpr double a11 = 0.25, a12 = 0.25 - s3 / 6.0, a21 = 0.25 + s3 / 6.0, a22 = 0.25;
+  GeodesicState ka = k1, kb = k1;
+  for (int it = 0; it < 60; ++it) {
+    const GeodesicState na = evalRhs(st, y + h * (a11 * ka + a12 * kb));
+    const GeodesicState nb = evalRhs(st, y + h * (a21 * ka + a22 * kb));
+    double change = 0, scale = 0;
+    for (int i = 0; i < 4; ++i) {
+      change = std::max({change, std::abs(na.x[i] - ka.x[i]), std::abs(na.p[i] - ka.p[i]),
+                         std::abs(nb.x[i] - kb.x[i]), std::abs(nb.p[i] - kb.p[i])});
+      scale = std::max({scale, std::abs(na.x[i]), std::abs(na.p[i])});
+    }
+    ka = na;
+    kb = nb;
+    if (change <= 4e-16 * scale) {
+      out = y + (0.5 * h) * (ka + kb);
+      return true;
+    }
+  }
+  out = y + (0.5 * h) * (ka + kb);
+  return isFinite(out.x) && isFinite(out.p);
+}
+
+// Dormand-Prince 5(4): y5 (propagated), err = y5 - y4, and the stages the dense output
+// needs. k1 is f(y); k7 = f(y5) becomes the next step's k1 (FSAL).
+struct Dopri5Result {
+  GeodesicState y5, err;
+  GeodesicState k1, k3, k4, k5, k6, k7;
+};
+
+template <class ST>
+Dopri5Result dopri5Step(const ST& st, const GeodesicState& y, const GeodesicState& k1, double h) {
+  Dopri5Result r;
+  r.k1 = k1;
+  const GeodesicState k2 = evalRhs(st, y + (h * (1.0 / 5.0)) * k1);
+  r.k3 = evalRhs(st, y + h * ((3.0 / 40.0) * k1 + (9.0 / 40.0) * k2));
+  r.k4 = evalRhs(st, y + h * ((44.0 / 45.0) * k1 + (-56.0 / 15.0) * k2 + (32.0 / 9.0) * r.k3));
+  r.k5 = evalRhs(st, y + h * ((19372.0 / 6561.0) * k1 + (-25360.0 / 2187.0) * k2 +
+                              (64448.0 / 6561.0) * r.k3 + (-212.0 / 729.0) * r.k4));
+  r.k6 = evalRhs(st, y + h * ((9017.0 / 3168.0) * k1 + (-355.0 / 33.0) * k2 +
+                              (46732.0 / 5247.0) * r.k3 + (49.0 / 176.0) * r.k4 +
+                              (-5103.0 / 18656.0) * r.k5));
+  r.y5 = y + h * ((35.0 / 384.0) * k1 + (500.0 / 1113.0) * r.k3 + (125.0 / 192.0) * r.k4 +
+                  (-2187.0 / 6784.0) * r.k5 + (11.0 / 84.0) * r.k6);
+  r.k7 = evalRhs(st, r.y5);
+  r.err = h * ((71.0 / 57600.0) * k1 + (-71.0 / 16695.0) * r.k3 + (71.0 / 1920.0) * r.k4 +
+               (-17253.0 / 339200.0) * r.k5 + (22.0 / 525.0) * r.k6 + (-1.0 / 40.0) * r.k7);
+  return r;
+}
+
+// Continuous position along one step, theta in [0, 1]: dopri5's own 4th-order dense
+// output, or cubic Hermite interpolation from the end points and velocities for the
+// fixed-step methods.
+class DenseStep {
+ public:
+  void setHermite(const GeodesicState& y0, const GeodesicState& f0, const GeodesicState& y1,
+                  const GeodesicState& f1, double h);
+  void setDopri5(const GeodesicState& y0, const Dopri5Result& r, double h);
+  dvec3 position(double theta) const;
+  GeodesicState state(double theta) const;  // dopri5: dense; hermite: positions only + linear p
+
+ private:
+  bool dopri_ = false;
+  GeodesicState c1_, c2_, c3_, c4_, c5_;  // dopri5 "rcont" coefficients, or Hermite data
+};
+
+}  // namespace bendray

@@ -1,0 +1,303 @@
+#include "geodesic/tracer.h"
+
+#include "geodesic/integrators.h"
+
+#include <algorithm>
+
+namespace bendray {
+
+namespace {
+
+dvec3 spatial(const dvec4& v) { return {v.y, v.z, v.w}; }
+
+// First-order tail of one mass, and the unit vector the direction turns toward.
+double tailOf(const MassTerm& m, bool newtonian, const dvec3& x, const dvec3& d, dvec3& toward) {
+  const dvec3 rel = x - m.center;
+  const double r = glm::length(rel);
+  const dvec3 n = rel / r;
+  const double cosPsi = glm::dot(n, d);
+  const dvec3 perp = n - cosPsi * d;  // points away from the mass, perpendicular to d
+  const double sinPsi = glm::length(perp);
+  if (sinPsi < 1e-300) {
+    toward = dvec3(0.0);
+    return 0.0;
+  }
+  toward = -perp / sinPsi;
+  const double b = r * sinPsi;
+  const double k = newtonian ? 1.0 : 2.0;
+  return k * m.mass / b * (1.0 - cosPsi);
+}
+
+}  // namespace
+
+double remainingBending(const Spacetime& st, const dvec3& position, const dvec3& direction) {
+  double total = 0;
+  dvec3 toward;
+  for (const MassTerm& m : st.masses())
+    total += std::abs(tailOf(m, st.isNewtonian(), position, direction, toward));
+  return total;
+}
+
+dvec3 applyTail(const Spacetime& st, const dvec3& position, const dvec3& direction) {
+  dvec3 d = direction;
+  for (const MassTerm& m : st.masses()) {
+    dvec3 toward;
+    const double delta = tailOf(m, st.isNewtonian(), position, direction, toward);
+    d += delta * toward;  // small-angle rotation; renormalized below
+  }
+  return glm::normalize(d);
+}
+
+namespace {
+
+// Escape test: moving away from every mass and the error left after the first-order tail
+// (estimated as tail * 4M/r, the size of the second-order remainder) below tolerance.
+bool hasEscaped(const Spacetime& st, const dvec3& x, const dvec3& d, double tolerance) {
+  double residual = 0;
+  for (const MassTerm& m : st.masses()) {
+    const dvec3 rel = x - m.center;
+    const double r = glm::length(rel);
+    if (glm::dot(rel, d) <= 0) return false;
+    if (r < 10.0 * std::abs(m.mass) || r < 2.0 * m.bodyRadius) return false;
+    dvec3 toward;
+    const double tail = std::abs(tailOf(m, st.isNewtonian(), x, d, toward));
+    residual += tail * 4.0 * std::abs(m.mass) / r;
+  }
+  return residual < tolerance;
+}
+
+template <class ST>
+TraceResult traceImpl(const ST& st, const GeodesicState& start, const TraceOptions& opt) {
+  const IntegratorSettings& is = opt.integrator;
+  const SegmentIntersector* isect = opt.intersector;
+  TraceResult res;
+  GeodesicState y = start;
+  GeodesicState f = evalRhs(st, y);
+  res.constraintMax = st.relativeConstraint(y);
+  if (opt.recordPoints) res.points.push_back(spatial(y.x));
+
+  auto finishStraight = [&](const dvec3& x, const dvec3& d) {
+    // Past every influence region: one long straight query, then the asymptotic direction.
+    res.direction = d;
+    if (isect) {
+      SegmentHit hit;
+      ++res.segmentQueries;
+      if (isect->intersectRay(x, d, kInfinity, hit)) {
+        res.fate = Fate::Hit;
+        res.hasHit = true;
+        res.hit = hit;
+        return;
+      }
+    }
+    res.fate = Fate::Escaped;
+    res.escapeDirection = applyTail(st, x, d);
+  };
+
+  const bool adaptive = is.method == IntegratorKind::Dopri5;
+  double h = 0;           // affine step
+  double errPrev = 1e-4;  // PI controller memory
+  bool lastRejected = false;
+  DenseStep dense;
+
+  for (;;) {
+    const dvec3 x0 = spatial(y.x);
+    const dvec3 v0 = spatial(f.x);
+    const double speed = glm::length(v0);
+    if (!(speed > 0) || !std::isfinite(speed)) {
+      res.fate = Fate::NumericalFailure;
+      res.reason = "non-finite or zero velocity";
+      break;
+    }
+    const dvec3 d0 = v0 / speed;
+    if (st.masses().empty() || hasEscaped(st, x0, d0, is.escapeTolerance)) {
+      res.state = y;
+      finishStraight(x0, d0);
+      break;
+    }
+    if (res.steps >= is.maxSteps) {
+      res.fate = Fate::BudgetExhausted;
+      res.reason = "step budget exhausted";
+      res.state = y;
+      res.direction = d0;
+      break;
+    }
+
+    const double rNear = std::max(st.nearestMassDistance(x0), 1e-12);
+    // Fixed steps: h = step * r (Euclidean distance to the nearest mass) in path length.
+    const double hFixed = is.step * rNear / speed;
+    if (!adaptive || h == 0) h = hFixed;
+
+    // Attempt a step (retrying on dopri5 rejection or a chord too far from the curve).
+    GeodesicState y1, f1;
+    bool accepted = false;
+    for (int attempt = 0; attempt < 60; ++attempt) {
+      if (!(h * speed > 1e-13 * std::max(rNear, 1.0))) break;  // step underflow
+      bool ok = true;
+      if (is.method == IntegratorKind::Dopri5) {
+        const Dopri5Result r = dopri5Step(st, y, f, h);
+        // Error norm: positions relative to the local length scale, momenta to |p|.
+        const double sx = is.tolerance * rNear;
+        const double sp = is.tolerance * std::max(std::abs(y.p.x), glm::length(spatial(y.p)));
+        double e2 = 0;
+        for (int i = 1; i < 4; ++i) {
+          e2 += (r.err.x[i] / sx) * (r.err.x[i] / sx);
+          e2 += (r.err.p[i] / sp) * (r.err.p[i] / sp);
+        }
+        double err = std::sqrt(e2 / 6.0);
+        if (!std::isfinite(err)) err = 1e10;
+        if (err > 1.0) {
+          h *= std::max(0.2, 0.9 * std::pow(err, -0.2));
+          lastRejected = true;
+          ++res.rejectedSteps;
+          continue;
+        }
+        y1 = r.y5;
+        f1 = r.k7;
+        dense.setDopri5(y, r, h);
+        // PI step control (Gustafsson; Hairer & Wanner II.4), beta = 0.04.
+        constexpr double beta = 0.04, alpha = 0.2 - 0.75 * beta;
+        const double e = std::max(err, 1e-10);
+        double fac = 0.9 * std::pow(e, -alpha) * std::pow(errPrev, beta);
+        fac = std::clamp(fac, 0.2, lastRejected ? 1.0 : 10.0);
+        errPrev = e;
+        lastRejected = false;
+        // Next step proposal, never longer than the distance to the nearest mass.
+        h = std::min(h * fac, rNear / speed);
+        ok = true;
+      } else {
+        if (is.method == IntegratorKind::Euler) y1 = eulerStep(st, y, f, h);
+        else if (is.method == IntegratorKind::Rk4) y1 = rk4Step(st, y, f, h);
+        else ok = gl4Step(st, y, f, h, y1);
+        if (!ok) {
+          res.fate = Fate::NumericalFailure;
+          res.reason = "implicit Gauss-Legendre stages did not converge";
+          break;
+        }
+        f1 = evalRhs(st, y1);
+        dense.setHermite(y, f, y1, f1, h);
+      }
+      // Sagitta control near geometry: the chord must stay within segmentTolerance.
+      if (isect && opt.segmentTolerance > 0) {
+        const dvec3 a = x0, b = spatial(y1.x);
+        const dvec3 mid = dense.position(0.5);
+        const double sag = glm::length(mid - 0.5 * (a + b));
+        if (sag > opt.segmentTolerance && isect->nearGeometry(a, b, sag)) {
+          const double shrink = std::clamp(0.9 * std::sqrt(opt.segmentTolerance / sag), 0.05, 0.7);
+          h *= shrink;
+          ++res.rejectedSteps;
+          continue;
+        }
+      }
+      accepted = true;
+      break;
+    }
+    if (res.fate == Fate::NumericalFailure && !res.reason.empty()) break;
+    if (!accepted) {
+      res.fate = Fate::NumericalFailure;
+      res.reason = "step size underflow";
+      res.state = y;
+      break;
+    }
+    ++res.steps;
+    if (!isFinite(y1.x) || !isFinite(y1.p) || !isFinite(f1.x)) {
+      res.fate = Fate::NumericalFailure;
+      res.reason = "non-finite state";
+      res.state = y;
+      break;
+    }
+
+    const dvec3 x1 = spatial(y1.x);
+    // Geometry: the chord of this step is one query.
+    if (isect) {
+      SegmentHit hit;
+      ++res.segmentQueries;
+      if (isect->intersectSegment(x0, x1, hit)) {
+        double ta = 0, tb = 1;
+        if (opt.refineHits) {
+          // Bisect on the curve: keep the half whose chord still hits, until the chord's
+          // sagitta is negligible against the tolerance.
+          for (int k = 0; k < 40; ++k) {
+            const dvec3 pa = dense.position(ta), pb = dense.position(tb);
+            const double tm = 0.5 * (ta + tb);
+            const dvec3 pm = dense.position(tm);
+            const double sag = glm::length(pm - 0.5 * (pa + pb));
+            if (sag < 1e-3 * opt.segmentTolerance || glm::length(pb - pa) < 1e-12 * rNear) break;
+            SegmentHit h2;
+            ++res.segmentQueries;
+            if (isect->intersectSegment(pa, pm, h2)) {
+              tb = tm;
+              hit = h2;
+              continue;
+            }
+            ++res.segmentQueries;
+            if (isect->intersectSegment(pm, pb, h2)) {
+              ta = tm;
+              hit = h2;
+              continue;
+            }
+            break;  // the curve slips between the two half-chords: keep the last hit
+          }
+        }
+        const dvec3 pa = dense.position(ta), pb = dense.position(tb);
+        res.fate = Fate::Hit;
+        res.hasHit = true;
+        res.hit = hit;
+        const double frac = std::clamp(hit.t / std::max(glm::length(pb - pa), 1e-300), 0.0, 1.0);
+        res.state = dense.state(ta + frac * (tb - ta));
+        res.direction = glm::normalize(pb - pa);
+        if (opt.recordPoints) res.points.push_back(hit.point);
+        break;
+      }
+    }
+    // A gravitating body without geometry to hit (bendray trace on a bare spacetime).
+    bool insideBody = false;
+    for (const MassTerm& m : st.masses())
+      if (m.bodyRadius > 0 && glm::length(x1 - m.center) < m.bodyRadius) {
+        res.fate = Fate::Hit;
+        res.hasHit = true;
+        res.hit.object = m.object;
+        res.hit.point = x1;
+        res.hit.normal = glm::normalize(x1 - m.center);
+        insideBody = true;
+      }
+    y = y1;
+    f = f1;
+    if (opt.recordPoints) res.points.push_back(x1);
+    const double c = st.relativeConstraint(y);
+    res.constraintMax = std::max(res.constraintMax, c);
+    if (insideBody) {
+      res.state = y;
+      res.direction = glm::normalize(spatial(f.x));
+      break;
+    }
+    if (!(c <= opt.constraintLimit)) {
+      res.fate = Fate::NumericalFailure;
+      res.reason = "constraint |H|/p_t^2 exceeded its limit";
+      res.state = y;
+      break;
+    }
+    const int captured = st.capturedBy(x1);
+    if (captured >= 0) {
+      res.fate = Fate::Captured;
+      res.capturedBy = captured;
+      res.state = y;
+      res.direction = glm::normalize(spatial(f.x));
+      break;
+    }
+  }
+  return res;
+}
+
+}  // namespace
+
+TraceResult traceGeodesic(const Spacetime& st, const GeodesicState& start, const TraceOptions& opt) {
+  if (!isFinite(start.x) || !isFinite(start.p)) {
+    TraceResult r;
+    r.fate = Fate::NumericalFailure;
+    r.reason = "non-finite initial state";
+    return r;
+  }
+  return visitSpacetime(st, [&](const auto& concrete) { return traceImpl(concrete, start, opt); });
+}
+
+}  // namespace bendray

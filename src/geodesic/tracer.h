@@ -1,0 +1,69 @@
+// Tracing one null geodesic to its fate (DESIGN.md "Ray fates"): integration with step
+// control, capture, hits against scene geometry through a segment intersector (every
+// step's chord is one query), the asymptotic escape direction, and the health signal.
+#pragma once
+
+#include "image/film.h"
+#include "spacetime/spacetime.h"
+
+#include <string>
+#include <vector>
+
+namespace bendray {
+
+struct SegmentHit {
+  double t = 0;        // distance along the queried segment or ray
+  int object = -1;     // index into Scene::objects
+  int primitive = -1;
+  dvec3 point{0.0};
+  dvec3 normal{0.0};   // geometric or shading normal, unit, world
+};
+
+// Scene geometry as the tracer sees it. Implemented by the CPU renderer (Embree).
+class SegmentIntersector {
+ public:
+  virtual ~SegmentIntersector() = default;
+  // First hit on the straight segment a -> b (0 < t <= |b - a|).
+  virtual bool intersectSegment(const dvec3& a, const dvec3& b, SegmentHit& hit) const = 0;
+  // First hit on the ray origin + t dir (dir unit), 0 < t <= tMax (tMax may be infinite).
+  virtual bool intersectRay(const dvec3& origin, const dvec3& dir, double tMax, SegmentHit& hit) const = 0;
+  // Conservative: false only if no geometry lies within `margin` of the segment a -> b.
+  virtual bool nearGeometry(const dvec3& a, const dvec3& b, double margin) const = 0;
+};
+
+struct TraceOptions {
+  IntegratorSettings integrator;
+  const SegmentIntersector* intersector = nullptr;
+  double segmentTolerance = 1e-3;  // scene units; sagitta bound of chords near geometry
+  bool refineHits = true;          // refine chord hits on the curve (dense output)
+  double constraintLimit = 1e-2;   // |H|/p_t^2 above this is a numerical failure
+  bool recordPoints = false;
+};
+
+struct TraceResult {
+  Fate fate = Fate::NumericalFailure;
+  int steps = 0;            // accepted integration steps
+  int rejectedSteps = 0;    // dopri5 rejections and sagitta retries
+  int segmentQueries = 0;   // intersector queries (chords, refinement, straight finish)
+  double constraintMax = 0; // max |H|/p_t^2 along the ray
+  GeodesicState state;      // at the end (the hit, the last step, or the escape point)
+  dvec3 direction{0.0};     // unit world direction of travel at the end
+  dvec3 escapeDirection{0.0};  // asymptotic direction (escaped rays), tail applied
+  bool hasHit = false;
+  SegmentHit hit;
+  int capturedBy = -1;      // mass index for captured rays
+  std::string reason;       // numerical failure / budget: what happened
+  std::vector<dvec3> points;   // with recordPoints: the position after every step
+};
+
+TraceResult traceGeodesic(const Spacetime& st, const GeodesicState& start, const TraceOptions& opt);
+
+// The bending a straight ray from `position` along `direction` would still accumulate,
+// to first order, summed over masses (radians): (2M/b)(1 - cos psi) each, half that for
+// the newtonian model (PHYSICS.md "Straight-line tail").
+double remainingBending(const Spacetime& st, const dvec3& position, const dvec3& direction);
+
+// `direction` turned by each mass's first-order tail toward that mass.
+dvec3 applyTail(const Spacetime& st, const dvec3& position, const dvec3& direction);
+
+}  // namespace bendray

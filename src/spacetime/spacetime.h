@@ -1,0 +1,128 @@
+// The Spacetime interface that both renderers' physics follow, and its implementations:
+// flat, newtonian (the seed paper's model), and Kerr-Schild (schwarzschild / kerr).
+//
+// State convention (GeodesicState): x = (t, x, y, z) world coordinates, p = (p_t, p_x,
+// p_y, p_z) covariant momentum. For the newtonian model p = (0, d) with d the unit
+// direction and x.t the path length; it has no metric.
+#pragma once
+
+#include "core/math.h"
+#include "scene/scene.h"
+
+#include <memory>
+#include <vector>
+
+namespace bendray {
+
+struct GeodesicState {
+  dvec4 x{0.0};
+  dvec4 p{0.0};
+};
+
+inline GeodesicState operator+(const GeodesicState& a, const GeodesicState& b) {
+  return {a.x + b.x, a.p + b.p};
+}
+inline GeodesicState operator*(double h, const GeodesicState& a) { return {h * a.x, h * a.p}; }
+
+// A mass as the physics uses it: world centre, local frame (e3 = spin axis), a = spin*M.
+struct MassTerm {
+  dvec3 center{0.0};
+  double mass = 0;
+  double a = 0;          // spin * mass (0 for schwarzschild)
+  Frame frame;
+  double captureRadius = 0;  // r below which a backward ray is classified captured; 0: none
+  double bodyRadius = 0;     // > 0: a gravitating sphere (geometry, never captures)
+  int object = -1;
+};
+
+class Spacetime {
+ public:
+  virtual ~Spacetime() = default;
+
+  virtual ModelKind kind() const = 0;
+  bool isNewtonian() const { return kind() == ModelKind::Newtonian; }
+  bool hasMetric() const { return !isNewtonian(); }
+  // True for spacetimes outside the closed set below (visitSpacetime then calls through
+  // the virtual interface).
+  virtual bool generic() const { return false; }
+
+  // d(state)/d(lambda).
+  virtual void derivatives(const GeodesicState& s, GeodesicState& ds) const = 0;
+  // H = 1/2 g^{mu nu} p_mu p_nu (newtonian: 1/2 (|d|^2 - 1)).
+  virtual double hamiltonian(const GeodesicState& s) const = 0;
+  // g^{mu nu} at x (identity-signature eta for newtonian).
+  virtual dmat4 inverseMetric(const dvec4& x) const = 0;
+  // g_{mu nu}: the inverse of inverseMetric unless a subclass knows better.
+  virtual dmat4 metric(const dvec4& x) const;
+
+  const std::vector<MassTerm>& masses() const { return masses_; }
+
+  // |H| relative to p_t^2 (the health signal of a ray; DESIGN.md).
+  double relativeConstraint(const GeodesicState& s) const;
+  // Index of the mass whose capture region contains the point, or -1.
+  int capturedBy(const dvec3& x) const;
+  // Distance to the nearest mass centre (kInfinity without masses).
+  double nearestMassDistance(const dvec3& x) const;
+  // Index of the nearest mass (-1 without masses).
+  int nearestMass(const dvec3& x) const;
+  // The radius `r` a mass's own metric uses (Kerr-Schild / Boyer-Lindquist radius).
+  double massRadius(int massIndex, const dvec3& x) const;
+
+ protected:
+  std::vector<MassTerm> masses_;
+};
+
+class FlatSpacetime final : public Spacetime {
+ public:
+  ModelKind kind() const override { return ModelKind::Flat; }
+  void derivatives(const GeodesicState& s, GeodesicState& ds) const override {
+    ds.x = dvec4(-s.p.x, s.p.y, s.p.z, s.p.w);
+    ds.p = dvec4(0.0);
+  }
+  double hamiltonian(const GeodesicState& s) const override;
+  dmat4 inverseMetric(const dvec4&) const override;
+};
+
+class NewtonianSpacetime final : public Spacetime {
+ public:
+  explicit NewtonianSpacetime(const std::vector<MassSpec>& masses);
+  ModelKind kind() const override { return ModelKind::Newtonian; }
+  void derivatives(const GeodesicState& s, GeodesicState& ds) const override;
+  double hamiltonian(const GeodesicState& s) const override;
+  dmat4 inverseMetric(const dvec4&) const override;
+};
+
+// Schwarzschild (spins ignored) or Kerr, one Kerr-Schild term per mass.
+class KerrSchildSpacetime final : public Spacetime {
+ public:
+  KerrSchildSpacetime(const std::vector<MassSpec>& masses, bool withSpin);
+  ModelKind kind() const override { return withSpin_ ? ModelKind::Kerr : ModelKind::Schwarzschild; }
+  void derivatives(const GeodesicState& s, GeodesicState& ds) const override;
+  double hamiltonian(const GeodesicState& s) const override;
+  dmat4 inverseMetric(const dvec4& x) const override;
+  dmat4 metric(const dvec4& x) const override;
+
+ private:
+  bool withSpin_;
+};
+
+// The spacetime a scene asks for (model auto is resolved by the caller before this).
+std::unique_ptr<Spacetime> makeSpacetime(ModelKind model, const std::vector<MassSpec>& masses);
+
+// The capture threshold of a hole: r+ + delta with delta half the gap to the prograde
+// equatorial photon orbit, the innermost spherical photon orbit, so no captured ray
+// could have escaped (DESIGN.md "Capture"); newtonian: 2|M|.
+double captureRadius(ModelKind model, double mass, double spin);
+
+// Calls f(concrete) with the concrete spacetime type, so hot loops are devirtualized.
+template <class F>
+decltype(auto) visitSpacetime(const Spacetime& st, F&& f) {
+  if (st.generic()) return f(st);
+  switch (st.kind()) {
+    case ModelKind::Flat: return f(static_cast<const FlatSpacetime&>(st));
+    case ModelKind::Newtonian: return f(static_cast<const NewtonianSpacetime&>(st));
+    default: return f(static_cast<const KerrSchildSpacetime&>(st));
+  }
+}
+
+}  // namespace bendray
