@@ -7,6 +7,8 @@
 
 #include <glm/gtc/matrix_transform.hpp>
 
+#include <fstream>
+#include <iterator>
 #include <string>
 #include <vector>
 
@@ -514,6 +516,53 @@ INSTANTIATE_TEST_SUITE_P(Scenes, BadSceneTest, ::testing::ValuesIn(kBadScenes),
                          [](const ::testing::TestParamInfo<BadScene>& param) { return std::string(param.param.name); });
 
 TEST(BadScenes, AtLeastThirty) { EXPECT_GE(std::size(kBadScenes), 30u); }
+
+}  // namespace
+}  // namespace bendray
+
+namespace bendray {
+namespace {
+
+TEST(DemoScene, LoadsAsDescribed) {
+  const Scene s = loadScene(std::filesystem::path(BENDRAY_SOURCE_DIR) / "scenes/demo.toml");
+  EXPECT_EQ(s.render.width, 480);
+  EXPECT_EQ(s.render.height, 270);
+  EXPECT_EQ(s.spacetime.model, ModelKind::Schwarzschild);
+  ASSERT_EQ(s.spacetime.masses.size(), 1u);
+  EXPECT_EQ(s.spacetime.masses[0].mass, 1);
+  EXPECT_EQ(s.integrator.method, IntegratorKind::Dopri5);
+  EXPECT_EQ(s.background.type, BackgroundKind::Checker);
+  EXPECT_EQ(s.camera.position, dvec3(0, 3, -30));
+  ASSERT_EQ(s.objects.size(), 3u);
+  EXPECT_EQ(s.objects[0].type, ObjectKind::Disk);
+  EXPECT_EQ(s.objects[0].inner, 6);  // the Schwarzschild ISCO
+  EXPECT_EQ(s.objects[0].outer, 15);
+  EXPECT_EQ(s.objects[1].type, ObjectKind::Sphere);
+  EXPECT_EQ(s.lights.size(), 1u);
+}
+
+}  // namespace
+}  // namespace bendray
+
+namespace bendray {
+namespace {
+
+// The self-contained example at the end of docs/scenes.md must stay a valid scene.
+TEST(SceneDocs, CompleteExampleParses) {
+  std::ifstream in(std::filesystem::path(BENDRAY_SOURCE_DIR) / "docs/scenes.md");
+  ASSERT_TRUE(in);
+  const std::string doc((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::size_t section = doc.find("## A complete scene");
+  ASSERT_NE(section, std::string::npos);
+  const std::size_t begin = doc.find("```toml\n", section);
+  ASSERT_NE(begin, std::string::npos);
+  const std::size_t end = doc.find("```", begin + 8);
+  ASSERT_NE(end, std::string::npos);
+  const Scene s = parseScene(doc.substr(begin + 8, end - begin - 8), "docs/scenes.md");
+  ASSERT_EQ(s.objects.size(), 2u);
+  EXPECT_EQ(s.objects[0].inner, 6);
+  EXPECT_EQ(s.materials[0].name, "hot");
+}
 
 }  // namespace
 }  // namespace bendray
