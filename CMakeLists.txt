@@ -22,6 +22,7 @@ find_package(assimp CONFIG REQUIRED)
 find_package(tomlplusplus CONFIG REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(fmt CONFIG REQUIRED)
+find_package(nlohmann_json 3 CONFIG REQUIRED)
 find_package(Threads REQUIRED)
 
 # OpenImageIO's exported target names /usr/include/opencv4 as an include directory even
@@ -60,7 +61,7 @@ target_compile_options(bendray_engine PRIVATE ${BENDRAY_WARNINGS})
 target_compile_definitions(bendray_engine PUBLIC BENDRAY_VERSION="${PROJECT_VERSION}"
   GLM_FORCE_XYZW_ONLY GLM_ENABLE_EXPERIMENTAL)
 target_link_libraries(bendray_engine PUBLIC embree TBB::tbb glm::glm OpenImageIO::OpenImageIO
-  assimp::assimp tomlplusplus::tomlplusplus fmt::fmt Threads::Threads)
+  assimp::assimp tomlplusplus::tomlplusplus fmt::fmt nlohmann_json::nlohmann_json Threads::Threads)
 
 # --- the command line -------------------------------------------------------------------
 file(GLOB BENDRAY_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/app/*.cpp)

@@ -10,22 +10,33 @@ namespace {
 
 dvec3 spatial(const dvec4& v) { return {v.y, v.z, v.w}; }
 
-// First-order tail of one mass, and the unit vector the direction turns toward.
+// First-order tail of one mass: the bending still to come for a ray at x moving along d
+// (outward), and the unit vector the direction turns toward.
+//
+// Newtonian model (a particle in flat space): the impulse integral of 2Mb/(b^2+s^2)^{3/2}
+// halved, (M/b)(1 - cos psi), psi the angle from the outward radial direction.
+//
+// General relativity: the spatial Kerr-Schild coordinates are Schwarzschild's, in which
+// the direction of the coordinate tangent converges much faster. From the orbit equation
+// dphi/du = (1/b^2 - u^2 + 2Mu^3)^{-1/2}, to first order in M, the remaining change of the
+// tangent's direction is (M/b)(2/c - c - 2 + c^3), c = cos psi, written here in the form
+//   M s^3 (c^2 + 2c + 2) / (r c (1 + c)^2),   s = sin psi,
+// that stays accurate as psi -> 0 (it falls as M b^3 / r^4). Valid away from periapsis
+// (c well above 0); hasEscaped asks for c >= 0.5.
 double tailOf(const MassTerm& m, bool newtonian, const dvec3& x, const dvec3& d, dvec3& toward) {
   const dvec3 rel = x - m.center;
   const double r = glm::length(rel);
   const dvec3 n = rel / r;
-  const double cosPsi = glm::dot(n, d);
-  const dvec3 perp = n - cosPsi * d;  // points away from the mass, perpendicular to d
-  const double sinPsi = glm::length(perp);
-  if (sinPsi < 1e-300) {
+  const double c = glm::dot(n, d);
+  const dvec3 perp = n - c * d;  // points away from the mass, perpendicular to d
+  const double s = glm::length(perp);
+  if (s < 1e-300) {
     toward = dvec3(0.0);
     return 0.0;
   }
-  toward = -perp / sinPsi;
-  const double b = r * sinPsi;
-  const double k = newtonian ? 1.0 : 2.0;
-  return k * m.mass / b * (1.0 - cosPsi);
+  toward = -perp / s;
+  if (newtonian) return m.mass / (r * s) * (1.0 - c);
+  return m.mass * s * s * s * (c * c + 2.0 * c + 2.0) / (r * c * (1.0 + c) * (1.0 + c));
 }
 
 }  // namespace
@@ -50,14 +61,15 @@ dvec3 applyTail(const Spacetime& st, const dvec3& position, const dvec3& directi
 
 namespace {
 
-// Escape test: moving away from every mass and the error left after the first-order tail
-// (estimated as tail * 4M/r, the size of the second-order remainder) below tolerance.
+// Escape test: moving away from every mass (within 60 degrees of the outward radial) and
+// the error left after the first-order tail (estimated as tail * 4M/r, the size of the
+// second-order remainder) below tolerance.
 bool hasEscaped(const Spacetime& st, const dvec3& x, const dvec3& d, double tolerance) {
   double residual = 0;
   for (const MassTerm& m : st.masses()) {
     const dvec3 rel = x - m.center;
     const double r = glm::length(rel);
-    if (glm::dot(rel, d) <= 0) return false;
+    if (glm::dot(rel, d) < 0.5 * r) return false;  // outward, well past periapsis
     if (r < 10.0 * std::abs(m.mass) || r < 2.0 * m.bodyRadius) return false;
     dvec3 toward;
     const double tail = std::abs(tailOf(m, st.isNewtonian(), x, d, toward));
@@ -74,7 +86,7 @@ TraceResult traceImpl(const ST& st, const GeodesicState& start, const TraceOptio
   GeodesicState y = start;
   GeodesicState f = evalRhs(st, y);
   res.constraintMax = st.relativeConstraint(y);
-  if (opt.recordPoints) res.points.push_back(spatial(y.x));
+  if (opt.recordPath) res.path.push_back(y);
 
   auto finishStraight = [&](const dvec3& x, const dvec3& d) {
     // Past every influence region: one long straight query, then the asymptotic direction.
@@ -122,8 +134,9 @@ TraceResult traceImpl(const ST& st, const GeodesicState& start, const TraceOptio
       break;
     }
 
-    const double rNear = std::max(st.nearestMassDistance(x0), 1e-12);
-    // Fixed steps: h = step * r (Euclidean distance to the nearest mass) in path length.
+    const double rNear = std::max(st.stepScale(x0), 1e-12);
+    // Fixed steps: h = step * r (distance to the nearest mass, Spacetime::stepScale) in
+    // coordinate path length.
     const double hFixed = is.step * rNear / speed;
     if (!adaptive || h == 0) h = hFixed;
 
@@ -245,7 +258,7 @@ TraceResult traceImpl(const ST& st, const GeodesicState& start, const TraceOptio
         const double frac = std::clamp(hit.t / std::max(glm::length(pb - pa), 1e-300), 0.0, 1.0);
         res.state = dense.state(ta + frac * (tb - ta));
         res.direction = glm::normalize(pb - pa);
-        if (opt.recordPoints) res.points.push_back(hit.point);
+        if (opt.recordPath) res.path.push_back(res.state);
         break;
       }
     }
@@ -262,9 +275,9 @@ TraceResult traceImpl(const ST& st, const GeodesicState& start, const TraceOptio
       }
     y = y1;
     f = f1;
-    if (opt.recordPoints) res.points.push_back(x1);
-    const double c = st.relativeConstraint(y);
-    res.constraintMax = std::max(res.constraintMax, c);
+    if (opt.recordPath) res.path.push_back(y);
+    res.constraintMax = std::max(res.constraintMax, st.relativeConstraint(y));
+    const double c = st.scaledConstraint(y);
     if (insideBody) {
       res.state = y;
       res.direction = glm::normalize(spatial(f.x));
@@ -272,7 +285,7 @@ TraceResult traceImpl(const ST& st, const GeodesicState& start, const TraceOptio
     }
     if (!(c <= opt.constraintLimit)) {
       res.fate = Fate::NumericalFailure;
-      res.reason = "constraint |H|/p_t^2 exceeded its limit";
+      res.reason = "constraint |H| / max(p_t^2, |p|^2) exceeded its limit";
       res.state = y;
       break;
     }

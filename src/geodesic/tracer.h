@@ -36,8 +36,8 @@ struct TraceOptions {
   const SegmentIntersector* intersector = nullptr;
   double segmentTolerance = 1e-3;  // scene units; sagitta bound of chords near geometry
   bool refineHits = true;          // refine chord hits on the curve (dense output)
-  double constraintLimit = 1e-2;   // |H|/p_t^2 above this is a numerical failure
-  bool recordPoints = false;
+  double constraintLimit = 1e-2;   // Spacetime::scaledConstraint above this: numerical failure
+  bool recordPath = false;
 };
 
 struct TraceResult {
@@ -53,14 +53,14 @@ struct TraceResult {
   SegmentHit hit;
   int capturedBy = -1;      // mass index for captured rays
   std::string reason;       // numerical failure / budget: what happened
-  std::vector<dvec3> points;   // with recordPoints: the position after every step
+  std::vector<GeodesicState> path;  // with recordPath: the start and every accepted step
 };
 
 TraceResult traceGeodesic(const Spacetime& st, const GeodesicState& start, const TraceOptions& opt);
 
-// The bending a straight ray from `position` along `direction` would still accumulate,
-// to first order, summed over masses (radians): (2M/b)(1 - cos psi) each, half that for
-// the newtonian model (PHYSICS.md "Straight-line tail").
+// The bending a ray from `position` along `direction` (moving outward) will still
+// accumulate, to first order, summed over masses (radians; see tailOf in tracer.cpp for
+// the formulas of the newtonian model and of Kerr-Schild coordinates).
 double remainingBending(const Spacetime& st, const dvec3& position, const dvec3& direction);
 
 // `direction` turned by each mass's first-order tail toward that mass.

@@ -46,6 +46,13 @@ double Spacetime::relativeConstraint(const GeodesicState& s) const {
   return h / (s.p.x * s.p.x);
 }
 
+double Spacetime::scaledConstraint(const GeodesicState& s) const {
+  const double h = std::abs(hamiltonian(s));
+  if (isNewtonian()) return h;
+  const dvec3 p(s.p.y, s.p.z, s.p.w);
+  return h / std::max(s.p.x * s.p.x, glm::dot(p, p));
+}
+
 int Spacetime::capturedBy(const dvec3& x) const {
   for (std::size_t i = 0; i < masses_.size(); ++i) {
     const MassTerm& m = masses_[i];
@@ -68,6 +75,23 @@ double Spacetime::massRadius(int massIndex, const dvec3& x) const {
 double Spacetime::nearestMassDistance(const dvec3& x) const {
   double best = kInfinity;
   for (const MassTerm& m : masses_) best = std::min(best, glm::length(x - m.center));
+  return best;
+}
+
+double Spacetime::stepScale(const dvec3& x) const {
+  double best = kInfinity;
+  for (std::size_t i = 0; i < masses_.size(); ++i) {
+    const MassTerm& m = masses_[i];
+    double d = glm::length(x - m.center);
+    if (m.captureRadius > 0) {
+      const double rPlus = isNewtonian() ? 2.0 * std::abs(m.mass) : horizonRadius(m.mass, m.a / m.mass);
+      if (d < 2.0 * m.captureRadius) {
+        const double r = isNewtonian() ? d : massRadius(static_cast<int>(i), x);
+        d = std::min(d, 4.0 * std::max(r - rPlus, 1e-9 * m.mass));
+      }
+    }
+    best = std::min(best, d);
+  }
   return best;
 }
 

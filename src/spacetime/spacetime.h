@@ -59,10 +59,19 @@ class Spacetime {
 
   // |H| relative to p_t^2 (the health signal of a ray; DESIGN.md).
   double relativeConstraint(const GeodesicState& s) const;
+  // |H| relative to the largest squared momentum component, max(p_t^2, |p|^2): the
+  // scale-free measure used to call a ray a numerical failure. Near a horizon the
+  // backward-traced spatial momentum grows without bound while p_t stays fixed, so
+  // |H|/p_t^2 grows with |p|^2 even when every component is accurate to round-off.
+  double scaledConstraint(const GeodesicState& s) const;
   // Index of the mass whose capture region contains the point, or -1.
   int capturedBy(const dvec3& x) const;
   // Distance to the nearest mass centre (kInfinity without masses).
   double nearestMassDistance(const dvec3& x) const;
+  // The length scale of the fixed-step rule h = step * scale: the distance to the nearest
+  // mass, shrunk near a horizon to 4 (r - r+) so steps resolve the thin shell between the
+  // horizon and the capture threshold of fast-spinning holes.
+  double stepScale(const dvec3& x) const;
   // Index of the nearest mass (-1 without masses).
   int nearestMass(const dvec3& x) const;
   // The radius `r` a mass's own metric uses (Kerr-Schild / Boyer-Lindquist radius).

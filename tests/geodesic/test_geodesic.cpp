@@ -1,0 +1,342 @@
+// Geodesic tests against analytic physics: deflection (weak and strong field), the
+// integrators' convergence orders, photon orbits and their instability, conservation.
+#include "geodesic/integrators.h"
+#include "geodesic/tracer.h"
+#include "physics_helpers.h"
+#include "spacetime/observer.h"
+#include "spacetime/orbits.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+using namespace bendray;
+using bendray::testing::darwinDeflection;
+using bendray::testing::holeAtOrigin;
+using bendray::testing::nullState;
+
+namespace {
+
+dvec3 xyz(const dvec4& v) { return {v.y, v.z, v.w}; }
+
+struct Scattering {
+  double b = 0;          // exact impact parameter L/E of the traced state
+  double deflection = 0; // measured, radians (mod 2 pi folded near the expected value)
+  TraceResult result;
+};
+
+// A ray coming in along +x at height b0 from x = -start, deflected toward the mass at the
+// origin (bending is clockwise about +z).
+Scattering scatter(const Spacetime& st, double b0, IntegratorSettings is, double start = 1e4) {
+  const dvec3 x0(-start, b0, 0.0);
+  GeodesicState s = nullState(st, x0, dvec3(1, 0, 0));
+  TraceOptions opt;
+  opt.integrator = is;
+  Scattering out;
+  out.result = traceGeodesic(st, s, opt);
+  out.b = st.isNewtonian() ? b0 : -(s.x.y * s.p.z - s.x.z * s.p.y) / s.p.x;
+  GeodesicState d0;
+  st.derivatives(s, d0);
+  const dvec3 v0 = glm::normalize(xyz(d0.x));
+  const dvec3 dIn = -applyTail(st, x0, -v0);  // asymptotic incoming direction
+  const dvec3 dOut = out.result.escapeDirection;
+  out.deflection = -std::atan2(glm::cross(dIn, dOut).z, glm::dot(dIn, dOut));
+  return out;
+}
+
+double foldNear(double angle, double expected) {
+  while (angle < expected - M_PI) angle += 2 * M_PI;
+  while (angle > expected + M_PI) angle -= 2 * M_PI;
+  return angle;
+}
+
+IntegratorSettings dopri(double tol) {
+  IntegratorSettings is;
+  is.method = IntegratorKind::Dopri5;
+  is.tolerance = tol;
+  is.maxSteps = 200000;
+  is.escapeTolerance = 1e-13;
+  return is;
+}
+
+}  // namespace
+
+TEST(Deflection, WeakFieldGeneralRelativityIsEinsteins) {
+  std::vector<MassSpec> masses = {holeAtOrigin(1.0)};
+  KerrSchildSpacetime st(masses, false);
+  const Scattering s = scatter(st, 1000.0, dopri(1e-10), 1e6);
+  ASSERT_EQ(s.result.fate, Fate::Escaped);
+  const double mb = 1.0 / s.b;
+  const double expected = 4 * mb + 15 * M_PI / 4 * mb * mb;
+  EXPECT_NEAR(s.deflection / expected, 1.0, 5e-3);
+  // Much tighter in fact: against the exact value.
+  EXPECT_NEAR(s.deflection / darwinDeflection(1.0, s.b), 1.0, 1e-7);
+}
+
+TEST(Deflection, WeakFieldNewtonianIsHalfOfEinsteins) {
+  std::vector<MassSpec> masses = {holeAtOrigin(1.0)};
+  NewtonianSpacetime st(masses);
+  const Scattering s = scatter(st, 1000.0, dopri(1e-10), 1e6);
+  ASSERT_EQ(s.result.fate, Fate::Escaped);
+  const double mb = 1.0 / s.b;
+  EXPECT_NEAR(s.deflection / (2 * mb), 1.0, 5e-3);
+  // Soldner's hyperbola, to second order: 2M/b + pi (M/b)^2 (PHYSICS.md).
+  EXPECT_NEAR(s.deflection, 2 * mb + M_PI * mb * mb, 1e-7);
+  // White hole: the same bending, away from the mass.
+  std::vector<MassSpec> white = {holeAtOrigin(-1.0)};
+  NewtonianSpacetime wst(white);
+  const Scattering w = scatter(wst, 1000.0, dopri(1e-10), 1e6);
+  EXPECT_NEAR(w.deflection / (-2 * mb), 1.0, 5e-3);
+}
+
+TEST(Deflection, StrongFieldMatchesDarwinsExactValue) {
+  std::vector<MassSpec> masses = {holeAtOrigin(1.0)};
+  KerrSchildSpacetime st(masses, false);
+  for (double b0 : {5.5, 6.0, 10.0}) {
+    const Scattering s = scatter(st, b0, dopri(1e-11));
+    ASSERT_EQ(s.result.fate, Fate::Escaped) << b0 << " " << s.result.reason;
+    const double exact = darwinDeflection(1.0, s.b);
+    const double measured = foldNear(s.deflection, exact);
+    EXPECT_NEAR(measured / exact, 1.0, 1e-7) << "b = " << s.b << " exact " << exact;
+  }
+  // The reference itself: Darwin's formula against the weak-field series.
+  const double mb = 1e-3;
+  const double series = 4 * mb + 15 * M_PI / 4 * mb * mb + 128.0 / 3 * mb * mb * mb +
+                        3465 * M_PI / 64 * mb * mb * mb * mb;
+  EXPECT_NEAR(darwinDeflection(1.0, 1000.0), series, 2e-12);
+}
+
+namespace {
+
+// Fixed uniform affine steps over [0, lambda]: the pure order of each method.
+template <class ST>
+GeodesicState integrateUniform(const ST& st, GeodesicState y, IntegratorKind method, double lambda, int n) {
+  const double h = lambda / n;
+  for (int i = 0; i < n; ++i) {
+    const GeodesicState f = evalRhs(st, y);
+    switch (method) {
+      case IntegratorKind::Euler: y = eulerStep(st, y, f, h); break;
+      case IntegratorKind::Rk4: y = rk4Step(st, y, f, h); break;
+      case IntegratorKind::Gl4: {
+        GeodesicState out;
+        EXPECT_TRUE(gl4Step(st, y, f, h, out));
+        y = out;
+        break;
+      }
+      case IntegratorKind::Dopri5: y = dopri5Step(st, y, f, h).y5; break;
+    }
+  }
+  return y;
+}
+
+double stateError(const GeodesicState& a, const GeodesicState& b) {
+  return glm::length(xyz(a.x) - xyz(b.x)) + glm::length(xyz(a.p) - xyz(b.p));
+}
+
+// Least-squares slope of log(error) against log(h).
+double fitOrder(const std::vector<double>& hs, const std::vector<double>& errs) {
+  double sx = 0, sy = 0, sxx = 0, sxy = 0;
+  const double n = static_cast<double>(hs.size());
+  for (std::size_t i = 0; i < hs.size(); ++i) {
+    const double lx = std::log(hs[i]), ly = std::log(errs[i]);
+    sx += lx; sy += ly; sxx += lx * lx; sxy += lx * ly;
+  }
+  return (n * sxy - sx * sy) / (n * sxx - sx * sx);
+}
+
+}  // namespace
+
+TEST(Integrators, ConvergenceOrdersOnASchwarzschildScatteringOrbit) {
+  std::vector<MassSpec> masses = {holeAtOrigin(1.0)};
+  KerrSchildSpacetime st(masses, false);
+  const GeodesicState y0 = nullState(st, dvec3(-30, 7, 0), dvec3(1, 0, 0));
+  const double lambda = 55.0;  // through periapsis (~ r = 5.4 M) and out again
+  const GeodesicState ref = integrateUniform(st, y0, IntegratorKind::Dopri5, lambda, 40000);
+  // dopri5 is fifth order; on this orbit its principal error terms nearly cancel and the
+  // measured slope over the usable range (2.7e-4 down to 1e-11, above round-off) is ~6,
+  // so the band is [4.8, 6.8]: a fourth-order slip would fail it.
+  struct Case { IntegratorKind m; int n0; double expected; double tol; };
+  for (const Case c : {Case{IntegratorKind::Euler, 20000, 1.0, 0.1}, Case{IntegratorKind::Rk4, 200, 4.0, 0.3},
+                       Case{IntegratorKind::Gl4, 200, 4.0, 0.3}, Case{IntegratorKind::Dopri5, 25, 5.8, 1.0}}) {
+    std::vector<double> hs, errs;
+    for (int k = 0; k < 4; ++k) {
+      const int n = c.n0 << k;
+      hs.push_back(lambda / n);
+      errs.push_back(stateError(integrateUniform(st, y0, c.m, lambda, n), ref));
+    }
+    const double order = fitOrder(hs, errs);
+    EXPECT_NEAR(order, c.expected, c.tol) << toString(c.m) << " errors " << errs[0] << " .. " << errs[3];
+  }
+}
+
+TEST(Integrators, Dopri5DenseOutputIsFourthOrderInsideTheStep) {
+  std::vector<MassSpec> masses = {holeAtOrigin(1.0)};
+  KerrSchildSpacetime st(masses, false);
+  const GeodesicState y0 = nullState(st, dvec3(-8, 5, 0), dvec3(1, 0, 0));
+  std::vector<double> hs, errs;
+  for (double h : {1.0, 0.5, 0.25}) {
+    const GeodesicState f0 = evalRhs(st, y0);
+    DenseStep dense;
+    dense.setDopri5(y0, dopri5Step(st, y0, f0, h), h);
+    const GeodesicState mid = integrateUniform(st, y0, IntegratorKind::Dopri5, 0.4 * h, 200);
+    hs.push_back(h);
+    errs.push_back(glm::length(dense.position(0.4) - xyz(mid.x)));
+  }
+  EXPECT_GT(fitOrder(hs, errs), 4.5);  // local error of a 4th-order interpolant: h^5
+}
+
+namespace {
+
+// Kerr equatorial circular photon orbit at radius r (prograde or retrograde), E = 1,
+// future-directed, in the Kerr-Schild coordinates of a hole with spin along +z.
+GeodesicState kerrCircularPhoton(double mass, double spin, bool prograde) {
+  const double a = spin * mass;
+  const double r = photonOrbitRadius(mass, spin, prograde);
+  const double delta = r * r - 2 * mass * r + a * a;
+  const double sq = std::sqrt(delta);
+  const double sgn = prograde ? 1.0 : -1.0;
+  // Radial potential R = (E(r^2+a^2) - aL)^2 - Delta (L - aE)^2 = 0 at the orbit, E = 1.
+  const double lz = (r * r + a * a + sgn * a * sq) / (a + sgn * sq);
+  const double e = 1.0;
+  // Boyer-Lindquist p_r = 0 -> Kerr-Schild p_r = (2 M r E - a L)/Delta.
+  const double pr = (2 * mass * r * e - a * lz) / delta;
+  GeodesicState s;
+  s.x = dvec4(0.0, r, a, 0.0);  // theta = pi/2, phi_KS = 0: x = r, y = a
+  s.p = dvec4(-e, pr, (lz + a * pr) / r, 0.0);
+  return s;
+}
+
+}  // namespace
+
+TEST(PhotonOrbits, CircularOrbitsStayCircularForOneOrbit) {
+  struct Case { double spin; bool prograde; };
+  for (const Case c : {Case{0.0, true}, Case{0.9, true}, Case{0.9, false}, Case{0.5, true}}) {
+    std::vector<MassSpec> masses = {holeAtOrigin(1.0, c.spin)};
+    KerrSchildSpacetime st(masses, true);
+    const GeodesicState s = kerrCircularPhoton(1.0, c.spin, c.prograde);
+    ASSERT_LT(st.relativeConstraint(s), 1e-14);
+    const double r0 = photonOrbitRadius(1.0, c.spin, c.prograde);
+    TraceOptions opt;
+    opt.integrator = dopri(1e-12);
+    opt.recordPath = true;
+    const TraceResult res = traceGeodesic(st, s, opt);
+    double phi = 0, prev = std::atan2(s.x.z, s.x.y), maxDev = 0;
+    for (const GeodesicState& p : res.path) {
+      const double ang = std::atan2(p.x.z, p.x.y);
+      double d = ang - prev;
+      if (d > M_PI) d -= 2 * M_PI;
+      if (d < -M_PI) d += 2 * M_PI;
+      phi += d;
+      prev = ang;
+      maxDev = std::max(maxDev, std::abs(st.massRadius(0, xyz(p.x)) - r0));
+      if (std::abs(phi) >= 2 * M_PI) break;
+    }
+    EXPECT_GE(std::abs(phi), 2 * M_PI) << "spin " << c.spin;
+    EXPECT_LT(maxDev, 1e-6) << "spin " << c.spin << " prograde " << c.prograde;
+    EXPECT_EQ(phi > 0, c.prograde) << "prograde photons circle counter-clockwise about +z";
+  }
+}
+
+TEST(PhotonOrbits, InstabilityGrowsAtTheLyapunovRate) {
+  std::vector<MassSpec> masses = {holeAtOrigin(1.0)};
+  KerrSchildSpacetime st(masses, false);
+  GeodesicState s = kerrCircularPhoton(1.0, 0.0, true);
+  // Perturb the radius (keeping the state null) and watch |r - 3M| grow.
+  s.x.y *= 1.0 + 1e-9;
+  {
+    // Re-solve the tangential p_y for H = 0 (quadratic); take the root nearest the old one.
+    auto h = [&](double py) { GeodesicState t = s; t.p.z = py; return st.hamiltonian(t); };
+    const double p0 = s.p.z;
+    const double c = h(p0), hp = h(p0 + 1), hm = h(p0 - 1);
+    const double qa = 0.5 * (hp + hm) - c, qb = 0.5 * (hp - hm);
+    const double d1 = (-qb + std::sqrt(qb * qb - 4 * qa * c)) / (2 * qa);
+    const double d2 = (-qb - std::sqrt(qb * qb - 4 * qa * c)) / (2 * qa);
+    s.p.z = p0 + (std::abs(d1) < std::abs(d2) ? d1 : d2);
+    ASSERT_LT(st.relativeConstraint(s), 1e-14);
+  }
+  TraceOptions opt;
+  opt.integrator = dopri(1e-13);
+  opt.recordPath = true;
+  const TraceResult res = traceGeodesic(st, s, opt);
+  std::vector<double> ts, logs;
+  for (const GeodesicState& p : res.path) {
+    const double dev = std::abs(glm::length(xyz(p.x)) - 3.0);
+    if (dev > 1e-7 && dev < 1e-3) {
+      ts.push_back(std::abs(p.x.x - s.x.x));
+      logs.push_back(std::log(dev));
+    }
+  }
+  ASSERT_GT(ts.size(), 20u);
+  double st_ = 0, sl = 0, stt = 0, stl = 0;
+  const double n = static_cast<double>(ts.size());
+  for (std::size_t i = 0; i < ts.size(); ++i) {
+    st_ += ts[i]; sl += logs[i]; stt += ts[i] * ts[i]; stl += ts[i] * logs[i];
+  }
+  const double rate = (n * stl - st_ * sl) / (n * stt - st_ * st_);
+  const double expected = 1.0 / (3.0 * std::sqrt(3.0));  // Cardoso et al. 2009
+  EXPECT_NEAR(rate / expected, 1.0, 0.02);
+}
+
+TEST(Conservation, CarterConstantAndConstraintAlongStronglyBentKerrRays) {
+  std::vector<MassSpec> masses = {holeAtOrigin(1.0, 0.9, glm::normalize(dvec3(0.1, 1, 0.2)))};
+  KerrSchildSpacetime st(masses, true);
+  const Tetrad cam = observerTetrad(st, dvec3(0, 4, -15), dvec3(0, -4, 15), dvec3(0, 1, 0));
+  int bent = 0;
+  for (double ux : {-0.35, -0.2, 0.05, 0.2, 0.33}) {
+    for (double uy : {-0.3, 0.12, 0.31}) {
+      const GeodesicState s0 = backwardRayState(st, cam, glm::normalize(dvec3(ux, uy, 1.0)));
+      TraceOptions opt;
+      opt.integrator = dopri(1e-11);
+      opt.recordPath = true;
+      const TraceResult res = traceGeodesic(st, s0, opt);
+      const double q0 = carterConstant(st, s0);
+      const double l0 = photonAngularMomentum(st, s0, 0);
+      const double scale = std::abs(q0) + l0 * l0 + 1.0;
+      for (const GeodesicState& p : res.path) {
+        if (st.massRadius(0, xyz(p.x)) < 1.7) continue;  // Q's BL form degrades at the horizon
+        ASSERT_NEAR(carterConstant(st, p), q0, 1e-9 * scale);
+        ASSERT_LT(st.scaledConstraint(p), 1e-9);
+        if (st.massRadius(0, xyz(p.x)) > 3.0) ASSERT_LT(st.relativeConstraint(p), 1e-9);
+        ASSERT_NEAR(photonAngularMomentum(st, p, 0), l0, 1e-9 * (std::abs(l0) + 1));
+        ASSERT_NEAR(p.p.x, s0.p.x, 1e-15);
+      }
+      if (res.fate == Fate::Escaped &&
+          glm::dot(res.escapeDirection, glm::normalize(dvec3(0, -4, 15))) < 0.5)
+        ++bent;
+    }
+  }
+  EXPECT_GT(bent, 2);  // the set includes rays bent by more than 60 degrees
+}
+
+TEST(Limits, OneMassFarAwayEqualsFlat) {
+  std::vector<MassSpec> far = {holeAtOrigin(1.0)};
+  far[0].position = dvec3(3e7, 0, 0);
+  KerrSchildSpacetime st(far, true);
+  FlatSpacetime flat;
+  for (dvec3 d : {dvec3(0, 0, 1), glm::normalize(dvec3(0.3, 0.4, -1))}) {
+    TraceOptions opt;
+    opt.integrator = dopri(1e-9);
+    const TraceResult a = traceGeodesic(st, nullState(st, dvec3(0.0), d), opt);
+    const TraceResult b = traceGeodesic(flat, nullState(flat, dvec3(0.0), d), opt);
+    ASSERT_EQ(a.fate, Fate::Escaped);
+    ASSERT_EQ(b.fate, Fate::Escaped);
+    EXPECT_LT(glm::length(a.escapeDirection - d), 1e-6);
+    EXPECT_LT(glm::length(b.escapeDirection - d), 1e-15);
+  }
+}
+
+TEST(Fates, CapturedRayAndBudget) {
+  std::vector<MassSpec> masses = {holeAtOrigin(1.0, 0.999)};
+  KerrSchildSpacetime st(masses, true);
+  for (IntegratorKind m : {IntegratorKind::Euler, IntegratorKind::Rk4, IntegratorKind::Gl4, IntegratorKind::Dopri5}) {
+    TraceOptions opt;
+    opt.integrator.method = m;
+    opt.integrator.step = 0.02;
+    const TraceResult res = traceGeodesic(st, nullState(st, dvec3(0, 0, -20), dvec3(0, 0, 1)), opt);
+    EXPECT_EQ(res.fate, Fate::Captured) << toString(m) << " " << res.reason;
+    opt.integrator.maxSteps = 5;
+    const TraceResult b = traceGeodesic(st, nullState(st, dvec3(0, 0, -20), dvec3(0, 0, 1)), opt);
+    EXPECT_EQ(b.fate, Fate::BudgetExhausted);
+    EXPECT_EQ(b.steps, 5);
+  }
+}

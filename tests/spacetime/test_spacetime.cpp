@@ -1,0 +1,168 @@
+// Spacetime tests: analytic vs automatic derivatives, limits, tetrads.
+#include "physics_helpers.h"
+#include "spacetime/metric_spacetime.h"
+#include "spacetime/observer.h"
+#include "spacetime/orbits.h"
+#include "core/error.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+using namespace bendray;
+using bendray::testing::holeAtOrigin;
+
+namespace {
+
+double maxRelDiff(const GeodesicState& a, const GeodesicState& b) {
+  double scale = 0, diff = 0;
+  for (int i = 0; i < 4; ++i) {
+    scale = std::max({scale, std::abs(a.x[i]), std::abs(a.p[i])});
+    diff = std::max({diff, std::abs(a.x[i] - b.x[i]), std::abs(a.p[i] - b.p[i])});
+  }
+  return diff / scale;
+}
+
+GeodesicState randomState(std::mt19937& rng, double rMin, double rMax) {
+  std::uniform_real_distribution<double> u(-1, 1), rad(rMin, rMax);
+  dvec3 dir;
+  do dir = dvec3(u(rng), u(rng), u(rng));
+  while (glm::length(dir) < 0.1 || glm::length(dir) > 1);
+  GeodesicState s;
+  s.x = dvec4(u(rng), rad(rng) * glm::normalize(dir));
+  s.p = dvec4(0.3 + std::abs(u(rng)), u(rng), u(rng), u(rng));
+  return s;
+}
+
+}  // namespace
+
+TEST(Spacetime, AnalyticKerrDerivativesMatchAutomaticDifferentiation) {
+  std::mt19937 rng(7);
+  for (double spin : {0.0, 0.5, 0.9, 0.999}) {
+    for (dvec3 axis : {dvec3(0, 0, 1), dvec3(0, 1, 0), glm::normalize(dvec3(1, -2, 0.5))}) {
+      std::vector<MassSpec> masses = {holeAtOrigin(1.3, spin, axis)};
+      masses[0].position = dvec3(0.5, -0.25, 2.0);
+      KerrSchildSpacetime analytic(masses, true);
+      MetricSpacetime generic(kerrSchildMetricFunction(masses, true), ModelKind::Kerr, masses);
+      for (int k = 0; k < 50; ++k) {
+        GeodesicState s = randomState(rng, 3.0, 40.0);
+        s.x += dvec4(0.0, masses[0].position);
+        GeodesicState da, dg;
+        analytic.derivatives(s, da);
+        generic.derivatives(s, dg);
+        ASSERT_LT(maxRelDiff(da, dg), 1e-12) << "spin " << spin << " sample " << k;
+        ASSERT_NEAR(analytic.hamiltonian(s), generic.hamiltonian(s), 1e-12 * glm::dot(s.p, s.p));
+      }
+    }
+  }
+}
+
+TEST(Spacetime, KerrAtZeroSpinEqualsSchwarzschild) {
+  std::mt19937 rng(11);
+  std::vector<MassSpec> masses = {holeAtOrigin(1.0, 0.0, glm::normalize(dvec3(0.3, 1, 0.2)))};
+  KerrSchildSpacetime schw(masses, false);
+  // Force the general Kerr term with a tiny-but-zero-free path: spin exactly 0 takes the
+  // Schwarzschild branch, so compare against the automatic path of the Kerr formula.
+  MetricSpacetime kerr(kerrSchildMetricFunction(masses, true), ModelKind::Kerr, masses);
+  for (int k = 0; k < 100; ++k) {
+    const GeodesicState s = randomState(rng, 2.5, 100.0);
+    GeodesicState a, b;
+    schw.derivatives(s, a);
+    kerr.derivatives(s, b);
+    ASSERT_LT(maxRelDiff(a, b), 1e-12);
+  }
+  // And the Kerr term at a -> 0 converges to the Schwarzschild term.
+  const GeodesicState s = randomState(rng, 3.0, 10.0);
+  std::vector<MassSpec> tiny = {holeAtOrigin(1.0, 1e-9)};
+  KerrSchildSpacetime kerrTiny(tiny, true), schw2(tiny, false);
+  GeodesicState a, b;
+  kerrTiny.derivatives(s, a);
+  schw2.derivatives(s, b);
+  EXPECT_LT(maxRelDiff(a, b), 1e-8);
+}
+
+TEST(Spacetime, InverseMetricIsTheInverseForOneMass) {
+  std::vector<MassSpec> masses = {holeAtOrigin(1.0, 0.9, dvec3(0, 1, 0))};
+  KerrSchildSpacetime st(masses, true);
+  const dvec4 x(0.0, 3.0, 1.0, -2.0);
+  const dmat4 prod = st.metric(x) * st.inverseMetric(x);
+  for (int i = 0; i < 4; ++i)
+    for (int j = 0; j < 4; ++j) EXPECT_NEAR(prod[i][j], i == j ? 1.0 : 0.0, 1e-13);
+}
+
+TEST(Spacetime, CaptureThresholdLiesBetweenHorizonAndPhotonOrbit) {
+  for (double spin : {0.0, 0.5, 0.9, 0.99, 0.999}) {
+    const double rc = captureRadius(ModelKind::Kerr, 1.0, spin);
+    EXPECT_GT(rc, horizonRadius(1.0, spin)) << spin;
+    EXPECT_LT(rc, photonOrbitRadius(1.0, spin, true)) << spin;
+  }
+  EXPECT_DOUBLE_EQ(photonOrbitRadius(1.0, 0.0, true), 3.0);
+  EXPECT_NEAR(iscoRadius(1.0, 0.9, true), 2.3209, 1e-4);
+  EXPECT_NEAR(iscoRadius(1.0, 0.0, true), 6.0, 1e-12);
+}
+
+TEST(Observer, StaticTetradIsOrthonormal) {
+  for (double spin : {0.0, 0.9}) {
+    std::vector<MassSpec> masses = {holeAtOrigin(1.0, spin, dvec3(0, 1, 0))};
+    KerrSchildSpacetime st(masses, true);
+    const Tetrad t = observerTetrad(st, dvec3(1.0, 2.0, -7.0), dvec3(-0.1, -0.2, 1.0), dvec3(0, 1, 0));
+    EXPECT_EQ(t.kind, ObserverKind::Static);
+    const dvec4 e[4] = {t.u, t.right, t.up, t.forward};
+    for (int a = 0; a < 4; ++a)
+      for (int b = 0; b < 4; ++b) {
+        double s = 0;
+        for (int mu = 0; mu < 4; ++mu)
+          for (int nu = 0; nu < 4; ++nu) s += t.metric[mu][nu] * e[a][mu] * e[b][nu];
+        const double expect = a != b ? 0.0 : (a == 0 ? -1.0 : 1.0);
+        EXPECT_NEAR(s, expect, 1e-13) << a << " " << b;
+      }
+  }
+}
+
+TEST(Observer, ZamoInsideErgoregionAndErrorInsideHorizon) {
+  std::vector<MassSpec> masses = {holeAtOrigin(1.0, 0.9, dvec3(0, 0, 1))};
+  KerrSchildSpacetime st(masses, true);
+  // Equatorial ergosurface at r = 2M; r+ = 1.436M. x = r (with y = a) lies at radius ~r.
+  const Tetrad t = observerTetrad(st, dvec3(1.8, 0.9, 0.0), dvec3(-1, 0, 0), dvec3(0, 0, 1));
+  EXPECT_EQ(t.kind, ObserverKind::Zamo);
+  const GeodesicState s = backwardRayState(st, t, dvec3(0, 0, 1));
+  EXPECT_LT(st.relativeConstraint(s), 1e-12);
+  EXPECT_THROW(observerTetrad(st, dvec3(1.2, 0.0, 0.0), dvec3(-1, 0, 0), dvec3(0, 0, 1)), RuntimeError);
+}
+
+TEST(Observer, RayMomentumIsNullWithUnitLocalEnergy) {
+  std::vector<MassSpec> masses = {holeAtOrigin(1.0, 0.7, glm::normalize(dvec3(0.2, 1, 0)))};
+  KerrSchildSpacetime st(masses, true);
+  const Tetrad t = observerTetrad(st, dvec3(0, 3, -12), dvec3(0, -3, 12), dvec3(0, 1, 0));
+  for (dvec3 n : {dvec3(0, 0, 1), glm::normalize(dvec3(0.3, -0.2, 1))}) {
+    const GeodesicState s = backwardRayState(st, t, n);
+    EXPECT_LT(st.relativeConstraint(s), 1e-13);
+    // -p.u = 1 for the traced momentum p^mu = -u + n... lowered p, contracted with u.
+    double pu = 0;
+    for (int mu = 0; mu < 4; ++mu) pu += s.p[mu] * t.u[mu];
+    EXPECT_NEAR(pu, 1.0, 1e-13);
+  }
+  // Schwarzschild static observer: the local radial angle psi relates to b by
+  // b = r sin(psi)/sqrt(1 - 2M/r) (PHYSICS.md).
+  std::vector<MassSpec> one = {holeAtOrigin(1.0)};
+  KerrSchildSpacetime schw(one, false);
+  const double r0 = 20.0;
+  const Tetrad ts = observerTetrad(schw, dvec3(0, 0, -r0), dvec3(0, 0, 1), dvec3(0, 1, 0));
+  const double psi = 0.2;  // angle from the inward radial (forward) direction
+  const GeodesicState s = backwardRayState(schw, ts, dvec3(std::sin(psi), 0, std::cos(psi)));
+  const dvec3 x(s.x.y, s.x.z, s.x.w), p(s.p.y, s.p.z, s.p.w);
+  const double b = glm::length(glm::cross(x, p)) / s.p.x;
+  EXPECT_NEAR(b, r0 * std::sin(psi) / std::sqrt(1 - 2.0 / r0), 1e-12);
+}
+
+TEST(Spacetime, NewtonianKeepsUnitSpeed) {
+  std::vector<MassSpec> masses = {holeAtOrigin(1.0)};
+  NewtonianSpacetime st(masses);
+  GeodesicState s;
+  s.x = dvec4(0, 5, 1, 0);
+  s.p = dvec4(0, 0, 0.6, 0.8);
+  GeodesicState d;
+  st.derivatives(s, d);
+  EXPECT_NEAR(glm::dot(dvec3(d.p.y, d.p.z, d.p.w), dvec3(s.p.y, s.p.z, s.p.w)), 0.0, 1e-15);
+  EXPECT_NEAR(glm::length(dvec3(d.x.y, d.x.z, d.x.w)), 1.0, 1e-15);
+}
