@@ -415,7 +415,7 @@ class SceneBuilder {
   // camera inside a solid sphere sees nothing.
   void checkCameraPlacement(const TableReader& camera) const {
     const dvec3 p = scene_.camera.position;
-    const char* key = camera.has("position") ? "position" : "look_at";
+    const char* key = "position";
     const auto& s = scene_.spacetime;
     if (s.model != ModelKind::Flat) {
       for (std::size_t i = 0; i < s.masses.size(); ++i) {

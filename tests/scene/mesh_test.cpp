@@ -242,6 +242,39 @@ TEST(Mesh, GltfNodeTransformIsApplied) {
   expectBounds(mesh, vec3(10, 0, 0), vec3(11, 1, 0));
 }
 
+TEST(Mesh, GlbBinaryContainer) {
+  TempDir dir;
+  // Two triangles (a unit quad in the xz-plane) in one GLB: a JSON chunk and a BIN chunk.
+  std::string bin;
+  for (float f : {0.f, 0.f, 0.f, 1.f, 0.f, 0.f, 1.f, 0.f, 1.f, 0.f, 0.f, 1.f}) append(bin, f);
+  for (int i : {0, 2, 1, 0, 3, 2}) append(bin, static_cast<std::uint16_t>(i));
+  std::string json = R"({"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}],
+"nodes": [{"mesh": 0}],
+"meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1}]}],
+"buffers": [{"byteLength": 60}],
+"bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 48}, {"buffer": 0, "byteOffset": 48, "byteLength": 12}],
+"accessors": [
+ {"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3", "min": [0, 0, 0], "max": [1, 0, 1]},
+ {"bufferView": 1, "componentType": 5123, "count": 6, "type": "SCALAR"}]})";
+  while (json.size() % 4) json += ' ';
+  ASSERT_EQ(bin.size() % 4, 0u);
+  std::string glb;
+  append(glb, std::uint32_t{0x46546C67});  // "glTF"
+  append(glb, std::uint32_t{2});
+  append(glb, static_cast<std::uint32_t>(12 + 8 + json.size() + 8 + bin.size()));
+  append(glb, static_cast<std::uint32_t>(json.size()));
+  append(glb, std::uint32_t{0x4E4F534A});  // "JSON"
+  glb += json;
+  append(glb, static_cast<std::uint32_t>(bin.size()));
+  append(glb, std::uint32_t{0x004E4942});  // "BIN\0"
+  glb += bin;
+  const TriangleMesh mesh = loadMesh(dir.write("quad.glb", glb));
+  EXPECT_EQ(mesh.triangles.size(), 2u);
+  EXPECT_EQ(mesh.positions.size(), 4u);
+  expectBounds(mesh, vec3(0), vec3(1, 0, 1));
+  expectWellFormed(mesh);
+}
+
 TEST(Mesh, MissingFile) {
   TempDir dir;
   const auto file = dir.path() / "nope.obj";

@@ -71,6 +71,11 @@ TEST(Overrides, IndexedArrayOfTablesElement) {
   EXPECT_EQ(replaced.objects[1].center, dvec3(0, 0, 20));
 }
 
+TEST(Overrides, VectorComponent) {
+  const Scene s = parseScene("[camera]\nposition = [1, 2, -30]\n", "scene.toml", {"camera.position.1=5"});
+  EXPECT_EQ(s.camera.position, dvec3(1, 5, -30));
+}
+
 TEST(Overrides, LaterOverridesWin) {
   EXPECT_EQ(withOverrides({"render.width=100", "render.width=200"}).render.width, 200);
 }
