@@ -8,7 +8,6 @@
 #include <cctype>
 #include <charconv>
 #include <climits>
-#include <sstream>
 
 namespace bendray {
 
