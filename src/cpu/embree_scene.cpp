@@ -387,6 +387,16 @@ dvec3 diskHalfExtent(const dvec3& n, double r, double h) {
   return e;
 }
 
+// An upper bound of the largest singular value of m: the square root of the largest
+// Gershgorin row sum of m^T m (exact for rotations times a uniform scale).
+double spectralNormBound(const dmat3& m) {
+  const dmat3 gram = glm::transpose(m) * m;
+  double bound = 0;
+  for (int r = 0; r < 3; ++r)
+    bound = std::max(bound, std::abs(gram[0][r]) + std::abs(gram[1][r]) + std::abs(gram[2][r]));
+  return std::sqrt(bound);
+}
+
 double segmentPointDistance(const dvec3& a, const dvec3& b, const dvec3& p) {
   const dvec3 ab = b - a;
   const double length2 = glm::dot(ab, ab);
@@ -536,6 +546,11 @@ void EmbreeScene::addInstances(int object, const ObjectSpec& spec) {
   auto data = std::make_unique<TriangleData>();
   Box objectBox;
   RTCGeometry geometry = newTriangleGeometry(device_, mesh, dmat4(1.0), *data, objectBox);
+  // The mesh's bounding sphere about its box centre: rotated instances have loose boxes,
+  // and nearGeometry tests both.
+  const dvec3 objectCenter = 0.5 * (objectBox.lower + objectBox.upper);
+  double objectRadius = 0;
+  for (const vec3& p : mesh.positions) objectRadius = std::max(objectRadius, glm::length(dvec3(p) - objectCenter));
   rtcAttachGeometry(child, geometry);
   rtcReleaseGeometry(geometry);
   rtcCommitScene(child);
@@ -559,8 +574,13 @@ void EmbreeScene::addInstances(int object, const ObjectSpec& spec) {
     if (geometries_.size() <= geomID) geometries_.resize(geomID + 1);
     geometries_[geomID] = GeometryRef{object, data.get(), nullptr, static_cast<int>(instanceTransforms_.size())};
     instanceTransforms_.push_back({glm::inverse(m), glm::transpose(glm::inverse(dmat3(m)))});
-    const Box box = transformBox(m, objectBox.lower, objectBox.upper);
+    Box box = transformBox(m, objectBox.lower, objectBox.upper);
+    const dvec3 center = dvec3(m * dvec4(objectCenter, 1.0));
+    const double radius = objectRadius * spectralNormBound(dmat3(m)) * (1 + 1e-6);  // float vertices
+    box.lower = glm::max(box.lower, center - radius);
+    box.upper = glm::min(box.upper, center + radius);
     instanceBoxes_.push_back(box);
+    instanceSpheres_.emplace_back(center, radius);
     entry.box.extend(box);
   }
   checkDevice("adding instances");
@@ -736,9 +756,11 @@ bool EmbreeScene::nearGeometry(const dvec3& a, const dvec3& b, double margin) co
     if (e.triangles) {
       if (!boxesOverlap(lo, hi, e.box.lower, e.box.upper)) continue;
       if (e.instanceCount == 0) return true;
-      for (int i = 0; i < e.instanceCount; ++i) {
-        const Box& box = instanceBoxes_[e.firstInstance + i];
-        if (boxesOverlap(lo, hi, box.lower, box.upper)) return true;
+      for (int i = e.firstInstance; i < e.firstInstance + e.instanceCount; ++i) {
+        const Box& box = instanceBoxes_[i];
+        if (!boxesOverlap(lo, hi, box.lower, box.upper)) continue;
+        const dvec4& sphere = instanceSpheres_[i];
+        if (segmentPointDistance(a, b, dvec3(sphere)) <= sphere.w + margin) return true;
       }
       continue;
     }

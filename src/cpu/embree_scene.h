@@ -97,6 +97,7 @@ class EmbreeScene final : public SegmentIntersector {
   std::vector<NearEntry> nearEntries_;
   std::vector<InstanceTransform> instanceTransforms_;  // every instance, all objects
   std::vector<Box> instanceBoxes_;            // world box of every instance, same order
+  std::vector<dvec4> instanceSpheres_;        // world bounding sphere (centre, radius), same order
   Box bounds_;
   std::size_t triangleCount_ = 0;
 };
