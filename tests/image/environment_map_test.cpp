@@ -192,6 +192,19 @@ TEST(EnvironmentMap, BundledSkiesLoad) {
     const dvec3 up = sky.radiance({0, 1, 0}, 0.01), horizon = sky.radiance({0, 0, 1}, 0.001);
     EXPECT_TRUE(isFinite(up) && isFinite(horizon)) << entry.path();
     EXPECT_GT(up.x + up.y + up.z + horizon.x + horizon.y + horizon.z, 0) << entry.path();
+    // The (DWAB-compressed) texels themselves, as OpenImageIO decodes them, are what a
+    // lookup at their documented directions gives.
+    auto in = OIIO::ImageInput::open(entry.path().string());
+    ASSERT_TRUE(in);
+    const int width = in->spec().width, height = in->spec().height, channels = in->spec().nchannels;
+    std::vector<float> pixels(static_cast<std::size_t>(width) * height * channels);
+    ASSERT_TRUE(in->read_image(0, 0, 0, channels, OIIO::TypeDesc::FLOAT, pixels.data()));
+    for (const auto& [i, j] : {std::pair{width / 2, height / 2}, {width / 4, height / 3}, {7, 5}, {width - 3, 400}}) {
+      const float* p = &pixels[(static_cast<std::size_t>(j) * width + i) * channels];
+      const dvec3 texel(p[0], p[1], p[2]);
+      const dvec3 seen = sky.radiance(texelDirection(i, j, width, height), 0);
+      expectNear(seen, texel, 1e-3 * (1 + texel.x + texel.y + texel.z), entry.path().string());
+    }
     ++loaded;
   }
   EXPECT_GT(loaded, 0);
