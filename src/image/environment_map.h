@@ -3,9 +3,9 @@
 // exact direction-to-pixel mapping).
 //
 // * Equirectangular: width = 2 × height. Row 0 (the top) looks toward +y; the
-//   horizontal centre of the image looks toward +z; the left quarter looks toward +x
-//   and the right quarter toward -x (the sky seen from inside, as a camera at the origin
-//   looking along +z with up +y sees it). Pixel (i, j) of W × H has longitude
+//   horizontal centre of the image looks toward +z, column W/4 toward +x and column
+//   3W/4 toward -x (the sky seen from inside, as a camera at the origin looking along
+//   +z with up +y sees it). Pixel (i, j) of W × H has longitude
 //   λ = 2π (0.5 - (i + 0.5)/W), latitude β = π (0.5 - (j + 0.5)/H) and direction
 //   (sin λ cos β, sin β, cos λ cos β). This is OpenImageIO's "y up" latlong convention
 //   and OpenEXR's latitude-longitude map.
