@@ -91,10 +91,11 @@ TraceResult traceImpl(const ST& st, const GeodesicState& start, const TraceOptio
   auto finishStraight = [&](const dvec3& x, const dvec3& d) {
     // Past every influence region: one long straight query, then the asymptotic direction.
     res.direction = d;
+    const double remaining = opt.maxPathLength - res.pathLength;
     if (isect) {
       SegmentHit hit;
       ++res.segmentQueries;
-      if (isect->intersectRay(x, d, kInfinity, hit)) {
+      if (isect->intersectRay(x, d, remaining, hit)) {
         res.fate = Fate::Hit;
         res.hasHit = true;
         res.hit = hit;
@@ -102,6 +103,7 @@ TraceResult traceImpl(const ST& st, const GeodesicState& start, const TraceOptio
       }
     }
     res.fate = Fate::Escaped;
+    res.reachedMaxPath = std::isfinite(remaining);
     res.escapeDirection = applyTail(st, x, d);
   };
 
@@ -220,11 +222,12 @@ TraceResult traceImpl(const ST& st, const GeodesicState& start, const TraceOptio
     }
 
     const dvec3 x1 = spatial(y1.x);
+    const double chord = glm::length(x1 - x0);
     // Geometry: the chord of this step is one query.
     if (isect) {
       SegmentHit hit;
       ++res.segmentQueries;
-      if (isect->intersectSegment(x0, x1, hit)) {
+      if (isect->intersectSegment(x0, x1, hit) && res.pathLength + hit.t <= opt.maxPathLength) {
         double ta = 0, tb = 1;
         if (opt.refineHits) {
           // Bisect on the curve: keep the half whose chord still hits, until the chord's
@@ -275,7 +278,16 @@ TraceResult traceImpl(const ST& st, const GeodesicState& start, const TraceOptio
       }
     y = y1;
     f = f1;
+    res.pathLength += chord;
     if (opt.recordPath) res.path.push_back(y);
+    if (res.pathLength >= opt.maxPathLength && !insideBody) {
+      res.fate = Fate::Escaped;
+      res.reachedMaxPath = true;
+      res.state = y;
+      res.direction = glm::normalize(spatial(f.x));
+      res.escapeDirection = res.direction;
+      break;
+    }
     res.constraintMax = std::max(res.constraintMax, st.relativeConstraint(y));
     const double c = st.scaledConstraint(y);
     if (insideBody) {

@@ -38,6 +38,9 @@ struct TraceOptions {
   bool refineHits = true;          // refine chord hits on the curve (dense output)
   double constraintLimit = 1e-2;   // Spacetime::scaledConstraint above this: numerical failure
   bool recordPath = false;
+  // Stop as escaped once the coordinate path length exceeds this (shadow rays toward a
+  // light stop at the light's distance); infinite by default.
+  double maxPathLength = kInfinity;
 };
 
 struct TraceResult {
@@ -52,6 +55,8 @@ struct TraceResult {
   bool hasHit = false;
   SegmentHit hit;
   int capturedBy = -1;      // mass index for captured rays
+  double pathLength = 0;    // coordinate length travelled (sum of chords)
+  bool reachedMaxPath = false;  // stopped by maxPathLength
   std::string reason;       // numerical failure / budget: what happened
   std::vector<GeodesicState> path;  // with recordPath: the start and every accepted step
 };

@@ -296,7 +296,9 @@ TEST(Conservation, CarterConstantAndConstraintAlongStronglyBentKerrRays) {
         if (st.massRadius(0, xyz(p.x)) < 1.7) continue;  // Q's BL form degrades at the horizon
         ASSERT_NEAR(carterConstant(st, p), q0, 1e-9 * scale);
         ASSERT_LT(st.scaledConstraint(p), 1e-9);
-        if (st.massRadius(0, xyz(p.x)) > 3.0) ASSERT_LT(st.relativeConstraint(p), 1e-9);
+        if (st.massRadius(0, xyz(p.x)) > 3.0) {
+          ASSERT_LT(st.relativeConstraint(p), 1e-9);
+        }
         ASSERT_NEAR(photonAngularMomentum(st, p, 0), l0, 1e-9 * (std::abs(l0) + 1));
         ASSERT_NEAR(p.p.x, s0.p.x, 1e-15);
       }

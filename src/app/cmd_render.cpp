@@ -1,0 +1,79 @@
+// bendray render SCENE [-o OUT.exr|.png] [--backend cpu|vulkan] [--width N] [--height N]
+//                [--set section.key=value ...] [--threads N] [--quiet]
+#include "app/commands.h"
+#include "core/error.h"
+#include "cpu/cpu_renderer.h"
+#include "image/image_io.h"
+#include "scene/scene_loader.h"
+
+#include <fmt/format.h>
+
+#include <cstdio>
+#include <filesystem>
+
+namespace bendray {
+
+namespace {
+struct RenderArgs {
+  std::string scene;
+  std::string output;
+  std::string backend = "cpu";
+  int width = 0, height = 0, threads = 0;
+  std::vector<std::string> sets;
+  bool quiet = false;
+} args;
+
+void checkOutputExtension(const std::filesystem::path& out) {
+  std::string ext = out.extension().string();
+  for (char& ch : ext) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+  if (ext != ".exr" && ext != ".png" && ext != ".jpg" && ext != ".jpeg")
+    throw InputError("", 0, "-o", fmt::format("unsupported output '{}': expected .exr, .png or .jpg", out.string()));
+}
+
+int run() {
+  std::vector<std::string> overrides = args.sets;
+  if (args.width > 0) overrides.push_back(fmt::format("render.width={}", args.width));
+  if (args.height > 0) overrides.push_back(fmt::format("render.height={}", args.height));
+  std::filesystem::path out = args.output.empty()
+                                  ? std::filesystem::path(std::filesystem::path(args.scene).stem().string() + ".exr")
+                                  : std::filesystem::path(args.output);
+  checkOutputExtension(out);
+  const Scene scene = loadScene(args.scene, overrides);
+  if (args.backend == "vulkan")
+    throw RuntimeError("the Vulkan backend is not built into this bendray; use --backend cpu");
+  CpuRenderer renderer(scene);
+  RenderOptions opt;
+  opt.threads = args.threads;
+  opt.quiet = args.quiet;
+  RenderStats stats;
+  Film film = renderer.render(opt, &stats);
+  writeFilm(film, out);
+  if (!args.quiet) {
+    std::fprintf(stderr,
+                 "%s: %dx%d, %s, %.2f s, %lld steps, %lld segment queries; fates: escaped %lld, captured %lld, "
+                 "hit %lld, budget %lld, failed %lld\n",
+                 out.string().c_str(), scene.render.width, scene.render.height, toString(renderer.model()),
+                 stats.seconds, static_cast<long long>(stats.steps), static_cast<long long>(stats.segmentQueries),
+                 static_cast<long long>(stats.fates[0]), static_cast<long long>(stats.fates[1]),
+                 static_cast<long long>(stats.fates[2]), static_cast<long long>(stats.fates[3]),
+                 static_cast<long long>(stats.fates[4]));
+  }
+  std::printf("%s\n", out.string().c_str());
+  return kExitSuccess;
+}
+}  // namespace
+
+CommandSpec registerRender(CLI::App& app) {
+  CLI::App* sub = app.add_subcommand("render", "Render a scene to an image");
+  sub->add_option("scene", args.scene, "Scene file (TOML)")->required();
+  sub->add_option("-o,--output", args.output, "Output image: .exr (all AOVs) or .png/.jpg (colour)");
+  sub->add_option("--backend", args.backend, "cpu (reference) or vulkan")->check(CLI::IsMember({"cpu", "vulkan"}));
+  sub->add_option("--width", args.width, "Override render.width")->check(CLI::PositiveNumber);
+  sub->add_option("--height", args.height, "Override render.height")->check(CLI::PositiveNumber);
+  sub->add_option("--set", args.sets, "Override a scene key: section.key=value (repeatable)");
+  sub->add_option("--threads", args.threads, "Worker threads (0: all cores)")->check(CLI::NonNegativeNumber);
+  sub->add_flag("-q,--quiet", args.quiet, "No progress bar or summary");
+  return {sub, &run};
+}
+
+}  // namespace bendray

@@ -1,0 +1,234 @@
+#include "cpu/cpu_renderer.h"
+
+#include "core/error.h"
+#include "core/progress.h"
+#include "spacetime/model_choice.h"
+
+#include <fmt/format.h>
+#include <tbb/blocked_range2d.h>
+#include <tbb/global_control.h>
+#include <tbb/parallel_for.h>
+
+#include <atomic>
+#include <chrono>
+#include <optional>
+
+namespace bendray {
+
+namespace {
+
+// splitmix64 (Steele, Lea & Flood 2014): a stateless hash for deterministic jitter.
+std::uint64_t mix(std::uint64_t x) {
+  x += 0x9E3779B97F4A7C15ull;
+  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+  return x ^ (x >> 31);
+}
+double toUnit(std::uint64_t x) { return static_cast<double>(x >> 11) * 0x1.0p-53; }
+
+
+}  // namespace
+
+CpuRenderer::CpuRenderer(const Scene& scene) : scene_(scene), model_(resolveModel(scene)) {
+  spacetime_ = makeSpacetime(model_, model_ == ModelKind::Flat ? std::vector<MassSpec>{}
+                                                               : scene_.spacetime.masses);
+  if (!scene_.objects.empty()) geometry_ = std::make_unique<EmbreeScene>(scene_);
+  background_ = makeBackground(scene_.background, scene_.file);
+  camera_ = std::make_unique<Camera>(scene_.camera, scene_.render.width, scene_.render.height, *spacetime_);
+
+  traceOptions_.integrator = scene_.integrator;
+  traceOptions_.intersector = geometry_.get();
+  // Segment tolerance: the scene's, or a quarter... the accuracy target's share of the
+  // pixel footprint at the distance of the nearest mass from the camera.
+  double tol = scene_.integrator.segmentTolerance;
+  if (tol <= 0) {
+    double dist = spacetime_->nearestMassDistance(scene_.camera.position);
+    if (!std::isfinite(dist)) dist = glm::length(scene_.camera.position - scene_.camera.lookAt);
+    tol = scene_.render.accuracy * camera_->pixelAngle() * std::max(dist, 1e-6);
+  }
+  traceOptions_.segmentTolerance = tol;
+}
+
+TraceResult CpuRenderer::tracePixel(double px, double py, bool recordPath) const {
+  TraceOptions opt = traceOptions_;
+  opt.recordPath = recordPath;
+  return traceGeodesic(*spacetime_, camera_->ray(px, py), opt);
+}
+
+TraceResult CpuRenderer::traceFrom(const dvec3& position, const dvec3& direction, bool recordPath) const {
+  TraceOptions opt = traceOptions_;
+  opt.recordPath = recordPath;
+  return traceGeodesic(*spacetime_, rayFromPoint(*spacetime_, position, direction), opt);
+}
+
+bool CpuRenderer::lightVisible(const dvec3& point, const dvec3& normal, const Light& light,
+                               Counters& c) const {
+  // Shadow rays are geodesics too. Approximation: the ray leaves the surface toward the
+  // light's straight-line direction and the light counts as visible when the geodesic
+  // covers the light's distance unobstructed (not captured, no hit). Exact where the
+  // bending between surface and light is small; near a hole the true connecting
+  // geodesic leaves at a slightly different angle, which shifts shadow edges by about
+  // that bending times the distance (docs/rendering.md).
+  const dvec3 toLight = light.position - point;
+  const double dist = glm::length(toLight);
+  if (dist <= 0) return true;
+  const dvec3 dir = toLight / dist;
+  const double eps = 1e-6 * std::max(1.0, glm::length(point)) + 1e-9;
+  const dvec3 origin = point + normal * (glm::dot(normal, dir) >= 0 ? eps : -eps);
+  ++c.rays;
+  if (spacetime_->masses().empty() || remainingBending(*spacetime_, origin, dir) < 1e-9) {
+    if (!geometry_) return true;
+    SegmentHit hit;
+    ++c.queries;
+    return !geometry_->intersectRay(origin, dir, dist * (1.0 - 1e-9), hit);
+  }
+  TraceOptions opt = traceOptions_;
+  opt.maxPathLength = dist;
+  TraceResult r;
+  try {
+    r = traceGeodesic(*spacetime_, rayFromPoint(*spacetime_, origin, dir), opt);
+  } catch (const RuntimeError&) {
+    return false;  // inside a horizon: no light arrives
+  }
+  c.steps += r.steps;
+  c.queries += r.segmentQueries;
+  return r.fate == Fate::Escaped;
+}
+
+dvec3 CpuRenderer::shade(const TraceResult& r, int depth, Counters& c) const {
+  switch (r.fate) {
+    case Fate::Escaped:
+      return background_->radiance(r.escapeDirection, 0.5 * camera_->pixelAngle());
+    case Fate::Captured: return dvec3(0.0);
+    case Fate::BudgetExhausted: return kBudgetExhaustedColor;
+    case Fate::NumericalFailure: return kNumericalFailureColor;
+    case Fate::Hit: break;
+  }
+  const ObjectSpec& obj = scene_.objects.at(static_cast<std::size_t>(r.hit.object));
+  const Material& mat = scene_.materials.at(static_cast<std::size_t>(obj.material));
+  dvec3 n = r.hit.normal;
+  if (glm::dot(n, r.direction) > 0) n = -n;  // face the incoming ray
+  const dvec3 p = r.hit.point;
+  switch (mat.type) {
+    case MaterialKind::Emissive: return mat.color * mat.emission;
+    case MaterialKind::Diffuse: {
+      dvec3 sum(0.0);
+      for (const Light& light : scene_.lights) {
+        const dvec3 toLight = light.position - p;
+        const double d2 = glm::dot(toLight, toLight);
+        const double cosTheta = glm::dot(n, toLight) / std::sqrt(d2);
+        if (cosTheta <= 0) continue;
+        if (!lightVisible(p, n, light, c)) continue;
+        // Lambertian: (albedo / pi) * I cos(theta) / d^2.
+        sum += mat.color / kPi * light.intensity * cosTheta / d2;
+      }
+      return sum;
+    }
+    case MaterialKind::Mirror: {
+      if (depth >= scene_.render.maxBounces) return dvec3(0.0);
+      const dvec3 d = r.direction;
+      const dvec3 refl = d - 2.0 * glm::dot(d, n) * n;
+      const double eps = 1e-6 * std::max(1.0, glm::length(p)) + 1e-9;
+      TraceResult next;
+      try {
+        next = traceGeodesic(*spacetime_, rayFromPoint(*spacetime_, p + n * eps, refl), traceOptions_);
+      } catch (const RuntimeError&) {
+        return dvec3(0.0);
+      }
+      ++c.rays;
+      c.steps += next.steps;
+      c.queries += next.segmentQueries;
+      return mat.color * shade(next, depth + 1, c);
+    }
+  }
+  return dvec3(0.0);
+}
+
+PixelResult CpuRenderer::renderPixel(int i, int j, Counters& c) const {
+  const int samples = scene_.render.samples;
+  PixelResult out;
+  dvec3 color(0.0);
+  for (int s = 0; s < samples; ++s) {
+    double jx = 0.5, jy = 0.5;
+    if (samples > 1) {
+      const std::uint64_t key = mix(scene_.render.seed ^ mix(static_cast<std::uint64_t>(j) * 65536u + i) ^
+                                    (static_cast<std::uint64_t>(s) << 40));
+      jx = toUnit(mix(key));
+      jy = toUnit(mix(key + 1));
+    }
+    const TraceResult r = traceGeodesic(*spacetime_, camera_->ray(i + jx, j + jy), traceOptions_);
+    ++c.rays;
+    c.steps += r.steps;
+    c.queries += r.segmentQueries;
+    color += shade(r, 0, c);
+    out.steps += r.steps;
+    if (s == 0) {
+      out.fate = r.fate;
+      out.id = r.fate == Fate::Hit ? r.hit.object : -1;
+      out.escape = r.fate == Fate::Escaped ? r.escapeDirection : dvec3(0.0);
+      out.constraint = r.constraintMax;
+    }
+  }
+  out.color = color / static_cast<double>(samples);
+  out.alpha = 1.0;
+  return out;
+}
+
+Film CpuRenderer::render(const RenderOptions& options, RenderStats* stats) {
+  const int w = scene_.render.width, h = scene_.render.height;
+  Film film(w, h);
+  std::optional<tbb::global_control> limit;
+  if (options.threads > 0)
+    limit.emplace(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(options.threads));
+  constexpr int kTile = 16;
+  const int tilesX = (w + kTile - 1) / kTile, tilesY = (h + kTile - 1) / kTile;
+  Progress progress("rendering", static_cast<std::int64_t>(w) * h, options.quiet);
+  std::atomic<std::int64_t> rays{0}, steps{0}, queries{0};
+  std::atomic<bool> interrupted{false};
+  const auto start = std::chrono::steady_clock::now();
+  tbb::parallel_for(
+      tbb::blocked_range2d<int>(0, tilesY, 1, 0, tilesX, 1),
+      [&](const tbb::blocked_range2d<int>& range) {
+        EmbreeScene::enableFlushToZero();
+        Counters c;
+        for (int ty = range.rows().begin(); ty < range.rows().end(); ++ty)
+          for (int tx = range.cols().begin(); tx < range.cols().end(); ++tx) {
+            if (interruptFlag().load(std::memory_order_relaxed)) {
+              interrupted = true;
+              return;
+            }
+            const int x0 = tx * kTile, y0 = ty * kTile;
+            const int x1 = std::min(w, x0 + kTile), y1 = std::min(h, y0 + kTile);
+            for (int j = y0; j < y1; ++j)
+              for (int i = x0; i < x1; ++i) film.set(i, j, renderPixel(i, j, c));
+            progress.advance(static_cast<std::int64_t>(x1 - x0) * (y1 - y0));
+          }
+        rays += c.rays;
+        steps += c.steps;
+        queries += c.queries;
+      },
+      tbb::simple_partitioner());
+  progress.finish();
+  if (interrupted || interruptFlag()) throw RuntimeError("interrupted");
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+
+  RenderStats st;
+  st.seconds = seconds;
+  st.primaryRays = static_cast<std::int64_t>(w) * h * scene_.render.samples;
+  st.rays = rays;
+  st.steps = steps;
+  st.segmentQueries = queries;
+  const auto& fates = film.plane(Aov::Fate);
+  for (float f : fates) ++st.fates[static_cast<std::size_t>(std::clamp(static_cast<int>(f), 0, kFateCount - 1))];
+  film.metadata["bendray:backend"] = "cpu";
+  film.metadata["bendray:model"] = toString(model_);
+  film.metadata["bendray:integrator"] = toString(scene_.integrator.method);
+  film.metadata["bendray:seconds"] = fmt::format("{:.6f}", seconds);
+  film.metadata["bendray:steps"] = std::to_string(st.steps);
+  film.metadata["bendray:segment_queries"] = std::to_string(st.segmentQueries);
+  film.metadata["bendray:version"] = BENDRAY_VERSION;
+  if (stats) *stats = st;
+  return film;
+}
+
+}  // namespace bendray

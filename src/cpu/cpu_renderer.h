@@ -1,0 +1,71 @@
+// The CPU reference renderer: every camera ray a null geodesic, every step's chord an
+// Embree query, shading by material, backgrounds by asymptotic escape direction.
+// Deterministic: the same scene gives the same image bit for bit at any thread count.
+#pragma once
+
+#include "cpu/embree_scene.h"
+#include "geodesic/camera.h"
+#include "geodesic/tracer.h"
+#include "image/background.h"
+#include "image/film.h"
+#include "scene/scene.h"
+
+#include <array>
+#include <cstdint>
+#include <memory>
+
+namespace bendray {
+
+struct RenderOptions {
+  int threads = 0;     // 0: all cores
+  bool quiet = false;  // no progress bar
+};
+
+struct RenderStats {
+  double seconds = 0;
+  std::int64_t primaryRays = 0;
+  std::int64_t rays = 0;            // primary, shadow and reflected geodesics
+  std::int64_t steps = 0;           // accepted integration steps, all rays
+  std::int64_t segmentQueries = 0;  // Embree queries, all rays
+  std::array<std::int64_t, kFateCount> fates{};  // of the pixels (first sample)
+};
+
+// Colours of the fates that have no radiance (DESIGN.md: failures are never black).
+inline const dvec3 kNumericalFailureColor{1.0, 0.0, 1.0};  // magenta
+inline const dvec3 kBudgetExhaustedColor{0.0, 1.0, 1.0};   // cyan
+
+class CpuRenderer {
+ public:
+  // Builds the spacetime, the Embree scene, the background and the camera.
+  explicit CpuRenderer(const Scene& scene);
+
+  Film render(const RenderOptions& options, RenderStats* stats = nullptr);
+
+  // One primary ray, as the renderer traces it (for bendray trace).
+  TraceResult tracePixel(double px, double py, bool recordPath) const;
+  TraceResult traceFrom(const dvec3& position, const dvec3& direction, bool recordPath) const;
+
+  const Scene& scene() const { return scene_; }
+  const Spacetime& spacetime() const { return *spacetime_; }
+  const Camera& camera() const { return *camera_; }
+  ModelKind model() const { return model_; }
+  const TraceOptions& traceOptions() const { return traceOptions_; }
+
+ private:
+  struct Counters {
+    std::int64_t rays = 0, steps = 0, queries = 0;
+  };
+  dvec3 shade(const TraceResult& r, int depth, Counters& c) const;
+  bool lightVisible(const dvec3& point, const dvec3& normal, const Light& light, Counters& c) const;
+  PixelResult renderPixel(int i, int j, Counters& c) const;
+
+  Scene scene_;
+  ModelKind model_;
+  std::unique_ptr<Spacetime> spacetime_;
+  std::unique_ptr<EmbreeScene> geometry_;
+  std::unique_ptr<Background> background_;
+  std::unique_ptr<Camera> camera_;
+  TraceOptions traceOptions_;
+};
+
+}  // namespace bendray
