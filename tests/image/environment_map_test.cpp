@@ -11,6 +11,7 @@
 #include <cmath>
 #include <fstream>
 #include <functional>
+#include <thread>
 
 namespace bendray {
 namespace {
@@ -180,6 +181,28 @@ TEST(EnvironmentMap, UnreadableOrMisshapenImagesAreInputErrors) {
   expectInputError(dir / "garbage.exr", "garbage.exr");
   writeRgb(dir / "square.exr", 8, 8, OIIO::TypeDesc::FLOAT, [](int, int) { return dvec3(1); });
   expectInputError(dir / "square.exr", "8 x 8");
+}
+
+TEST(EnvironmentMap, ConcurrentLookupsAgreeWithSerialOnes) {
+  TempDir dir;
+  const EnvironmentMap sky(directionMap(dir), 1.0, 30.0, "scene.toml");
+  constexpr int kLookups = 2000;
+  auto direction = [](int k) {
+    const double t = k * 0.618034, z = 2.0 * (k + 0.5) / kLookups - 1.0;
+    const double r = std::sqrt(1 - z * z);
+    return dvec3(r * std::cos(2 * kPi * t), z, r * std::sin(2 * kPi * t));
+  };
+  std::vector<dvec3> serial(kLookups);
+  for (int k = 0; k < kLookups; ++k) serial[k] = sky.radiance(direction(k), 1e-3 * (k % 7));
+  std::vector<dvec3> parallel(kLookups);
+  std::vector<std::thread> threads;
+  for (int t = 0; t < 4; ++t) {
+    threads.emplace_back([&, t] {
+      for (int k = t; k < kLookups; k += 4) parallel[k] = sky.radiance(direction(k), 1e-3 * (k % 7));
+    });
+  }
+  for (auto& th : threads) th.join();
+  for (int k = 0; k < kLookups; ++k) ASSERT_EQ(parallel[k], serial[k]) << k;
 }
 
 TEST(EnvironmentMap, BundledSkiesLoad) {

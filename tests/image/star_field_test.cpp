@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
+#include <thread>
 
 namespace bendray {
 namespace {
@@ -139,6 +140,24 @@ TEST(StarField, LookupFindsEveryStarInReach) {
     checked += brute.y > 0;
   }
   EXPECT_GT(checked, 20);
+}
+
+TEST(StarField, ConcurrentLookupsAgreeWithSerialOnes) {
+  const StarField field(2.0);
+  constexpr int kCount = 4000;
+  const int stars = static_cast<int>(field.stars().size());
+  auto direction = [&](int k) { return glm::normalize(field.stars()[k % stars].direction + dvec3(1e-4 * (k % 5))); };
+  auto footprint = [](int k) { return 1e-4 * (k % 11); };
+  std::vector<dvec3> serial(kCount), parallel(kCount);
+  for (int k = 0; k < kCount; ++k) serial[k] = field.radiance(direction(k), footprint(k));
+  std::vector<std::thread> threads;
+  for (int t = 0; t < 4; ++t) {
+    threads.emplace_back([&, t] {
+      for (int k = t; k < kCount; k += 4) parallel[k] = field.radiance(direction(k), footprint(k));
+    });
+  }
+  for (auto& th : threads) th.join();
+  for (int k = 0; k < kCount; ++k) ASSERT_EQ(parallel[k], serial[k]) << k;
 }
 
 // Flux of a patch of sky: Σ W L dΩ over a square patch (gnomonic, 24 degrees across,
