@@ -50,14 +50,12 @@ struct EmbreeScene::AnalyticData {
 
 struct EmbreeScene::NearEntry {
   AnalyticKind kind = AnalyticKind::Sphere;
-  bool triangles = false;  // mesh / instances: box test only
+  bool triangles = false;  // mesh: box test only
   Box box;
   dvec3 center{0.0};       // sphere centre, plane point, disk centre
   dvec3 normal{0.0};       // plane normal, disk axis
   double radius = 0;       // sphere radius
   double halfThickness = 0;  // disks (0 for a thin disk)
-  int firstInstance = -1;  // instances: range in instanceBoxes_
-  int instanceCount = 0;
 };
 
 namespace {
@@ -410,7 +408,53 @@ bool nearPlane(const dvec3& a, const dvec3& b, const dvec3& point, const dvec3& 
   return (da <= margin && db >= -margin) || (db <= margin && da >= -margin);
 }
 
+// nearGeometry over instances: the instance boxes are the primitives of one user
+// geometry in a scene of their own, and an Embree point query (rtcPointQuery) with the
+// sphere around the segment's midpoint of radius |b - a| / 2 + margin (which holds every
+// point within `margin` of the segment) visits the candidates; each is then tested
+// against the margin-grown segment box and the instance's bounding sphere.
+struct InstanceNearQuery {
+  dvec3 a, b, lower, upper;
+  double margin = 0;
+  const std::vector<EmbreeScene::Box>* boxes = nullptr;
+  const std::vector<dvec4>* spheres = nullptr;
+  bool near = false;
+};
+
+void instanceBoxBounds(const RTCBoundsFunctionArguments* args) {
+  const auto* boxes = static_cast<const std::vector<EmbreeScene::Box>*>(args->geometryUserPtr);
+  const EmbreeScene::Box& box = (*boxes)[args->primID];
+  *args->bounds_o = toEmbreeBounds(box.lower, box.upper);
+}
+
+bool instanceNearCandidate(RTCPointQueryFunctionArguments* args) {
+  auto* q = static_cast<InstanceNearQuery*>(args->userPtr);
+  if (q->near) return false;
+  const EmbreeScene::Box& box = (*q->boxes)[args->primID];
+  if (!boxesOverlap(q->lower, q->upper, box.lower, box.upper)) return false;
+  const dvec4& sphere = (*q->spheres)[args->primID];
+  if (segmentPointDistance(q->a, q->b, dvec3(sphere)) > sphere.w + q->margin) return false;
+  q->near = true;
+  args->query->radius = 0;  // nothing more is needed: shrink the search to a point
+  return true;
+}
+
 }  // namespace
+
+void EmbreeScene::buildInstanceBounds() {
+  if (instanceBoxes_.empty()) return;
+  for (const Box& box : instanceBoxes_) instanceBounds_.extend(box);
+  instanceBoundsScene_ = rtcNewScene(device_);
+  RTCGeometry geometry = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_USER);
+  rtcSetGeometryUserPrimitiveCount(geometry, static_cast<unsigned>(instanceBoxes_.size()));
+  rtcSetGeometryUserData(geometry, &instanceBoxes_);
+  rtcSetGeometryBoundsFunction(geometry, instanceBoxBounds, nullptr);
+  rtcCommitGeometry(geometry);
+  rtcAttachGeometry(instanceBoundsScene_, geometry);
+  rtcReleaseGeometry(geometry);
+  rtcCommitScene(instanceBoundsScene_);
+  checkDevice("building the instance bounds");
+}
 
 void EmbreeScene::enableFlushToZero() {
   _MM_SET_FLUSH_ZERO_MODE(_MM_FLUSH_ZERO_ON);
@@ -445,7 +489,9 @@ EmbreeScene::EmbreeScene(const Scene& scene)
     }
     rtcCommitScene(scene_);
     checkDevice("building the scene");
+    buildInstanceBounds();
   } catch (...) {
+    if (instanceBoundsScene_) rtcReleaseScene(instanceBoundsScene_);
     for (RTCScene child : childScenes_) rtcReleaseScene(child);
     if (scene_) rtcReleaseScene(scene_);
     if (device_) rtcReleaseDevice(device_);
@@ -454,6 +500,7 @@ EmbreeScene::EmbreeScene(const Scene& scene)
 }
 
 EmbreeScene::~EmbreeScene() {
+  if (instanceBoundsScene_) rtcReleaseScene(instanceBoundsScene_);
   rtcReleaseScene(scene_);
   for (RTCScene child : childScenes_) rtcReleaseScene(child);
   rtcReleaseDevice(device_);
@@ -556,10 +603,7 @@ void EmbreeScene::addInstances(int object, const ObjectSpec& spec) {
   rtcCommitScene(child);
   checkDevice("building an instanced mesh");
 
-  NearEntry entry;
-  entry.triangles = true;
-  entry.firstInstance = static_cast<int>(instanceBoxes_.size());
-  entry.instanceCount = static_cast<int>(spec.instances.size());
+  Box objectBounds;
   for (const dmat4& m : spec.instances) {
     RTCGeometry instance = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_INSTANCE);
     rtcSetGeometryInstancedScene(instance, child);
@@ -581,13 +625,12 @@ void EmbreeScene::addInstances(int object, const ObjectSpec& spec) {
     box.upper = glm::min(box.upper, center + radius);
     instanceBoxes_.push_back(box);
     instanceSpheres_.emplace_back(center, radius);
-    entry.box.extend(box);
+    objectBounds.extend(box);
   }
   checkDevice("adding instances");
   triangleData_.push_back(std::move(data));
   triangleCount_ += mesh.triangles.size() * spec.instances.size();
-  nearEntries_.push_back(entry);
-  bounds_.extend(entry.box);
+  bounds_.extend(objectBounds);  // nearGeometry: buildInstanceBounds
 }
 
 void EmbreeScene::addAnalytic(int object, const ObjectSpec& spec, const Scene& scene) {
@@ -754,14 +797,7 @@ bool EmbreeScene::nearGeometry(const dvec3& a, const dvec3& b, double margin) co
   const dvec3 lo = glm::min(a, b) - margin, hi = glm::max(a, b) + margin;
   for (const NearEntry& e : nearEntries_) {
     if (e.triangles) {
-      if (!boxesOverlap(lo, hi, e.box.lower, e.box.upper)) continue;
-      if (e.instanceCount == 0) return true;
-      for (int i = e.firstInstance; i < e.firstInstance + e.instanceCount; ++i) {
-        const Box& box = instanceBoxes_[i];
-        if (!boxesOverlap(lo, hi, box.lower, box.upper)) continue;
-        const dvec4& sphere = instanceSpheres_[i];
-        if (segmentPointDistance(a, b, dvec3(sphere)) <= sphere.w + margin) return true;
-      }
+      if (boxesOverlap(lo, hi, e.box.lower, e.box.upper)) return true;
       continue;
     }
     switch (e.kind) {
@@ -781,7 +817,20 @@ bool EmbreeScene::nearGeometry(const dvec3& a, const dvec3& b, double margin) co
         break;
     }
   }
-  return false;
+  if (!instanceBoundsScene_ || !boxesOverlap(lo, hi, instanceBounds_.lower, instanceBounds_.upper)) return false;
+  InstanceNearQuery query;
+  query.a = a, query.b = b, query.lower = lo, query.upper = hi, query.margin = margin;
+  query.boxes = &instanceBoxes_;
+  query.spheres = &instanceSpheres_;
+  const dvec3 middle = 0.5 * (a + b);
+  RTCPointQuery point{};
+  point.x = static_cast<float>(middle.x), point.y = static_cast<float>(middle.y), point.z = static_cast<float>(middle.z);
+  // Float rounding of the centre is covered by the 1e-6 relative padding.
+  point.radius = static_cast<float>((0.5 * glm::length(b - a) + margin) * (1 + 1e-6) + 1e-6 * glm::length(middle));
+  RTCPointQueryContext context;
+  rtcInitPointQueryContext(&context);
+  rtcPointQuery(instanceBoundsScene_, &point, &context, instanceNearCandidate, &query);
+  return query.near;
 }
 
 }  // namespace bendray

@@ -77,6 +77,7 @@ class EmbreeScene final : public SegmentIntersector {
   void addMesh(int object, const ObjectSpec& spec);
   void addInstances(int object, const ObjectSpec& spec);
   void addAnalytic(int object, const ObjectSpec& spec, const Scene& scene);
+  void buildInstanceBounds();
   void checkDevice(const char* what) const;
 
   struct GeometryRef {
@@ -98,6 +99,9 @@ class EmbreeScene final : public SegmentIntersector {
   std::vector<InstanceTransform> instanceTransforms_;  // every instance, all objects
   std::vector<Box> instanceBoxes_;            // world box of every instance, same order
   std::vector<dvec4> instanceSpheres_;        // world bounding sphere (centre, radius), same order
+  RTCScene instanceBoundsScene_ = nullptr;    // the instance boxes as user primitives, for
+                                              // nearGeometry's point queries
+  Box instanceBounds_;                        // union of all instance boxes
   Box bounds_;
   std::size_t triangleCount_ = 0;
 };

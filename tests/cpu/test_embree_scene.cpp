@@ -435,16 +435,28 @@ TEST_F(EmbreeSceneTest, ThousandInstancesShareOneMesh) {
   Scene scene;
   scene.objects = {sphereSpec(dvec3(-100, 0, 0), 1), instances};
 
+  // Warm up what Embree and oneTBB set up once per process (threads, allocator arenas),
+  // then measure a one-instance scene and the 1000-instance scene, each with its own
+  // device, the first kept alive so the second cannot reuse its memory.
+  Scene one;
+  one.objects = {scene.objects[1]};
+  one.objects[0].instances.resize(1);
+  { const EmbreeScene warmUp(one); }
   const double before = residentBytes();
+  const EmbreeScene single(one);
+  const double singleGrowth = residentBytes() - before;
   const EmbreeScene es(scene);
-  const double growth = residentBytes() - before;
+  const double growth = residentBytes() - before - singleGrowth;
   // One copy of the mesh is at least its indices and vertices in float; 1000 copies
   // (without BVHs) would be 1000 times that.
   const double oneCopy = 20480.0 * 12 + 10242.0 * 12;
-  std::printf("[ memory ] 1000 instances of 20480 triangles: RSS +%.1f MiB (1000 copies >= %.0f MiB)\n",
-              growth / (1 << 20), 1000 * oneCopy / (1 << 20));
+  std::printf("[ memory ] 20480-triangle mesh: 1 instance RSS +%.1f MiB, 1000 instances +%.1f MiB "
+              "(1000 copies >= %.0f MiB)\n",
+              singleGrowth / (1 << 20), growth / (1 << 20), 1000 * oneCopy / (1 << 20));
   RecordProperty("instances_rss_growth_bytes", std::to_string(static_cast<long long>(growth)));
   EXPECT_LT(growth, 0.05 * 1000 * oneCopy);
+  // What the 999 more instances cost: under 4 KiB each.
+  EXPECT_LT(growth - singleGrowth, 1000 * 4096.0);
   EXPECT_EQ(es.triangleCount(), 1000u * 20480u);
 
   const double depth = radius * (1 - std::cos(maxCircumAngle(ico)));
@@ -470,6 +482,23 @@ TEST_F(EmbreeSceneTest, ThousandInstancesShareOneMesh) {
   EXPECT_FALSE(es.intersectSegment(gap, gap + dvec3(0, 0, 1), hit));
   EXPECT_FALSE(es.nearGeometry(gap, gap + dvec3(0, 0, 1), 1.9));
   EXPECT_TRUE(es.nearGeometry(gap, gap + dvec3(0, 0, 1), 2.1));
+
+  // Conservative over the whole grid: a segment nearGeometry rules out hits nothing, and
+  // one that hits an instance is near it.
+  std::mt19937_64 rng(23);
+  std::uniform_real_distribution<double> uniform(-3, 48);
+  int ruledOut = 0, hits = 0;
+  for (int i = 0; i < 20000; ++i) {
+    const dvec3 a(uniform(rng), uniform(rng), uniform(rng));
+    const dvec3 b = a + 0.5 * randomUnit(rng);
+    const bool near = es.nearGeometry(a, b, 0.01);
+    const bool hitIt = es.intersectSegment(a, b, hit);
+    ruledOut += !near;
+    hits += hitIt;
+    EXPECT_TRUE(near || !hitIt) << i;
+  }
+  EXPECT_GT(ruledOut, 5000);
+  EXPECT_GT(hits, 500);
 }
 
 TEST_F(EmbreeSceneTest, NearGeometryIsFalseFarAndTrueNearEachKind) {
