@@ -212,6 +212,28 @@ dvec3 StarField::starRadiance(const Star& star, const dvec3& direction, double f
 dvec3 StarField::radiance(const dvec3& direction, double footprint) const {
   const dvec3 d = glm::normalize(direction);
   const double searchRadius = kernelRadius(kernelConcentration(footprint));
+
+  // Fast path: the search cap lies inside the cell of d. Gnomonic projection maps great
+  // circles to straight lines, so the arc from d to the cell's boundary is a segment in
+  // (u, v) of length >= the planar distance to the nearest edge, and its angular length
+  // is at least that times the smallest scale of the projection over the cell,
+  // 1 / (1 + u² + v²) at the cell's outermost corner.
+  {
+    int face;
+    double u, v;
+    faceCoordinates(d, face, u, v);
+    const int cell = cellOf(d);
+    const CellIndex c = splitCell(cell);
+    const double u0 = cellLow(c.i), v0 = cellLow(c.j), u1 = u0 + kCellWidth, v1 = v0 + kCellWidth;
+    const double edgeDistance = std::min({u - u0, u1 - u, v - v0, v1 - v});
+    const double uMax = std::max(std::abs(u0), std::abs(u1)), vMax = std::max(std::abs(v0), std::abs(v1));
+    if (edgeDistance / (1.0 + uMax * uMax + vMax * vMax) > searchRadius) {
+      dvec3 sum(0);
+      for (int s = cellStart_[cell]; s < cellStart_[cell + 1]; ++s) sum += starRadiance(stars_[s], d, footprint);
+      return sum * intensity_;
+    }
+  }
+
   thread_local FloodScratch scratch;
   if (++scratch.generation == 0) {  // wrapped: clear the stamps once every 2^32 lookups
     std::fill(scratch.stamp.begin(), scratch.stamp.end(), 0u);
