@@ -5,8 +5,8 @@
 // * Meshes are world-space RTC_GEOMETRY_TYPE_TRIANGLE geometry (the transform baked in:
 //   one placement traverses faster without an instance level).
 // * Instances load their mesh once into a child RTCScene and add one
-//   RTC_GEOMETRY_TYPE_INSTANCE per matrix; memory is one mesh plus a few hundred bytes
-//   per instance.
+//   RTC_GEOMETRY_TYPE_INSTANCE per matrix; memory is one mesh plus about 2 KiB per
+//   instance (measured in tests/cpu/test_embree_scene.cpp).
 // * Spheres, planes, thin disks and SDF disks are RTC_GEOMETRY_TYPE_USER primitives with
 //   exact callbacks that run in double precision on the caller's double ray.
 #pragma once
