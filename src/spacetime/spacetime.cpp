@@ -58,8 +58,9 @@ int Spacetime::capturedBy(const dvec3& x) const {
     const MassTerm& m = masses_[i];
     if (m.captureRadius <= 0) continue;
     const dvec3 d = x - m.center;
-    // Cheap reject: the Kerr-Schild radius never exceeds the Euclidean distance.
-    if (glm::dot(d, d) > m.captureRadius * m.captureRadius) continue;
+    // Cheap reject: |x|^2 = r^2 + a^2 (1 - z^2/r^2) <= r^2 + a^2 on the Kerr-Schild
+    // spheroids, so |x|^2 > r_c^2 + a^2 means r > r_c.
+    if (glm::dot(d, d) > m.captureRadius * m.captureRadius + m.a * m.a) continue;
     if (massRadius(static_cast<int>(i), x) < m.captureRadius) return static_cast<int>(i);
   }
   return -1;

@@ -342,3 +342,27 @@ TEST(Fates, CapturedRayAndBudget) {
     EXPECT_EQ(b.steps, 5);
   }
 }
+
+TEST(Fates, CaptureOffTheAxisOfFastSpinningHoles) {
+  // Rays that fall in near the equator wind toward the past horizon; the capture test
+  // must use the Kerr-Schild radius (|x| exceeds r by up to a there).
+  for (double spin : {0.9, 0.99, 0.999}) {
+    std::vector<MassSpec> masses = {holeAtOrigin(1.0, spin, dvec3(0, 1, 0))};
+    KerrSchildSpacetime st(masses, true);
+    const Tetrad cam = observerTetrad(st, dvec3(0, 1.5, -25), dvec3(0, -1.5, 25), dvec3(0, 1, 0));
+    int captured = 0;
+    for (double ux = -0.06; ux <= 0.06; ux += 0.02) {
+      TraceOptions opt;
+      opt.integrator.maxSteps = 6000;
+      const TraceResult r = traceGeodesic(st, backwardRayState(st, cam, glm::normalize(dvec3(ux, 0.0, 1.0))), opt);
+      ASSERT_NE(r.fate, Fate::BudgetExhausted) << "spin " << spin << " ux " << ux;
+      ASSERT_NE(r.fate, Fate::NumericalFailure) << r.reason;
+      captured += r.fate == Fate::Captured;
+      // Winding toward the horizon of a = 0.999 costs ~2400 dopri5 steps at 1e-8.
+      if (r.fate == Fate::Captured) {
+        EXPECT_LT(r.steps, spin < 0.99 ? 600 : 4000) << "spin " << spin;
+      }
+    }
+    EXPECT_GE(captured, 5) << "spin " << spin;
+  }
+}
