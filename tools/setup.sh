@@ -11,6 +11,7 @@ packages=(
   libassimp-dev libtomlplusplus-dev libcli11-dev libfmt-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   python3-matplotlib python3-numpy python3-openimageio
+  chromium
 )
 if [ "${BENDRAY_SETUP_EXTRA:-}" != "" ]; then
   # shellcheck disable=SC2206
