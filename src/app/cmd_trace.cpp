@@ -44,7 +44,11 @@ int run() {
     const std::vector<double> v = parseNumberList(args.ray, 6, "--ray");
     const dvec3 pos(v[0], v[1], v[2]), dir(v[3], v[4], v[5]);
     if (glm::length(dir) == 0) throw InputError("", 0, "--ray", "the direction (DX,DY,DZ) must not be zero");
-    start = rayFromPoint(renderer.spacetime(), pos, dir);
+    try {
+      start = rayFromPoint(renderer.spacetime(), pos, dir);
+    } catch (const RuntimeError& e) {
+      throw InputError("", 0, "--ray", e.what());
+    }
     r = renderer.traceFrom(pos, dir, args.points);
   }
   const Spacetime& st = renderer.spacetime();

@@ -227,6 +227,10 @@ Film CpuRenderer::render(const RenderOptions& options, RenderStats* stats) {
   film.metadata["bendray:steps"] = std::to_string(st.steps);
   film.metadata["bendray:segment_queries"] = std::to_string(st.segmentQueries);
   film.metadata["bendray:version"] = BENDRAY_VERSION;
+  film.metadata["bendray:pixel_angle"] = fmt::format("{:.17g}", camera_->pixelAngle());
+  film.metadata["bendray:fov"] = fmt::format("{:.17g}", scene_.camera.fov);
+  film.metadata["bendray:samples"] = std::to_string(scene_.render.samples);
+  if (!scene_.file.empty()) film.metadata["bendray:scene"] = scene_.file.filename().string();
   if (stats) *stats = st;
   return film;
 }

@@ -1,0 +1,208 @@
+// Command-line tests: exit statuses, messages naming file/line/key, outputs written
+// completely or not at all, trace JSON, interrupts.
+#include "image/image_io.h"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <thread>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct RunResult {
+  int status = -1;
+  std::string output;  // stdout and stderr together
+};
+
+RunResult run(const std::string& args) {
+  const std::string cmd = std::string(BENDRAY_BINARY) + " " + args + " 2>&1";
+  RunResult r;
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return r;
+  char buf[4096];
+  while (std::fgets(buf, sizeof buf, p)) r.output += buf;
+  const int st = pclose(p);
+  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  return r;
+}
+
+class Cli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("bendray_cli_" + std::to_string(::getpid()) + "_" +
+                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  fs::path write(const std::string& name, const std::string& text) {
+    const fs::path p = dir_ / name;
+    std::ofstream(p) << text;
+    return p;
+  }
+  int fileCount() const {
+    int n = 0;
+    for (const auto& e : fs::directory_iterator(dir_)) n += e.path().extension() != ".toml";
+    return n;
+  }
+  fs::path dir_;
+};
+
+const char* kGood = R"([render]
+width = 24
+height = 16
+[camera]
+position = [0, 1, -20]
+look_at = [0, 0, 0]
+[spacetime]
+model = "schwarzschild"
+[[spacetime.masses]]
+position = [0, 0, 0]
+mass = 1
+[background]
+type = "checker"
+[[objects]]
+type = "sphere"
+center = [5, 0, 0]
+radius = 1
+)";
+
+}  // namespace
+
+TEST_F(Cli, BadScenesExitWithStatusTwoNamingFileLineAndKey) {
+  struct Case { const char* text; int line; const char* key; const char* fragment; };
+  const Case cases[] = {
+      {"[render]\nwidth = 10\nfoo = 1\n", 3, "render.foo", "unknown key"},
+      {"[camera]\nfov = \"wide\"\n", 2, "camera.fov", "string"},
+      {"[camera]\nfov = 180\n", 2, "camera.fov", "180"},
+      {"[spacetime]\nmodel = \"kerr\"\n[[spacetime.masses]]\nmass = 1\nspin = 1.0\n", 5, "spacetime.masses.0.spin", "spin"},
+      {"[camera]\nposition = [0, 0, 5]\nlook_at = [0, 0, 5]\n", 3, "camera.look_at", "position"},
+      {"[render]\nwidth = -4\n", 2, "render.width", "-4"},
+      {"[[objects]]\ntype = \"mesh\"\npath = \"nowhere.obj\"\n", 3, "objects.0.path", "nowhere.obj"},
+      {"[render\nwidth = 3\n", 1, "", "syntax"},
+      {"[spacetime]\nmodel = \"schwarzschild\"\n[[spacetime.masses]]\nmass = 1\n[camera]\nposition = [0, 0, 1.5]\n", 6,
+       "camera.position", "horizon"},
+      {"[render]\nwidth = 200000\nheight = 200000\n", 2, "render", "GiB"},
+      {"[[objects]]\ntype = \"sphere\"\nradius = -1\n", 3, "objects.0.radius", "-1"},
+      {"[background]\ntype = \"image\"\npath = \"missing.exr\"\n", 3, "background.path", "missing.exr"},
+  };
+  int k = 0;
+  for (const Case& c : cases) {
+    const fs::path scene = write("bad" + std::to_string(k++) + ".toml", c.text);
+    const fs::path out = dir_ / "out.exr";
+    const RunResult r = run("render " + scene.string() + " -o " + out.string() + " --quiet");
+    EXPECT_EQ(r.status, 2) << c.text << "\n" << r.output;
+    EXPECT_NE(r.output.find(scene.filename().string() + ":" + std::to_string(c.line)), std::string::npos)
+        << "expected line " << c.line << " in: " << r.output;
+    if (*c.key) EXPECT_NE(r.output.find(c.key), std::string::npos) << "expected key " << c.key << " in: " << r.output;
+    EXPECT_NE(r.output.find(c.fragment), std::string::npos) << "expected '" << c.fragment << "' in: " << r.output;
+    EXPECT_FALSE(fs::exists(out));
+  }
+  EXPECT_EQ(fileCount(), 0) << "no output or temporary file left behind";
+}
+
+TEST_F(Cli, BadCommandLinesExitWithStatusTwo) {
+  const fs::path scene = write("good.toml", kGood);
+  EXPECT_EQ(run("render " + scene.string() + " -o " + (dir_ / "x.bmp").string()).status, 2);
+  EXPECT_EQ(run("render " + (dir_ / "absent.toml").string()).status, 2);
+  EXPECT_EQ(run("render " + scene.string() + " --set camera.fov=500 -o " + (dir_ / "x.exr").string()).status, 2);
+  EXPECT_EQ(run("render " + scene.string() + " --set nosuch.key=1").status, 2);
+  EXPECT_EQ(run("trace " + scene.string() + " --pixel 1").status, 2);
+  EXPECT_EQ(run("trace " + scene.string() + " --pixel 99,1").status, 2);
+  EXPECT_EQ(run("trace " + scene.string()).status, 2);
+  EXPECT_EQ(run("frobnicate").status, 2);
+  EXPECT_EQ(fileCount(), 0);
+}
+
+TEST_F(Cli, RenderWritesEveryAovAndOverridesApply) {
+  const fs::path scene = write("good.toml", kGood);
+  const fs::path out = dir_ / "frame.exr";
+  const RunResult r = run("render " + scene.string() + " -o " + out.string() + " --width 20 --height 10 --quiet");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const bendray::Film film = bendray::readFilm(out);
+  EXPECT_EQ(film.width(), 20);
+  EXPECT_EQ(film.height(), 10);
+  int captured = 0;
+  for (int j = 0; j < film.height(); ++j)
+    for (int i = 0; i < film.width(); ++i) {
+      const int fate = static_cast<int>(film.at(bendray::Aov::Fate, i, j));
+      captured += fate == 1;
+      EXPECT_EQ(fate == 2, film.at(bendray::Aov::Id, i, j) >= 0);
+    }
+  EXPECT_GT(captured, 0);
+  EXPECT_EQ(film.metadata.at("bendray:backend"), "cpu");
+  EXPECT_GT(std::stod(film.metadata.at("bendray:pixel_angle")), 0.0);
+  const fs::path png = dir_ / "frame.png";
+  ASSERT_EQ(run("render " + scene.string() + " -o " + png.string() + " --quiet").status, 0);
+  EXPECT_TRUE(fs::exists(png));
+}
+
+TEST_F(Cli, TraceJsonReportsFateInvariantsAndPoints) {
+  const fs::path scene = write("good.toml", kGood);
+  // Straight at the hole: captured. Well off it: escaped, and the hit sphere.
+  const RunResult a = run("trace " + scene.string() + " --ray 0,0,-20,0,0,1 --json");
+  ASSERT_EQ(a.status, 0) << a.output;
+  const auto ja = nlohmann::json::parse(a.output);
+  EXPECT_EQ(ja["fate"], "captured");
+  EXPECT_GT(ja["steps"].get<int>(), 5);
+  EXPECT_LT(ja["constraint_max"].get<double>(), 1e-6);
+  // Static observer at r = 20: E = sqrt(1 - 2M/r) for unit local energy.
+  EXPECT_NEAR(ja["E"].get<double>(), std::sqrt(1 - 2.0 / 20.0), 1e-12);
+
+  const RunResult b = run("trace " + scene.string() + " --ray 0,30,-20,0,0,1 --json --points");
+  ASSERT_EQ(b.status, 0) << b.output;
+  const auto jb = nlohmann::json::parse(b.output);
+  EXPECT_EQ(jb["fate"], "escaped");
+  const auto esc = jb["escape_direction"];
+  EXPECT_NEAR(esc[0].get<double>() * esc[0].get<double>() + esc[1].get<double>() * esc[1].get<double>() +
+                  esc[2].get<double>() * esc[2].get<double>(),
+              1.0, 1e-12);
+  EXPECT_LT(esc[1].get<double>(), 0.0) << "bent toward the hole below";
+  EXPECT_EQ(jb["points"].size(), static_cast<std::size_t>(jb["steps"].get<int>() + 1));
+
+  const RunResult c = run("trace " + scene.string() + " --ray 5,0,-5,0,0,1 --json");
+  ASSERT_EQ(c.status, 0) << c.output;
+  const auto jc = nlohmann::json::parse(c.output);
+  EXPECT_EQ(jc["fate"], "hit");
+  EXPECT_EQ(jc["hit"]["object"], 0);
+  // A start inside the horizon is the user's input to fix.
+  EXPECT_EQ(run("trace " + scene.string() + " --ray 0,0,0.3,1,0,0").status, 2);
+}
+
+TEST_F(Cli, InterruptStopsARenderAndLeavesTheOldOutputUntouched) {
+  const fs::path scene = write("good.toml", kGood);
+  const fs::path out = dir_ / "frame.exr";
+  { std::ofstream(out) << "previous"; }
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    const std::string outArg = out.string(), sceneArg = scene.string();
+    execl(BENDRAY_BINARY, BENDRAY_BINARY, "render", sceneArg.c_str(), "-o", outArg.c_str(), "--width", "4000",
+          "--height", "3000", "--quiet", static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  const auto t0 = std::chrono::steady_clock::now();
+  kill(pid, SIGTERM);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_LT(seconds, 5.0);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_NE(WEXITSTATUS(status), 0);
+  std::ifstream in(out);
+  std::string content((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(content, "previous");
+  EXPECT_EQ(fileCount(), 1) << "no temporary file left";
+}
