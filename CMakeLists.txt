@@ -110,3 +110,49 @@ if(BENDRAY_BUILD_BENCHMARKS)
     target_link_libraries(bendray_bench PRIVATE bendray_engine benchmark::benchmark)
   endif()
 endif()
+
+# --- Vulkan backend (issue 4) -------------------------------------------------------------
+# Kernels compiled to SPIR-V at build time and embedded as C arrays: render.comp in fp32
+# (-DBR_FP32) and fp64, probe.comp in fp64.
+find_package(Vulkan REQUIRED COMPONENTS glslangValidator)
+set(BENDRAY_KERNEL_DIR ${CMAKE_SOURCE_DIR}/kernels)
+set(BENDRAY_SPV_DIR ${CMAKE_BINARY_DIR}/generated/kernels)
+file(MAKE_DIRECTORY ${BENDRAY_SPV_DIR})
+file(GLOB BENDRAY_KERNEL_HEADERS CONFIGURE_DEPENDS ${BENDRAY_KERNEL_DIR}/shared/*.h)
+set(BENDRAY_SPV_HEADERS "")
+foreach(variant "render_fp32;render.comp;kRenderFp32Spv;-DBR_FP32"
+                "render_fp64;render.comp;kRenderFp64Spv;"
+                "probe_fp64;probe.comp;kProbeFp64Spv;")
+  list(GET variant 0 _name)
+  list(GET variant 1 _source)
+  list(GET variant 2 _symbol)
+  list(GET variant 3 _define)
+  set(_out ${BENDRAY_SPV_DIR}/${_name}.spv.h)
+  add_custom_command(OUTPUT ${_out}
+    COMMAND Vulkan::glslangValidator -V --target-env vulkan1.2 ${_define} -I${BENDRAY_KERNEL_DIR}
+            --vn ${_symbol} -o ${_out} ${BENDRAY_KERNEL_DIR}/${_source}
+    DEPENDS ${BENDRAY_KERNEL_DIR}/${_source} ${BENDRAY_KERNEL_HEADERS}
+    COMMENT "glslang: ${_source} -> ${_name}.spv.h" VERBATIM)
+  list(APPEND BENDRAY_SPV_HEADERS ${_out})
+endforeach()
+add_custom_target(bendray_kernels DEPENDS ${BENDRAY_SPV_HEADERS})
+file(GLOB BENDRAY_VULKAN_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/vulkan/*.cpp)
+target_sources(bendray_engine PRIVATE ${BENDRAY_VULKAN_SOURCES})
+add_dependencies(bendray_engine bendray_kernels)
+target_include_directories(bendray_engine PRIVATE ${BENDRAY_SPV_DIR})
+target_link_libraries(bendray_engine PUBLIC Vulkan::Vulkan)
+if(BENDRAY_BUILD_TESTS)
+  file(GLOB _vktsrc CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/vulkan/*.cpp)
+  if(_vktsrc)
+    add_executable(test_vulkan ${_vktsrc})
+    target_compile_options(test_vulkan PRIVATE ${BENDRAY_WARNINGS})
+    target_include_directories(test_vulkan PRIVATE ${CMAKE_SOURCE_DIR}/tests)
+    target_compile_definitions(test_vulkan PRIVATE
+      BENDRAY_SOURCE_DIR="${CMAKE_SOURCE_DIR}" BENDRAY_BINARY="$<TARGET_FILE:bendray>")
+    target_link_libraries(test_vulkan PRIVATE bendray_engine GTest::gtest_main)
+    add_dependencies(test_vulkan bendray)
+    gtest_discover_tests(test_vulkan DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600
+      ENVIRONMENT "XDG_RUNTIME_DIR=/tmp")
+  endif()
+endif()
+# --- end of the Vulkan backend ------------------------------------------------------------

@@ -1,0 +1,130 @@
+#include "vulkan/bvh_builder.h"
+
+#include "core/error.h"
+
+#include <embree3/rtcore.h>
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <functional>
+
+namespace bendray {
+
+namespace {
+
+// Nodes as rtcBuildBVH makes them, in its thread-local allocator's memory (freed by
+// rtcReleaseBVH, so the tree is flattened before release).
+struct BuildNode {
+  RTCBounds bounds[2]{};
+  BuildNode* children[2]{nullptr, nullptr};
+  int count = 0;  // > 0: a leaf
+  unsigned items[4]{};
+};
+
+void* createNode(RTCThreadLocalAllocator alloc, unsigned int childCount, void*) {
+  BENDRAY_CHECK(childCount <= 2, "binary BVH expected");
+  void* memory = rtcThreadLocalAlloc(alloc, sizeof(BuildNode), 16);
+  return new (memory) BuildNode();
+}
+
+void setChildren(void* nodePtr, void** children, unsigned int childCount, void*) {
+  auto* node = static_cast<BuildNode*>(nodePtr);
+  for (unsigned i = 0; i < childCount; ++i) node->children[i] = static_cast<BuildNode*>(children[i]);
+}
+
+void setBounds(void* nodePtr, const RTCBounds** bounds, unsigned int childCount, void*) {
+  auto* node = static_cast<BuildNode*>(nodePtr);
+  for (unsigned i = 0; i < childCount; ++i) node->bounds[i] = *bounds[i];
+}
+
+void* createLeaf(RTCThreadLocalAllocator alloc, const RTCBuildPrimitive* prims, size_t count, void*) {
+  BENDRAY_CHECK(count >= 1 && count <= 4, "leaf size out of range");
+  void* memory = rtcThreadLocalAlloc(alloc, sizeof(BuildNode), 16);
+  auto* node = new (memory) BuildNode();
+  node->count = static_cast<int>(count);
+  for (size_t i = 0; i < count; ++i) node->items[i] = prims[i].primID;
+  return node;
+}
+
+gpu::vec4 lowerOf(const RTCBounds& b) { return {b.lower_x, b.lower_y, b.lower_z, 0.0f}; }
+gpu::vec4 upperOf(const RTCBounds& b) { return {b.upper_x, b.upper_y, b.upper_z, 0.0f}; }
+
+}  // namespace
+
+int buildBvh(const std::vector<BvhBox>& boxes, int itemOffset, std::vector<gpu::GpuBvhNode>& nodes,
+             std::vector<int>& order) {
+  BENDRAY_CHECK(!boxes.empty(), "BVH over nothing");
+  RTCDevice device = rtcNewDevice(nullptr);
+  if (!device) throw RuntimeError("Embree: cannot create a device to build a GPU BVH");
+  std::vector<RTCBuildPrimitive> prims(boxes.size());
+  RTCBounds all{};
+  for (std::size_t i = 0; i < boxes.size(); ++i) {
+    RTCBuildPrimitive& p = prims[i];
+    p.lower_x = boxes[i].lower.x, p.lower_y = boxes[i].lower.y, p.lower_z = boxes[i].lower.z;
+    p.upper_x = boxes[i].upper.x, p.upper_y = boxes[i].upper.y, p.upper_z = boxes[i].upper.z;
+    p.geomID = 0;
+    p.primID = static_cast<unsigned>(i);
+  }
+  RTCBVH bvh = rtcNewBVH(device);
+  RTCBuildArguments args = rtcDefaultBuildArguments();
+  args.byteSize = sizeof(args);
+  args.buildFlags = RTC_BUILD_FLAG_NONE;
+  args.buildQuality = RTC_BUILD_QUALITY_MEDIUM;
+  args.maxBranchingFactor = 2;
+  args.maxDepth = BR_BVH_STACK / 2 - 2;
+  args.sahBlockSize = 1;
+  args.minLeafSize = 1;
+  args.maxLeafSize = 4;
+  args.traversalCost = 1.0f;
+  args.intersectionCost = 1.0f;
+  args.bvh = bvh;
+  args.primitives = prims.data();
+  args.primitiveCount = prims.size();
+  args.primitiveArrayCapacity = prims.size();
+  args.createNode = createNode;
+  args.setNodeChildren = setChildren;
+  args.setNodeBounds = setBounds;
+  args.createLeaf = createLeaf;
+  auto* root = static_cast<BuildNode*>(rtcBuildBVH(&args));
+  if (!root) {
+    const RTCError e = rtcGetDeviceError(device);
+    rtcReleaseBVH(bvh);
+    rtcReleaseDevice(device);
+    throw RuntimeError(fmt::format("Embree: rtcBuildBVH failed (error {})", static_cast<int>(e)));
+  }
+
+  // Flatten depth first; a single-leaf tree gets the bounds of all items.
+  all.lower_x = all.lower_y = all.lower_z = 1e30f;
+  all.upper_x = all.upper_y = all.upper_z = -1e30f;
+  for (const BvhBox& b : boxes) {
+    all.lower_x = std::min(all.lower_x, b.lower.x), all.lower_y = std::min(all.lower_y, b.lower.y);
+    all.lower_z = std::min(all.lower_z, b.lower.z);
+    all.upper_x = std::max(all.upper_x, b.upper.x), all.upper_y = std::max(all.upper_y, b.upper.y);
+    all.upper_z = std::max(all.upper_z, b.upper.z);
+  }
+  std::function<int(const BuildNode*, const RTCBounds&)> flatten = [&](const BuildNode* n, const RTCBounds& box) {
+    const int index = static_cast<int>(nodes.size());
+    nodes.push_back({});
+    gpu::GpuBvhNode out{};
+    out.lower = lowerOf(box);
+    out.upper = upperOf(box);
+    if (n->count > 0) {
+      out.first = itemOffset + static_cast<int>(order.size());
+      out.count = n->count;
+      out.left = out.right = -1;
+      for (int i = 0; i < n->count; ++i) order.push_back(static_cast<int>(n->items[i]));
+    } else {
+      out.count = 0;
+      out.left = flatten(n->children[0], n->bounds[0]);
+      out.right = flatten(n->children[1], n->bounds[1]);
+    }
+    nodes[static_cast<std::size_t>(index)] = out;
+    return index;
+  };
+  const int rootIndex = flatten(root, all);
+  rtcReleaseBVH(bvh);
+  rtcReleaseDevice(device);
+  return rootIndex;
+}
+
+}  // namespace bendray

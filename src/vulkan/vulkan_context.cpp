@@ -1,0 +1,441 @@
+#include "vulkan/vulkan_context.h"
+
+#include "core/error.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cstring>
+
+namespace bendray::vk {
+
+const char* resultName(VkResult result) {
+  switch (result) {
+    case VK_SUCCESS: return "VK_SUCCESS";
+    case VK_NOT_READY: return "VK_NOT_READY";
+    case VK_TIMEOUT: return "VK_TIMEOUT";
+    case VK_INCOMPLETE: return "VK_INCOMPLETE";
+    case VK_ERROR_OUT_OF_HOST_MEMORY: return "VK_ERROR_OUT_OF_HOST_MEMORY";
+    case VK_ERROR_OUT_OF_DEVICE_MEMORY: return "VK_ERROR_OUT_OF_DEVICE_MEMORY";
+    case VK_ERROR_INITIALIZATION_FAILED: return "VK_ERROR_INITIALIZATION_FAILED";
+    case VK_ERROR_DEVICE_LOST: return "VK_ERROR_DEVICE_LOST";
+    case VK_ERROR_MEMORY_MAP_FAILED: return "VK_ERROR_MEMORY_MAP_FAILED";
+    case VK_ERROR_LAYER_NOT_PRESENT: return "VK_ERROR_LAYER_NOT_PRESENT";
+    case VK_ERROR_EXTENSION_NOT_PRESENT: return "VK_ERROR_EXTENSION_NOT_PRESENT";
+    case VK_ERROR_FEATURE_NOT_PRESENT: return "VK_ERROR_FEATURE_NOT_PRESENT";
+    case VK_ERROR_INCOMPATIBLE_DRIVER: return "VK_ERROR_INCOMPATIBLE_DRIVER";
+    case VK_ERROR_TOO_MANY_OBJECTS: return "VK_ERROR_TOO_MANY_OBJECTS";
+    case VK_ERROR_FORMAT_NOT_SUPPORTED: return "VK_ERROR_FORMAT_NOT_SUPPORTED";
+    default: return "VkResult";
+  }
+}
+
+void checkResult(VkResult result, const char* call, const char* file, int line) {
+  if (result == VK_SUCCESS) return;
+  throw RuntimeError(fmt::format("Vulkan: {} failed with {} ({}) at {}:{}", call, resultName(result),
+                                 static_cast<int>(result), file, line));
+}
+
+namespace {
+
+const char* kValidationLayer = "VK_LAYER_KHRONOS_validation";
+
+const char* typeName(VkPhysicalDeviceType type) {
+  switch (type) {
+    case VK_PHYSICAL_DEVICE_TYPE_DISCRETE_GPU: return "discrete GPU";
+    case VK_PHYSICAL_DEVICE_TYPE_INTEGRATED_GPU: return "integrated GPU";
+    case VK_PHYSICAL_DEVICE_TYPE_VIRTUAL_GPU: return "virtual GPU";
+    case VK_PHYSICAL_DEVICE_TYPE_CPU: return "CPU";
+    default: return "other";
+  }
+}
+
+VkResult makeInstance(bool validation, VkInstance& instance) {
+  VkApplicationInfo app{VK_STRUCTURE_TYPE_APPLICATION_INFO};
+  app.pApplicationName = "bendray";
+  app.apiVersion = VK_API_VERSION_1_2;
+  VkInstanceCreateInfo info{VK_STRUCTURE_TYPE_INSTANCE_CREATE_INFO};
+  info.pApplicationInfo = &app;
+  const char* extension = VK_EXT_DEBUG_UTILS_EXTENSION_NAME;
+  if (validation) {
+    info.enabledLayerCount = 1;
+    info.ppEnabledLayerNames = &kValidationLayer;
+    info.enabledExtensionCount = 1;
+    info.ppEnabledExtensionNames = &extension;
+  }
+  return vkCreateInstance(&info, nullptr, &instance);
+}
+
+DeviceInfo describe(VkPhysicalDevice device, int index) {
+  VkPhysicalDeviceProperties props;
+  vkGetPhysicalDeviceProperties(device, &props);
+  VkPhysicalDeviceFeatures features;
+  vkGetPhysicalDeviceFeatures(device, &features);
+  DeviceInfo d;
+  d.index = index;
+  d.name = props.deviceName;
+  d.type = typeName(props.deviceType);
+  d.apiVersion = props.apiVersion;
+  d.float64 = features.shaderFloat64 == VK_TRUE;
+  d.int64 = features.shaderInt64 == VK_TRUE;
+  std::uint32_t count = 0;
+  vkGetPhysicalDeviceQueueFamilyProperties(device, &count, nullptr);
+  std::vector<VkQueueFamilyProperties> families(count);
+  vkGetPhysicalDeviceQueueFamilyProperties(device, &count, families.data());
+  for (const auto& f : families)
+    if ((f.queueFlags & VK_QUEUE_COMPUTE_BIT) && f.timestampValidBits > 0) d.computeQueue = true;
+  d.suitable = d.apiVersion >= VK_API_VERSION_1_2 && d.computeQueue && d.int64;
+  return d;
+}
+
+std::vector<VkPhysicalDevice> physicalDevices(VkInstance instance) {
+  std::uint32_t count = 0;
+  if (vkEnumeratePhysicalDevices(instance, &count, nullptr) != VK_SUCCESS) return {};
+  std::vector<VkPhysicalDevice> devices(count);
+  if (vkEnumeratePhysicalDevices(instance, &count, devices.data()) < 0) return {};
+  devices.resize(count);
+  return devices;
+}
+
+VKAPI_ATTR VkBool32 VKAPI_CALL debugCallback(VkDebugUtilsMessageSeverityFlagBitsEXT severity,
+                                             VkDebugUtilsMessageTypeFlagsEXT,
+                                             const VkDebugUtilsMessengerCallbackDataEXT* data, void* user) {
+  static_cast<Context*>(user)->report(severity, data && data->pMessage ? data->pMessage : "");
+  return VK_FALSE;
+}
+
+}  // namespace
+
+std::vector<DeviceInfo> listDevices() {
+  VkInstance instance = VK_NULL_HANDLE;
+  if (makeInstance(false, instance) != VK_SUCCESS) return {};
+  std::vector<DeviceInfo> out;
+  const auto devices = physicalDevices(instance);
+  for (std::size_t i = 0; i < devices.size(); ++i) out.push_back(describe(devices[i], static_cast<int>(i)));
+  vkDestroyInstance(instance, nullptr);
+  return out;
+}
+
+Context::Context(const ContextOptions& options) {
+  try {
+    createInstance(options.validation);
+    if (options.validation) createDebugMessenger();
+    pickPhysicalDevice(options.device, options.needFloat64);
+    createDevice(options.needFloat64);
+    createCommandPool();
+  } catch (...) {
+    release();
+    throw;
+  }
+}
+
+Context::~Context() { release(); }
+
+void Context::release() {
+  if (device_) {
+    vkDeviceWaitIdle(device_);
+    if (fence_) vkDestroyFence(device_, fence_, nullptr);
+    if (commandPool_) vkDestroyCommandPool(device_, commandPool_, nullptr);
+    vkDestroyDevice(device_, nullptr);
+    device_ = VK_NULL_HANDLE;
+  }
+  if (messenger_) {
+    auto destroy = reinterpret_cast<PFN_vkDestroyDebugUtilsMessengerEXT>(
+        vkGetInstanceProcAddr(instance_, "vkDestroyDebugUtilsMessengerEXT"));
+    if (destroy) destroy(instance_, messenger_, nullptr);
+    messenger_ = VK_NULL_HANDLE;
+  }
+  if (instance_) vkDestroyInstance(instance_, nullptr);
+  instance_ = VK_NULL_HANDLE;
+}
+
+void Context::report(VkDebugUtilsMessageSeverityFlagBitsEXT severity, const char* message) {
+  if (severity & VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT) {
+    ++errors_;
+  } else if (severity & VK_DEBUG_UTILS_MESSAGE_SEVERITY_WARNING_BIT_EXT) {
+    ++warnings_;
+  } else {
+    return;
+  }
+  messages_.emplace_back(message);
+}
+
+void Context::createInstance(bool validation) {
+  if (validation) {
+    std::uint32_t count = 0;
+    vkEnumerateInstanceLayerProperties(&count, nullptr);
+    std::vector<VkLayerProperties> layers(count);
+    vkEnumerateInstanceLayerProperties(&count, layers.data());
+    const bool present = std::any_of(layers.begin(), layers.end(),
+                                     [](const VkLayerProperties& l) { return std::strcmp(l.layerName, kValidationLayer) == 0; });
+    if (!present) throw RuntimeError("Vulkan: the validation layer VK_LAYER_KHRONOS_validation is not installed");
+  }
+  const VkResult r = makeInstance(validation, instance_);
+  if (r != VK_SUCCESS)
+    throw RuntimeError(fmt::format("Vulkan: cannot create an instance ({}): no Vulkan loader or driver; "
+                                   "use --backend cpu",
+                                   resultName(r)));
+}
+
+void Context::createDebugMessenger() {
+  auto create = reinterpret_cast<PFN_vkCreateDebugUtilsMessengerEXT>(
+      vkGetInstanceProcAddr(instance_, "vkCreateDebugUtilsMessengerEXT"));
+  if (!create) throw RuntimeError("Vulkan: VK_EXT_debug_utils is not available");
+  VkDebugUtilsMessengerCreateInfoEXT info{VK_STRUCTURE_TYPE_DEBUG_UTILS_MESSENGER_CREATE_INFO_EXT};
+  info.messageSeverity = VK_DEBUG_UTILS_MESSAGE_SEVERITY_WARNING_BIT_EXT | VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT;
+  info.messageType = VK_DEBUG_UTILS_MESSAGE_TYPE_GENERAL_BIT_EXT | VK_DEBUG_UTILS_MESSAGE_TYPE_VALIDATION_BIT_EXT |
+                     VK_DEBUG_UTILS_MESSAGE_TYPE_PERFORMANCE_BIT_EXT;
+  info.pfnUserCallback = debugCallback;
+  info.pUserData = this;
+  BENDRAY_VK_CHECK(create(instance_, &info, nullptr, &messenger_));
+}
+
+void Context::pickPhysicalDevice(int requested, bool needFloat64) {
+  const auto devices = physicalDevices(instance_);
+  if (devices.empty()) throw RuntimeError("Vulkan: no Vulkan device found; use --backend cpu");
+  if (requested >= static_cast<int>(devices.size()))
+    throw RuntimeError(fmt::format("Vulkan: there is no device {} (found {}; bendray info lists them)", requested,
+                                   devices.size()));
+  int chosen = requested;
+  if (chosen < 0) {
+    for (std::size_t i = 0; i < devices.size() && chosen < 0; ++i)
+      if (describe(devices[i], static_cast<int>(i)).suitable) chosen = static_cast<int>(i);
+    if (chosen < 0)
+      throw RuntimeError("Vulkan: no device supports Vulkan 1.2 compute with shaderInt64; use --backend cpu");
+  }
+  physical_ = devices[static_cast<std::size_t>(chosen)];
+  info_ = describe(physical_, chosen);
+  if (!info_.suitable)
+    throw RuntimeError(fmt::format("Vulkan: device {} ({}) lacks Vulkan 1.2 compute with shaderInt64; use --backend cpu",
+                                   chosen, info_.name));
+  if (needFloat64 && !info_.float64)
+    throw RuntimeError(fmt::format("Vulkan: device {} ({}) has no shaderFloat64; set vulkan.precision = \"fp32\"",
+                                   chosen, info_.name));
+  VkPhysicalDeviceProperties props;
+  vkGetPhysicalDeviceProperties(physical_, &props);
+  timestampPeriod_ = props.limits.timestampPeriod;
+  vkGetPhysicalDeviceMemoryProperties(physical_, &memory_);
+}
+
+void Context::createDevice(bool needFloat64) {
+  std::uint32_t count = 0;
+  vkGetPhysicalDeviceQueueFamilyProperties(physical_, &count, nullptr);
+  std::vector<VkQueueFamilyProperties> families(count);
+  vkGetPhysicalDeviceQueueFamilyProperties(physical_, &count, families.data());
+  bool found = false;
+  for (std::uint32_t i = 0; i < count && !found; ++i)
+    if ((families[i].queueFlags & VK_QUEUE_COMPUTE_BIT) && families[i].timestampValidBits > 0) {
+      queueFamily_ = i;
+      found = true;
+    }
+  if (!found) throw RuntimeError("Vulkan: the device has no compute queue with timestamps");
+  const float priority = 1.0f;
+  VkDeviceQueueCreateInfo queue{VK_STRUCTURE_TYPE_DEVICE_QUEUE_CREATE_INFO};
+  queue.queueFamilyIndex = queueFamily_;
+  queue.queueCount = 1;
+  queue.pQueuePriorities = &priority;
+  VkPhysicalDeviceFeatures features{};
+  features.shaderInt64 = VK_TRUE;
+  features.shaderFloat64 = needFloat64 ? VK_TRUE : VK_FALSE;
+  VkDeviceCreateInfo info{VK_STRUCTURE_TYPE_DEVICE_CREATE_INFO};
+  info.queueCreateInfoCount = 1;
+  info.pQueueCreateInfos = &queue;
+  info.pEnabledFeatures = &features;
+  BENDRAY_VK_CHECK(vkCreateDevice(physical_, &info, nullptr, &device_));
+  vkGetDeviceQueue(device_, queueFamily_, 0, &queue_);
+}
+
+void Context::createCommandPool() {
+  VkCommandPoolCreateInfo info{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
+  info.queueFamilyIndex = queueFamily_;
+  info.flags = VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT;
+  BENDRAY_VK_CHECK(vkCreateCommandPool(device_, &info, nullptr, &commandPool_));
+  VkFenceCreateInfo fence{VK_STRUCTURE_TYPE_FENCE_CREATE_INFO};
+  BENDRAY_VK_CHECK(vkCreateFence(device_, &fence, nullptr, &fence_));
+}
+
+std::uint32_t Context::memoryType(std::uint32_t typeBits, VkMemoryPropertyFlags flags) const {
+  for (std::uint32_t i = 0; i < memory_.memoryTypeCount; ++i)
+    if ((typeBits & (1u << i)) && (memory_.memoryTypes[i].propertyFlags & flags) == flags) return i;
+  throw RuntimeError("Vulkan: no host-visible coherent memory type");
+}
+
+VkCommandBuffer Context::beginCommands() {
+  VkCommandBufferAllocateInfo alloc{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
+  alloc.commandPool = commandPool_;
+  alloc.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
+  alloc.commandBufferCount = 1;
+  VkCommandBuffer commands;
+  BENDRAY_VK_CHECK(vkAllocateCommandBuffers(device_, &alloc, &commands));
+  VkCommandBufferBeginInfo begin{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
+  begin.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
+  BENDRAY_VK_CHECK(vkBeginCommandBuffer(commands, &begin));
+  return commands;
+}
+
+void Context::submitAndWait(VkCommandBuffer commands) {
+  BENDRAY_VK_CHECK(vkEndCommandBuffer(commands));
+  VkSubmitInfo submit{VK_STRUCTURE_TYPE_SUBMIT_INFO};
+  submit.commandBufferCount = 1;
+  submit.pCommandBuffers = &commands;
+  BENDRAY_VK_CHECK(vkResetFences(device_, 1, &fence_));
+  BENDRAY_VK_CHECK(vkQueueSubmit(queue_, 1, &submit, fence_));
+  BENDRAY_VK_CHECK(vkWaitForFences(device_, 1, &fence_, VK_TRUE, UINT64_MAX));
+  vkFreeCommandBuffers(device_, commandPool_, 1, &commands);
+}
+
+// --- buffers ------------------------------------------------------------------------------
+
+Buffer::Buffer(Context& context, std::size_t bytes) : context_(context), size_(std::max<std::size_t>(bytes, 16)) {
+  VkBufferCreateInfo info{VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO};
+  info.size = size_;
+  info.usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT;
+  info.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
+  BENDRAY_VK_CHECK(vkCreateBuffer(context_.device(), &info, nullptr, &buffer_));
+  VkMemoryRequirements req;
+  vkGetBufferMemoryRequirements(context_.device(), buffer_, &req);
+  VkMemoryAllocateInfo alloc{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
+  alloc.allocationSize = req.size;
+  alloc.memoryTypeIndex =
+      context_.memoryType(req.memoryTypeBits, VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT);
+  const VkResult r = vkAllocateMemory(context_.device(), &alloc, nullptr, &memory_);
+  if (r != VK_SUCCESS) {
+    vkDestroyBuffer(context_.device(), buffer_, nullptr);
+    checkResult(r, "vkAllocateMemory", __FILE__, __LINE__);
+  }
+  BENDRAY_VK_CHECK(vkBindBufferMemory(context_.device(), buffer_, memory_, 0));
+  BENDRAY_VK_CHECK(vkMapMemory(context_.device(), memory_, 0, VK_WHOLE_SIZE, 0, &mapped_));
+  std::memset(mapped_, 0, size_);
+}
+
+Buffer::~Buffer() {
+  if (mapped_) vkUnmapMemory(context_.device(), memory_);
+  vkDestroyBuffer(context_.device(), buffer_, nullptr);
+  vkFreeMemory(context_.device(), memory_, nullptr);
+}
+
+void Buffer::upload(const void* source, std::size_t bytes) {
+  BENDRAY_CHECK(bytes <= size_, "buffer upload larger than the buffer");
+  if (bytes) std::memcpy(mapped_, source, bytes);
+}
+
+// --- kernels ------------------------------------------------------------------------------
+
+ComputeKernel::ComputeKernel(Context& context, const std::uint32_t* spirv, std::size_t spirvBytes,
+                             const std::vector<std::uint32_t>& bindings, std::uint32_t pushBytes)
+    : context_(context), pushBytes_(pushBytes) {
+  try {
+    prepareDescriptorSet(bindings);
+    preparePipeline(spirv, spirvBytes);
+    prepareTimestamps();
+  } catch (...) {
+    release();
+    throw;
+  }
+}
+
+ComputeKernel::~ComputeKernel() { release(); }
+
+void ComputeKernel::release() {
+  VkDevice d = context_.device();
+  if (queries_) vkDestroyQueryPool(d, queries_, nullptr);
+  if (pipeline_) vkDestroyPipeline(d, pipeline_, nullptr);
+  if (layout_) vkDestroyPipelineLayout(d, layout_, nullptr);
+  if (pool_) vkDestroyDescriptorPool(d, pool_, nullptr);
+  if (setLayout_) vkDestroyDescriptorSetLayout(d, setLayout_, nullptr);
+  queries_ = VK_NULL_HANDLE, pipeline_ = VK_NULL_HANDLE, layout_ = VK_NULL_HANDLE;
+  pool_ = VK_NULL_HANDLE, setLayout_ = VK_NULL_HANDLE;
+}
+
+void ComputeKernel::prepareDescriptorSet(const std::vector<std::uint32_t>& bindings) {
+  std::vector<VkDescriptorSetLayoutBinding> layoutBindings;
+  for (std::uint32_t b : bindings) {
+    VkDescriptorSetLayoutBinding lb{};
+    lb.binding = b;
+    lb.descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+    lb.descriptorCount = 1;
+    lb.stageFlags = VK_SHADER_STAGE_COMPUTE_BIT;
+    layoutBindings.push_back(lb);
+  }
+  VkDescriptorSetLayoutCreateInfo info{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
+  info.bindingCount = static_cast<std::uint32_t>(layoutBindings.size());
+  info.pBindings = layoutBindings.data();
+  BENDRAY_VK_CHECK(vkCreateDescriptorSetLayout(context_.device(), &info, nullptr, &setLayout_));
+  VkDescriptorPoolSize size{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, static_cast<std::uint32_t>(bindings.size())};
+  VkDescriptorPoolCreateInfo pool{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
+  pool.maxSets = 1;
+  pool.poolSizeCount = 1;
+  pool.pPoolSizes = &size;
+  BENDRAY_VK_CHECK(vkCreateDescriptorPool(context_.device(), &pool, nullptr, &pool_));
+  VkDescriptorSetAllocateInfo alloc{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
+  alloc.descriptorPool = pool_;
+  alloc.descriptorSetCount = 1;
+  alloc.pSetLayouts = &setLayout_;
+  BENDRAY_VK_CHECK(vkAllocateDescriptorSets(context_.device(), &alloc, &set_));
+}
+
+void ComputeKernel::preparePipeline(const std::uint32_t* spirv, std::size_t spirvBytes) {
+  VkPushConstantRange range{VK_SHADER_STAGE_COMPUTE_BIT, 0, pushBytes_};
+  VkPipelineLayoutCreateInfo layout{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
+  layout.setLayoutCount = 1;
+  layout.pSetLayouts = &setLayout_;
+  layout.pushConstantRangeCount = pushBytes_ ? 1 : 0;
+  layout.pPushConstantRanges = &range;
+  BENDRAY_VK_CHECK(vkCreatePipelineLayout(context_.device(), &layout, nullptr, &layout_));
+  VkShaderModuleCreateInfo module{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
+  module.codeSize = spirvBytes;
+  module.pCode = spirv;
+  VkShaderModule shader;
+  BENDRAY_VK_CHECK(vkCreateShaderModule(context_.device(), &module, nullptr, &shader));
+  VkComputePipelineCreateInfo info{VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO};
+  info.stage.sType = VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO;
+  info.stage.stage = VK_SHADER_STAGE_COMPUTE_BIT;
+  info.stage.module = shader;
+  info.stage.pName = "main";
+  info.layout = layout_;
+  const VkResult r = vkCreateComputePipelines(context_.device(), VK_NULL_HANDLE, 1, &info, nullptr, &pipeline_);
+  vkDestroyShaderModule(context_.device(), shader, nullptr);
+  checkResult(r, "vkCreateComputePipelines", __FILE__, __LINE__);
+}
+
+void ComputeKernel::prepareTimestamps() {
+  VkQueryPoolCreateInfo info{VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO};
+  info.queryType = VK_QUERY_TYPE_TIMESTAMP;
+  info.queryCount = 2;
+  BENDRAY_VK_CHECK(vkCreateQueryPool(context_.device(), &info, nullptr, &queries_));
+}
+
+void ComputeKernel::bind(std::uint32_t binding, const Buffer& buffer) {
+  VkDescriptorBufferInfo info{buffer.handle(), 0, VK_WHOLE_SIZE};
+  VkWriteDescriptorSet write{VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
+  write.dstSet = set_;
+  write.dstBinding = binding;
+  write.descriptorCount = 1;
+  write.descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+  write.pBufferInfo = &info;
+  vkUpdateDescriptorSets(context_.device(), 1, &write, 0, nullptr);
+}
+
+double ComputeKernel::dispatch(std::uint32_t groupsX, std::uint32_t groupsY, const void* push) {
+  VkCommandBuffer commands = context_.beginCommands();
+  vkCmdResetQueryPool(commands, queries_, 0, 2);
+  vkCmdBindPipeline(commands, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline_);
+  vkCmdBindDescriptorSets(commands, VK_PIPELINE_BIND_POINT_COMPUTE, layout_, 0, 1, &set_, 0, nullptr);
+  if (pushBytes_) vkCmdPushConstants(commands, layout_, VK_SHADER_STAGE_COMPUTE_BIT, 0, pushBytes_, push);
+  vkCmdWriteTimestamp(commands, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, queries_, 0);
+  vkCmdDispatch(commands, groupsX, groupsY, 1);
+  vkCmdWriteTimestamp(commands, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, queries_, 1);
+  // Make the kernel's writes visible to the host that maps the buffers.
+  VkMemoryBarrier barrier{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+  barrier.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
+  barrier.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
+  vkCmdPipelineBarrier(commands, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &barrier, 0,
+                       nullptr, 0, nullptr);
+  context_.submitAndWait(commands);
+  std::uint64_t stamps[2] = {0, 0};
+  BENDRAY_VK_CHECK(vkGetQueryPoolResults(context_.device(), queries_, 0, 2, sizeof(stamps), stamps,
+                                         sizeof(std::uint64_t), VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT));
+  return static_cast<double>(stamps[1] - stamps[0]) * context_.timestampPeriod() * 1e-6;
+}
+
+}  // namespace bendray::vk

@@ -1,0 +1,143 @@
+// The Vulkan objects every kernel needs, one method per Vulkan step (after Sascha
+// Willems' examples, computeraytracing): instance (with the validation layer and a debug
+// messenger that counts what it reports), physical device choice, logical device and
+// compute queue, command pool; host-visible buffers; compute kernels (descriptor set,
+// pipeline, push constants); dispatches timed by timestamp queries.
+#pragma once
+
+#include <vulkan/vulkan.h>
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace bendray::vk {
+
+// Throws RuntimeError naming the VkResult, the call, the file and the line.
+void checkResult(VkResult result, const char* call, const char* file, int line);
+const char* resultName(VkResult result);
+
+#define BENDRAY_VK_CHECK(call) ::bendray::vk::checkResult((call), #call, __FILE__, __LINE__)
+
+struct DeviceInfo {
+  int index = 0;
+  std::string name;
+  std::string type;            // "discrete GPU", "CPU", ...
+  std::uint32_t apiVersion = 0;
+  bool float64 = false;        // shaderFloat64
+  bool int64 = false;          // shaderInt64
+  bool computeQueue = false;
+  bool suitable = false;       // Vulkan 1.2, a compute queue, shaderInt64
+};
+
+struct ContextOptions {
+  int device = -1;           // -1: the first suitable device
+  bool validation = false;   // VK_LAYER_KHRONOS_validation and a debug messenger
+  bool needFloat64 = false;  // enable shaderFloat64 (RuntimeError if absent)
+};
+
+// Devices the loader reports (empty without a loader or ICD; never throws).
+std::vector<DeviceInfo> listDevices();
+
+class Context {
+ public:
+  explicit Context(const ContextOptions& options);
+  ~Context();
+  Context(const Context&) = delete;
+  Context& operator=(const Context&) = delete;
+
+  VkDevice device() const { return device_; }
+  const DeviceInfo& info() const { return info_; }
+  // Nanoseconds per timestamp tick.
+  double timestampPeriod() const { return timestampPeriod_; }
+  // What the debug messenger counted (validation on).
+  int validationErrors() const { return errors_; }
+  int validationWarnings() const { return warnings_; }
+  const std::vector<std::string>& validationMessages() const { return messages_; }
+
+  std::uint32_t memoryType(std::uint32_t typeBits, VkMemoryPropertyFlags flags) const;
+  VkCommandBuffer beginCommands();
+  // Submits, waits, frees the command buffer.
+  void submitAndWait(VkCommandBuffer commands);
+
+  // Debug messenger target.
+  void report(VkDebugUtilsMessageSeverityFlagBitsEXT severity, const char* message);
+
+ private:
+  void release();
+  void createInstance(bool validation);
+  void createDebugMessenger();
+  void pickPhysicalDevice(int requested, bool needFloat64);
+  void createDevice(bool needFloat64);
+  void createCommandPool();
+
+  VkInstance instance_ = VK_NULL_HANDLE;
+  VkDebugUtilsMessengerEXT messenger_ = VK_NULL_HANDLE;
+  VkPhysicalDevice physical_ = VK_NULL_HANDLE;
+  VkDevice device_ = VK_NULL_HANDLE;
+  VkQueue queue_ = VK_NULL_HANDLE;
+  std::uint32_t queueFamily_ = 0;
+  VkCommandPool commandPool_ = VK_NULL_HANDLE;
+  VkFence fence_ = VK_NULL_HANDLE;
+  VkPhysicalDeviceMemoryProperties memory_{};
+  DeviceInfo info_;
+  double timestampPeriod_ = 1;
+  int errors_ = 0, warnings_ = 0;
+  std::vector<std::string> messages_;
+};
+
+// A host-visible, host-coherent storage buffer, mapped for its lifetime.
+class Buffer {
+ public:
+  Buffer(Context& context, std::size_t bytes);
+  ~Buffer();
+  Buffer(const Buffer&) = delete;
+  Buffer& operator=(const Buffer&) = delete;
+
+  VkBuffer handle() const { return buffer_; }
+  std::size_t size() const { return size_; }
+  void* data() { return mapped_; }
+  void upload(const void* source, std::size_t bytes);
+
+ private:
+  Context& context_;
+  VkBuffer buffer_ = VK_NULL_HANDLE;
+  VkDeviceMemory memory_ = VK_NULL_HANDLE;
+  std::size_t size_ = 0;
+  void* mapped_ = nullptr;
+};
+
+// One compute pipeline over storage buffers at the given bindings of set 0, with
+// `pushBytes` of push constants.
+class ComputeKernel {
+ public:
+  ComputeKernel(Context& context, const std::uint32_t* spirv, std::size_t spirvBytes,
+                const std::vector<std::uint32_t>& bindings, std::uint32_t pushBytes);
+  ~ComputeKernel();
+  ComputeKernel(const ComputeKernel&) = delete;
+  ComputeKernel& operator=(const ComputeKernel&) = delete;
+
+  // Points binding `binding` at `buffer` (whole range).
+  void bind(std::uint32_t binding, const Buffer& buffer);
+  // Runs groups (x, y, 1) with the push constants; returns the GPU time in ms.
+  double dispatch(std::uint32_t groupsX, std::uint32_t groupsY, const void* push);
+
+ private:
+  void release();
+  void prepareDescriptorSet(const std::vector<std::uint32_t>& bindings);
+  void preparePipeline(const std::uint32_t* spirv, std::size_t spirvBytes);
+  void prepareTimestamps();
+
+  Context& context_;
+  std::uint32_t pushBytes_;
+  VkDescriptorSetLayout setLayout_ = VK_NULL_HANDLE;
+  VkDescriptorPool pool_ = VK_NULL_HANDLE;
+  VkDescriptorSet set_ = VK_NULL_HANDLE;
+  VkPipelineLayout layout_ = VK_NULL_HANDLE;
+  VkPipeline pipeline_ = VK_NULL_HANDLE;
+  VkQueryPool queries_ = VK_NULL_HANDLE;
+};
+
+}  // namespace bendray::vk

@@ -1,0 +1,470 @@
+#include "vulkan/vulkan_renderer.h"
+
+#include "core/error.h"
+#include "core/progress.h"
+#include "cpu/embree_scene.h"
+#include "scene/mesh.h"
+#include "spacetime/model_choice.h"
+#include "spacetime/orbits.h"
+#include "vulkan/bvh_builder.h"
+#include "vulkan/influence.h"
+
+#include <OpenImageIO/imageio.h>
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+
+#include "probe_fp64.spv.h"
+#include "render_fp32.spv.h"
+#include "render_fp64.spv.h"
+
+namespace bendray {
+
+using namespace gpu;
+
+namespace {
+
+// x = hi + lo (gpu_scene.h).
+void split(double x, float& hi, float& lo) {
+  hi = static_cast<float>(x);
+  lo = static_cast<float>(x - static_cast<double>(hi));
+}
+void split(const dvec4& v, vec4& hi, vec4& lo) {
+  for (int i = 0; i < 4; ++i) split(v[i], hi[i], lo[i]);
+}
+vec4 toVec4(const dvec3& v, double w) { return vec4(vec3(v), static_cast<float>(w)); }
+
+// sRGB decoding (IEC 61966-2-1:1999), as environment_map.cpp.
+float srgbDecode(float encoded) {
+  if (encoded <= 0.04045f) return encoded / 12.92f;
+  return std::pow((encoded + 0.055f) / 1.055f, 2.4f);
+}
+
+constexpr int kProbeStride = 18;  // probe.comp
+
+}  // namespace
+
+VulkanRenderer::VulkanRenderer(const Scene& scene, const VulkanOptions& options)
+    : scene_(scene), options_(options), model_(resolveModel(scene)) {
+  spacetime_ = makeSpacetime(model_, model_ == ModelKind::Flat ? std::vector<MassSpec>{} : scene_.spacetime.masses);
+  camera_ = std::make_unique<Camera>(scene_.camera, scene_.render.width, scene_.render.height, *spacetime_);
+  if (spacetime_->masses().size() > BR_MAX_MASSES)
+    throw RuntimeError(fmt::format("the Vulkan backend supports at most {} masses, the scene has {}; use --backend cpu",
+                                   BR_MAX_MASSES, spacetime_->masses().size()));
+  prepareScene();
+  vk::ContextOptions co;
+  co.device = options_.device >= 0 ? options_.device : scene_.vulkan.device;
+  co.validation = options_.validation;
+  co.needFloat64 = scene_.vulkan.precision == VulkanPrecision::Fp64;
+  context_ = std::make_unique<vk::Context>(co);
+  prepareBuffers();
+}
+
+VulkanRenderer::~VulkanRenderer() {
+  kernel_.reset();
+  buffers_.clear();
+  context_.reset();
+}
+
+void VulkanRenderer::prepareScene() {
+  const auto& terms = spacetime_->masses();
+
+  // Analytic primitives (EmbreeScene::addAnalytic semantics and checks).
+  const std::string file = scene_.file.string();
+  EmbreeScene::Box finite;
+  bool planes = false;
+  for (std::size_t o = 0; o < scene_.objects.size(); ++o) {
+    const ObjectSpec& spec = scene_.objects[o];
+    GpuPrimitive p{};
+    p.object = static_cast<int>(o);
+    p.material = spec.material;
+    Frame frame;
+    switch (spec.type) {
+      case ObjectKind::Sphere:
+        if (!(spec.radius > 0)) throw InputError(file, spec.line, "objects.radius", "a sphere radius must be > 0");
+        p.kind = BR_PRIM_SPHERE;
+        p.centerRadius = toVec4(spec.center, spec.radius);
+        finite.extend(spec.center - spec.radius);
+        finite.extend(spec.center + spec.radius);
+        break;
+      case ObjectKind::Plane: {
+        const double length = glm::length(spec.normal);
+        if (!(length > 0)) throw InputError(file, spec.line, "objects.normal", "a plane normal must not be zero");
+        p.kind = BR_PRIM_PLANE;
+        frame = Frame::fromAxis(spec.normal / length);
+        p.centerRadius = toVec4(spec.point, 0);
+        planes = true;
+        break;
+      }
+      case ObjectKind::Disk: {
+        if (spec.around < 0 || spec.around >= static_cast<int>(scene_.spacetime.masses.size()))
+          throw InputError(file, spec.line, "objects.around",
+                           fmt::format("a disk lies around mass {}, but the scene has {} masses", spec.around,
+                                       scene_.spacetime.masses.size()));
+        if (!(spec.outer > spec.inner) || spec.inner < 0)
+          throw InputError(file, spec.line, "objects.outer", "a disk needs 0 <= inner < outer");
+        const MassSpec& mass = scene_.spacetime.masses[static_cast<std::size_t>(spec.around)];
+        frame = Frame::fromAxis(mass.axis);
+        p.kind = spec.shape == DiskShape::Sdf ? BR_PRIM_SDF_DISK : BR_PRIM_THIN_DISK;
+        p.centerRadius = toVec4(mass.position, spec.outer);
+        if (spec.shape == DiskShape::Sdf) {
+          if (!(spec.thickness > 0))
+            throw InputError(file, spec.line, "objects.thickness", "an sdf disk needs a thickness > 0");
+        }
+        finite.extend(mass.position - spec.outer);
+        finite.extend(mass.position + spec.outer);
+        break;
+      }
+      case ObjectKind::Mesh:
+      case ObjectKind::Instances: continue;
+    }
+    p.axisInner = toVec4(frame.e3, spec.type == ObjectKind::Disk ? spec.inner : 0.0);
+    p.e1Thickness = toVec4(frame.e1, spec.type == ObjectKind::Disk && spec.shape == DiskShape::Sdf ? 0.5 * spec.thickness : 0.0);
+    p.e2 = toVec4(frame.e2, 0);
+    primitives_.push_back(p);
+  }
+  prepareMeshes();
+  if (params_.tlasRoot >= 0) {
+    const GpuBvhNode& root = nodes_[static_cast<std::size_t>(params_.tlasRoot)];
+    finite.extend(dvec3(vec3(root.lower)));
+    finite.extend(dvec3(vec3(root.upper)));
+  }
+
+  // Influence regions.
+  InfluenceInput in;
+  in.accuracy = scene_.render.accuracy;
+  in.pixelAngle = camera_->pixelAngle();
+  in.infiniteGeometry = planes;
+  for (const MassTerm& m : terms) {
+    double reach = 0;
+    if (!finite.empty())
+      for (int c = 0; c < 8; ++c) {
+        const dvec3 corner((c & 1) ? finite.upper.x : finite.lower.x, (c & 2) ? finite.upper.y : finite.lower.y,
+                           (c & 4) ? finite.upper.z : finite.lower.z);
+        reach = std::max(reach, glm::length(corner - m.center));
+      }
+    in.geometryReach.push_back(reach);
+  }
+  radii_ = influenceRadii(terms, in);
+
+  // Masses.
+  EmbreeScene::Box world = finite;
+  for (std::size_t i = 0; i < terms.size(); ++i) {
+    const MassTerm& m = terms[i];
+    GpuMass g{};
+    split(dvec4(m.center, m.mass), g.centerHi, g.centerLo);
+    split(m.a, g.spin.x, g.spin.y);
+    split(m.captureRadius, g.spin.z, g.spin.w);
+    split(dvec4(m.frame.e1, 0), g.frameHi[0], g.frameLo[0]);
+    split(dvec4(m.frame.e2, 0), g.frameHi[1], g.frameLo[1]);
+    split(dvec4(m.frame.e3, 0), g.frameHi[2], g.frameLo[2]);
+    const double rPlus = spacetime_->isNewtonian() ? 2.0 * std::abs(m.mass)
+                                                   : (m.captureRadius > 0 ? horizonRadius(m.mass, m.a / m.mass) : 0.0);
+    g.radii = vec4(static_cast<float>(m.captureRadius), static_cast<float>(m.bodyRadius), static_cast<float>(radii_[i]),
+                   static_cast<float>(rPlus));
+    g.object = m.object;
+    masses_.push_back(g);
+    world.extend(m.center - radii_[i]);
+    world.extend(m.center + radii_[i]);
+  }
+
+  for (const Material& m : scene_.materials) {
+    GpuMaterial g{};
+    g.color = toVec4(m.color, m.emission);
+    g.type = m.type == MaterialKind::Diffuse ? BR_MAT_DIFFUSE : m.type == MaterialKind::Mirror ? BR_MAT_MIRROR : BR_MAT_EMISSIVE;
+    materials_.push_back(g);
+  }
+  if (materials_.empty()) materials_.push_back(GpuMaterial{});
+  for (const Light& l : scene_.lights) lights_.push_back({toVec4(l.position, 1), toVec4(l.intensity, 0)});
+
+  // Camera: the tetrad on the CPU (observer.cpp), as covariant basis vectors.
+  const Tetrad& t = camera_->tetrad();
+  const dmat4& g = t.metric;
+  const dvec4 cov[4] = {g * (-t.u), g * t.right, g * t.up, g * t.forward};
+  const dvec4 con[4] = {t.u, t.right, t.up, t.forward};
+  for (int c = 0; c < 4; ++c) {
+    split(cov[c], params_.covariantHi[c], params_.covariantLo[c]);
+    split(con[c], params_.contravariantHi[c], params_.contravariantLo[c]);
+  }
+  split(t.position, params_.cameraHi, params_.cameraLo);
+  const double tanHalf = std::tan(0.5 * scene_.camera.fov * kPi / 180.0);
+  params_.image = vec4(static_cast<float>(scene_.render.width), static_cast<float>(scene_.render.height),
+                       static_cast<float>(tanHalf),
+                       static_cast<float>(static_cast<double>(scene_.render.width) / scene_.render.height));
+  if (world.empty()) world = {dvec3(-1.0), dvec3(1.0)};
+  const dvec3 worldCenter = 0.5 * (world.lower + world.upper);
+  params_.world = toVec4(worldCenter, 0.5 * glm::length(world.upper - world.lower) * 1.0001);
+  params_.limits = vec4(static_cast<float>(scene_.integrator.step), static_cast<float>(scene_.vulkan.uniformStep), 1e-2f, 0);
+  params_.footprint = vec4(static_cast<float>(0.5 * camera_->pixelAngle()), static_cast<float>(camera_->pixelAngle()),
+                           static_cast<float>(EmbreeScene::kPlaneExtent), static_cast<float>(EmbreeScene::kSdfTolerance));
+  params_.model = model_ == ModelKind::Flat ? BR_MODEL_FLAT
+                  : model_ == ModelKind::Newtonian ? BR_MODEL_NEWTONIAN
+                                                   : BR_MODEL_KERR_SCHILD;
+  params_.mode = scene_.vulkan.mode == VulkanMode::Uniform ? BR_MODE_UNIFORM : BR_MODE_ADAPTIVE;
+  params_.massCount = static_cast<int>(masses_.size());
+  params_.primitiveCount = static_cast<int>(primitives_.size());
+  params_.materialCount = static_cast<int>(materials_.size());
+  params_.lightCount = static_cast<int>(lights_.size());
+  params_.instanceCount = static_cast<int>(instances_.size());
+  params_.maxSteps = scene_.integrator.maxSteps;
+  params_.maxBounces = scene_.render.maxBounces;
+  params_.samples = scene_.render.samples;
+  params_.seedLo = static_cast<int>(static_cast<std::uint32_t>(scene_.render.seed & 0xffffffffu));
+  params_.seedHi = static_cast<int>(static_cast<std::uint32_t>(scene_.render.seed >> 32));
+  prepareBackground();
+}
+
+void VulkanRenderer::prepareMeshes() {
+  params_.tlasRoot = -1;
+  struct Placement {
+    GpuInstance instance;
+    BvhBox box;
+  };
+  std::vector<Placement> placements;
+  const std::string file = scene_.file.string();
+  for (std::size_t o = 0; o < scene_.objects.size(); ++o) {
+    const ObjectSpec& spec = scene_.objects[o];
+    if (spec.type != ObjectKind::Mesh && spec.type != ObjectKind::Instances) continue;
+    if (spec.type == ObjectKind::Instances && spec.instances.empty()) continue;
+    const bool plain = spec.type == ObjectKind::Mesh;
+    if (plain && (!(std::abs(glm::determinant(dmat3(spec.transform))) > 0) || !std::isfinite(glm::determinant(spec.transform))))
+      throw InputError(file, spec.line, "objects.transform", "the mesh transform is singular or not finite");
+    for (const dmat4& m : spec.instances)
+      if (!(std::abs(glm::determinant(dmat3(m))) > 0) || !std::isfinite(glm::determinant(m)))
+        throw InputError(file, spec.line, "objects.instances", "an instance matrix is singular or not finite");
+    const TriangleMesh mesh = loadMesh(spec.path);
+    // Plain meshes in world space (the transform baked in, as the CPU does); instanced
+    // meshes once, in object space.
+    const dmat4 toSpace = plain ? spec.transform : dmat4(1.0);
+    const dmat3 normalMatrix = glm::transpose(glm::inverse(dmat3(toSpace)));
+    std::vector<vec3> positions(mesh.positions.size());
+    for (std::size_t v = 0; v < positions.size(); ++v) positions[v] = vec3(dvec3(toSpace * dvec4(dvec3(mesh.positions[v]), 1.0)));
+    const bool normals = mesh.normals.size() == mesh.positions.size();
+    std::vector<BvhBox> boxes(mesh.triangles.size());
+    std::vector<GpuTriangle> tris(mesh.triangles.size());
+    for (std::size_t k = 0; k < mesh.triangles.size(); ++k) {
+      const glm::uvec3 tri = mesh.triangles[k];
+      const vec3 a = positions[tri.x], b = positions[tri.y], c = positions[tri.z];
+      boxes[k].lower = glm::min(a, glm::min(b, c));
+      boxes[k].upper = glm::max(a, glm::max(b, c));
+      GpuTriangle& g = tris[k];
+      g.v0 = vec4(a, 0), g.v1 = vec4(b, 0), g.v2 = vec4(c, 0);
+      if (normals) {
+        vec4* out[3] = {&g.n0, &g.n1, &g.n2};
+        for (int corner = 0; corner < 3; ++corner) {
+          const dvec3 n = normalMatrix * dvec3(mesh.normals[tri[corner]]);
+          const double len = glm::length(n);
+          *out[corner] = vec4(len > 0 ? vec3(n / len) : vec3(0.0f), 1.0f);
+        }
+      }
+    }
+    std::vector<int> order;
+    const int offset = static_cast<int>(triangles_.size());
+    const int root = buildBvh(boxes, offset, nodes_, order);
+    for (int k : order) triangles_.push_back(tris[static_cast<std::size_t>(k)]);
+    const GpuBvhNode rootNode = nodes_[static_cast<std::size_t>(root)];
+
+    const std::vector<dmat4> matrices = plain ? std::vector<dmat4>{dmat4(1.0)} : spec.instances;
+    for (const dmat4& m : matrices) {
+      Placement p{};
+      p.instance.worldToObject = mat4(glm::inverse(m));
+      p.instance.normalToWorld = mat4(dmat4(glm::transpose(glm::inverse(dmat3(m)))));
+      p.instance.blasRoot = root;
+      p.instance.object = static_cast<int>(o);
+      p.instance.material = spec.material;
+      p.instance.identity = plain ? 1 : 0;
+      EmbreeScene::Box box;
+      for (int c = 0; c < 8; ++c) {
+        const dvec3 corner((c & 1) ? rootNode.upper.x : rootNode.lower.x, (c & 2) ? rootNode.upper.y : rootNode.lower.y,
+                           (c & 4) ? rootNode.upper.z : rootNode.lower.z);
+        box.extend(dvec3(m * dvec4(corner, 1.0)));
+      }
+      // Pad against float rounding of the transformed ray (as toEmbreeBounds).
+      const double pad = 1e-6 * std::max({glm::length(box.lower), glm::length(box.upper), 1.0});
+      p.box.lower = vec3(box.lower - pad);
+      p.box.upper = vec3(box.upper + pad);
+      placements.push_back(p);
+    }
+  }
+  if (placements.empty()) return;
+  std::vector<BvhBox> boxes;
+  for (const Placement& p : placements) boxes.push_back(p.box);
+  std::vector<int> order;
+  params_.tlasRoot = buildBvh(boxes, 0, nodes_, order);
+  for (int k : order) instances_.push_back(placements[static_cast<std::size_t>(k)].instance);
+}
+
+void VulkanRenderer::prepareBackground() {
+  const BackgroundSettings& b = scene_.background;
+  params_.skyWidth = 1;
+  params_.skyHeight = 1;
+  sky_.assign(1, vec4(0.0f));
+  params_.background1.w = static_cast<float>(b.intensity);
+  switch (b.type) {
+    case BackgroundKind::Color:
+      params_.backgroundKind = BR_BACKGROUND_COLOR;
+      params_.background0 = toVec4(b.color * b.intensity, 0);
+      return;
+    case BackgroundKind::Checker:
+      if (!(b.checkerSize > 0)) throw InputError(scene_.file.string(), 0, "background.size", "must be > 0 (degrees)");
+      params_.backgroundKind = BR_BACKGROUND_CHECKER;
+      params_.background0 = toVec4(b.color * b.intensity, b.checkerSize);
+      params_.background1 = toVec4(b.color2 * b.intensity, b.intensity);
+      return;
+    case BackgroundKind::Stars:
+      // CPU-only (docs/vulkan.md): the GPU renders the star field's dark sky, black.
+      params_.backgroundKind = BR_BACKGROUND_STARS;
+      params_.background0 = vec4(0.0f);
+      backgroundNote_ = "stars are CPU-only; the Vulkan backend renders a black sky";
+      return;
+    case BackgroundKind::Image: break;
+  }
+  params_.backgroundKind = BR_BACKGROUND_IMAGE;
+  auto in = OIIO::ImageInput::open(b.path.string());
+  if (!in)
+    throw InputError(scene_.file.string(), 0, "background.path",
+                     fmt::format("'{}': cannot read the image ({})", b.path.string(), OIIO::geterror()));
+  const OIIO::ImageSpec spec = in->spec();
+  if (spec.width != 2 * spec.height)
+    throw RuntimeError(fmt::format("the Vulkan backend reads equirectangular skies only (width = 2 x height); '{}' is "
+                                   "{} x {}: use --backend cpu",
+                                   b.path.string(), spec.width, spec.height));
+  const int channels = spec.nchannels;
+  std::vector<float> pixels(static_cast<std::size_t>(spec.width) * spec.height * channels);
+  if (!in->read_image(0, 0, 0, channels, OIIO::TypeDesc::FLOAT, pixels.data()))
+    throw RuntimeError(fmt::format("cannot read the pixels of '{}': {}", b.path.string(), in->geterror()));
+  const bool srgb = !spec.format.is_floating_point();
+  sky_.resize(static_cast<std::size_t>(spec.width) * spec.height);
+  for (std::size_t k = 0; k < sky_.size(); ++k)
+    for (int c = 0; c < 3; ++c) {
+      const float v = pixels[k * channels + (channels >= 3 ? c : 0)];
+      sky_[k][c] = srgb ? srgbDecode(v) : v;
+    }
+  params_.skyWidth = spec.width;
+  params_.skyHeight = spec.height;
+  // environment_map.cpp: look up the map at the world direction turned by -rotation.
+  const double theta = b.rotation * kPi / 180.0;
+  const double c = std::cos(theta), s = std::sin(theta);
+  params_.worldToSky = mat4(mat3(dmat3(dvec3(c, 0, s), dvec3(0, 1, 0), dvec3(-s, 0, c))));
+}
+
+void VulkanRenderer::prepareBuffers() {
+  buffers_.resize(BR_BINDING_PROBE + 1);
+  auto make = [&](int binding, const void* data, std::size_t bytes) {
+    buffers_[static_cast<std::size_t>(binding)] = std::make_unique<vk::Buffer>(*context_, bytes);
+    buffers_[static_cast<std::size_t>(binding)]->upload(data, bytes);
+  };
+  auto vecBytes = [](const auto& v) { return v.size() * sizeof(v[0]); };
+  make(BR_BINDING_PARAMS, &params_, sizeof(params_));
+  make(BR_BINDING_MASSES, masses_.data(), vecBytes(masses_));
+  make(BR_BINDING_PRIMITIVES, primitives_.data(), vecBytes(primitives_));
+  make(BR_BINDING_MATERIALS, materials_.data(), vecBytes(materials_));
+  make(BR_BINDING_LIGHTS, lights_.data(), vecBytes(lights_));
+  make(BR_BINDING_NODES, nodes_.data(), vecBytes(nodes_));
+  make(BR_BINDING_TRIANGLES, triangles_.data(), vecBytes(triangles_));
+  make(BR_BINDING_INSTANCES, instances_.data(), vecBytes(instances_));
+  make(BR_BINDING_SKY, sky_.data(), vecBytes(sky_));
+  const std::size_t pixels = static_cast<std::size_t>(scene_.render.width) * scene_.render.height;
+  make(BR_BINDING_PIXELS, nullptr, pixels * sizeof(GpuPixel));
+
+  const bool fp64 = scene_.vulkan.precision == VulkanPrecision::Fp64;
+  std::vector<std::uint32_t> bindings;
+  for (std::uint32_t b = BR_BINDING_PARAMS; b <= BR_BINDING_PIXELS; ++b) bindings.push_back(b);
+  if (fp64)
+    kernel_ = std::make_unique<vk::ComputeKernel>(*context_, kRenderFp64Spv, sizeof(kRenderFp64Spv), bindings,
+                                                  static_cast<std::uint32_t>(sizeof(GpuPush)));
+  else
+    kernel_ = std::make_unique<vk::ComputeKernel>(*context_, kRenderFp32Spv, sizeof(kRenderFp32Spv), bindings,
+                                                  static_cast<std::uint32_t>(sizeof(GpuPush)));
+  for (std::uint32_t b : bindings) kernel_->bind(b, *buffers_[b]);
+}
+
+Film VulkanRenderer::render(VulkanStats* stats) {
+  const auto start = std::chrono::steady_clock::now();
+  const int w = scene_.render.width, h = scene_.render.height;
+  const int tileSize = std::max(8, options_.tileSize);
+  VulkanStats st;
+  st.device = context_->info().name;
+  for (int y = 0; y < h; y += tileSize)
+    for (int x = 0; x < w; x += tileSize) {
+      if (interruptFlag()) throw RuntimeError("interrupted");
+      GpuPush push{x, y, std::min(tileSize, w - x), std::min(tileSize, h - y)};
+      const auto groups = [](int n) { return static_cast<std::uint32_t>((n + BR_LOCAL_SIZE - 1) / BR_LOCAL_SIZE); };
+      st.gpuMs += kernel_->dispatch(groups(push.tileWidth), groups(push.tileHeight), &push);
+      ++st.tiles;
+    }
+  const auto* out = static_cast<const GpuPixel*>(buffers_[BR_BINDING_PIXELS]->data());
+  Film film(w, h);
+  for (int j = 0; j < h; ++j)
+    for (int i = 0; i < w; ++i) {
+      const GpuPixel& g = out[static_cast<std::size_t>(j) * w + i];
+      PixelResult p;
+      p.color = dvec3(vec3(g.color));
+      p.alpha = g.color.w;
+      const int fate = std::clamp(static_cast<int>(g.fate), 0, kFateCount - 1);
+      p.fate = static_cast<Fate>(fate);
+      p.id = static_cast<int>(g.id);
+      p.steps = g.steps;
+      p.escape = dvec3(vec3(g.escape));
+      p.constraint = g.escape.w;
+      film.set(i, j, p);
+      ++st.fates[static_cast<std::size_t>(fate)];
+      st.steps += static_cast<std::int64_t>(g.steps);
+      st.queries += static_cast<std::int64_t>(g.queries);
+    }
+  st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  st.influenceRadii = radii_;
+  st.validationErrors = context_->validationErrors();
+  st.validationWarnings = context_->validationWarnings();
+  film.metadata["bendray:backend"] = "vulkan";
+  film.metadata["bendray:device"] = st.device;
+  film.metadata["bendray:model"] = toString(model_);
+  film.metadata["bendray:vulkan_mode"] = scene_.vulkan.mode == VulkanMode::Uniform ? "uniform" : "adaptive";
+  film.metadata["bendray:vulkan_precision"] = scene_.vulkan.precision == VulkanPrecision::Fp64 ? "fp64" : "fp32";
+  film.metadata["bendray:gpu_ms"] = fmt::format("{:.3f}", st.gpuMs);
+  film.metadata["bendray:seconds"] = fmt::format("{:.6f}", st.seconds);
+  film.metadata["bendray:steps"] = std::to_string(st.steps);
+  film.metadata["bendray:segment_queries"] = std::to_string(st.queries);
+  film.metadata["bendray:version"] = BENDRAY_VERSION;
+  if (!backgroundNote_.empty()) film.metadata["bendray:vulkan_background"] = backgroundNote_;
+  if (stats) *stats = st;
+  return film;
+}
+
+std::vector<GeodesicState> VulkanRenderer::probeRk4(const std::vector<GeodesicState>& states,
+                                                   const std::vector<double>& steps) {
+  BENDRAY_CHECK(states.size() == steps.size(), "one step per probe state");
+  if (scene_.vulkan.precision != VulkanPrecision::Fp64)
+    throw RuntimeError("the probe kernel runs in fp64: set vulkan.precision = \"fp64\"");
+  std::vector<double> table(states.size() * kProbeStride, 0.0);
+  for (std::size_t r = 0; r < states.size(); ++r) {
+    for (int k = 0; k < 4; ++k) {
+      table[r * kProbeStride + k] = states[r].x[k];
+      table[r * kProbeStride + 4 + k] = states[r].p[k];
+    }
+    table[r * kProbeStride + 8] = steps[r];
+  }
+  vk::Buffer probe(*context_, table.size() * sizeof(double));
+  probe.upload(table.data(), table.size() * sizeof(double));
+  vk::ComputeKernel kernel(*context_, kProbeFp64Spv, sizeof(kProbeFp64Spv),
+                           {BR_BINDING_PARAMS, BR_BINDING_MASSES, BR_BINDING_PROBE},
+                           static_cast<std::uint32_t>(sizeof(GpuPush)));
+  kernel.bind(BR_BINDING_PARAMS, *buffers_[BR_BINDING_PARAMS]);
+  kernel.bind(BR_BINDING_MASSES, *buffers_[BR_BINDING_MASSES]);
+  kernel.bind(BR_BINDING_PROBE, probe);
+  GpuPush push{0, 0, static_cast<int>(states.size()), 1};
+  kernel.dispatch(static_cast<std::uint32_t>((states.size() + 63) / 64), 1, &push);
+  const auto* out = static_cast<const double*>(probe.data());
+  std::vector<GeodesicState> result(states.size());
+  for (std::size_t r = 0; r < states.size(); ++r)
+    for (int k = 0; k < 4; ++k) {
+      result[r].x[k] = out[r * kProbeStride + 10 + k];
+      result[r].p[k] = out[r * kProbeStride + 14 + k];
+    }
+  return result;
+}
+
+}  // namespace bendray

@@ -1,0 +1,88 @@
+// The adaptive Vulkan compute renderer (docs/vulkan.md): the same scenes, camera,
+// physics, fates and film as the CPU reference renderer, on any Vulkan 1.2 device.
+#pragma once
+
+#include "geodesic/camera.h"
+#include "image/film.h"
+#include "scene/scene.h"
+#include "spacetime/spacetime.h"
+#include "vulkan/vulkan_context.h"
+
+#include <shared/gpu_scene.h>
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace bendray {
+
+struct VulkanOptions {
+  int device = -1;          // >= 0 overrides vulkan.device
+  bool validation = false;  // Khronos validation layer and a counting debug messenger
+  int tileSize = 256;       // pixels per dispatch edge
+};
+
+struct VulkanStats {
+  std::string device;
+  double gpuMs = 0;          // sum of the tiles' timestamp intervals
+  double seconds = 0;        // wall clock of render()
+  int tiles = 0;
+  std::int64_t steps = 0;    // primary-ray integration steps
+  std::int64_t queries = 0;  // scene queries of all rays
+  std::array<std::int64_t, kFateCount> fates{};
+  std::vector<double> influenceRadii;
+  int validationErrors = 0, validationWarnings = 0;
+};
+
+class VulkanRenderer {
+ public:
+  // Builds the spacetime and camera (on the CPU), the Vulkan context and kernel, and
+  // uploads the scene. Throws RuntimeError without a suitable device.
+  VulkanRenderer(const Scene& scene, const VulkanOptions& options = {});
+  ~VulkanRenderer();
+  VulkanRenderer(const VulkanRenderer&) = delete;
+  VulkanRenderer& operator=(const VulkanRenderer&) = delete;
+
+  Film render(VulkanStats* stats = nullptr);
+
+  // One rk4 step of each state with the kernels' physics (probe kernel, fp64 only).
+  std::vector<GeodesicState> probeRk4(const std::vector<GeodesicState>& states, const std::vector<double>& steps);
+
+  const vk::Context& context() const { return *context_; }
+  const Spacetime& spacetime() const { return *spacetime_; }
+  const Camera& camera() const { return *camera_; }
+  const std::vector<double>& influenceRadii() const { return radii_; }
+  ModelKind model() const { return model_; }
+
+ private:
+  void prepareScene();
+  void prepareMeshes();
+  void prepareBackground();
+  void prepareBuffers();
+
+  Scene scene_;
+  VulkanOptions options_;
+  ModelKind model_;
+  std::unique_ptr<Spacetime> spacetime_;
+  std::unique_ptr<Camera> camera_;
+  std::vector<double> radii_;
+  std::string backgroundNote_;
+
+  gpu::GpuParams params_{};
+  std::vector<gpu::GpuMass> masses_;
+  std::vector<gpu::GpuPrimitive> primitives_;
+  std::vector<gpu::GpuMaterial> materials_;
+  std::vector<gpu::GpuLight> lights_;
+  std::vector<gpu::GpuBvhNode> nodes_;
+  std::vector<gpu::GpuTriangle> triangles_;
+  std::vector<gpu::GpuInstance> instances_;
+  std::vector<gpu::vec4> sky_;
+
+  std::unique_ptr<vk::Context> context_;
+  std::unique_ptr<vk::ComputeKernel> kernel_;
+  std::vector<std::unique_ptr<vk::Buffer>> buffers_;  // indexed by binding
+};
+
+}  // namespace bendray
