@@ -23,6 +23,9 @@ using glm::length;
 using glm::normalize;
 using std::abs;
 using std::sqrt;
+// Constants: R(0.5) is a double in C++ (a function, not a macro, so nothing leaks into
+// code that includes these headers) and a real(...) conversion in GLSL.
+constexpr double R(double x) { return x; }
 }  // namespace bendray::shared
 
 #define BR_NAMESPACE_BEGIN namespace bendray::shared {
@@ -31,7 +34,6 @@ using std::sqrt;
 #define BR_OUT(T) T&
 #define BR_INOUT(T) T&
 #define BR_INLINE inline
-#define R(x) (static_cast<double>(x))
 
 #else  // GLSL
 

@@ -42,39 +42,64 @@ BR_INLINE real kerrSchildRadius(BR_IN(rvec3) x, real a) {
 BR_INLINE KerrSchildTerm kerrTerm(BR_IN(rvec3) x, BR_IN(rvec3) p, real pt, real mass, real a) {
   const real a2 = a * a;
   const real z = x.z;
+  const real z2 = z * z;
   const real w = dot(x, x) - a2;
-  const real root = sqrt(R(0.25) * w * w + a2 * z * z);
+  const real root = sqrt(R(0.25) * w * w + a2 * z2);
   const real r2 = R(0.5) * w + root;
   const real r = sqrt(r2);
-  const real d = R(2.0) * root;  // = 2 r^2 - rho^2 + a^2
+  // Four reciprocals serve every quotient below.
+  const real invR = R(1.0) / r;
+  const real invD = R(0.5) / root;  // 1 / d, d = 2 root = 2 r^2 - rho^2 + a^2
   const real s = r2 + a2;
   const real invS = R(1.0) / s;
-  const rvec3 l = rvec3((r * x.x + a * x.y) * invS, (r * x.y - a * x.x) * invS, z / r);
-  const real lp = -pt + dot(l, p);  // l^mu p_mu with l^t = -1
   const real r4 = r2 * r2;
-  const real den = r4 + a2 * z * z;
-  const real f = R(2.0) * mass * r2 * r / den;
+  const real invDen = R(1.0) / (r4 + a2 * z2);
+  const rvec3 l = rvec3((r * x.x + a * x.y) * invS, (r * x.y - a * x.x) * invS, z * invR);
+  const real lp = -pt + dot(l, p);  // l^mu p_mu with l^t = -1
+  const real f = R(2.0) * mass * r2 * r * invDen;
 
   // grad r from r^4 - (rho^2 - a^2) r^2 - a^2 z^2 = 0.
-  const rvec3 gradR = rvec3(x.x * r / d, x.y * r / d, z * s / (r * d));
+  const real rd = r * invD;
+  const rvec3 gradR = rvec3(x.x * rd, x.y * rd, z * s * invR * invD);
   // grad f = 2 M r^2 [grad r (3 a^2 z^2 - r^4) - 2 a^2 z r e_z] / den^2.
-  const real gf = R(2.0) * mass * r2 / (den * den);
-  rvec3 gradF = gradR * (gf * (R(3.0) * a2 * z * z - r4));
+  const real gf = R(2.0) * mass * r2 * invDen * invDen;
+  rvec3 gradF = gradR * (gf * (R(3.0) * a2 * z2 - r4));
   gradF.z -= gf * R(2.0) * a2 * z * r;
   // grad (l.p): l_x, l_y depend on (x, y, r); l_z on (z, r).
   const real axy = x.x * p.x + x.y * p.y;
   const real lxy = l.x * p.x + l.y * p.y;
-  rvec3 gradLp = gradR * ((axy - R(2.0) * r * lxy) * invS - p.z * z / r2);
+  rvec3 gradLp = gradR * ((axy - R(2.0) * r * lxy) * invS - p.z * z * invR * invR);
   gradLp.x += (r * p.x - a * p.y) * invS;
   gradLp.y += (r * p.y + a * p.x) * invS;
-  gradLp.z += p.z / r;
+  gradLp.z += p.z * invR;
 
   KerrSchildTerm t;
-  t.velocity = -f * lp * l;
-  t.dtdl = f * lp;
-  t.force = R(0.5) * lp * lp * gradF + f * lp * gradLp;
-  t.fLp2 = f * lp * lp;
+  const real flp = f * lp;
+  t.velocity = -flp * l;
+  t.dtdl = flp;
+  t.force = (R(0.5) * lp * lp) * gradF + flp * gradLp;
+  t.fLp2 = flp * lp;
   return t;
+}
+
+// f (l.p)^2 alone (the Kerr term of the Hamiltonian), without derivatives.
+BR_INLINE real kerrHamiltonianTerm(BR_IN(rvec3) x, BR_IN(rvec3) p, real pt, real mass, real a) {
+  const real a2 = a * a;
+  const real z2 = x.z * x.z;
+  const real w = dot(x, x) - a2;
+  const real r2 = R(0.5) * w + sqrt(R(0.25) * w * w + a2 * z2);
+  const real r = sqrt(r2);
+  const real invS = R(1.0) / (r2 + a2);
+  const rvec3 l = rvec3((r * x.x + a * x.y) * invS, (r * x.y - a * x.x) * invS, x.z / r);
+  const real lp = -pt + dot(l, p);
+  return R(2.0) * mass * r2 * r / (r2 * r2 + a2 * z2) * lp * lp;
+}
+
+// f (l.p)^2 of the Schwarzschild term.
+BR_INLINE real schwarzschildHamiltonianTerm(BR_IN(rvec3) x, BR_IN(rvec3) p, real pt, real mass) {
+  const real invR = R(1.0) / sqrt(dot(x, x));
+  const real lp = -pt + dot(x, p) * invR;
+  return R(2.0) * mass * invR * lp * lp;
 }
 
 // Schwarzschild term (the a = 0 limit: r = |x|, l = x/r, f = 2M/r), cheaper and

@@ -109,7 +109,7 @@ TraceResult traceImpl(const ST& st, const GeodesicState& start, const TraceOptio
 
   const bool adaptive = is.method == IntegratorKind::Dopri5;
   double h = 0;           // affine step
-  double errPrev = 1e-4;  // PI controller memory
+  double logErrPrev = std::log(1e-4);  // PI controller memory
   bool lastRejected = false;
   DenseStep dense;
 
@@ -161,20 +161,21 @@ TraceResult traceImpl(const ST& st, const GeodesicState& start, const TraceOptio
         double err = std::sqrt(e2 / 6.0);
         if (!std::isfinite(err)) err = 1e10;
         if (err > 1.0) {
-          h *= std::max(0.2, 0.9 * std::pow(err, -0.2));
+          h *= std::max(0.2, 0.9 / std::sqrt(std::sqrt(std::sqrt(err))));  // ~ err^(-1/8), cautious
           lastRejected = true;
           ++res.rejectedSteps;
           continue;
         }
         y1 = r.y5;
         f1 = r.k7;
-        dense.setDopri5(y, r, h);
-        // PI step control (Gustafsson; Hairer & Wanner II.4), beta = 0.04.
+        if (isect) dense.setDopri5(y, r, h);
+        // PI step control (Gustafsson; Hairer & Wanner II.4), beta = 0.04:
+        // fac = 0.9 err^-alpha errPrev^beta, with one log and one exp.
         constexpr double beta = 0.04, alpha = 0.2 - 0.75 * beta;
-        const double e = std::max(err, 1e-10);
-        double fac = 0.9 * std::pow(e, -alpha) * std::pow(errPrev, beta);
+        const double logErr = std::log(std::max(err, 1e-10));
+        double fac = 0.9 * std::exp(-alpha * logErr + beta * logErrPrev);
         fac = std::clamp(fac, 0.2, lastRejected ? 1.0 : 10.0);
-        errPrev = e;
+        logErrPrev = logErr;
         lastRejected = false;
         // Next step proposal, never longer than the distance to the nearest mass.
         h = std::min(h * fac, rNear / speed);
@@ -189,7 +190,7 @@ TraceResult traceImpl(const ST& st, const GeodesicState& start, const TraceOptio
           break;
         }
         f1 = evalRhs(st, y1);
-        dense.setHermite(y, f, y1, f1, h);
+        if (isect) dense.setHermite(y, f, y1, f1, h);
       }
       // Sagitta control near geometry: the chord must stay within segmentTolerance.
       if (isect && opt.segmentTolerance > 0) {
@@ -288,8 +289,17 @@ TraceResult traceImpl(const ST& st, const GeodesicState& start, const TraceOptio
       res.escapeDirection = res.direction;
       break;
     }
-    res.constraintMax = std::max(res.constraintMax, st.relativeConstraint(y));
-    const double c = st.scaledConstraint(y);
+    // One Hamiltonian a step serves both measures (DESIGN.md's |H|/p_t^2, reported, and
+    // the scale-free one that decides numerical failure).
+    const double hAbs = std::abs(st.hamiltonian(y));
+    double c = hAbs;
+    if (st.hasMetric()) {
+      const dvec3 pSp = spatial(y.p);
+      res.constraintMax = std::max(res.constraintMax, hAbs / (y.p.x * y.p.x));
+      c = hAbs / std::max(y.p.x * y.p.x, glm::dot(pSp, pSp));
+    } else {
+      res.constraintMax = std::max(res.constraintMax, hAbs);
+    }
     if (insideBody) {
       res.state = y;
       res.direction = glm::normalize(spatial(f.x));

@@ -122,16 +122,6 @@ NewtonianSpacetime::NewtonianSpacetime(const std::vector<MassSpec>& masses) {
   masses_ = makeTerms(ModelKind::Newtonian, masses);
 }
 
-void NewtonianSpacetime::derivatives(const GeodesicState& s, GeodesicState& ds) const {
-  const dvec3 x(s.x.y, s.x.z, s.x.w);
-  const dvec3 d(s.p.y, s.p.z, s.p.w);
-  dvec3 acc(0.0);
-  for (const MassTerm& m : masses_) acc += shared::newtonianAcceleration(x - m.center, m.mass);
-  const dvec3 dd = acc - glm::dot(acc, d) * d;
-  ds.x = dvec4(1.0, d);
-  ds.p = dvec4(0.0, dd);
-}
-
 double NewtonianSpacetime::hamiltonian(const GeodesicState& s) const {
   const dvec3 d(s.p.y, s.p.z, s.p.w);
   return 0.5 * (glm::dot(d, d) - 1.0);
@@ -145,31 +135,6 @@ KerrSchildSpacetime::KerrSchildSpacetime(const std::vector<MassSpec>& masses, bo
   masses_ = makeTerms(withSpin ? ModelKind::Kerr : ModelKind::Schwarzschild, masses);
 }
 
-void KerrSchildSpacetime::derivatives(const GeodesicState& s, GeodesicState& ds) const {
-  const dvec3 x(s.x.y, s.x.z, s.x.w);
-  const dvec3 p(s.p.y, s.p.z, s.p.w);
-  const double pt = s.p.x;
-  dvec3 velocity = p;
-  double dtdl = -pt;
-  dvec3 force(0.0);
-  for (const MassTerm& m : masses_) {
-    if (m.a == 0) {
-      const shared::KerrSchildTerm t = shared::schwarzschildTerm(x - m.center, p, pt, m.mass);
-      velocity += t.velocity;
-      dtdl += t.dtdl;
-      force += t.force;
-    } else {
-      const shared::KerrSchildTerm t =
-          shared::kerrTerm(m.frame.toLocal(x - m.center), m.frame.toLocal(p), pt, m.mass, m.a);
-      velocity += m.frame.toWorld(t.velocity);
-      dtdl += t.dtdl;
-      force += m.frame.toWorld(t.force);
-    }
-  }
-  ds.x = dvec4(dtdl, velocity);
-  ds.p = dvec4(0.0, force);
-}
-
 double KerrSchildSpacetime::hamiltonian(const GeodesicState& s) const {
   const dvec3 x(s.x.y, s.x.z, s.x.w);
   const dvec3 p(s.p.y, s.p.z, s.p.w);
@@ -177,9 +142,9 @@ double KerrSchildSpacetime::hamiltonian(const GeodesicState& s) const {
   double h = -pt * pt + glm::dot(p, p);
   for (const MassTerm& m : masses_) {
     if (m.a == 0)
-      h -= shared::schwarzschildTerm(x - m.center, p, pt, m.mass).fLp2;
+      h -= shared::schwarzschildHamiltonianTerm(x - m.center, p, pt, m.mass);
     else
-      h -= shared::kerrTerm(m.frame.toLocal(x - m.center), m.frame.toLocal(p), pt, m.mass, m.a).fLp2;
+      h -= shared::kerrHamiltonianTerm(m.frame.toLocal(x - m.center), m.frame.toLocal(p), pt, m.mass, m.a);
   }
   return 0.5 * h;
 }

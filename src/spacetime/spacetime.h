@@ -9,6 +9,8 @@
 #include "core/math.h"
 #include "scene/scene.h"
 
+#include <shared/kerr_schild.h>
+
 #include <memory>
 #include <vector>
 
@@ -114,6 +116,43 @@ class KerrSchildSpacetime final : public Spacetime {
  private:
   bool withSpin_;
 };
+
+
+// Right-hand sides inline, so the templated integrators inline them.
+inline void NewtonianSpacetime::derivatives(const GeodesicState& s, GeodesicState& ds) const {
+  const dvec3 x(s.x.y, s.x.z, s.x.w);
+  const dvec3 d(s.p.y, s.p.z, s.p.w);
+  dvec3 acc(0.0);
+  for (const MassTerm& m : masses_) acc += shared::newtonianAcceleration(x - m.center, m.mass);
+  const dvec3 dd = acc - glm::dot(acc, d) * d;
+  ds.x = dvec4(1.0, d);
+  ds.p = dvec4(0.0, dd);
+}
+
+inline void KerrSchildSpacetime::derivatives(const GeodesicState& s, GeodesicState& ds) const {
+  const dvec3 x(s.x.y, s.x.z, s.x.w);
+  const dvec3 p(s.p.y, s.p.z, s.p.w);
+  const double pt = s.p.x;
+  dvec3 velocity = p;
+  double dtdl = -pt;
+  dvec3 force(0.0);
+  for (const MassTerm& m : masses_) {
+    if (m.a == 0) {
+      const shared::KerrSchildTerm t = shared::schwarzschildTerm(x - m.center, p, pt, m.mass);
+      velocity += t.velocity;
+      dtdl += t.dtdl;
+      force += t.force;
+    } else {
+      const shared::KerrSchildTerm t =
+          shared::kerrTerm(m.frame.toLocal(x - m.center), m.frame.toLocal(p), pt, m.mass, m.a);
+      velocity += m.frame.toWorld(t.velocity);
+      dtdl += t.dtdl;
+      force += m.frame.toWorld(t.force);
+    }
+  }
+  ds.x = dvec4(dtdl, velocity);
+  ds.p = dvec4(0.0, force);
+}
 
 // The spacetime a scene asks for (model auto is resolved by the caller before this).
 std::unique_ptr<Spacetime> makeSpacetime(ModelKind model, const std::vector<MassSpec>& masses);
