@@ -151,8 +151,7 @@ if(BENDRAY_BUILD_TESTS)
       BENDRAY_SOURCE_DIR="${CMAKE_SOURCE_DIR}" BENDRAY_BINARY="$<TARGET_FILE:bendray>")
     target_link_libraries(test_vulkan PRIVATE bendray_engine GTest::gtest_main)
     add_dependencies(test_vulkan bendray)
-    gtest_discover_tests(test_vulkan DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600
-      ENVIRONMENT "XDG_RUNTIME_DIR=/tmp")
+    gtest_discover_tests(test_vulkan DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
   endif()
 endif()
 # --- end of the Vulkan backend ------------------------------------------------------------

@@ -1,6 +1,7 @@
 // bendray info: versions, Embree/TBB configuration, Vulkan devices.
 #include "app/commands.h"
 #include "core/error.h"
+#include "vulkan/vulkan_context.h"
 
 #include <OpenImageIO/oiioversion.h>
 #include <embree3/rtcore.h>
@@ -27,7 +28,12 @@ int run() {
   std::printf("oneTBB %s, %d worker threads by default (%u hardware threads)\n", TBB_VERSION_STRING,
               tbb::info::default_concurrency(), std::thread::hardware_concurrency());
   std::printf("OpenImageIO %s\n", OIIO_VERSION_STRING);
-  std::printf("Vulkan: backend not built into this binary\n");
+  const auto devices = vk::listDevices();
+  if (devices.empty()) std::printf("Vulkan: no device (no loader or driver): use --backend cpu\n");
+  for (const vk::DeviceInfo& d : devices)
+    std::printf("Vulkan device %d: %s (%s), Vulkan %u.%u, shaderFloat64 %s, shaderInt64 %s%s\n", d.index,
+                d.name.c_str(), d.type.c_str(), VK_API_VERSION_MAJOR(d.apiVersion), VK_API_VERSION_MINOR(d.apiVersion),
+                d.float64 ? "yes" : "no", d.int64 ? "yes" : "no", d.suitable ? "" : " (not usable)");
   return kExitSuccess;
 }
 }  // namespace

@@ -1,10 +1,11 @@
 // bendray render SCENE [-o OUT.exr|.png] [--backend cpu|vulkan] [--width N] [--height N]
-//                [--set section.key=value ...] [--threads N] [--quiet]
+//                [--set section.key=value ...] [--threads N] [--quiet] [--device N] [--stats]
 #include "app/commands.h"
 #include "core/error.h"
 #include "cpu/cpu_renderer.h"
 #include "image/image_io.h"
 #include "scene/scene_loader.h"
+#include "vulkan/vulkan_renderer.h"
 
 #include <fmt/format.h>
 
@@ -21,7 +22,31 @@ struct RenderArgs {
   int width = 0, height = 0, threads = 0;
   std::vector<std::string> sets;
   bool quiet = false;
+  int device = -1;
+  bool stats = false;
 } args;
+
+int runVulkan(const Scene& scene, const std::filesystem::path& out) {
+  VulkanOptions vo;
+  vo.device = args.device;
+  VulkanRenderer renderer(scene, vo);
+  VulkanStats stats;
+  Film film = renderer.render(&stats);
+  writeFilm(film, out);
+  if (args.stats || !args.quiet) {
+    std::fprintf(stderr,
+                 "%s: %dx%d, %s, vulkan %s on %s, GPU %.3f ms in %d tiles (%.2f s wall), %lld steps, %lld scene "
+                 "queries; fates: escaped %lld, captured %lld, hit %lld, budget %lld, failed %lld\n",
+                 out.string().c_str(), scene.render.width, scene.render.height, toString(renderer.model()),
+                 scene.vulkan.mode == VulkanMode::Uniform ? "uniform" : "adaptive", stats.device.c_str(), stats.gpuMs,
+                 stats.tiles, stats.seconds, static_cast<long long>(stats.steps), static_cast<long long>(stats.queries),
+                 static_cast<long long>(stats.fates[0]), static_cast<long long>(stats.fates[1]),
+                 static_cast<long long>(stats.fates[2]), static_cast<long long>(stats.fates[3]),
+                 static_cast<long long>(stats.fates[4]));
+  }
+  std::printf("%s\n", out.string().c_str());
+  return kExitSuccess;
+}
 
 void checkOutputExtension(const std::filesystem::path& out) {
   std::string ext = out.extension().string();
@@ -39,8 +64,7 @@ int run() {
                                   : std::filesystem::path(args.output);
   checkOutputExtension(out);
   const Scene scene = loadScene(args.scene, overrides);
-  if (args.backend == "vulkan")
-    throw RuntimeError("the Vulkan backend is not built into this bendray; use --backend cpu");
+  if (args.backend == "vulkan") return runVulkan(scene, out);
   CpuRenderer renderer(scene);
   RenderOptions opt;
   opt.threads = args.threads;
@@ -73,6 +97,8 @@ CommandSpec registerRender(CLI::App& app) {
   sub->add_option("--set", args.sets, "Override a scene key: section.key=value (repeatable)");
   sub->add_option("--threads", args.threads, "Worker threads (0: all cores)")->check(CLI::NonNegativeNumber);
   sub->add_flag("-q,--quiet", args.quiet, "No progress bar or summary");
+  sub->add_option("--device", args.device, "Vulkan device index (bendray info lists them)")->check(CLI::NonNegativeNumber);
+  sub->add_flag("--stats", args.stats, "Print the Vulkan GPU time and counters (even with --quiet)");
   return {sub, &run};
 }
 

@@ -148,7 +148,7 @@ void VulkanRenderer::prepareScene() {
       }
     in.geometryReach.push_back(reach);
   }
-  radii_ = influenceRadii(terms, in);
+  radii_ = bendray::influenceRadii(terms, in);
 
   // Masses.
   EmbreeScene::Box world = finite;
@@ -348,7 +348,7 @@ void VulkanRenderer::prepareBackground() {
   // environment_map.cpp: look up the map at the world direction turned by -rotation.
   const double theta = b.rotation * kPi / 180.0;
   const double c = std::cos(theta), s = std::sin(theta);
-  params_.worldToSky = mat4(mat3(dmat3(dvec3(c, 0, s), dvec3(0, 1, 0), dvec3(-s, 0, c))));
+  params_.worldToSky = mat4(glm::mat3(dmat3(dvec3(c, 0, s), dvec3(0, 1, 0), dvec3(-s, 0, c))));
 }
 
 void VulkanRenderer::prepareBuffers() {

@@ -1,0 +1,234 @@
+// The Vulkan backend against the CPU reference renderer and against the CPU physics
+// (docs/vulkan.md). Every test that needs a device skips where none exists.
+#include "core/error.h"
+#include "cpu/cpu_renderer.h"
+#include "geodesic/integrators.h"
+#include "scene/scene_loader.h"
+#include "spacetime/orbits.h"
+#include "vulkan/influence.h"
+#include "vulkan/vulkan_context.h"
+#include "vulkan/vulkan_renderer.h"
+
+#include <shared/straight_tail.h>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <string>
+
+namespace bendray {
+namespace {
+
+std::string scenePath(const char* name) { return std::string(BENDRAY_SOURCE_DIR) + "/scenes/validation/" + name; }
+
+bool haveDevice() {
+  for (const vk::DeviceInfo& d : vk::listDevices())
+    if (d.suitable && d.float64) return true;
+  return false;
+}
+
+#define REQUIRE_DEVICE() \
+  if (!haveDevice()) GTEST_SKIP() << "no Vulkan 1.2 device with shaderFloat64 and shaderInt64"
+
+VulkanOptions validated() {
+  VulkanOptions o;
+  o.validation = true;
+  return o;
+}
+
+struct Comparison {
+  double fateOrIdMismatch = 0;  // fraction of pixels
+  double meanEscapeError = 0;   // pixels, over pixels escaped in both
+  int escapedBoth = 0;
+};
+
+Comparison compare(const Film& cpu, const Film& gpu, double pixelAngle) {
+  Comparison c;
+  int mismatch = 0;
+  double sum = 0;
+  for (int j = 0; j < cpu.height(); ++j)
+    for (int i = 0; i < cpu.width(); ++i) {
+      const PixelResult a = cpu.get(i, j), b = gpu.get(i, j);
+      if (a.fate != b.fate || a.id != b.id) ++mismatch;
+      if (a.fate == Fate::Escaped && b.fate == Fate::Escaped) {
+        const double cosAngle = std::clamp(glm::dot(glm::normalize(a.escape), glm::normalize(b.escape)), -1.0, 1.0);
+        sum += std::acos(cosAngle) / pixelAngle;
+        ++c.escapedBoth;
+      }
+    }
+  c.fateOrIdMismatch = static_cast<double>(mismatch) / static_cast<double>(cpu.pixelCount());
+  c.meanEscapeError = c.escapedBoth ? sum / c.escapedBoth : 0;
+  return c;
+}
+
+struct GpuVsCpu : ::testing::TestWithParam<const char*> {};
+
+TEST_P(GpuVsCpu, AdaptiveMatchesTheReferenceAndUniformIsNoBetter) {
+  REQUIRE_DEVICE();
+  const Scene scene = loadScene(scenePath(GetParam()));
+  CpuRenderer cpu(scene);
+  RenderOptions ro;
+  ro.quiet = true;
+  const Film reference = cpu.render(ro);
+  const double pixelAngle = cpu.camera().pixelAngle();
+
+  VulkanRenderer adaptive(scene, validated());
+  VulkanStats stats;
+  const Film a = adaptive.render(&stats);
+  const Comparison ca = compare(reference, a, pixelAngle);
+  EXPECT_LE(ca.fateOrIdMismatch, 0.005) << GetParam();
+  EXPECT_GT(ca.escapedBoth, 100);
+  EXPECT_LE(ca.meanEscapeError, 0.25) << GetParam();
+  EXPECT_EQ(stats.validationErrors, 0);
+  EXPECT_EQ(stats.validationWarnings, 0);
+  for (const auto& m : adaptive.context().validationMessages()) ADD_FAILURE() << m;
+
+  Scene uniformScene = scene;
+  uniformScene.vulkan.mode = VulkanMode::Uniform;
+  VulkanRenderer uniform(uniformScene, validated());
+  const Film u = uniform.render();
+  const Comparison cu = compare(reference, u, pixelAngle);
+  EXPECT_GE(cu.fateOrIdMismatch + cu.meanEscapeError / 100.0, ca.fateOrIdMismatch + ca.meanEscapeError / 100.0 - 1e-9)
+      << "uniform " << cu.fateOrIdMismatch << " / " << cu.meanEscapeError << ", adaptive " << ca.fateOrIdMismatch
+      << " / " << ca.meanEscapeError;
+  EXPECT_EQ(uniform.context().validationErrors(), 0);
+  EXPECT_EQ(uniform.context().validationWarnings(), 0);
+  std::printf("%s: adaptive mismatch %.4f, escape error %.4f px, GPU %.2f ms; uniform mismatch %.4f, %.4f px\n",
+              GetParam(), ca.fateOrIdMismatch, ca.meanEscapeError, stats.gpuMs, cu.fateOrIdMismatch,
+              cu.meanEscapeError);
+}
+
+TEST_P(GpuVsCpu, Fp32StaysCloseToFp64) {
+  REQUIRE_DEVICE();
+  Scene scene = loadScene(scenePath(GetParam()));
+  VulkanRenderer fp64(scene, validated());
+  const Film a = fp64.render();
+  scene.vulkan.precision = VulkanPrecision::Fp32;
+  VulkanRenderer fp32(scene, validated());
+  const Film b = fp32.render();
+  const Comparison c = compare(a, b, fp64.camera().pixelAngle());
+  EXPECT_LE(c.fateOrIdMismatch, 0.01);
+  EXPECT_LE(c.meanEscapeError, 0.1);
+  EXPECT_EQ(fp32.context().validationErrors() + fp32.context().validationWarnings(), 0);
+}
+
+INSTANTIATE_TEST_SUITE_P(ValidationScenes, GpuVsCpu,
+                         ::testing::Values("schwarzschild_checker.toml", "kerr_disk.toml"));
+
+// Canonical rays, one rk4 step on the GPU against the CPU's rk4Step.
+TEST(Probe, Rk4StepMatchesTheCpuInFp64) {
+  REQUIRE_DEVICE();
+  for (const double spin : {0.0, 0.9}) {
+    Scene scene = loadScene(scenePath("schwarzschild_checker.toml"));
+    scene.spacetime.model = spin > 0 ? ModelKind::Kerr : ModelKind::Schwarzschild;
+    scene.spacetime.masses[0].spin = spin;
+    scene.spacetime.masses[0].axis = dvec3(0, 0, 1);
+    VulkanRenderer renderer(scene, validated());
+    const Spacetime& st = renderer.spacetime();
+    std::vector<GeodesicState> states;
+    std::vector<double> steps;
+    // The r = 3M photon orbit (Schwarzschild) or the prograde equatorial photon orbit.
+    const double rOrbit = photonOrbitRadius(1.0, spin, true);
+    states.push_back(rayFromPoint(st, dvec3(rOrbit, 0, 0), dvec3(0, 1, 0)));
+    steps.push_back(0.05);
+    // Weak-field deflection: b = 1000 M, far upstream.
+    states.push_back(rayFromPoint(st, dvec3(-1e5, 1000, 0), dvec3(1, 0, 0)));
+    steps.push_back(500.0);
+    // A steep one near the horizon and an off-plane one.
+    states.push_back(rayFromPoint(st, dvec3(2.5, 1.0, 1.5), dvec3(-0.3, 0.5, -0.8)));
+    steps.push_back(0.01);
+    states.push_back(rayFromPoint(st, dvec3(10, -3, 7), dvec3(0.2, 0.9, 0.1)));
+    steps.push_back(0.3);
+    const auto gpu = renderer.probeRk4(states, steps);
+    for (std::size_t k = 0; k < states.size(); ++k) {
+      const GeodesicState cpu =
+          visitSpacetime(st, [&](const auto& s) { return rk4Step(s, states[k], evalRhs(s, states[k]), steps[k]); });
+      for (int c = 0; c < 4; ++c) {
+        EXPECT_NEAR(gpu[k].x[c], cpu.x[c], 1e-12 * std::max(1.0, std::abs(cpu.x[c]))) << "spin " << spin << " ray " << k;
+        EXPECT_NEAR(gpu[k].p[c], cpu.p[c], 1e-12 * std::max(1.0, std::abs(cpu.p[c]))) << "spin " << spin << " ray " << k;
+      }
+      // The step did something: a wrong right-hand side cannot pass by standing still.
+      EXPECT_GT(glm::length(dvec3(cpu.x.y, cpu.x.z, cpu.x.w) - dvec3(states[k].x.y, states[k].x.z, states[k].x.w)), 0);
+    }
+    EXPECT_EQ(renderer.context().validationErrors() + renderer.context().validationWarnings(), 0);
+  }
+}
+
+// The first-order tail against a converged dopri5 trace: its error is second order.
+TEST(Influence, TailIsFirstOrderExactAndTheRadiusMeetsTheTarget) {
+  std::vector<MassSpec> masses(1);
+  masses[0].mass = 1;
+  KerrSchildSpacetime st(masses, false);
+  for (const double r0 : {60.0, 240.0})
+    for (const double c : {-0.9, -0.3, 0.5, 0.9}) {
+      const double s = std::sqrt(1 - c * c);
+      // Rays that start moving toward the mass (c < 0) but pass it far away, and rays
+      // leaving it.
+      const dvec3 x(r0, 0, 0), d(c, s, 0);
+      const GeodesicState g = rayFromPoint(st, x, d);
+      GeodesicState f;
+      st.derivatives(g, f);
+      const dvec3 v = glm::normalize(dvec3(f.x.y, f.x.z, f.x.w));
+      TraceOptions o;
+      o.integrator.method = IntegratorKind::Dopri5;
+      o.integrator.tolerance = 1e-12;
+      o.integrator.escapeTolerance = 1e-14;
+      o.integrator.maxSteps = 1000000;
+      const TraceResult tr = traceGeodesic(st, g, o);
+      ASSERT_EQ(tr.fate, Fate::Escaped);
+      const double truth = std::acos(std::clamp(glm::dot(v, tr.escapeDirection), -1.0, 1.0));
+      dvec3 toward;
+      const double tail = shared::straightTail(x, v, 1.0, false, toward);
+      const double b = r0 * std::sqrt(1 - std::pow(glm::dot(v, glm::normalize(x)), 2));
+      // The remainder is second order: below (15 pi / 4)(M/b)^2.
+      EXPECT_LE(std::abs(truth - tail), 15 * kPi / 4 / (b * b)) << "r0 " << r0 << " c " << c;
+      EXPECT_GT(tail, 0.5 * truth);
+    }
+  // The radius: for a target of eps, (15 pi / 4)(M/R)^2 <= eps.
+  InfluenceInput in;
+  in.accuracy = 0.25;
+  in.pixelAngle = 0.01;
+  in.geometryReach = {0.0};
+  std::vector<MassTerm> terms = st.masses();
+  const double r = influenceRadii(terms, in)[0];
+  EXPECT_NEAR(15 * kPi / 4 / (r * r), 0.25 * 0.01, 1e-9);
+  // Geometry out to 1000 M: the region grows to the hit bound 4M/eps = 1600 M, capped by the reach.
+  in.geometryReach = {1000.0};
+  EXPECT_NEAR(influenceRadii(terms, in)[0], 1000.0, 1e-9);
+  in.infiniteGeometry = true;
+  EXPECT_NEAR(influenceRadii(terms, in)[0], 4.0 / 0.0025, 1e-6);
+}
+
+TEST(Device, AbsentDeviceIsAClearRuntimeError) {
+  // Point the loader at no driver: creating the context must fail with a message that
+  // suggests the CPU backend, never crash.
+  const char* old = std::getenv("VK_ICD_FILENAMES");
+  const std::string saved = old ? old : "";
+  setenv("VK_ICD_FILENAMES", "/nonexistent-icd.json", 1);
+  setenv("VK_DRIVER_FILES", "/nonexistent-icd.json", 1);
+  bool threw = false;
+  try {
+    const Scene scene = loadScene(scenePath("schwarzschild_checker.toml"));
+    VulkanRenderer renderer(scene);
+  } catch (const RuntimeError& e) {
+    threw = true;
+    EXPECT_NE(std::string(e.what()).find("--backend cpu"), std::string::npos) << e.what();
+  }
+  EXPECT_TRUE(threw);
+  EXPECT_TRUE(vk::listDevices().empty());
+  if (old) setenv("VK_ICD_FILENAMES", saved.c_str(), 1);
+  else unsetenv("VK_ICD_FILENAMES");
+  unsetenv("VK_DRIVER_FILES");
+}
+
+TEST(Device, MissingDeviceIndexIsARuntimeError) {
+  REQUIRE_DEVICE();
+  const Scene scene = loadScene(scenePath("schwarzschild_checker.toml"));
+  VulkanOptions o;
+  o.device = 99;
+  EXPECT_THROW(VulkanRenderer(scene, o), RuntimeError);
+}
+
+}  // namespace
+}  // namespace bendray
