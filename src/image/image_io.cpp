@@ -6,6 +6,7 @@
 #include <OpenImageIO/imageio.h>
 
 #include <fmt/format.h>
+#include <sys/stat.h>
 
 #include <algorithm>
 #include <cctype>
@@ -170,6 +171,12 @@ void writeFilm(const Film& film, const std::filesystem::path& file, const ToneMa
     }
     writeImage(temporary.path(), spec, OIIO::TypeDesc::UINT8, pixels.data());
   }
+
+  // mkstemps creates the file readable by its owner only; give the output the ordinary
+  // permissions a new file gets (0666 less the umask).
+  const mode_t mask = ::umask(0);
+  ::umask(mask);
+  ::chmod(temporary.path().c_str(), 0666 & ~mask);
 
   std::error_code error;
   std::filesystem::rename(temporary.path(), file, error);

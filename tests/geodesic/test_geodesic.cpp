@@ -98,6 +98,8 @@ TEST(Deflection, StrongFieldMatchesDarwinsExactValue) {
     const double exact = darwinDeflection(1.0, s.b);
     const double measured = foldNear(s.deflection, exact);
     EXPECT_NEAR(measured / exact, 1.0, 1e-7) << "b = " << s.b << " exact " << exact;
+    std::printf("b = %.6f M: deflection %.12f, exact %.12f, relative error %.2e, %d steps\n", s.b, measured,
+                exact, measured / exact - 1.0, s.result.steps);
   }
   // The reference itself: Darwin's formula against the weak-field series.
   const double mb = 1e-3;
@@ -166,6 +168,7 @@ TEST(Integrators, ConvergenceOrdersOnASchwarzschildScatteringOrbit) {
     }
     const double order = fitOrder(hs, errs);
     EXPECT_NEAR(order, c.expected, c.tol) << toString(c.m) << " errors " << errs[0] << " .. " << errs[3];
+    std::printf("%s: measured order %.2f (errors %.2e .. %.2e)\n", toString(c.m), order, errs[0], errs[3]);
   }
 }
 
@@ -233,6 +236,8 @@ TEST(PhotonOrbits, CircularOrbitsStayCircularForOneOrbit) {
     }
     EXPECT_GE(std::abs(phi), 2 * M_PI) << "spin " << c.spin;
     EXPECT_LT(maxDev, 1e-6) << "spin " << c.spin << " prograde " << c.prograde;
+    std::printf("photon orbit a = %.1f %s: r = %.6f M, max |r - r_ph| over one orbit %.2e M\n", c.spin,
+                c.prograde ? "prograde" : "retrograde", r0, maxDev);
     EXPECT_EQ(phi > 0, c.prograde) << "prograde photons circle counter-clockwise about +z";
   }
 }
@@ -275,6 +280,7 @@ TEST(PhotonOrbits, InstabilityGrowsAtTheLyapunovRate) {
   const double rate = (n * stl - st_ * sl) / (n * stt - st_ * st_);
   const double expected = 1.0 / (3.0 * std::sqrt(3.0));  // Cardoso et al. 2009
   EXPECT_NEAR(rate / expected, 1.0, 0.02);
+  std::printf("Lyapunov exponent: measured %.6f, analytic %.6f (ratio %.4f)\n", rate, expected, rate / expected);
 }
 
 TEST(Conservation, CarterConstantAndConstraintAlongStronglyBentKerrRays) {
