@@ -20,6 +20,10 @@ void registerCommands(CLI::App& app) {
   commands().push_back(registerRender(app));
   commands().push_back(registerTrace(app));
   commands().push_back(registerInfo(app));
+  commands().push_back(registerCompare(app));
+  commands().push_back(registerProfile(app));
+  commands().push_back(registerSweep(app));
+  commands().push_back(registerReport(app));
 }
 
 int runSelectedCommand(CLI::App&) {

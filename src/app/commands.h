@@ -21,6 +21,10 @@ struct CommandSpec {
 CommandSpec registerRender(CLI::App& app);
 CommandSpec registerTrace(CLI::App& app);
 CommandSpec registerInfo(CLI::App& app);
+CommandSpec registerCompare(CLI::App& app);
+CommandSpec registerProfile(CLI::App& app);
+CommandSpec registerSweep(CLI::App& app);
+CommandSpec registerReport(CLI::App& app);
 
 // Parses "A,B" or "A,B,C,..." numbers for --pixel and --ray; throws InputError naming
 // the option.

@@ -1,0 +1,439 @@
+#include "analysis/sweep.h"
+
+#include "analysis/profile.h"
+#include "analysis/python_tools.h"
+#include "analysis/report.h"
+#include "analysis/text_files.h"
+#include "core/error.h"
+#include "core/progress.h"
+#include "cpu/cpu_renderer.h"
+#include "image/image_io.h"
+#include "scene/scene_loader.h"
+
+#include <fmt/format.h>
+#include <toml++/toml.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <set>
+
+namespace bendray {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+int lineOf(const toml::node& node) { return static_cast<int>(node.source().begin.line); }
+
+struct Leaf {
+  std::string key;
+  const toml::node* node = nullptr;
+};
+
+// Nested tables flattened to dotted keys: `integrator.method = [...]` in TOML is the
+// table integrator with the key method.
+void flatten(const toml::table& table, const std::string& prefix, std::vector<Leaf>& out) {
+  for (const auto& [k, v] : table) {
+    const std::string name = prefix.empty() ? std::string(k.str()) : fmt::format("{}.{}", prefix, k.str());
+    if (const toml::table* sub = v.as_table()) flatten(*sub, name, out);
+    else out.push_back({name, &v});
+  }
+}
+
+// A scalar TOML node as a --set literal and as a display string.
+SweepSetting settingOf(const fs::path& file, const std::string& key, const toml::node& node) {
+  SweepSetting s;
+  s.key = key;
+  if (const auto* str = node.as_string()) {
+    std::string quoted = "\"";
+    for (char c : str->get()) {
+      if (c == '"' || c == '\\') quoted += '\\';
+      quoted += c;
+    }
+    s.value = quoted;
+    s.value += '"';
+    s.display = str->get();
+  } else if (const auto* i = node.as_integer()) {
+    s.value = s.display = std::to_string(i->get());
+  } else if (const auto* f = node.as_floating_point()) {
+    s.value = fmt::format("{:.17g}", f->get());
+    if (s.value.find_first_of(".eEn") == std::string::npos) s.value += ".0";
+    s.display = fmt::format("{}", f->get());
+  } else if (const auto* b = node.as_boolean()) {
+    s.value = s.display = b->get() ? "true" : "false";
+  } else {
+    throw InputError(file.string(), lineOf(node), key, "expected a string, number or boolean");
+  }
+  return s;
+}
+
+bool isResolutionKey(const std::string& key) {
+  return key == "render.width" || key == "render.height" || key == "render.samples";
+}
+
+std::vector<std::string> overridesOf(const SweepSpec& spec, const SweepConfig& c) {
+  std::vector<std::string> out = spec.sceneOverrides;
+  for (const SweepSetting& s : c.settings)
+    if (s.key != "backend") out.push_back(fmt::format("{}={}", s.key, s.value));
+  return out;
+}
+
+// The reference of a configuration: its resolution keys, then [reference].
+std::vector<std::string> referenceOverridesOf(const SweepSpec& spec, const SweepConfig& c) {
+  std::vector<std::string> out = spec.sceneOverrides;
+  for (const SweepSetting& s : c.settings)
+    if (isResolutionKey(s.key)) out.push_back(fmt::format("{}={}", s.key, s.value));
+  for (const SweepSetting& s : spec.reference) out.push_back(fmt::format("{}={}", s.key, s.value));
+  return out;
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+std::string csvField(const std::string& s) {
+  if (s.find_first_of(",\"\n") == std::string::npos) return s;
+  std::string q(1, '"');
+  for (char c : s) {
+    q += c;
+    if (c == '"') q += c;
+  }
+  q += '"';
+  return q;
+}
+
+std::string number(double v) {
+  if (std::isnan(v)) return "";
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  return fmt::format("{:.8g}", v);
+}
+
+std::string csvOf(const SweepSpec& spec, const std::vector<SweepRow>& rows) {
+  std::vector<std::string> header = {"config"};
+  header.insert(header.end(), spec.keys.begin(), spec.keys.end());
+  for (const char* c : {"time_median_s", "time_min_s", "runs", "steps", "segment_queries", "steps_per_pixel",
+                        "fate_disagreement", "id_disagreement", "rmse", "psnr_db", "ssim", "delta_e_mean",
+                        "delta_e_p99", "delta_e_max", "escape_pixels", "escape_px_mean", "escape_px_p50",
+                        "escape_px_p99", "escape_px_max", "constraint_max", "constraint_p99",
+                        "constraint_above_1e-6", "reference_png", "test_png", "diff_png", "steps_png", "note"})
+    header.emplace_back(c);
+  std::string out;
+  for (std::size_t k = 0; k < header.size(); ++k) out += fmt::format("{}{}", k ? "," : "", csvField(header[k]));
+  out += "\n";
+  for (std::size_t r = 0; r < rows.size(); ++r) {
+    const SweepRow& row = rows[r];
+    std::vector<std::string> f = {std::to_string(r)};
+    for (const std::string& key : spec.keys) f.push_back(key == "backend" ? row.config.backend : row.config.get(key));
+    const CompareResult& m = row.metrics;
+    if (row.rendered) {
+      for (double v : {row.timeMedian, row.timeMin}) f.push_back(number(v));
+      f.push_back(std::to_string(spec.runs));
+      f.push_back(std::to_string(row.steps));
+      f.push_back(std::to_string(row.segmentQueries));
+      for (double v : {m.testStepsMean, m.fateDisagreement, m.idDisagreement, m.rmse, m.psnr, m.ssim, m.deltaE.mean,
+                       m.deltaE.p99, m.deltaE.max})
+        f.push_back(number(v));
+      f.push_back(std::to_string(m.escapeErrorPixels.count));
+      const Distribution& e = m.escapeErrorPixels;
+      for (double v : {e.mean, e.p50, e.p99, e.max, m.testConstraint.max, m.testConstraint.p99}) f.push_back(number(v));
+      f.push_back(std::to_string(m.testConstraint.aboveThreshold));
+    } else {
+      f.resize(f.size() + 22);
+    }
+    for (const std::string* s : {&row.referencePng, &row.testPng, &row.diffPng, &row.stepsPng, &row.note})
+      f.push_back(*s);
+    for (std::size_t k = 0; k < f.size(); ++k) out += fmt::format("{}{}", k ? "," : "", csvField(f[k]));
+    out += "\n";
+  }
+  return out;
+}
+
+}  // namespace
+
+std::string SweepConfig::get(const std::string& key) const {
+  for (const SweepSetting& s : settings)
+    if (s.key == key) return s.display;
+  return "";
+}
+
+SweepSpec loadSweep(const fs::path& file) {
+  SweepSpec spec;
+  spec.file = file;
+  toml::table root;
+  try {
+    root = toml::parse_file(file.string());
+  } catch (const toml::parse_error& e) {
+    if (!fs::exists(file)) throw InputError(file.string(), 0, "", "cannot read the sweep file");
+    throw InputError(file.string(), static_cast<int>(e.source().begin.line), "", std::string(e.description()));
+  }
+  const std::string name = file.string();
+  for (const auto& [k, v] : root) {
+    const std::string key(k.str());
+    if (key != "scene" && key != "runs" && key != "threads" && key != "set" && key != "reference" && key != "grid")
+      throw InputError(name, lineOf(v), key, "unknown key (expected scene, runs, threads, set, [reference], [[grid]])");
+  }
+  const toml::node* sceneNode = root.get("scene");
+  if (!sceneNode || !sceneNode->is_string())
+    throw InputError(name, sceneNode ? lineOf(*sceneNode) : 0, "scene", "expected the scene file (a string)");
+  spec.scene = file.parent_path() / sceneNode->as_string()->get();
+  if (!fs::exists(spec.scene))
+    throw InputError(name, lineOf(*sceneNode), "scene", fmt::format("no such file '{}'", spec.scene.string()));
+  auto integer = [&](const char* key, int lo, int fallback) {
+    const toml::node* n = root.get(key);
+    if (!n) return fallback;
+    if (!n->is_integer() || n->as_integer()->get() < lo || n->as_integer()->get() > 1000000)
+      throw InputError(name, lineOf(*n), key, fmt::format("expected an integer >= {}", lo));
+    return static_cast<int>(n->as_integer()->get());
+  };
+  spec.runs = integer("runs", 1, 3);
+  spec.threads = integer("threads", 0, 0);
+  if (const toml::node* set = root.get("set")) {
+    const toml::array* a = set->as_array();
+    if (!a) throw InputError(name, lineOf(*set), "set", "expected an array of \"section.key=value\" strings");
+    for (const toml::node& e : *a) {
+      if (!e.is_string() || e.as_string()->get().find('=') == std::string::npos)
+        throw InputError(name, lineOf(e), "set", "expected \"section.key=value\" strings");
+      spec.sceneOverrides.push_back(e.as_string()->get());
+    }
+  }
+  std::map<std::string, int> lines;  // key -> line, for messages
+  if (const toml::node* ref = root.get("reference")) {
+    const toml::table* t = ref->as_table();
+    if (!t) throw InputError(name, lineOf(*ref), "reference", "expected a table of scene overrides");
+    std::vector<Leaf> leaves;
+    flatten(*t, "", leaves);
+    for (const Leaf& l : leaves) {
+      if (l.key == "backend") throw InputError(name, lineOf(*l.node), "reference.backend", "the reference is always cpu");
+      spec.reference.push_back(settingOf(file, fmt::format("reference.{}", l.key), *l.node));
+      spec.reference.back().key = l.key;
+      lines[fmt::format("reference.{}", l.key)] = lineOf(*l.node);
+    }
+  }
+  std::vector<const toml::table*> grids;
+  if (const toml::node* g = root.get("grid")) {
+    if (const toml::table* t = g->as_table()) grids.push_back(t);
+    else if (const toml::array* a = g->as_array(); a && a->is_array_of_tables())
+      for (const toml::node& e : *a) grids.push_back(e.as_table());
+    else throw InputError(name, lineOf(*g), "grid", "expected [grid] or [[grid]] tables of key = [values]");
+  }
+  if (grids.empty()) throw InputError(name, 0, "grid", "missing: a sweep needs at least one [[grid]] table");
+
+  const Scene base = loadScene(spec.scene, spec.sceneOverrides);
+  for (const toml::table* g : grids) {
+    std::vector<Leaf> leaves;
+    flatten(*g, "", leaves);
+    std::vector<std::vector<SweepSetting>> axes;
+    for (const Leaf& l : leaves) {
+      std::vector<SweepSetting> values;
+      if (const toml::array* a = l.node->as_array()) {
+        if (a->empty()) throw InputError(name, lineOf(*l.node), fmt::format("grid.{}", l.key), "expected at least one value");
+        for (const toml::node& e : *a) values.push_back(settingOf(file, fmt::format("grid.{}", l.key), e));
+      } else {
+        values.push_back(settingOf(file, fmt::format("grid.{}", l.key), *l.node));
+      }
+      for (SweepSetting& s : values) {
+        s.key = l.key;
+        if (l.key == "backend" && s.display != "cpu" && s.display != "vulkan")
+          throw InputError(name, lineOf(*l.node), "grid.backend", fmt::format("expected cpu or vulkan, found '{}'", s.display));
+      }
+      lines[l.key] = lineOf(*l.node);
+      if (std::find(spec.keys.begin(), spec.keys.end(), l.key) == spec.keys.end()) spec.keys.push_back(l.key);
+      axes.push_back(std::move(values));
+    }
+    // The Cartesian product of this table's axes, the last key varying fastest.
+    std::vector<std::size_t> index(axes.size(), 0);
+    while (true) {
+      SweepConfig c;
+      for (std::size_t a = 0; a < axes.size(); ++a) c.settings.push_back(axes[a][index[a]]);
+      // A width alone keeps the scene's aspect ratio.
+      if (!c.get("render.width").empty() && c.get("render.height").empty()) {
+        const int w = std::stoi(c.get("render.width"));
+        const int h = std::max(1, static_cast<int>(std::lround(static_cast<double>(w) * base.render.height / base.render.width)));
+        c.settings.push_back({"render.height", std::to_string(h), std::to_string(h)});
+      }
+      c.backend = c.get("backend").empty() ? "cpu" : c.get("backend");
+      spec.configs.push_back(std::move(c));
+      std::size_t a = axes.size();
+      while (a > 0 && ++index[a - 1] == axes[a - 1].size()) index[--a] = 0;
+      if (a == 0) break;
+    }
+  }
+  if (std::find(spec.keys.begin(), spec.keys.end(), "render.width") != spec.keys.end() &&
+      std::find(spec.keys.begin(), spec.keys.end(), "render.height") == spec.keys.end())
+    spec.keys.push_back("render.height");
+
+  // Every configuration and reference must load: fail before the first render.
+  auto check = [&](const std::vector<std::string>& overrides, const std::string& prefix) {
+    try {
+      loadScene(spec.scene, overrides);
+    } catch (const InputError& e) {
+      const std::string key = e.key();
+      const auto it = lines.find(prefix + key);
+      throw InputError(name, it != lines.end() ? it->second : 0, prefix + key,
+                       fmt::format("in scene '{}': {}", spec.scene.string(), e.detail()));
+    }
+  };
+  for (const SweepConfig& c : spec.configs) {
+    check(overridesOf(spec, c), "");
+    check(referenceOverridesOf(spec, c), "reference.");
+  }
+  return spec;
+}
+
+std::vector<OrderFit> fitOrders(const std::vector<SweepRow>& rows, const std::vector<std::string>& keys) {
+  std::vector<OrderFit> fits;
+  for (const char* knob : {"integrator.step", "integrator.tolerance"}) {
+    if (std::find(keys.begin(), keys.end(), knob) == keys.end()) continue;
+    std::map<std::string, std::vector<std::pair<double, double>>> series;
+    for (const SweepRow& r : rows) {
+      const std::string value = r.config.get(knob);
+      const double error = r.metrics.escapeErrorPixels.mean;
+      if (!r.rendered || value.empty() || !(error > 0)) continue;
+      std::string signature;
+      for (const SweepSetting& s : r.config.settings)
+        if (s.key != knob) signature += fmt::format("{}{}={}", signature.empty() ? "" : ", ", s.key, s.display);
+      series[signature].push_back({std::stod(value), error});
+    }
+    for (const auto& [signature, points] : series) {
+      std::set<double> distinct;
+      for (const auto& p : points) distinct.insert(p.first);
+      if (distinct.size() < 2) continue;
+      double sx = 0, sy = 0, sxx = 0, sxy = 0;
+      const double n = static_cast<double>(points.size());
+      for (const auto& [x, y] : points) {
+        const double lx = std::log(x), ly = std::log(y);
+        sx += lx;
+        sy += ly;
+        sxx += lx * lx;
+        sxy += lx * ly;
+      }
+      fits.push_back({knob, signature, static_cast<int>(points.size()), (n * sxy - sx * sy) / (n * sxx - sx * sx)});
+    }
+  }
+  return fits;
+}
+
+SweepOutcome runSweep(const SweepSpec& spec, const fs::path& dir, const SweepOptions& options) {
+  std::error_code error;
+  fs::create_directories(dir / "images", error);
+  if (error) throw RuntimeError(fmt::format("cannot create '{}': {}", (dir / "images").string(), error.message()));
+  const std::string sceneBytes = readWholeFile(spec.scene);
+
+  SweepOutcome outcome;
+  outcome.resultsCsv = dir / "results.csv";
+  std::map<std::string, Film> references;  // cache file name -> film
+  RenderOptions renderOptions;
+  renderOptions.threads = spec.threads;
+  renderOptions.quiet = true;
+  const std::size_t total = spec.configs.size();
+  for (std::size_t n = 0; n < total; ++n) {
+    if (interruptFlag()) throw RuntimeError("interrupted");
+    const SweepConfig& c = spec.configs[n];
+    SweepRow row;
+    row.config = c;
+    std::string label;
+    for (const SweepSetting& s : c.settings) label += fmt::format("{}{}={}", label.empty() ? "" : " ", s.key, s.display);
+    if (c.backend != "cpu") {
+      row.note = fmt::format("skipped: backend {} is not yet supported by sweep", c.backend);
+      if (!options.quiet) std::fprintf(stderr, "[%zu/%zu] %s: %s\n", n + 1, total, label.c_str(), row.note.c_str());
+      outcome.rows.push_back(row);
+      writeTextAtomic(outcome.resultsCsv, csvOf(spec, outcome.rows));
+      continue;
+    }
+
+    // The reference, cached by a hash of the scene text and every override it gets.
+    const std::vector<std::string> refOverrides = referenceOverridesOf(spec, c);
+    std::uint64_t hash = fnv1a64(sceneBytes);
+    hash = fnv1a64(BENDRAY_VERSION, hash);
+    for (const std::string& o : refOverrides) hash = fnv1a64(fmt::format("\n{}", o), hash);
+    const std::string refName = fmt::format("reference-{:016x}", hash);
+    const fs::path refFile = dir / (refName + ".exr");
+    if (!references.count(refName)) {
+      if (fs::exists(refFile)) {
+        references[refName] = readFilm(refFile);
+        if (!options.quiet) std::fprintf(stderr, "reference %s (cached)\n", refFile.string().c_str());
+      } else {
+        if (!options.quiet) std::fprintf(stderr, "rendering the reference %s\n", refFile.string().c_str());
+        CpuRenderer refRenderer(loadScene(spec.scene, refOverrides));
+        Film film = refRenderer.render(renderOptions);
+        writeFilm(film, refFile);
+        references[refName] = std::move(film);
+      }
+      writeFilm(references[refName], dir / "images" / (refName + ".png"));
+    }
+    const Film& reference = references[refName];
+    row.referencePng = fmt::format("images/{}.png", refName);
+
+    const Scene scene = loadScene(spec.scene, overridesOf(spec, c));
+    CpuRenderer renderer(scene);
+    std::vector<double> seconds;
+    Film film;
+    RenderStats stats;
+    for (int run = 0; run < spec.runs; ++run) {
+      film = renderer.render(renderOptions, &stats);
+      seconds.push_back(stats.seconds);
+    }
+    row.rendered = true;
+    row.timeMedian = median(seconds);
+    row.timeMin = *std::min_element(seconds.begin(), seconds.end());
+    row.steps = stats.steps;
+    row.segmentQueries = stats.segmentQueries;
+    CompareOptions compareOptions;
+    compareOptions.referenceName = refFile.string();
+    compareOptions.testName = label;
+    row.metrics = compareFilms(reference, film, compareOptions);
+
+    const std::string stem = fmt::format("images/config-{:03d}", n);
+    row.testPng = stem + "-test.png";
+    row.diffPng = stem + "-diff.png";
+    row.stepsPng = stem + "-steps.png";
+    writeFilm(film, dir / row.testPng);
+    writePng(compareHeatmap(row.metrics), dir / row.diffPng);
+    writePng(stepsPanel(film, "STEPS PER PIXEL"), dir / row.stepsPng);
+    if (!options.quiet) {
+      std::fprintf(stderr, "[%zu/%zu] %s: %.4f s median of %d, %.1f steps/px, escape error mean %.3g px, %lld fates differ\n",
+                   n + 1, total, label.c_str(), row.timeMedian, spec.runs, row.metrics.testStepsMean,
+                   row.metrics.escapeErrorPixels.mean, static_cast<long long>(row.metrics.fateMismatches));
+    }
+    // Sweep metrics are kept without the maps (only the PNGs need them).
+    row.metrics.disagreement.clear();
+    row.metrics.deltaEMap.clear();
+    row.metrics.escapeErrorMap.clear();
+    outcome.rows.push_back(std::move(row));
+    writeTextAtomic(outcome.resultsCsv, csvOf(spec, outcome.rows));
+  }
+
+  outcome.orders = fitOrders(outcome.rows, spec.keys);
+  nlohmann::json orders = nlohmann::json::array();
+  for (const OrderFit& f : outcome.orders)
+    orders.push_back({{"key", f.key}, {"series", f.series}, {"points", f.points}, {"order", f.order}});
+  nlohmann::json referenceKeys = nlohmann::json::object();
+  for (const SweepSetting& s : spec.reference) referenceKeys[s.key] = s.display;
+  const nlohmann::json summary = {{"sweep", spec.file.filename().string()},
+                                  {"scene", spec.scene.filename().string()},
+                                  {"runs", spec.runs},
+                                  {"set", spec.sceneOverrides},
+                                  {"reference", referenceKeys},
+                                  {"keys", spec.keys},
+                                  {"error_metric", kSweepErrorColumn},
+                                  {"orders", orders}};
+  writeTextAtomic(dir / "summary.json", summary.dump(2) + "\n");
+  if (!options.quiet)
+    for (const OrderFit& f : outcome.orders)
+      std::fprintf(stderr, "fitted order of the escape error in %s (%s): %.2f over %d points\n", f.key.c_str(),
+                   f.series.c_str(), f.order, f.points);
+
+  if (options.charts) {
+    std::string why;
+    if (runPythonTool("plot_sweep.py", {dir.string()}, &why) != 0)
+      std::fprintf(stderr, "bendray: warning: no sweep charts (%s); results.csv is complete\n", why.c_str());
+    writeReport(dir);
+  }
+  return outcome;
+}
+
+}  // namespace bendray

@@ -1,0 +1,79 @@
+// bendray sweep: render one scene over a grid of settings, time each configuration,
+// compare it with a converged reference, and chart speed against accuracy
+// (docs/analysis.md describes the sweep file and the outputs).
+#pragma once
+
+#include "analysis/compare.h"
+
+#include <filesystem>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace bendray {
+
+struct SweepSetting {
+  std::string key;      // "integrator.method", "render.width", "backend", ...
+  std::string value;    // as a TOML literal for --set ("\"rk4\"", "0.05")
+  std::string display;  // for the table ("rk4", "0.05")
+};
+
+struct SweepConfig {
+  std::vector<SweepSetting> settings;
+  std::string backend = "cpu";
+  std::string get(const std::string& key) const;  // display value, "" when not set
+};
+
+struct SweepSpec {
+  std::filesystem::path file;
+  std::filesystem::path scene;             // resolved against the sweep file's folder
+  int runs = 3;                            // renders per configuration (median time)
+  int threads = 0;                         // 0: all cores
+  std::vector<std::string> sceneOverrides; // `set = [...]`: applied to every render
+  std::vector<SweepSetting> reference;     // [reference]
+  std::vector<std::string> keys;           // grid keys in first-seen order (table columns)
+  std::vector<SweepConfig> configs;        // the union of each [[grid]] table's product
+};
+
+// Reads and checks a sweep file (InputError naming the file, line and key). Every
+// configuration's scene is loaded once so that a bad override fails before any render.
+SweepSpec loadSweep(const std::filesystem::path& file);
+
+struct SweepRow {
+  SweepConfig config;
+  bool rendered = false;  // false: skipped (backend not available)
+  std::string note;
+  double timeMedian = 0, timeMin = 0;  // seconds of CpuRenderer::render (no scene setup)
+  std::int64_t steps = 0, segmentQueries = 0;
+  CompareResult metrics;
+  std::string testPng, diffPng, stepsPng, referencePng;  // relative to the sweep folder
+};
+
+// Error against a knob, fitted as error ~ knob^order by least squares in log-log over
+// the rows of one series (every other setting equal).
+struct OrderFit {
+  std::string key;         // integrator.step or integrator.tolerance
+  std::string series;      // the other settings, "integrator.method=rk4"
+  int points = 0;
+  double order = 0;
+};
+
+struct SweepOptions {
+  bool quiet = false;
+  bool charts = true;  // run tools/plot_sweep.py and write report.html
+};
+
+struct SweepOutcome {
+  std::vector<SweepRow> rows;
+  std::vector<OrderFit> orders;
+  std::filesystem::path resultsCsv;
+};
+
+SweepOutcome runSweep(const SweepSpec& spec, const std::filesystem::path& dir, const SweepOptions& options);
+
+// The metric the order fits and the charts use: mean escape-direction error, pixels.
+inline constexpr const char* kSweepErrorColumn = "escape_px_mean";
+
+std::vector<OrderFit> fitOrders(const std::vector<SweepRow>& rows, const std::vector<std::string>& keys);
+
+}  // namespace bendray
