@@ -224,8 +224,9 @@ TraceResult traceImpl(const ST& st, const GeodesicState& start, const TraceOptio
 
     const dvec3 x1 = spatial(y1.x);
     const double chord = glm::length(x1 - x0);
-    // Geometry: the chord of this step is one query.
-    if (isect) {
+    // Geometry: the chord of this step is one query, skipped when no geometry is near it
+    // (a bounds test far cheaper than the query).
+    if (isect && isect->nearGeometry(x0, x1, 0.0)) {
       SegmentHit hit;
       ++res.segmentQueries;
       if (isect->intersectSegment(x0, x1, hit) && res.pathLength + hit.t <= opt.maxPathLength) {
