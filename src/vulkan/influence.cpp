@@ -12,7 +12,7 @@ std::vector<double> influenceRadii(const std::vector<MassTerm>& masses, const In
   for (std::size_t i = 0; i < masses.size(); ++i) {
     const MassTerm& m = masses[i];
     const double mass = std::abs(m.mass);
-    const double k = 15.0 * kPi / 4.0 + (mass > 0 ? 4.0 * std::abs(m.a) / mass : 0.0);
+    const double k = 2.0 * 15.0 * kPi / 4.0 + (mass > 0 ? 4.0 * std::abs(m.a) / mass : 0.0);
     double r = mass * std::sqrt(k / eps);
     r = std::max({r, 10.0 * mass, 2.0 * m.captureRadius, 2.0 * m.bodyRadius});
     const double reach = input.infiniteGeometry ? kInfinity

@@ -19,9 +19,10 @@ struct InfluenceInput {
 // The radius R_i of the sphere around each mass outside which a straight ray, with the
 // first-order tail (kernels/shared/straight_tail.h) applied, stays within the accuracy
 // target: each of the N masses gets eps = accuracy * pixelAngle / N, and
-//   escape directions:  R_esc = |M| sqrt(k / eps),  k = 15 pi / 4 + 4 |a| / |M|
-//   (the second-order remainder (15 pi/4)(M/b)^2 of the weak-field series, PHYSICS.md,
-//   plus the spin term 4 a M / b^2), and at least 10 |M|, twice the capture radius and
+//   escape directions:  R_esc = |M| sqrt(k / eps),  k = 2 (15 pi / 4) + 4 |a| / |M|
+//   (twice the second-order remainder (15 pi/4)(M/b)^2 of the weak-field series,
+//   PHYSICS.md, as measured for rays starting at finite distance in tests/vulkan, plus
+//   the spin term 4 a M / b^2), and at least 10 |M|, twice the capture radius and
 //   twice a gravitating body's radius;
 //   hit points: a straight stretch passing the mass at b > R ignores up to 4 |M| / R of
 //   bending before it reaches geometry, so R_hit = 4 |M| / eps, needed only out to the

@@ -328,7 +328,7 @@ Buffer::~Buffer() {
 
 void Buffer::upload(const void* source, std::size_t bytes) {
   BENDRAY_CHECK(bytes <= size_, "buffer upload larger than the buffer");
-  if (bytes) std::memcpy(mapped_, source, bytes);
+  if (bytes && source) std::memcpy(mapped_, source, bytes);
 }
 
 // --- kernels ------------------------------------------------------------------------------

@@ -101,7 +101,11 @@ TEST_P(GpuVsCpu, AdaptiveMatchesTheReferenceAndUniformIsNoBetter) {
 
 TEST_P(GpuVsCpu, Fp32StaysCloseToFp64) {
   REQUIRE_DEVICE();
+  // lavapipe's fp64 runs ~150x slower than its fp32: a 16 x 12 crop of the frame.
   Scene scene = loadScene(scenePath(GetParam()));
+  scene.render.width = 16;
+  scene.render.height = 12;
+  scene.vulkan.precision = VulkanPrecision::Fp64;
   VulkanRenderer fp64(scene, validated());
   const Film a = fp64.render();
   scene.vulkan.precision = VulkanPrecision::Fp32;
@@ -121,6 +125,7 @@ TEST(Probe, Rk4StepMatchesTheCpuInFp64) {
   REQUIRE_DEVICE();
   for (const double spin : {0.0, 0.9}) {
     Scene scene = loadScene(scenePath("schwarzschild_checker.toml"));
+    scene.vulkan.precision = VulkanPrecision::Fp64;
     scene.spacetime.model = spin > 0 ? ModelKind::Kerr : ModelKind::Schwarzschild;
     scene.spacetime.masses[0].spin = spin;
     scene.spacetime.masses[0].axis = dvec3(0, 0, 1);
@@ -130,7 +135,8 @@ TEST(Probe, Rk4StepMatchesTheCpuInFp64) {
     std::vector<double> steps;
     // The r = 3M photon orbit (Schwarzschild) or the prograde equatorial photon orbit.
     const double rOrbit = photonOrbitRadius(1.0, spin, true);
-    states.push_back(rayFromPoint(st, dvec3(rOrbit, 0, 0), dvec3(0, 1, 0)));
+    // Kerr-Schild radius r at x on the equator: x^2 = r^2 + a^2.
+    states.push_back(rayFromPoint(st, dvec3(std::sqrt(rOrbit * rOrbit + spin * spin), 0, 0), dvec3(0, 1, 0)));
     steps.push_back(0.05);
     // Weak-field deflection: b = 1000 M, far upstream.
     states.push_back(rayFromPoint(st, dvec3(-1e5, 1000, 0), dvec3(1, 0, 0)));
@@ -181,18 +187,20 @@ TEST(Influence, TailIsFirstOrderExactAndTheRadiusMeetsTheTarget) {
       dvec3 toward;
       const double tail = shared::straightTail(x, v, 1.0, false, toward);
       const double b = r0 * std::sqrt(1 - std::pow(glm::dot(v, glm::normalize(x)), 2));
-      // The remainder is second order: below (15 pi / 4)(M/b)^2.
-      EXPECT_LE(std::abs(truth - tail), 15 * kPi / 4 / (b * b)) << "r0 " << r0 << " c " << c;
+      // The remainder is second order: within twice (15 pi / 4)(M/b)^2, the bound the
+      // influence radius uses (rays starting at finite distance toward the mass come
+      // within 15% of the bare series coefficient).
+      EXPECT_LE(std::abs(truth - tail), 2 * 15 * kPi / 4 / (b * b)) << "r0 " << r0 << " c " << c;
       EXPECT_GT(tail, 0.5 * truth);
     }
-  // The radius: for a target of eps, (15 pi / 4)(M/R)^2 <= eps.
+  // The radius: for a target of eps, 2 (15 pi / 4)(M/R)^2 <= eps.
   InfluenceInput in;
   in.accuracy = 0.25;
   in.pixelAngle = 0.01;
   in.geometryReach = {0.0};
   std::vector<MassTerm> terms = st.masses();
   const double r = influenceRadii(terms, in)[0];
-  EXPECT_NEAR(15 * kPi / 4 / (r * r), 0.25 * 0.01, 1e-9);
+  EXPECT_NEAR(2 * 15 * kPi / 4 / (r * r), 0.25 * 0.01, 1e-9);
   // Geometry out to 1000 M: the region grows to the hit bound 4M/eps = 1600 M, capped by the reach.
   in.geometryReach = {1000.0};
   EXPECT_NEAR(influenceRadii(terms, in)[0], 1000.0, 1e-9);
