@@ -1,5 +1,6 @@
 #include "analysis/raster.h"
 
+#include "analysis/text_files.h"
 #include "core/error.h"
 
 #include <OpenImageIO/imageio.h>
@@ -12,6 +13,7 @@
 #include <cstring>
 #include <map>
 #include <system_error>
+#include <sys/stat.h>
 #include <unistd.h>
 
 namespace bendray {
@@ -286,6 +288,7 @@ void writePng(const Rgb8Image& img, const std::filesystem::path& file) {
     std::filesystem::remove(temporary, error);
     throw RuntimeError(fmt::format("cannot write '{}': {}", file.string(), message));
   }
+  makeReadable(temporary);
   std::filesystem::rename(temporary, file, error);
   if (error) {
     std::filesystem::remove(temporary, error);

@@ -347,9 +347,15 @@ SweepOutcome runSweep(const SweepSpec& spec, const fs::path& dir, const SweepOpt
 
     // The reference, cached by a hash of the scene text and every override it gets.
     const std::vector<std::string> refOverrides = referenceOverridesOf(spec, c);
+    // Later overrides of a key win, so the hash is over the effective key -> value map.
+    std::map<std::string, std::string> effective;
+    for (const std::string& o : refOverrides) {
+      const std::size_t eq = o.find('=');
+      effective[o.substr(0, eq)] = o.substr(eq + 1);
+    }
     std::uint64_t hash = fnv1a64(sceneBytes);
     hash = fnv1a64(BENDRAY_VERSION, hash);
-    for (const std::string& o : refOverrides) hash = fnv1a64(fmt::format("\n{}", o), hash);
+    for (const auto& [key, value] : effective) hash = fnv1a64(fmt::format("\n{}={}", key, value), hash);
     const std::string refName = fmt::format("reference-{:016x}", hash);
     const fs::path refFile = dir / (refName + ".exr");
     if (!references.count(refName)) {

@@ -10,6 +10,7 @@
 #include <fstream>
 #include <sstream>
 #include <system_error>
+#include <sys/stat.h>
 #include <unistd.h>
 
 namespace bendray {
@@ -35,11 +36,19 @@ void writeTextAtomic(const std::filesystem::path& file, std::string_view text) {
     std::filesystem::remove(name.data(), error);
     throw RuntimeError(fmt::format("cannot write '{}'", file.string()));
   }
+  makeReadable(name.data());
   std::filesystem::rename(name.data(), file, error);
   if (error) {
     std::filesystem::remove(name.data(), error);
     throw RuntimeError(fmt::format("cannot move a temporary file to '{}'", file.string()));
   }
+}
+
+void makeReadable(const std::filesystem::path& file) {
+  // mkstemps creates 0600; an output gets the 0666 & ~umask of an ordinary file.
+  const mode_t mask = umask(0);
+  umask(mask);
+  ::chmod(file.c_str(), 0666 & ~mask);
 }
 
 std::string readWholeFile(const std::filesystem::path& file) {

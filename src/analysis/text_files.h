@@ -14,6 +14,9 @@ namespace bendray {
 // Throws RuntimeError when that fails.
 void writeTextAtomic(const std::filesystem::path& file, std::string_view text);
 
+// Gives a temporary file the permissions of an ordinary new file (0666 & ~umask).
+void makeReadable(const std::filesystem::path& file);
+
 // The whole file as bytes; throws InputError naming it when it cannot be read.
 std::string readWholeFile(const std::filesystem::path& file);
 
