@@ -1,0 +1,146 @@
+// Sweeps on a small Schwarzschild scene: errors fall with the step and the tolerance,
+// rk4's fitted order is near 4, the reference is cached, the table is complete.
+#include "analysis/report.h"
+#include "analysis/sweep.h"
+#include "analysis/text_files.h"
+#include "analysis_test_util.h"
+#include "core/error.h"
+
+#include <gtest/gtest.h>
+
+#include <map>
+
+namespace bendray {
+namespace {
+
+using testing::TempDir;
+
+const char* kSweep = R"(scene = "scene.toml"
+runs = 1
+
+[reference]
+integrator.method = "dopri5"
+integrator.tolerance = 1e-12
+
+[[grid]]
+integrator.method = ["rk4"]
+integrator.step = [0.2, 0.1, 0.05]
+
+[[grid]]
+integrator.method = "dopri5"
+integrator.tolerance = [1e-4, 1e-5, 1e-6, 1e-7]
+)";
+
+class SweepTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    testing::writeText(dir / "scene.toml", testing::schwarzschildScene(32, 24));
+    testing::writeText(dir / "sweep.toml", kSweep);
+  }
+  TempDir dir{"sweep"};
+};
+
+TEST_F(SweepTest, ErrorsFallAndRk4HasOrderFour) {
+  const SweepSpec spec = loadSweep(dir / "sweep.toml");
+  ASSERT_EQ(spec.configs.size(), 7u);
+  EXPECT_EQ(spec.keys, (std::vector<std::string>{"integrator.method", "integrator.step", "integrator.tolerance"}));
+  SweepOptions options;
+  options.quiet = true;
+  options.charts = false;
+  const SweepOutcome out = runSweep(spec, dir / "out", options);
+  ASSERT_EQ(out.rows.size(), 7u);
+  for (const SweepRow& r : out.rows) {
+    ASSERT_TRUE(r.rendered);
+    EXPECT_EQ(r.metrics.width, 32);
+    EXPECT_GT(r.steps, 0);
+    EXPECT_GT(r.metrics.escapeErrorPixels.count, 500);  // most of the 768 pixels escape
+  }
+  // rk4: h halves, the error falls by about 2^4 each time.
+  for (int k = 1; k < 3; ++k) {
+    const double ratio = out.rows[k - 1].metrics.escapeErrorPixels.mean / out.rows[k].metrics.escapeErrorPixels.mean;
+    EXPECT_GT(ratio, 8.0) << "rk4 step " << out.rows[k].config.get("integrator.step");
+    EXPECT_LT(ratio, 40.0);
+  }
+  // dopri5: each tenfold tighter tolerance lowers the error (and costs steps).
+  for (int k = 4; k < 7; ++k) {
+    EXPECT_LT(out.rows[k].metrics.escapeErrorPixels.mean, 0.5 * out.rows[k - 1].metrics.escapeErrorPixels.mean)
+        << "dopri5 tolerance " << out.rows[k].config.get("integrator.tolerance");
+    EXPECT_GT(out.rows[k].steps, out.rows[k - 1].steps);
+  }
+  std::map<std::string, double> order;
+  for (const OrderFit& f : out.orders) order[f.key + " " + f.series] = f.order;
+  ASSERT_TRUE(order.count("integrator.step integrator.method=rk4"));
+  EXPECT_GT(order["integrator.step integrator.method=rk4"], 3.3);
+  EXPECT_LT(order["integrator.step integrator.method=rk4"], 5.0);
+  // Error-per-step control: the global error of dopri5 scales as a power of the
+  // tolerance a little below one.
+  ASSERT_TRUE(order.count("integrator.tolerance integrator.method=dopri5"));
+  EXPECT_GT(order["integrator.tolerance integrator.method=dopri5"], 0.5);
+  EXPECT_LT(order["integrator.tolerance integrator.method=dopri5"], 1.2);
+
+  // The table: a header and one line per configuration, every metric filled in.
+  const auto csv = parseCsv(readWholeFile(out.resultsCsv));
+  ASSERT_EQ(csv.size(), 8u);
+  std::map<std::string, std::size_t> col;
+  for (std::size_t k = 0; k < csv[0].size(); ++k) col[csv[0][k]] = k;
+  for (const char* name : {"time_median_s", "time_min_s", "steps", "segment_queries", "rmse", "psnr_db", "ssim",
+                           "delta_e_mean", "escape_px_mean", "escape_px_p50", "escape_px_p99", "escape_px_max",
+                           "fate_disagreement", "constraint_max"}) {
+    ASSERT_TRUE(col.count(name)) << name;
+    for (std::size_t r = 1; r < csv.size(); ++r) EXPECT_FALSE(csv[r][col[name]].empty()) << name << " row " << r;
+  }
+  EXPECT_EQ(csv[1][col["integrator.method"]], "rk4");
+  EXPECT_EQ(csv[1][col["integrator.step"]], "0.2");
+  EXPECT_EQ(csv[7][col["integrator.tolerance"]], "1e-07");
+
+  // One reference for all (same resolution), reused by a second sweep.
+  int references = 0;
+  std::filesystem::path refFile;
+  for (const auto& e : std::filesystem::directory_iterator(dir / "out"))
+    if (e.path().extension() == ".exr") {
+      ++references;
+      refFile = e.path();
+    }
+  EXPECT_EQ(references, 1);
+  const auto written = std::filesystem::last_write_time(refFile);
+  SweepSpec again = loadSweep(dir / "sweep.toml");
+  again.configs.resize(1);
+  runSweep(again, dir / "out", options);
+  EXPECT_EQ(std::filesystem::last_write_time(refFile), written);
+}
+
+TEST_F(SweepTest, BadSweepFilesNameTheFileLineAndKey) {
+  testing::writeText(dir / "bad.toml", "scene = \"scene.toml\"\n[[grid]]\nintegrator.methd = [\"rk4\"]\n");
+  try {
+    loadSweep(dir / "bad.toml");
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.line(), 3);
+    EXPECT_NE(std::string(e.what()).find("methd"), std::string::npos) << e.what();
+  }
+  testing::writeText(dir / "bad2.toml", "scene = \"missing.toml\"\n[[grid]]\nintegrator.step = [0.1]\n");
+  EXPECT_THROW(loadSweep(dir / "bad2.toml"), InputError);
+  testing::writeText(dir / "bad3.toml", "scene = \"scene.toml\"\nrun = 2\n[[grid]]\nintegrator.step = [0.1]\n");
+  EXPECT_THROW(loadSweep(dir / "bad3.toml"), InputError);
+  const auto log = dir / "log.txt";
+  EXPECT_EQ(testing::runBendray("sweep " + (dir / "bad.toml").string() + " -o " + (dir / "o").string(), log), 2);
+}
+
+TEST_F(SweepTest, WidthAloneKeepsTheAspectRatioAndGetsItsOwnReference) {
+  testing::writeText(dir / "res.toml", "scene = \"scene.toml\"\nruns = 1\n[[grid]]\nrender.width = [16, 32]\n"
+                                       "integrator.tolerance = 1e-6\n");
+  const SweepSpec spec = loadSweep(dir / "res.toml");
+  ASSERT_EQ(spec.configs.size(), 2u);
+  EXPECT_EQ(spec.configs[0].get("render.height"), "12");
+  SweepOptions options;
+  options.quiet = true;
+  options.charts = false;
+  const SweepOutcome out = runSweep(spec, dir / "res", options);
+  EXPECT_EQ(out.rows[0].metrics.width, 16);
+  EXPECT_EQ(out.rows[0].metrics.height, 12);
+  EXPECT_EQ(out.rows[1].metrics.width, 32);
+  EXPECT_NE(out.rows[0].referencePng, out.rows[1].referencePng);
+}
+
+}  // namespace
+}  // namespace bendray
