@@ -97,7 +97,9 @@ TEST(Report, ProfileOfTheDemoScene) {
   // Near a Schwarzschild hole the slowest rays skim the photon sphere (r_ph = 3).
   EXPECT_GT(slow["causes"]["photon sphere"].get<int>(), 6);
   for (const auto& s : slow["pixels"]) {
-    if (s["cause"] == "photon sphere") EXPECT_LE(s["min_r_over_photon_orbit"].get<double>(), 1.5);
+    if (s["cause"] == "photon sphere") {
+      EXPECT_LE(s["min_r_over_photon_orbit"].get<double>(), 1.5);
+    }
   }
   const auto& split = p["time_split"];
   EXPECT_NEAR(split["integration_seconds"].get<double>() + split["intersection_seconds"].get<double>(),
