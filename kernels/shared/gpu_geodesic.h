@@ -127,7 +127,8 @@ int capturedBy(rvec3 pos) {
     const real capture = real(masses[i].spin.z) + real(masses[i].spin.w);
     if (capture <= R(0.0)) continue;
     const rvec3 d = pos - gCenter[i];
-    if (dot(d, d) > capture * capture) continue;
+    // |x|^2 <= r^2 + a^2 on the Kerr-Schild spheroids: reject only beyond r_c^2 + a^2.
+    if (dot(d, d) > capture * capture + gSpin[i] * gSpin[i]) continue;
     if (massRadius(i, pos) < capture) return i;
   }
   return -1;

@@ -2,6 +2,8 @@
 
 #include "geodesic/integrators.h"
 
+#include <shared/straight_tail.h>
+
 #include <algorithm>
 
 namespace bendray {
@@ -10,33 +12,11 @@ namespace {
 
 dvec3 spatial(const dvec4& v) { return {v.y, v.z, v.w}; }
 
-// First-order tail of one mass: the bending still to come for a ray at x moving along d
-// (outward), and the unit vector the direction turns toward.
-//
-// Newtonian model (a particle in flat space): the impulse integral of 2Mb/(b^2+s^2)^{3/2}
-// halved, (M/b)(1 - cos psi), psi the angle from the outward radial direction.
-//
-// General relativity: the spatial Kerr-Schild coordinates are Schwarzschild's, in which
-// the direction of the coordinate tangent converges much faster. From the orbit equation
-// dphi/du = (1/b^2 - u^2 + 2Mu^3)^{-1/2}, to first order in M, the remaining change of the
-// tangent's direction is (M/b)(2/c - c - 2 + c^3), c = cos psi, written here in the form
-//   M s^3 (c^2 + 2c + 2) / (r c (1 + c)^2),   s = sin psi,
-// that stays accurate as psi -> 0 (it falls as M b^3 / r^4). Valid away from periapsis
-// (c well above 0); hasEscaped asks for c >= 0.5.
+// First-order tail of one mass: kernels/shared/straight_tail.h (shared with the GPU),
+// the bending still to come for a ray at x moving along d, and the unit vector the
+// direction turns toward.
 double tailOf(const MassTerm& m, bool newtonian, const dvec3& x, const dvec3& d, dvec3& toward) {
-  const dvec3 rel = x - m.center;
-  const double r = glm::length(rel);
-  const dvec3 n = rel / r;
-  const double c = glm::dot(n, d);
-  const dvec3 perp = n - c * d;  // points away from the mass, perpendicular to d
-  const double s = glm::length(perp);
-  if (s < 1e-300) {
-    toward = dvec3(0.0);
-    return 0.0;
-  }
-  toward = -perp / s;
-  if (newtonian) return m.mass / (r * s) * (1.0 - c);
-  return m.mass * s * s * s * (c * c + 2.0 * c + 2.0) / (r * c * (1.0 + c) * (1.0 + c));
+  return shared::straightTail(x - m.center, d, m.mass, newtonian, toward);
 }
 
 }  // namespace

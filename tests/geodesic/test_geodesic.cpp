@@ -372,3 +372,35 @@ TEST(Fates, CaptureOffTheAxisOfFastSpinningHoles) {
     EXPECT_GE(captured, 5) << "spin " << spin;
   }
 }
+
+TEST(Tail, FirstOrderTailMatchesTheIntegratedRemainingBending) {
+  // A ray at r = 50 M leaving at angle psi from the outward radial direction turns by the
+  // tail before infinity; integrate it and compare (first order: agreement to O(M/b)).
+  std::vector<MassSpec> masses = {holeAtOrigin(1.0)};
+  KerrSchildSpacetime st(masses, false);
+  NewtonianSpacetime nst(masses);
+  for (double c : {0.95, 0.8, 0.5, 0.0, -0.5}) {
+    for (const Spacetime* s : {static_cast<const Spacetime*>(&st), static_cast<const Spacetime*>(&nst)}) {
+      const dvec3 x(50.0, 0.0, 0.0);
+      const dvec3 d(c, std::sqrt(1 - c * c), 0.0);
+      const GeodesicState y0 = nullState(*s, x, d);
+      GeodesicState f0;
+      s->derivatives(y0, f0);
+      const dvec3 v0 = glm::normalize(xyz(f0.x));
+      TraceOptions opt;
+      opt.integrator = dopri(1e-12);
+      opt.integrator.escapeTolerance = 1e-14;
+      const TraceResult r = traceGeodesic(*s, y0, opt);
+      ASSERT_EQ(r.fate, Fate::Escaped);
+      const double turned = std::acos(std::clamp(glm::dot(v0, r.escapeDirection), -1.0, 1.0));
+      const double predicted = remainingBending(*s, x, v0);
+      const double b = 50.0 * std::sqrt(1 - c * c);
+      std::printf("%s c = %5.2f: turned %.6e, first-order tail %.6e (ratio %.4f, M/b = %.3f)\n",
+                  s->isNewtonian() ? "newtonian" : "gr", c, turned, predicted, turned / predicted, 1.0 / b);
+      // Second order adds about (15 pi / 16)(M/b) relative (the weak-field series).
+      EXPECT_NEAR(turned / predicted, 1.0, 3.5 / b + 1e-3)
+          << (s->isNewtonian() ? "newtonian" : "gr") << " c = " << c << " turned " << turned << " predicted "
+          << predicted;
+    }
+  }
+}
