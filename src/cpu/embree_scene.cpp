@@ -560,7 +560,7 @@ RTCGeometry newTriangleGeometry(RTCDevice device, const TriangleMesh& mesh, cons
 void EmbreeScene::addMesh(int object, const ObjectSpec& spec) {
   if (!(std::abs(glm::determinant(dmat3(spec.transform))) > 0) || !std::isfinite(glm::determinant(spec.transform)))
     throw InputError(sceneFile_, spec.line, "objects.transform", "the mesh transform is singular or not finite");
-  const TriangleMesh mesh = loadMesh(spec.path);
+  const TriangleMesh mesh = loadObjectMesh(spec);
   auto data = std::make_unique<TriangleData>();
   Box box;
   RTCGeometry geometry = newTriangleGeometry(device_, mesh, spec.transform, *data, box);
@@ -585,7 +585,7 @@ void EmbreeScene::addInstances(int object, const ObjectSpec& spec) {
       throw InputError(sceneFile_, spec.line, "objects.instances", "an instance matrix is singular or not finite");
 
   // The mesh once, in object space, in its own scene.
-  const TriangleMesh mesh = loadMesh(spec.path);
+  const TriangleMesh mesh = loadObjectMesh(spec);
   RTCScene child = rtcNewScene(device_);
   childScenes_.push_back(child);
   rtcSetSceneFlags(child, RTC_SCENE_FLAG_ROBUST);

@@ -3,6 +3,9 @@
 #include "scene/mesh.h"
 
 #include "core/error.h"
+#include "scene/scene.h"
+
+#include <unordered_map>
 
 #include <assimp/Importer.hpp>
 #include <assimp/postprocess.h>
@@ -110,6 +113,47 @@ TriangleMesh loadMesh(const std::filesystem::path& file) {
                                                      "degenerate or not finite)",
                                                      triangles.size()));
   return out;
+}
+
+}  // namespace bendray
+
+namespace bendray {
+
+void subdivideMidpoint(TriangleMesh& mesh, int levels) {
+  for (int level = 0; level < levels; ++level) {
+    std::unordered_map<std::uint64_t, std::uint32_t> midpoints;
+    midpoints.reserve(mesh.triangles.size() * 2);
+    const bool hasNormals = !mesh.normals.empty();
+    auto midpoint = [&](std::uint32_t a, std::uint32_t b) {
+      const std::uint64_t key = (static_cast<std::uint64_t>(std::min(a, b)) << 32) | std::max(a, b);
+      const auto [it, inserted] = midpoints.try_emplace(key, static_cast<std::uint32_t>(mesh.positions.size()));
+      if (inserted) {
+        mesh.positions.push_back(0.5f * (mesh.positions[a] + mesh.positions[b]));
+        if (hasNormals) {
+          const vec3 n = mesh.normals[a] + mesh.normals[b];
+          const float len = glm::length(n);
+          mesh.normals.push_back(len > 0 ? n / len : mesh.normals[a]);
+        }
+      }
+      return it->second;
+    };
+    std::vector<glm::uvec3> next;
+    next.reserve(mesh.triangles.size() * 4);
+    for (const glm::uvec3& t : mesh.triangles) {
+      const std::uint32_t ab = midpoint(t.x, t.y), bc = midpoint(t.y, t.z), ca = midpoint(t.z, t.x);
+      next.emplace_back(t.x, ab, ca);
+      next.emplace_back(ab, t.y, bc);
+      next.emplace_back(ca, bc, t.z);
+      next.emplace_back(ab, bc, ca);
+    }
+    mesh.triangles = std::move(next);
+  }
+}
+
+TriangleMesh loadObjectMesh(const ObjectSpec& object) {
+  TriangleMesh mesh = loadMesh(object.path);
+  subdivideMidpoint(mesh, object.subdivide);
+  return mesh;
 }
 
 }  // namespace bendray

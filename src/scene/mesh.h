@@ -19,4 +19,13 @@ struct TriangleMesh {
 // are InputErrors naming the file.
 TriangleMesh loadMesh(const std::filesystem::path& file);
 
+// Midpoint subdivision: every triangle becomes four (edge midpoints shared between
+// neighbours, so the mesh stays watertight); vertex normals, when present, are averaged
+// and renormalized at the new vertices. Each level multiplies the triangle count by 4.
+void subdivideMidpoint(TriangleMesh& mesh, int levels);
+
+// The mesh of a mesh or instances object: loadMesh, then `subdivide` levels.
+struct ObjectSpec;
+TriangleMesh loadObjectMesh(const ObjectSpec& object);
+
 }  // namespace bendray

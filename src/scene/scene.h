@@ -98,6 +98,7 @@ struct ObjectSpec {
   std::filesystem::path path;        // resolved mesh file
   dmat4 transform{1.0};              // mesh: object-to-world (translate * rotate * scale)
   std::vector<dmat4> instances;      // instances: one object-to-world matrix per copy
+  int subdivide = 0;                 // mesh, instances: midpoint subdivision levels (x4 each)
 
   // sphere
   dvec3 center{0, 0, 0};

@@ -267,10 +267,11 @@ class SceneBuilder {
                          {"plane", ObjectKind::Plane}});
       switch (o.type) {
         case ObjectKind::Mesh:
-          t.allowOnly({"type", "name", "material", "path", "translate", "rotate", "scale"}, "a mesh object");
+          t.allowOnly({"type", "name", "material", "path", "translate", "rotate", "scale", "subdivide"},
+                      "a mesh object");
           break;
         case ObjectKind::Instances:
-          t.allowOnly({"type", "name", "material", "path", "transforms", "transforms_file"},
+          t.allowOnly({"type", "name", "material", "path", "transforms", "transforms_file", "subdivide"},
                       "an instances object");
           break;
         case ObjectKind::Sphere:
@@ -306,6 +307,7 @@ class SceneBuilder {
     if (!t.has("path")) t.fail("path", "missing: a mesh object needs the path of a mesh file");
     o.path = existingFile(t, "path", "mesh file");
     o.transform = readTransform(t);
+    o.subdivide = static_cast<int>(t.integer("subdivide", 0, 0, 4));
   }
 
   dmat4 readTransform(const TableReader& t) const {
@@ -317,6 +319,7 @@ class SceneBuilder {
 
   void readInstances(const TableReader& t, ObjectSpec& o) const {
     if (!t.has("path")) t.fail("path", "missing: an instances object needs the path of a mesh file");
+    o.subdivide = static_cast<int>(t.integer("subdivide", 0, 0, 4));
     o.path = existingFile(t, "path", "mesh file");
     if (!t.has("transforms") && !t.has("transforms_file"))
       t.fail("transforms", "missing: an instances object needs transforms, transforms_file or both");

@@ -235,7 +235,7 @@ void VulkanRenderer::prepareMeshes() {
     for (const dmat4& m : spec.instances)
       if (!(std::abs(glm::determinant(dmat3(m))) > 0) || !std::isfinite(glm::determinant(m)))
         throw InputError(file, spec.line, "objects.instances", "an instance matrix is singular or not finite");
-    const TriangleMesh mesh = loadMesh(spec.path);
+    const TriangleMesh mesh = loadObjectMesh(spec);
     // Plain meshes in world space (the transform baked in, as the CPU does); instanced
     // meshes once, in object space.
     const dmat4 toSpace = plain ? spec.transform : dmat4(1.0);

@@ -315,3 +315,20 @@ TEST(Mesh, NoTriangles) {
 
 }  // namespace
 }  // namespace bendray
+
+TEST(MeshSubdivision, MidpointSubdivisionQuadruplesTrianglesAndKeepsTheSurfaceWatertight) {
+  // A unit tetrahedron: 4 triangles, 6 edges.
+  bendray::TriangleMesh m;
+  m.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+  m.triangles = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}};
+  bendray::subdivideMidpoint(m, 2);
+  EXPECT_EQ(m.triangles.size(), 64u);
+  // Euler characteristic of a closed surface: V - E + F = 2, E = 3F/2 when watertight.
+  EXPECT_EQ(static_cast<long>(m.positions.size()) - 3 * 64 / 2 + 64, 2);
+  // Midpoints lie on the original faces: the area is unchanged.
+  double area = 0;
+  for (const auto& t : m.triangles)
+    area += 0.5 * glm::length(glm::cross(glm::dvec3(m.positions[t.y] - m.positions[t.x]),
+                                         glm::dvec3(m.positions[t.z] - m.positions[t.x])));
+  EXPECT_NEAR(area, 1.5 + std::sqrt(3.0) / 2, 1e-6);
+}
