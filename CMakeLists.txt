@@ -155,3 +155,48 @@ if(BENDRAY_BUILD_TESTS)
   endif()
 endif()
 # --- end of the Vulkan backend ------------------------------------------------------------
+
+# --- stability tests and the optional scene-loader fuzzer (issue 7, docs/stability.md) ----
+if(BENDRAY_BUILD_TESTS)
+  file(GLOB _stabsrc CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/stability/*.cpp)
+  if(_stabsrc)
+    add_executable(test_stability ${_stabsrc})
+    target_compile_options(test_stability PRIVATE ${BENDRAY_WARNINGS})
+    target_include_directories(test_stability PRIVATE ${CMAKE_SOURCE_DIR}/tests)
+    target_compile_definitions(test_stability PRIVATE
+      BENDRAY_SOURCE_DIR="${CMAKE_SOURCE_DIR}" BENDRAY_BINARY="$<TARGET_FILE:bendray>")
+    target_link_libraries(test_stability PRIVATE bendray_engine GTest::gtest_main)
+    add_dependencies(test_stability bendray)
+    gtest_discover_tests(test_stability DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  endif()
+endif()
+option(BENDRAY_BUILD_FUZZERS "Build the libFuzzer targets (clang only; see tools/fuzz.sh)" OFF)
+if(CMAKE_CXX_COMPILER_ID MATCHES "Clang" AND BENDRAY_BUILD_FUZZERS)
+  # The loader's sources only, with toml++ compiled in header-only so the parser is
+  # instrumented too (tools/fuzz.sh builds the same target without CMake).
+  file(GLOB _fuzzscene CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/scene/*.cpp)
+  add_executable(fuzz_scene_loader ${CMAKE_SOURCE_DIR}/tests/fuzz/fuzz_scene_loader.cpp
+    ${_fuzzscene} ${CMAKE_SOURCE_DIR}/src/core/error.cpp)
+  target_include_directories(fuzz_scene_loader PRIVATE ${CMAKE_SOURCE_DIR}/src ${CMAKE_SOURCE_DIR}/kernels)
+  target_compile_definitions(fuzz_scene_loader PRIVATE BENDRAY_VERSION="fuzz" GLM_FORCE_XYZW_ONLY
+    GLM_ENABLE_EXPERIMENTAL TOML_HEADER_ONLY=1 TOML_SHARED_LIB=0 "TOML_ASSERT(expr)=static_assert(true)")
+  target_compile_options(fuzz_scene_loader PRIVATE -fsanitize=fuzzer,address,undefined
+    -fno-sanitize=unreachable -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  target_link_options(fuzz_scene_loader PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_libraries(fuzz_scene_loader PRIVATE glm::glm fmt::fmt assimp::assimp)
+endif()
+
+# --- scene library tests (issue 6): every scene renders; validation scenes' answers ------
+if(BENDRAY_BUILD_TESTS)
+  file(GLOB _libsrc CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/scene_library/*.cpp)
+  if(_libsrc)
+    add_executable(test_scene_library ${_libsrc})
+    target_compile_options(test_scene_library PRIVATE ${BENDRAY_WARNINGS})
+    target_include_directories(test_scene_library PRIVATE ${CMAKE_SOURCE_DIR}/tests)
+    target_compile_definitions(test_scene_library PRIVATE
+      BENDRAY_SOURCE_DIR="${CMAKE_SOURCE_DIR}" BENDRAY_BINARY="$<TARGET_FILE:bendray>")
+    target_link_libraries(test_scene_library PRIVATE bendray_engine GTest::gtest_main)
+    add_dependencies(test_scene_library bendray)
+    gtest_discover_tests(test_scene_library DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  endif()
+endif()
