@@ -178,8 +178,10 @@ def compare(run, ref):
     both_escaped = (fate == 0) & (rfate == 0)
     e = np.stack([run["escape.x"], run["escape.y"], run["escape.z"]], axis=-1)
     re = np.stack([ref["escape.x"], ref["escape.y"], ref["escape.z"]], axis=-1)
-    cosang = np.clip(np.sum(e * re, axis=-1), -1.0, 1.0)
-    ang = np.arccos(cosang)[both_escaped] if both_escaped.any() else np.zeros(1)
+    e, re = e.astype(np.float64), re.astype(np.float64)
+    # atan2(|a x b|, a.b): arccos of a float32 dot product cannot resolve angles < 3e-4.
+    full = np.arctan2(np.linalg.norm(np.cross(e, re), axis=-1), np.sum(e * re, axis=-1))
+    ang = full[both_escaped] if both_escaped.any() else np.zeros(1)
     nonfinite = sum(int((~np.isfinite(v)).sum()) for v in run.values())
     return cls, {
         "pixels": int(fate.size),
