@@ -628,7 +628,7 @@ Trace traceRay(rvec4 x, rvec4 p, real maxPath) {
     } else {
       tr.constraint = max(tr.constraint, abs(hamiltonian(x, p)));
     }
-    if (capturedBy(x1) >= 0) {
+    if (capturedBy(x1, x0) >= 0) {
       tr.fate = kCaptured;
       tr.direction = normalize(fx.yzw);
       return tr;

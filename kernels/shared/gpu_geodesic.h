@@ -121,17 +121,43 @@ real stepScale(rvec3 pos) {
   return best;
 }
 
-// Spacetime::capturedBy: the mass whose capture region holds the point, or -1.
-int capturedBy(rvec3 pos) {
+// Spacetime::capturedBy: the mass that captured a ray stepping from prev to pos, or -1
+// (inside the capture radius moving inward, or the several-hole common horizon where
+// sum f >= 1).
+int capturedBy(rvec3 pos, rvec3 prev) {
+  int holes = 0;
   for (int i = 0; i < params.massCount; ++i) {
     const real capture = real(masses[i].spin.z) + real(masses[i].spin.w);
     if (capture <= R(0.0)) continue;
+    holes += 1;
     const rvec3 d = pos - gCenter[i];
     // |x|^2 <= r^2 + a^2 on the Kerr-Schild spheroids: reject only beyond r_c^2 + a^2.
     if (dot(d, d) > capture * capture + gSpin[i] * gSpin[i]) continue;
-    if (massRadius(i, pos) < capture) return i;
+    const real r1 = massRadius(i, pos);
+    if (r1 < capture && r1 <= massRadius(i, prev)) return i;
   }
-  return -1;
+  if (holes < 2 || params.model == BR_MODEL_NEWTONIAN) return -1;
+  real bound = R(0.0);
+  for (int i = 0; i < params.massCount; ++i) {
+    const real capture = real(masses[i].spin.z) + real(masses[i].spin.w);
+    if (capture > R(0.0))
+      bound += R(2.0) * gMass[i] / max(length(pos - gCenter[i]) - abs(gSpin[i]), R(1e-12) * gMass[i]);
+  }
+  if (bound < R(1.0)) return -1;
+  real sum = R(0.0);
+  int nearest = -1;
+  real best = R(1e30);
+  for (int i = 0; i < params.massCount; ++i) {
+    const real capture = real(masses[i].spin.z) + real(masses[i].spin.w);
+    if (capture <= R(0.0)) continue;
+    sum += kerrSchildF(toLocal(i, pos - gCenter[i]), gMass[i], gSpin[i]);
+    const real dist = length(pos - gCenter[i]);
+    if (dist < best) {
+      best = dist;
+      nearest = i;
+    }
+  }
+  return sum >= R(1.0) ? nearest : -1;
 }
 
 #endif  // BENDRAY_SHARED_GPU_GEODESIC_H

@@ -37,6 +37,12 @@ BR_INLINE real kerrSchildRadius(BR_IN(rvec3) x, real a) {
   return sqrt(R(0.5) * w + sqrt(R(0.25) * w * w + a2 * x.z * x.z));
 }
 
+// f = 2 M r^3 / (r^4 + a^2 z^2) of one mass at a local point (2M/r for a = 0).
+BR_INLINE real kerrSchildF(BR_IN(rvec3) x, real mass, real a) {
+  const real r = kerrSchildRadius(x, a);
+  return R(2.0) * mass * r * r * r / (r * r * r * r + a * a * x.z * x.z);
+}
+
 // Kerr term. x, p: local position (relative to the mass) and covariant spatial momentum;
 // pt: covariant p_t; mass M; a = spin * M.
 BR_INLINE KerrSchildTerm kerrTerm(BR_IN(rvec3) x, BR_IN(rvec3) p, real pt, real mass, real a) {

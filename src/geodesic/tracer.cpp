@@ -292,7 +292,7 @@ TraceResult traceImpl(const ST& st, const GeodesicState& start, const TraceOptio
       res.state = y;
       break;
     }
-    const int captured = st.capturedBy(x1);
+    const int captured = st.capturedBy(x1, x0);
     if (captured >= 0) {
       res.fate = Fate::Captured;
       res.capturedBy = captured;

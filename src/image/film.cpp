@@ -2,6 +2,8 @@
 
 #include "core/error.h"
 
+#include <algorithm>
+
 namespace bendray {
 
 const char* toString(Fate f) {
@@ -33,7 +35,8 @@ void Film::set(int i, int j, const PixelResult& p) {
   put(Aov::EscapeX, p.escape.x);
   put(Aov::EscapeY, p.escape.y);
   put(Aov::EscapeZ, p.escape.z);
-  put(Aov::Constraint, p.constraint);
+  // A blown constraint can exceed the float range; keep it the largest finite float.
+  put(Aov::Constraint, std::min(p.constraint, 3.4e38));
 }
 
 PixelResult Film::get(int i, int j) const {

@@ -53,17 +53,31 @@ double Spacetime::scaledConstraint(const GeodesicState& s) const {
   return h / std::max(s.p.x * s.p.x, glm::dot(p, p));
 }
 
-int Spacetime::capturedBy(const dvec3& x) const {
+int Spacetime::capturedBy(const dvec3& x, const dvec3& previous) const {
+  int holes = 0;
   for (std::size_t i = 0; i < masses_.size(); ++i) {
     const MassTerm& m = masses_[i];
     if (m.captureRadius <= 0) continue;
+    ++holes;
     const dvec3 d = x - m.center;
     // Cheap reject: |x|^2 = r^2 + a^2 (1 - z^2/r^2) <= r^2 + a^2 on the Kerr-Schild
     // spheroids, so |x|^2 > r_c^2 + a^2 means r > r_c.
     if (glm::dot(d, d) > m.captureRadius * m.captureRadius + m.a * m.a) continue;
-    if (massRadius(static_cast<int>(i), x) < m.captureRadius) return static_cast<int>(i);
+    const int index = static_cast<int>(i);
+    if (massRadius(index, x) < m.captureRadius && massRadius(index, x) <= massRadius(index, previous))
+      return index;
   }
-  return -1;
+  if (holes < 2 || isNewtonian()) return -1;
+  // Common horizon: an upper bound of sum f first (r >= |x| - |a|), then the exact sum.
+  double bound = 0;
+  for (const MassTerm& m : masses_)
+    if (m.captureRadius > 0)
+      bound += 2.0 * m.mass / std::max(glm::length(x - m.center) - std::abs(m.a), 1e-12 * m.mass);
+  if (bound < 1.0) return -1;
+  double sum = 0;
+  for (const MassTerm& m : masses_)
+    if (m.captureRadius > 0) sum += shared::kerrSchildF(m.frame.toLocal(x - m.center), m.mass, m.a);
+  return sum >= 1.0 ? nearestMass(x) : -1;
 }
 
 double Spacetime::massRadius(int massIndex, const dvec3& x) const {

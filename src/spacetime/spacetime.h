@@ -66,8 +66,12 @@ class Spacetime {
   // backward-traced spatial momentum grows without bound while p_t stays fixed, so
   // |H|/p_t^2 grows with |p|^2 even when every component is accurate to round-off.
   double scaledConstraint(const GeodesicState& s) const;
-  // Index of the mass whose capture region contains the point, or -1.
-  int capturedBy(const dvec3& x) const;
+  // Index of the mass that has captured a ray stepping from `previous` to `x`, or -1:
+  // inside a hole's capture radius while moving inward (a static camera may sit between
+  // the horizon and the threshold and look outward), or, with several holes, where the
+  // superposed field sum f_i reaches 1, the value at a single hole's horizon (the common
+  // horizon of close holes).
+  int capturedBy(const dvec3& x, const dvec3& previous) const;
   // Distance to the nearest mass centre (kInfinity without masses).
   double nearestMassDistance(const dvec3& x) const;
   // The length scale of the fixed-step rule h = step * scale: the distance to the nearest

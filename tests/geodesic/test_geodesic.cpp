@@ -1,5 +1,6 @@
 // Geodesic tests against analytic physics: deflection (weak and strong field), the
 // integrators' convergence orders, photon orbits and their instability, conservation.
+#include "geodesic/camera.h"
 #include "geodesic/integrators.h"
 #include "geodesic/tracer.h"
 #include "physics_helpers.h"
@@ -403,4 +404,37 @@ TEST(Tail, FirstOrderTailMatchesTheIntegratedRemainingBending) {
           << predicted;
     }
   }
+}
+
+TEST(Fates, ACameraBetweenHorizonAndCaptureThresholdSeesOutward) {
+  // r = 2.2 M lies inside the capture threshold (2.5 M) but outside the horizon: rays
+  // leaving outward escape, rays falling inward are captured.
+  std::vector<MassSpec> masses = {holeAtOrigin(1.0)};
+  KerrSchildSpacetime st(masses, false);
+  TraceOptions opt;
+  const TraceResult out = traceGeodesic(st, rayFromPoint(st, dvec3(0, 0, -2.2), dvec3(0, 0, -1)), opt);
+  EXPECT_EQ(out.fate, Fate::Escaped) << out.reason;
+  const TraceResult in = traceGeodesic(st, rayFromPoint(st, dvec3(0, 0, -2.2), dvec3(0, 0, 1)), opt);
+  EXPECT_EQ(in.fate, Fate::Captured);
+  const TraceResult side = traceGeodesic(st, rayFromPoint(st, dvec3(0, 0, -2.2), dvec3(1, 0, 0)), opt);
+  EXPECT_EQ(side.fate, Fate::Captured) << "tangential at r < 3M falls in";
+}
+
+TEST(Fates, CloseHolesCaptureAtTheirCommonHorizonInsteadOfFailing) {
+  std::vector<MassSpec> masses = {holeAtOrigin(1.0), holeAtOrigin(1.0), holeAtOrigin(1.0)};
+  masses[0].position = dvec3(-3, 0, 0);
+  masses[1].position = dvec3(3, 0, 0);
+  masses[2].position = dvec3(0, 5.2, 0);
+  KerrSchildSpacetime st(masses, false);
+  int captured = 0, failed = 0;
+  for (double x = -8; x <= 8; x += 1.0)
+    for (double y = -6; y <= 10; y += 2.0) {
+      TraceOptions opt;
+      const dvec3 from(0, 1.7, -25);
+      const TraceResult r = traceGeodesic(st, rayFromPoint(st, from, dvec3(x, y, 0) - from), opt);
+      captured += r.fate == Fate::Captured;
+      failed += r.fate == Fate::NumericalFailure;
+    }
+  EXPECT_EQ(failed, 0);
+  EXPECT_GT(captured, 20);
 }

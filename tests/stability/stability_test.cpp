@@ -234,25 +234,19 @@ TEST(Budgets, TinyStepBudgetFinishesFastWithAFateForEveryPixel) {
       for (auto n : stats.fates) total += n;
       EXPECT_EQ(total, 16 * 9) << what;
       // Nothing in these scenes is decided within 3 steps for most rays, except from the
-      // camera at r = 2.2 M, which lies inside the capture threshold (2.5 M): there every
-      // ray is called captured on its first step (see
-      // DISABLED_CameraInsideTheCaptureThresholdSeesTheSky).
-      if (std::string(r.name) == "near_horizon")
-        EXPECT_EQ(stats.fates[1], 16 * 9) << what;
-      else
-        EXPECT_GT(stats.fates[3], 16 * 9 / 2) << what;
+      // camera at r = 2.2 M (inside the 2.5 M capture threshold), where the rays that fall
+      // inward are captured at once and the others run out of budget.
+      EXPECT_GT(stats.fates[1] + stats.fates[3], 16 * 9 / 2) << what;
+      if (std::string(r.name) == "near_horizon") EXPECT_GT(stats.fates[1], 0) << what;
       for (float s : f.plane(Aov::Steps)) EXPECT_LE(s, 3.0f) << what;
     }
 }
 
 // Every regime, every method at its default step and at the largest step scale allowed
 // (1), and dopri5 at a loose tolerance: nothing hangs and no AOV is NaN.
-// close_masses is left to DISABLED_CloseMassesKeepTheConstraintAovFinite (euler's blown
-// constraint overflows the float AOV to +inf there).
 TEST(NoNaN, EveryRegimeAndMethodGivesFiniteAovs) {
   for (const Regime& r : kRegimes)
     for (const auto& [method, o] : kMethods)
-      if (std::string(r.name) != "close_masses")
       for (const char* knob : {"", "integrator.step=1", "integrator.tolerance=1e-3"}) {
         auto overrides = o;
         if (*knob) overrides.push_back(knob);
@@ -354,10 +348,8 @@ TEST(KerrAxis, ExactlyOnAxisRaysStayFinite) {
 
 // The safe defaults stay healthy in the hard regimes too: dopri5 at 1e-8 never fails,
 // never runs out of budget, and keeps the constraint below 1e-6 outside captured pixels.
-// close_masses and near_horizon are known to break (the DISABLED_ tests below).
 TEST(SafeDefaults, Dopri5IsHealthyInEveryRegime) {
   for (const Regime& r : kRegimes) {
-    if (std::string(r.name) == "close_masses") continue;
     const Film f = renderText(r.toml, {"integrator.method=dopri5", "integrator.tolerance=1e-8"}, 31, 17);
     expectWellFormed(f, r.name);
     int bad = 0;
@@ -404,39 +396,36 @@ TEST(SafeDefaults, Dopri5IsHealthyOnTheShippedScenes) {
 
 // Three masses 6 M apart: where the superposed Kerr-Schild terms sum past one, the
 // superposed metric has a common horizon outside every single capture sphere. Rays
-// falling toward it freeze (step size underflow, constraint 1e25-1e34) and end as fate 4
-// instead of captured. They are flagged, never a plausible colour: every pixel is fate 4,
-// captured, or escaped with a healthy constraint. Measured at 31x17: 318 of 527 fate 4,
-// 15 captured (those reaching a capture sphere), 194 escaped.
-TEST(FailureRegimes, CloseMassesCommonHorizonIsFlaggedNotSilent) {
+// falling toward it used to freeze there (step size underflow, constraint 1e25-1e34, fate
+// 4); the capture test now calls sum f >= 1 a capture (Spacetime::capturedBy), so the
+// cluster shows a black common shadow. Every pixel is captured or escaped with a healthy
+// constraint.
+TEST(FailureRegimes, CloseMassesCommonHorizonCaptures) {
   const int w = 31, h = 17;
   const Film f = renderText(kCloseMasses, {}, w, h);
-  int failed = 0, captured = 0, escapedHealthy = 0;
+  int captured = 0, escapedHealthy = 0;
   for (int j = 0; j < h; ++j)
     for (int i = 0; i < w; ++i) {
       const int fate = fateAt(f, i, j);
-      failed += fate == 4;
       captured += fate == 1;
       escapedHealthy += fate == 0 && f.at(Aov::Constraint, i, j) < 1e-6f;
     }
-  EXPECT_EQ(failed + captured + escapedHealthy, w * h);
-  EXPECT_GT(failed, w * h / 3);
-  EXPECT_LT(captured, w * h / 10);
-  // A ray aimed at the first hole ends near (-5.86, -1.65, 0), 3.3 M from it (outside its
-  // 2.5 M capture sphere) where f0 + f1 + f2 > 1.
+  EXPECT_EQ(captured + escapedHealthy, w * h);
+  EXPECT_GT(captured, w * h / 3);
+  // The ray aimed at the first hole that used to freeze 3.3 M from it (outside its 2.5 M
+  // capture sphere, where f0 + f1 + f2 > 1) is captured there.
   const Scene scene = parseScene(kCloseMasses, "stability.toml", withSize({}, 8, 8));
   CpuRenderer renderer(scene);
   const TraceResult t = renderer.traceFrom(dvec3(0, 1.7, -25), dvec3(-3, -1.7, 25), false);
-  EXPECT_EQ(static_cast<int>(t.fate), 4) << t.reason;
-  EXPECT_GT(glm::length(dvec3(t.state.x.y, t.state.x.z, t.state.x.w) - dvec3(-3, 0, 0)), 2.5);
+  EXPECT_EQ(static_cast<int>(t.fate), 1) << t.reason;
 }
 
-// Known bugs outside this module (reported in docs/stability.md); enable once fixed.
+// Bugs the stability maps found, fixed; these hold the fixes.
 
 // A static camera at r = 2.2 M is inside the capture threshold r+ + (r_ph - r+)/2 = 2.5 M,
 // so the tracer calls every ray captured after one step, even one sent radially outward,
 // which escapes: the whole image is black.
-TEST(KnownBugs, DISABLED_CameraInsideTheCaptureThresholdSeesTheSky) {
+TEST(FixedBugs, CameraInsideTheCaptureThresholdSeesTheSky) {
   const Scene scene = parseScene(kNearHorizon, "stability.toml", withSize({}, 8, 8));
   CpuRenderer renderer(scene);
   const TraceResult out = renderer.traceFrom(dvec3(0, 0, -2.2), dvec3(0, 0, -1), false);
@@ -448,7 +437,7 @@ TEST(KnownBugs, DISABLED_CameraInsideTheCaptureThresholdSeesTheSky) {
 }
 
 // The common horizon of close masses: dopri5 should capture, not fail.
-TEST(KnownBugs, DISABLED_CloseMassesAreCapturedNotNumericalFailures) {
+TEST(FixedBugs, CloseMassesAreCapturedNotNumericalFailures) {
   const Film f = renderText(kCloseMasses, {}, 31, 17);
   int failed = 0;
   for (float v : f.plane(Aov::Fate)) failed += static_cast<int>(v) == 4;
@@ -456,7 +445,7 @@ TEST(KnownBugs, DISABLED_CloseMassesAreCapturedNotNumericalFailures) {
 }
 
 // Euler there: the blown constraint (> 3.4e38) is written to the float AOV as +inf.
-TEST(KnownBugs, DISABLED_CloseMassesKeepTheConstraintAovFinite) {
+TEST(FixedBugs, CloseMassesKeepTheConstraintAovFinite) {
   for (const auto& [method, o] : kMethods)
     expectWellFormed(renderText(kCloseMasses, o, 15, 9), std::string("close_masses ") + method);
 }
