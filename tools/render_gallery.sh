@@ -72,7 +72,7 @@ while read -r scene; do
   printf '%s\t%s\t%s\t%s\n' "$rel" "$name" "$cpu" "$vk" >> "$RESULTS"
 done < <(find scenes -name '*.toml' -not -path 'scenes/sweeps/*' | sort)
 
-DEVICE=$("$BENDRAY" info 2>/dev/null </dev/null | grep "^Vulkan device" | head -n 1 | sed -E 's/^Vulkan device [0-9]+: //; s/,.*//' || true)
+DEVICE=$("$BENDRAY" info 2>/dev/null </dev/null | grep "^Vulkan device" | head -n 1 | sed -E 's/^Vulkan device [0-9]+: //; s/, Vulkan .*//' || true)
 CPUINFO="$(grep 'model name' /proc/cpuinfo | head -n 1 | sed 's/.*: //'), $(nproc) hardware threads, $THREADS used"
 "$PY" - "$RESULTS" "$WIDTH" "$HEIGHT" "$VULKAN" "$DEVICE" "$CPUINFO" "$(date -u +%Y-%m-%d)" <<'PYEOF'
 import sys, re, pathlib
@@ -89,8 +89,9 @@ def blurb(rel):
             break
         lines.append(t)
     s = " ".join(lines)
-    m = re.match(r"(.{0,260}?[.:])(\s|$)", s)
-    return (m.group(1) if m else s[:260]).replace("|", "\\|")
+    m = re.match(r"(.{40,300}?[.])(\s|$)", s)
+    s = m.group(1) if m else (s if len(s) <= 300 else s[:300].rsplit(" ", 1)[0] + " ...")
+    return s.replace("|", "\\|")
 
 def cell(name, backend, t):
     if t.startswith("failed") or t.startswith("skipped") or t == "-":
@@ -108,7 +109,7 @@ out = ["# Gallery", "",
        f"`tools/render_gallery.sh {W} {H}` on {date}: {W} x {H}, 1 sample per pixel, each scene's",
        "own integrator settings. Times are `bendray:seconds` from the EXR (the render itself,",
        f"after loading), on {cpuinfo}.",
-       "Vulkan: " + (f"{device} (Mesa lavapipe, a CPU device: its times are not GPU times)." if vulkan == "1"
+       "Vulkan: " + (f"{device}: Mesa lavapipe, a CPU device, so its times are not GPU times." if vulkan == "1"
                      else "no device, not rendered."),
        "Magenta pixels are numerical failures (fate 4), cyan spent step budgets (fate 3): the",
        "`_crude` scenes of figures 8 and 9 show them on purpose. The Vulkan backend draws",
