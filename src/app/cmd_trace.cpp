@@ -74,7 +74,7 @@ int run() {
   j["E"] = photonEnergy(start);
   j["Lz"] = photonAngularMomentum(st, start, st.masses().empty() ? -1 : 0);
   if (st.masses().size() == 1 && st.kind() == ModelKind::Kerr) j["Q"] = carterConstant(st, start);
-  j["final_position"] = vec(dvec3(r.state.x.y, r.state.x.z, r.state.x.w));
+  j["final_position"] = r.hasHit ? vec(r.hit.point) : vec(dvec3(r.state.x.y, r.state.x.z, r.state.x.w));
   j["path_length"] = r.pathLength;
   if (args.points) {
     nlohmann::json pts = nlohmann::json::array();

@@ -99,10 +99,11 @@ TEST_P(GpuVsCpu, AdaptiveMatchesTheReferenceAndUniformIsNoBetter) {
               cu.meanEscapeError);
 }
 
-TEST_P(GpuVsCpu, Fp32StaysCloseToFp64) {
+TEST(GpuPrecision, Fp32StaysCloseToFp64) {
   REQUIRE_DEVICE();
-  // lavapipe's fp64 runs ~150x slower than its fp32: a 16 x 12 crop of the frame.
-  Scene scene = loadScene(scenePath(GetParam()));
+  // lavapipe takes over a minute to compile and run the fp64 kernel (its fp64 code
+  // generation dominates): one scene, the Kerr one, as a 16 x 12 crop of the frame.
+  Scene scene = loadScene(scenePath("kerr_disk.toml"));
   scene.render.width = 16;
   scene.render.height = 12;
   scene.vulkan.precision = VulkanPrecision::Fp64;
