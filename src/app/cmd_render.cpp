@@ -1,14 +1,17 @@
 // bendray render SCENE [-o OUT.exr|.png] [--backend cpu|vulkan] [--width N] [--height N]
 //                [--set section.key=value ...] [--threads N] [--quiet] [--device N] [--stats]
+//                [--explain]
 #include "app/commands.h"
 #include "core/error.h"
 #include "cpu/cpu_renderer.h"
 #include "image/image_io.h"
 #include "scene/scene_loader.h"
+#include "spacetime/model_choice.h"
 #include "vulkan/vulkan_renderer.h"
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 
@@ -24,7 +27,34 @@ struct RenderArgs {
   bool quiet = false;
   int device = -1;
   bool stats = false;
+  bool explain = false;
 } args;
+
+// --explain: the auto choice and its reasoning (docs/accuracy.md), and for the CPU
+// backend the cost measured on a grid of probe rays.
+void explain(const Scene& scene, const CpuRenderer* renderer) {
+  std::string text = explainChoice(chooseAuto(scene));
+  if (renderer) {
+    constexpr int kProbeColumns = 8, kProbeRows = 5;
+    const int w = scene.render.width, h = scene.render.height;
+    long long total = 0;
+    int worst = 0, budget = 0;
+    for (int r = 0; r < kProbeRows; ++r)
+      for (int q = 0; q < kProbeColumns; ++q) {
+        const TraceResult t = renderer->tracePixel((q + 0.5) * w / kProbeColumns, (r + 0.5) * h / kProbeRows, false);
+        total += t.steps;
+        worst = std::max(worst, t.steps);
+        if (t.fate == Fate::BudgetExhausted) ++budget;
+      }
+    const int n = kProbeColumns * kProbeRows;
+    text += fmt::format("probe rays ({}x{} grid): {:.1f} steps per ray (max {}, {} out of budget), ~{:.3g} steps for "
+                        "the {}x{} frame\n",
+                        kProbeColumns, kProbeRows, static_cast<double>(total) / n, worst, budget,
+                        static_cast<double>(total) / n * w * h * scene.render.samples, w, h);
+  }
+  std::fputs(text.c_str(), stdout);
+  std::fflush(stdout);
+}
 
 int runVulkan(const Scene& scene, const std::filesystem::path& out) {
   VulkanOptions vo;
@@ -64,8 +94,12 @@ int run() {
                                   : std::filesystem::path(args.output);
   checkOutputExtension(out);
   const Scene scene = loadScene(args.scene, overrides);
-  if (args.backend == "vulkan") return runVulkan(scene, out);
+  if (args.backend == "vulkan") {
+    if (args.explain) explain(scene, nullptr);
+    return runVulkan(scene, out);
+  }
   CpuRenderer renderer(scene);
+  if (args.explain) explain(scene, &renderer);
   RenderOptions opt;
   opt.threads = args.threads;
   opt.quiet = args.quiet;
@@ -98,6 +132,7 @@ CommandSpec registerRender(CLI::App& app) {
   sub->add_option("--threads", args.threads, "Worker threads (0: all cores)")->check(CLI::NonNegativeNumber);
   sub->add_flag("-q,--quiet", args.quiet, "No progress bar or summary");
   sub->add_option("--device", args.device, "Vulkan device index (bendray info lists them)")->check(CLI::NonNegativeNumber);
+  sub->add_flag("--explain", args.explain, "Print the spacetime.model = \"auto\" choices and their reasoning");
   sub->add_flag("--stats", args.stats, "Print the Vulkan GPU time and counters (even with --quiet)");
   return {sub, &run};
 }

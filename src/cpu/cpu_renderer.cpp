@@ -29,7 +29,7 @@ double toUnit(std::uint64_t x) { return static_cast<double>(x >> 11) * 0x1.0p-53
 
 }  // namespace
 
-CpuRenderer::CpuRenderer(const Scene& scene) : scene_(scene), model_(resolveModel(scene)) {
+CpuRenderer::CpuRenderer(const Scene& scene) : scene_(applyAutoChoice(scene)), model_(resolveModel(scene_)) {
   spacetime_ = makeSpacetime(model_, model_ == ModelKind::Flat ? std::vector<MassSpec>{}
                                                                : scene_.spacetime.masses);
   if (!scene_.objects.empty()) geometry_ = std::make_unique<EmbreeScene>(scene_);

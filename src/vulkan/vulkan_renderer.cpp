@@ -48,7 +48,7 @@ constexpr int kProbeStride = 18;  // probe.comp
 }  // namespace
 
 VulkanRenderer::VulkanRenderer(const Scene& scene, const VulkanOptions& options)
-    : scene_(scene), options_(options), model_(resolveModel(scene)) {
+    : scene_(applyAutoChoice(scene, false)), options_(options), model_(resolveModel(scene_)) {
   spacetime_ = makeSpacetime(model_, model_ == ModelKind::Flat ? std::vector<MassSpec>{} : scene_.spacetime.masses);
   camera_ = std::make_unique<Camera>(scene_.camera, scene_.render.width, scene_.render.height, *spacetime_);
   if (spacetime_->masses().size() > BR_MAX_MASSES)
