@@ -1,12 +1,14 @@
 // CPU reference renderer tests: the Schwarzschild shadow, AOV consistency, determinism,
 // segment refinement near a hole, flat-space hits.
 #include "cpu/cpu_renderer.h"
+#include "scene/mesh.h"
 #include "physics_helpers.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 
 using namespace bendray;
 
@@ -188,4 +190,82 @@ TEST(CpuRenderer, FlatSpaceHitsAnAnalyticSphereExactly) {
     const double t = -b - std::sqrt(b * b - c);
     EXPECT_LT(glm::length(res.hit.point - t * d), 1e-5 * t);
   }
+}
+
+TEST(CpuRenderer, TessellatedAndAnalyticSpheresGiveTheSameImageWithinTessellationError) {
+  // An icosphere (icosahedron subdivided 4 times, 5120 triangles, vertices on the sphere)
+  // and the analytic sphere, in flat space and beside a hole: hit masks may differ only
+  // in a band as wide as the tessellation depth r (1 - cos(alpha)), alpha the angular
+  // circumradius of a face.
+  const double radius = 2.0;
+  TriangleMesh ico;
+  const double t = (1.0 + std::sqrt(5.0)) / 2.0;
+  for (const dvec3 v : {dvec3(-1, t, 0), dvec3(1, t, 0), dvec3(-1, -t, 0), dvec3(1, -t, 0), dvec3(0, -1, t),
+                        dvec3(0, 1, t), dvec3(0, -1, -t), dvec3(0, 1, -t), dvec3(t, 0, -1), dvec3(t, 0, 1),
+                        dvec3(-t, 0, -1), dvec3(-t, 0, 1)})
+    ico.positions.push_back(vec3(glm::normalize(v)));
+  const unsigned faces[20][3] = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
+                                 {11, 10, 2}, {10, 7, 6}, {7, 1, 8},   {3, 9, 4},  {3, 4, 2},   {3, 2, 6}, {3, 6, 8},
+                                 {3, 8, 9},  {4, 9, 5},  {2, 4, 11},  {6, 2, 10}, {8, 6, 7},   {9, 8, 1}};
+  for (const auto& f : faces) ico.triangles.emplace_back(f[0], f[1], f[2]);
+  subdivideMidpoint(ico, 4);
+  for (vec3& p : ico.positions) p = glm::normalize(p);
+  const std::filesystem::path obj = std::filesystem::temp_directory_path() / "bendray_icosphere.obj";
+  {
+    std::FILE* out = std::fopen(obj.c_str(), "w");
+    ASSERT_NE(out, nullptr);
+    for (const vec3& p : ico.positions) std::fprintf(out, "v %.9g %.9g %.9g\n", p.x, p.y, p.z);
+    for (const auto& f : ico.triangles) std::fprintf(out, "f %u %u %u\n", f.x + 1, f.y + 1, f.z + 1);
+    std::fclose(out);
+  }
+  // Face angular circumradius: the largest vertex-to-centroid angle.
+  double alpha = 0;
+  for (const auto& f : ico.triangles) {
+    const dvec3 a(ico.positions[f.x]), b(ico.positions[f.y]), c(ico.positions[f.z]);
+    const dvec3 g = glm::normalize(a + b + c);
+    alpha = std::max(alpha, std::acos(std::min(1.0, glm::dot(g, a))));
+  }
+  const double depth = radius * (1.0 - std::cos(alpha));
+  for (ModelKind model : {ModelKind::Flat, ModelKind::Schwarzschild}) {
+    const int n = 96;
+    Scene s = baseScene(n, n);
+    s.spacetime.model = model;
+    if (model != ModelKind::Flat) {
+      s.spacetime.masses = {hole()};
+      s.spacetime.masses[0].position = dvec3(-3.5, 0, 2);
+    }
+    s.camera.position = dvec3(0, 0, -12);
+    s.camera.lookAt = dvec3(0, 0, 0);
+    s.camera.fov = 30;
+    Scene analytic = s, mesh = s;
+    ObjectSpec sphere;
+    sphere.type = ObjectKind::Sphere;
+    sphere.center = dvec3(1, 0, 0);
+    sphere.radius = radius;
+    analytic.objects.push_back(sphere);
+    ObjectSpec m;
+    m.type = ObjectKind::Mesh;
+    m.path = obj;
+    m.transform = glm::scale(glm::translate(dmat4(1.0), sphere.center), dvec3(radius));
+    mesh.objects.push_back(m);
+    RenderOptions opt;
+    opt.quiet = true;
+    const Film a = CpuRenderer(analytic).render(opt), b = CpuRenderer(mesh).render(opt);
+    int differ = 0, hits = 0;
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n; ++i) {
+        const bool ha = static_cast<int>(a.at(Aov::Fate, i, j)) == 2;
+        const bool hb = static_cast<int>(b.at(Aov::Fate, i, j)) == 2;
+        hits += ha;
+        differ += ha != hb;
+      }
+    // The silhouette band: perimeter (2 pi R_px) times (depth in pixels + 1).
+    const double pixelsPerUnit = 0.5 * n / std::tan(15.0 * kPi / 180.0) / 12.0;
+    const double rPx = std::sqrt(hits / kPi);
+    const double band = 2 * kPi * rPx * (depth * pixelsPerUnit + 1.0);
+    EXPECT_GT(hits, 500);
+    std::printf("%s: %d of %d hit pixels differ (band %.0f)\n", toString(model), differ, hits, band);
+    EXPECT_LT(differ, band) << toString(model) << ": " << differ << " pixels differ, band " << band;
+  }
+  std::filesystem::remove(obj);
 }
