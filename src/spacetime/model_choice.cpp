@@ -81,12 +81,13 @@ void fillIntegrator(const Scene& scene, double eps, const std::vector<MassSpec>&
     out.toleranceChosen = true;
   }
   if (s.segmentTolerance == defaults.segmentTolerance) {
-    // The renderer's footprint rule (accuracy x pixel angle x distance of the nearest
-    // mass from the camera) with a third of eps: a chord's sagitta seen from the camera.
+    // The renderer's footprint rule: eps x the distance of the nearest mass from the
+    // camera, a chord's sagitta seen from the camera. (A third of it, tried first, makes
+    // the tracer fail, fate 4, on ~1% of the pixels of the Kerr disk scene: docs/accuracy.md.)
     double dist = kInf;
     for (const MassSpec& m : kept) dist = std::min(dist, glm::length(scene.camera.position - m.position));
     if (!std::isfinite(dist)) dist = glm::length(scene.camera.position - scene.camera.lookAt);
-    s.segmentTolerance = eps / 3.0 * std::max(dist, 1e-6);
+    s.segmentTolerance = eps * std::max(dist, 1e-6);
     out.segmentChosen = true;
   }
   const double tolForBudget = s.method == IntegratorKind::Dopri5 ? s.tolerance : 1e-8;
@@ -193,6 +194,17 @@ AutoChoice chooseAuto(const Scene& scene) {
       lensFraction[j] += d > R ? (R / (2 * d)) * (R / (2 * d)) : 1.0;
     }
   }
+
+  // The same rays pass mass j at any b; all but kStrongLensFraction of those leaving mass
+  // k pass it at b >= 2 d_jk sqrt(kStrongLensFraction), where the spin effect is bounded.
+  for (std::size_t j = 0; j < masses.size(); ++j)
+    for (std::size_t k = 0; k < masses.size(); ++k) {
+      if (k == j || !c.masses[k].inView) continue;
+      const double M = c.masses[j].mass;
+      const double d = glm::length(masses[j].position - masses[k].position);
+      const double bs = std::max(2.0 * d * std::sqrt(kStrongLensFraction), 2.0 * M);
+      c.masses[j].spinEffect = std::max(c.masses[j].spinEffect, 4.0 * masses[j].spin * M * M / (bs * bs));
+    }
 
   // Greedy: the weakest masses are ignored first while their bendings, summed, fit the
   // ignore share; then the weakest spins are zeroed while they fit the spin share.

@@ -33,11 +33,11 @@ inline constexpr double kNeverIgnoreWithin = 100.0;
 // The measured relation of integration error to dopri5 tolerance (docs/accuracy.md):
 // p99 escape error in radians <= kToleranceErrorScale x tolerance^kToleranceErrorPower over
 // the validation and library scenes (the worst scene's constant).
-inline constexpr double kToleranceErrorScale = 30.0;
-inline constexpr double kToleranceErrorPower = 0.85;
+inline constexpr double kToleranceErrorScale = 1270.0;
+inline constexpr double kToleranceErrorPower = 1.06;
 // Worst ray's steps at tolerance tol: kBudgetScale x tol^(-kBudgetPower), measured; the
 // budget is kBudgetSafety times that.
-inline constexpr double kBudgetScale = 40.0;
+inline constexpr double kBudgetScale = 12.0;
 inline constexpr double kBudgetPower = 0.2;
 inline constexpr double kBudgetSafety = 4.0;
 

@@ -89,7 +89,7 @@ model = "kerr"
 position = [0, 0, 0]
 mass = 1
 [[spacetime.masses]]
-position = [400, 0, -30]
+position = [2000, 0, -30]
 mass = 1
 spin = 0.9
 )";

@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -90,7 +91,10 @@ TEST(ModelChoice, AMassInViewOrWithin100MOfARayIsNeverIgnored) {
   // A tiny mass beside the frame with rays passing within 100 M of it.
   const double b = 50 * 1e-6;  // 50 M
   const double D = b / std::sin(kPi / 2 - cone());
-  Scene s = sceneWith("auto", mass("[" + std::to_string(D) + ", 0, 0]", 1e-6));
+  std::string position = "[";
+  position += std::to_string(D);
+  position += ", 0, 0]";
+  Scene s = sceneWith("auto", mass(position, 1e-6));
   s.render.accuracy = 1e6;  // its bending fits any share
   const AutoChoice c = chooseAuto(s);
   EXPECT_LT(c.masses[0].closestApproach, kNeverIgnoreWithin * 1e-6);
@@ -174,9 +178,11 @@ TEST(ModelChoice, IntegratorDefaultsAreFilledFromTheTargetExplicitValuesWin) {
     previous = i.tolerance;
     // The predicted integration error is a sixth of the target.
     EXPECT_NEAR(c.integrator.expectedErrorRadians, c.target / 6, 1e-9 * c.target);
-    // Segment tolerance: a third of the target's footprint at the hole's distance, 30.
-    EXPECT_NEAR(i.segmentTolerance, c.target / 3 * 30, 1e-12);
-    EXPECT_EQ(i.maxSteps, static_cast<int>(std::ceil(kBudgetSafety * kBudgetScale * std::pow(i.tolerance, -kBudgetPower))));
+    // Segment tolerance: the target's footprint at the hole's distance, 30.
+    EXPECT_NEAR(i.segmentTolerance, c.target * 30, 1e-12);
+    // Budget: four times the worst ray's fitted steps, at least 1000.
+    EXPECT_EQ(i.maxSteps, std::max(1000, static_cast<int>(std::ceil(kBudgetSafety * kBudgetScale *
+                                                                     std::pow(i.tolerance, -kBudgetPower)))));
   }
   // Values the scene sets (other than the built-in defaults) are kept.
   Scene explicitSettings = sceneWith("auto", mass("[0, 0, 30]", 1), "[integrator]\ntolerance = 1e-9\nmax_steps = 5000\n");
