@@ -125,6 +125,7 @@ TraceResult traceImpl(const ST& st, const GeodesicState& start, const TraceOptio
     // Attempt a step (retrying on dopri5 rejection or a chord too far from the curve).
     GeodesicState y1, f1;
     bool accepted = false;
+    double hNext = h, logErrNext = logErrPrev;
     for (int attempt = 0; attempt < 60; ++attempt) {
       if (!(h * speed > 1e-13 * std::max(rNear, 1.0))) break;  // step underflow
       bool ok = true;
@@ -155,10 +156,10 @@ TraceResult traceImpl(const ST& st, const GeodesicState& start, const TraceOptio
         const double logErr = std::log(std::max(err, 1e-10));
         double fac = 0.9 * std::exp(-alpha * logErr + beta * logErrPrev);
         fac = std::clamp(fac, 0.2, lastRejected ? 1.0 : 10.0);
-        logErrPrev = logErr;
-        lastRejected = false;
-        // Next step proposal, never longer than the distance to the nearest mass.
-        h = std::min(h * fac, rNear / speed);
+        // Next step proposal, never longer than the distance to the nearest mass; taken
+        // (with the controller's memory) only once the sagitta test below passes too.
+        hNext = std::min(h * fac, rNear / speed);
+        logErrNext = logErr;
         ok = true;
       } else {
         if (is.method == IntegratorKind::Euler) y1 = eulerStep(st, y, f, h);
@@ -185,6 +186,11 @@ TraceResult traceImpl(const ST& st, const GeodesicState& start, const TraceOptio
         }
       }
       accepted = true;
+      if (adaptive) {
+        h = hNext;
+        logErrPrev = logErrNext;
+        lastRejected = false;
+      }
       break;
     }
     if (res.fate == Fate::NumericalFailure && !res.reason.empty()) break;

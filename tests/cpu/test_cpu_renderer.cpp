@@ -2,6 +2,7 @@
 // segment refinement near a hole, flat-space hits.
 #include "cpu/cpu_renderer.h"
 #include "scene/mesh.h"
+#include "scene/scene_loader.h"
 #include "physics_helpers.h"
 
 #include <gtest/gtest.h>
@@ -268,4 +269,20 @@ TEST(CpuRenderer, TessellatedAndAnalyticSpheresGiveTheSameImageWithinTessellatio
     EXPECT_LT(differ, band) << toString(model) << ": " << differ << " pixels differ, band " << band;
   }
   std::filesystem::remove(obj);
+}
+
+TEST(CpuRenderer, TightSegmentToleranceNearADiskNeverUnderflows) {
+  // A sagitta retry must shrink the step just tried, not dopri5's (grown) next proposal:
+  // with segment_tolerance 0.0065 around a Kerr disk that bug failed 58 of 5184 pixels at 96x54 (17 of 1296 here)
+  // with "step size underflow".
+  const Scene s = loadScene(std::filesystem::path(BENDRAY_SOURCE_DIR) / "scenes/validation/kerr_disk.toml",
+                            {"render.width=48", "render.height=27", "spacetime.model=kerr",
+                             "integrator.tolerance=2.5e-7", "integrator.segment_tolerance=0.0065"});
+  CpuRenderer r(s);
+  RenderOptions opt;
+  opt.quiet = true;
+  RenderStats stats;
+  r.render(opt, &stats);
+  EXPECT_EQ(stats.fates[static_cast<int>(Fate::NumericalFailure)], 0);
+  EXPECT_GT(stats.fates[static_cast<int>(Fate::Hit)], 100);
 }
