@@ -105,7 +105,9 @@ TEST_F(Cli, BadScenesExitWithStatusTwoNamingFileLineAndKey) {
     EXPECT_EQ(r.status, 2) << c.text << "\n" << r.output;
     EXPECT_NE(r.output.find(scene.filename().string() + ":" + std::to_string(c.line)), std::string::npos)
         << "expected line " << c.line << " in: " << r.output;
-    if (*c.key) EXPECT_NE(r.output.find(c.key), std::string::npos) << "expected key " << c.key << " in: " << r.output;
+    if (*c.key) {
+      EXPECT_NE(r.output.find(c.key), std::string::npos) << "expected key " << c.key << " in: " << r.output;
+    }
     EXPECT_NE(r.output.find(c.fragment), std::string::npos) << "expected '" << c.fragment << "' in: " << r.output;
     EXPECT_FALSE(fs::exists(out));
   }
