@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Installs the Debian packages bendray needs that are missing. Idempotent; silent when
+# Installs the Debian packages bendray needs that are missing, then the scene assets
+# (tools/fetch_assets.sh; BENDRAY_SKIP_ASSETS=1 skips them). Idempotent; silent when
 # everything is already there. Run as root (or with sudo available).
 set -euo pipefail
 
@@ -32,4 +33,13 @@ if [ ${#missing[@]} -gt 0 ]; then
   export DEBIAN_FRONTEND=noninteractive
   "${sudo_cmd[@]}" apt-get update -qq
   "${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+fi
+
+# Scene assets (HDR skies, Stanford meshes; docs/backgrounds.md, ASSETS credits in
+# docs/gallery.md) into the git-ignored assets/ folder. Optional: scenes that need them
+# are skipped by the tests, with the missing file named, when they could not be fetched.
+if [ "${BENDRAY_SKIP_ASSETS:-0}" != 1 ]; then
+  bash "$(dirname "${BASH_SOURCE[0]}")/fetch_assets.sh" --meshes ||
+    echo "setup: warning: scene assets could not be fetched (tools/fetch_assets.sh --meshes);" \
+      "scenes that need them are skipped" >&2
 fi
