@@ -62,14 +62,26 @@ while read -r scene; do
   miss=$(missing_assets "$scene" | tr '\n' ' ')
   if [ -n "$miss" ]; then
     echo "skip $rel: missing $miss" >&2
-    printf '%s\t%s\t%s\t%s\n' "$rel" "$name" "skipped: missing $miss" "-" >> "$RESULTS"
+    printf '%s\t%s\t%s\t%s\t%s\n' "$rel" "$name" "skipped: missing $miss" "-" "-" >> "$RESULTS"
     continue
   fi
   cpu=$(render_one "$scene" cpu "$name")
   vk="-"
-  if [ "$VULKAN" = 1 ]; then vk=$(render_one "$scene" vulkan "$name"); fi
-  echo "$rel: cpu $cpu s, vulkan $vk" >&2
-  printf '%s\t%s\t%s\t%s\n' "$rel" "$name" "$cpu" "$vk" >> "$RESULTS"
+  cmp="-"
+  if [ "$VULKAN" = 1 ]; then
+    vk=$(render_one "$scene" vulkan "$name")
+    # Vulkan against the CPU reference: fate/id disagreement and mean escape error.
+    if [ -f "$TMP/$name.cpu.exr" ] && [ -f "$TMP/$name.vulkan.exr" ]; then
+      cmp=$("$BENDRAY" compare "$TMP/$name.cpu.exr" "$TMP/$name.vulkan.exr" --json </dev/null 2>/dev/null |
+        "$PY" -c 'import json, sys
+d = json.load(sys.stdin)
+e = d["escape_error_pixels"]
+print("%.2f %% fates, %.2f %% ids, %.3g px" % (100 * d["fates"]["disagreement"], 100 * d["ids"]["disagreement"],
+      e["mean"] if e["count"] else float("nan")))' || echo "-")
+    fi
+  fi
+  echo "$rel: cpu $cpu s, vulkan $vk, compare $cmp" >&2
+  printf '%s\t%s\t%s\t%s\t%s\n' "$rel" "$name" "$cpu" "$vk" "$cmp" >> "$RESULTS"
 done < <(find scenes -name '*.toml' -not -path 'scenes/sweeps/*' | sort)
 
 DEVICE=$("$BENDRAY" info 2>/dev/null </dev/null | grep "^Vulkan device" | head -n 1 | sed -E 's/^Vulkan device [0-9]+: //; s/, Vulkan .*//' || true)
@@ -113,7 +125,9 @@ out = ["# Gallery", "",
                      else "no device, not rendered."),
        "Magenta pixels are numerical failures (fate 4), cyan spent step budgets (fate 3): the",
        "`_crude` scenes of figures 8 and 9 show them on purpose. The Vulkan backend draws",
-       "`stars` skies black (docs/vulkan.md).", ""]
+       "`stars` skies black (docs/vulkan.md). The last column is `bendray compare` of the",
+       "Vulkan image against the CPU reference: pixels whose fate differ, pixels whose object",
+       "id differ, and the mean escape-direction error over pixels that escaped in both.", ""]
 sections = [("paper/", "The seed paper's figures (`scenes/paper/`)"),
             ("meshes/", "Meshes in curved spacetime (`scenes/meshes/`)"),
             ("validation/", "Validation scenes (`scenes/validation/`)"),
@@ -124,11 +138,11 @@ for prefix, title in sections:
     if not sel:
         continue
     out += [f"## {title}", ""]
-    out += ["| scene | CPU | Vulkan | CPU time | Vulkan time |", "|---|---|---|---|---|"]
-    for rel, name, cpu, vk in sel:
+    out += ["| scene | CPU | Vulkan | CPU time | Vulkan time | Vulkan vs CPU |", "|---|---|---|---|---|---|"]
+    for rel, name, cpu, vk, cmp in sel:
         done.add(rel)
         out.append(f"| [`{rel}`](../scenes/{rel}): {blurb(rel)} | {cell(name, 'cpu', cpu)} | "
-                   f"{cell(name, 'vulkan', vk)} | {secs(cpu)} | {secs(vk)} |")
+                   f"{cell(name, 'vulkan', vk)} | {secs(cpu)} | {secs(vk)} | {cmp} |")
     out.append("")
 out += ["## Assets and credits", "",
         "Installed into the git-ignored `assets/` by `tools/fetch_assets.sh [--meshes]`",
