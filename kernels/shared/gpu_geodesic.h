@@ -109,7 +109,8 @@ real stepScale(rvec3 pos) {
   for (int i = 0; i < params.massCount; ++i) {
     real d = length(pos - gCenter[i]);
     const real capture = real(masses[i].spin.z) + real(masses[i].spin.w);
-    if (capture > R(0.0)) {
+    // No horizon shell in the newtonian model (Spacetime::stepScale).
+    if (capture > R(0.0) && params.model != BR_MODEL_NEWTONIAN) {
       const real rPlus = real(masses[i].radii.w);
       if (d < R(2.0) * capture) {
         const real r = massRadius(i, pos);

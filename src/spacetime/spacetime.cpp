@@ -98,10 +98,13 @@ double Spacetime::stepScale(const dvec3& x) const {
   for (std::size_t i = 0; i < masses_.size(); ++i) {
     const MassTerm& m = masses_[i];
     double d = glm::length(x - m.center);
-    if (m.captureRadius > 0) {
-      const double rPlus = isNewtonian() ? 2.0 * std::abs(m.mass) : horizonRadius(m.mass, m.a / m.mass);
+    // The horizon shell exists only in general relativity: the newtonian capture radius
+    // is the 2|M| the shrink would aim at, and steps shrinking toward it would never
+    // cross it (each covering a fixed fraction of the remaining gap).
+    if (m.captureRadius > 0 && !isNewtonian()) {
+      const double rPlus = horizonRadius(m.mass, m.a / m.mass);
       if (d < 2.0 * m.captureRadius) {
-        const double r = isNewtonian() ? d : massRadius(static_cast<int>(i), x);
+        const double r = massRadius(static_cast<int>(i), x);
         d = std::min(d, 4.0 * std::max(r - rPlus, 1e-9 * m.mass));
       }
     }

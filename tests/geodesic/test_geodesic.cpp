@@ -438,3 +438,18 @@ TEST(Fates, CloseHolesCaptureAtTheirCommonHorizonInsteadOfFailing) {
   EXPECT_EQ(failed, 0);
   EXPECT_GT(captured, 20);
 }
+
+TEST(Fates, NewtonianCaptureIsReachedWithFixedSteps) {
+  // The newtonian capture radius is 2|M|; a step rule shrinking toward it would approach
+  // it forever (each step a fraction of the gap) and end on the step budget instead.
+  std::vector<MassSpec> masses = {holeAtOrigin(1.0)};
+  NewtonianSpacetime st(masses);
+  for (IntegratorKind m : {IntegratorKind::Euler, IntegratorKind::Rk4, IntegratorKind::Gl4, IntegratorKind::Dopri5}) {
+    TraceOptions opt;
+    opt.integrator.method = m;
+    opt.integrator.maxSteps = 2000;
+    const TraceResult r = traceGeodesic(st, nullState(st, dvec3(0.3, 0, -20), dvec3(0, 0, 1)), opt);
+    EXPECT_EQ(r.fate, Fate::Captured) << toString(m) << " " << r.reason;
+    EXPECT_LT(r.steps, 200) << toString(m);
+  }
+}
