@@ -64,8 +64,8 @@ int Spacetime::capturedBy(const dvec3& x, const dvec3& previous) const {
     // spheroids, so |x|^2 > r_c^2 + a^2 means r > r_c.
     if (glm::dot(d, d) > m.captureRadius * m.captureRadius + m.a * m.a) continue;
     const int index = static_cast<int>(i);
-    if (massRadius(index, x) < m.captureRadius && massRadius(index, x) <= massRadius(index, previous))
-      return index;
+    const double r = massRadius(index, x);
+    if (r < m.captureRadius && r <= massRadius(index, previous)) return index;
   }
   if (holes < 2 || isNewtonian()) return -1;
   // Common horizon: an upper bound of sum f first (r >= |x| - |a|), then the exact sum.
