@@ -26,7 +26,6 @@ const int kProbeStride = 18;
 void main() {
   const int ray = int(gl_GlobalInvocationID.x);
   if (ray >= tile.tileWidth) return;
-  loadMasses();
   const int base = ray * kProbeStride;
   rvec4 x = rvec4(probe[base + 0], probe[base + 1], probe[base + 2], probe[base + 3]);
   rvec4 p = rvec4(probe[base + 4], probe[base + 5], probe[base + 6], probe[base + 7]);

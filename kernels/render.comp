@@ -330,12 +330,12 @@ bool intersectScene(rvec3 o, rvec3 d, real tFar, out Hit hit) {
 // g_{mu nu} at x: exact for one Kerr-Schild mass (eta + f l l), the inverse of the
 // superposed g^{mu nu} otherwise (KerrSchildSpacetime::metric).
 void kerrSchildVector(int i, rvec3 pos, out real f, out rvec4 lLower) {
-  const rvec3 xl = toLocal(i, pos - gCenter[i]);
-  const real a = gSpin[i];
+  const rvec3 xl = toLocal(i, pos - massCenter(i));
+  const real a = massA(i);
   const real r = kerrSchildRadius(xl, a);
   const real s = r * r + a * a;
   const rvec3 lLocal = rvec3((r * xl.x + a * xl.y) / s, (r * xl.y - a * xl.x) / s, xl.z / r);
-  f = R(2.0) * gMass[i] * r * r * r / (r * r * r * r + a * a * xl.z * xl.z);
+  f = R(2.0) * massM(i) * r * r * r / (r * r * r * r + a * a * xl.z * xl.z);
   lLower = rvec4(R(1.0), toWorld(i, lLocal));
 }
 
@@ -469,7 +469,7 @@ rvec3 applyTail(rvec3 pos, rvec3 d) {
   rvec3 turned = d;
   for (int i = 0; i < params.massCount; ++i) {
     rvec3 toward;
-    const real turn = straightTail(pos - gCenter[i], d, gMass[i], params.model == BR_MODEL_NEWTONIAN, toward);
+    const real turn = straightTail(pos - massCenter(i), d, massM(i), params.model == BR_MODEL_NEWTONIAN, toward);
     turned += turn * toward;
   }
   return normalize(turned);
@@ -482,8 +482,8 @@ rvec3 bendStretch(rvec3 a, rvec3 b, rvec3 d) {
   for (int i = 0; i < params.massCount; ++i) {
     rvec3 towardA, towardB;
     const bool newtonian = params.model == BR_MODEL_NEWTONIAN;
-    const real ta = straightTail(a - gCenter[i], d, gMass[i], newtonian, towardA);
-    const real tb = straightTail(b - gCenter[i], d, gMass[i], newtonian, towardB);
+    const real ta = straightTail(a - massCenter(i), d, massM(i), newtonian, towardA);
+    const real tb = straightTail(b - massCenter(i), d, massM(i), newtonian, towardB);
     turned += (ta - tb) * towardA;
   }
   return normalize(turned);
@@ -491,7 +491,7 @@ rvec3 bendStretch(rvec3 a, rvec3 b, rvec3 d) {
 
 int insideRegion(rvec3 pos) {
   for (int i = 0; i < params.massCount; ++i) {
-    const rvec3 rel = pos - gCenter[i];
+    const rvec3 rel = pos - massCenter(i);
     const real radius = real(masses[i].radii.z);
     if (dot(rel, rel) < radius * radius) return i;
   }
@@ -503,7 +503,7 @@ real nextRegionEntry(rvec3 pos, rvec3 d) {
   real best = kInf;
   for (int i = 0; i < params.massCount; ++i) {
     real t0, t1;
-    if (!sphereRoots(pos, d, gCenter[i], real(masses[i].radii.z), t0, t1)) continue;
+    if (!sphereRoots(pos, d, massCenter(i), real(masses[i].radii.z), t0, t1)) continue;
     if (t1 <= R(0.0)) continue;  // behind
     best = min(best, max(t0, R(0.0)));
   }
@@ -517,6 +517,25 @@ void finishHit(inout Trace tr, Hit h, rvec3 o, rvec3 d) {
   tr.point = o + h.t * d;
   tr.normal = h.normal;
   tr.direction = d;
+}
+
+#ifdef BR_FP32
+const real kStepFloor = R(1e-6);
+#else
+const real kStepFloor = R(1e-13);
+#endif
+
+// The step controller's logarithms need no more than float (GLSL has no double log/exp).
+real controlLog(real v) { return real(log(float(v))); }
+real controlExp(real v) { return real(exp(float(v))); }
+
+// Whether the box around the chord a -> b, widened by margin, can touch any geometry
+// (the box of the finite geometry; always with a plane).
+bool nearGeometry(rvec3 a, rvec3 b, real margin) {
+  if (params.geometryLower.w == 0.0) return false;
+  if (params.geometryUpper.w != 0.0) return true;
+  const vec3 lo = vec3(min(a, b) - margin), hi = vec3(max(a, b) + margin);
+  return all(lessThanEqual(lo, params.geometryUpper.xyz)) && all(greaterThanEqual(hi, params.geometryLower.xyz));
 }
 
 // Traces one ray from (x, p) to its fate. maxPath: stop as escaped after this coordinate
@@ -541,7 +560,16 @@ Trace traceRay(rvec4 x, rvec4 p, real maxPath) {
   real path = R(0.0);
   bool marching = params.massCount > 0 && (uniformMode || insideRegion(x.yzw) >= 0);
   rvec4 fx, fp;
-  geodesicRhs(x, p, fx, fp);
+  real ham;
+  geodesicRhsH(x, p, fx, fp, ham);
+  // dopri5 inside regions (params.control.x > 0), with the CPU tracer's error norm and PI
+  // controller; otherwise fixed rk4 steps. hAffine = 0: start from the fixed-step rule.
+  const real tolerance = real(params.control.x);
+  const bool adaptiveSteps = tolerance > R(0.0) && !uniformMode;
+  const real segmentTolerance = real(params.control.y);
+  real hAffine = R(0.0);
+  real logErrPrev = controlLog(R(1e-4));
+  bool lastRejected = false;
 
   for (int guard = 0; guard < 1000000; ++guard) {
     const rvec3 x0 = x.yzw;
@@ -572,8 +600,10 @@ Trace traceRay(rvec4 x, rvec4 p, real maxPath) {
       relaunch(x1, d1, x, p);
       x.x += entry;
       path += entry;
-      geodesicRhs(x, p, fx, fp);
+      geodesicRhsH(x, p, fx, fp, ham);
       marching = true;
+      hAffine = R(0.0);
+      lastRejected = false;
       continue;
     }
     if (uniformMode) {
@@ -589,13 +619,70 @@ Trace traceRay(rvec4 x, rvec4 p, real maxPath) {
       tr.direction = d0;
       return tr;
     }
-    // Fixed steps: h = step * stepScale in coordinate length (tracer.cpp), or the uniformMode
-    // step length.
+    // Fixed steps: h = step * stepScale in coordinate length (tracer.cpp), or the uniform
+    // mode's step length; dopri5 starts from the same rule. A step whose chord strays
+    // more than the segment tolerance from the curve near geometry is retried shorter
+    // (tracer.cpp's sagitta control; here the sagitta is the cubic Hermite midpoint's
+    // offset from the chord, |h (f0 - f1)| / 8, from the end points' velocities).
     const real scale = max(stepScale(x0), R(1e-12));
-    const real h = uniformMode ? real(params.limits.y) / speed : real(params.limits.x) * scale / speed;
-    rk4Step(x, p, fx, fp, h);
+    real h = uniformMode ? real(params.limits.y) / speed : real(params.limits.x) * scale / speed;
+    if (adaptiveSteps && hAffine > R(0.0)) h = hAffine;
+    rvec4 xn = x, pn = p, kx = fx, kp = fp;
+    bool accepted = false;
+    for (int attempt = 0; attempt < 60; ++attempt) {
+      if (!(h * speed > kStepFloor * max(scale, R(1.0)))) break;  // step underflow
+      xn = x;
+      pn = p;
+      kx = fx;
+      kp = fp;
+      real hNext = h, logErrNext = logErrPrev;
+      if (adaptiveSteps) {
+        rvec4 ex, ep;
+        dopri5Step(xn, pn, kx, kp, h, ex, ep, ham);
+        // Error norm: positions relative to the local length scale, momenta to |p|.
+        const rvec3 qx = ex.yzw / (tolerance * scale);
+        const rvec3 qp = ep.yzw / (tolerance * max(abs(p.x), length(p.yzw)));
+        real err = sqrt((dot(qx, qx) + dot(qp, qp)) / R(6.0));
+        if (isnan(err) || isinf(err)) err = R(1e10);
+        if (err > R(1.0)) {
+          h *= max(R(0.2), R(0.9) / sqrt(sqrt(sqrt(err))));
+          lastRejected = true;
+          continue;
+        }
+        // PI control (Gustafsson; Hairer & Wanner II.4), beta = 0.04, as tracer.cpp.
+        const real beta = R(0.04), alpha = R(0.2) - R(0.75) * beta;
+        const real logErr = controlLog(max(err, R(1e-10)));
+        const real fac = clamp(R(0.9) * controlExp(-alpha * logErr + beta * logErrPrev), R(0.2), lastRejected ? R(1.0) : R(10.0));
+        hNext = min(h * fac, scale / speed);
+        logErrNext = logErr;
+      } else {
+        rk4Step(xn, pn, kx, kp, h);
+        geodesicRhsH(xn, pn, kx, kp, ham);
+      }
+      if (!uniformMode && segmentTolerance > R(0.0)) {
+        const real sag = R(0.125) * length(h * (fx.yzw - kx.yzw));
+        if (sag > segmentTolerance && nearGeometry(x0, xn.yzw, sag)) {
+          h *= clamp(R(0.9) * sqrt(segmentTolerance / sag), R(0.05), R(0.7));
+          continue;
+        }
+      }
+      accepted = true;
+      if (adaptiveSteps) {
+        hAffine = hNext;
+        logErrPrev = logErrNext;
+        lastRejected = false;
+      }
+      break;
+    }
+    if (!accepted) {
+      tr.fate = kFailure;
+      return tr;
+    }
+    x = xn;
+    p = pn;
+    fx = kx;
+    fp = kp;
     ++tr.steps;
-    geodesicRhs(x, p, fx, fp);
     const rvec3 x1 = x.yzw;
     if (any(isnan(x)) || any(isinf(x)) || any(isnan(p)) || any(isinf(p)) || any(isnan(fx))) {
       tr.fate = kFailure;
@@ -603,10 +690,10 @@ Trace traceRay(rvec4 x, rvec4 p, real maxPath) {
     }
     const real chord = length(x1 - x0);
     if (chord > R(0.0)) {
-      Hit h;
+      Hit hit;
       const rvec3 dc = (x1 - x0) / chord;
-      if (intersectScene(x0, dc, chord, h) && path + h.t <= maxPath) {
-        finishHit(tr, h, x0, dc);
+      if (intersectScene(x0, dc, chord, hit) && path + hit.t <= maxPath) {
+        finishHit(tr, hit, x0, dc);
         return tr;
       }
     }
@@ -618,7 +705,7 @@ Trace traceRay(rvec4 x, rvec4 p, real maxPath) {
       return tr;
     }
     if (metric) {
-      const real hv = abs(hamiltonian(x, p));
+      const real hv = abs(ham);
       tr.constraint = max(tr.constraint, hv / (p.x * p.x));
       const real scaled = hv / max(p.x * p.x, dot(p.yzw, p.yzw));
       if (!(scaled <= real(params.limits.z))) {
@@ -626,7 +713,7 @@ Trace traceRay(rvec4 x, rvec4 p, real maxPath) {
         return tr;
       }
     } else {
-      tr.constraint = max(tr.constraint, abs(hamiltonian(x, p)));
+      tr.constraint = max(tr.constraint, abs(ham));
     }
     if (capturedBy(x1, x0) >= 0) {
       tr.fate = kCaptured;
@@ -706,7 +793,7 @@ bool lightVisible(rvec3 point, rvec3 normal, rvec3 lightPos) {
   real bending = R(0.0);
   for (int i = 0; i < params.massCount; ++i) {
     rvec3 toward;
-    bending += abs(straightTail(origin - gCenter[i], dir, gMass[i], params.model == BR_MODEL_NEWTONIAN, toward));
+    bending += abs(straightTail(origin - massCenter(i), dir, massM(i), params.model == BR_MODEL_NEWTONIAN, toward));
   }
   if (params.massCount == 0 || bending < R(1e-9)) {
     Hit h;
@@ -779,7 +866,6 @@ void main() {
   if (int(gl_GlobalInvocationID.x) >= tile.tileWidth || int(gl_GlobalInvocationID.y) >= tile.tileHeight) return;
   const int width = int(params.image.x), height = int(params.image.y);
   if (i >= width || j >= height) return;
-  loadMasses();
   gQueries = 0;
 
   const rvec4 camera = hiLo4(params.cameraHi, params.cameraLo);

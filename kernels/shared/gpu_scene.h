@@ -80,6 +80,9 @@ struct GpuParams {
   vec4 world;            // bounding sphere of regions and finite geometry (uniform mode): centre, radius
   vec4 limits;           // step factor, uniform step length, constraint limit, max path (unused)
   vec4 footprint;        // background footprint (radians), pixel angle, plane extent, sdf tolerance
+  vec4 control;          // dopri5 tolerance (0: fixed rk4 steps), segment tolerance, unused, unused
+  vec4 geometryLower;    // box of the finite geometry; w: 1 when the scene has geometry
+  vec4 geometryUpper;    // w: 1 when some geometry is unbounded (a plane)
   int model;             // BR_MODEL_*
   int mode;              // BR_MODE_*
   int massCount;

@@ -65,10 +65,14 @@ int runVulkan(const Scene& scene, const std::filesystem::path& out) {
   writeFilm(film, out);
   if (args.stats || !args.quiet) {
     std::fprintf(stderr,
-                 "%s: %dx%d, %s, vulkan %s on %s, GPU %.3f ms in %d tiles (%.2f s wall), %lld steps, %lld scene "
-                 "queries; fates: escaped %lld, captured %lld, hit %lld, budget %lld, failed %lld\n",
+                 "%s: %dx%d, %s, vulkan %s (%s) on %s, GPU %.3f ms in %d dispatches (%.2f s wall), %lld steps, "
+                 "%lld scene queries; fates: escaped %lld, captured %lld, hit %lld, budget %lld, failed %lld\n",
                  out.string().c_str(), scene.render.width, scene.render.height, toString(renderer.model()),
-                 scene.vulkan.mode == VulkanMode::Uniform ? "uniform" : "adaptive", stats.device.c_str(), stats.gpuMs,
+                 scene.vulkan.mode == VulkanMode::Uniform ? "uniform" : "adaptive",
+                 scene.vulkan.mode == VulkanMode::Uniform ? "fixed rk4"
+                 : stats.tolerance > 0 ? fmt::format("dopri5 {:g}", stats.tolerance).c_str()
+                                       : "fixed rk4",
+                 stats.device.c_str(), stats.gpuMs,
                  stats.tiles, stats.seconds, static_cast<long long>(stats.steps), static_cast<long long>(stats.queries),
                  static_cast<long long>(stats.fates[0]), static_cast<long long>(stats.fates[1]),
                  static_cast<long long>(stats.fates[2]), static_cast<long long>(stats.fates[3]),

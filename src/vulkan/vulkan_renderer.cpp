@@ -47,6 +47,10 @@ constexpr int kProbeStride = 18;  // probe.comp
 
 }  // namespace
 
+// The tightest dopri5 tolerance each precision can follow (docs/vulkan.md): below it the
+// error estimate and the accumulated position are swamped by rounding.
+double gpuToleranceFloor(VulkanPrecision precision) { return precision == VulkanPrecision::Fp64 ? 1e-12 : 1e-6; }
+
 VulkanRenderer::VulkanRenderer(const Scene& scene, const VulkanOptions& options)
     : scene_(applyAutoChoice(scene, false)), options_(options), model_(resolveModel(scene_)) {
   spacetime_ = makeSpacetime(model_, model_ == ModelKind::Flat ? std::vector<MassSpec>{} : scene_.spacetime.masses);
@@ -200,6 +204,22 @@ void VulkanRenderer::prepareScene() {
   params_.limits = vec4(static_cast<float>(scene_.integrator.step), static_cast<float>(scene_.vulkan.uniformStep), 1e-2f, 0);
   params_.footprint = vec4(static_cast<float>(0.5 * camera_->pixelAngle()), static_cast<float>(camera_->pixelAngle()),
                            static_cast<float>(EmbreeScene::kPlaneExtent), static_cast<float>(EmbreeScene::kSdfTolerance));
+  // Inside regions: dopri5 at the scene's tolerance (no tighter than the precision
+  // follows) when the scene asks for dopri5, fixed rk4 steps for every fixed-step method.
+  // The segment tolerance is the CPU renderer's (cpu_renderer.cpp).
+  gpuTolerance_ = scene_.integrator.method == IntegratorKind::Dopri5
+                      ? std::max(scene_.integrator.tolerance, gpuToleranceFloor(scene_.vulkan.precision))
+                      : 0.0;
+  double segment = scene_.integrator.segmentTolerance;
+  if (segment <= 0) {
+    double dist = spacetime_->nearestMassDistance(scene_.camera.position);
+    if (!std::isfinite(dist)) dist = glm::length(scene_.camera.position - scene_.camera.lookAt);
+    segment = scene_.render.accuracy * camera_->pixelAngle() * std::max(dist, 1e-6);
+  }
+  params_.control = vec4(static_cast<float>(gpuTolerance_), static_cast<float>(segment), 0, 0);
+  const bool anyGeometry = !finite.empty() || planes;
+  params_.geometryLower = finite.empty() ? vec4(0, 0, 0, anyGeometry ? 1 : 0) : toVec4(finite.lower, 1);
+  params_.geometryUpper = finite.empty() ? vec4(0, 0, 0, planes ? 1 : 0) : toVec4(finite.upper, planes ? 1 : 0);
   params_.model = model_ == ModelKind::Flat ? BR_MODEL_FLAT
                   : model_ == ModelKind::Newtonian ? BR_MODEL_NEWTONIAN
                                                    : BR_MODEL_KERR_SCHILD;
@@ -385,17 +405,23 @@ void VulkanRenderer::prepareBuffers() {
 Film VulkanRenderer::render(VulkanStats* stats) {
   const auto start = std::chrono::steady_clock::now();
   const int w = scene_.render.width, h = scene_.render.height;
-  const int tileSize = std::max(8, options_.tileSize);
   VulkanStats st;
   st.device = context_->info().name;
-  for (int y = 0; y < h; y += tileSize)
-    for (int x = 0; x < w; x += tileSize) {
-      if (interruptFlag()) throw RuntimeError("interrupted");
-      GpuPush push{x, y, std::min(tileSize, w - x), std::min(tileSize, h - y)};
-      const auto groups = [](int n) { return static_cast<std::uint32_t>((n + BR_LOCAL_SIZE - 1) / BR_LOCAL_SIZE); };
-      st.gpuMs += kernel_->dispatch(groups(push.tileWidth), groups(push.tileHeight), &push);
-      ++st.tiles;
-    }
+  st.tolerance = gpuTolerance_;
+  const auto groups = [](int n) { return static_cast<std::uint32_t>((n + BR_LOCAL_SIZE - 1) / BR_LOCAL_SIZE); };
+  int rows = std::clamp((std::max(options_.firstBandPixels, 1) + w - 1) / w, 1, h);
+  for (int y = 0; y < h;) {
+    if (interruptFlag()) throw RuntimeError("interrupted");
+    rows = std::min(rows, h - y);
+    GpuPush push{0, y, w, rows};
+    const double ms = kernel_->dispatch(groups(w), groups(rows), &push);
+    st.gpuMs += ms;
+    ++st.tiles;
+    y += rows;
+    const double msPerRow = std::max(ms / rows, 1e-6);
+    const double fit = std::floor(options_.dispatchMs / msPerRow);
+    rows = static_cast<int>(std::clamp(fit, 1.0, static_cast<double>(rows) * std::max(options_.bandGrowth, 1)));
+  }
   const auto* out = static_cast<const GpuPixel*>(buffers_[BR_BINDING_PIXELS]->data());
   Film film(w, h);
   for (int j = 0; j < h; ++j)

@@ -21,14 +21,24 @@ namespace bendray {
 struct VulkanOptions {
   int device = -1;          // >= 0 overrides vulkan.device
   bool validation = false;  // Khronos validation layer and a counting debug messenger
-  int tileSize = 256;       // pixels per dispatch edge
+  // Frames dispatch in bands of whole rows, one submission each, so no dispatch runs long
+  // enough to trip a driver watchdog: the first band has about firstBandPixels pixels,
+  // each next one as many rows as the last band's GPU time per row says fit in
+  // dispatchMs (growing at most bandGrowth times per band).
+  int firstBandPixels = 65536;
+  double dispatchMs = 100.0;
+  int bandGrowth = 16;
 };
+
+// The tightest dopri5 tolerance the kernels follow in each precision (docs/vulkan.md).
+double gpuToleranceFloor(VulkanPrecision precision);
 
 struct VulkanStats {
   std::string device;
   double gpuMs = 0;          // sum of the tiles' timestamp intervals
   double seconds = 0;        // wall clock of render()
-  int tiles = 0;
+  int tiles = 0;             // dispatches (bands of rows)
+  double tolerance = 0;      // dopri5 tolerance inside regions, 0: fixed rk4 steps
   std::int64_t steps = 0;    // primary-ray integration steps
   std::int64_t queries = 0;  // scene queries of all rays
   std::array<std::int64_t, kFateCount> fates{};
@@ -68,6 +78,7 @@ class VulkanRenderer {
   std::unique_ptr<Spacetime> spacetime_;
   std::unique_ptr<Camera> camera_;
   std::vector<double> radii_;
+  double gpuTolerance_ = 0;
   std::string backgroundNote_;
 
   gpu::GpuParams params_{};
