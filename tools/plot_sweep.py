@@ -2,10 +2,15 @@
 """Charts of a bendray sweep folder (DIR/results.csv, DIR/summary.json) into DIR/charts/.
 
   error_vs_time.png        mean escape error (pixels) against median render time, one
-                           series per integrator method, the Pareto front marked
+                           series per method (integrator method, or the Vulkan mode), the
+                           Pareto front marked
+  error_vs_gpu_time.png    the same against the median GPU time of the Vulkan rows
   error_vs_<knob>.png      the error against each step-budget / tolerance knob the sweep
                            varies (integrator.step, integrator.tolerance, ...), with the
-                           fitted orders of summary.json in the legend
+                           fitted orders of summary.json in the legend; against
+                           vulkan.uniform_step, each Vulkan row without that knob (adaptive)
+                           is a horizontal line, and where the uniform curve crosses it
+                           (equal error, log-log interpolation) is marked with both GPU times
   time_vs_resolution.png   render time against pixel count, when render.width varies
 
 Run with Debian's /usr/bin/python3 (python3-matplotlib, python3-numpy). Exit status 3
@@ -33,6 +38,7 @@ KNOBS = {
     "integrator.max_steps": "integrator.max_steps [steps per ray]",
     "integrator.segment_tolerance": "integrator.segment_tolerance [scene units]",
     "render.accuracy": "render.accuracy [pixels]",
+    "vulkan.uniform_step": "vulkan.uniform_step [scene units of coordinate length]",
 }
 
 
@@ -46,6 +52,10 @@ def number(text):
 def load(folder):
     with open(os.path.join(folder, "results.csv"), newline="") as f:
         rows = [r for r in csv.DictReader(f) if r.get("time_median_s")]
+    # No pixel escaped in both images: the escape error is undefined, not zero.
+    for r in rows:
+        if r.get("escape_pixels") == "0":
+            r[ERROR] = "nan"
     summary = {}
     path = os.path.join(folder, "summary.json")
     if os.path.exists(path):
@@ -55,14 +65,15 @@ def load(folder):
 
 
 def method_of(row):
-    return row.get("integrator.method") or "scene default"
+    return row.get("method") or row.get("integrator.method") or "scene default"
 
 
 def floor_errors(values):
-    """Zero errors cannot sit on a log axis: show them at a tenth of the smallest."""
+    """Zero errors cannot sit on a log axis: show them at a tenth of the smallest
+    (undefined ones, nan, are left out of the plots)."""
     positive = [v for v in values if v > 0]
     low = min(positive) / 10 if positive else 1e-12
-    return [v if v > 0 else low for v in values]
+    return [v if v > 0 or math.isnan(v) else low for v in values]
 
 
 def pareto(points):
@@ -83,8 +94,12 @@ def save(fig, folder, name):
     print(out)
 
 
-def error_vs_time(rows, folder):
+def error_vs_time(rows, folder, column="time_median_s", name="error_vs_time.png",
+                  xlabel="median render time [s]", title="error against time"):
     # Times at different resolutions are not comparable: keep the most common one.
+    rows = [r for r in rows if not math.isnan(number(r.get(column)))]
+    if not rows:
+        return
     widths = [r.get("render.width", "") for r in rows]
     common = max(set(widths), key=widths.count)
     rows = [r for r in rows if r.get("render.width", "") == common]
@@ -92,7 +107,7 @@ def error_vs_time(rows, folder):
     errors = floor_errors([number(r[ERROR]) for r in rows])
     points = []
     for method in sorted({method_of(r) for r in rows}):
-        xs = [number(r["time_median_s"]) for r in rows if method_of(r) == method]
+        xs = [number(r[column]) for r in rows if method_of(r) == method]
         ys = [e for r, e in zip(rows, errors) if method_of(r) == method]
         ax.plot(xs, ys, "o", label=method)
         points += list(zip(xs, ys))
@@ -101,12 +116,62 @@ def error_vs_time(rows, folder):
     ax.plot([p[0] for p in front], [p[1] for p in front], "ks", mfc="none", ms=10)
     ax.set_xscale("log")
     ax.set_yscale("log")
-    ax.set_xlabel("median render time [s]")
+    ax.set_xlabel(xlabel)
     ax.set_ylabel(ERROR_LABEL)
-    ax.set_title("error against time" + (f" (render.width {common})" if common else ""))
+    ax.set_title(title + (f" (render.width {common})" if common else ""))
     ax.grid(True, which="both", alpha=0.3)
     ax.legend()
-    save(fig, folder, "error_vs_time.png")
+    save(fig, folder, name)
+
+
+def log_interp(x, xs, ys):
+    """y at x on the log-log polyline (xs, ys), xs ascending."""
+    for (x0, y0), (x1, y1) in zip(zip(xs, ys), zip(xs[1:], ys[1:])):
+        if x0 <= x <= x1 and x0 > 0 and x1 > 0 and y0 > 0 and y1 > 0:
+            if x1 == x0:
+                return y0
+            t = (math.log(x) - math.log(x0)) / (math.log(x1) - math.log(x0))
+            return math.exp(math.log(y0) + t * (math.log(y1) - math.log(y0)))
+    return math.nan
+
+
+def equal_error_step(pts, level):
+    """The knob value where the polyline pts (knob, error), knob ascending, first
+    reaches `level` from below (log-log interpolation), or nan."""
+    for (x0, y0), (x1, y1) in zip(pts, pts[1:]):
+        if min(y0, y1) <= level <= max(y0, y1) and y0 > 0 and y1 > 0 and y0 != y1:
+            t = (math.log(level) - math.log(y0)) / (math.log(y1) - math.log(y0))
+            return math.exp(math.log(x0) + t * (math.log(x1) - math.log(x0)))
+    return math.nan
+
+
+def reference_lines(ax, rows, knob, uniform):
+    """Vulkan rows without `knob` as horizontal lines, with the equal-error point of the
+    uniform curve."""
+    others = [r for r in rows if not math.isnan(number(r.get("gpu_ms_median"))) and not r.get(knob)
+              and number(r.get(ERROR)) > 0]
+    for k, r in enumerate(others):
+        level = number(r[ERROR])
+        label = method_of(r)
+        if r.get("integrator.step") and "rk4" in label:
+            label += f" step {r['integrator.step']}"
+        if r.get("integrator.tolerance") and "dopri5" in label:
+            label += f" tol {r['integrator.tolerance']}"
+        color = f"C{(k + 3) % 10}"
+        step = equal_error_step([(p[0], p[1]) for p in uniform], level)
+        ms = log_interp(step, [p[0] for p in uniform], [p[2] for p in uniform]) if not math.isnan(step) else math.nan
+        gpu = number(r.get("gpu_ms_median"))
+        text = f"{label}: {level:.2g} px"
+        if not math.isnan(step):
+            text += f" = uniform {step:.2g}"
+            if not math.isnan(ms) and not math.isnan(gpu):
+                text += f" ({gpu:.0f} vs {ms:.0f} GPU ms)"
+            ax.plot([step], [level], "x", color=color, ms=10, mew=2)
+        ax.axhline(level, ls="--", lw=1, color=color, label=text)
+        if math.isnan(step):
+            continue
+        print(f"{knob}: {label} error {level:.4g} px is matched by uniform step {step:.4g}"
+              + (f" (GPU {ms:.1f} ms uniform vs {gpu:.1f} ms adaptive)" if not math.isnan(ms) else ""))
 
 
 def error_vs_knobs(rows, summary, folder):
@@ -118,17 +183,21 @@ def error_vs_knobs(rows, summary, folder):
         fig, ax = plt.subplots(figsize=(6.4, 4.4))
         errors = floor_errors([number(r[ERROR]) for r in used])
         for method in sorted({method_of(r) for r in used}):
-            pts = sorted((number(r[knob]), e) for r, e in zip(used, errors) if method_of(r) == method)
-            fits = [o for o in orders if o["key"] == knob and ("integrator.method=" + method) in o["series"]]
+            pts = sorted((number(r[knob]), e, number(r.get("gpu_ms_median")))
+                         for r, e in zip(used, errors) if method_of(r) == method and not math.isnan(e))
+            fits = [o for o in orders if o["key"] == knob and
+                    (("integrator.method=" + method) in o["series"] or knob.startswith("vulkan."))]
             name = method + "".join(f" (order {o['order']:.2f})" for o in fits[:1])
             ax.plot([p[0] for p in pts], [p[1] for p in pts], "o-", label=name)
+            if knob == "vulkan.uniform_step":
+                reference_lines(ax, rows, knob, pts)
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_xlabel(label)
         ax.set_ylabel(ERROR_LABEL)
         ax.set_title("error against " + knob)
         ax.grid(True, which="both", alpha=0.3)
-        ax.legend()
+        ax.legend(fontsize=8)
         save(fig, folder, "error_vs_" + knob.replace(".", "_") + ".png")
 
 
@@ -162,6 +231,8 @@ def main():
         sys.stderr.write("plot_sweep.py: no rendered configuration in results.csv\n")
         return 0
     error_vs_time(rows, folder)
+    error_vs_time(rows, folder, "gpu_ms_median",
+                  "error_vs_gpu_time.png", "median GPU time [ms]", "error against GPU time")
     error_vs_knobs(rows, summary, folder)
     time_vs_resolution(rows, folder)
     return 0

@@ -1,14 +1,28 @@
 #include "analysis/profile.h"
 
+#include "core/error.h"
+#include "core/progress.h"
+#include "cpu/embree_scene.h"
+#include "scene/mesh.h"
 #include "spacetime/orbits.h"
+#include "vulkan/influence.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/global_control.h>
+#include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <atomic>
+#include <chrono>
 #include <cmath>
+#include <limits>
 #include <numeric>
 
 namespace bendray {
 
 namespace {
+
+using Clock = std::chrono::steady_clock;
 
 // Photon-orbit radius of each mass: the retrograde (outermost) circular photon orbit of
 // a Kerr hole (3M at spin 0; Bardeen, Press & Teukolsky 1972), 3|M| for other models.
@@ -22,6 +36,7 @@ std::vector<double> photonOrbitRadii(const CpuRenderer& renderer) {
   return radii;
 }
 
+// The pixel's AOVs from `film` (either backend), its geometry from a CPU re-trace.
 SlowPixel diagnose(const CpuRenderer& renderer, const Film& film, const std::vector<double>& rph, int i, int j) {
   SlowPixel s;
   s.i = i;
@@ -54,34 +69,106 @@ SlowPixel diagnose(const CpuRenderer& renderer, const Film& film, const std::vec
   return s;
 }
 
-}  // namespace
-
-const std::array<const char*, 5>& causeNames() {
-  static const std::array<const char*, 5> names = {"budget", "numerical failure", "photon sphere", "grazing",
-                                                   "long path"};
-  return names;
+// The cost of one steady_clock read: the fastest of a few batches.
+double clockReadSeconds() {
+  constexpr int kReads = 20000;
+  double best = kInfinity;
+  for (int batch = 0; batch < 5; ++batch) {
+    const auto t0 = Clock::now();
+    Clock::rep sink = 0;
+    for (int k = 0; k < kReads; ++k) sink += Clock::now().time_since_epoch().count() & 1;
+    const double s = std::chrono::duration<double>(Clock::now() - t0).count();
+    if (sink < 0) return 0;  // never: keeps the loop
+    best = std::min(best, s / kReads);
+  }
+  return best;
 }
 
-ProfileResult profileScene(const Scene& scene, const RenderOptions& options) {
-  ProfileResult p;
-  p.scene = scene;
-  CpuRenderer renderer(scene);
-  p.film = renderer.render(options, &p.stats);
-
-  // The same render without objects: the integration alone.
-  Scene bare = scene;
-  bare.objects.clear();
-  for (MassSpec& m : bare.spacetime.masses) m.object = -1;
-  {
-    CpuRenderer bareRenderer(bare);
-    bareRenderer.render(options, &p.statsWithoutGeometry);
+// Every pixel's primary ray through its centre (the renderer's ray when samples = 1),
+// with region counters and intersector timers on.
+void primaryPass(const CpuRenderer& renderer, const RenderOptions& options, ProfileResult& p) {
+  const int w = p.film.width(), h = p.film.height();
+  std::vector<dvec4> regions;
+  for (std::size_t k = 0; k < p.regions.radii.size(); ++k) regions.emplace_back(p.regions.centers[k], p.regions.radii[k]);
+  TraceOptions opt = renderer.traceOptions();
+  opt.regions = &regions;
+  opt.timeQueries = true;
+  struct Row {
+    std::int64_t inside = 0, steps = 0, calls = 0, rays = 0;
+    double tracer = 0, queries = 0;
+  };
+  std::vector<Row> rows(static_cast<std::size_t>(h));
+  p.regions.outsidePerPixel.assign(static_cast<std::size_t>(w) * h, 0.0f);
+  std::optional<tbb::global_control> limit;
+  if (options.threads > 0)
+    limit.emplace(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(options.threads));
+  std::atomic<bool> interrupted{false};
+  const auto start = Clock::now();
+  tbb::parallel_for(tbb::blocked_range<int>(0, h, 1), [&](const tbb::blocked_range<int>& range) {
+    EmbreeScene::enableFlushToZero();
+    for (int j = range.begin(); j < range.end(); ++j) {
+      if (interruptFlag().load(std::memory_order_relaxed)) {
+        interrupted = true;
+        return;
+      }
+      Row& row = rows[static_cast<std::size_t>(j)];
+      for (int i = 0; i < w; ++i) {
+        const GeodesicState ray = renderer.camera().ray(i + 0.5, j + 0.5);
+        const auto t0 = Clock::now();
+        const TraceResult r = traceGeodesic(renderer.spacetime(), ray, opt);
+        row.tracer += std::chrono::duration<double>(Clock::now() - t0).count();
+        row.queries += r.querySeconds;
+        row.calls += r.timedCalls;
+        row.inside += r.stepsInRegions;
+        row.steps += r.steps;
+        ++row.rays;
+        p.regions.outsidePerPixel[static_cast<std::size_t>(j) * w + i] = static_cast<float>(r.steps - r.stepsInRegions);
+      }
+    }
+  });
+  if (interrupted || interruptFlag()) throw RuntimeError("interrupted");
+  CpuTimeSplit& t = p.cpuTime;
+  t.passWallSeconds = std::chrono::duration<double>(Clock::now() - start).count();
+  Row sum;
+  for (const Row& r : rows) {
+    sum.inside += r.inside;
+    sum.steps += r.steps;
+    sum.calls += r.calls;
+    sum.rays += r.rays;
+    sum.tracer += r.tracer;
+    sum.queries += r.queries;
   }
-  p.intersectionSecondsRaw = p.stats.seconds - p.statsWithoutGeometry.seconds;
-  if (p.statsWithoutGeometry.steps > 0) {
-    const double perStep = p.statsWithoutGeometry.seconds / static_cast<double>(p.statsWithoutGeometry.steps);
-    p.intersectionSecondsScaled = p.stats.seconds - perStep * static_cast<double>(p.stats.steps);
-  }
+  p.regions.measured = true;
+  p.regions.inside = sum.inside;
+  p.regions.total = sum.steps;
+  p.regions.outside = sum.steps - sum.inside;
+  // Timer overhead: a timed call's interval holds about one clock read (the end of the
+  // first, the start of the second), and the ray's interval holds both reads of each
+  // timed call plus about one of its own.
+  t.clockReadSeconds = clockReadSeconds();
+  t.timedCalls = sum.calls;
+  const double c = t.clockReadSeconds;
+  const double queryOverhead = static_cast<double>(sum.calls) * c;
+  const double tracerOverhead = (2.0 * static_cast<double>(sum.calls) + static_cast<double>(sum.rays)) * c;
+  t.overheadThreadSeconds = tracerOverhead;
+  t.intersectionThreadSeconds = std::max(0.0, sum.queries - queryOverhead);
+  t.tracerThreadSeconds = std::max(t.intersectionThreadSeconds, sum.tracer - tracerOverhead);
+  // The pass's wall time without the overhead, shared out as the thread time is.
+  const double wall = sum.tracer > 0 ? t.passWallSeconds * t.tracerThreadSeconds / sum.tracer : 0.0;
+  const double fraction = t.tracerThreadSeconds > 0 ? t.intersectionThreadSeconds / t.tracerThreadSeconds : 0.0;
+  t.intersectionSeconds = wall * fraction;
+  t.integrationSeconds = wall - t.intersectionSeconds;
+  t.otherSeconds = p.stats.seconds - wall;
+}
 
+bool hasSecondaryRays(const Scene& scene) {
+  if (!scene.lights.empty()) return true;
+  for (const Material& m : scene.materials)
+    if (m.type == MaterialKind::Mirror) return true;
+  return false;
+}
+
+void histogramAndSlowest(ProfileResult& p, const CpuRenderer& renderer) {
   const std::vector<float>& steps = p.film.plane(Aov::Steps);
   p.steps = distributionOf(std::vector<double>(steps.begin(), steps.end()));
 
@@ -95,6 +182,7 @@ ProfileResult profileScene(const Scene& scene, const RenderOptions& options) {
     const int bin = std::min(kBins - 1, static_cast<int>(steps[k] / top * kBins));
     const int fate = std::clamp(static_cast<int>(std::lround(fates[k])), 0, kFateCount - 1);
     ++p.histogram.counts[fate][bin];
+    ++p.fates[static_cast<std::size_t>(fate)];
   }
 
   // The slowest 1% by steps (ties broken by position, so the list is deterministic).
@@ -112,16 +200,152 @@ ProfileResult profileScene(const Scene& scene, const RenderOptions& options) {
     for (std::size_t c = 0; c < names.size(); ++c)
       if (p.slowest.back().cause == names[c]) ++p.causeCounts[c];
   }
+}
+
+void profileVulkan(ProfileResult& p, const ProfileOptions& options) {
+  VulkanRenderer renderer(p.scene, options.vulkan);
+  p.film = renderer.render(&p.vulkanStats);
+  p.vulkanMode = p.scene.vulkan.mode == VulkanMode::Uniform ? "uniform" : "adaptive";
+  p.vulkanPrecision = p.scene.vulkan.precision == VulkanPrecision::Fp64 ? "fp64" : "fp32";
+  p.gpuTime.gpuMs = p.vulkanStats.gpuMs;
+
+  RegionSteps& r = p.regions;
+  r.radii = renderer.influenceRadii();
+  for (const MassTerm& m : renderer.spacetime().masses()) r.centers.push_back(m.center);
+  r.total = p.vulkanStats.steps;
+  // Primary-ray queries: a render without lights and with mirrors made diffuse traces
+  // the same primary rays and nothing else.
+  std::int64_t primaryQueries = p.vulkanStats.queries;
+  p.gpuTime.primaryGpuMs = p.vulkanStats.gpuMs;
+  if (hasSecondaryRays(p.scene)) {
+    Scene bare = p.scene;
+    bare.lights.clear();
+    for (Material& m : bare.materials)
+      if (m.type == MaterialKind::Mirror) m.type = MaterialKind::Diffuse;
+    VulkanRenderer primaryOnly(bare, options.vulkan);
+    VulkanStats s;
+    primaryOnly.render(&s);
+    primaryQueries = s.queries;
+    p.gpuTime.primaryGpuMs = s.gpuMs;
+    p.gpuTime.primaryRendered = true;
+  }
+  r.primaryQueries = primaryQueries;
+  r.secondaryQueries = p.vulkanStats.queries - primaryQueries;
+  // The kernel queries each march step's chord once (render.comp traceRay) and each
+  // straight stretch once: the rest of the primary queries are straight.
+  r.straightQueries = primaryQueries - p.vulkanStats.steps;
+  if (p.vulkanMode == "adaptive") {
+    // The kernel marches only from points inside a region: every step starts inside one.
+    r.measured = true;
+    r.inside = r.total;
+    r.outside = 0;
+    r.note = "adaptive mode marches only inside the regions (a march ends once a step lands outside every "
+             "region): all steps are inside by construction";
+  } else {
+    r.measured = false;
+    r.note = "uniform mode marches everywhere inside the bounding sphere of the regions and the finite geometry; "
+             "the kernel counts steps per pixel, not per region, so the split is not measured";
+  }
+}
+
+}  // namespace
+
+const std::array<const char*, 5>& causeNames() {
+  static const std::array<const char*, 5> names = {"budget", "numerical failure", "photon sphere", "grazing",
+                                                   "long path"};
+  return names;
+}
+
+std::vector<double> vulkanInfluenceRadii(const Scene& scene, const Spacetime& spacetime, double pixelAngle) {
+  // The box of the finite geometry (VulkanRenderer::prepareScene): analytic spheres and
+  // disks, and each mesh copy's box (the 8 corners of its object-space vertex box under
+  // its matrix, padded by 1e-6 of its size; plain meshes in world vertices), in float.
+  EmbreeScene::Box finite;
+  bool planes = false;
+  for (const ObjectSpec& spec : scene.objects) {
+    switch (spec.type) {
+      case ObjectKind::Sphere:
+        finite.extend(spec.center - spec.radius);
+        finite.extend(spec.center + spec.radius);
+        break;
+      case ObjectKind::Plane: planes = true; break;
+      case ObjectKind::Disk:
+        if (spec.around >= 0 && spec.around < static_cast<int>(scene.spacetime.masses.size())) {
+          const dvec3 c = scene.spacetime.masses[static_cast<std::size_t>(spec.around)].position;
+          finite.extend(c - spec.outer);
+          finite.extend(c + spec.outer);
+        }
+        break;
+      case ObjectKind::Mesh:
+      case ObjectKind::Instances: {
+        const bool plain = spec.type == ObjectKind::Mesh;
+        if (!plain && spec.instances.empty()) break;
+        const TriangleMesh mesh = loadObjectMesh(spec);
+        const dmat4 toSpace = plain ? spec.transform : dmat4(1.0);
+        vec3 lo(std::numeric_limits<float>::max()), hi(-std::numeric_limits<float>::max());
+        for (const auto& v : mesh.positions) {
+          const vec3 q = vec3(dvec3(toSpace * dvec4(dvec3(v), 1.0)));
+          lo = glm::min(lo, q);
+          hi = glm::max(hi, q);
+        }
+        const std::vector<dmat4> matrices = plain ? std::vector<dmat4>{dmat4(1.0)} : spec.instances;
+        for (const dmat4& m : matrices) {
+          EmbreeScene::Box box;
+          for (int c = 0; c < 8; ++c) {
+            const dvec3 corner((c & 1) ? hi.x : lo.x, (c & 2) ? hi.y : lo.y, (c & 4) ? hi.z : lo.z);
+            box.extend(dvec3(m * dvec4(corner, 1.0)));
+          }
+          const double pad = 1e-6 * std::max({glm::length(box.lower), glm::length(box.upper), 1.0});
+          finite.extend(dvec3(vec3(box.lower - pad)));
+          finite.extend(dvec3(vec3(box.upper + pad)));
+        }
+        break;
+      }
+    }
+  }
+  InfluenceInput in;
+  in.accuracy = scene.render.accuracy;
+  in.pixelAngle = pixelAngle;
+  in.infiniteGeometry = planes;
+  for (const MassTerm& m : spacetime.masses()) {
+    double reach = 0;
+    if (!finite.empty())
+      for (int c = 0; c < 8; ++c) {
+        const dvec3 corner((c & 1) ? finite.upper.x : finite.lower.x, (c & 2) ? finite.upper.y : finite.lower.y,
+                           (c & 4) ? finite.upper.z : finite.lower.z);
+        reach = std::max(reach, glm::length(corner - m.center));
+      }
+    in.geometryReach.push_back(reach);
+  }
+  return influenceRadii(spacetime.masses(), in);
+}
+
+ProfileResult profileScene(const Scene& scene, const ProfileOptions& options) {
+  ProfileResult p;
+  p.backend = options.backend;
+  p.scene = scene;
+  if (options.backend == "vulkan") {
+    profileVulkan(p, options);
+    // The causes of the slowest pixels from the GPU's AOVs and a CPU re-trace.
+    const CpuRenderer cpu(scene);
+    histogramAndSlowest(p, cpu);
+    return p;
+  }
+  if (options.backend != "cpu") throw RuntimeError("profile: unknown backend '" + options.backend + "'");
+  CpuRenderer renderer(scene);
+  p.film = renderer.render(options.render, &p.stats);
+  p.regions.radii = vulkanInfluenceRadii(renderer.scene(), renderer.spacetime(), renderer.camera().pixelAngle());
+  for (const MassTerm& m : renderer.spacetime().masses()) p.regions.centers.push_back(m.center);
+  primaryPass(renderer, options.render, p);
+  p.regions.note = "the CPU integrates everywhere until a ray escapes (tracer.cpp hasEscaped); counted on a second "
+                   "pass over the primary rays through the pixel centres";
+  histogramAndSlowest(p, renderer);
   return p;
 }
 
 nlohmann::json toJson(const ProfileResult& p) {
-  auto stats = [](const RenderStats& s) {
-    return nlohmann::json{{"seconds", s.seconds}, {"rays", s.rays}, {"primary_rays", s.primaryRays},
-                          {"steps", s.steps}, {"segment_queries", s.segmentQueries}};
-  };
   nlohmann::json fates;
-  for (int f = 0; f < kFateCount; ++f) fates[toString(static_cast<Fate>(f))] = p.stats.fates[f];
+  for (int f = 0; f < kFateCount; ++f) fates[toString(static_cast<Fate>(f))] = p.fates[static_cast<std::size_t>(f)];
   nlohmann::json hist{{"edges", p.histogram.edges}};
   for (int f = 0; f < kFateCount; ++f) hist["counts"][toString(static_cast<Fate>(f))] = p.histogram.counts[f];
   nlohmann::json slow = nlohmann::json::array();
@@ -139,35 +363,88 @@ nlohmann::json toJson(const ProfileResult& p) {
   }
   nlohmann::json causes;
   for (std::size_t c = 0; c < causeNames().size(); ++c) causes[causeNames()[c]] = p.causeCounts[c];
-  const double integration = p.stats.seconds - p.intersectionSecondsScaled;
+
+  const RegionSteps& r = p.regions;
+  nlohmann::json centers = nlohmann::json::array();
+  for (const dvec3& c : r.centers) centers.push_back({c.x, c.y, c.z});
+  nlohmann::json regions = {{"radii", r.radii},
+                            {"centers", centers},
+                            {"measured", r.measured},
+                            {"steps_total", r.total},
+                            {"steps_inside", r.measured ? nlohmann::json(r.inside) : nullptr},
+                            {"steps_outside", r.measured ? nlohmann::json(r.outside) : nullptr},
+                            {"note", r.note}};
+  const bool vulkan = p.backend == "vulkan";
+  nlohmann::json render, split;
+  if (vulkan) {
+    const VulkanStats& s = p.vulkanStats;
+    render = {{"seconds", s.seconds},   {"gpu_ms", s.gpuMs},     {"dispatches", s.tiles},
+              {"device", s.device},     {"steps", s.steps},      {"scene_queries", s.queries},
+              {"mode", p.vulkanMode},   {"precision", p.vulkanPrecision},
+              {"dopri5_tolerance", s.tolerance}};
+    regions["primary_queries"] = r.primaryQueries;
+    regions["straight_queries"] = r.straightQueries;
+    regions["march_queries"] = r.primaryQueries - r.straightQueries;
+    regions["secondary_queries"] = r.secondaryQueries;
+    const GpuTimeSplit& g = p.gpuTime;
+    split = {{"method", "GPU timestamps (the sum over dispatches); primary rays alone: a second render without "
+                        "lights and with mirrors made diffuse (when the scene has either). Integration and "
+                        "intersection run interleaved in one kernel, without timers between them: not separated"},
+             {"gpu_ms", g.gpuMs},
+             {"primary_gpu_ms", g.primaryGpuMs},
+             {"shading_and_secondary_gpu_ms", g.gpuMs - g.primaryGpuMs},
+             {"primary_rendered_separately", g.primaryRendered},
+             {"integration_seconds", nullptr},
+             {"intersection_seconds", nullptr}};
+  } else {
+    const RenderStats& s = p.stats;
+    render = {{"seconds", s.seconds}, {"rays", s.rays}, {"primary_rays", s.primaryRays},
+              {"steps", s.steps}, {"segment_queries", s.segmentQueries}};
+    const CpuTimeSplit& t = p.cpuTime;
+    split = {{"method", "measured: a second pass traces every pixel's primary ray with the tracer's intersector "
+                        "timers on (TraceOptions::timeQueries; queries and bounds tests), timer overhead removed; "
+                        "integration = the rest of the tracer's time; other = the render's seconds minus both "
+                        "(shading, shadow and mirror rays)"},
+             {"integration_seconds", t.integrationSeconds},
+             {"intersection_seconds", t.intersectionSeconds},
+             {"other_seconds", t.otherSeconds},
+             {"intersection_fraction", t.tracerThreadSeconds > 0 ? t.intersectionThreadSeconds / t.tracerThreadSeconds : 0.0},
+             {"primary_pass",
+              {{"wall_seconds", t.passWallSeconds},
+               {"tracer_thread_seconds", t.tracerThreadSeconds},
+               {"intersection_thread_seconds", t.intersectionThreadSeconds},
+               {"integration_thread_seconds", t.tracerThreadSeconds - t.intersectionThreadSeconds},
+               {"timed_calls", t.timedCalls},
+               {"clock_read_seconds", t.clockReadSeconds},
+               {"timer_overhead_removed_thread_seconds", t.overheadThreadSeconds}}}};
+  }
   return {
+      {"backend", p.backend},
       {"scene", p.scene.file.string()},
       {"width", p.film.width()},
       {"height", p.film.height()},
       {"model", p.film.metadata.count("bendray:model") ? p.film.metadata.at("bendray:model") : ""},
       {"integrator", toString(p.scene.integrator.method)},
-      {"render", stats(p.stats)},
-      {"render_without_objects", stats(p.statsWithoutGeometry)},
-      {"time_split",
-       {{"method", "second render with every object removed; integration = its seconds per step times the "
-                   "full render's steps; intersection = the rest (includes shading and shadow-ray queries)"},
-        {"integration_seconds", integration},
-        {"intersection_seconds", p.intersectionSecondsScaled},
-        {"intersection_seconds_raw_difference", p.intersectionSecondsRaw}}},
+      {"render", render},
+      {"time_split", split},
       {"fates", fates},
       {"steps_per_pixel",
        {{"mean", p.steps.mean}, {"p50", p.steps.p50}, {"p95", p.steps.p95}, {"p99", p.steps.p99}, {"max", p.steps.max}}},
+      {"influence_regions", regions},
       {"steps_histogram", hist},
       {"slowest_percent", {{"photon_sphere_factor", kPhotonSphereFactor}, {"grazing_cosine", kGrazingCosine},
                            {"causes", causes}, {"pixels", slow}}},
   };
 }
 
-Rgb8Image stepsPanel(const Film& film, const std::string& title) {
-  const std::vector<float>& plane = film.plane(Aov::Steps);
+Rgb8Image stepsPanel(const std::vector<float>& plane, int width, int height, const std::string& title) {
   std::vector<double> v(plane.begin(), plane.end());
   const double top = v.empty() ? 1.0 : *std::max_element(v.begin(), v.end());
-  return scalarPanel(v, film.width(), film.height(), 0.0, std::max(top, 1.0), false, title, "STEPS PER PIXEL");
+  return scalarPanel(v, width, height, 0.0, std::max(top, 1.0), false, title, "STEPS PER PIXEL");
+}
+
+Rgb8Image stepsPanel(const Film& film, const std::string& title) {
+  return stepsPanel(film.plane(Aov::Steps), film.width(), film.height(), title);
 }
 
 }  // namespace bendray

@@ -1,6 +1,7 @@
 // bendray profile: where a render spends its integration steps (docs/analysis.md).
-// Per-pixel steps, fates, the slowest 1% of pixels with a cause for each, and the time
-// split between integration and intersection.
+// Per-pixel steps, fates, the slowest 1% of pixels with a cause for each, steps inside
+// and outside the influence regions, and the time split between integration and
+// intersection; for the CPU reference or the Vulkan backend.
 #pragma once
 
 #include "analysis/compare.h"
@@ -8,10 +9,12 @@
 #include "cpu/cpu_renderer.h"
 #include "image/film.h"
 #include "scene/scene.h"
+#include "vulkan/vulkan_renderer.h"
 
 #include <nlohmann/json.hpp>
 
 #include <array>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -42,29 +45,79 @@ struct StepHistogram {
   std::array<std::vector<std::int64_t>, kFateCount> counts;  // per fate, per bin
 };
 
+// Steps of the primary rays inside and outside the influence regions: the balls of
+// radius radii[i] around each mass, as the Vulkan backend computes them for the scene
+// (src/vulkan/influence.h). A step counts as inside when it starts inside a region.
+struct RegionSteps {
+  std::vector<double> radii;
+  std::vector<dvec3> centers;
+  bool measured = false;  // false: the split is not known (Vulkan uniform mode)
+  std::int64_t inside = 0, outside = 0, total = 0;
+  std::vector<float> outsidePerPixel;  // CPU: steps outside the regions, per pixel
+  // Vulkan: scene queries of the primary rays (one per march step's chord, one per
+  // straight stretch), of which straight; and those of shadow and mirror rays.
+  std::int64_t primaryQueries = 0, straightQueries = 0, secondaryQueries = 0;
+  std::string note;
+};
+
+// CPU: the primary rays traced a second time with the tracer's intersector timers on.
+struct CpuTimeSplit {
+  double passWallSeconds = 0;
+  double tracerThreadSeconds = 0;        // traceGeodesic, summed over rays, timer overhead removed
+  double intersectionThreadSeconds = 0;  // intersector calls (queries and bounds tests), same
+  std::int64_t timedCalls = 0;
+  double clockReadSeconds = 0;           // one steady_clock read, calibrated
+  double overheadThreadSeconds = 0;      // removed from the measured sums
+  // In the render's wall time: primary-ray integration and intersection, and the rest
+  // (shading, shadow and mirror rays) = render seconds - the two.
+  double integrationSeconds = 0, intersectionSeconds = 0, otherSeconds = 0;
+};
+
+// Vulkan: GPU time from timestamps, the full render and one without lights and mirrors
+// (primary rays only; its film is the same, shading aside).
+struct GpuTimeSplit {
+  double gpuMs = 0, primaryGpuMs = 0;
+  bool primaryRendered = false;  // false: the scene has no lights or mirrors (primary = full)
+};
+
+struct ProfileOptions {
+  std::string backend = "cpu";  // cpu | vulkan
+  RenderOptions render;         // cpu: threads, quiet
+  VulkanOptions vulkan;
+};
+
 struct ProfileResult {
+  std::string backend;
   Scene scene;
   Film film;
-  RenderStats stats, statsWithoutGeometry;
+  RenderStats stats;         // cpu
+  VulkanStats vulkanStats;   // vulkan
+  std::string vulkanMode, vulkanPrecision;
   Distribution steps;  // per pixel
   StepHistogram histogram;
+  std::array<std::int64_t, kFateCount> fates{};  // counted on the film
+  RegionSteps regions;
+  CpuTimeSplit cpuTime;
+  GpuTimeSplit gpuTime;
   std::vector<SlowPixel> slowest;  // the slowest 1% (at least one pixel), slowest first
   std::array<std::int64_t, 5> causeCounts{};  // in the order of causeNames()
-  // Intersection time. raw: full render minus the render without objects. scaled: the
-  // render without objects gives the seconds per integration step; the full render's
-  // steps at that rate are its integration time, and the rest is intersection (and
-  // shading) time. The scaled figure corrects for rays that run longer without the
-  // objects that stopped them.
-  double intersectionSecondsRaw = 0, intersectionSecondsScaled = 0;
 };
 
 const std::array<const char*, 5>& causeNames();
 
-ProfileResult profileScene(const Scene& scene, const RenderOptions& options);
+ProfileResult profileScene(const Scene& scene, const ProfileOptions& options);
+
+// The influence radii the Vulkan backend computes for the scene a renderer built
+// (CpuRenderer::scene(), after the auto choice) around the masses of its spacetime:
+// src/vulkan/influence.h with the reach of the finite geometry as
+// VulkanRenderer::prepareScene measures it. Held to VulkanRenderer::influenceRadii by a
+// test where a device exists.
+std::vector<double> vulkanInfluenceRadii(const Scene& scene, const Spacetime& spacetime, double pixelAngle);
 
 nlohmann::json toJson(const ProfileResult& p);
 
 // The steps AOV as a false-colour panel with its colour bar.
 Rgb8Image stepsPanel(const Film& film, const std::string& title);
+Rgb8Image stepsPanel(const std::vector<float>& steps, int width, int height, const std::string& title);
 
 }  // namespace bendray

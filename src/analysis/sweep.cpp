@@ -9,6 +9,7 @@
 #include "cpu/cpu_renderer.h"
 #include "image/image_io.h"
 #include "scene/scene_loader.h"
+#include "vulkan/vulkan_renderer.h"
 
 #include <fmt/format.h>
 #include <toml++/toml.h>
@@ -17,6 +18,7 @@
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <memory>
 #include <set>
 
 namespace bendray {
@@ -115,7 +117,7 @@ std::string number(double v) {
 std::string csvOf(const SweepSpec& spec, const std::vector<SweepRow>& rows) {
   std::vector<std::string> header = {"config"};
   header.insert(header.end(), spec.keys.begin(), spec.keys.end());
-  for (const char* c : {"time_median_s", "time_min_s", "runs", "steps", "segment_queries", "steps_per_pixel",
+  for (const char* c : {"method", "time_median_s", "time_min_s", "gpu_ms_median", "gpu_ms_min", "device", "runs", "steps", "segment_queries", "steps_per_pixel",
                         "fate_disagreement", "id_disagreement", "rmse", "psnr_db", "ssim", "delta_e_mean",
                         "delta_e_p99", "delta_e_max", "escape_pixels", "escape_px_mean", "escape_px_p50",
                         "escape_px_p99", "escape_px_max", "constraint_max", "constraint_p99",
@@ -129,8 +131,10 @@ std::string csvOf(const SweepSpec& spec, const std::vector<SweepRow>& rows) {
     std::vector<std::string> f = {std::to_string(r)};
     for (const std::string& key : spec.keys) f.push_back(key == "backend" ? row.config.backend : row.config.get(key));
     const CompareResult& m = row.metrics;
+    f.push_back(row.method);
     if (row.rendered) {
-      for (double v : {row.timeMedian, row.timeMin}) f.push_back(number(v));
+      for (double v : {row.timeMedian, row.timeMin, row.gpuMsMedian, row.gpuMsMin}) f.push_back(number(v));
+      f.push_back(row.device);
       f.push_back(std::to_string(spec.runs));
       f.push_back(std::to_string(row.steps));
       f.push_back(std::to_string(row.segmentQueries));
@@ -142,7 +146,7 @@ std::string csvOf(const SweepSpec& spec, const std::vector<SweepRow>& rows) {
       for (double v : {e.mean, e.p50, e.p99, e.max, m.testConstraint.max, m.testConstraint.p99}) f.push_back(number(v));
       f.push_back(std::to_string(m.testConstraint.aboveThreshold));
     } else {
-      f.resize(f.size() + 22);
+      f.resize(f.size() + 25);
     }
     for (const std::string* s : {&row.referencePng, &row.testPng, &row.diffPng, &row.stepsPng, &row.note})
       f.push_back(*s);
@@ -286,7 +290,7 @@ SweepSpec loadSweep(const fs::path& file) {
 
 std::vector<OrderFit> fitOrders(const std::vector<SweepRow>& rows, const std::vector<std::string>& keys) {
   std::vector<OrderFit> fits;
-  for (const char* knob : {"integrator.step", "integrator.tolerance"}) {
+  for (const char* knob : {"integrator.step", "integrator.tolerance", "vulkan.uniform_step"}) {
     if (std::find(keys.begin(), keys.end(), knob) == keys.end()) continue;
     std::map<std::string, std::vector<std::pair<double, double>>> series;
     for (const SweepRow& r : rows) {
@@ -337,12 +341,23 @@ SweepOutcome runSweep(const SweepSpec& spec, const fs::path& dir, const SweepOpt
     row.config = c;
     std::string label;
     for (const SweepSetting& s : c.settings) label += fmt::format("{}{}={}", label.empty() ? "" : " ", s.key, s.display);
-    if (c.backend != "cpu") {
-      row.note = fmt::format("skipped: backend {} is not yet supported by sweep", c.backend);
+    auto skip = [&](const std::string& note) {
+      row.note = note;
       if (!options.quiet) std::fprintf(stderr, "[%zu/%zu] %s: %s\n", n + 1, total, label.c_str(), row.note.c_str());
       outcome.rows.push_back(row);
       writeTextAtomic(outcome.resultsCsv, csvOf(spec, outcome.rows));
-      continue;
+    };
+    const Scene scene = loadScene(spec.scene, overridesOf(spec, c));
+    // The Vulkan renderer first (without a device the row is skipped before the
+    // reference is rendered).
+    std::unique_ptr<VulkanRenderer> gpu;
+    if (c.backend == "vulkan") {
+      try {
+        gpu = std::make_unique<VulkanRenderer>(scene);
+      } catch (const RuntimeError& e) {
+        skip(fmt::format("skipped: {}", e.what()));
+        continue;
+      }
     }
 
     // The reference, cached by a hash of the scene text and every override it gets.
@@ -374,20 +389,38 @@ SweepOutcome runSweep(const SweepSpec& spec, const fs::path& dir, const SweepOpt
     const Film& reference = references[refName];
     row.referencePng = fmt::format("images/{}.png", refName);
 
-    const Scene scene = loadScene(spec.scene, overridesOf(spec, c));
-    CpuRenderer renderer(scene);
-    std::vector<double> seconds;
+    std::vector<double> seconds, gpuMs;
     Film film;
-    RenderStats stats;
-    for (int run = 0; run < spec.runs; ++run) {
-      film = renderer.render(renderOptions, &stats);
-      seconds.push_back(stats.seconds);
+    if (gpu) {
+      VulkanStats stats;
+      for (int run = 0; run < spec.runs; ++run) {
+        film = gpu->render(&stats);
+        seconds.push_back(stats.seconds);
+        gpuMs.push_back(stats.gpuMs);
+      }
+      row.steps = stats.steps;
+      row.segmentQueries = stats.queries;
+      row.device = stats.device;
+      row.gpuMsMedian = median(gpuMs);
+      row.gpuMsMin = *std::min_element(gpuMs.begin(), gpuMs.end());
+      const bool uniform = scene.vulkan.mode == VulkanMode::Uniform;
+      row.method = uniform ? "vulkan uniform"
+                           : fmt::format("vulkan adaptive {}", stats.tolerance > 0 ? "dopri5" : "rk4");
+      gpu.reset();
+    } else {
+      CpuRenderer renderer(scene);
+      RenderStats stats;
+      for (int run = 0; run < spec.runs; ++run) {
+        film = renderer.render(renderOptions, &stats);
+        seconds.push_back(stats.seconds);
+      }
+      row.steps = stats.steps;
+      row.segmentQueries = stats.segmentQueries;
+      row.method = toString(renderer.scene().integrator.method);
     }
     row.rendered = true;
     row.timeMedian = median(seconds);
     row.timeMin = *std::min_element(seconds.begin(), seconds.end());
-    row.steps = stats.steps;
-    row.segmentQueries = stats.segmentQueries;
     CompareOptions compareOptions;
     compareOptions.referenceName = refFile.string();
     compareOptions.testName = label;
@@ -401,8 +434,9 @@ SweepOutcome runSweep(const SweepSpec& spec, const fs::path& dir, const SweepOpt
     writePng(compareHeatmap(row.metrics), dir / row.diffPng);
     writePng(stepsPanel(film, "STEPS PER PIXEL"), dir / row.stepsPng);
     if (!options.quiet) {
-      std::fprintf(stderr, "[%zu/%zu] %s: %.4f s median of %d, %.1f steps/px, escape error mean %.3g px, %lld fates differ\n",
-                   n + 1, total, label.c_str(), row.timeMedian, spec.runs, row.metrics.testStepsMean,
+      const std::string gpuText = std::isnan(row.gpuMsMedian) ? "" : fmt::format(" (GPU {:.3f} ms)", row.gpuMsMedian);
+      std::fprintf(stderr, "[%zu/%zu] %s: %.4f s%s median of %d, %.1f steps/px, escape error mean %.3g px, %lld fates differ\n",
+                   n + 1, total, label.c_str(), row.timeMedian, gpuText.c_str(), spec.runs, row.metrics.testStepsMean,
                    row.metrics.escapeErrorPixels.mean, static_cast<long long>(row.metrics.fateMismatches));
     }
     // Sweep metrics are kept without the maps (only the PNGs need them).

@@ -6,6 +6,7 @@
 #include "analysis/compare.h"
 
 #include <filesystem>
+#include <limits>
 #include <string>
 #include <utility>
 #include <vector>
@@ -43,7 +44,13 @@ struct SweepRow {
   SweepConfig config;
   bool rendered = false;  // false: skipped (backend not available)
   std::string note;
-  double timeMedian = 0, timeMin = 0;  // seconds of CpuRenderer::render (no scene setup)
+  std::string method;     // "dopri5", "rk4", ..., "vulkan adaptive rk4", "vulkan uniform"
+  // Seconds of CpuRenderer::render or VulkanRenderer::render (no scene or device setup).
+  double timeMedian = 0, timeMin = 0;
+  // Vulkan: GPU milliseconds from timestamps (NaN for cpu rows), and the device.
+  double gpuMsMedian = std::numeric_limits<double>::quiet_NaN();
+  double gpuMsMin = std::numeric_limits<double>::quiet_NaN();
+  std::string device;
   std::int64_t steps = 0, segmentQueries = 0;
   CompareResult metrics;
   std::string testPng, diffPng, stepsPng, referencePng;  // relative to the sweep folder
@@ -52,7 +59,7 @@ struct SweepRow {
 // Error against a knob, fitted as error ~ knob^order by least squares in log-log over
 // the rows of one series (every other setting equal).
 struct OrderFit {
-  std::string key;         // integrator.step or integrator.tolerance
+  std::string key;         // integrator.step, integrator.tolerance or vulkan.uniform_step
   std::string series;      // the other settings, "integrator.method=rk4"
   int points = 0;
   double order = 0;

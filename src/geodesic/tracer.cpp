@@ -5,6 +5,7 @@
 #include <shared/straight_tail.h>
 
 #include <algorithm>
+#include <chrono>
 
 namespace bendray {
 
@@ -68,6 +69,16 @@ TraceResult traceImpl(const ST& st, const GeodesicState& start, const TraceOptio
   res.constraintMax = st.relativeConstraint(y);
   if (opt.recordPath) res.path.push_back(y);
 
+  // An intersector call, timed when profiling (TraceOptions::timeQueries).
+  auto timed = [&](auto&& call) {
+    if (!opt.timeQueries) return call();
+    const auto t0 = std::chrono::steady_clock::now();
+    const bool r = call();
+    res.querySeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    ++res.timedCalls;
+    return r;
+  };
+
   auto finishStraight = [&](const dvec3& x, const dvec3& d) {
     // Past every influence region: one long straight query, then the asymptotic direction.
     res.direction = d;
@@ -75,7 +86,7 @@ TraceResult traceImpl(const ST& st, const GeodesicState& start, const TraceOptio
     if (isect) {
       SegmentHit hit;
       ++res.segmentQueries;
-      if (isect->intersectRay(x, d, remaining, hit)) {
+      if (timed([&] { return isect->intersectRay(x, d, remaining, hit); })) {
         res.fate = Fate::Hit;
         res.hasHit = true;
         res.hit = hit;
@@ -178,7 +189,7 @@ TraceResult traceImpl(const ST& st, const GeodesicState& start, const TraceOptio
         const dvec3 a = x0, b = spatial(y1.x);
         const dvec3 mid = dense.position(0.5);
         const double sag = glm::length(mid - 0.5 * (a + b));
-        if (sag > opt.segmentTolerance && isect->nearGeometry(a, b, sag)) {
+        if (sag > opt.segmentTolerance && timed([&] { return isect->nearGeometry(a, b, sag); })) {
           const double shrink = std::clamp(0.9 * std::sqrt(opt.segmentTolerance / sag), 0.05, 0.7);
           h *= shrink;
           ++res.rejectedSteps;
@@ -201,6 +212,14 @@ TraceResult traceImpl(const ST& st, const GeodesicState& start, const TraceOptio
       break;
     }
     ++res.steps;
+    if (opt.regions)
+      for (const dvec4& region : *opt.regions) {
+        const dvec3 rel = x0 - dvec3(region);
+        if (glm::dot(rel, rel) < region.w * region.w) {
+          ++res.stepsInRegions;
+          break;
+        }
+      }
     if (!isFinite(y1.x) || !isFinite(y1.p) || !isFinite(f1.x)) {
       res.fate = Fate::NumericalFailure;
       res.reason = "non-finite state";
@@ -212,10 +231,10 @@ TraceResult traceImpl(const ST& st, const GeodesicState& start, const TraceOptio
     const double chord = glm::length(x1 - x0);
     // Geometry: the chord of this step is one query, skipped when no geometry is near it
     // (a bounds test far cheaper than the query).
-    if (isect && isect->nearGeometry(x0, x1, 0.0)) {
+    if (isect && timed([&] { return isect->nearGeometry(x0, x1, 0.0); })) {
       SegmentHit hit;
       ++res.segmentQueries;
-      if (isect->intersectSegment(x0, x1, hit) && res.pathLength + hit.t <= opt.maxPathLength) {
+      if (timed([&] { return isect->intersectSegment(x0, x1, hit); }) && res.pathLength + hit.t <= opt.maxPathLength) {
         double ta = 0, tb = 1;
         if (opt.refineHits) {
           // Bisect on the curve: keep the half whose chord still hits, until the chord's
@@ -228,13 +247,13 @@ TraceResult traceImpl(const ST& st, const GeodesicState& start, const TraceOptio
             if (sag < 1e-3 * opt.segmentTolerance || glm::length(pb - pa) < 1e-12 * rNear) break;
             SegmentHit h2;
             ++res.segmentQueries;
-            if (isect->intersectSegment(pa, pm, h2)) {
+            if (timed([&] { return isect->intersectSegment(pa, pm, h2); })) {
               tb = tm;
               hit = h2;
               continue;
             }
             ++res.segmentQueries;
-            if (isect->intersectSegment(pm, pb, h2)) {
+            if (timed([&] { return isect->intersectSegment(pm, pb, h2); })) {
               ta = tm;
               hit = h2;
               continue;

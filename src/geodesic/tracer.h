@@ -41,6 +41,13 @@ struct TraceOptions {
   // Stop as escaped once the coordinate path length exceeds this (shadow rays toward a
   // light stop at the light's distance); infinite by default.
   double maxPathLength = kInfinity;
+  // Profiling (bendray profile), off by default and free when off. regions: spheres
+  // (xyz centre, w radius), e.g. the Vulkan backend's influence regions; an accepted step
+  // whose start lies inside one counts in TraceResult::stepsInRegions. timeQueries: the
+  // wall time of every intersector call (queries and bounds tests) is summed into
+  // TraceResult::querySeconds.
+  const std::vector<dvec4>* regions = nullptr;
+  bool timeQueries = false;
 };
 
 struct TraceResult {
@@ -59,6 +66,9 @@ struct TraceResult {
   bool reachedMaxPath = false;  // stopped by maxPathLength
   std::string reason;       // numerical failure / budget: what happened
   std::vector<GeodesicState> path;  // with recordPath: the start and every accepted step
+  int stepsInRegions = 0;   // with TraceOptions::regions: steps that started inside one
+  int timedCalls = 0;       // with TraceOptions::timeQueries: intersector calls timed
+  double querySeconds = 0;  // with TraceOptions::timeQueries: their summed wall time
 };
 
 TraceResult traceGeodesic(const Spacetime& st, const GeodesicState& start, const TraceOptions& opt);

@@ -102,9 +102,10 @@ TEST(Report, ProfileOfTheDemoScene) {
     }
   }
   const auto& split = p["time_split"];
-  EXPECT_NEAR(split["integration_seconds"].get<double>() + split["intersection_seconds"].get<double>(),
+  EXPECT_NEAR(split["integration_seconds"].get<double>() + split["intersection_seconds"].get<double>() +
+                  split["other_seconds"].get<double>(),
               p["render"]["seconds"].get<double>(), 1e-9);
-  EXPECT_GT(p["render_without_objects"]["steps"].get<long long>(), 0);
+  EXPECT_GT(p["influence_regions"]["steps_inside"].get<long long>(), 0);
   long long histogram = 0;
   for (const auto& [fate, counts] : p["steps_histogram"]["counts"].items())
     for (const auto& c : counts) histogram += c.get<long long>();
@@ -113,14 +114,6 @@ TEST(Report, ProfileOfTheDemoScene) {
   EXPECT_TRUE(std::filesystem::exists(dir / "p" / "render.exr"));
   ASSERT_EQ(testing::runBendray("report " + quoted((dir / "p").string()), log), 0) << testing::readText(log);
   EXPECT_TRUE(std::filesystem::exists(dir / "p" / "report.html"));
-}
-
-TEST(Report, ProfileRejectsTheVulkanBackend) {
-  TempDir dir("profile-vk");
-  const std::string scene = quoted(std::string(BENDRAY_SOURCE_DIR) + "/scenes/demo.toml");
-  const auto log = dir / "log.txt";
-  EXPECT_EQ(testing::runBendray("profile " + scene + " --backend vulkan -o " + quoted((dir / "p").string()), log), 1);
-  EXPECT_NE(testing::readText(log).find("not yet supported by profile"), std::string::npos);
 }
 
 TEST(Report, FolderWithoutResultsIsBadInput) {

@@ -1,0 +1,310 @@
+// bendray profile on both backends (steps inside and outside the influence regions, fate
+// counts against the render's EXR, the measured time split) and sweeps that drive the
+// Vulkan backend. Tests that need a Vulkan device skip where none exists.
+#include "analysis/profile.h"
+#include "analysis/report.h"
+#include "analysis/sweep.h"
+#include "analysis/text_files.h"
+#include "analysis_test_util.h"
+#include "image/image_io.h"
+#include "scene/scene_loader.h"
+#include "vulkan/vulkan_context.h"
+#include "vulkan/vulkan_renderer.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <map>
+#include <numeric>
+
+namespace bendray {
+namespace {
+
+using testing::quoted;
+using testing::TempDir;
+
+bool haveDevice() {
+  for (const vk::DeviceInfo& d : vk::listDevices())
+    if (d.suitable) return true;
+  return false;
+}
+
+#define REQUIRE_DEVICE() \
+  if (!haveDevice()) GTEST_SKIP() << "no Vulkan 1.2 device with shaderInt64"
+
+std::string demoScene() { return std::string(BENDRAY_SOURCE_DIR) + "/scenes/demo.toml"; }
+
+// Sums of the EXR's planes: fates counted, steps summed.
+struct ExrCounts {
+  std::array<long long, kFateCount> fates{};
+  double steps = 0;
+};
+ExrCounts countExr(const std::filesystem::path& file) {
+  const Film film = readFilm(file);
+  ExrCounts c;
+  for (float f : film.plane(Aov::Fate)) ++c.fates[static_cast<std::size_t>(std::lround(f))];
+  for (float s : film.plane(Aov::Steps)) c.steps += s;
+  return c;
+}
+
+void expectFatesMatch(const nlohmann::json& p, const ExrCounts& exr) {
+  for (int f = 0; f < kFateCount; ++f)
+    EXPECT_EQ(p["fates"][toString(static_cast<Fate>(f))].get<long long>(), exr.fates[static_cast<std::size_t>(f)])
+        << toString(static_cast<Fate>(f));
+}
+
+TEST(Profile, CpuStepsInsideAndOutsideTheRegionsAddUpAndTheSplitIsMeasured) {
+  TempDir dir("profile-cpu");
+  const auto log = dir / "log.txt";
+  ASSERT_EQ(testing::runBendray("profile " + quoted(demoScene()) + " --width 40 --height 24 -q -o " +
+                                    quoted((dir / "p").string()),
+                                log),
+            0)
+      << testing::readText(log);
+  const nlohmann::json p = nlohmann::json::parse(testing::readText(dir / "p" / "profile.json"));
+  EXPECT_EQ(p["backend"], "cpu");
+  const ExrCounts exr = countExr(dir / "p" / "render.exr");
+  expectFatesMatch(p, exr);
+  const auto& r = p["influence_regions"];
+  ASSERT_TRUE(r["measured"].get<bool>());
+  ASSERT_EQ(r["radii"].size(), 1u);
+  EXPECT_GT(r["radii"][0].get<double>(), 10.0);  // at least 10 M
+  const long long inside = r["steps_inside"].get<long long>(), outside = r["steps_outside"].get<long long>();
+  EXPECT_GT(inside, 0);
+  EXPECT_EQ(inside + outside, r["steps_total"].get<long long>());
+  // samples = 1: the second pass traces the renderer's primary rays exactly.
+  EXPECT_EQ(static_cast<double>(inside + outside), exr.steps);
+  const auto& t = p["time_split"];
+  EXPECT_GE(t["integration_seconds"].get<double>(), 0.0);
+  EXPECT_GE(t["intersection_seconds"].get<double>(), 0.0);
+  EXPECT_NEAR(t["integration_seconds"].get<double>() + t["intersection_seconds"].get<double>() +
+                  t["other_seconds"].get<double>(),
+              p["render"]["seconds"].get<double>(), 1e-9);
+  // The demo has a disk and two spheres: some calls are timed, the share is a fraction.
+  EXPECT_GT(t["primary_pass"]["timed_calls"].get<long long>(), 0);
+  EXPECT_GT(t["intersection_fraction"].get<double>(), 0.0);
+  EXPECT_LT(t["intersection_fraction"].get<double>(), 1.0);
+  EXPECT_TRUE(std::filesystem::exists(dir / "p" / "steps_outside_regions.png"));
+}
+
+TEST(Profile, TracerCountersAreFreeOfSideEffects) {
+  // The same ray with and without the profiling options: the same steps and fate.
+  const Scene scene = loadScene(demoScene(), {"render.width=16", "render.height=9"});
+  const CpuRenderer renderer(scene);
+  const std::vector<dvec4> regions = {dvec4(0, 0, 0, 20.0)};
+  long long inside = 0, steps = 0;
+  for (int k = 0; k < 16; ++k) {
+    const GeodesicState ray = renderer.camera().ray(k + 0.5, 4.5);
+    TraceOptions opt = renderer.traceOptions();
+    const TraceResult plain = traceGeodesic(renderer.spacetime(), ray, opt);
+    opt.regions = &regions;
+    opt.timeQueries = true;
+    const TraceResult counted = traceGeodesic(renderer.spacetime(), ray, opt);
+    EXPECT_EQ(plain.steps, counted.steps);
+    EXPECT_EQ(plain.fate, counted.fate);
+    EXPECT_EQ(plain.segmentQueries, counted.segmentQueries);
+    EXPECT_EQ(plain.stepsInRegions, 0);
+    EXPECT_EQ(plain.timedCalls, 0);
+    EXPECT_EQ(plain.querySeconds, 0.0);
+    EXPECT_LE(counted.stepsInRegions, counted.steps);
+    EXPECT_GE(counted.timedCalls, counted.segmentQueries);
+    inside += counted.stepsInRegions;
+    steps += counted.steps;
+  }
+  // The camera is 30 M from the hole: the rays start outside r = 20 and most enter it.
+  EXPECT_GT(inside, 0);
+  EXPECT_LT(inside, steps);
+}
+
+// A hole with a sphere, a disk, a transformed mesh and two instances (a tetrahedron).
+void writeMeshScene(const TempDir& dir) {
+  testing::writeText(dir / "tet.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 2 4\nf 1 3 4\nf 2 3 4\n");
+  testing::writeText(dir / "scene.toml", R"([render]
+width = 32
+height = 18
+[camera]
+position = [0, 2, -30]
+look_at = [0, 0, 0]
+fov = 40
+[spacetime]
+model = "schwarzschild"
+[[spacetime.masses]]
+position = [1, 0, 0]
+mass = 1
+[integrator]
+method = "rk4"
+step = 0.1
+[[materials]]
+name = "m"
+type = "diffuse"
+[[objects]]
+type = "sphere"
+center = [0, 0, 12]
+radius = 2
+material = "m"
+[[objects]]
+type = "disk"
+around = 0
+inner = 6
+outer = 14
+material = "m"
+[[objects]]
+type = "mesh"
+path = "tet.obj"
+translate = [150, 0, 5]
+rotate = [10, 20, 30]
+scale = 2
+material = "m"
+[[objects]]
+type = "instances"
+path = "tet.obj"
+transforms = [{translate = [-40, 3, 0], scale = 3}, {translate = [0, 170, 10], rotate = [0, 45, 0]}]
+material = "m"
+)");
+}
+
+TEST(Profile, InfluenceRadiiAreTheVulkanRenderers) {
+  REQUIRE_DEVICE();
+  TempDir dir("profile-radii");
+  writeMeshScene(dir);
+  for (const std::string& file : {(dir / "scene.toml").string(), demoScene()}) {
+    const Scene scene = loadScene(file);
+    const CpuRenderer cpu(scene);
+    const std::vector<double> mine = vulkanInfluenceRadii(cpu.scene(), cpu.spacetime(), cpu.camera().pixelAngle());
+    const VulkanRenderer gpu(scene);
+    const std::vector<double>& theirs = gpu.influenceRadii();
+    ASSERT_EQ(mine.size(), theirs.size()) << file;
+    for (std::size_t k = 0; k < mine.size(); ++k) EXPECT_NEAR(mine[k], theirs[k], 1e-9 * theirs[k]) << file;
+  }
+}
+
+TEST(Profile, VulkanFatesMatchTheExrAndStepsAddUp) {
+  REQUIRE_DEVICE();
+  TempDir dir("profile-vk");
+  const auto log = dir / "log.txt";
+  // The demo scene: a disk, two spheres and a light (shadow rays).
+  ASSERT_EQ(testing::runBendray("profile " + quoted(demoScene()) + " --backend vulkan --width 32 --height 18 -q -o " +
+                                    quoted((dir / "demo").string()),
+                                log),
+            0)
+      << testing::readText(log);
+  nlohmann::json p = nlohmann::json::parse(testing::readText(dir / "demo" / "profile.json"));
+  EXPECT_EQ(p["backend"], "vulkan");
+  ExrCounts exr = countExr(dir / "demo" / "render.exr");
+  expectFatesMatch(p, exr);
+  long long pixels = 0;
+  for (const auto& [fate, count] : p["fates"].items()) pixels += count.get<long long>();
+  EXPECT_EQ(pixels, 32 * 18);
+  const auto& r = p["influence_regions"];
+  ASSERT_TRUE(r["measured"].get<bool>());
+  EXPECT_EQ(r["steps_inside"].get<long long>() + r["steps_outside"].get<long long>(), r["steps_total"].get<long long>());
+  EXPECT_EQ(static_cast<double>(r["steps_total"].get<long long>()), exr.steps);
+  EXPECT_EQ(r["steps_total"].get<long long>(), p["render"]["steps"].get<long long>());
+  EXPECT_GE(r["straight_queries"].get<long long>(), 0);
+  EXPECT_GT(r["secondary_queries"].get<long long>(), 0);  // shadow rays toward the light
+  EXPECT_EQ(r["primary_queries"].get<long long>() + r["secondary_queries"].get<long long>(),
+            p["render"]["scene_queries"].get<long long>());
+  EXPECT_GT(p["time_split"]["gpu_ms"].get<double>(), 0.0);
+  EXPECT_TRUE(p["time_split"]["primary_rendered_separately"].get<bool>());
+  EXPECT_EQ(p["slowest_percent"]["pixels"].size(), 6u);  // ceil(1% of 576)
+
+  // The Schwarzschild checker: the camera (30 M) is inside the region and nothing is in
+  // the way, so every escaping ray makes exactly one straight query, to infinity.
+  ASSERT_EQ(testing::runBendray("profile " + quoted(std::string(BENDRAY_SOURCE_DIR) +
+                                                    "/scenes/validation/schwarzschild_checker.toml") +
+                                    " --backend vulkan --width 24 --height 18 -q -o " + quoted((dir / "bh").string()),
+                                log),
+            0)
+      << testing::readText(log);
+  p = nlohmann::json::parse(testing::readText(dir / "bh" / "profile.json"));
+  exr = countExr(dir / "bh" / "render.exr");
+  expectFatesMatch(p, exr);
+  EXPECT_GT(exr.fates[0], 0);
+  EXPECT_GT(exr.fates[1], 0);
+  EXPECT_EQ(p["influence_regions"]["straight_queries"].get<long long>(), exr.fates[0]);
+  EXPECT_EQ(p["influence_regions"]["secondary_queries"].get<long long>(), 0);
+  EXPECT_FALSE(p["time_split"]["primary_rendered_separately"].get<bool>());
+}
+
+TEST(Profile, VulkanUniformModeSaysTheSplitIsNotMeasured) {
+  REQUIRE_DEVICE();
+  const Scene scene = loadScene(std::string(BENDRAY_SOURCE_DIR) + "/scenes/validation/schwarzschild_checker.toml",
+                                {"render.width=16", "render.height=12", "vulkan.mode=\"uniform\"", "vulkan.uniform_step=1.0"});
+  ProfileOptions options;
+  options.backend = "vulkan";
+  const ProfileResult p = profileScene(scene, options);
+  EXPECT_FALSE(p.regions.measured);
+  EXPECT_GT(p.regions.total, 0);
+  const nlohmann::json j = toJson(p);
+  EXPECT_TRUE(j["influence_regions"]["steps_inside"].is_null());
+  EXPECT_EQ(j["render"]["mode"], "uniform");
+}
+
+TEST(Sweep, VulkanRowsHaveErrorsAndTimes) {
+  REQUIRE_DEVICE();
+  TempDir dir("sweep-vk");
+  testing::writeText(dir / "scene.toml", testing::schwarzschildScene(24, 18));
+  testing::writeText(dir / "sweep.toml", R"(scene = "scene.toml"
+runs = 2
+[reference]
+integrator.tolerance = 1e-12
+[[grid]]
+backend = ["cpu", "vulkan"]
+integrator.method = "rk4"
+integrator.step = 0.1
+[[grid]]
+backend = "vulkan"
+vulkan.mode = "uniform"
+vulkan.uniform_step = [1.0, 0.5]
+vulkan.precision = "fp32"
+)");
+  const SweepSpec spec = loadSweep(dir / "sweep.toml");
+  ASSERT_EQ(spec.configs.size(), 4u);
+  SweepOptions options;
+  options.quiet = true;
+  options.charts = false;
+  const SweepOutcome out = runSweep(spec, dir / "out", options);
+  ASSERT_EQ(out.rows.size(), 4u);
+  for (const SweepRow& r : out.rows) {
+    ASSERT_TRUE(r.rendered) << r.note;
+    EXPECT_GT(r.timeMedian, 0);
+    EXPECT_GT(r.steps, 0);
+    EXPECT_GT(r.metrics.escapeErrorPixels.count, 200);  // most of the 432 pixels escape
+    EXPECT_TRUE(std::isfinite(r.metrics.escapeErrorPixels.mean));
+    EXPECT_LT(r.metrics.fateDisagreement, 0.1);
+  }
+  EXPECT_EQ(out.rows[0].method, "rk4");
+  EXPECT_TRUE(std::isnan(out.rows[0].gpuMsMedian));
+  EXPECT_EQ(out.rows[1].method, "vulkan adaptive rk4");
+  EXPECT_EQ(out.rows[2].method, "vulkan uniform");
+  for (std::size_t k = 1; k < 4; ++k) {
+    EXPECT_GT(out.rows[k].gpuMsMedian, 0);
+    EXPECT_LE(out.rows[k].gpuMsMin, out.rows[k].gpuMsMedian);
+    EXPECT_FALSE(out.rows[k].device.empty());
+  }
+  // The same rk4 step inside the region: the GPU is as accurate as the CPU, to float.
+  EXPECT_LT(out.rows[1].metrics.escapeErrorPixels.mean, 3 * out.rows[0].metrics.escapeErrorPixels.mean + 1e-3);
+  // Uniform mode: halving the step lowers the error and doubles the steps.
+  EXPECT_LT(out.rows[3].metrics.escapeErrorPixels.mean, out.rows[2].metrics.escapeErrorPixels.mean);
+  EXPECT_GT(out.rows[3].steps, out.rows[2].steps * 3 / 2);
+
+  const auto csv = parseCsv(readWholeFile(out.resultsCsv));
+  ASSERT_EQ(csv.size(), 5u);
+  std::map<std::string, std::size_t> col;
+  for (std::size_t k = 0; k < csv[0].size(); ++k) col[csv[0][k]] = k;
+  for (const char* name : {"method", "gpu_ms_median", "gpu_ms_min", "device", "vulkan.mode", "vulkan.uniform_step"})
+    ASSERT_TRUE(col.count(name)) << name;
+  EXPECT_TRUE(csv[1][col["gpu_ms_median"]].empty());
+  for (std::size_t r = 2; r < csv.size(); ++r) {
+    EXPECT_FALSE(csv[r][col["gpu_ms_median"]].empty()) << r;
+    EXPECT_FALSE(csv[r][col["escape_px_mean"]].empty()) << r;
+    EXPECT_EQ(csv[r][col["backend"]], "vulkan");
+  }
+  EXPECT_EQ(csv[3][col["vulkan.uniform_step"]], "1");
+  std::map<std::string, double> order;
+  for (const OrderFit& f : out.orders) order[f.key] = f.order;
+  EXPECT_TRUE(order.count("vulkan.uniform_step"));
+}
+
+}  // namespace
+}  // namespace bendray
