@@ -5,6 +5,8 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cmath>
+#include <cstdlib>
 #include <cstring>
 
 namespace bendray::vk {
@@ -26,6 +28,8 @@ const char* resultName(VkResult result) {
     case VK_ERROR_INCOMPATIBLE_DRIVER: return "VK_ERROR_INCOMPATIBLE_DRIVER";
     case VK_ERROR_TOO_MANY_OBJECTS: return "VK_ERROR_TOO_MANY_OBJECTS";
     case VK_ERROR_FORMAT_NOT_SUPPORTED: return "VK_ERROR_FORMAT_NOT_SUPPORTED";
+    case VK_ERROR_FRAGMENTED_POOL: return "VK_ERROR_FRAGMENTED_POOL";
+    case VK_ERROR_OUT_OF_POOL_MEMORY: return "VK_ERROR_OUT_OF_POOL_MEMORY";
     default: return "VkResult";
   }
 }
@@ -39,6 +43,22 @@ void checkResult(VkResult result, const char* call, const char* file, int line) 
 namespace {
 
 const char* kValidationLayer = "VK_LAYER_KHRONOS_validation";
+
+// "12582912 bytes (12.0 MiB)".
+std::string formatBytes(std::uint64_t bytes) {
+  const double b = static_cast<double>(bytes);
+  if (b >= 1024.0 * 1024 * 1024) return fmt::format("{} bytes ({:.1f} GiB)", bytes, b / (1024.0 * 1024 * 1024));
+  if (b >= 1024.0 * 1024) return fmt::format("{} bytes ({:.1f} MiB)", bytes, b / (1024.0 * 1024));
+  if (b >= 1024.0) return fmt::format("{} bytes ({:.1f} KiB)", bytes, b / 1024.0);
+  return fmt::format("{} bytes", bytes);
+}
+
+// A hung submission gets this much longer to finish before its resources are abandoned.
+constexpr std::uint64_t kGraceNs = 5'000'000'000ull;
+
+std::uint64_t toNanoseconds(double seconds) {
+  return static_cast<std::uint64_t>(std::min(seconds, 1e9) * 1e9);
+}
 
 const char* typeName(VkPhysicalDeviceType type) {
   switch (type) {
@@ -108,6 +128,42 @@ VKAPI_ATTR VkBool32 VKAPI_CALL debugCallback(VkDebugUtilsMessageSeverityFlagBits
 
 }  // namespace
 
+FaultPlan parseFaultPlan(const char* text) {
+  FaultPlan plan;
+  if (!text || !*text) return plan;
+  std::string value(text);
+  std::string kind = value;
+  const std::size_t colon = value.find(':');
+  if (colon != std::string::npos) {
+    kind = value.substr(0, colon);
+    const std::string count = value.substr(colon + 1);
+    char* end = nullptr;
+    const long n = std::strtol(count.c_str(), &end, 10);
+    if (count.empty() || *end != '\0' || n < 1 || n > 1'000'000'000)
+      throw RuntimeError(fmt::format("BENDRAY_VK_FAULT='{}': the count after ':' must be an integer >= 1", value));
+    plan.nth = static_cast<int>(n);
+  }
+  if (kind == "oom") plan.kind = FaultKind::OutOfDeviceMemory;
+  else if (kind == "oom-host") plan.kind = FaultKind::OutOfHostMemory;
+  else if (kind == "map") plan.kind = FaultKind::MapFailed;
+  else if (kind == "lost") plan.kind = FaultKind::LostAtSubmit;
+  else if (kind == "lost-wait") plan.kind = FaultKind::LostAtWait;
+  else if (kind == "hang") plan.kind = FaultKind::Hang;
+  else
+    throw RuntimeError(fmt::format("BENDRAY_VK_FAULT='{}': unknown fault (expected oom, oom-host, map, lost, "
+                                   "lost-wait or hang, optionally followed by :N)",
+                                   value));
+  return plan;
+}
+
+double parseTimeoutSeconds(const char* text) {
+  char* end = nullptr;
+  const double seconds = text ? std::strtod(text, &end) : 0;
+  if (!text || end == text || *end != '\0' || !std::isfinite(seconds) || !(seconds > 0))
+    throw RuntimeError(fmt::format("BENDRAY_VK_TIMEOUT='{}': expected a number of seconds > 0", text ? text : ""));
+  return seconds;
+}
+
 std::vector<DeviceInfo> listDevices() {
   VkInstance instance = VK_NULL_HANDLE;
   if (makeInstance(false, instance) != VK_SUCCESS) return {};
@@ -119,10 +175,19 @@ std::vector<DeviceInfo> listDevices() {
 }
 
 Context::Context(const ContextOptions& options) {
+  fault_ = parseFaultPlan(std::getenv("BENDRAY_VK_FAULT"));
+  const char* timeout = std::getenv("BENDRAY_VK_TIMEOUT");
+  const double envTimeout = timeout && *timeout ? parseTimeoutSeconds(timeout) : 0;
   try {
     createInstance(options.validation);
     if (options.validation) createDebugMessenger();
     pickPhysicalDevice(options.device, options.needFloat64);
+    if (options.submitTimeoutSeconds > 0)
+      timeoutSeconds_ = options.submitTimeoutSeconds;
+    else if (envTimeout > 0)
+      timeoutSeconds_ = envTimeout;
+    else
+      timeoutSeconds_ = info_.type == "CPU" ? kCpuSubmitTimeout : kGpuSubmitTimeout;
     createDevice(options.needFloat64);
     createCommandPool();
   } catch (...) {
@@ -134,8 +199,14 @@ Context::Context(const ContextOptions& options) {
 Context::~Context() { release(); }
 
 void Context::release() {
+  if (abandoned_) {
+    // A submission still runs on a hung device: waiting for it or destroying what it uses
+    // could hang or crash, so the device and instance are left to the process exit.
+    device_ = VK_NULL_HANDLE, messenger_ = VK_NULL_HANDLE, instance_ = VK_NULL_HANDLE;
+    return;
+  }
   if (device_) {
-    vkDeviceWaitIdle(device_);
+    vkDeviceWaitIdle(device_);  // VK_ERROR_DEVICE_LOST on a lost device: nothing to wait for
     if (fence_) vkDestroyFence(device_, fence_, nullptr);
     if (commandPool_) vkDestroyCommandPool(device_, commandPool_, nullptr);
     vkDestroyDevice(device_, nullptr);
@@ -214,9 +285,15 @@ void Context::pickPhysicalDevice(int requested, bool needFloat64) {
   if (needFloat64 && !info_.float64)
     throw RuntimeError(fmt::format("Vulkan: device {} ({}) has no shaderFloat64; set vulkan.precision = \"fp32\"",
                                    chosen, info_.name));
-  VkPhysicalDeviceProperties props;
-  vkGetPhysicalDeviceProperties(physical_, &props);
-  timestampPeriod_ = props.limits.timestampPeriod;
+  VkPhysicalDeviceMaintenance3Properties maintenance3{};
+  maintenance3.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_MAINTENANCE_3_PROPERTIES;
+  VkPhysicalDeviceProperties2 props2{};
+  props2.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2;
+  props2.pNext = &maintenance3;
+  vkGetPhysicalDeviceProperties2(physical_, &props2);
+  timestampPeriod_ = props2.properties.limits.timestampPeriod;
+  maxStorageRange_ = props2.properties.limits.maxStorageBufferRange;
+  if (maintenance3.maxMemoryAllocationSize > 0) maxAllocation_ = maintenance3.maxMemoryAllocationSize;
   vkGetPhysicalDeviceMemoryProperties(physical_, &memory_);
 }
 
@@ -267,64 +344,213 @@ std::uint32_t Context::memoryType(std::uint32_t typeBits, VkMemoryPropertyFlags 
   throw RuntimeError("Vulkan: no host-visible coherent memory type");
 }
 
+std::uint64_t Context::heapBytes(std::uint32_t typeBits, VkMemoryPropertyFlags flags) const {
+  std::uint64_t largest = 0;
+  for (std::uint32_t i = 0; i < memory_.memoryTypeCount; ++i)
+    if ((typeBits & (1u << i)) && (memory_.memoryTypes[i].propertyFlags & flags) == flags)
+      largest = std::max<std::uint64_t>(largest, memory_.memoryHeaps[memory_.memoryTypes[i].heapIndex].size);
+  return largest;
+}
+
+VkResult Context::injectedFault(Site site) {
+  Site at = Site::Allocate;
+  VkResult result = VK_SUCCESS;
+  switch (fault_.kind) {
+    case FaultKind::None: return VK_SUCCESS;
+    case FaultKind::OutOfDeviceMemory: at = Site::Allocate, result = VK_ERROR_OUT_OF_DEVICE_MEMORY; break;
+    case FaultKind::OutOfHostMemory: at = Site::Allocate, result = VK_ERROR_OUT_OF_HOST_MEMORY; break;
+    case FaultKind::MapFailed: at = Site::Map, result = VK_ERROR_MEMORY_MAP_FAILED; break;
+    case FaultKind::LostAtSubmit: at = Site::Submit, result = VK_ERROR_DEVICE_LOST; break;
+    case FaultKind::LostAtWait: at = Site::Wait, result = VK_ERROR_DEVICE_LOST; break;
+    case FaultKind::Hang: at = Site::Wait, result = VK_TIMEOUT; break;
+  }
+  if (at != site || ++faultCalls_ != fault_.nth) return VK_SUCCESS;
+  return result;
+}
+
+void Context::check(VkResult result, const char* call) {
+  if (result == VK_SUCCESS) return;
+  if (result == VK_ERROR_DEVICE_LOST) {
+    lost_ = true;
+    throw RuntimeError(fmt::format("Vulkan: device lost (VK_ERROR_DEVICE_LOST) in {} at submission {} on {}: the "
+                                   "driver reset the device or the GPU faulted, and the render stopped (run it "
+                                   "again, or use --backend cpu)",
+                                   call, submissions_, info_.name));
+  }
+  if (result == VK_ERROR_OUT_OF_DEVICE_MEMORY || result == VK_ERROR_OUT_OF_HOST_MEMORY)
+    throw RuntimeError(fmt::format("Vulkan: out of {} memory ({}) in {} on {} ({} buffers of {} allocated)",
+                                   result == VK_ERROR_OUT_OF_HOST_MEMORY ? "host" : "device", resultName(result),
+                                   call, info_.name, allocations_, formatBytes(allocatedBytes_)));
+  throw RuntimeError(fmt::format("Vulkan: {} failed with {} ({}) on {}", call, resultName(result),
+                                 static_cast<int>(result), info_.name));
+}
+
 VkCommandBuffer Context::beginCommands() {
+  if (lost_) throw RuntimeError(fmt::format("Vulkan: the device {} was lost; no more work can be submitted", info_.name));
   VkCommandBufferAllocateInfo alloc{};
   alloc.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO;
   alloc.commandPool = commandPool_;
   alloc.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
   alloc.commandBufferCount = 1;
   VkCommandBuffer commands;
-  BENDRAY_VK_CHECK(vkAllocateCommandBuffers(device_, &alloc, &commands));
+  check(vkAllocateCommandBuffers(device_, &alloc, &commands), "vkAllocateCommandBuffers");
   VkCommandBufferBeginInfo begin{};
   begin.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO;
   begin.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
-  BENDRAY_VK_CHECK(vkBeginCommandBuffer(commands, &begin));
+  const VkResult r = vkBeginCommandBuffer(commands, &begin);
+  if (r != VK_SUCCESS) vkFreeCommandBuffers(device_, commandPool_, 1, &commands);
+  check(r, "vkBeginCommandBuffer");
   return commands;
 }
 
+// Every wait is bounded (timeoutSeconds_): a submission that does not finish in time is
+// reported as a hang and the device treated as lost, rather than waiting forever.
 void Context::submitAndWait(VkCommandBuffer commands) {
-  BENDRAY_VK_CHECK(vkEndCommandBuffer(commands));
+  const auto freeCommands = [&] { vkFreeCommandBuffers(device_, commandPool_, 1, &commands); };
+  if (lost_) {
+    freeCommands();
+    throw RuntimeError(fmt::format("Vulkan: the device {} was lost; no more work can be submitted", info_.name));
+  }
+  VkResult r = vkEndCommandBuffer(commands);
+  if (r == VK_SUCCESS) r = vkResetFences(device_, 1, &fence_);
+  if (r != VK_SUCCESS) {
+    freeCommands();
+    check(r, "vkEndCommandBuffer/vkResetFences");
+  }
   VkSubmitInfo submit{};
   submit.sType = VK_STRUCTURE_TYPE_SUBMIT_INFO;
   submit.commandBufferCount = 1;
   submit.pCommandBuffers = &commands;
-  BENDRAY_VK_CHECK(vkResetFences(device_, 1, &fence_));
-  BENDRAY_VK_CHECK(vkQueueSubmit(queue_, 1, &submit, fence_));
-  BENDRAY_VK_CHECK(vkWaitForFences(device_, 1, &fence_, VK_TRUE, UINT64_MAX));
-  vkFreeCommandBuffers(device_, commandPool_, 1, &commands);
+  ++submissions_;
+  r = injectedFault(Site::Submit);
+  if (r == VK_SUCCESS) r = vkQueueSubmit(queue_, 1, &submit, fence_);
+  if (r != VK_SUCCESS) {
+    freeCommands();  // not submitted (or, on a lost device, never to run)
+    check(r, "vkQueueSubmit");
+  }
+  r = injectedFault(Site::Wait);
+  if (r == VK_SUCCESS) r = vkWaitForFences(device_, 1, &fence_, VK_TRUE, toNanoseconds(timeoutSeconds_));
+  if (r == VK_SUCCESS) {
+    freeCommands();
+    return;
+  }
+  // Failed or timed out: the command buffer may still be pending. Give it a grace period
+  // (a lost device answers at once); free it only once it is no longer running.
+  lost_ = true;
+  const VkResult settled = vkWaitForFences(device_, 1, &fence_, VK_TRUE, kGraceNs);
+  if (settled == VK_SUCCESS || settled == VK_ERROR_DEVICE_LOST)
+    freeCommands();
+  else
+    abandoned_ = true;
+  if (r == VK_TIMEOUT)
+    throw RuntimeError(fmt::format("Vulkan: submission {} on {} did not finish within {} s: the device is treated "
+                                   "as hung (lost) and the render stopped (BENDRAY_VK_TIMEOUT=SECONDS sets the "
+                                   "limit; or use --backend cpu)",
+                                   submissions_, info_.name, timeoutSeconds_));
+  check(r, "vkWaitForFences");
+  throw RuntimeError("Vulkan: vkWaitForFences failed");  // unreachable: check throws
 }
 
 // --- buffers ------------------------------------------------------------------------------
 
-Buffer::Buffer(Context& context, std::size_t bytes) : context_(context), size_(std::max<std::size_t>(bytes, 16)) {
+Buffer::Buffer(Context& context, std::size_t bytes, std::string purpose)
+    : context_(context), purpose_(std::move(purpose)), size_(std::max<std::size_t>(bytes, 16)) {
+  try {
+    create();
+  } catch (...) {
+    release();
+    throw;
+  }
+}
+
+void Buffer::create() {
+  constexpr VkMemoryPropertyFlags kHostVisible = VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT;
+  const VkDevice d = context_.device();
+  // Limits first: a larger storage buffer cannot be bound (maxStorageBufferRange) or
+  // allocated in one piece (maxMemoryAllocationSize).
+  if (size_ > context_.maxStorageBufferRange())
+    throw RuntimeError(fmt::format("Vulkan: {} needs {}, more than the largest storage buffer of {} "
+                                   "(maxStorageBufferRange {}): use a smaller image or scene, or --backend cpu",
+                                   purpose_, formatBytes(size_), context_.info().name,
+                                   formatBytes(context_.maxStorageBufferRange())));
+  if (size_ > context_.maxAllocationBytes())
+    throw RuntimeError(fmt::format("Vulkan: {} needs {}, more than the largest allocation of {} "
+                                   "(maxMemoryAllocationSize {}): use a smaller image or scene, or --backend cpu",
+                                   purpose_, formatBytes(size_), context_.info().name,
+                                   formatBytes(context_.maxAllocationBytes())));
   VkBufferCreateInfo info{};
   info.sType = VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO;
   info.size = size_;
   info.usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT;
   info.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
-  BENDRAY_VK_CHECK(vkCreateBuffer(context_.device(), &info, nullptr, &buffer_));
+  VkResult r = vkCreateBuffer(d, &info, nullptr, &buffer_);
+  if (r != VK_SUCCESS) {
+    buffer_ = VK_NULL_HANDLE;
+    fail(r, "vkCreateBuffer", size_);
+  }
   VkMemoryRequirements req;
-  vkGetBufferMemoryRequirements(context_.device(), buffer_, &req);
+  vkGetBufferMemoryRequirements(d, buffer_, &req);
   VkMemoryAllocateInfo alloc{};
   alloc.sType = VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO;
   alloc.allocationSize = req.size;
-  alloc.memoryTypeIndex =
-      context_.memoryType(req.memoryTypeBits, VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT);
-  const VkResult r = vkAllocateMemory(context_.device(), &alloc, nullptr, &memory_);
+  alloc.memoryTypeIndex = context_.memoryType(req.memoryTypeBits, kHostVisible);
+  r = context_.injectedFault(Context::Site::Allocate);
+  if (r == VK_SUCCESS) r = vkAllocateMemory(d, &alloc, nullptr, &memory_);
   if (r != VK_SUCCESS) {
-    vkDestroyBuffer(context_.device(), buffer_, nullptr);
-    checkResult(r, "vkAllocateMemory", __FILE__, __LINE__);
+    memory_ = VK_NULL_HANDLE;
+    fail(r, "vkAllocateMemory", req.size);
   }
-  BENDRAY_VK_CHECK(vkBindBufferMemory(context_.device(), buffer_, memory_, 0));
-  BENDRAY_VK_CHECK(vkMapMemory(context_.device(), memory_, 0, VK_WHOLE_SIZE, 0, &mapped_));
+  context_.noteAllocation(size_);
+  counted_ = true;
+  r = vkBindBufferMemory(d, buffer_, memory_, 0);
+  if (r != VK_SUCCESS) fail(r, "vkBindBufferMemory", req.size);
+  r = context_.injectedFault(Context::Site::Map);
+  if (r == VK_SUCCESS) r = vkMapMemory(d, memory_, 0, VK_WHOLE_SIZE, 0, &mapped_);
+  if (r != VK_SUCCESS) {
+    mapped_ = nullptr;
+    fail(r, "vkMapMemory", req.size);
+  }
   std::memset(mapped_, 0, size_);
 }
 
-Buffer::~Buffer() {
-  if (mapped_) vkUnmapMemory(context_.device(), memory_);
-  vkDestroyBuffer(context_.device(), buffer_, nullptr);
-  vkFreeMemory(context_.device(), memory_, nullptr);
+void Buffer::fail(VkResult result, const char* call, std::uint64_t bytes) {
+  constexpr VkMemoryPropertyFlags kHostVisible = VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT;
+  const std::size_t before = context_.allocatedBytes() - (counted_ ? size_ : 0);
+  const int buffers = context_.allocations() - (counted_ ? 1 : 0);
+  if (result == VK_ERROR_OUT_OF_DEVICE_MEMORY || result == VK_ERROR_OUT_OF_HOST_MEMORY) {
+    std::string heap;
+    if (result == VK_ERROR_OUT_OF_DEVICE_MEMORY && memory_ == VK_NULL_HANDLE && buffer_ != VK_NULL_HANDLE) {
+      VkMemoryRequirements req;
+      vkGetBufferMemoryRequirements(context_.device(), buffer_, &req);
+      heap = fmt::format(", in a memory heap of {}", formatBytes(context_.heapBytes(req.memoryTypeBits, kHostVisible)));
+    }
+    const std::string earlier =
+        buffers == 0 ? std::string("the first buffer")
+                     : fmt::format("{} {} of {} already allocated", buffers, buffers == 1 ? "buffer" : "buffers",
+                                   formatBytes(before));
+    throw RuntimeError(fmt::format("Vulkan: out of {} memory ({}) allocating {} for {} on {} ({}; {}{}): use a "
+                                   "smaller image or scene, or --backend cpu",
+                                   result == VK_ERROR_OUT_OF_HOST_MEMORY ? "host" : "device", resultName(result),
+                                   formatBytes(bytes), purpose_, context_.info().name, call, earlier, heap));
+  }
+  if (result == VK_ERROR_MEMORY_MAP_FAILED)
+    throw RuntimeError(fmt::format("Vulkan: cannot map {} of {} into host memory (VK_ERROR_MEMORY_MAP_FAILED) on {}",
+                                   formatBytes(bytes), purpose_, context_.info().name));
+  context_.check(result, call);
+  throw RuntimeError(fmt::format("Vulkan: {} failed", call));  // unreachable: check throws
 }
+
+void Buffer::release() {
+  if (context_.abandoned()) return;  // a hung submission may still use it (Context::abandoned)
+  const VkDevice d = context_.device();
+  if (mapped_) vkUnmapMemory(d, memory_);
+  if (buffer_) vkDestroyBuffer(d, buffer_, nullptr);
+  if (memory_) vkFreeMemory(d, memory_, nullptr);
+  if (counted_) context_.noteRelease(size_);
+  mapped_ = nullptr, buffer_ = VK_NULL_HANDLE, memory_ = VK_NULL_HANDLE, counted_ = false;
+}
+
+Buffer::~Buffer() { release(); }
 
 void Buffer::upload(const void* source, std::size_t bytes) {
   BENDRAY_CHECK(bytes <= size_, "buffer upload larger than the buffer");
@@ -349,6 +575,7 @@ ComputeKernel::ComputeKernel(Context& context, const std::uint32_t* spirv, std::
 ComputeKernel::~ComputeKernel() { release(); }
 
 void ComputeKernel::release() {
+  if (context_.abandoned()) return;  // a hung submission may still use it (Context::abandoned)
   VkDevice d = context_.device();
   if (queries_) vkDestroyQueryPool(d, queries_, nullptr);
   if (pipeline_) vkDestroyPipeline(d, pipeline_, nullptr);
@@ -454,8 +681,10 @@ double ComputeKernel::dispatch(std::uint32_t groupsX, std::uint32_t groupsY, con
                        nullptr, 0, nullptr);
   context_.submitAndWait(commands);
   std::uint64_t stamps[2] = {0, 0};
-  BENDRAY_VK_CHECK(vkGetQueryPoolResults(context_.device(), queries_, 0, 2, sizeof(stamps), stamps,
-                                         sizeof(std::uint64_t), VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT));
+  // The fence has signalled, so WAIT_BIT returns at once (or VK_ERROR_DEVICE_LOST).
+  context_.check(vkGetQueryPoolResults(context_.device(), queries_, 0, 2, sizeof(stamps), stamps,
+                                       sizeof(std::uint64_t), VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT),
+                 "vkGetQueryPoolResults");
   return static_cast<double>(stamps[1] - stamps[0]) * context_.timestampPeriod() * 1e-6;
 }
 

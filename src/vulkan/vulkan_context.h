@@ -36,7 +36,34 @@ struct ContextOptions {
   int device = -1;           // -1: the first suitable device
   bool validation = false;   // VK_LAYER_KHRONOS_validation and a debug messenger
   bool needFloat64 = false;  // enable shaderFloat64 (RuntimeError if absent)
+  // Longest wait for one submission before the device is declared hung (and treated as
+  // lost). 0: BENDRAY_VK_TIMEOUT (seconds) if set, else kGpuSubmitTimeout for a GPU and
+  // kCpuSubmitTimeout for a CPU device such as lavapipe (docs/vulkan.md, "Faults").
+  double submitTimeoutSeconds = 0;
 };
+
+constexpr double kGpuSubmitTimeout = 120;   // seconds; GPU drivers' own watchdogs are shorter
+constexpr double kCpuSubmitTimeout = 3600;  // seconds; lavapipe runs a tile on the CPU cores
+
+// The testing hook BENDRAY_VK_FAULT=KIND[:N] (docs/vulkan.md, "Faults"): the N-th call
+// (default 1) of the matching kind reports the failure instead of calling the driver.
+enum class FaultKind {
+  None,
+  OutOfDeviceMemory,  // "oom": vkAllocateMemory -> VK_ERROR_OUT_OF_DEVICE_MEMORY
+  OutOfHostMemory,    // "oom-host": vkAllocateMemory -> VK_ERROR_OUT_OF_HOST_MEMORY
+  MapFailed,          // "map": vkMapMemory -> VK_ERROR_MEMORY_MAP_FAILED
+  LostAtSubmit,       // "lost": vkQueueSubmit -> VK_ERROR_DEVICE_LOST
+  LostAtWait,         // "lost-wait": vkWaitForFences -> VK_ERROR_DEVICE_LOST
+  Hang,               // "hang": vkWaitForFences -> VK_TIMEOUT (the submission timed out)
+};
+struct FaultPlan {
+  FaultKind kind = FaultKind::None;
+  int nth = 1;
+};
+// Parses a BENDRAY_VK_FAULT value (null or empty: no fault); RuntimeError if malformed.
+FaultPlan parseFaultPlan(const char* text);
+// Parses a BENDRAY_VK_TIMEOUT value in seconds (> 0); RuntimeError if malformed.
+double parseTimeoutSeconds(const char* text);
 
 // Devices the loader reports (empty without a loader or ICD; never throws).
 std::vector<DeviceInfo> listDevices();
@@ -59,8 +86,37 @@ class Context {
 
   std::uint32_t memoryType(std::uint32_t typeBits, VkMemoryPropertyFlags flags) const;
   VkCommandBuffer beginCommands();
-  // Submits, waits, frees the command buffer.
+  // Submits, waits at most submitTimeout() seconds, frees the command buffer. A lost
+  // device (VK_ERROR_DEVICE_LOST) or a timeout throws RuntimeError and marks the context
+  // lost: every later submission throws at once.
   void submitAndWait(VkCommandBuffer commands);
+  double submitTimeout() const { return timeoutSeconds_; }
+  bool lost() const { return lost_; }
+  // True once a hung submission did not finish even after a grace period: the device
+  // still uses its resources, so they are left to the process exit instead of being
+  // destroyed (destroying them, or waiting for the device, could crash or hang).
+  bool abandoned() const { return abandoned_; }
+
+  // Throws RuntimeError for a failed call on a device: VK_ERROR_DEVICE_LOST marks the
+  // context lost; the message names the call, the device and the submission count.
+  void check(VkResult result, const char* call);
+  // Buffer bookkeeping for out-of-memory messages.
+  void noteAllocation(std::size_t bytes) { allocatedBytes_ += bytes, ++allocations_; }
+  void noteRelease(std::size_t bytes) { allocatedBytes_ -= bytes, --allocations_; }
+  std::size_t allocatedBytes() const { return allocatedBytes_; }
+  int allocations() const { return allocations_; }
+  // Size of the largest heap the memory types in `typeBits` with `flags` live in.
+  std::uint64_t heapBytes(std::uint32_t typeBits, VkMemoryPropertyFlags flags) const;
+
+  // Device limits a storage buffer must respect (maxStorageBufferRange,
+  // maxMemoryAllocationSize).
+  std::uint64_t maxStorageBufferRange() const { return maxStorageRange_; }
+  std::uint64_t maxAllocationBytes() const { return maxAllocation_; }
+
+  // Fault injection (BENDRAY_VK_FAULT): at a call site of the given kind, the VkResult to
+  // report instead of calling the driver, or VK_SUCCESS to call it.
+  enum class Site { Allocate, Map, Submit, Wait };
+  VkResult injectedFault(Site site);
 
   // Debug messenger target.
   void report(VkDebugUtilsMessageSeverityFlagBitsEXT severity, const char* message);
@@ -86,12 +142,21 @@ class Context {
   double timestampPeriod_ = 1;
   int errors_ = 0, warnings_ = 0;
   std::vector<std::string> messages_;
+  std::uint64_t maxStorageRange_ = UINT32_MAX, maxAllocation_ = UINT64_MAX;
+  double timeoutSeconds_ = kGpuSubmitTimeout;
+  bool lost_ = false, abandoned_ = false;
+  long long submissions_ = 0;
+  std::size_t allocatedBytes_ = 0;
+  int allocations_ = 0;
+  FaultPlan fault_;
+  int faultCalls_ = 0;
 };
 
 // A host-visible, host-coherent storage buffer, mapped for its lifetime.
+// `purpose` names the buffer in error messages ("the pixel buffer").
 class Buffer {
  public:
-  Buffer(Context& context, std::size_t bytes);
+  Buffer(Context& context, std::size_t bytes, std::string purpose = "a storage buffer");
   ~Buffer();
   Buffer(const Buffer&) = delete;
   Buffer& operator=(const Buffer&) = delete;
@@ -102,11 +167,17 @@ class Buffer {
   void upload(const void* source, std::size_t bytes);
 
  private:
+  void create();
+  void release();
+  [[noreturn]] void fail(VkResult result, const char* call, std::uint64_t bytes);
+
   Context& context_;
+  std::string purpose_;
   VkBuffer buffer_ = VK_NULL_HANDLE;
   VkDeviceMemory memory_ = VK_NULL_HANDLE;
   std::size_t size_ = 0;
   void* mapped_ = nullptr;
+  bool counted_ = false;
 };
 
 // One compute pipeline over storage buffers at the given bindings of set 0, with

@@ -45,6 +45,15 @@ float srgbDecode(float encoded) {
 
 constexpr int kProbeStride = 18;  // probe.comp
 
+// What each binding's buffer holds, for out-of-memory messages (vk::Buffer).
+std::string bufferPurpose(int binding) {
+  static const char* const kNames[] = {"the scene parameters", "the mass buffer",     "the primitive buffer",
+                                       "the material buffer",  "the light buffer",    "the BVH node buffer",
+                                       "the triangle buffer",  "the instance buffer", "the sky image buffer",
+                                       "the pixel buffer"};
+  return binding >= 0 && binding <= BR_BINDING_PIXELS ? kNames[binding] : "a storage buffer";
+}
+
 }  // namespace
 
 // The tightest dopri5 tolerance each precision can follow (docs/vulkan.md): below it the
@@ -374,7 +383,7 @@ void VulkanRenderer::prepareBackground() {
 void VulkanRenderer::prepareBuffers() {
   buffers_.resize(BR_BINDING_PROBE + 1);
   auto make = [&](int binding, const void* data, std::size_t bytes) {
-    buffers_[static_cast<std::size_t>(binding)] = std::make_unique<vk::Buffer>(*context_, bytes);
+    buffers_[static_cast<std::size_t>(binding)] = std::make_unique<vk::Buffer>(*context_, bytes, bufferPurpose(binding));
     buffers_[static_cast<std::size_t>(binding)]->upload(data, bytes);
   };
   auto vecBytes = [](const auto& v) { return v.size() * sizeof(v[0]); };
@@ -473,7 +482,7 @@ std::vector<GeodesicState> VulkanRenderer::probeRk4(const std::vector<GeodesicSt
     }
     table[r * kProbeStride + 8] = steps[r];
   }
-  vk::Buffer probe(*context_, table.size() * sizeof(double));
+  vk::Buffer probe(*context_, table.size() * sizeof(double), "the probe buffer");
   probe.upload(table.data(), table.size() * sizeof(double));
   vk::ComputeKernel kernel(*context_, kProbeFp64Spv, sizeof(kProbeFp64Spv),
                            {BR_BINDING_PARAMS, BR_BINDING_MASSES, BR_BINDING_PROBE},
