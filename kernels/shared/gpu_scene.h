@@ -40,7 +40,7 @@ using mat4 = glm::mat4;
 #define BR_MODE_ADAPTIVE 0
 #define BR_MODE_UNIFORM 1
 
-// Backgrounds (GpuParams::backgroundKind). Stars are CPU-only (docs/vulkan.md).
+// Backgrounds (GpuParams::backgroundKind); stars: the CPU star field, uploaded (render.comp starField).
 #define BR_BACKGROUND_COLOR 0
 #define BR_BACKGROUND_CHECKER 1
 #define BR_BACKGROUND_STARS 2

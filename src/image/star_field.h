@@ -47,6 +47,9 @@ class StarField : public Background {
 
   // Every star of the sky (for tests and tools).
   const std::vector<Star>& stars() const { return stars_; }
+  // Stars of cell c are stars()[cellStart()[c] .. cellStart()[c + 1]) (kCellCount + 1
+  // entries); the Vulkan backend uploads both.
+  const std::vector<int>& cellStart() const { return cellStart_; }
   // Radiance of one star seen in `direction` with footprint `footprint`, without the
   // intensity factor; zero beyond the kernel's cut-off.
   static dvec3 starRadiance(const Star& star, const dvec3& direction, double footprint);

@@ -3,6 +3,7 @@
 #include "core/error.h"
 #include "core/progress.h"
 #include "cpu/embree_scene.h"
+#include "image/star_field.h"
 #include "scene/mesh.h"
 #include "spacetime/model_choice.h"
 #include "spacetime/orbits.h"
@@ -343,12 +344,24 @@ void VulkanRenderer::prepareBackground() {
       params_.background0 = toVec4(b.color * b.intensity, b.checkerSize);
       params_.background1 = toVec4(b.color2 * b.intensity, b.intensity);
       return;
-    case BackgroundKind::Stars:
-      // CPU-only (docs/vulkan.md): the GPU renders the star field's dark sky, black.
+    case BackgroundKind::Stars: {
+      // The CPU's star field (star_field.h), uploaded: kCellCount + 1 cell starts, then
+      // two texels per star (direction; tint x flux). The kernel sums the same kernels.
+      if (!(b.starDensity >= 0) || !std::isfinite(b.starDensity))
+        throw InputError(scene_.file.string(), 0, "background.density", "must be finite and >= 0");
+      const StarField field(b.starDensity, 1.0);
       params_.backgroundKind = BR_BACKGROUND_STARS;
       params_.background0 = vec4(0.0f);
-      backgroundNote_ = "stars are CPU-only; the Vulkan backend renders a black sky";
+      params_.skyWidth = StarField::kCellsPerFaceEdge;
+      params_.skyHeight = static_cast<int>(field.stars().size());
+      sky_.clear();
+      for (int start : field.cellStart()) sky_.push_back(vec4(static_cast<float>(start), 0, 0, 0));
+      for (const Star& star : field.stars()) {
+        sky_.push_back(toVec4(star.direction, 0));
+        sky_.push_back(toVec4(star.tint * star.flux, 0));
+      }
       return;
+    }
     case BackgroundKind::Image: break;
   }
   params_.backgroundKind = BR_BACKGROUND_IMAGE;
@@ -464,7 +477,6 @@ Film VulkanRenderer::render(VulkanStats* stats) {
   film.metadata["bendray:steps"] = std::to_string(st.steps);
   film.metadata["bendray:segment_queries"] = std::to_string(st.queries);
   film.metadata["bendray:version"] = BENDRAY_VERSION;
-  if (!backgroundNote_.empty()) film.metadata["bendray:vulkan_background"] = backgroundNote_;
   if (stats) *stats = st;
   return film;
 }

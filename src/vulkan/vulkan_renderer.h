@@ -79,7 +79,6 @@ class VulkanRenderer {
   std::unique_ptr<Camera> camera_;
   std::vector<double> radii_;
   double gpuTolerance_ = 0;
-  std::string backgroundNote_;
 
   gpu::GpuParams params_{};
   std::vector<gpu::GpuMass> masses_;

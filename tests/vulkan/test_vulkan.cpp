@@ -118,6 +118,40 @@ TEST(GpuPrecision, Fp32StaysCloseToFp64) {
   EXPECT_EQ(fp32.context().validationErrors() + fp32.context().validationWarnings(), 0);
 }
 
+// The star field on the GPU sums the CPU's stars (uploaded) with the same kernels: escaped
+// pixels carry the same radiance up to float rounding and the escape-direction error.
+TEST(GpuBackground, StarsMatchTheCpu) {
+  REQUIRE_DEVICE();
+  Scene scene = loadScene(scenePath("schwarzschild_checker.toml"));
+  scene.background.type = BackgroundKind::Stars;
+  scene.background.starDensity = 40;
+  scene.background.intensity = 1;
+  scene.render.width = 96;
+  scene.render.height = 72;
+  CpuRenderer cpu(scene);
+  RenderOptions ro;
+  ro.quiet = true;
+  const Film reference = cpu.render(ro);
+  VulkanRenderer gpu(scene, validated());
+  const Film test = gpu.render();
+  double sumRef = 0, sumDiff = 0;
+  int lit = 0;
+  for (int j = 0; j < reference.height(); ++j)
+    for (int i = 0; i < reference.width(); ++i) {
+      const PixelResult a = reference.get(i, j), b = test.get(i, j);
+      if (a.fate != Fate::Escaped || b.fate != Fate::Escaped) continue;
+      const double ya = a.color.x + a.color.y + a.color.z, yb = b.color.x + b.color.y + b.color.z;
+      sumRef += ya;
+      sumDiff += std::abs(ya - yb);
+      if (ya > 1e-3 * (sumRef + 1e-30)) ++lit;
+    }
+  std::printf("stars: %d lit pixels, relative radiance difference %.2e\n", lit, sumDiff / sumRef);
+  ASSERT_GT(sumRef, 0.0);
+  EXPECT_GT(lit, 20);  // many pixels see a star
+  EXPECT_LE(sumDiff / sumRef, 0.05) << "relative radiance difference";
+  EXPECT_EQ(gpu.context().validationErrors() + gpu.context().validationWarnings(), 0);
+}
+
 INSTANTIATE_TEST_SUITE_P(ValidationScenes, GpuVsCpu,
                          ::testing::Values("schwarzschild_checker.toml", "kerr_disk.toml"));
 
