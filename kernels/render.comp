@@ -991,6 +991,7 @@ void main() {
       px.fate = float(tr.fate);
       px.id = tr.fate == kHit ? float(tr.object) : -1.0;
       px.escape = vec4(tr.fate == kEscaped ? vec3(tr.escape) : vec3(0.0), float(tr.constraint));
+      px.hit = vec4(tr.fate == kHit ? vec3(tr.point) : vec3(0.0), 0.0);
     }
   }
   px.color = vec4(color / float(params.samples), 1.0);

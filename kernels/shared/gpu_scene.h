@@ -182,6 +182,7 @@ struct GpuPixel {
   float id;
   float steps;
   float queries;
+  vec4 hit;            // xyz: world coordinates of the first hit (fate 2), else 0
 };
 
 // Push constants: the tile of this dispatch.

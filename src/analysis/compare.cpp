@@ -74,6 +74,43 @@ void resolvePixelAngle(const Film& ref, const Film& test, const CompareOptions& 
   }
 }
 
+// "x,y,z" (bendray:camera_position) to a point; false unless three finite numbers.
+bool parsePoint(const std::string& text, dvec3& out) {
+  std::size_t start = 0;
+  for (int c = 0; c < 3; ++c) {
+    const std::size_t end = c < 2 ? text.find(',', start) : text.size();
+    if (end == std::string::npos) return false;
+    const std::string part = text.substr(start, end - start);
+    try {
+      std::size_t used = 0;
+      out[c] = std::stod(part, &used);
+      if (used != part.size() || !std::isfinite(out[c])) return false;
+    } catch (const std::exception&) {
+      return false;
+    }
+    start = end + 1;
+  }
+  return true;
+}
+
+// The camera position: --camera, else bendray:camera_position of the reference, then of
+// the test. False when none is known.
+bool resolveCamera(const Film& ref, const Film& test, const CompareOptions& o, CompareResult& r) {
+  if (o.hasCamera) {
+    r.cameraPosition = o.camera;
+    r.cameraFrom = "--camera";
+    return true;
+  }
+  for (const auto& [film, which] : {std::pair<const Film*, const char*>{&ref, "reference"}, {&test, "test"}}) {
+    auto it = film->metadata.find("bendray:camera_position");
+    if (it != film->metadata.end() && parsePoint(it->second, r.cameraPosition)) {
+      r.cameraFrom = fmt::format("{} metadata bendray:camera_position", which);
+      return true;
+    }
+  }
+  return false;
+}
+
 std::string formatNumber(double v) {
   if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
   return fmt::format("{:.6g}", v);
@@ -198,17 +235,45 @@ CompareResult compareFilms(const Film& ref, const Film& test, const CompareOptio
     errors.push_back(std::atan2(glm::length(glm::cross(a, b)), glm::dot(a, b)));
     r.escapeErrorMap[k] = errors.back();
   }
-  if (!errors.empty()) {
+
+  // Hit points: the angle at the camera between the two hit points (atan2 again), over
+  // pixels that hit the same object in both.
+  r.hitErrorMap.assign(n, std::numeric_limits<double>::quiet_NaN());
+  std::vector<double> hitErrors;
+  if (!ref.hasHitPoints || !test.hasHitPoints) {
+    r.hitNote = fmt::format("the {} has no hit.x hit.y hit.z channels", ref.hasHitPoints ? "test" : "reference");
+  } else if (!resolveCamera(ref, test, options, r)) {
+    r.hitNote = "no camera position (bendray:camera_position metadata): pass --camera X,Y,Z";
+  } else {
+    r.hitMeasured = true;
+    const auto& rhx = ref.plane(Aov::HitX);
+    const auto& rhy = ref.plane(Aov::HitY);
+    const auto& rhz = ref.plane(Aov::HitZ);
+    const auto& thx = test.plane(Aov::HitX);
+    const auto& thy = test.plane(Aov::HitY);
+    const auto& thz = test.plane(Aov::HitZ);
+    for (std::size_t k = 0; k < n; ++k) {
+      if (fateOf(rf[k]) != 2 || fateOf(tf[k]) != 2 || std::lround(rid[k]) != std::lround(tid[k])) continue;
+      const dvec3 a = dvec3(rhx[k], rhy[k], rhz[k]) - r.cameraPosition;
+      const dvec3 b = dvec3(thx[k], thy[k], thz[k]) - r.cameraPosition;
+      if (!(glm::length(a) > 0) || !(glm::length(b) > 0)) continue;
+      hitErrors.push_back(std::atan2(glm::length(glm::cross(a, b)), glm::dot(a, b)));
+      r.hitErrorMap[k] = hitErrors.back();
+    }
+  }
+
+  if (!errors.empty() || !hitErrors.empty()) {
     if (!(r.pixelAngle > 0)) {
       throw InputError(options.referenceName, 0, "--pixel-angle",
-                       "the images carry no bendray:pixel_angle (or bendray:fov) metadata, so escape errors "
-                       "cannot be given in pixels: pass --pixel-angle RAD or --fov DEG");
+                       "the images carry no bendray:pixel_angle (or bendray:fov) metadata, so escape and hit "
+                       "errors cannot be given in pixels: pass --pixel-angle RAD or --fov DEG");
     }
-    for (double& e : errors) e /= r.pixelAngle;
-    for (double& e : r.escapeErrorMap)
-      if (!std::isnan(e)) e /= r.pixelAngle;
+    for (std::vector<double>* v : {&errors, &r.escapeErrorMap, &hitErrors, &r.hitErrorMap})
+      for (double& e : *v)
+        if (!std::isnan(e)) e /= r.pixelAngle;
   }
   r.escapeErrorPixels = distributionOf(std::move(errors));
+  r.hitErrorPixels = distributionOf(std::move(hitErrors));
 
   r.referenceConstraint = constraintStatsOf(ref);
   r.testConstraint = constraintStatsOf(test);
@@ -237,6 +302,13 @@ nlohmann::json toJson(const CompareResult& r) {
                  {"ssim", r.ssim},
                  {"delta_e2000", toJson(r.deltaE)}}},
       {"escape_error_pixels", toJson(r.escapeErrorPixels)},
+      {"hit_error_pixels", toJson(r.hitErrorPixels)},
+      {"hit_points", {{"measured", r.hitMeasured},
+                      {"note", r.hitNote},
+                      {"camera_position", r.hitMeasured ? nlohmann::json{r.cameraPosition.x, r.cameraPosition.y,
+                                                                           r.cameraPosition.z}
+                                                        : nlohmann::json(nullptr)},
+                      {"camera_from", r.cameraFrom}}},
       {"pixel_angle", {{"radians", r.pixelAngle}, {"from", r.pixelAngleFrom}}},
       {"constraint", {{"reference", toJson(r.referenceConstraint)}, {"test", toJson(r.testConstraint)}}},
       {"steps_mean", {{"reference", r.referenceStepsMean}, {"test", r.testStepsMean}}},
@@ -269,6 +341,18 @@ std::string summaryText(const CompareResult& r, const CompareOptions& o) {
   } else {
     s += "escape direction error: no pixel escaped in both images\n";
   }
+  const Distribution& h = r.hitErrorPixels;
+  if (!r.hitMeasured) {
+    s += fmt::format("hit point error: not measured ({})\n", r.hitNote);
+  } else if (h.count > 0) {
+    s += fmt::format("hit point error over {} pixels that hit the same object in both (angle at the camera "
+                     "({:.6g}, {:.6g}, {:.6g}) from {}):\n",
+                     h.count, r.cameraPosition.x, r.cameraPosition.y, r.cameraPosition.z, r.cameraFrom);
+    s += fmt::format("  mean {} px, p50 {} px, p99 {} px, max {} px\n", formatNumber(h.mean), formatNumber(h.p50),
+                     formatNumber(h.p99), formatNumber(h.max));
+  } else {
+    s += "hit point error: no pixel hit the same object in both images\n";
+  }
   auto constraint = [](const char* which, const ConstraintStats& c) {
     return fmt::format("constraint |H|/p_t^2 ({}): max {}, p99 {}, {} pixels above {:g}\n", which,
                        formatNumber(c.max), formatNumber(c.p99), c.aboveThreshold, kConstraintThreshold);
@@ -294,7 +378,13 @@ Rgb8Image compareHeatmap(const CompareResult& r) {
                                          true, "ESCAPE DIRECTION ERROR", "PIXELS")
                            : scalarPanel(r.escapeErrorMap, r.width, r.height, 0.0, 1.0, false,
                                          "ESCAPE DIRECTION ERROR", "PIXELS");
-  return hstack({fates, de, esc});
+  if (!r.hitMeasured) return hstack({fates, de, esc});
+  const double hMax = r.hitErrorPixels.max;
+  Rgb8Image hit = hMax > 0 ? scalarPanel(r.hitErrorMap, r.width, r.height, std::max(hMax * 1e-4, 1e-9), hMax, true,
+                                         "HIT POINT ERROR", "PIXELS")
+                           : scalarPanel(r.hitErrorMap, r.width, r.height, 0.0, 1.0, false, "HIT POINT ERROR",
+                                         "PIXELS");
+  return hstack({fates, de, esc, hit});
 }
 
 }  // namespace bendray

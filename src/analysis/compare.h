@@ -1,6 +1,7 @@
 // bendray compare: how far a test film is from a reference film (docs/analysis.md).
 // Fates and object ids pixel by pixel, colour error on the tone-mapped image (RMSE,
-// PSNR, SSIM, CIEDE2000), escape-direction error in pixels, and constraint health.
+// PSNR, SSIM, CIEDE2000), escape-direction and hit-point error in pixels, and constraint
+// health.
 #pragma once
 
 #include "analysis/raster.h"
@@ -18,6 +19,8 @@ namespace bendray {
 struct CompareOptions {
   double pixelAngle = 0;  // radians; > 0 overrides the metadata (--pixel-angle)
   double fovDegrees = 0;  // > 0: pixel angle from the vertical field of view (--fov)
+  bool hasCamera = false;  // camera position given (--camera): overrides the metadata
+  dvec3 camera{0.0};
   std::string referenceName = "reference", testName = "test";  // file names in messages
 };
 
@@ -58,6 +61,16 @@ struct CompareResult {
   std::string pixelAngleFrom;  // "metadata", "--pixel-angle", "--fov", ...
   Distribution escapeErrorPixels;
 
+  // Hit points: over pixels that hit the same object in both, the angle the two hit
+  // points subtend at the camera position, in pixels. Measured when both films carry the
+  // hit.* channels and a camera position is known (--camera, else the metadata
+  // bendray:camera_position of the reference, then of the test).
+  bool hitMeasured = false;
+  std::string hitNote;         // why not, when not measured
+  dvec3 cameraPosition{0.0};
+  std::string cameraFrom;      // "--camera", "reference metadata ...", ...
+  Distribution hitErrorPixels;
+
   ConstraintStats referenceConstraint, testConstraint;
   double referenceStepsMean = 0, testStepsMean = 0;  // steps AOV, per pixel
 
@@ -65,17 +78,18 @@ struct CompareResult {
   std::vector<int> disagreement;        // 0 agree, 1 fate differs, 2 same fate, id differs
   std::vector<double> deltaEMap;
   std::vector<double> escapeErrorMap;   // NaN where not escaped in both
+  std::vector<double> hitErrorMap;      // NaN where not the same object hit in both
 };
 
-// Throws InputError (naming the test file) when the sizes differ, or when escape errors
-// need a pixel angle that neither the metadata nor the options give.
+// Throws InputError (naming the test file) when the sizes differ, or when escape or hit
+// errors need a pixel angle that neither the metadata nor the options give.
 CompareResult compareFilms(const Film& reference, const Film& test, const CompareOptions& options = {});
 
 nlohmann::json toJson(const CompareResult& r);
 std::string summaryText(const CompareResult& r, const CompareOptions& options);
 
-// The three maps side by side with their legends: fate/id disagreement, CIEDE2000 and
-// escape error in pixels.
+// The maps side by side with their legends: fate/id disagreement, CIEDE2000, escape
+// error in pixels and, when measured, hit-point error in pixels.
 Rgb8Image compareHeatmap(const CompareResult& r);
 
 // Display sRGB of a film's colour (3 values a pixel) and its luma plane.

@@ -1,5 +1,5 @@
 // bendray compare REFERENCE.exr TEST.exr [--json] [--heatmap OUT.png] [--pixel-angle RAD]
-//                 [--fov DEG]
+//                 [--fov DEG] [--camera X,Y,Z]
 #include "analysis/compare.h"
 #include "app/commands.h"
 #include "core/error.h"
@@ -17,6 +17,7 @@ struct CompareArgs {
   std::string reference, test, heatmap;
   bool json = false;
   double pixelAngle = 0, fov = 0;
+  std::vector<double> camera;
 } args;
 
 int run() {
@@ -30,6 +31,10 @@ int run() {
   CompareOptions options;
   options.pixelAngle = args.pixelAngle;
   options.fovDegrees = args.fov;
+  if (!args.camera.empty()) {
+    options.hasCamera = true;
+    options.camera = dvec3(args.camera[0], args.camera[1], args.camera[2]);
+  }
   options.referenceName = args.reference;
   options.testName = args.test;
   const CompareResult result = compareFilms(reference, test, options);
@@ -48,7 +53,8 @@ int run() {
 }  // namespace
 
 CommandSpec registerCompare(CLI::App& app) {
-  CLI::App* sub = app.add_subcommand("compare", "Compare a test image with a reference (fates, colour, escape directions)");
+  CLI::App* sub =
+      app.add_subcommand("compare", "Compare a test image with a reference (fates, colour, escape directions, hit points)");
   sub->add_option("reference", args.reference, "Reference .exr (e.g. the CPU render)")->required();
   sub->add_option("test", args.test, "Test .exr")->required();
   sub->add_flag("--json", args.json, "Print the metrics as JSON");
@@ -58,6 +64,10 @@ CommandSpec registerCompare(CLI::App& app) {
       ->check(CLI::PositiveNumber);
   sub->add_option("--fov", args.fov, "Vertical field of view in degrees, when the images carry no pixel angle")
       ->check(CLI::Range(0.0, 180.0));
+  sub->add_option("--camera", args.camera,
+                  "Camera position X,Y,Z for hit-point errors (default: the bendray:camera_position metadata)")
+      ->expected(3)
+      ->delimiter(',');
   return {sub, &run};
 }
 

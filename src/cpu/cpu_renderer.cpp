@@ -166,6 +166,7 @@ PixelResult CpuRenderer::renderPixel(int i, int j, Counters& c) const {
       out.fate = r.fate;
       out.id = r.fate == Fate::Hit ? r.hit.object : -1;
       out.escape = r.fate == Fate::Escaped ? r.escapeDirection : dvec3(0.0);
+      out.hit = r.fate == Fate::Hit ? r.hit.point : dvec3(0.0);
       out.constraint = r.constraintMax;
     }
   }
@@ -229,6 +230,8 @@ Film CpuRenderer::render(const RenderOptions& options, RenderStats* stats) {
   film.metadata["bendray:version"] = BENDRAY_VERSION;
   film.metadata["bendray:pixel_angle"] = fmt::format("{:.17g}", camera_->pixelAngle());
   film.metadata["bendray:fov"] = fmt::format("{:.17g}", scene_.camera.fov);
+  const dvec3& cam = scene_.camera.position;
+  film.metadata["bendray:camera_position"] = fmt::format("{:.17g},{:.17g},{:.17g}", cam.x, cam.y, cam.z);
   film.metadata["bendray:samples"] = std::to_string(scene_.render.samples);
   if (!scene_.file.empty()) film.metadata["bendray:scene"] = scene_.file.filename().string();
   if (stats) *stats = st;

@@ -37,6 +37,9 @@ void Film::set(int i, int j, const PixelResult& p) {
   put(Aov::EscapeZ, p.escape.z);
   // A blown constraint can exceed the float range; keep it the largest finite float.
   put(Aov::Constraint, std::min(p.constraint, 3.4e38));
+  put(Aov::HitX, p.hit.x);
+  put(Aov::HitY, p.hit.y);
+  put(Aov::HitZ, p.hit.z);
 }
 
 PixelResult Film::get(int i, int j) const {
@@ -50,6 +53,7 @@ PixelResult Film::get(int i, int j) const {
   p.steps = v(Aov::Steps);
   p.escape = {v(Aov::EscapeX), v(Aov::EscapeY), v(Aov::EscapeZ)};
   p.constraint = v(Aov::Constraint);
+  p.hit = {v(Aov::HitX), v(Aov::HitY), v(Aov::HitZ)};
   return p;
 }
 

@@ -16,13 +16,18 @@ enum class Fate : int { Escaped = 0, Captured = 1, Hit = 2, BudgetExhausted = 3,
 inline constexpr int kFateCount = 5;
 const char* toString(Fate);
 
+// DESIGN.md's channels, then the hit point (an extension: docs/rendering.md "Output").
 enum class Aov : int {
-  R, G, B, A, Fate, Id, Steps, EscapeX, EscapeY, EscapeZ, Constraint, Count
+  R, G, B, A, Fate, Id, Steps, EscapeX, EscapeY, EscapeZ, Constraint, HitX, HitY, HitZ, Count
 };
 inline constexpr int kAovCount = static_cast<int>(Aov::Count);
 // EXR channel names, in Aov order.
 inline constexpr std::array<const char*, kAovCount> kAovNames = {
-    "R", "G", "B", "A", "fate", "id", "steps", "escape.x", "escape.y", "escape.z", "constraint"};
+    "R", "G", "B", "A", "fate", "id", "steps", "escape.x", "escape.y", "escape.z", "constraint",
+    "hit.x", "hit.y", "hit.z"};
+// Channels an EXR may lack (written before they existed): readFilm fills them with 0 and
+// clears Film::hasHitPoints.
+inline constexpr bool isOptionalAov(Aov a) { return a == Aov::HitX || a == Aov::HitY || a == Aov::HitZ; }
 
 // What a renderer decided for one pixel (averaged over samples for colour; the AOVs of
 // the central sample otherwise).
@@ -34,6 +39,7 @@ struct PixelResult {
   double steps = 0;         // integration steps spent on the pixel (all samples)
   dvec3 escape{0, 0, 0};    // asymptotic escape direction (unit), zero unless escaped
   double constraint = 0;    // max |H| / p_t^2 along the ray
+  dvec3 hit{0, 0, 0};       // world coordinates of the first hit, zero unless fate is Hit
 };
 
 class Film {
@@ -56,6 +62,8 @@ class Film {
 
   // Free-form metadata written into EXR headers ("bendray:backend", timings, ...).
   std::map<std::string, std::string> metadata;
+  // False for a film read from an EXR without the hit.* channels (their planes are 0).
+  bool hasHitPoints = true;
 
  private:
   std::size_t index(int i, int j) const { return static_cast<std::size_t>(j) * width_ + i; }

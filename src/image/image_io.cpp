@@ -145,16 +145,22 @@ void writeFilm(const Film& film, const std::filesystem::path& file, const ToneMa
 
   TemporaryFile temporary(createTemporaryBeside(file));
   if (kind == FileKind::Exr) {
-    // Every AOV as a FLOAT channel: half would round ids and step counts.
-    OIIO::ImageSpec spec(width, height, kAovCount, OIIO::TypeDesc::FLOAT);
-    spec.channelnames.assign(kAovNames.begin(), kAovNames.end());
+    // Every AOV as a FLOAT channel: half would round ids and step counts. A film read
+    // without hit points is written without them.
+    std::vector<int> aovs;
+    for (int a = 0; a < kAovCount; ++a)
+      if (film.hasHitPoints || !isOptionalAov(static_cast<Aov>(a))) aovs.push_back(a);
+    const int nchannels = static_cast<int>(aovs.size());
+    OIIO::ImageSpec spec(width, height, nchannels, OIIO::TypeDesc::FLOAT);
+    spec.channelnames.clear();
+    for (int a : aovs) spec.channelnames.emplace_back(kAovNames[a]);
     spec.alpha_channel = static_cast<int>(Aov::A);
     spec.attribute("compression", "zip");
     for (const auto& [key, value] : film.metadata) spec.attribute(key, value);
-    std::vector<float> pixels(pixelCount * kAovCount);
-    for (int a = 0; a < kAovCount; ++a) {
-      const std::vector<float>& plane = film.plane(static_cast<Aov>(a));
-      for (std::size_t k = 0; k < pixelCount; ++k) pixels[k * kAovCount + a] = plane[k];
+    std::vector<float> pixels(pixelCount * nchannels);
+    for (int c = 0; c < nchannels; ++c) {
+      const std::vector<float>& plane = film.plane(static_cast<Aov>(aovs[c]));
+      for (std::size_t k = 0; k < pixelCount; ++k) pixels[k * nchannels + c] = plane[k];
     }
     writeImage(temporary.path(), spec, OIIO::TypeDesc::FLOAT, pixels.data());
   } else {
@@ -196,6 +202,7 @@ Film readFilm(const std::filesystem::path& file) {
   std::array<int, kAovCount> channelOf{};
   for (int a = 0; a < kAovCount; ++a) {
     channelOf[a] = spec.channelindex(kAovNames[a]);
+    if (channelOf[a] < 0 && isOptionalAov(static_cast<Aov>(a))) continue;
     if (channelOf[a] < 0) {
       throw InputError(file.string(), 0, "",
                        fmt::format("image has no channel '{}' (a bendray .exr holds {})", kAovNames[a],
@@ -211,6 +218,10 @@ Film readFilm(const std::filesystem::path& file) {
   Film film(spec.width, spec.height);
   const std::size_t pixelCount = film.pixelCount();
   for (int a = 0; a < kAovCount; ++a) {
+    if (channelOf[a] < 0) {  // an optional channel the file lacks: its plane stays 0
+      film.hasHitPoints = false;
+      continue;
+    }
     std::vector<float>& plane = film.plane(static_cast<Aov>(a));
     for (std::size_t k = 0; k < pixelCount; ++k) plane[k] = pixels[k * nchannels + channelOf[a]];
   }

@@ -17,7 +17,9 @@ struct ToneMapSettings {
 void writeFilm(const Film& film, const std::filesystem::path& file, const ToneMapSettings& tone = {});
 
 // Reads an .exr written by writeFilm (channels by name). Missing channels are an
-// InputError naming the file and the channel.
+// InputError naming the file and the channel, except the hit.* channels (optional, for
+// files written before they existed): without them the planes are 0 and
+// Film::hasHitPoints is false. writeFilm leaves them out of such a film too.
 Film readFilm(const std::filesystem::path& file);
 
 // Linear radiance to display sRGB in [0, 1] (exposure, then a filmic curve, then the

@@ -99,7 +99,8 @@ static_assert(offsetof(GpuPixel, fate) == 32);
 static_assert(offsetof(GpuPixel, id) == 36);
 static_assert(offsetof(GpuPixel, steps) == 40);
 static_assert(offsetof(GpuPixel, queries) == 44);
-static_assert(sizeof(GpuPixel) == 48);
+static_assert(offsetof(GpuPixel, hit) == 48);
+static_assert(sizeof(GpuPixel) == 64);
 
 static_assert(sizeof(GpuPush) == 16);
 

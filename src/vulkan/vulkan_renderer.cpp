@@ -458,6 +458,7 @@ Film VulkanRenderer::render(VulkanStats* stats) {
       p.steps = g.steps;
       p.escape = dvec3(vec3(g.escape));
       p.constraint = g.escape.w;
+      p.hit = dvec3(vec3(g.hit));
       film.set(i, j, p);
       ++st.fates[static_cast<std::size_t>(fate)];
       st.steps += static_cast<std::int64_t>(g.steps);
@@ -477,6 +478,9 @@ Film VulkanRenderer::render(VulkanStats* stats) {
   film.metadata["bendray:steps"] = std::to_string(st.steps);
   film.metadata["bendray:segment_queries"] = std::to_string(st.queries);
   film.metadata["bendray:version"] = BENDRAY_VERSION;
+  film.metadata["bendray:pixel_angle"] = fmt::format("{:.17g}", camera_->pixelAngle());
+  film.metadata["bendray:camera_position"] = fmt::format("{:.17g},{:.17g},{:.17g}", scene_.camera.position.x,
+                                                         scene_.camera.position.y, scene_.camera.position.z);
   if (stats) *stats = st;
   return film;
 }

@@ -90,6 +90,109 @@ TEST(Compare, PixelAngleFromTheFieldOfView) {
   EXPECT_EQ(r.pixelAngleFrom, "--fov");
 }
 
+// A film of hits on object `id`: pixel (i, j) sees the point at distance `depth` from the
+// camera `cam`, at longitude (i + shift) * step and latitude (j - (h - 1) / 2) * 0.05 rad
+// around +z (as escapeField's directions).
+Film hitField(int w, int h, double step, const dvec3& cam, double depth, double shift = 0, int id = 2) {
+  Film f(w, h);
+  for (int j = 0; j < h; ++j)
+    for (int i = 0; i < w; ++i) {
+      PixelResult p;
+      p.fate = Fate::Hit;
+      p.id = id;
+      const double lon = (i + shift) * step, lat = (j - 0.5 * (h - 1)) * 0.05;
+      p.hit = cam + depth * dvec3(std::cos(lat) * std::sin(lon), std::sin(lat), std::cos(lat) * std::cos(lon));
+      p.color = dvec3(0.02 * i + 0.01 * j);
+      f.set(i, j, p);
+    }
+  f.metadata["bendray:pixel_angle"] = fmt::format("{:.17g}", step);
+  f.metadata["bendray:camera_position"] = fmt::format("{:.17g},{:.17g},{:.17g}", cam.x, cam.y, cam.z);
+  return f;
+}
+
+TEST(Compare, IdenticalHitPointsHaveNoError) {
+  const Film f = hitField(16, 8, 0.01, dvec3(1, 2, -3), 25);
+  const CompareResult r = compareFilms(f, f);
+  EXPECT_TRUE(r.hitMeasured);
+  EXPECT_EQ(r.hitErrorPixels.count, 16 * 8);
+  EXPECT_EQ(r.hitErrorPixels.max, 0.0);
+  EXPECT_EQ(r.hitErrorPixels.mean, 0.0);
+  EXPECT_EQ(r.cameraFrom, "reference metadata bendray:camera_position");
+  EXPECT_EQ(r.cameraPosition, dvec3(1, 2, -3));
+  EXPECT_EQ(r.escapeErrorPixels.count, 0);
+}
+
+TEST(Compare, KnownShiftOfTheHitPoints) {
+  // The test's hit points are the reference's turned by half a pixel in longitude about
+  // the camera and moved 20% farther along the line of sight: the angle at the camera is
+  // 2 asin(cos(lat) sin(alpha / 4)), 0.5 px on the equator, and depth does not count.
+  const int w = 20, h = 10;
+  const double alpha = 0.01;
+  const dvec3 cam(1, 2, -3);
+  Film ref = hitField(w, h, alpha, cam, 25), test = hitField(w, h, alpha, cam, 30, 0.5);
+  double mean = 0, max = 0;
+  for (int j = 0; j < h; ++j) {
+    const double lat = (j - 0.5 * (h - 1)) * 0.05;
+    const double pixels = 2 * std::asin(std::cos(lat) * std::sin(alpha / 4)) / alpha;
+    mean += pixels / h;
+    max = std::max(max, pixels);
+  }
+  CompareResult r = compareFilms(ref, test);
+  ASSERT_TRUE(r.hitMeasured) << r.hitNote;
+  EXPECT_EQ(r.hitErrorPixels.count, w * h);
+  // Hit points are stored as float: ~1e-7 relative, 1e-5 pixels here.
+  EXPECT_NEAR(r.hitErrorPixels.mean, mean, 1e-4);
+  EXPECT_NEAR(r.hitErrorPixels.max, max, 1e-4);
+  EXPECT_NEAR(r.hitErrorPixels.max, 2 * std::asin(std::cos(0.025) * std::sin(alpha / 4)) / alpha, 1e-4);
+  EXPECT_NEAR(r.hitErrorPixels.p50, 2 * std::asin(std::cos(0.125) * std::sin(alpha / 4)) / alpha, 1e-4);
+  EXPECT_NEAR(r.hitErrorMap[0], 2 * std::asin(std::cos(0.225) * std::sin(alpha / 4)) / alpha, 1e-4);
+
+  // Only pixels that hit the same object count: another object, a miss and a capture
+  // are left out (and show in the fate / id counts instead).
+  test.at(Aov::Id, 0, 0) = 5;
+  test.at(Aov::Fate, 1, 0) = 0;
+  ref.at(Aov::Fate, 2, 0) = 1;
+  r = compareFilms(ref, test);
+  EXPECT_EQ(r.hitErrorPixels.count, w * h - 3);
+  EXPECT_TRUE(std::isnan(r.hitErrorMap[0]) && std::isnan(r.hitErrorMap[1]) && std::isnan(r.hitErrorMap[2]));
+  EXPECT_EQ(r.fateMismatches, 2);
+  EXPECT_EQ(r.idMismatches, 1);
+
+  // --camera wins over the metadata: seen from 1000 units farther back, the same
+  // turn at equal depth (points 25 * alpha / 2 apart) is about 0.0125 px.
+  CompareOptions o;
+  o.hasCamera = true;
+  o.camera = cam - dvec3(0, 0, 1000);
+  r = compareFilms(ref, hitField(w, h, alpha, cam, 25, 0.5), o);
+  EXPECT_EQ(r.cameraFrom, "--camera");
+  EXPECT_NEAR(r.hitErrorPixels.max, 25 * alpha / 2 / 1025 / alpha, 2e-3);
+}
+
+TEST(Compare, HitErrorsNeedHitChannelsAndACamera) {
+  Film ref = hitField(6, 4, 0.01, dvec3(0), 10), test = hitField(6, 4, 0.01, dvec3(0), 10, 1);
+  ref.metadata.erase("bendray:camera_position");
+  test.metadata.erase("bendray:camera_position");
+  CompareResult r = compareFilms(ref, test);
+  EXPECT_FALSE(r.hitMeasured);
+  EXPECT_NE(r.hitNote.find("--camera"), std::string::npos) << r.hitNote;
+  EXPECT_EQ(r.hitErrorPixels.count, 0);
+  test.metadata["bendray:camera_position"] = "0,0,0";  // the test's metadata, when the reference has none
+  r = compareFilms(ref, test);
+  EXPECT_TRUE(r.hitMeasured);
+  EXPECT_EQ(r.cameraFrom, "test metadata bendray:camera_position");
+  EXPECT_NEAR(r.hitErrorPixels.max, 2 * std::asin(std::cos(0.025) * std::sin(0.005)) / 0.01, 1e-4);
+  test.hasHitPoints = false;  // a film read from an EXR written before the hit.* channels
+  r = compareFilms(ref, test);
+  EXPECT_FALSE(r.hitMeasured);
+  EXPECT_NE(r.hitNote.find("hit.x"), std::string::npos) << r.hitNote;
+  // Hit errors need a pixel angle as escape errors do.
+  ref = hitField(6, 4, 0.01, dvec3(0), 10);
+  test = hitField(6, 4, 0.01, dvec3(0), 10, 1);
+  ref.metadata.erase("bendray:pixel_angle");
+  test.metadata.erase("bendray:pixel_angle");
+  EXPECT_THROW(compareFilms(ref, test), InputError);
+}
+
 TEST(Compare, KnownRecolouringGivesKnownRmseAndPsnr) {
   // Black against black with a quarter of the pixels' red channel saturated: the
   // display values differ by exactly 1 in one channel of a quarter of the pixels, so
@@ -180,6 +283,55 @@ TEST_F(CompareCli, ShiftedFieldThroughTheCommandLine) {
   auto heat = OIIO::ImageInput::open((dir / "heat.png").string());
   ASSERT_TRUE(heat);
   EXPECT_GE(heat->spec().width, 3 * 360);  // three panels, each at least 360 wide
+  EXPECT_EQ(j["hit_error_pixels"]["count"].get<int>(), 0);  // nothing hit, and no camera position
+  EXPECT_FALSE(j["hit_points"]["measured"].get<bool>());
+}
+
+TEST_F(CompareCli, HitPointErrorThroughTheCommandLine) {
+  const dvec3 cam(0, 2, -30);
+  writeFilm(hitField(20, 10, 0.01, cam, 30), dir / "ref.exr");
+  Film test = hitField(20, 10, 0.01, cam, 30, 0.5);
+  test.metadata.erase("bendray:camera_position");
+  writeFilm(test, dir / "test.exr");
+  const std::string files = fmt::format("{} {}", (dir / "ref.exr").string(), (dir / "test.exr").string());
+  const auto log = dir / "out.json";
+  ASSERT_EQ(testing::runBendray(fmt::format("compare {} --json --heatmap {}", files, (dir / "heat.png").string()), log),
+            0)
+      << testing::readText(log);
+  const nlohmann::json j = nlohmann::json::parse(testing::readText(log));
+  const double expected = 2 * std::asin(std::cos(0.025) * std::sin(0.0025)) / 0.01;
+  EXPECT_NEAR(j["hit_error_pixels"]["max"].get<double>(), expected, 1e-4);
+  EXPECT_EQ(j["hit_error_pixels"]["count"].get<int>(), 200);
+  EXPECT_EQ(j["hit_points"]["camera_from"].get<std::string>(), "reference metadata bendray:camera_position");
+  auto heat = OIIO::ImageInput::open((dir / "heat.png").string());
+  ASSERT_TRUE(heat);
+  EXPECT_GE(heat->spec().width, 4 * 360);  // a fourth panel: the hit-point error
+  // The human summary, and --camera from the command line.
+  ASSERT_EQ(testing::runBendray(fmt::format("compare {} --camera 0,2,-1030", files), log), 0) << testing::readText(log);
+  const std::string text = testing::readText(log);
+  EXPECT_NE(text.find("hit point error over 200 pixels"), std::string::npos) << text;
+  EXPECT_NE(text.find("from --camera"), std::string::npos) << text;
+}
+
+TEST_F(CompareCli, FilesWithoutHitChannelsStillCompare) {
+  // An EXR written before the hit.* channels existed: compare reports everything else.
+  Film old = escapeField(8, 4, 0.01);
+  old.hasHitPoints = false;
+  writeFilm(old, dir / "old.exr");
+  const Film back = readFilm(dir / "old.exr");
+  EXPECT_FALSE(back.hasHitPoints);
+  auto in = OIIO::ImageInput::open((dir / "old.exr").string());
+  ASSERT_TRUE(in);
+  EXPECT_EQ(in->spec().nchannels, kAovCount - 3);
+  EXPECT_LT(in->spec().channelindex("hit.x"), 0);
+  writeFilm(escapeField(8, 4, 0.01, 1), dir / "new.exr");
+  const auto log = dir / "log.txt";
+  ASSERT_EQ(testing::runBendray(fmt::format("compare {} {}", (dir / "old.exr").string(), (dir / "new.exr").string()), log),
+            0)
+      << testing::readText(log);
+  EXPECT_NE(testing::readText(log).find("hit point error: not measured (the reference has no hit.x"),
+            std::string::npos)
+      << testing::readText(log);
 }
 
 TEST_F(CompareCli, MismatchedSizesExitTwo) {
