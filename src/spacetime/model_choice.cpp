@@ -80,6 +80,16 @@ void fillIntegrator(const Scene& scene, double eps, const std::vector<MassSpec>&
     s.tolerance = std::clamp(tol, 1e-12, 1e-3);
     out.toleranceChosen = true;
   }
+  const FixedStepFit fit = fixedStepFit(s.method);
+  const bool fixedStep = fit.scale > 0;
+  if (fixedStep && s.step == defaults.step) {
+    // Invert error = C step^p for the integration share of eps: the largest step whose
+    // bound meets it, within the measured range.
+    const double step = std::pow(kIntegrationShare * eps / fit.scale, 1.0 / fit.power);
+    s.step = std::clamp(step, kMinFixedStep, kMaxFixedStep);
+    out.stepClamped = step < kMinFixedStep;
+    out.stepChosen = true;
+  }
   if (s.segmentTolerance == defaults.segmentTolerance) {
     // The renderer's footprint rule: eps x the distance of the nearest mass from the
     // camera, a chord's sagitta seen from the camera. (A third of it, tried first, makes
@@ -90,19 +100,39 @@ void fillIntegrator(const Scene& scene, double eps, const std::vector<MassSpec>&
     s.segmentTolerance = eps * std::max(dist, 1e-6);
     out.segmentChosen = true;
   }
-  const double tolForBudget = s.method == IntegratorKind::Dopri5 ? s.tolerance : 1e-8;
-  out.worstSteps = kBudgetScale * std::pow(tolForBudget, -kBudgetPower);
-  if (s.maxSteps == defaults.maxSteps && s.method == IntegratorKind::Dopri5) {
-    s.maxSteps = static_cast<int>(std::clamp(std::ceil(kBudgetSafety * out.worstSteps), 1000.0, 200000.0));
-    out.budgetChosen = true;
+  if (fixedStep) {
+    out.worstSteps = kFixedStepWorstSteps / s.step;
+    out.expectedErrorRadians = fit.scale * std::pow(s.step, fit.power);
+    // The budget follows the step: chosen with it (a step the scene sets keeps the
+    // scene's budget).
+    if (out.stepChosen && s.maxSteps == defaults.maxSteps) {
+      s.maxSteps = static_cast<int>(std::clamp(std::ceil(kBudgetSafety * out.worstSteps), 1000.0, 5000000.0));
+      out.budgetChosen = true;
+    }
+  } else {
+    out.worstSteps = kBudgetScale * std::pow(s.tolerance, -kBudgetPower);
+    out.expectedErrorRadians = kToleranceErrorScale * std::pow(s.tolerance, kToleranceErrorPower);
+    if (s.maxSteps == defaults.maxSteps) {
+      s.maxSteps = static_cast<int>(std::clamp(std::ceil(kBudgetSafety * out.worstSteps), 1000.0, 200000.0));
+      out.budgetChosen = true;
+    }
   }
-  out.expectedErrorRadians = s.method == IntegratorKind::Dopri5
-                                 ? kToleranceErrorScale * std::pow(s.tolerance, kToleranceErrorPower)
-                                 : std::numeric_limits<double>::quiet_NaN();
   out.settings = s;
 }
 
 }  // namespace
+
+FixedStepFit fixedStepFit(IntegratorKind method) {
+  // Measured: docs/accuracy.md "The step relation" (96x54 renders of nine scenes against
+  // dopri5 at tolerance 1e-12, the larger of the p99 escape and hit errors).
+  switch (method) {
+    case IntegratorKind::Rk4: return {kRk4StepScale, 4.0};
+    case IntegratorKind::Gl4: return {kGl4StepScale, 4.0};
+    case IntegratorKind::Euler: return {kEulerStepScale, 1.0};
+    case IntegratorKind::Dopri5: return {};
+  }
+  return {};
+}
 
 const char* toString(MassAction a) {
   switch (a) {
@@ -306,11 +336,22 @@ std::string explainChoice(const AutoChoice& c) {
   }
   const IntegratorChoice& ic = c.integrator;
   const auto mark = [](bool chosen) { return chosen ? "auto" : "scene"; };
-  s += fmt::format("integrator: {} ({}), tolerance {:.3g} ({}), segment tolerance {:.3g} ({}), max_steps {} ({})\n",
-                   toString(ic.settings.method), mark(ic.methodChosen), ic.settings.tolerance, mark(ic.toleranceChosen),
-                   ic.settings.segmentTolerance, mark(ic.segmentChosen), ic.settings.maxSteps, mark(ic.budgetChosen));
+  const FixedStepFit fit = fixedStepFit(ic.settings.method);
+  const std::string knob = fit.scale > 0
+                               ? fmt::format("step {:.4g} ({})", ic.settings.step, mark(ic.stepChosen))
+                               : fmt::format("tolerance {:.3g} ({})", ic.settings.tolerance, mark(ic.toleranceChosen));
+  s += fmt::format("integrator: {} ({}), {}, segment tolerance {:.3g} ({}), max_steps {} ({})\n",
+                   toString(ic.settings.method), mark(ic.methodChosen), knob, ic.settings.segmentTolerance,
+                   mark(ic.segmentChosen), ic.settings.maxSteps, mark(ic.budgetChosen));
+  if (fit.scale > 0)
+    s += fmt::format("step rule: p99 escape and hit error <= {:.3g} step^{:g} rad (measured up to step {:g}): the "
+                     "largest step whose bound meets target / 6{}\n",
+                     fit.scale, fit.power, kMaxFixedStep,
+                     ic.stepClamped ? fmt::format(": below the smallest step {:g}, the target is not met", kMinFixedStep)
+                     : ic.settings.step >= kMaxFixedStep ? fmt::format(", capped at {:g}", kMaxFixedStep)
+                                                         : std::string());
   if (std::isfinite(ic.expectedErrorRadians))
-    s += fmt::format("expected p99 escape error from integration: {:.3g} rad = {:.3g} px (target {:.3g} px); "
+    s += fmt::format("expected p99 escape and hit error from integration: {:.3g} rad = {:.3g} px (target {:.3g} px); "
                      "model error bound {:.3g} px; worst ray ~{:.0f} steps\n",
                      ic.expectedErrorRadians, ic.expectedErrorRadians / c.pixelAngle, c.target / c.pixelAngle,
                      (c.ignoredBending + c.zeroedSpin) / c.pixelAngle, ic.worstSteps);

@@ -9,7 +9,8 @@
 //   * Kerr otherwise.
 // The global model is then kerr if any kept mass spins, schwarzschild if masses remain and
 // flat if none. It also fills the CPU integrator settings the scene left at their built-in
-// defaults (method, tolerance, segment tolerance, step budget) from eps. An explicit model
+// defaults (method, tolerance or, for a fixed-step method, the step, segment tolerance,
+// step budget) from eps. An explicit model
 // (anything but auto) is used exactly as given, masses and integrator untouched.
 #pragma once
 
@@ -41,6 +42,29 @@ inline constexpr double kBudgetScale = 12.0;
 inline constexpr double kBudgetPower = 0.2;
 inline constexpr double kBudgetSafety = 4.0;
 
+// Fixed-step methods (rk4, gl4, euler; h = step x distance to the nearest mass): the
+// measured relation of the p99 error of escape directions and hit points, in radians, to
+// integrator.step, error <= scale x step^power for steps up to kMaxFixedStep over the
+// validation and library scenes (the worst scene's constant; docs/accuracy.md). Auto
+// takes the largest step whose bound meets the integration share of eps, no larger than
+// kMaxFixedStep (the largest measured step at which no fate differs) and no smaller than
+// kMinFixedStep.
+struct FixedStepFit {
+  double scale = 0, power = 0;
+};
+FixedStepFit fixedStepFit(IntegratorKind method);  // scale 0 for adaptive methods
+inline constexpr double kRk4StepScale = 2.6;    // power 4 (worst: the bunny at r = 4.5 M)
+inline constexpr double kGl4StepScale = 1.4;    // power 4 (worst: the bunny)
+// Euler's p99 does not fall as step^1 over the measured steps 0.05 ... 0.002 (shadow-edge
+// rays dominate it); the worst constant, at the smallest step, is taken and flagged as an
+// extrapolation. Every usual target then asks for a step below kMinFixedStep.
+inline constexpr double kEulerStepScale = 76.0;  // power 1
+inline constexpr double kMaxFixedStep = 0.1;
+inline constexpr double kMinFixedStep = 1e-4;
+// Worst ray's steps at a fixed step s: kFixedStepWorstSteps / s (measured); the budget is
+// kBudgetSafety times that.
+inline constexpr double kFixedStepWorstSteps = 92.0;
+
 struct MassChoice {
   int index = 0;               // into Scene::spacetime.masses
   double mass = 0, spin = 0;
@@ -56,9 +80,11 @@ struct MassChoice {
 
 struct IntegratorChoice {
   IntegratorSettings settings;     // what the CPU renderer will use
-  bool methodChosen = false, toleranceChosen = false, segmentChosen = false, budgetChosen = false;
-  double expectedErrorRadians = 0; // p99 escape error predicted by the fit (dopri5)
-  double worstSteps = 0;           // the fit's worst ray at the chosen tolerance
+  bool methodChosen = false, toleranceChosen = false, stepChosen = false, segmentChosen = false,
+       budgetChosen = false;
+  bool stepClamped = false;        // the fixed step hit kMinFixedStep or kMaxFixedStep
+  double expectedErrorRadians = 0; // p99 escape and hit error predicted by the fit
+  double worstSteps = 0;           // the fit's worst ray at the chosen tolerance or step
 };
 
 struct AutoChoice {
