@@ -94,8 +94,8 @@ void primaryPass(const CpuRenderer& renderer, const RenderOptions& options, Prof
   opt.regions = &regions;
   opt.timeQueries = true;
   struct Row {
-    std::int64_t inside = 0, steps = 0, calls = 0, rays = 0;
-    double tracer = 0, queries = 0;
+    std::int64_t inside = 0, steps = 0, queries = 0, bounds = 0, timedBounds = 0, rays = 0;
+    double tracer = 0, querySeconds = 0, boundsSeconds = 0;
   };
   std::vector<Row> rows(static_cast<std::size_t>(h));
   p.regions.outsidePerPixel.assign(static_cast<std::size_t>(w) * h, 0.0f);
@@ -117,8 +117,11 @@ void primaryPass(const CpuRenderer& renderer, const RenderOptions& options, Prof
         const auto t0 = Clock::now();
         const TraceResult r = traceGeodesic(renderer.spacetime(), ray, opt);
         row.tracer += std::chrono::duration<double>(Clock::now() - t0).count();
-        row.queries += r.querySeconds;
-        row.calls += r.timedCalls;
+        row.querySeconds += r.querySeconds;
+        row.queries += r.timedQueries;
+        row.boundsSeconds += r.boundsSeconds;
+        row.bounds += r.boundsTests;
+        row.timedBounds += r.timedBoundsTests;
         row.inside += r.stepsInRegions;
         row.steps += r.steps;
         ++row.rays;
@@ -133,25 +136,37 @@ void primaryPass(const CpuRenderer& renderer, const RenderOptions& options, Prof
   for (const Row& r : rows) {
     sum.inside += r.inside;
     sum.steps += r.steps;
-    sum.calls += r.calls;
+    sum.queries += r.queries;
+    sum.bounds += r.bounds;
+    sum.timedBounds += r.timedBounds;
     sum.rays += r.rays;
     sum.tracer += r.tracer;
-    sum.queries += r.queries;
+    sum.querySeconds += r.querySeconds;
+    sum.boundsSeconds += r.boundsSeconds;
   }
   p.regions.measured = true;
   p.regions.inside = sum.inside;
   p.regions.total = sum.steps;
   p.regions.outside = sum.steps - sum.inside;
-  // Timer overhead: a timed call's interval holds about one clock read (the end of the
-  // first, the start of the second), and the ray's interval holds both reads of each
-  // timed call plus about one of its own.
+  // Timer overhead, calibrated on an empty call: the part of a timed call inside its own
+  // interval comes off the call's time, the whole of it off the ray's, and the ray's own
+  // timer adds about one clock read. Sampled bounds tests are scaled up to all of them.
+  const QueryTimerCost cost = calibrateQueryTimer();
+  t.timerPerCallSeconds = cost.perCall;
+  t.timerInsideSeconds = cost.insideInterval;
   t.clockReadSeconds = clockReadSeconds();
-  t.timedCalls = sum.calls;
-  const double c = t.clockReadSeconds;
-  const double queryOverhead = static_cast<double>(sum.calls) * c;
-  const double tracerOverhead = (2.0 * static_cast<double>(sum.calls) + static_cast<double>(sum.rays)) * c;
+  t.timedQueries = sum.queries;
+  t.boundsTests = sum.bounds;
+  t.timedBoundsTests = sum.timedBounds;
+  t.queryThreadSeconds = std::max(0.0, sum.querySeconds - static_cast<double>(sum.queries) * cost.insideInterval);
+  t.boundsThreadSeconds =
+      sum.timedBounds > 0 ? std::max(0.0, sum.boundsSeconds - static_cast<double>(sum.timedBounds) * cost.insideInterval) *
+                                static_cast<double>(sum.bounds) / static_cast<double>(sum.timedBounds)
+                          : 0.0;
+  t.intersectionThreadSeconds = t.queryThreadSeconds + t.boundsThreadSeconds;
+  const double tracerOverhead = static_cast<double>(sum.queries + sum.timedBounds) * cost.perCall +
+                                static_cast<double>(sum.rays) * t.clockReadSeconds;
   t.overheadThreadSeconds = tracerOverhead;
-  t.intersectionThreadSeconds = std::max(0.0, sum.queries - queryOverhead);
   t.tracerThreadSeconds = std::max(t.intersectionThreadSeconds, sum.tracer - tracerOverhead);
   // The pass's wall time without the overhead, shared out as the thread time is.
   const double wall = sum.tracer > 0 ? t.passWallSeconds * t.tracerThreadSeconds / sum.tracer : 0.0;
@@ -402,9 +417,9 @@ nlohmann::json toJson(const ProfileResult& p) {
               {"steps", s.steps}, {"segment_queries", s.segmentQueries}};
     const CpuTimeSplit& t = p.cpuTime;
     split = {{"method", "measured: a second pass traces every pixel's primary ray with the tracer's intersector "
-                        "timers on (TraceOptions::timeQueries; queries and bounds tests), timer overhead removed; "
-                        "integration = the rest of the tracer's time; other = the render's seconds minus both "
-                        "(shading, shadow and mirror rays)"},
+                        "timers on (TraceOptions::timeQueries: every query, one bounds test in 8, scaled), timer "
+                        "overhead (calibrated) removed; integration = the rest of the tracer's time; other = the "
+                        "render's seconds minus both (shading, shadow and mirror rays)"},
              {"integration_seconds", t.integrationSeconds},
              {"intersection_seconds", t.intersectionSeconds},
              {"other_seconds", t.otherSeconds},
@@ -413,8 +428,14 @@ nlohmann::json toJson(const ProfileResult& p) {
               {{"wall_seconds", t.passWallSeconds},
                {"tracer_thread_seconds", t.tracerThreadSeconds},
                {"intersection_thread_seconds", t.intersectionThreadSeconds},
+               {"query_thread_seconds", t.queryThreadSeconds},
+               {"bounds_test_thread_seconds", t.boundsThreadSeconds},
                {"integration_thread_seconds", t.tracerThreadSeconds - t.intersectionThreadSeconds},
-               {"timed_calls", t.timedCalls},
+               {"timed_queries", t.timedQueries},
+               {"bounds_tests", t.boundsTests},
+               {"timed_bounds_tests", t.timedBoundsTests},
+               {"timer_seconds_per_call", t.timerPerCallSeconds},
+               {"timer_seconds_inside_interval", t.timerInsideSeconds},
                {"clock_read_seconds", t.clockReadSeconds},
                {"timer_overhead_removed_thread_seconds", t.overheadThreadSeconds}}}};
   }

@@ -64,10 +64,13 @@ struct RegionSteps {
 struct CpuTimeSplit {
   double passWallSeconds = 0;
   double tracerThreadSeconds = 0;        // traceGeodesic, summed over rays, timer overhead removed
-  double intersectionThreadSeconds = 0;  // intersector calls (queries and bounds tests), same
-  std::int64_t timedCalls = 0;
+  double intersectionThreadSeconds = 0;  // queries + bounds tests
+  double queryThreadSeconds = 0;         // every query timed, overhead removed
+  double boundsThreadSeconds = 0;        // the sampled bounds tests, overhead removed, scaled up
+  std::int64_t timedQueries = 0, boundsTests = 0, timedBoundsTests = 0;
+  double timerPerCallSeconds = 0, timerInsideSeconds = 0;  // calibrateQueryTimer
   double clockReadSeconds = 0;           // one steady_clock read, calibrated
-  double overheadThreadSeconds = 0;      // removed from the measured sums
+  double overheadThreadSeconds = 0;      // removed from the ray times
   // In the render's wall time: primary-ray integration and intersection, and the rest
   // (shading, shadow and mirror rays) = render seconds - the two.
   double integrationSeconds = 0, intersectionSeconds = 0, otherSeconds = 0;

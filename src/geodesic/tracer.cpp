@@ -59,6 +59,28 @@ bool hasEscaped(const Spacetime& st, const dvec3& x, const dvec3& d, double tole
   return residual < tolerance;
 }
 
+// An intersector call timed into (seconds, count) (TraceOptions::timeQueries), kept out
+// of line so that the untimed path stays as small as before.
+template <class F>
+[[gnu::noinline]] bool timedCall(const F& call, double& seconds, int& count) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const bool r = call();
+  seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  ++count;
+  return r;
+}
+
+// Counts a step that starts at x inside one of the spheres (TraceOptions::regions).
+[[gnu::noinline]] void countRegionStep(const std::vector<dvec4>& regions, const dvec3& x, TraceResult& res) {
+  for (const dvec4& region : regions) {
+    const dvec3 rel = x - dvec3(region);
+    if (glm::dot(rel, rel) < region.w * region.w) {
+      ++res.stepsInRegions;
+      return;
+    }
+  }
+}
+
 template <class ST>
 TraceResult traceImpl(const ST& st, const GeodesicState& start, const TraceOptions& opt) {
   const IntegratorSettings& is = opt.integrator;
@@ -69,14 +91,17 @@ TraceResult traceImpl(const ST& st, const GeodesicState& start, const TraceOptio
   res.constraintMax = st.relativeConstraint(y);
   if (opt.recordPath) res.path.push_back(y);
 
-  // An intersector call, timed when profiling (TraceOptions::timeQueries).
-  auto timed = [&](auto&& call) {
-    if (!opt.timeQueries) return call();
-    const auto t0 = std::chrono::steady_clock::now();
-    const bool r = call();
-    res.querySeconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    ++res.timedCalls;
-    return r;
+  // Intersector calls, timed when profiling: every query, and one bounds test in
+  // kBoundsTestSample (they are many and cost about what a clock read does).
+  const bool timeQueries = opt.timeQueries;
+  const std::vector<dvec4>* const regions = opt.regions;
+  auto timed = [&](const auto& call) {
+    return timeQueries ? timedCall(call, res.querySeconds, res.timedQueries) : call();
+  };
+  auto timedBounds = [&](const auto& call) {
+    if (!timeQueries) return call();
+    if (res.boundsTests++ % kBoundsTestSample != 0) return call();
+    return timedCall(call, res.boundsSeconds, res.timedBoundsTests);
   };
 
   auto finishStraight = [&](const dvec3& x, const dvec3& d) {
@@ -189,7 +214,7 @@ TraceResult traceImpl(const ST& st, const GeodesicState& start, const TraceOptio
         const dvec3 a = x0, b = spatial(y1.x);
         const dvec3 mid = dense.position(0.5);
         const double sag = glm::length(mid - 0.5 * (a + b));
-        if (sag > opt.segmentTolerance && timed([&] { return isect->nearGeometry(a, b, sag); })) {
+        if (sag > opt.segmentTolerance && timedBounds([&] { return isect->nearGeometry(a, b, sag); })) {
           const double shrink = std::clamp(0.9 * std::sqrt(opt.segmentTolerance / sag), 0.05, 0.7);
           h *= shrink;
           ++res.rejectedSteps;
@@ -212,14 +237,7 @@ TraceResult traceImpl(const ST& st, const GeodesicState& start, const TraceOptio
       break;
     }
     ++res.steps;
-    if (opt.regions)
-      for (const dvec4& region : *opt.regions) {
-        const dvec3 rel = x0 - dvec3(region);
-        if (glm::dot(rel, rel) < region.w * region.w) {
-          ++res.stepsInRegions;
-          break;
-        }
-      }
+    if (regions) countRegionStep(*regions, x0, res);
     if (!isFinite(y1.x) || !isFinite(y1.p) || !isFinite(f1.x)) {
       res.fate = Fate::NumericalFailure;
       res.reason = "non-finite state";
@@ -231,7 +249,7 @@ TraceResult traceImpl(const ST& st, const GeodesicState& start, const TraceOptio
     const double chord = glm::length(x1 - x0);
     // Geometry: the chord of this step is one query, skipped when no geometry is near it
     // (a bounds test far cheaper than the query).
-    if (isect && timed([&] { return isect->nearGeometry(x0, x1, 0.0); })) {
+    if (isect && timedBounds([&] { return isect->nearGeometry(x0, x1, 0.0); })) {
       SegmentHit hit;
       ++res.segmentQueries;
       if (timed([&] { return isect->intersectSegment(x0, x1, hit); }) && res.pathLength + hit.t <= opt.maxPathLength) {
@@ -330,6 +348,22 @@ TraceResult traceImpl(const ST& st, const GeodesicState& start, const TraceOptio
 }
 
 }  // namespace
+
+QueryTimerCost calibrateQueryTimer(int calls) {
+  QueryTimerCost best{kInfinity, kInfinity};
+  volatile int sink = 0;
+  const auto empty = [&] { return sink == 1; };
+  for (int batch = 0; batch < 5; ++batch) {
+    double seconds = 0;
+    int count = 0;
+    const auto t0 = std::chrono::steady_clock::now();
+    for (int k = 0; k < calls; ++k) timedCall(empty, seconds, count);
+    const double outer = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    best.perCall = std::min(best.perCall, outer / calls);
+    best.insideInterval = std::min(best.insideInterval, seconds / calls);
+  }
+  return best;
+}
 
 TraceResult traceGeodesic(const Spacetime& st, const GeodesicState& start, const TraceOptions& opt) {
   if (!isFinite(start.x) || !isFinite(start.p)) {

@@ -44,8 +44,9 @@ struct TraceOptions {
   // Profiling (bendray profile), off by default and free when off. regions: spheres
   // (xyz centre, w radius), e.g. the Vulkan backend's influence regions; an accepted step
   // whose start lies inside one counts in TraceResult::stepsInRegions. timeQueries: the
-  // wall time of every intersector call (queries and bounds tests) is summed into
-  // TraceResult::querySeconds.
+  // wall time of every intersector query (segments, rays) is summed into
+  // TraceResult::querySeconds, and that of one bounds test (nearGeometry) in
+  // kBoundsTestSample into boundsSeconds.
   const std::vector<dvec4>* regions = nullptr;
   bool timeQueries = false;
 };
@@ -67,11 +68,25 @@ struct TraceResult {
   std::string reason;       // numerical failure / budget: what happened
   std::vector<GeodesicState> path;  // with recordPath: the start and every accepted step
   int stepsInRegions = 0;   // with TraceOptions::regions: steps that started inside one
-  int timedCalls = 0;       // with TraceOptions::timeQueries: intersector calls timed
-  double querySeconds = 0;  // with TraceOptions::timeQueries: their summed wall time
+  // With TraceOptions::timeQueries: queries timed and their summed wall time; bounds
+  // tests made, those timed (every kBoundsTestSample-th, from the first) and their time.
+  int timedQueries = 0;
+  double querySeconds = 0;
+  int boundsTests = 0, timedBoundsTests = 0;
+  double boundsSeconds = 0;
 };
 
+inline constexpr int kBoundsTestSample = 8;
+
 TraceResult traceGeodesic(const Spacetime& st, const GeodesicState& start, const TraceOptions& opt);
+
+// What TraceOptions::timeQueries costs, measured on an empty call (the fastest of five
+// batches of `calls`): the time a timed call adds to its caller, and the part of it that
+// falls inside the timed interval (and so into TraceResult::querySeconds).
+struct QueryTimerCost {
+  double perCall = 0, insideInterval = 0;  // seconds
+};
+QueryTimerCost calibrateQueryTimer(int calls = 20000);
 
 // The bending a ray from `position` along `direction` (moving outward) will still
 // accumulate, to first order, summed over masses (radians; see tailOf in tracer.cpp for

@@ -81,7 +81,8 @@ TEST(Profile, CpuStepsInsideAndOutsideTheRegionsAddUpAndTheSplitIsMeasured) {
                   t["other_seconds"].get<double>(),
               p["render"]["seconds"].get<double>(), 1e-9);
   // The demo has a disk and two spheres: some calls are timed, the share is a fraction.
-  EXPECT_GT(t["primary_pass"]["timed_calls"].get<long long>(), 0);
+  EXPECT_GT(t["primary_pass"]["timed_queries"].get<long long>(), 0);
+  EXPECT_GT(t["primary_pass"]["bounds_tests"].get<long long>(), t["primary_pass"]["timed_bounds_tests"].get<long long>());
   EXPECT_GT(t["intersection_fraction"].get<double>(), 0.0);
   EXPECT_LT(t["intersection_fraction"].get<double>(), 1.0);
   EXPECT_TRUE(std::filesystem::exists(dir / "p" / "steps_outside_regions.png"));
@@ -104,10 +105,12 @@ TEST(Profile, TracerCountersAreFreeOfSideEffects) {
     EXPECT_EQ(plain.fate, counted.fate);
     EXPECT_EQ(plain.segmentQueries, counted.segmentQueries);
     EXPECT_EQ(plain.stepsInRegions, 0);
-    EXPECT_EQ(plain.timedCalls, 0);
+    EXPECT_EQ(plain.timedQueries, 0);
+    EXPECT_EQ(plain.boundsTests, 0);
     EXPECT_EQ(plain.querySeconds, 0.0);
     EXPECT_LE(counted.stepsInRegions, counted.steps);
-    EXPECT_GE(counted.timedCalls, counted.segmentQueries);
+    EXPECT_EQ(counted.timedQueries, counted.segmentQueries);
+    EXPECT_EQ(counted.timedBoundsTests, (counted.boundsTests + kBoundsTestSample - 1) / kBoundsTestSample);
     inside += counted.stepsInRegions;
     steps += counted.steps;
   }
