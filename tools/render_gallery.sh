@@ -7,7 +7,9 @@
 #   tools/render_gallery.sh [WIDTH HEIGHT]      (default 320 180)
 #
 # Environment: BENDRAY (the binary; default build/release/bendray), THREADS (worker
-# threads, default 2). Needs /usr/bin/python3 with python3-openimageio and oiiotool.
+# threads, default 2), VULKAN_EXR_DIR (optional: take the Vulkan images from
+# DIR/NAME.vulkan.exr, rendered elsewhere at the same resolution, e.g. on a GPU machine,
+# with DIR/info.txt holding that machine's `bendray info`). Needs /usr/bin/python3 with python3-openimageio and oiiotool.
 # Scenes whose assets are missing (tools/fetch_assets.sh [--meshes] not run) are listed
 # as skipped. EXR -> PNG: oiiotool, linear -> sRGB, clamped.
 set -euo pipefail
@@ -29,7 +31,14 @@ RESULTS="$TMP/results.tsv"
 : > "$RESULTS"
 
 VULKAN=0
-if "$BENDRAY" info 2>/dev/null | grep -q "^Vulkan device"; then VULKAN=1; fi
+VULKAN_EXR_DIR=${VULKAN_EXR_DIR:-}
+if [ -n "$VULKAN_EXR_DIR" ]; then
+  VULKAN=1
+  INFO=$(cat "$VULKAN_EXR_DIR/info.txt")
+else
+  INFO=$("$BENDRAY" info 2>/dev/null </dev/null || true)
+  if echo "$INFO" | grep -q "^Vulkan device"; then VULKAN=1; fi
+fi
 
 seconds() { # EXR -> bendray:seconds
   "$PY" -c 'import sys, OpenImageIO as oiio
@@ -47,6 +56,16 @@ missing_assets() { # scene -> the files it names that do not exist
 
 render_one() { # scene backend name -> "seconds" or "failed ..." ; writes $OUT/name.backend.png
   local scene=$1 backend=$2 name=$3 exr="$TMP/$3.$2.exr" log="$TMP/$3.$2.log"
+  if [ "$backend" = vulkan ] && [ -n "$VULKAN_EXR_DIR" ]; then
+    if [ -f "$VULKAN_EXR_DIR/$name.vulkan.exr" ]; then
+      cp "$VULKAN_EXR_DIR/$name.vulkan.exr" "$exr"
+      oiiotool "$exr" --ch R,G,B --colorconvert linear sRGB -d uint8 -o "$OUT/$name.$backend.png"
+      seconds "$exr"
+    else
+      echo "failed: no $name.vulkan.exr from the GPU machine"
+    fi
+    return
+  fi
   if "$BENDRAY" render "$scene" --backend "$backend" --width "$WIDTH" --height "$HEIGHT" \
        --threads "$THREADS" --quiet -o "$exr" </dev/null >"$log" 2>&1; then
     oiiotool "$exr" --ch R,G,B --colorconvert linear sRGB -d uint8 -o "$OUT/$name.$backend.png"
@@ -84,7 +103,7 @@ print("%.2f %% fates, %.2f %% ids, %.3g px" % (100 * d["fates"]["disagreement"],
   printf '%s\t%s\t%s\t%s\t%s\n' "$rel" "$name" "$cpu" "$vk" "$cmp" >> "$RESULTS"
 done < <(find scenes -name '*.toml' -not -path 'scenes/sweeps/*' | sort)
 
-DEVICE=$("$BENDRAY" info 2>/dev/null </dev/null | grep "^Vulkan device" | head -n 1 | sed -E 's/^Vulkan device [0-9]+: //; s/, Vulkan .*//' || true)
+DEVICE=$(echo "$INFO" | grep "^Vulkan device" | head -n 1 | sed -E 's/^Vulkan device [0-9]+: //; s/, Vulkan .*//' || true)
 CPUINFO="$(grep 'model name' /proc/cpuinfo | head -n 1 | sed 's/.*: //'), $(nproc) hardware threads, $THREADS used"
 "$PY" - "$RESULTS" "$WIDTH" "$HEIGHT" "$VULKAN" "$DEVICE" "$CPUINFO" "$(date -u +%Y-%m-%d)" <<'PYEOF'
 import sys, re, pathlib
@@ -121,11 +140,11 @@ out = ["# Gallery", "",
        f"`tools/render_gallery.sh {W} {H}` on {date}: {W} x {H}, 1 sample per pixel, each scene's",
        "own integrator settings. Times are `bendray:seconds` from the EXR (the render itself,",
        f"after loading), on {cpuinfo}.",
-       "Vulkan: " + (f"{device}: Mesa lavapipe, a CPU device, so its times are not GPU times." if vulkan == "1"
-                     else "no device, not rendered."),
+       "Vulkan: " + ("no device, not rendered." if vulkan != "1"
+                     else f"{device}: Mesa lavapipe, a CPU device, so its times are not GPU times." if "llvmpipe" in device
+                     else f"{device} (rendered there by the same build; times are that machine's wall clock of the frame)."),
        "Magenta pixels are numerical failures (fate 4), cyan spent step budgets (fate 3): the",
-       "`_crude` scenes of figures 8 and 9 show them on purpose. The Vulkan backend draws",
-       "`stars` skies black (docs/vulkan.md). The last column is `bendray compare` of the",
+       "`_crude` scenes of figures 8 and 9 show them on purpose. The last column is `bendray compare` of the",
        "Vulkan image against the CPU reference: pixels whose fate differ, pixels whose object",
        "id differ, and the mean escape-direction error over pixels that escaped in both.", ""]
 sections = [("paper/", "The seed paper's figures (`scenes/paper/`)"),
