@@ -145,9 +145,9 @@ def equal_error_step(pts, level):
     return math.nan
 
 
-def reference_lines(ax, rows, knob, uniform):
-    """Vulkan rows without `knob` as horizontal lines, with the equal-error point of the
-    uniform curve."""
+def reference_lines(ax, rows, knob, curves):
+    """Vulkan rows without `knob` as horizontal lines, with the equal-error point on each
+    curve (method -> [(knob, error, gpu ms)]) that reaches their error."""
     others = [r for r in rows if not math.isnan(number(r.get("gpu_ms_median"))) and not r.get(knob)
               and number(r.get(ERROR)) > 0]
     for k, r in enumerate(others):
@@ -158,20 +158,31 @@ def reference_lines(ax, rows, knob, uniform):
         if r.get("integrator.tolerance") and "dopri5" in label:
             label += f" tol {r['integrator.tolerance']}"
         color = f"C{(k + 3) % 10}"
-        step = equal_error_step([(p[0], p[1]) for p in uniform], level)
-        ms = log_interp(step, [p[0] for p in uniform], [p[2] for p in uniform]) if not math.isnan(step) else math.nan
         gpu = number(r.get("gpu_ms_median"))
-        text = f"{label}: {level:.2g} px"
-        if not math.isnan(step):
-            text += f" = uniform {step:.2g}"
-            if not math.isnan(ms) and not math.isnan(gpu):
-                text += f" ({gpu:.0f} vs {ms:.0f} GPU ms)"
+        text = f"{label}: {level:.2g} px, {gpu:.0f} GPU ms"
+        for name, uniform in curves.items():
+            step = equal_error_step([(p[0], p[1]) for p in uniform], level)
+            if math.isnan(step):
+                continue
+            ms = log_interp(step, [p[0] for p in uniform], [p[2] for p in uniform])
+            text += f"\n    = {name.replace('vulkan ', '')} at step {step:.2g} ({ms:.0f} GPU ms)"
             ax.plot([step], [level], "x", color=color, ms=10, mew=2)
+            print(f"{knob}: {label} error {level:.4g} px is matched by {name} at step {step:.4g}"
+                  + (f" (GPU {ms:.1f} ms uniform vs {gpu:.1f} ms adaptive)" if not math.isnan(ms) else ""))
         ax.axhline(level, ls="--", lw=1, color=color, label=text)
-        if math.isnan(step):
-            continue
-        print(f"{knob}: {label} error {level:.4g} px is matched by uniform step {step:.4g}"
-              + (f" (GPU {ms:.1f} ms uniform vs {gpu:.1f} ms adaptive)" if not math.isnan(ms) else ""))
+
+
+def same_series(series, rows, knob, summary):
+    """Whether the fitted series ("key=value, key=value") is that of these rows: every
+    setting of the series is theirs, and they have no other setting but the knob."""
+    pairs = dict(p.split("=", 1) for p in series.split(", ") if "=" in p)
+    keys = [k for k in summary.get("keys", []) if k != knob]
+    for r in rows:
+        if any(r.get(k, "") != v for k, v in pairs.items()):
+            return False
+        if any(r.get(k) and k not in pairs for k in keys):
+            return False
+    return bool(rows)
 
 
 def error_vs_knobs(rows, summary, folder):
@@ -180,24 +191,30 @@ def error_vs_knobs(rows, summary, folder):
         used = [r for r in rows if r.get(knob)]
         if len({r[knob] for r in used}) < 2:
             continue
-        fig, ax = plt.subplots(figsize=(6.4, 4.4))
+        lines = knob == "vulkan.uniform_step"
+        fig, ax = plt.subplots(figsize=(7.2, 6.4) if lines else (6.4, 4.4))
         errors = floor_errors([number(r[ERROR]) for r in used])
+        curves = {}
         for method in sorted({method_of(r) for r in used}):
             pts = sorted((number(r[knob]), e, number(r.get("gpu_ms_median")))
                          for r, e in zip(used, errors) if method_of(r) == method and not math.isnan(e))
-            fits = [o for o in orders if o["key"] == knob and
-                    (("integrator.method=" + method) in o["series"] or knob.startswith("vulkan."))]
+            curves[method] = pts
+            mine = [r for r in used if method_of(r) == method]
+            fits = [o for o in orders if o["key"] == knob and same_series(o["series"], mine, knob, summary)]
             name = method + "".join(f" (order {o['order']:.2f})" for o in fits[:1])
             ax.plot([p[0] for p in pts], [p[1] for p in pts], "o-", label=name)
-            if knob == "vulkan.uniform_step":
-                reference_lines(ax, rows, knob, pts)
+        if knob == "vulkan.uniform_step":
+            reference_lines(ax, rows, knob, curves)
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_xlabel(label)
         ax.set_ylabel(ERROR_LABEL)
         ax.set_title("error against " + knob)
         ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=8)
+        if lines:  # long labels: below the axes
+            ax.legend(fontsize=7.5, loc="upper center", bbox_to_anchor=(0.5, -0.13))
+        else:
+            ax.legend(fontsize=8)
         save(fig, folder, "error_vs_" + knob.replace(".", "_") + ".png")
 
 

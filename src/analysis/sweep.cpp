@@ -404,8 +404,9 @@ SweepOutcome runSweep(const SweepSpec& spec, const fs::path& dir, const SweepOpt
       row.gpuMsMedian = median(gpuMs);
       row.gpuMsMin = *std::min_element(gpuMs.begin(), gpuMs.end());
       const bool uniform = scene.vulkan.mode == VulkanMode::Uniform;
-      row.method = uniform ? "vulkan uniform"
-                           : fmt::format("vulkan adaptive {}", stats.tolerance > 0 ? "dopri5" : "rk4");
+      const char* precision = scene.vulkan.precision == VulkanPrecision::Fp64 ? "fp64" : "fp32";
+      row.method = uniform ? fmt::format("vulkan uniform {}", precision)
+                           : fmt::format("vulkan adaptive {} {}", stats.tolerance > 0 ? "dopri5" : "rk4", precision);
       gpu.reset();
     } else {
       CpuRenderer renderer(scene);

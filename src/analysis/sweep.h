@@ -44,7 +44,7 @@ struct SweepRow {
   SweepConfig config;
   bool rendered = false;  // false: skipped (backend not available)
   std::string note;
-  std::string method;     // "dopri5", "rk4", ..., "vulkan adaptive rk4", "vulkan uniform"
+  std::string method;     // "dopri5", "rk4", ..., "vulkan adaptive rk4 fp32", "vulkan uniform fp64"
   // Seconds of CpuRenderer::render or VulkanRenderer::render (no scene or device setup).
   double timeMedian = 0, timeMin = 0;
   // Vulkan: GPU milliseconds from timestamps (NaN for cpu rows), and the device.

@@ -80,12 +80,25 @@ TEST(Profile, CpuStepsInsideAndOutsideTheRegionsAddUpAndTheSplitIsMeasured) {
   EXPECT_NEAR(t["integration_seconds"].get<double>() + t["intersection_seconds"].get<double>() +
                   t["other_seconds"].get<double>(),
               p["render"]["seconds"].get<double>(), 1e-9);
-  // The demo has a disk and two spheres: some calls are timed, the share is a fraction.
+  // The demo has a disk and two spheres: some calls are timed. Its queries are cheap
+  // (about 1% of the tracer's time at 160x90), within the timer's noise at this size.
   EXPECT_GT(t["primary_pass"]["timed_queries"].get<long long>(), 0);
   EXPECT_GT(t["primary_pass"]["bounds_tests"].get<long long>(), t["primary_pass"]["timed_bounds_tests"].get<long long>());
-  EXPECT_GT(t["intersection_fraction"].get<double>(), 0.0);
-  EXPECT_LT(t["intersection_fraction"].get<double>(), 1.0);
+  EXPECT_GE(t["intersection_fraction"].get<double>(), 0.0);
+  EXPECT_LT(t["intersection_fraction"].get<double>(), 0.5);
   EXPECT_TRUE(std::filesystem::exists(dir / "p" / "steps_outside_regions.png"));
+
+  // Flat space: every ray is one straight query and nothing else to integrate, so the
+  // query is a large share of the tracer's time (about 0.6 measured).
+  ASSERT_EQ(testing::runBendray("profile " + quoted(std::string(BENDRAY_SOURCE_DIR) + "/scenes/validation/flat_hits.toml") +
+                                    " --width 64 --height 48 -q -o " + quoted((dir / "flat").string()),
+                                log),
+            0)
+      << testing::readText(log);
+  const nlohmann::json flat = nlohmann::json::parse(testing::readText(dir / "flat" / "profile.json"));
+  EXPECT_EQ(flat["time_split"]["primary_pass"]["timed_queries"].get<long long>(), 64 * 48);
+  EXPECT_GT(flat["time_split"]["intersection_fraction"].get<double>(), 0.2);
+  EXPECT_EQ(flat["influence_regions"]["steps_total"].get<long long>(), 0);
 }
 
 TEST(Profile, TracerCountersAreFreeOfSideEffects) {
@@ -278,8 +291,8 @@ vulkan.precision = "fp32"
   }
   EXPECT_EQ(out.rows[0].method, "rk4");
   EXPECT_TRUE(std::isnan(out.rows[0].gpuMsMedian));
-  EXPECT_EQ(out.rows[1].method, "vulkan adaptive rk4");
-  EXPECT_EQ(out.rows[2].method, "vulkan uniform");
+  EXPECT_EQ(out.rows[1].method, "vulkan adaptive rk4 fp32");
+  EXPECT_EQ(out.rows[2].method, "vulkan uniform fp32");
   for (std::size_t k = 1; k < 4; ++k) {
     EXPECT_GT(out.rows[k].gpuMsMedian, 0);
     EXPECT_LE(out.rows[k].gpuMsMin, out.rows[k].gpuMsMedian);
