@@ -256,6 +256,36 @@ TEST(Profile, VulkanUniformModeSaysTheSplitIsNotMeasured) {
   EXPECT_EQ(j["render"]["mode"], "uniform");
 }
 
+TEST(Sweep, TheVulkanExampleLoads) {
+  const SweepSpec spec = loadSweep(std::string(BENDRAY_SOURCE_DIR) + "/scenes/sweeps/vulkan_adaptive_uniform.toml");
+  ASSERT_EQ(spec.configs.size(), 14u);
+  EXPECT_EQ(spec.configs[0].backend, "cpu");
+  for (std::size_t k = 1; k < spec.configs.size(); ++k) EXPECT_EQ(spec.configs[k].backend, "vulkan") << k;
+  EXPECT_EQ(spec.configs.back().get("vulkan.precision"), "fp64");
+}
+
+TEST(Sweep, VulkanRowsWithoutADeviceAreSkippedWithTheReason) {
+  TempDir dir("sweep-vk-skip");
+  testing::writeText(dir / "scene.toml", testing::schwarzschildScene(8, 6));
+  testing::writeText(dir / "sweep.toml", "scene = \"scene.toml\"\nruns = 1\n[[grid]]\nbackend = \"vulkan\"\n"
+                                         "vulkan.device = 999\n");
+  SweepOptions options;
+  options.quiet = true;
+  options.charts = false;
+  const SweepOutcome out = runSweep(loadSweep(dir / "sweep.toml"), dir / "out", options);
+  ASSERT_EQ(out.rows.size(), 1u);
+  EXPECT_FALSE(out.rows[0].rendered);
+  EXPECT_EQ(out.rows[0].note.rfind("skipped: ", 0), 0u) << out.rows[0].note;
+  const auto csv = parseCsv(readWholeFile(out.resultsCsv));
+  ASSERT_EQ(csv.size(), 2u);
+  std::map<std::string, std::size_t> col;
+  for (std::size_t k = 0; k < csv[0].size(); ++k) col[csv[0][k]] = k;
+  EXPECT_TRUE(csv[1][col["time_median_s"]].empty());
+  EXPECT_EQ(csv[1][col["note"]], out.rows[0].note);
+  // Skipped before its reference: nothing was rendered.
+  for (const auto& e : std::filesystem::directory_iterator(dir / "out")) EXPECT_NE(e.path().extension(), ".exr");
+}
+
 TEST(Sweep, VulkanRowsHaveErrorsAndTimes) {
   REQUIRE_DEVICE();
   TempDir dir("sweep-vk");
