@@ -454,9 +454,18 @@ TEST_F(EmbreeSceneTest, ThousandInstancesShareOneMesh) {
               "(1000 copies >= %.0f MiB)\n",
               singleGrowth / (1 << 20), growth / (1 << 20), 1000 * oneCopy / (1 << 20));
   RecordProperty("instances_rss_growth_bytes", std::to_string(static_cast<long long>(growth)));
-  EXPECT_LT(growth, 0.05 * 1000 * oneCopy);
-  // What the 999 more instances cost: under 4 KiB each.
-  EXPECT_LT(growth - singleGrowth, 1000 * 4096.0);
+#if defined(__SANITIZE_ADDRESS__)
+  // ASan's redzones, shadow memory and free-list quarantine make RSS no measure of the
+  // scene's own memory (docs/stability.md); the rest of the test still runs.
+  const bool measured = false;
+#else
+  const bool measured = true;
+#endif
+  if (measured) {
+    EXPECT_LT(growth, 0.05 * 1000 * oneCopy);
+    // What the 999 more instances cost: under 4 KiB each.
+    EXPECT_LT(growth - singleGrowth, 1000 * 4096.0);
+  }
   EXPECT_EQ(es.triangleCount(), 1000u * 20480u);
 
   const double depth = radius * (1 - std::cos(maxCircumAngle(ico)));

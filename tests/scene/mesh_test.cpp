@@ -295,7 +295,7 @@ TEST(Mesh, CorruptFile) {
   const InputError e = expectInputError([&] { loadMesh(truncated); });
   EXPECT_EQ(e.file(), truncated.string());
 
-  const auto garbage = dir.write("garbage.glb", std::string("\x01\x02\x03 not a mesh at all \xff\xfe", 26));
+  const auto garbage = dir.write("garbage.glb", std::string("\x01\x02\x03 not a mesh at all \xff\xfe"));
   const InputError g = expectInputError([&] { loadMesh(garbage); });
   EXPECT_EQ(g.file(), garbage.string());
   EXPECT_NE(g.detail().find("cannot read"), std::string::npos) << g.what();
