@@ -570,6 +570,8 @@ Trace traceRay(rvec4 x, rvec4 p, real maxPath) {
   real hAffine = R(0.0);
   real logErrPrev = controlLog(R(1e-4));
   bool lastRejected = false;
+  real hRetry = R(0.0);  // > 0: the length of the next attempt after a rejection
+  int attempts = 0;       // rejections of the step being attempted
 
   for (int guard = 0; guard < 1000000; ++guard) {
     const rvec3 x0 = x.yzw;
@@ -604,6 +606,8 @@ Trace traceRay(rvec4 x, rvec4 p, real maxPath) {
       marching = true;
       hAffine = R(0.0);
       lastRejected = false;
+      hRetry = R(0.0);
+      attempts = 0;
       continue;
     }
     if (uniformMode) {
@@ -624,59 +628,58 @@ Trace traceRay(rvec4 x, rvec4 p, real maxPath) {
     // more than the segment tolerance from the curve near geometry is retried shorter
     // (tracer.cpp's sagitta control; here the sagitta is the cubic Hermite midpoint's
     // offset from the chord, |h (f0 - f1)| / 8, from the end points' velocities).
+    // A rejected attempt (dopri5's error test or the sagitta test) goes round the main
+    // loop again with hRetry rather than through a nested retry loop: one loop keeps
+    // lavapipe's loop-iteration limit (llvmpipe caps a loop's iterations, counting those
+    // of loops nested in it) from cutting long rays short.
     const real scale = max(stepScale(x0), R(1e-12));
     real h = uniformMode ? real(params.limits.y) / speed : real(params.limits.x) * scale / speed;
     if (adaptiveSteps && hAffine > R(0.0)) h = hAffine;
-    rvec4 xn = x, pn = p, kx = fx, kp = fp;
-    bool accepted = false;
-    for (int attempt = 0; attempt < 60; ++attempt) {
-      if (!(h * speed > kStepFloor * max(scale, R(1.0)))) break;  // step underflow
-      xn = x;
-      pn = p;
-      kx = fx;
-      kp = fp;
-      real hNext = h, logErrNext = logErrPrev;
-      if (adaptiveSteps) {
-        rvec4 ex, ep;
-        dopri5Step(xn, pn, kx, kp, h, ex, ep, ham);
-        // Error norm: positions relative to the local length scale, momenta to |p|.
-        const rvec3 qx = ex.yzw / (tolerance * scale);
-        const rvec3 qp = ep.yzw / (tolerance * max(abs(p.x), length(p.yzw)));
-        real err = sqrt((dot(qx, qx) + dot(qp, qp)) / R(6.0));
-        if (isnan(err) || isinf(err)) err = R(1e10);
-        if (err > R(1.0)) {
-          h *= max(R(0.2), R(0.9) / sqrt(sqrt(sqrt(err))));
-          lastRejected = true;
-          continue;
-        }
-        // PI control (Gustafsson; Hairer & Wanner II.4), beta = 0.04, as tracer.cpp.
-        const real beta = R(0.04), alpha = R(0.2) - R(0.75) * beta;
-        const real logErr = controlLog(max(err, R(1e-10)));
-        const real fac = clamp(R(0.9) * controlExp(-alpha * logErr + beta * logErrPrev), R(0.2), lastRejected ? R(1.0) : R(10.0));
-        hNext = min(h * fac, scale / speed);
-        logErrNext = logErr;
-      } else {
-        rk4Step(xn, pn, kx, kp, h);
-        geodesicRhsH(xn, pn, kx, kp, ham);
-      }
-      if (!uniformMode && segmentTolerance > R(0.0)) {
-        const real sag = R(0.125) * length(h * (fx.yzw - kx.yzw));
-        if (sag > segmentTolerance && nearGeometry(x0, xn.yzw, sag)) {
-          h *= clamp(R(0.9) * sqrt(segmentTolerance / sag), R(0.05), R(0.7));
-          continue;
-        }
-      }
-      accepted = true;
-      if (adaptiveSteps) {
-        hAffine = hNext;
-        logErrPrev = logErrNext;
-        lastRejected = false;
-      }
-      break;
-    }
-    if (!accepted) {
+    if (hRetry > R(0.0)) h = hRetry;
+    if (!(h * speed > kStepFloor * max(scale, R(1.0))) || attempts >= 60) {  // step underflow
       tr.fate = kFailure;
       return tr;
+    }
+    rvec4 xn = x, pn = p, kx = fx, kp = fp;
+    real hNext = h, logErrNext = logErrPrev;
+    if (adaptiveSteps) {
+      rvec4 ex, ep;
+      dopri5Step(xn, pn, kx, kp, h, ex, ep, ham);
+      // Error norm: positions relative to the local length scale, momenta to |p|.
+      const rvec3 qx = ex.yzw / (tolerance * scale);
+      const rvec3 qp = ep.yzw / (tolerance * max(abs(p.x), length(p.yzw)));
+      real err = sqrt((dot(qx, qx) + dot(qp, qp)) / R(6.0));
+      if (isnan(err) || isinf(err)) err = R(1e10);
+      if (err > R(1.0)) {
+        hRetry = h * max(R(0.2), R(0.9) / sqrt(sqrt(sqrt(err))));
+        lastRejected = true;
+        ++attempts;
+        continue;
+      }
+      // PI control (Gustafsson; Hairer & Wanner II.4), beta = 0.04, as tracer.cpp.
+      const real beta = R(0.04), alpha = R(0.2) - R(0.75) * beta;
+      const real logErr = controlLog(max(err, R(1e-10)));
+      const real fac = clamp(R(0.9) * controlExp(-alpha * logErr + beta * logErrPrev), R(0.2), lastRejected ? R(1.0) : R(10.0));
+      hNext = min(h * fac, scale / speed);
+      logErrNext = logErr;
+    } else {
+      rk4Step(xn, pn, kx, kp, h);
+      geodesicRhsH(xn, pn, kx, kp, ham);
+    }
+    if (!uniformMode && segmentTolerance > R(0.0)) {
+      const real sag = R(0.125) * length(h * (fx.yzw - kx.yzw));
+      if (sag > segmentTolerance && nearGeometry(x0, xn.yzw, sag)) {
+        hRetry = h * clamp(R(0.9) * sqrt(segmentTolerance / sag), R(0.05), R(0.7));
+        ++attempts;
+        continue;
+      }
+    }
+    hRetry = R(0.0);
+    attempts = 0;
+    if (adaptiveSteps) {
+      hAffine = hNext;
+      logErrPrev = logErrNext;
+      lastRejected = false;
     }
     x = xn;
     p = pn;
@@ -870,33 +873,89 @@ vec3 background(rvec3 direction) {
 
 real surfaceOffset(rvec3 point) { return R(1e-6) * max(R(1.0), length(point)) + R(1e-9); }
 
-bool lightVisible(rvec3 point, rvec3 normal, rvec3 lightPos) {
-  const rvec3 toLight = lightPos - point;
-  const real dist = length(toLight);
-  if (dist <= R(0.0)) return true;
-  const rvec3 dir = toLight / dist;
-  const real eps = surfaceOffset(point);
-  const rvec3 origin = point + normal * (dot(normal, dir) >= R(0.0) ? eps : -eps);
-  real bending = R(0.0);
-  for (int i = 0; i < params.massCount; ++i) {
-    rvec3 toward;
-    bending += abs(straightTail(origin - massCenter(i), dir, massM(i), params.model == BR_MODEL_NEWTONIAN, toward));
+// The next shadow ray of a diffuse hit that needs a geodesic (lightVisible in
+// cpu_renderer.cpp).
+struct ShadowRay {
+  int light;          // -1: none left
+  rvec4 x, p;         // its state at the surface
+  real dist;          // its length (to the light)
+  vec3 contribution;  // the light's radiance if it is visible
+  vec3 straight;      // the lights passed over that needed no geodesic and are unblocked
+};
+
+// Shadow rays from light k on: lights that need no geodesic (straight where the bending is
+// below 1e-9, as on the CPU) are tested at once and summed into `straight`; the first light
+// that needs one is returned (light = -1 when none is left).
+ShadowRay nextShadowRay(int k, rvec3 point, rvec3 n, vec3 albedo, vec3 throughput) {
+  ShadowRay s;
+  s.light = -1;
+  s.x = rvec4(R(0.0));
+  s.p = rvec4(R(0.0));
+  s.dist = R(0.0);
+  s.contribution = vec3(0.0);
+  s.straight = vec3(0.0);
+  for (; k < params.lightCount; ++k) {
+    const rvec3 lightPos = rvec3(lights[k].position.xyz);
+    const rvec3 toLight = lightPos - point;
+    const real d2 = dot(toLight, toLight);
+    const real cosTheta = dot(n, toLight) / sqrt(d2);
+    if (cosTheta <= R(0.0)) continue;
+    // Lambertian: (albedo / pi) I cos(theta) / d^2.
+    const vec3 c = throughput * (albedo / kPi * lights[k].intensity.xyz * float(cosTheta / d2));
+    const real distance = sqrt(d2);
+    const rvec3 dir = toLight / distance;
+    const real eps = surfaceOffset(point);
+    const rvec3 origin = point + n * (dot(n, dir) >= R(0.0) ? eps : -eps);
+    real bending = R(0.0);
+    for (int i = 0; i < params.massCount; ++i) {
+      rvec3 toward;
+      bending += abs(straightTail(origin - massCenter(i), dir, massM(i), params.model == BR_MODEL_NEWTONIAN, toward));
+    }
+    if (params.massCount == 0 || bending < R(1e-9)) {
+      Hit h;
+      if (!intersectScene(origin, dir, distance * (R(1.0) - R(1e-9)), h)) s.straight += c;
+      continue;
+    }
+    rvec4 x, p;
+    if (!launchState(origin, dir, x, p)) continue;  // inside a horizon: not visible
+    s.light = k;
+    s.x = x;
+    s.p = p;
+    s.dist = distance;
+    s.contribution = c;
+    break;
   }
-  if (params.massCount == 0 || bending < R(1e-9)) {
-    Hit h;
-    return !intersectScene(origin, dir, dist * (R(1.0) - R(1e-9)), h);
-  }
-  rvec4 x, p;
-  if (!launchState(origin, dir, x, p)) return false;
-  const Trace tr = traceRay(x, p, dist);
-  return tr.fate == kEscaped;
+  return s;
 }
 
-// Radiance of the path that starts with the traced ray `tr`; mirrors followed up to
-// render.max_bounces.
-vec3 shadePath(Trace tr) {
+// Radiance along the camera ray (x, p) (cpu_renderer.cpp shade): the traced path with
+// mirrors followed up to render.max_bounces and, at a diffuse hit, one shadow geodesic
+// per light. Every ray goes through the one traceRay call below, so the kernel holds one
+// copy of the tracer. `first`: the camera ray's trace (the pixel's fate and AOVs).
+vec3 radiance(rvec4 x, rvec4 p, out Trace first) {
   vec3 throughput = vec3(1.0);
-  for (int depth = 0;; ++depth) {
+  vec3 sum = vec3(0.0);
+  real maxPath = kInf;
+  int depth = 0;
+  int light = -1;  // >= 0: the ray in flight is the shadow ray toward this light
+  vec3 contribution = vec3(0.0);
+  rvec3 surfacePoint = rvec3(R(0.0)), surfaceNormal = rvec3(R(0.0));
+  vec3 albedo = vec3(0.0);
+  for (int ray = 0;; ++ray) {
+    const Trace tr = traceRay(x, p, maxPath);
+    if (ray == 0) first = tr;
+    if (light >= 0) {
+      if (tr.fate == kEscaped) sum += contribution;
+      const ShadowRay next = nextShadowRay(light + 1, surfacePoint, surfaceNormal, albedo, throughput);
+      sum += next.straight;
+      if (next.light < 0) return sum;
+      x = next.x;
+      p = next.p;
+      maxPath = next.dist;
+      light = next.light;
+      contribution = next.contribution;
+      continue;
+    }
     if (tr.fate == kEscaped) return throughput * background(tr.escape);
     if (tr.fate == kCaptured) return vec3(0.0);
     if (tr.fate == kBudget) return throughput * vec3(0.0, 1.0, 1.0);
@@ -907,29 +966,29 @@ vec3 shadePath(Trace tr) {
     const rvec3 point = tr.point;
     if (mat.type == BR_MAT_EMISSIVE) return throughput * mat.color.xyz * mat.color.w;
     if (mat.type == BR_MAT_DIFFUSE) {
-      vec3 sum = vec3(0.0);
-      for (int k = 0; k < params.lightCount; ++k) {
-        const rvec3 lightPos = rvec3(lights[k].position.xyz);
-        const rvec3 toLight = lightPos - point;
-        const real d2 = dot(toLight, toLight);
-        const real cosTheta = dot(n, toLight) / sqrt(d2);
-        if (cosTheta <= R(0.0)) continue;
-        if (!lightVisible(point, n, lightPos)) continue;
-        // Lambertian: (albedo / pi) I cos(theta) / d^2.
-        sum += mat.color.xyz / kPi * lights[k].intensity.xyz * float(cosTheta / d2);
-      }
-      return throughput * sum;
+      surfacePoint = point;
+      surfaceNormal = n;
+      albedo = mat.color.xyz;
+      const ShadowRay next = nextShadowRay(0, point, n, albedo, throughput);
+      sum += next.straight;
+      if (next.light < 0) return sum;
+      x = next.x;
+      p = next.p;
+      maxPath = next.dist;
+      light = next.light;
+      contribution = next.contribution;
+      continue;
     }
     // Mirror.
     if (depth >= params.maxBounces) return vec3(0.0);
+    ++depth;
     const rvec3 d = tr.direction;
     const rvec3 refl = d - R(2.0) * dot(d, n) * n;
-    rvec4 x, p;
     if (!launchState(point + n * surfaceOffset(point), refl, x, p)) return vec3(0.0);
     throughput *= mat.color.xyz;
-    tr = traceRay(x, p, kInf);
+    maxPath = kInf;
   }
-  return vec3(0.0);
+  return sum;
 }
 
 // ---------------------------------------------------------------------------------------
@@ -984,9 +1043,9 @@ void main() {
           n.y * hiLo4(params.covariantHi[2], params.covariantLo[2]) +
           n.z * hiLo4(params.covariantHi[3], params.covariantLo[3]);
     }
-    const Trace tr = traceRay(x, p, kInf);
+    Trace tr;
+    color += radiance(x, p, tr);
     px.steps += float(tr.steps);
-    color += shadePath(tr);
     if (s == 0) {
       px.fate = float(tr.fate);
       px.id = tr.fate == kHit ? float(tr.object) : -1.0;

@@ -152,6 +152,39 @@ TEST(GpuBackground, StarsMatchTheCpu) {
   EXPECT_EQ(gpu.context().validationErrors() + gpu.context().validationWarnings(), 0);
 }
 
+// Diffuse walls lit by a point light through shadow geodesics, a mirror sphere and a hole
+// (the paper's figure 3, GR twin): pixels of the same fate and object carry the CPU's
+// radiance. A wrong shadow or mirror path turns whole patches dark (a state-passing bug
+// once left 3 % of the pixels of the furnished-room scene off by more than 10 %).
+TEST(GpuShading, LightsShadowsAndMirrorsMatchTheCpu) {
+  REQUIRE_DEVICE();
+  Scene scene = loadScene(std::string(BENDRAY_SOURCE_DIR) + "/scenes/paper/fig3_cornell_hole_gr.toml");
+  scene.render.width = 96;
+  scene.render.height = 54;
+  CpuRenderer cpu(scene);
+  RenderOptions ro;
+  ro.quiet = true;
+  const Film reference = cpu.render(ro);
+  VulkanRenderer gpu(scene, validated());
+  const Film test = gpu.render();
+  int same = 0, off = 0;
+  double lit = 0;
+  for (int j = 0; j < reference.height(); ++j)
+    for (int i = 0; i < reference.width(); ++i) {
+      const PixelResult a = reference.get(i, j), b = test.get(i, j);
+      if (a.fate != b.fate || a.id != b.id) continue;
+      const double ya = a.color.x + a.color.y + a.color.z, yb = b.color.x + b.color.y + b.color.z;
+      ++same;
+      lit += ya;
+      if (std::abs(ya - yb) > 0.1 * ya + 1e-3) ++off;
+    }
+  std::printf("shading: %d of %d same-fate pixels off by more than 10 %%\n", off, same);
+  ASSERT_GT(same, reference.pixelCount() * 9 / 10);
+  EXPECT_GT(lit, 0.1 * same);  // the room is lit
+  EXPECT_LE(off, same / 100);
+  EXPECT_EQ(gpu.context().validationErrors() + gpu.context().validationWarnings(), 0);
+}
+
 INSTANTIATE_TEST_SUITE_P(ValidationScenes, GpuVsCpu,
                          ::testing::Values("schwarzschild_checker.toml", "kerr_disk.toml"));
 
