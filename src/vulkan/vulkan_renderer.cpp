@@ -62,7 +62,7 @@ std::string bufferPurpose(int binding) {
 double gpuToleranceFloor(VulkanPrecision precision) { return precision == VulkanPrecision::Fp64 ? 1e-12 : 1e-6; }
 
 VulkanRenderer::VulkanRenderer(const Scene& scene, const VulkanOptions& options)
-    : scene_(applyAutoChoice(scene, false)), options_(options), model_(resolveModel(scene_)) {
+    : scene_(applyAutoChoice(scene, true)), options_(options), model_(resolveModel(scene_)) {
   spacetime_ = makeSpacetime(model_, model_ == ModelKind::Flat ? std::vector<MassSpec>{} : scene_.spacetime.masses);
   camera_ = std::make_unique<Camera>(scene_.camera, scene_.render.width, scene_.render.height, *spacetime_);
   if (spacetime_->masses().size() > BR_MAX_MASSES)
