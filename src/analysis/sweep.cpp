@@ -120,7 +120,8 @@ std::string csvOf(const SweepSpec& spec, const std::vector<SweepRow>& rows) {
   for (const char* c : {"method", "time_median_s", "time_min_s", "gpu_ms_median", "gpu_ms_min", "device", "runs", "steps", "segment_queries", "steps_per_pixel",
                         "fate_disagreement", "id_disagreement", "rmse", "psnr_db", "ssim", "delta_e_mean",
                         "delta_e_p99", "delta_e_max", "escape_pixels", "escape_px_mean", "escape_px_p50",
-                        "escape_px_p99", "escape_px_max", "constraint_max", "constraint_p99",
+                        "escape_px_p99", "escape_px_max", "hit_pixels", "hit_px_mean", "hit_px_p50", "hit_px_p99",
+                        "hit_px_max", "constraint_max", "constraint_p99",
                         "constraint_above_1e-6", "reference_png", "test_png", "diff_png", "steps_png", "note"})
     header.emplace_back(c);
   std::string out;
@@ -143,10 +144,15 @@ std::string csvOf(const SweepSpec& spec, const std::vector<SweepRow>& rows) {
         f.push_back(number(v));
       f.push_back(std::to_string(m.escapeErrorPixels.count));
       const Distribution& e = m.escapeErrorPixels;
-      for (double v : {e.mean, e.p50, e.p99, e.max, m.testConstraint.max, m.testConstraint.p99}) f.push_back(number(v));
+      for (double v : {e.mean, e.p50, e.p99, e.max}) f.push_back(number(v));
+      // Hit points (compare.h): empty where not measured (no hit channels or camera).
+      const Distribution& hp = m.hitErrorPixels;
+      f.push_back(m.hitMeasured ? std::to_string(hp.count) : "");
+      for (double v : {hp.mean, hp.p50, hp.p99, hp.max}) f.push_back(m.hitMeasured && hp.count ? number(v) : "");
+      for (double v : {m.testConstraint.max, m.testConstraint.p99}) f.push_back(number(v));
       f.push_back(std::to_string(m.testConstraint.aboveThreshold));
     } else {
-      f.resize(f.size() + 25);
+      f.resize(f.size() + 30);
     }
     for (const std::string* s : {&row.referencePng, &row.testPng, &row.diffPng, &row.stepsPng, &row.note})
       f.push_back(*s);

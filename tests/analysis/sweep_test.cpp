@@ -144,3 +144,40 @@ TEST_F(SweepTest, WidthAloneKeepsTheAspectRatioAndGetsItsOwnReference) {
 
 }  // namespace
 }  // namespace bendray
+
+namespace bendray {
+namespace {
+
+// Hit points in results.csv: a sphere seen past a hole, rk4 at two steps; the hit-point
+// error is reported (compare's hit channels) and falls as the step shrinks.
+TEST(SweepHits, HitPointColumnsAreFilledAndFallWithTheStep) {
+  testing::TempDir dir{"sweep_hits"};
+  testing::writeText(dir / "scene.toml",
+                     "[render]\nwidth = 32\nheight = 24\n[camera]\nposition = [0, 0, -30]\nlook_at = [0, 0, 0]\n"
+                     "up = [0, 1, 0]\nfov = 30\n[spacetime]\nmodel = \"schwarzschild\"\n[[spacetime.masses]]\n"
+                     "position = [0, 0, 0]\nmass = 1\n[[objects]]\ntype = \"sphere\"\ncenter = [0, 0, 12]\nradius = 5\n"
+                     "[background]\ntype = \"color\"\ncolor = [0.1, 0.1, 0.1]\n");
+  testing::writeText(dir / "sweep.toml",
+                     "scene = \"scene.toml\"\nruns = 1\n[reference]\nintegrator.method = \"dopri5\"\n"
+                     "integrator.tolerance = 1e-12\n[[grid]]\nintegrator.method = [\"rk4\"]\n"
+                     "integrator.step = [0.4, 0.1]\n");
+  SweepOptions options;
+  options.quiet = true;
+  options.charts = false;
+  const SweepOutcome out = runSweep(loadSweep(dir / "sweep.toml"), dir / "out", options);
+  const auto csv = parseCsv(readWholeFile(out.resultsCsv));
+  ASSERT_EQ(csv.size(), 3u);
+  std::map<std::string, std::size_t> col;
+  for (std::size_t k = 0; k < csv[0].size(); ++k) col[csv[0][k]] = k;
+  for (const char* name : {"hit_pixels", "hit_px_mean", "hit_px_p50", "hit_px_p99", "hit_px_max"}) {
+    ASSERT_TRUE(col.count(name)) << name;
+    for (std::size_t r = 1; r < csv.size(); ++r) EXPECT_FALSE(csv[r][col[name]].empty()) << name << " row " << r;
+  }
+  EXPECT_GT(std::stoi(csv[1][col["hit_pixels"]]), 50);
+  const double coarse = std::stod(csv[1][col["hit_px_mean"]]), fine = std::stod(csv[2][col["hit_px_mean"]]);
+  EXPECT_GT(coarse, 0.0);
+  EXPECT_LT(fine, coarse);
+}
+
+}  // namespace
+}  // namespace bendray
