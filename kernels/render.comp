@@ -270,12 +270,14 @@ bool intersectScene(rvec3 o, rvec3 d, real tFar, out Hit hit) {
   while (top > 0) {
     const GpuBvhNode node = nodes[stack[--top]];
     if (!hitsBox(node.lower.xyz, node.upper.xyz, of, invD, float(hit.t))) continue;
-    if (node.count == 0) {
-      stack[top++] = node.left;
-      stack[top++] = node.right;
+    // Links (gpu_scene.h): inner a >= 0 and b the children; leaf a = -(first + 1), b items.
+    const int linkA = floatBitsToInt(node.lower.w), linkB = floatBitsToInt(node.upper.w);
+    if (linkA >= 0) {
+      stack[top++] = linkA;
+      stack[top++] = linkB;
       continue;
     }
-    for (int k = node.first; k < node.first + node.count; ++k) {
+    for (int k = -linkA - 1; k < -linkA - 1 + linkB; ++k) {
       const GpuInstance inst = instances[k];
       rvec3 lo = o, ld = d;
       if (inst.identity == 0) {
@@ -295,12 +297,13 @@ bool intersectScene(rvec3 o, rvec3 d, real tFar, out Hit hit) {
       while (top2 > 0) {
         const GpuBvhNode n2 = nodes[stack2[--top2]];
         if (!hitsBox(n2.lower.xyz, n2.upper.xyz, lof, linv, float(hit.t))) continue;
-        if (n2.count == 0) {
-          stack2[top2++] = n2.left;
-          stack2[top2++] = n2.right;
+        const int a2 = floatBitsToInt(n2.lower.w), b2 = floatBitsToInt(n2.upper.w);
+        if (a2 >= 0) {
+          stack2[top2++] = a2;
+          stack2[top2++] = b2;
           continue;
         }
-        for (int j = n2.first; j < n2.first + n2.count; ++j) {
+        for (int j = -a2 - 1; j < -a2 - 1 + b2; ++j) {
           real t, u, v;
           const GpuTriangle tri = triangles[j];
           if (!intersectTriangle(tri, lo, ld, hit.t, t, u, v)) continue;

@@ -140,16 +140,13 @@ struct GpuLight {
   vec4 intensity;
 };
 
-// A BVH node (top level over instances or bottom level over one mesh's triangles).
-// Inner node: count == 0, children at `left` and `right` (absolute node indices).
-// Leaf: `count` items from `first` (instances for the top level, triangles otherwise).
+// A BVH node (top level over instances or bottom level over one mesh's triangles), 32
+// bytes: the box, and two integers stored as the bits of lower.w (a) and upper.w (b).
+// Inner node: a >= 0, children at a and b (absolute node indices). Leaf: a = -(first + 1),
+// b items from `first` (instances for the top level, triangles otherwise).
 struct GpuBvhNode {
   vec4 lower;
   vec4 upper;
-  int first;
-  int count;
-  int left;
-  int right;
 };
 
 // A triangle of a mesh, in the mesh's space (world for plain meshes, object space for

@@ -109,14 +109,12 @@ int buildBvh(const std::vector<BvhBox>& boxes, int itemOffset, std::vector<gpu::
     out.lower = lowerOf(box);
     out.upper = upperOf(box);
     if (n->count > 0) {
-      out.first = itemOffset + static_cast<int>(order.size());
-      out.count = n->count;
-      out.left = out.right = -1;
+      setBvhLinks(out, -(itemOffset + static_cast<int>(order.size()) + 1), n->count);
       for (int i = 0; i < n->count; ++i) order.push_back(static_cast<int>(n->items[i]));
     } else {
-      out.count = 0;
-      out.left = flatten(n->children[0], n->bounds[0]);
-      out.right = flatten(n->children[1], n->bounds[1]);
+      const int left = flatten(n->children[0], n->bounds[0]);
+      const int right = flatten(n->children[1], n->bounds[1]);
+      setBvhLinks(out, left, right);
     }
     nodes[static_cast<std::size_t>(index)] = out;
     return index;

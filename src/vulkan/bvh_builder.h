@@ -8,9 +8,18 @@
 
 #include <shared/gpu_scene.h>
 
+#include <bit>
 #include <vector>
 
 namespace bendray {
+
+// The node's two integers (gpu_scene.h), as the bits of lower.w and upper.w.
+inline void setBvhLinks(gpu::GpuBvhNode& node, int a, int b) {
+  node.lower.w = std::bit_cast<float>(a);
+  node.upper.w = std::bit_cast<float>(b);
+}
+inline int bvhLinkA(const gpu::GpuBvhNode& node) { return std::bit_cast<int>(node.lower.w); }
+inline int bvhLinkB(const gpu::GpuBvhNode& node) { return std::bit_cast<int>(node.upper.w); }
 
 struct BvhBox {
   vec3 lower{0.0f};

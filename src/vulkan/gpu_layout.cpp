@@ -71,11 +71,7 @@ static_assert(sizeof(GpuLight) == 32);
 
 static_assert(offsetof(GpuBvhNode, lower) == 0);
 static_assert(offsetof(GpuBvhNode, upper) == 16);
-static_assert(offsetof(GpuBvhNode, first) == 32);
-static_assert(offsetof(GpuBvhNode, count) == 36);
-static_assert(offsetof(GpuBvhNode, left) == 40);
-static_assert(offsetof(GpuBvhNode, right) == 44);
-static_assert(sizeof(GpuBvhNode) == 48);
+static_assert(sizeof(GpuBvhNode) == 32);
 
 static_assert(offsetof(GpuTriangle, v0) == 0);
 static_assert(offsetof(GpuTriangle, v1) == 16);

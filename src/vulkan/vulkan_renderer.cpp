@@ -216,7 +216,10 @@ void VulkanRenderer::prepareScene() {
                            static_cast<float>(EmbreeScene::kPlaneExtent), static_cast<float>(EmbreeScene::kSdfTolerance));
   // Inside regions: dopri5 at the scene's tolerance (no tighter than the precision
   // follows) when the scene asks for dopri5, fixed rk4 steps for every fixed-step method.
-  // The segment tolerance is the CPU renderer's (cpu_renderer.cpp).
+  // The segment tolerance is the CPU renderer's (cpu_renderer.cpp), a quarter of it when
+  // derived from the pixel footprint: the kernel intersects the chord itself where the CPU
+  // refines the hit on the curve, so its chords must stay closer to the curve (with the
+  // CPU's value, 0.7 % of the pixels of the 1000-bunny scene changed fate at silhouettes).
   gpuTolerance_ = scene_.integrator.method == IntegratorKind::Dopri5
                       ? std::max(scene_.integrator.tolerance, gpuToleranceFloor(scene_.vulkan.precision))
                       : 0.0;
@@ -224,7 +227,7 @@ void VulkanRenderer::prepareScene() {
   if (segment <= 0) {
     double dist = spacetime_->nearestMassDistance(scene_.camera.position);
     if (!std::isfinite(dist)) dist = glm::length(scene_.camera.position - scene_.camera.lookAt);
-    segment = scene_.render.accuracy * camera_->pixelAngle() * std::max(dist, 1e-6);
+    segment = 0.25 * scene_.render.accuracy * camera_->pixelAngle() * std::max(dist, 1e-6);
   }
   params_.control = vec4(static_cast<float>(gpuTolerance_), static_cast<float>(segment), 0, 0);
   const bool anyGeometry = !finite.empty() || planes;
