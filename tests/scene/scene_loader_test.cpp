@@ -394,7 +394,7 @@ const BadScene kBadScenes[] = {
      "expected a number, found string \"high\""},
     {"SeedNegative", "[render]\nseed = -1\n", 2, "render.seed", ">= 0, found -1"},
     {"FilmTooLarge", "[render]\nwidth = 100000\nheight = 100000\n", 2, "render.width",
-     "would need 440000000000 bytes"},
+     "would need 560000000000 bytes"},
     {"FovTooWide", "[camera]\nfov = 180\n", 2, "camera.fov", "expected a number in (0, 180), found 180"},
     {"FovNan", "[camera]\nfov = nan\n", 2, "camera.fov", "expected a finite number, found float nan"},
     {"PositionTwoComponents", "[camera]\nposition = [1, 2]\n", 2, "camera.position",
