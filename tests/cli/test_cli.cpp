@@ -200,7 +200,13 @@ TEST_F(Cli, InterruptStopsARenderAndLeavesTheOldOutputUntouched) {
   int status = 0;
   waitpid(pid, &status, 0);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+#if defined(__SANITIZE_ADDRESS__)
+  // Under ASan the stop takes about 1.5 s on an idle machine and went past 5 s on busy
+  // shared cores (docs/stability.md).
+  EXPECT_LT(seconds, 15.0);
+#else
   EXPECT_LT(seconds, 5.0);
+#endif
   // Normally the handler turns SIGTERM into exit status 1; on a loaded machine the signal
   // may even arrive before the handler is installed, which ends the process by the signal.
   EXPECT_TRUE(WIFSIGNALED(status) || (WIFEXITED(status) && WEXITSTATUS(status) != 0));
