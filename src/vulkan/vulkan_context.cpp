@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 
@@ -466,18 +467,25 @@ Buffer::Buffer(Context& context, std::size_t bytes, std::string purpose)
 void Buffer::create() {
   constexpr VkMemoryPropertyFlags kHostVisible = VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT;
   const VkDevice d = context_.device();
-  // Limits first: a larger storage buffer cannot be bound (maxStorageBufferRange) or
-  // allocated in one piece (maxMemoryAllocationSize).
+  // Limits first. The specification allows binding no larger storage buffer than
+  // maxStorageBufferRange and promises no larger allocation than maxMemoryAllocationSize,
+  // but drivers may do more (lavapipe renders 320 MiB triangle buffers correctly past its
+  // 128 MiB range), so going past them is a warning, and a failed allocation the error.
   if (size_ > context_.maxStorageBufferRange())
-    throw RuntimeError(fmt::format("Vulkan: {} needs {}, more than the largest storage buffer of {} "
-                                   "(maxStorageBufferRange {}): use a smaller image or scene, or --backend cpu",
-                                   purpose_, formatBytes(size_), context_.info().name,
-                                   formatBytes(context_.maxStorageBufferRange())));
+    std::fprintf(stderr, "%s\n",
+                 fmt::format("bendray: warning: Vulkan: {} needs {}, more than {} promises to bind "
+                             "(maxStorageBufferRange {}); results may be wrong (a smaller image or scene, or "
+                             "--backend cpu, avoids it)",
+                             purpose_, formatBytes(size_), context_.info().name,
+                             formatBytes(context_.maxStorageBufferRange()))
+                     .c_str());
   if (size_ > context_.maxAllocationBytes())
-    throw RuntimeError(fmt::format("Vulkan: {} needs {}, more than the largest allocation of {} "
-                                   "(maxMemoryAllocationSize {}): use a smaller image or scene, or --backend cpu",
-                                   purpose_, formatBytes(size_), context_.info().name,
-                                   formatBytes(context_.maxAllocationBytes())));
+    std::fprintf(stderr, "%s\n",
+                 fmt::format("bendray: warning: Vulkan: {} needs {}, more than {} promises to allocate at "
+                             "once (maxMemoryAllocationSize {})",
+                             purpose_, formatBytes(size_), context_.info().name,
+                             formatBytes(context_.maxAllocationBytes()))
+                     .c_str());
   VkBufferCreateInfo info{};
   info.sType = VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO;
   info.size = size_;
@@ -519,10 +527,12 @@ void Buffer::fail(VkResult result, const char* call, std::uint64_t bytes) {
   const int buffers = context_.allocations() - (counted_ ? 1 : 0);
   if (result == VK_ERROR_OUT_OF_DEVICE_MEMORY || result == VK_ERROR_OUT_OF_HOST_MEMORY) {
     std::string heap;
+    if (bytes > context_.maxAllocationBytes())
+      heap = fmt::format(", over the device's maxMemoryAllocationSize {}", formatBytes(context_.maxAllocationBytes()));
     if (result == VK_ERROR_OUT_OF_DEVICE_MEMORY && memory_ == VK_NULL_HANDLE && buffer_ != VK_NULL_HANDLE) {
       VkMemoryRequirements req;
       vkGetBufferMemoryRequirements(context_.device(), buffer_, &req);
-      heap = fmt::format(", in a memory heap of {}", formatBytes(context_.heapBytes(req.memoryTypeBits, kHostVisible)));
+      heap += fmt::format(", in a memory heap of {}", formatBytes(context_.heapBytes(req.memoryTypeBits, kHostVisible)));
     }
     const std::string earlier =
         buffers == 0 ? std::string("the first buffer")

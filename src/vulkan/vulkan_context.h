@@ -108,8 +108,8 @@ class Context {
   // Size of the largest heap the memory types in `typeBits` with `flags` live in.
   std::uint64_t heapBytes(std::uint32_t typeBits, VkMemoryPropertyFlags flags) const;
 
-  // Device limits a storage buffer must respect (maxStorageBufferRange,
-  // maxMemoryAllocationSize).
+  // Device limits for a storage buffer (maxStorageBufferRange, maxMemoryAllocationSize):
+  // a Buffer past them warns on stderr (docs/vulkan.md, "Faults").
   std::uint64_t maxStorageBufferRange() const { return maxStorageRange_; }
   std::uint64_t maxAllocationBytes() const { return maxAllocation_; }
 

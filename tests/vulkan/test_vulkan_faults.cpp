@@ -183,7 +183,7 @@ TEST_F(VulkanFaults, MapFailure) {
   EXPECT_NE(r.output.find("VK_ERROR_MEMORY_MAP_FAILED"), std::string::npos) << r.output;
 }
 
-TEST_F(VulkanFaults, BufferLargerThanTheDeviceAllowsIsRefusedBeforeAllocating) {
+TEST_F(VulkanFaults, DeviceLostAfterABufferPastTheDeviceRangeWarned) {
   REQUIRE_ANY_DEVICE();
   std::uint64_t range = 0;
   {
@@ -191,12 +191,18 @@ TEST_F(VulkanFaults, BufferLargerThanTheDeviceAllowsIsRefusedBeforeAllocating) {
     vk::Context context(o);
     range = context.maxStorageBufferRange();
   }
-  // Square-ish image whose pixel buffer just exceeds maxStorageBufferRange.
+  // An image whose pixel buffer just exceeds maxStorageBufferRange: a warning, and the
+  // render goes on (until the first submission is lost, so that it stays short).
   const std::uint64_t pixels = range / sizeof(gpu::GpuPixel) + 1;
   if (pixels > 64ull * 1024 * 1024) GTEST_SKIP() << "maxStorageBufferRange " << range << " needs a huge image";
   const std::uint64_t w = 4096, hgt = (pixels + w - 1) / w;
-  const RunResult r = render("", "--width " + std::to_string(w) + " --height " + std::to_string(hgt));
-  expectCleanFailure(r, "the pixel buffer needs", 0, fileCount());
+  const RunResult r = render("BENDRAY_VK_FAULT=lost", "--width " + std::to_string(w) + " --height " +
+                                                          std::to_string(hgt) + " --set spacetime.model=flat");
+  expectCleanFailure(r, "device lost (VK_ERROR_DEVICE_LOST) in vkQueueSubmit", 0, fileCount());
+  EXPECT_NE(r.output.find("warning: Vulkan: the pixel buffer needs " + std::to_string(w * hgt * sizeof(gpu::GpuPixel)) +
+                          " bytes"),
+            std::string::npos)
+      << r.output;
   EXPECT_NE(r.output.find("maxStorageBufferRange"), std::string::npos) << r.output;
 }
 
