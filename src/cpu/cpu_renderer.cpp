@@ -38,15 +38,15 @@ CpuRenderer::CpuRenderer(const Scene& scene) : scene_(applyAutoChoice(scene)), m
 
   traceOptions_.integrator = scene_.integrator;
   traceOptions_.intersector = geometry_.get();
-  // Segment tolerance: the scene's, or a quarter... the accuracy target's share of the
-  // pixel footprint at the distance of the nearest mass from the camera.
-  double tol = scene_.integrator.segmentTolerance;
-  if (tol <= 0) {
-    double dist = spacetime_->nearestMassDistance(scene_.camera.position);
-    if (!std::isfinite(dist)) dist = glm::length(scene_.camera.position - scene_.camera.lookAt);
-    tol = scene_.render.accuracy * camera_->pixelAngle() * std::max(dist, 1e-6);
-  }
-  traceOptions_.segmentTolerance = tol;
+  // Segment tolerance: the scene's, or derived from the pixel footprint.
+  const double tol = scene_.integrator.segmentTolerance;
+  traceOptions_.segmentTolerance = tol > 0 ? tol : footprintSegmentTolerance(scene_, *spacetime_, *camera_);
+}
+
+double footprintSegmentTolerance(const Scene& scene, const Spacetime& spacetime, const Camera& camera) {
+  double dist = spacetime.nearestMassDistance(scene.camera.position);
+  if (!std::isfinite(dist)) dist = glm::length(scene.camera.position - scene.camera.lookAt);
+  return scene.render.accuracy * camera.pixelAngle() * std::max(dist, 1e-6);
 }
 
 TraceResult CpuRenderer::tracePixel(double px, double py, bool recordPath) const {

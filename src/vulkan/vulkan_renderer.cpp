@@ -2,6 +2,7 @@
 
 #include "core/error.h"
 #include "core/progress.h"
+#include "cpu/cpu_renderer.h"
 #include "cpu/embree_scene.h"
 #include "image/star_field.h"
 #include "scene/mesh.h"
@@ -220,16 +221,12 @@ void VulkanRenderer::prepareScene() {
   // derived from the pixel footprint: the kernel intersects the chord itself where the CPU
   // refines the hit on the curve, so its chords must stay closer to the curve (with the
   // CPU's value, 0.7 % of the pixels of the 1000-bunny scene changed fate at silhouettes).
-  gpuTolerance_ = scene_.integrator.method == IntegratorKind::Dopri5
-                      ? std::max(scene_.integrator.tolerance, gpuToleranceFloor(scene_.vulkan.precision))
-                      : 0.0;
+  const double tolerance = scene_.integrator.method == IntegratorKind::Dopri5
+                               ? std::max(scene_.integrator.tolerance, gpuToleranceFloor(scene_.vulkan.precision))
+                               : 0.0;
   double segment = scene_.integrator.segmentTolerance;
-  if (segment <= 0) {
-    double dist = spacetime_->nearestMassDistance(scene_.camera.position);
-    if (!std::isfinite(dist)) dist = glm::length(scene_.camera.position - scene_.camera.lookAt);
-    segment = 0.25 * scene_.render.accuracy * camera_->pixelAngle() * std::max(dist, 1e-6);
-  }
-  params_.control = vec4(static_cast<float>(gpuTolerance_), static_cast<float>(segment), 0, 0);
+  if (segment <= 0) segment = 0.25 * footprintSegmentTolerance(scene_, *spacetime_, *camera_);
+  params_.control = vec4(static_cast<float>(tolerance), static_cast<float>(segment), 0, 0);
   const bool anyGeometry = !finite.empty() || planes;
   params_.geometryLower = finite.empty() ? vec4(0, 0, 0, anyGeometry ? 1 : 0) : toVec4(finite.lower, 1);
   params_.geometryUpper = finite.empty() ? vec4(0, 0, 0, planes ? 1 : 0) : toVec4(finite.upper, planes ? 1 : 0);
@@ -432,7 +429,7 @@ Film VulkanRenderer::render(VulkanStats* stats) {
   const int w = scene_.render.width, h = scene_.render.height;
   VulkanStats st;
   st.device = context_->info().name;
-  st.tolerance = gpuTolerance_;
+  st.tolerance = params_.control.x;
   const auto groups = [](int n) { return static_cast<std::uint32_t>((n + BR_LOCAL_SIZE - 1) / BR_LOCAL_SIZE); };
   int rows = std::clamp((std::max(options_.firstBandPixels, 1) + w - 1) / w, 1, h);
   for (int y = 0; y < h;) {

@@ -78,7 +78,6 @@ class VulkanRenderer {
   std::unique_ptr<Spacetime> spacetime_;
   std::unique_ptr<Camera> camera_;
   std::vector<double> radii_;
-  double gpuTolerance_ = 0;
 
   gpu::GpuParams params_{};
   std::vector<gpu::GpuMass> masses_;

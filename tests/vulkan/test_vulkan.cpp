@@ -118,6 +118,15 @@ TEST(GpuPrecision, Fp32StaysCloseToFp64) {
   EXPECT_EQ(fp32.context().validationErrors() + fp32.context().validationWarnings(), 0);
 }
 
+Film cpuReference(const Scene& scene) {
+  CpuRenderer cpu(scene);
+  RenderOptions ro;
+  ro.quiet = true;
+  return cpu.render(ro);
+}
+
+double colorSum(const PixelResult& p) { return p.color.x + p.color.y + p.color.z; }
+
 // The star field on the GPU sums the CPU's stars (uploaded) with the same kernels: escaped
 // pixels carry the same radiance up to float rounding and the escape-direction error.
 TEST(GpuBackground, StarsMatchTheCpu) {
@@ -128,10 +137,7 @@ TEST(GpuBackground, StarsMatchTheCpu) {
   scene.background.intensity = 1;
   scene.render.width = 96;
   scene.render.height = 72;
-  CpuRenderer cpu(scene);
-  RenderOptions ro;
-  ro.quiet = true;
-  const Film reference = cpu.render(ro);
+  const Film reference = cpuReference(scene);
   VulkanRenderer gpu(scene, validated());
   const Film test = gpu.render();
   double sumRef = 0, sumDiff = 0;
@@ -140,7 +146,7 @@ TEST(GpuBackground, StarsMatchTheCpu) {
     for (int i = 0; i < reference.width(); ++i) {
       const PixelResult a = reference.get(i, j), b = test.get(i, j);
       if (a.fate != Fate::Escaped || b.fate != Fate::Escaped) continue;
-      const double ya = a.color.x + a.color.y + a.color.z, yb = b.color.x + b.color.y + b.color.z;
+      const double ya = colorSum(a), yb = colorSum(b);
       sumRef += ya;
       sumDiff += std::abs(ya - yb);
       if (ya > 1e-3 * (sumRef + 1e-30)) ++lit;
@@ -161,10 +167,7 @@ TEST(GpuShading, LightsShadowsAndMirrorsMatchTheCpu) {
   Scene scene = loadScene(std::string(BENDRAY_SOURCE_DIR) + "/scenes/paper/fig3_cornell_hole_gr.toml");
   scene.render.width = 96;
   scene.render.height = 54;
-  CpuRenderer cpu(scene);
-  RenderOptions ro;
-  ro.quiet = true;
-  const Film reference = cpu.render(ro);
+  const Film reference = cpuReference(scene);
   VulkanRenderer gpu(scene, validated());
   const Film test = gpu.render();
   int same = 0, off = 0;
@@ -173,7 +176,7 @@ TEST(GpuShading, LightsShadowsAndMirrorsMatchTheCpu) {
     for (int i = 0; i < reference.width(); ++i) {
       const PixelResult a = reference.get(i, j), b = test.get(i, j);
       if (a.fate != b.fate || a.id != b.id) continue;
-      const double ya = a.color.x + a.color.y + a.color.z, yb = b.color.x + b.color.y + b.color.z;
+      const double ya = colorSum(a), yb = colorSum(b);
       ++same;
       lit += ya;
       if (std::abs(ya - yb) > 0.1 * ya + 1e-3) ++off;
