@@ -96,6 +96,12 @@ void primaryPass(const CpuRenderer& renderer, const RenderOptions& options, Prof
   struct Row {
     std::int64_t inside = 0, steps = 0, queries = 0, bounds = 0, timedBounds = 0, rays = 0;
     double tracer = 0, querySeconds = 0, boundsSeconds = 0;
+    Row& operator+=(const Row& o) {
+      inside += o.inside, steps += o.steps, queries += o.queries, bounds += o.bounds;
+      timedBounds += o.timedBounds, rays += o.rays;
+      tracer += o.tracer, querySeconds += o.querySeconds, boundsSeconds += o.boundsSeconds;
+      return *this;
+    }
   };
   std::vector<Row> rows(static_cast<std::size_t>(h));
   p.regions.outsidePerPixel.assign(static_cast<std::size_t>(w) * h, 0.0f);
@@ -116,15 +122,8 @@ void primaryPass(const CpuRenderer& renderer, const RenderOptions& options, Prof
         const GeodesicState ray = renderer.camera().ray(i + 0.5, j + 0.5);
         const auto t0 = Clock::now();
         const TraceResult r = traceGeodesic(renderer.spacetime(), ray, opt);
-        row.tracer += std::chrono::duration<double>(Clock::now() - t0).count();
-        row.querySeconds += r.querySeconds;
-        row.queries += r.timedQueries;
-        row.boundsSeconds += r.boundsSeconds;
-        row.bounds += r.boundsTests;
-        row.timedBounds += r.timedBoundsTests;
-        row.inside += r.stepsInRegions;
-        row.steps += r.steps;
-        ++row.rays;
+        row += Row{r.stepsInRegions, r.steps, r.timedQueries, r.boundsTests, r.timedBoundsTests, 1,
+                   std::chrono::duration<double>(Clock::now() - t0).count(), r.querySeconds, r.boundsSeconds};
         p.regions.outsidePerPixel[static_cast<std::size_t>(j) * w + i] = static_cast<float>(r.steps - r.stepsInRegions);
       }
     }
@@ -133,17 +132,7 @@ void primaryPass(const CpuRenderer& renderer, const RenderOptions& options, Prof
   CpuTimeSplit& t = p.cpuTime;
   t.passWallSeconds = std::chrono::duration<double>(Clock::now() - start).count();
   Row sum;
-  for (const Row& r : rows) {
-    sum.inside += r.inside;
-    sum.steps += r.steps;
-    sum.queries += r.queries;
-    sum.bounds += r.bounds;
-    sum.timedBounds += r.timedBounds;
-    sum.rays += r.rays;
-    sum.tracer += r.tracer;
-    sum.querySeconds += r.querySeconds;
-    sum.boundsSeconds += r.boundsSeconds;
-  }
+  for (const Row& r : rows) sum += r;
   p.regions.measured = true;
   p.regions.inside = sum.inside;
   p.regions.total = sum.steps;
