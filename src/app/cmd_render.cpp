@@ -1,6 +1,6 @@
 // bendray render SCENE [-o OUT.exr|.png] [--backend cpu|vulkan] [--width N] [--height N]
 //                [--set section.key=value ...] [--threads N] [--quiet] [--device N] [--stats]
-//                [--explain]
+//                [--frames N] [--explain]
 #include "app/commands.h"
 #include "core/error.h"
 #include "cpu/cpu_renderer.h"
@@ -28,6 +28,7 @@ struct RenderArgs {
   int device = -1;
   bool stats = false;
   bool explain = false;
+  int frames = 1;
 } args;
 
 // --explain: the auto choice and its reasoning (docs/accuracy.md), and for the CPU
@@ -62,11 +63,21 @@ int runVulkan(const Scene& scene, const std::filesystem::path& out) {
   VulkanRenderer renderer(scene, vo);
   VulkanStats stats;
   Film film = renderer.render(&stats);
+  // --frames N: the same resident scene rendered N times; the GPU time reported is the
+  // median frame (benchmarks: docs/benchmarks.md), the image is the last frame's.
+  std::vector<double> frameMs{stats.gpuMs};
+  for (int k = 1; k < args.frames; ++k) {
+    film = renderer.render(&stats);
+    frameMs.push_back(stats.gpuMs);
+  }
+  std::sort(frameMs.begin(), frameMs.end());
+  stats.gpuMs = frameMs[frameMs.size() / 2];
   writeFilm(film, out);
   if (args.stats || !args.quiet) {
     std::fprintf(stderr,
                  "%s: %dx%d, %s, vulkan %s (%s) on %s, GPU %.3f ms in %d dispatches (%.2f s wall), %lld steps, "
-                 "%lld scene queries; fates: escaped %lld, captured %lld, hit %lld, budget %lld, failed %lld\n",
+                 "%lld scene queries, step lanes %.0f%% busy (subgroups of %d); fates: escaped %lld, captured %lld, "
+                 "hit %lld, budget %lld, failed %lld\n",
                  out.string().c_str(), scene.render.width, scene.render.height, toString(renderer.model()),
                  scene.vulkan.mode == VulkanMode::Uniform ? "uniform" : "adaptive",
                  scene.vulkan.mode == VulkanMode::Uniform ? "fixed rk4"
@@ -74,9 +85,12 @@ int runVulkan(const Scene& scene, const std::filesystem::path& out) {
                                        : "fixed rk4",
                  stats.device.c_str(), stats.gpuMs,
                  stats.tiles, stats.seconds, static_cast<long long>(stats.steps), static_cast<long long>(stats.queries),
-                 static_cast<long long>(stats.fates[0]), static_cast<long long>(stats.fates[1]),
+                 100 * stats.laneOccupancy, stats.subgroupSize, static_cast<long long>(stats.fates[0]), static_cast<long long>(stats.fates[1]),
                  static_cast<long long>(stats.fates[2]), static_cast<long long>(stats.fates[3]),
                  static_cast<long long>(stats.fates[4]));
+    if (frameMs.size() > 1)
+      std::fprintf(stderr, "%zu frames: GPU median %.3f ms, min %.3f ms, max %.3f ms\n", frameMs.size(), stats.gpuMs,
+                   frameMs.front(), frameMs.back());
   }
   std::printf("%s\n", out.string().c_str());
   return kExitSuccess;
@@ -102,6 +116,8 @@ int run() {
     if (args.explain) explain(scene, nullptr);
     return runVulkan(scene, out);
   }
+  if (args.frames > 1)
+    throw InputError("", 0, "--frames", "--frames repeats Vulkan frames; the CPU backend renders once (use --backend vulkan)");
   CpuRenderer renderer(scene);
   if (args.explain) explain(scene, &renderer);
   RenderOptions opt;
@@ -138,6 +154,8 @@ CommandSpec registerRender(CLI::App& app) {
   sub->add_option("--device", args.device, "Vulkan device index (bendray info lists them)")->check(CLI::NonNegativeNumber);
   sub->add_flag("--explain", args.explain, "Print the spacetime.model = \"auto\" choices and their reasoning");
   sub->add_flag("--stats", args.stats, "Print the Vulkan GPU time and counters (even with --quiet)");
+  sub->add_option("--frames", args.frames, "Vulkan: render the frame N times and report the median GPU time")
+      ->check(CLI::PositiveNumber);
   return {sub, &run};
 }
 

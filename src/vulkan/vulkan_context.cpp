@@ -288,10 +288,14 @@ void Context::pickPhysicalDevice(int requested, bool needFloat64) {
                                    chosen, info_.name));
   VkPhysicalDeviceMaintenance3Properties maintenance3{};
   maintenance3.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_MAINTENANCE_3_PROPERTIES;
+  VkPhysicalDeviceSubgroupProperties subgroup{};
+  subgroup.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SUBGROUP_PROPERTIES;
+  maintenance3.pNext = &subgroup;
   VkPhysicalDeviceProperties2 props2{};
   props2.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2;
   props2.pNext = &maintenance3;
   vkGetPhysicalDeviceProperties2(physical_, &props2);
+  subgroupSize_ = std::max<std::uint32_t>(subgroup.subgroupSize, 1);
   timestampPeriod_ = props2.properties.limits.timestampPeriod;
   maxStorageRange_ = props2.properties.limits.maxStorageBufferRange;
   if (maintenance3.maxMemoryAllocationSize > 0) maxAllocation_ = maintenance3.maxMemoryAllocationSize;

@@ -79,6 +79,8 @@ class Context {
   const DeviceInfo& info() const { return info_; }
   // Nanoseconds per timestamp tick.
   double timestampPeriod() const { return timestampPeriod_; }
+  // Invocations per subgroup (SIMD lanes that run in lock-step): 32 on NVIDIA, 8 on lavapipe with 256-bit vectors.
+  std::uint32_t subgroupSize() const { return subgroupSize_; }
   // What the debug messenger counted (validation on).
   int validationErrors() const { return errors_; }
   int validationWarnings() const { return warnings_; }
@@ -140,6 +142,7 @@ class Context {
   VkPhysicalDeviceMemoryProperties memory_{};
   DeviceInfo info_;
   double timestampPeriod_ = 1;
+  std::uint32_t subgroupSize_ = 1;
   int errors_ = 0, warnings_ = 0;
   std::vector<std::string> messages_;
   std::uint64_t maxStorageRange_ = UINT32_MAX, maxAllocation_ = UINT64_MAX;

@@ -424,6 +424,33 @@ void VulkanRenderer::prepareBuffers() {
   for (std::uint32_t b : bindings) kernel_->bind(b, *buffers_[b]);
 }
 
+// The lanes of a subgroup run in lock-step, so a subgroup integrates as long as its
+// longest ray. Invocations map to subgroups in local-index order (x + BR_LOCAL_SIZE * y
+// within a workgroup); lanes past the image edge count as idle.
+double laneOccupancy(const Film& film, const std::vector<std::pair<int, int>>& bands, int subgroup) {
+  constexpr int L = BR_LOCAL_SIZE * BR_LOCAL_SIZE;
+  BENDRAY_CHECK(subgroup > 0, "a subgroup has lanes");
+  const int w = film.width();
+  double work = 0, slots = 0;
+  for (const auto& [y0, rows] : bands)
+    for (int gy = 0; gy < rows; gy += BR_LOCAL_SIZE)
+      for (int gx = 0; gx < w; gx += BR_LOCAL_SIZE)
+        for (int k = 0; k < L; k += subgroup) {
+          const int lanes = std::min(subgroup, L - k);
+          double sum = 0, most = 0;
+          for (int idx = k; idx < k + lanes; ++idx) {
+            const int x = gx + idx % BR_LOCAL_SIZE, y = gy + idx / BR_LOCAL_SIZE;
+            if (x >= w || y >= rows) continue;
+            const double steps = film.at(Aov::Steps, x, y0 + y);
+            sum += steps;
+            most = std::max(most, steps);
+          }
+          work += sum;
+          slots += most * lanes;
+        }
+  return slots > 0 ? work / slots : 1.0;
+}
+
 Film VulkanRenderer::render(VulkanStats* stats) {
   const auto start = std::chrono::steady_clock::now();
   const int w = scene_.render.width, h = scene_.render.height;
@@ -431,7 +458,11 @@ Film VulkanRenderer::render(VulkanStats* stats) {
   st.device = context_->info().name;
   st.tolerance = params_.control.x;
   const auto groups = [](int n) { return static_cast<std::uint32_t>((n + BR_LOCAL_SIZE - 1) / BR_LOCAL_SIZE); };
-  int rows = std::clamp((std::max(options_.firstBandPixels, 1) + w - 1) / w, 1, h);
+  // Bands are whole rows of workgroups (a multiple of BR_LOCAL_SIZE rows) except the last,
+  // so no workgroup straddles a band edge with idle lanes.
+  const auto wholeGroups = [](int r) { return std::max((r + BR_LOCAL_SIZE - 1) / BR_LOCAL_SIZE, 1) * BR_LOCAL_SIZE; };
+  int rows = wholeGroups((std::max(options_.firstBandPixels, 1) + w - 1) / w);
+  std::vector<std::pair<int, int>> bands;  // first row, rows
   for (int y = 0; y < h;) {
     if (interruptFlag()) throw RuntimeError("interrupted");
     rows = std::min(rows, h - y);
@@ -439,10 +470,12 @@ Film VulkanRenderer::render(VulkanStats* stats) {
     const double ms = kernel_->dispatch(groups(w), groups(rows), &push);
     st.gpuMs += ms;
     ++st.tiles;
+    bands.emplace_back(y, rows);
     y += rows;
     const double msPerRow = std::max(ms / rows, 1e-6);
     const double fit = std::floor(options_.dispatchMs / msPerRow);
-    rows = static_cast<int>(std::clamp(fit, 1.0, static_cast<double>(rows) * std::max(options_.bandGrowth, 1)));
+    rows = wholeGroups(static_cast<int>(
+        std::clamp(fit, 1.0, static_cast<double>(rows) * std::max(options_.bandGrowth, 1))));
   }
   const auto* out = static_cast<const GpuPixel*>(buffers_[BR_BINDING_PIXELS]->data());
   Film film(w, h);
@@ -464,6 +497,8 @@ Film VulkanRenderer::render(VulkanStats* stats) {
       st.steps += static_cast<std::int64_t>(g.steps);
       st.queries += static_cast<std::int64_t>(g.queries);
     }
+  st.subgroupSize = static_cast<int>(context_->subgroupSize());
+  st.laneOccupancy = laneOccupancy(film, bands, st.subgroupSize);
   st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   st.influenceRadii = radii_;
   st.validationErrors = context_->validationErrors();
@@ -474,6 +509,7 @@ Film VulkanRenderer::render(VulkanStats* stats) {
   film.metadata["bendray:vulkan_mode"] = scene_.vulkan.mode == VulkanMode::Uniform ? "uniform" : "adaptive";
   film.metadata["bendray:vulkan_precision"] = scene_.vulkan.precision == VulkanPrecision::Fp64 ? "fp64" : "fp32";
   film.metadata["bendray:gpu_ms"] = fmt::format("{:.3f}", st.gpuMs);
+  film.metadata["bendray:lane_occupancy"] = fmt::format("{:.4f}", st.laneOccupancy);
   film.metadata["bendray:seconds"] = fmt::format("{:.6f}", st.seconds);
   film.metadata["bendray:steps"] = std::to_string(st.steps);
   film.metadata["bendray:segment_queries"] = std::to_string(st.queries);

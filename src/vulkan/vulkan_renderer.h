@@ -14,6 +14,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace bendray {
@@ -41,10 +42,18 @@ struct VulkanStats {
   double tolerance = 0;      // dopri5 tolerance inside regions, 0: fixed rk4 steps
   std::int64_t steps = 0;    // primary-ray integration steps
   std::int64_t queries = 0;  // scene queries of all rays
+  int subgroupSize = 1;       // lanes that run in lock-step
+  double laneOccupancy = 1;   // primary steps / (subgroup lanes x the subgroup's most steps)
   std::array<std::int64_t, kFateCount> fates{};
   std::vector<double> influenceRadii;
   int validationErrors = 0, validationWarnings = 0;
 };
+
+// The step loop's lane occupancy of a frame dispatched in `bands` (first row, rows) of
+// BR_LOCAL_SIZE x BR_LOCAL_SIZE workgroups on a device with `subgroup` lanes per subgroup:
+// the primary steps taken over the lanes x longest-ray steps each subgroup runs for
+// (docs/vulkan.md, "Where the time goes"). 1 when no subgroup steps.
+double laneOccupancy(const Film& film, const std::vector<std::pair<int, int>>& bands, int subgroup);
 
 class VulkanRenderer {
  public:

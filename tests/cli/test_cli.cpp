@@ -124,6 +124,10 @@ TEST_F(Cli, BadCommandLinesExitWithStatusTwo) {
   EXPECT_EQ(run("trace " + scene.string() + " --pixel 99,1").status, 2);
   EXPECT_EQ(run("trace " + scene.string()).status, 2);
   EXPECT_EQ(run("frobnicate").status, 2);
+  const RunResult frames = run("render " + scene.string() + " --frames 3 -o " + (dir_ / "x.exr").string());
+  EXPECT_EQ(frames.status, 2);
+  EXPECT_NE(frames.output.find("--frames"), std::string::npos) << frames.output;
+  EXPECT_EQ(run("render " + scene.string() + " --backend vulkan --frames 0").status, 2);
   EXPECT_EQ(fileCount(), 0);
 }
 
