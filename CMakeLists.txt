@@ -107,20 +107,24 @@ endif()
 
 # --- Vulkan backend (issue 4) -------------------------------------------------------------
 # Kernels compiled to SPIR-V at build time and embedded as C arrays: render.comp in fp32
-# (-DBR_FP32) and fp64, probe.comp in fp64.
+# (-DBR_FP32) and fp64, each also timed (-DBR_CLOCK), probe.comp in fp64.
 find_package(Vulkan REQUIRED COMPONENTS glslangValidator)
 set(BENDRAY_KERNEL_DIR ${CMAKE_SOURCE_DIR}/kernels)
 set(BENDRAY_SPV_DIR ${CMAKE_BINARY_DIR}/generated/kernels)
 file(MAKE_DIRECTORY ${BENDRAY_SPV_DIR})
 file(GLOB BENDRAY_KERNEL_HEADERS CONFIGURE_DEPENDS ${BENDRAY_KERNEL_DIR}/shared/*.h)
 set(BENDRAY_SPV_HEADERS "")
+# The timed variants (-DBR_CLOCK, VK_KHR_shader_clock) serve `bendray profile --backend vulkan`.
 foreach(variant "render_fp32;render.comp;kRenderFp32Spv;-DBR_FP32"
                 "render_fp64;render.comp;kRenderFp64Spv;"
+                "render_fp32_clock;render.comp;kRenderFp32ClockSpv;-DBR_FP32,-DBR_CLOCK"
+                "render_fp64_clock;render.comp;kRenderFp64ClockSpv;-DBR_CLOCK"
                 "probe_fp64;probe.comp;kProbeFp64Spv;")
   list(GET variant 0 _name)
   list(GET variant 1 _source)
   list(GET variant 2 _symbol)
   list(GET variant 3 _define)
+  string(REPLACE "," ";" _define "${_define}")
   set(_out ${BENDRAY_SPV_DIR}/${_name}.spv.h)
   add_custom_command(OUTPUT ${_out}
     COMMAND Vulkan::glslangValidator -V --target-env vulkan1.2 ${_define} -I${BENDRAY_KERNEL_DIR}

@@ -12,6 +12,11 @@
 // every ray with one fixed step length until it leaves the world's bounding sphere.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
+#ifdef BR_CLOCK
+// The timed variant (docs/vulkan.md, "Where the time goes"): subgroup clock cycles of the
+// whole invocation, of its scene queries and of its integration steps (VK_KHR_shader_clock).
+#extension GL_ARB_shader_clock : require
+#endif
 
 #include "shared/compat.h"
 #include "shared/gpu_scene.h"
@@ -237,9 +242,26 @@ bool intersectTriangle(GpuTriangle tri, rvec3 o, rvec3 d, real tFar, out real t,
 }
 
 int gQueries;
+#ifdef BR_CLOCK
+uint64_t gQueryCycles, gStepCycles;
+#define BR_CLOCK_START(c) const uint64_t c = clockARB()
+#define BR_CLOCK_ADD(total, c) total += clockARB() - c
+#else
+#define BR_CLOCK_START(c)
+#define BR_CLOCK_ADD(total, c)
+#endif
+
+bool intersectSceneUntimed(rvec3 o, rvec3 d, real tFar, out Hit hit);
 
 // First hit on o + t d, 0 < t <= tFar (d need not be unit; t is in its units).
 bool intersectScene(rvec3 o, rvec3 d, real tFar, out Hit hit) {
+  BR_CLOCK_START(c0);
+  const bool found = intersectSceneUntimed(o, d, tFar, hit);
+  BR_CLOCK_ADD(gQueryCycles, c0);
+  return found;
+}
+
+bool intersectSceneUntimed(rvec3 o, rvec3 d, real tFar, out Hit hit) {
   ++gQueries;
   hit.t = tFar;
   hit.object = -1;
@@ -645,9 +667,11 @@ Trace traceRay(rvec4 x, rvec4 p, real maxPath) {
     }
     rvec4 xn = x, pn = p, kx = fx, kp = fp;
     real hNext = h, logErrNext = logErrPrev;
+    BR_CLOCK_START(stepStart);
     if (adaptiveSteps) {
       rvec4 ex, ep;
       dopri5Step(xn, pn, kx, kp, h, ex, ep, ham);
+      BR_CLOCK_ADD(gStepCycles, stepStart);
       // Error norm: positions relative to the local length scale, momenta to |p|.
       const rvec3 qx = ex.yzw / (tolerance * scale);
       const rvec3 qp = ep.yzw / (tolerance * max(abs(p.x), length(p.yzw)));
@@ -668,6 +692,7 @@ Trace traceRay(rvec4 x, rvec4 p, real maxPath) {
     } else {
       rk4Step(xn, pn, kx, kp, h);
       geodesicRhsH(xn, pn, kx, kp, ham);
+      BR_CLOCK_ADD(gStepCycles, stepStart);
     }
     if (!uniformMode && segmentTolerance > R(0.0)) {
       const real sag = R(0.125) * length(h * (fx.yzw - kx.yzw));
@@ -1016,6 +1041,11 @@ void main() {
   const int width = int(params.image.x), height = int(params.image.y);
   if (i >= width || j >= height) return;
   gQueries = 0;
+#ifdef BR_CLOCK
+  const uint64_t invocationStart = clockARB();
+  gQueryCycles = 0ul;
+  gStepCycles = 0ul;
+#endif
 
   const rvec4 camera = hiLo4(params.cameraHi, params.cameraLo);
   const uint64_t seed = (uint64_t(uint(params.seedHi)) << 32) | uint64_t(uint(params.seedLo));
@@ -1058,5 +1088,9 @@ void main() {
   }
   px.color = vec4(color / float(params.samples), 1.0);
   px.queries = float(gQueries);
+  px.cycles = vec4(0.0);
+#ifdef BR_CLOCK
+  px.cycles = vec4(float(clockARB() - invocationStart), float(gQueryCycles), float(gStepCycles), 0.0);
+#endif
   pixels[j * width + i] = px;
 }

@@ -86,7 +86,12 @@ def regions_time(p, folder):
     left.set_title(f"influence regions (R = {radii})" if radii else "no masses: no regions", fontsize=10)
     left.invert_yaxis()
     left.ticklabel_format(axis="x", style="sci", scilimits=(-3, 4))
-    if vulkan:
+    if vulkan and t.get("clocked"):
+        # The timed kernel's subgroup clock cycles apportion the GPU time (all rays).
+        parts = {"integration": t.get("integration_ms", 0), "scene queries": t.get("intersection_ms", 0),
+                 "shading, control, idle lanes": t.get("gpu_ms", 0) * (t.get("other_fraction") or 0)}
+        unit = "GPU time [ms], split by the shader clock"
+    elif vulkan:
         parts = {"primary rays": t.get("primary_gpu_ms", 0), "shading, shadow, mirror": t.get("shading_and_secondary_gpu_ms", 0)}
         unit = "GPU time [ms]"
     else:

@@ -180,6 +180,8 @@ struct GpuPixel {
   float steps;
   float queries;
   vec4 hit;            // xyz: world coordinates of the first hit (fate 2), else 0
+  vec4 cycles;         // timed kernel (BR_CLOCK): subgroup clock cycles of the invocation,
+                       // its scene queries, its integration steps; else 0
 };
 
 // Push constants: the tile of this dispatch.

@@ -233,6 +233,23 @@ void profileVulkan(ProfileResult& p, const ProfileOptions& options) {
     p.gpuTime.primaryGpuMs = s.gpuMs;
     p.gpuTime.primaryRendered = true;
   }
+  // The timed kernel, in a renderer of its own so the frame above is timed untimed.
+  VulkanOptions timed = options.vulkan;
+  timed.clock = true;
+  VulkanRenderer clocked(p.scene, timed);
+  VulkanStats c;
+  clocked.render(&c);
+  GpuTimeSplit& g = p.gpuTime;
+  g.clocked = c.clocked;
+  if (c.clocked) {
+    g.clockedGpuMs = c.gpuMs;
+    g.cyclesTotal = c.cyclesTotal;
+    g.cyclesQueries = c.cyclesQueries;
+    g.cyclesSteps = c.cyclesSteps;
+    g.pixelCycles = std::move(c.pixelCycles);
+  } else {
+    g.clockNote = "the device " + c.device + " has no VK_KHR_shader_clock subgroup clock";
+  }
   r.primaryQueries = primaryQueries;
   r.secondaryQueries = p.vulkanStats.queries - primaryQueries;
   // The kernel queries each march step's chord once (render.comp traceRay) and each
@@ -391,15 +408,31 @@ nlohmann::json toJson(const ProfileResult& p) {
     regions["march_queries"] = r.primaryQueries - r.straightQueries;
     regions["secondary_queries"] = r.secondaryQueries;
     const GpuTimeSplit& g = p.gpuTime;
+    const double total = g.cyclesTotal > 0 ? g.cyclesTotal : 1.0;
+    const auto ifClocked = [&](double v) { return g.clocked ? nlohmann::json(v) : nlohmann::json(nullptr); };
     split = {{"method", "GPU timestamps (the sum over dispatches); primary rays alone: a second render without "
-                        "lights and with mirrors made diffuse (when the scene has either). Integration and "
-                        "intersection run interleaved in one kernel, without timers between them: not separated"},
+                        "lights and with mirrors made diffuse (when the scene has either). Integration against "
+                        "intersection: a third render with the timed kernel (VK_KHR_shader_clock), each "
+                        "invocation's subgroup clock cycles inside integration steps and inside scene queries, "
+                        "summed over pixels; the fractions apportion gpu_ms (all rays: primary, shadow, mirror)"},
              {"gpu_ms", g.gpuMs},
              {"primary_gpu_ms", g.primaryGpuMs},
              {"shading_and_secondary_gpu_ms", g.gpuMs - g.primaryGpuMs},
              {"primary_rendered_separately", g.primaryRendered},
-             {"integration_seconds", nullptr},
-             {"intersection_seconds", nullptr}};
+             {"clocked", g.clocked},
+             {"clock_note", g.clockNote},
+             {"clocked_gpu_ms", ifClocked(g.clockedGpuMs)},
+             {"integration_fraction", ifClocked(g.cyclesSteps / total)},
+             {"intersection_fraction", ifClocked(g.cyclesQueries / total)},
+             {"other_fraction", ifClocked(1.0 - (g.cyclesSteps + g.cyclesQueries) / total)},
+             {"integration_ms", ifClocked(g.gpuMs * g.cyclesSteps / total)},
+             {"intersection_ms", ifClocked(g.gpuMs * g.cyclesQueries / total)},
+             {"step_lane_occupancy", p.vulkanStats.laneOccupancy},
+             {"subgroup_size", p.vulkanStats.subgroupSize},
+             {"cycles", {{"total", ifClocked(g.cyclesTotal)}, {"queries", ifClocked(g.cyclesQueries)},
+                         {"steps", ifClocked(g.cyclesSteps)}}},
+             {"integration_seconds", ifClocked(g.gpuMs * 1e-3 * g.cyclesSteps / total)},
+             {"intersection_seconds", ifClocked(g.gpuMs * 1e-3 * g.cyclesQueries / total)}};
   } else {
     const RenderStats& s = p.stats;
     render = {{"seconds", s.seconds}, {"rays", s.rays}, {"primary_rays", s.primaryRays},
@@ -447,10 +480,11 @@ nlohmann::json toJson(const ProfileResult& p) {
   };
 }
 
-Rgb8Image stepsPanel(const std::vector<float>& plane, int width, int height, const std::string& title) {
+Rgb8Image stepsPanel(const std::vector<float>& plane, int width, int height, const std::string& title,
+                     const std::string& unit) {
   std::vector<double> v(plane.begin(), plane.end());
   const double top = v.empty() ? 1.0 : *std::max_element(v.begin(), v.end());
-  return scalarPanel(v, width, height, 0.0, std::max(top, 1.0), false, title, "STEPS PER PIXEL");
+  return scalarPanel(v, width, height, 0.0, std::max(top, 1.0), false, title, unit);
 }
 
 Rgb8Image stepsPanel(const Film& film, const std::string& title) {

@@ -81,6 +81,16 @@ struct CpuTimeSplit {
 struct GpuTimeSplit {
   double gpuMs = 0, primaryGpuMs = 0;
   bool primaryRendered = false;  // false: the scene has no lights or mirrors (primary = full)
+  // A third render with the timed kernel (VK_KHR_shader_clock; docs/vulkan.md, "Where the
+  // time goes"): each invocation's subgroup clock cycles, those inside scene queries and
+  // those inside integration steps, summed over pixels (all rays of a pixel: primary,
+  // shadow, mirror). The fractions apportion gpuMs; the rest is shading, background, loop
+  // control and lanes waiting for the others of their subgroup. clockedGpuMs is the timed render's own GPU time (the clock's overhead).
+  bool clocked = false;
+  std::string clockNote;  // why not, when not clocked
+  double clockedGpuMs = 0;
+  double cyclesTotal = 0, cyclesQueries = 0, cyclesSteps = 0;
+  std::vector<float> pixelCycles;
 };
 
 struct ProfileOptions {
@@ -121,6 +131,7 @@ nlohmann::json toJson(const ProfileResult& p);
 
 // The steps AOV as a false-colour panel with its colour bar.
 Rgb8Image stepsPanel(const Film& film, const std::string& title);
-Rgb8Image stepsPanel(const std::vector<float>& steps, int width, int height, const std::string& title);
+Rgb8Image stepsPanel(const std::vector<float>& steps, int width, int height, const std::string& title,
+                     const std::string& unit = "STEPS PER PIXEL");
 
 }  // namespace bendray

@@ -45,6 +45,10 @@ int run() {
   if (!p.regions.outsidePerPixel.empty() && !p.regions.radii.empty())
     writePng(stepsPanel(p.regions.outsidePerPixel, p.film.width(), p.film.height(), "STEPS OUTSIDE INFLUENCE REGIONS"),
              dir / "steps_outside_regions.png");
+  if (p.gpuTime.clocked)
+    writePng(stepsPanel(p.gpuTime.pixelCycles, p.film.width(), p.film.height(), "GPU CLOCK CYCLES PER PIXEL",
+                        "SUBGROUP CLOCK CYCLES"),
+             dir / "gpu_cycles_heatmap.png");
   writeTextAtomic(dir / "profile.json", toJson(p).dump(2) + "\n");
 
   std::string why;
@@ -75,7 +79,17 @@ int run() {
       std::fprintf(stderr, "scene queries: %lld primary (%lld straight), %lld of shadow and mirror rays\n",
                    static_cast<long long>(r.primaryQueries), static_cast<long long>(r.straightQueries),
                    static_cast<long long>(r.secondaryQueries));
-      std::fprintf(stderr, "GPU time: %.3f ms, of which primary rays %.3f ms\n", p.gpuTime.gpuMs, p.gpuTime.primaryGpuMs);
+      const GpuTimeSplit& g = p.gpuTime;
+      std::fprintf(stderr, "GPU time: %.3f ms, of which primary rays %.3f ms\n", g.gpuMs, g.primaryGpuMs);
+      if (g.clocked && g.cyclesTotal > 0)
+        std::fprintf(stderr,
+                     "GPU clock: integration %.0f%%, scene queries %.0f%%, other %.0f%% of the invocations' cycles "
+                     "(timed kernel %.3f ms); step lanes %.0f%% busy\n",
+                     100 * g.cyclesSteps / g.cyclesTotal, 100 * g.cyclesQueries / g.cyclesTotal,
+                     100 * (1 - (g.cyclesSteps + g.cyclesQueries) / g.cyclesTotal), g.clockedGpuMs,
+                     100 * p.vulkanStats.laneOccupancy);
+      else
+        std::fprintf(stderr, "GPU integration / intersection split: not measured (%s)\n", g.clockNote.c_str());
     } else {
       std::fprintf(stderr, "time: integration %.3f s, intersection %.3f s, shading and secondary rays %.3f s\n",
                    p.cpuTime.integrationSeconds, p.cpuTime.intersectionSeconds, p.cpuTime.otherSeconds);

@@ -96,7 +96,8 @@ static_assert(offsetof(GpuPixel, id) == 36);
 static_assert(offsetof(GpuPixel, steps) == 40);
 static_assert(offsetof(GpuPixel, queries) == 44);
 static_assert(offsetof(GpuPixel, hit) == 48);
-static_assert(sizeof(GpuPixel) == 64);
+static_assert(offsetof(GpuPixel, cycles) == 64);
+static_assert(sizeof(GpuPixel) == 80);
 
 static_assert(sizeof(GpuPush) == 16);
 

@@ -189,7 +189,7 @@ Context::Context(const ContextOptions& options) {
       timeoutSeconds_ = envTimeout;
     else
       timeoutSeconds_ = info_.type == "CPU" ? kCpuSubmitTimeout : kGpuSubmitTimeout;
-    createDevice(options.needFloat64);
+    createDevice(options.needFloat64, options.wantClock);
     createCommandPool();
   } catch (...) {
     release();
@@ -302,7 +302,7 @@ void Context::pickPhysicalDevice(int requested, bool needFloat64) {
   vkGetPhysicalDeviceMemoryProperties(physical_, &memory_);
 }
 
-void Context::createDevice(bool needFloat64) {
+void Context::createDevice(bool needFloat64, bool wantClock) {
   std::uint32_t count = 0;
   vkGetPhysicalDeviceQueueFamilyProperties(physical_, &count, nullptr);
   std::vector<VkQueueFamilyProperties> families(count);
@@ -328,6 +328,32 @@ void Context::createDevice(bool needFloat64) {
   info.queueCreateInfoCount = 1;
   info.pQueueCreateInfos = &queue;
   info.pEnabledFeatures = &features;
+  // The subgroup clock of the timed kernels (docs/vulkan.md, "Where the time goes").
+  VkPhysicalDeviceShaderClockFeaturesKHR clock{};
+  clock.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SHADER_CLOCK_FEATURES_KHR;
+  const char* clockExtension = VK_KHR_SHADER_CLOCK_EXTENSION_NAME;
+  if (wantClock) {
+    std::uint32_t n = 0;
+    vkEnumerateDeviceExtensionProperties(physical_, nullptr, &n, nullptr);
+    std::vector<VkExtensionProperties> extensions(n);
+    vkEnumerateDeviceExtensionProperties(physical_, nullptr, &n, extensions.data());
+    const bool listed = std::any_of(extensions.begin(), extensions.end(), [&](const VkExtensionProperties& e) {
+      return std::string(e.extensionName) == clockExtension;
+    });
+    if (listed) {
+      VkPhysicalDeviceFeatures2 query{};
+      query.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2;
+      query.pNext = &clock;
+      vkGetPhysicalDeviceFeatures2(physical_, &query);
+      if (clock.shaderSubgroupClock == VK_TRUE) {
+        clock.shaderDeviceClock = VK_FALSE;
+        info.pNext = &clock;
+        info.enabledExtensionCount = 1;
+        info.ppEnabledExtensionNames = &clockExtension;
+        shaderClock_ = true;
+      }
+    }
+  }
   BENDRAY_VK_CHECK(vkCreateDevice(physical_, &info, nullptr, &device_));
   vkGetDeviceQueue(device_, queueFamily_, 0, &queue_);
 }

@@ -36,6 +36,7 @@ struct ContextOptions {
   int device = -1;           // -1: the first suitable device
   bool validation = false;   // VK_LAYER_KHRONOS_validation and a debug messenger
   bool needFloat64 = false;  // enable shaderFloat64 (RuntimeError if absent)
+  bool wantClock = false;    // enable VK_KHR_shader_clock's subgroup clock where the device has it
   // Longest wait for one submission before the device is declared hung (and treated as
   // lost). 0: BENDRAY_VK_TIMEOUT (seconds) if set, else kGpuSubmitTimeout for a GPU and
   // kCpuSubmitTimeout for a CPU device such as lavapipe (docs/vulkan.md, "Faults").
@@ -81,6 +82,8 @@ class Context {
   double timestampPeriod() const { return timestampPeriod_; }
   // Invocations per subgroup (SIMD lanes that run in lock-step): 32 on NVIDIA, 8 on lavapipe with 256-bit vectors.
   std::uint32_t subgroupSize() const { return subgroupSize_; }
+  // True when the device was created with VK_KHR_shader_clock's shaderSubgroupClock.
+  bool shaderClock() const { return shaderClock_; }
   // What the debug messenger counted (validation on).
   int validationErrors() const { return errors_; }
   int validationWarnings() const { return warnings_; }
@@ -128,7 +131,7 @@ class Context {
   void createInstance(bool validation);
   void createDebugMessenger();
   void pickPhysicalDevice(int requested, bool needFloat64);
-  void createDevice(bool needFloat64);
+  void createDevice(bool needFloat64, bool wantClock);
   void createCommandPool();
 
   VkInstance instance_ = VK_NULL_HANDLE;
@@ -143,6 +146,7 @@ class Context {
   DeviceInfo info_;
   double timestampPeriod_ = 1;
   std::uint32_t subgroupSize_ = 1;
+  bool shaderClock_ = false;
   int errors_ = 0, warnings_ = 0;
   std::vector<std::string> messages_;
   std::uint64_t maxStorageRange_ = UINT32_MAX, maxAllocation_ = UINT64_MAX;

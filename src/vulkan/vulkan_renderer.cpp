@@ -21,7 +21,9 @@
 
 #include "probe_fp64.spv.h"
 #include "render_fp32.spv.h"
+#include "render_fp32_clock.spv.h"
 #include "render_fp64.spv.h"
+#include "render_fp64_clock.spv.h"
 
 namespace bendray {
 
@@ -74,6 +76,7 @@ VulkanRenderer::VulkanRenderer(const Scene& scene, const VulkanOptions& options)
   co.device = options_.device >= 0 ? options_.device : scene_.vulkan.device;
   co.validation = options_.validation;
   co.needFloat64 = scene_.vulkan.precision == VulkanPrecision::Fp64;
+  co.wantClock = options_.clock;
   context_ = std::make_unique<vk::Context>(co);
   prepareBuffers();
 }
@@ -415,22 +418,30 @@ void VulkanRenderer::prepareBuffers() {
   const bool fp64 = scene_.vulkan.precision == VulkanPrecision::Fp64;
   std::vector<std::uint32_t> bindings;
   for (std::uint32_t b = BR_BINDING_PARAMS; b <= BR_BINDING_PIXELS; ++b) bindings.push_back(b);
-  if (fp64)
-    kernel_ = std::make_unique<vk::ComputeKernel>(*context_, kRenderFp64Spv, sizeof(kRenderFp64Spv), bindings,
+  clocked_ = options_.clock && context_->shaderClock();
+  const auto makeKernel = [&](const std::uint32_t* code, std::size_t bytes) {
+    kernel_ = std::make_unique<vk::ComputeKernel>(*context_, code, bytes, bindings,
                                                   static_cast<std::uint32_t>(sizeof(GpuPush)));
+  };
+  if (fp64 && clocked_)
+    makeKernel(kRenderFp64ClockSpv, sizeof(kRenderFp64ClockSpv));
+  else if (fp64)
+    makeKernel(kRenderFp64Spv, sizeof(kRenderFp64Spv));
+  else if (clocked_)
+    makeKernel(kRenderFp32ClockSpv, sizeof(kRenderFp32ClockSpv));
   else
-    kernel_ = std::make_unique<vk::ComputeKernel>(*context_, kRenderFp32Spv, sizeof(kRenderFp32Spv), bindings,
-                                                  static_cast<std::uint32_t>(sizeof(GpuPush)));
+    makeKernel(kRenderFp32Spv, sizeof(kRenderFp32Spv));
   for (std::uint32_t b : bindings) kernel_->bind(b, *buffers_[b]);
 }
 
 // The lanes of a subgroup run in lock-step, so a subgroup integrates as long as its
 // longest ray. Invocations map to subgroups in local-index order (x + BR_LOCAL_SIZE * y
 // within a workgroup); lanes past the image edge count as idle.
-double laneOccupancy(const Film& film, const std::vector<std::pair<int, int>>& bands, int subgroup) {
+namespace {
+template <class Work>
+double occupancy(int w, const std::vector<std::pair<int, int>>& bands, int subgroup, const Work& workAt) {
   constexpr int L = BR_LOCAL_SIZE * BR_LOCAL_SIZE;
   BENDRAY_CHECK(subgroup > 0, "a subgroup has lanes");
-  const int w = film.width();
   double work = 0, slots = 0;
   for (const auto& [y0, rows] : bands)
     for (int gy = 0; gy < rows; gy += BR_LOCAL_SIZE)
@@ -441,14 +452,19 @@ double laneOccupancy(const Film& film, const std::vector<std::pair<int, int>>& b
           for (int idx = k; idx < k + lanes; ++idx) {
             const int x = gx + idx % BR_LOCAL_SIZE, y = gy + idx / BR_LOCAL_SIZE;
             if (x >= w || y >= rows) continue;
-            const double steps = film.at(Aov::Steps, x, y0 + y);
-            sum += steps;
-            most = std::max(most, steps);
+            const double units = workAt(x, y0 + y);
+            sum += units;
+            most = std::max(most, units);
           }
           work += sum;
           slots += most * lanes;
         }
   return slots > 0 ? work / slots : 1.0;
+}
+}  // namespace
+
+double laneOccupancy(const Film& film, const std::vector<std::pair<int, int>>& bands, int subgroup) {
+  return occupancy(film.width(), bands, subgroup, [&](int i, int j) { return film.at(Aov::Steps, i, j); });
 }
 
 Film VulkanRenderer::render(VulkanStats* stats) {
@@ -496,7 +512,17 @@ Film VulkanRenderer::render(VulkanStats* stats) {
       ++st.fates[static_cast<std::size_t>(fate)];
       st.steps += static_cast<std::int64_t>(g.steps);
       st.queries += static_cast<std::int64_t>(g.queries);
+      if (clocked_) {
+        st.cyclesTotal += g.cycles.x;
+        st.cyclesQueries += g.cycles.y;
+        st.cyclesSteps += g.cycles.z;
+      }
     }
+  if (clocked_) {
+    st.clocked = true;
+    st.pixelCycles.resize(static_cast<std::size_t>(w) * h);
+    for (std::size_t k = 0; k < st.pixelCycles.size(); ++k) st.pixelCycles[k] = out[k].cycles.x;
+  }
   st.subgroupSize = static_cast<int>(context_->subgroupSize());
   st.laneOccupancy = laneOccupancy(film, bands, st.subgroupSize);
   st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

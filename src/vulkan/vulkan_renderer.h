@@ -29,6 +29,10 @@ struct VulkanOptions {
   int firstBandPixels = 65536;
   double dispatchMs = 100.0;
   int bandGrowth = 16;
+  // The timed kernel (docs/vulkan.md, "Where the time goes"): subgroup clock cycles per
+  // pixel of the invocation, its scene queries and its integration steps, where the
+  // device has VK_KHR_shader_clock (VulkanStats::clocked says whether it ran).
+  bool clock = false;
 };
 
 // The tightest dopri5 tolerance the kernels follow in each precision (docs/vulkan.md).
@@ -44,6 +48,12 @@ struct VulkanStats {
   std::int64_t queries = 0;  // scene queries of all rays
   int subgroupSize = 1;       // lanes that run in lock-step
   double laneOccupancy = 1;   // primary steps / (subgroup lanes x the subgroup's most steps)
+  // The timed kernel's subgroup clock cycles, summed over pixels: whole invocations, scene
+  // queries, integration steps (dopri5 / rk4 stages and the right-hand side). Zero unless
+  // clocked.
+  bool clocked = false;
+  double cyclesTotal = 0, cyclesQueries = 0, cyclesSteps = 0;
+  std::vector<float> pixelCycles;  // per pixel, row-major: the invocation's cycles
   std::array<std::int64_t, kFateCount> fates{};
   std::vector<double> influenceRadii;
   int validationErrors = 0, validationWarnings = 0;
@@ -83,6 +93,7 @@ class VulkanRenderer {
 
   Scene scene_;
   VulkanOptions options_;
+  bool clocked_ = false;  // the timed kernel runs
   ModelKind model_;
   std::unique_ptr<Spacetime> spacetime_;
   std::unique_ptr<Camera> camera_;

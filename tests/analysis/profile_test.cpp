@@ -223,6 +223,19 @@ TEST(Profile, VulkanFatesMatchTheExrAndStepsAddUp) {
   EXPECT_GT(p["time_split"]["gpu_ms"].get<double>(), 0.0);
   EXPECT_TRUE(p["time_split"]["primary_rendered_separately"].get<bool>());
   EXPECT_EQ(p["slowest_percent"]["pixels"].size(), 6u);  // ceil(1% of 576)
+  const auto& split = p["time_split"];
+  if (split["clocked"].get<bool>()) {  // the device has VK_KHR_shader_clock (lavapipe does)
+    const double integration = split["integration_fraction"].get<double>();
+    const double intersection = split["intersection_fraction"].get<double>();
+    EXPECT_GT(integration, 0.0);
+    EXPECT_GT(intersection, 0.0);
+    EXPECT_NEAR(integration + intersection + split["other_fraction"].get<double>(), 1.0, 1e-9);
+    EXPECT_NEAR(split["integration_ms"].get<double>(), integration * split["gpu_ms"].get<double>(), 1e-9);
+    EXPECT_TRUE(std::filesystem::exists(dir / "demo" / "gpu_cycles_heatmap.png"));
+  } else {
+    EXPECT_TRUE(split["integration_fraction"].is_null());
+    EXPECT_FALSE(split["clock_note"].get<std::string>().empty());
+  }
 
   // The Schwarzschild checker: the camera (30 M) is inside the region and nothing is in
   // the way, so every escaping ray makes exactly one straight query, to infinity.

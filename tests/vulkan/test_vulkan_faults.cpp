@@ -222,12 +222,12 @@ TEST_F(VulkanFaults, DeviceLostWhileWaiting) {
 
 TEST_F(VulkanFaults, DeviceLostOnTheSecondTileKeepsAnExistingOutput) {
   REQUIRE_ANY_DEVICE();
-  // 300 x 220 pixels take two submissions (two 256 x 256 tiles, or a first band of about
-  // 65536 pixels and the rest; flat, so they are cheap); the second is lost. An output
-  // that existed before stays exactly as it was.
+  // 300 x 240 pixels take two submissions (a first band of about 65536 pixels, 224 rows
+  // in whole workgroups, and the rest; flat, so they are cheap); the second is lost. An
+  // output that existed before stays exactly as it was.
   const std::string before = "not an image, and must stay so";
   std::ofstream(out()) << before;
-  const RunResult r = render("BENDRAY_VK_FAULT=lost:2", "--width 300 --height 220 --set spacetime.model=flat");
+  const RunResult r = render("BENDRAY_VK_FAULT=lost:2", "--width 300 --height 240 --set spacetime.model=flat");
   expectCleanFailure(r, "at submission 2", 1, fileCount());
   std::ifstream in(out());
   std::stringstream text;
