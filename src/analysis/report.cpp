@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <map>
 
 namespace bendray {
@@ -135,12 +136,49 @@ std::string sweepBody(const fs::path& dir) {
   return body;
 }
 
+// Where the time went, as profile.json's time_split has it (docs/analysis.md).
+std::string timeSplitTable(const nlohmann::json& p) {
+  const nlohmann::json& t = p.value("time_split", nlohmann::json::object());
+  const auto number = [&](const char* key) { return t.contains(key) && t[key].is_number() ? t[key].get<double>() : NAN; };
+  std::string rows;
+  const auto row = [&](const std::string& what, double value, const std::string& unit, double share) {
+    if (std::isnan(value)) return;
+    rows += fmt::format("<tr><td>{}</td><td>{:.4g} {}</td><td>{}</td></tr>\n", escapeHtml(what), value, unit,
+                        std::isnan(share) ? "" : fmt::format("{:.1f} %", 100 * share));
+  };
+  if (p.value("backend", "") == "vulkan") {
+    const double gpu = number("gpu_ms");
+    row("GPU time (timestamps)", gpu, "ms", NAN);
+    row("primary rays", number("primary_gpu_ms"), "ms", number("primary_gpu_ms") / gpu);
+    row("shading, shadow and mirror rays", number("shading_and_secondary_gpu_ms"), "ms",
+        number("shading_and_secondary_gpu_ms") / gpu);
+    row("integration (shader clock)", number("integration_ms"), "ms", number("integration_fraction"));
+    row("scene queries (shader clock)", number("intersection_ms"), "ms", number("intersection_fraction"));
+    row("shading, control, idle lanes (shader clock)", gpu * number("other_fraction"), "ms", number("other_fraction"));
+    row("step lanes busy", 100 * number("step_lane_occupancy"), "%", NAN);
+  } else {
+    const double total = number("integration_seconds") + number("intersection_seconds") + number("other_seconds");
+    row("integration", number("integration_seconds"), "s", number("integration_seconds") / total);
+    row("intersection", number("intersection_seconds"), "s", number("intersection_seconds") / total);
+    row("shading, shadow and mirror rays", number("other_seconds"), "s", number("other_seconds") / total);
+  }
+  if (rows.empty()) return "";
+  return "<h2>Time split</h2>\n<table id=\"time-split\"><tr><th>part</th><th>time</th><th>share</th></tr>\n" + rows +
+         "</table>\n";
+}
+
 std::string profileBody(const fs::path& dir) {
   const nlohmann::json p = nlohmann::json::parse(readWholeFile(dir / "profile.json"));
   std::string body = fmt::format("<p>Scene <code>{}</code>, {}x{}, {} integrator.</p>\n",
                                  escapeHtml(p.value("scene", "")), p.value("width", 0), p.value("height", 0),
                                  escapeHtml(p.value("integrator", "")));
-  body += "<div class=\"row\">" + image(dir / "render.png", "render") + image(dir / "steps_heatmap.png", "steps") + "</div>\n";
+  body += "<div class=\"row\">" + image(dir / "render.png", "render") + image(dir / "steps_heatmap.png", "steps");
+  // Written only where they apply: CPU scenes with masses, Vulkan devices with the shader clock.
+  if (fs::exists(dir / "steps_outside_regions.png"))
+    body += image(dir / "steps_outside_regions.png", "steps outside influence regions");
+  if (fs::exists(dir / "gpu_cycles_heatmap.png")) body += image(dir / "gpu_cycles_heatmap.png", "GPU clock cycles");
+  body += "</div>\n";
+  body += timeSplitTable(p);
   body += "<h2>Charts</h2>\n<div>";
   for (const fs::path& c : chartsIn(dir)) body += image(c, c.stem().string());
   body += "</div>\n<h2>Slowest pixels</h2>\n<table id=\"results\"><tr><th>pixel</th><th>steps</th><th>fate</th>"

@@ -112,8 +112,22 @@ TEST(Report, ProfileOfTheDemoScene) {
   EXPECT_EQ(histogram, 48 * 27);
   EXPECT_TRUE(std::filesystem::exists(dir / "p" / "steps_heatmap.png"));
   EXPECT_TRUE(std::filesystem::exists(dir / "p" / "render.exr"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "p" / "steps_outside_regions.png"));
   ASSERT_EQ(testing::runBendray("report " + quoted((dir / "p").string()), log), 0) << testing::readText(log);
-  EXPECT_TRUE(std::filesystem::exists(dir / "p" / "report.html"));
+  const auto page = dir / "p" / "report.html";
+  ASSERT_TRUE(std::filesystem::exists(page));
+  const std::string html = testing::readText(page);
+  EXPECT_NE(html.find("<figcaption>steps outside influence regions</figcaption>"), std::string::npos);
+  EXPECT_NE(html.find("<table id=\"time-split\">"), std::string::npos);
+  EXPECT_NE(html.find("<td>integration</td>"), std::string::npos);
+
+  const std::string browser = chromium();
+  if (browser.empty()) GTEST_SKIP() << "chromium is not installed";
+  const std::string dom = dumpDom(browser, dir, page);
+  ASSERT_FALSE(dom.empty()) << testing::readText(dir / "chromium.log");
+  const int total = bodyAttribute(dom, "data-images-total"), loaded = bodyAttribute(dom, "data-images-loaded");
+  EXPECT_GE(total, 3);  // render, steps, steps outside regions (and the charts with matplotlib)
+  EXPECT_EQ(loaded, total);
 }
 
 TEST(Report, FolderWithoutResultsIsBadInput) {
