@@ -482,6 +482,7 @@ struct Trace {
   int object;
   int material;
   int steps;
+  int stepsInside;  // steps that start inside an influence region (uniform mode counts them)
   rvec3 point;
   rvec3 normal;
   rvec3 direction;  // unit, of travel at the end
@@ -571,6 +572,7 @@ Trace traceRay(rvec4 x, rvec4 p, real maxPath) {
   tr.object = -1;
   tr.material = 0;
   tr.steps = 0;
+  tr.stepsInside = 0;
   tr.point = x.yzw;
   tr.normal = rvec3(R(0.0), R(0.0), R(1.0));
   tr.direction = rvec3(R(0.0), R(0.0), R(1.0));
@@ -714,6 +716,8 @@ Trace traceRay(rvec4 x, rvec4 p, real maxPath) {
     fx = kx;
     fp = kp;
     ++tr.steps;
+    // Adaptive mode marches only inside regions; uniform mode marches everywhere.
+    if (!uniformMode || insideRegion(x0) >= 0) ++tr.stepsInside;
     const rvec3 x1 = x.yzw;
     if (any(isnan(x)) || any(isinf(x)) || any(isnan(p)) || any(isinf(p)) || any(isnan(fx))) {
       tr.fate = kFailure;
@@ -1052,6 +1056,7 @@ void main() {
   vec3 color = vec3(0.0);
   GpuPixel px;
   px.steps = 0.0;
+  float stepsInside = 0.0;
   for (int s = 0; s < params.samples; ++s) {
     real jx = R(0.5), jy = R(0.5);
     if (params.samples > 1) {
@@ -1079,6 +1084,7 @@ void main() {
     Trace tr;
     color += radiance(x, p, tr);
     px.steps += float(tr.steps);
+    stepsInside += float(tr.stepsInside);
     if (s == 0) {
       px.fate = float(tr.fate);
       px.id = tr.fate == kHit ? float(tr.object) : -1.0;
@@ -1086,6 +1092,7 @@ void main() {
       px.hit = vec4(tr.fate == kHit ? vec3(tr.point) : vec3(0.0), 0.0);
     }
   }
+  px.hit.w = stepsInside;
   px.color = vec4(color / float(params.samples), 1.0);
   px.queries = float(gQueries);
   px.cycles = vec4(0.0);

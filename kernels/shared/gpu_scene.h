@@ -179,7 +179,8 @@ struct GpuPixel {
   float id;
   float steps;
   float queries;
-  vec4 hit;            // xyz: world coordinates of the first hit (fate 2), else 0
+  vec4 hit;            // xyz: world coordinates of the first hit (fate 2), else 0;
+                       // w: the primary steps (all samples) that start inside an influence region
   vec4 cycles;         // timed kernel (BR_CLOCK): subgroup clock cycles of the invocation,
                        // its scene queries, its integration steps; else 0
 };

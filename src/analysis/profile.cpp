@@ -255,18 +255,17 @@ void profileVulkan(ProfileResult& p, const ProfileOptions& options) {
   // The kernel queries each march step's chord once (render.comp traceRay) and each
   // straight stretch once: the rest of the primary queries are straight.
   r.straightQueries = primaryQueries - p.vulkanStats.steps;
-  if (p.vulkanMode == "adaptive") {
-    // The kernel marches only from points inside a region: every step starts inside one.
-    r.measured = true;
-    r.inside = r.total;
-    r.outside = 0;
+  // The kernel counts, per pixel, the primary steps that start inside a region.
+  r.measured = true;
+  r.inside = p.vulkanStats.stepsInside;
+  r.outside = r.total - r.inside;
+  r.outsidePerPixel = p.vulkanStats.pixelStepsOutside;
+  if (p.vulkanMode == "adaptive")
     r.note = "adaptive mode marches only inside the regions (a march ends once a step lands outside every "
-             "region): all steps are inside by construction";
-  } else {
-    r.measured = false;
+             "region): all steps are inside by construction, and the kernel's count says so";
+  else
     r.note = "uniform mode marches everywhere inside the bounding sphere of the regions and the finite geometry; "
-             "the kernel counts steps per pixel, not per region, so the split is not measured";
-  }
+             "the kernel counts the steps that start inside a region";
 }
 
 }  // namespace

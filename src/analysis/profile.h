@@ -51,9 +51,9 @@ struct StepHistogram {
 struct RegionSteps {
   std::vector<double> radii;
   std::vector<dvec3> centers;
-  bool measured = false;  // false: the split is not known (Vulkan uniform mode)
+  bool measured = false;  // false: the split is not known
   std::int64_t inside = 0, outside = 0, total = 0;
-  std::vector<float> outsidePerPixel;  // CPU: steps outside the regions, per pixel
+  std::vector<float> outsidePerPixel;  // steps outside the regions, per pixel
   // Vulkan: scene queries of the primary rays (one per march step's chord, one per
   // straight stretch), of which straight; and those of shadow and mirror rays.
   std::int64_t primaryQueries = 0, straightQueries = 0, secondaryQueries = 0;

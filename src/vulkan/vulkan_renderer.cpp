@@ -511,6 +511,7 @@ Film VulkanRenderer::render(VulkanStats* stats) {
       film.set(i, j, p);
       ++st.fates[static_cast<std::size_t>(fate)];
       st.steps += static_cast<std::int64_t>(g.steps);
+      st.stepsInside += static_cast<std::int64_t>(g.hit.w);
       st.queries += static_cast<std::int64_t>(g.queries);
       if (clocked_) {
         st.cyclesTotal += g.cycles.x;
@@ -518,6 +519,8 @@ Film VulkanRenderer::render(VulkanStats* stats) {
         st.cyclesSteps += g.cycles.z;
       }
     }
+  st.pixelStepsOutside.resize(static_cast<std::size_t>(w) * h);
+  for (std::size_t k = 0; k < st.pixelStepsOutside.size(); ++k) st.pixelStepsOutside[k] = out[k].steps - out[k].hit.w;
   if (clocked_) {
     st.clocked = true;
     st.pixelCycles.resize(static_cast<std::size_t>(w) * h);

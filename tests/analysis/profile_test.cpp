@@ -255,18 +255,32 @@ TEST(Profile, VulkanFatesMatchTheExrAndStepsAddUp) {
   EXPECT_FALSE(p["time_split"]["primary_rendered_separately"].get<bool>());
 }
 
-TEST(Profile, VulkanUniformModeSaysTheSplitIsNotMeasured) {
+// Uniform mode marches everywhere inside the world sphere, so part of its steps start
+// outside every region; the kernel counts them per pixel. Adaptive mode has none.
+TEST(Profile, VulkanUniformModeCountsTheStepsOutsideTheRegions) {
   REQUIRE_DEVICE();
-  const Scene scene = loadScene(std::string(BENDRAY_SOURCE_DIR) + "/scenes/validation/schwarzschild_checker.toml",
-                                {"render.width=16", "render.height=12", "vulkan.mode=\"uniform\"", "vulkan.uniform_step=1.0"});
+  const std::string file = std::string(BENDRAY_SOURCE_DIR) + "/scenes/validation/schwarzschild_checker.toml";
+  const Scene scene =
+      loadScene(file, {"render.width=16", "render.height=12", "vulkan.mode=\"uniform\"", "vulkan.uniform_step=1.0"});
   ProfileOptions options;
   options.backend = "vulkan";
   const ProfileResult p = profileScene(scene, options);
-  EXPECT_FALSE(p.regions.measured);
-  EXPECT_GT(p.regions.total, 0);
+  ASSERT_TRUE(p.regions.measured);
+  EXPECT_GT(p.regions.inside, 0);
+  EXPECT_GT(p.regions.outside, 0);
+  EXPECT_EQ(p.regions.inside + p.regions.outside, p.regions.total);
+  double perPixel = 0;
+  for (float v : p.regions.outsidePerPixel) perPixel += v;
+  EXPECT_EQ(perPixel, static_cast<double>(p.regions.outside));
   const nlohmann::json j = toJson(p);
-  EXPECT_TRUE(j["influence_regions"]["steps_inside"].is_null());
+  EXPECT_EQ(j["influence_regions"]["steps_outside"].get<long long>(), p.regions.outside);
   EXPECT_EQ(j["render"]["mode"], "uniform");
+
+  const ProfileResult a = profileScene(loadScene(file, {"render.width=16", "render.height=12"}), options);
+  ASSERT_TRUE(a.regions.measured);
+  EXPECT_GT(a.regions.total, 0);
+  EXPECT_EQ(a.regions.outside, 0);
+  EXPECT_EQ(a.regions.inside, a.regions.total);
 }
 
 TEST(Sweep, TheVulkanExampleLoads) {
