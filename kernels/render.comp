@@ -30,8 +30,15 @@ layout(std430, set = 0, binding = BR_BINDING_MASSES) readonly buffer MassBuffer 
 layout(std430, set = 0, binding = BR_BINDING_PRIMITIVES) readonly buffer PrimitiveBuffer { GpuPrimitive primitives[]; };
 layout(std430, set = 0, binding = BR_BINDING_MATERIALS) readonly buffer MaterialBuffer { GpuMaterial materials[]; };
 layout(std430, set = 0, binding = BR_BINDING_LIGHTS) readonly buffer LightBuffer { GpuLight lights[]; };
-layout(std430, set = 0, binding = BR_BINDING_NODES) readonly buffer NodeBuffer { GpuBvhNode nodes[]; };
-layout(std430, set = 0, binding = BR_BINDING_TRIANGLES) readonly buffer TriangleBuffer { GpuTriangle triangles[]; };
+// BVH nodes and triangles in BR_CHUNKS buffers each (gpu_scene.h); nodeAt / triangleAt pick one.
+layout(std430, set = 0, binding = BR_BINDING_NODES) readonly buffer NodeBuffer0 { GpuBvhNode nodes0[]; };
+layout(std430, set = 0, binding = BR_BINDING_NODES_1) readonly buffer NodeBuffer1 { GpuBvhNode nodes1[]; };
+layout(std430, set = 0, binding = BR_BINDING_NODES_1 + 1) readonly buffer NodeBuffer2 { GpuBvhNode nodes2[]; };
+layout(std430, set = 0, binding = BR_BINDING_NODES_1 + 2) readonly buffer NodeBuffer3 { GpuBvhNode nodes3[]; };
+layout(std430, set = 0, binding = BR_BINDING_TRIANGLES) readonly buffer TriangleBuffer0 { GpuTriangle triangles0[]; };
+layout(std430, set = 0, binding = BR_BINDING_TRIANGLES_1) readonly buffer TriangleBuffer1 { GpuTriangle triangles1[]; };
+layout(std430, set = 0, binding = BR_BINDING_TRIANGLES_1 + 1) readonly buffer TriangleBuffer2 { GpuTriangle triangles2[]; };
+layout(std430, set = 0, binding = BR_BINDING_TRIANGLES_1 + 2) readonly buffer TriangleBuffer3 { GpuTriangle triangles3[]; };
 layout(std430, set = 0, binding = BR_BINDING_INSTANCES) readonly buffer InstanceBuffer { GpuInstance instances[]; };
 layout(std430, set = 0, binding = BR_BINDING_SKY) readonly buffer SkyBuffer { vec4 sky[]; };
 layout(std430, set = 0, binding = BR_BINDING_PIXELS) writeonly buffer PixelBuffer { GpuPixel pixels[]; };
@@ -241,6 +248,22 @@ bool intersectTriangle(GpuTriangle tri, rvec3 o, rvec3 d, real tFar, out real t,
   return t > R(0.0) && t <= tFar;
 }
 
+GpuBvhNode nodeAt(int k) {
+  const int c = k >> params.nodeChunkShift, i = k & ((1 << params.nodeChunkShift) - 1);
+  if (c == 0) return nodes0[i];
+  if (c == 1) return nodes1[i];
+  if (c == 2) return nodes2[i];
+  return nodes3[i];
+}
+
+GpuTriangle triangleAt(int k) {
+  const int c = k >> params.triangleChunkShift, i = k & ((1 << params.triangleChunkShift) - 1);
+  if (c == 0) return triangles0[i];
+  if (c == 1) return triangles1[i];
+  if (c == 2) return triangles2[i];
+  return triangles3[i];
+}
+
 int gQueries;
 #ifdef BR_CLOCK
 uint64_t gQueryCycles, gStepCycles;
@@ -290,7 +313,7 @@ bool intersectSceneUntimed(rvec3 o, rvec3 d, real tFar, out Hit hit) {
   const vec3 of = vec3(o), df = vec3(d);
   const vec3 invD = safeInverse(df);
   while (top > 0) {
-    const GpuBvhNode node = nodes[stack[--top]];
+    const GpuBvhNode node = nodeAt(stack[--top]);
     if (!hitsBox(node.lower.xyz, node.upper.xyz, of, invD, float(hit.t))) continue;
     // Links (gpu_scene.h): inner a >= 0 and b the children; leaf a = -(first + 1), b items.
     const int linkA = floatBitsToInt(node.lower.w), linkB = floatBitsToInt(node.upper.w);
@@ -317,7 +340,7 @@ bool intersectSceneUntimed(rvec3 o, rvec3 d, real tFar, out Hit hit) {
       int top2 = 0;
       stack2[top2++] = inst.blasRoot;
       while (top2 > 0) {
-        const GpuBvhNode n2 = nodes[stack2[--top2]];
+        const GpuBvhNode n2 = nodeAt(stack2[--top2]);
         if (!hitsBox(n2.lower.xyz, n2.upper.xyz, lof, linv, float(hit.t))) continue;
         const int a2 = floatBitsToInt(n2.lower.w), b2 = floatBitsToInt(n2.upper.w);
         if (a2 >= 0) {
@@ -327,7 +350,7 @@ bool intersectSceneUntimed(rvec3 o, rvec3 d, real tFar, out Hit hit) {
         }
         for (int j = -a2 - 1; j < -a2 - 1 + b2; ++j) {
           real t, u, v;
-          const GpuTriangle tri = triangles[j];
+          const GpuTriangle tri = triangleAt(j);
           if (!intersectTriangle(tri, lo, ld, hit.t, t, u, v)) continue;
           hit.t = t;
           hit.object = inst.object;

@@ -30,6 +30,15 @@ using mat4 = glm::mat4;
 #define BR_BINDING_SKY 8
 #define BR_BINDING_PIXELS 9
 #define BR_BINDING_PROBE 10
+// The BVH nodes and the triangles are split into up to BR_CHUNKS buffers of a power-of-two
+// element count each, so that no buffer binds more than the device's maxStorageBufferRange
+// (128 MiB on lavapipe): chunk c of the nodes is binding BR_BINDING_NODES for c = 0 and
+// BR_BINDING_NODES_1 + c - 1 after; element k lives in chunk k >> GpuParams::nodeChunkShift
+// at k & ((1 << shift) - 1). Likewise for the triangles.
+#define BR_CHUNKS 4
+#define BR_BINDING_NODES_1 11
+#define BR_BINDING_TRIANGLES_1 (BR_BINDING_NODES_1 + BR_CHUNKS - 1)
+#define BR_BINDING_COUNT (BR_BINDING_TRIANGLES_1 + BR_CHUNKS - 1)
 
 // Spacetime models (GpuParams::model).
 #define BR_MODEL_FLAT 0
@@ -99,6 +108,10 @@ struct GpuParams {
   int skyHeight;
   int seedLo;            // render.seed, low and high 32 bits
   int seedHi;
+  int nodeChunkShift;    // log2 of the nodes per chunk buffer (BR_CHUNKS)
+  int triangleChunkShift;
+  int chunkPad0;
+  int chunkPad1;
 };
 
 // One mass (spacetime.masses, then gravitating spheres), as MassTerm.

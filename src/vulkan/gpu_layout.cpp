@@ -41,7 +41,9 @@ static_assert(offsetof(GpuParams, skyWidth) == 544);
 static_assert(offsetof(GpuParams, skyHeight) == 548);
 static_assert(offsetof(GpuParams, seedLo) == 552);
 static_assert(offsetof(GpuParams, seedHi) == 556);
-static_assert(sizeof(GpuParams) == 560);
+static_assert(offsetof(GpuParams, nodeChunkShift) == 560);
+static_assert(offsetof(GpuParams, triangleChunkShift) == 564);
+static_assert(sizeof(GpuParams) == 576);
 
 static_assert(offsetof(GpuMass, centerHi) == 0);
 static_assert(offsetof(GpuMass, centerLo) == 16);

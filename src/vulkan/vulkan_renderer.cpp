@@ -51,6 +51,10 @@ constexpr int kProbeStride = 18;  // probe.comp
 
 // What each binding's buffer holds, for out-of-memory messages (vk::Buffer).
 std::string bufferPurpose(int binding) {
+  if (binding >= BR_BINDING_NODES_1 && binding < BR_BINDING_TRIANGLES_1)
+    return fmt::format("the BVH node buffer (chunk {})", binding - BR_BINDING_NODES_1 + 1);
+  if (binding >= BR_BINDING_TRIANGLES_1 && binding <= BR_BINDING_COUNT)
+    return fmt::format("the triangle buffer (chunk {})", binding - BR_BINDING_TRIANGLES_1 + 1);
   static const char* const kNames[] = {"the scene parameters", "the mass buffer",     "the primitive buffer",
                                        "the material buffer",  "the light buffer",    "the BVH node buffer",
                                        "the triangle buffer",  "the instance buffer", "the sky image buffer",
@@ -396,20 +400,44 @@ void VulkanRenderer::prepareBackground() {
   params_.worldToSky = mat4(glm::mat3(dmat3(dvec3(c, 0, s), dvec3(0, 1, 0), dvec3(-s, 0, c))));
 }
 
+int gpuChunkShift(std::size_t count, std::size_t elementBytes, std::uint64_t limitBytes) {
+  constexpr int kWhole = 30;
+  if (count * elementBytes <= limitBytes || count <= 1) return kWhole;
+  int shift = 0;
+  while (shift < kWhole && (static_cast<std::uint64_t>(elementBytes) << (shift + 1)) <= limitBytes) ++shift;
+  while (shift < kWhole && (std::size_t{1} << shift) * BR_CHUNKS < count) ++shift;
+  return shift;
+}
+
 void VulkanRenderer::prepareBuffers() {
-  buffers_.resize(BR_BINDING_PROBE + 1);
+  buffers_.resize(BR_BINDING_COUNT + 1);
   auto make = [&](int binding, const void* data, std::size_t bytes) {
     buffers_[static_cast<std::size_t>(binding)] = std::make_unique<vk::Buffer>(*context_, bytes, bufferPurpose(binding));
     buffers_[static_cast<std::size_t>(binding)]->upload(data, bytes);
   };
   auto vecBytes = [](const auto& v) { return v.size() * sizeof(v[0]); };
+  std::uint64_t limit = std::min(context_->maxStorageBufferRange(), context_->maxAllocationBytes());
+  if (options_.chunkBytes > 0) limit = std::min<std::uint64_t>(limit, options_.chunkBytes);
+  params_.nodeChunkShift = gpuChunkShift(nodes_.size(), sizeof(GpuBvhNode), limit);
+  params_.triangleChunkShift = gpuChunkShift(triangles_.size(), sizeof(GpuTriangle), limit);
+  // Chunk c of a split array; chunks past its end are bound to chunk 0's buffer.
+  auto makeChunks = [&](int first, int rest, const auto& v, int shift) {
+    const std::size_t per = std::size_t{1} << shift;
+    for (int c = 0; c < BR_CHUNKS; ++c) {
+      const int binding = c == 0 ? first : rest + c - 1;
+      const std::size_t begin = std::min(v.size(), per * c), end = std::min(v.size(), begin + per);
+      if (c > 0 && begin >= v.size()) continue;
+      make(binding, v.data() + begin, (end - begin) * sizeof(v[0]));
+      ++(first == BR_BINDING_NODES ? nodeChunks_ : triangleChunks_);
+    }
+  };
   make(BR_BINDING_PARAMS, &params_, sizeof(params_));
   make(BR_BINDING_MASSES, masses_.data(), vecBytes(masses_));
   make(BR_BINDING_PRIMITIVES, primitives_.data(), vecBytes(primitives_));
   make(BR_BINDING_MATERIALS, materials_.data(), vecBytes(materials_));
   make(BR_BINDING_LIGHTS, lights_.data(), vecBytes(lights_));
-  make(BR_BINDING_NODES, nodes_.data(), vecBytes(nodes_));
-  make(BR_BINDING_TRIANGLES, triangles_.data(), vecBytes(triangles_));
+  makeChunks(BR_BINDING_NODES, BR_BINDING_NODES_1, nodes_, params_.nodeChunkShift);
+  makeChunks(BR_BINDING_TRIANGLES, BR_BINDING_TRIANGLES_1, triangles_, params_.triangleChunkShift);
   make(BR_BINDING_INSTANCES, instances_.data(), vecBytes(instances_));
   make(BR_BINDING_SKY, sky_.data(), vecBytes(sky_));
   const std::size_t pixels = static_cast<std::size_t>(scene_.render.width) * scene_.render.height;
@@ -418,6 +446,7 @@ void VulkanRenderer::prepareBuffers() {
   const bool fp64 = scene_.vulkan.precision == VulkanPrecision::Fp64;
   std::vector<std::uint32_t> bindings;
   for (std::uint32_t b = BR_BINDING_PARAMS; b <= BR_BINDING_PIXELS; ++b) bindings.push_back(b);
+  for (std::uint32_t b = BR_BINDING_NODES_1; b <= BR_BINDING_COUNT; ++b) bindings.push_back(b);
   clocked_ = options_.clock && context_->shaderClock();
   const auto makeKernel = [&](const std::uint32_t* code, std::size_t bytes) {
     kernel_ = std::make_unique<vk::ComputeKernel>(*context_, code, bytes, bindings,
@@ -431,7 +460,12 @@ void VulkanRenderer::prepareBuffers() {
     makeKernel(kRenderFp32ClockSpv, sizeof(kRenderFp32ClockSpv));
   else
     makeKernel(kRenderFp32Spv, sizeof(kRenderFp32Spv));
-  for (std::uint32_t b : bindings) kernel_->bind(b, *buffers_[b]);
+  for (std::uint32_t b : bindings) {
+    const bool nodeChunk = b >= BR_BINDING_NODES_1 && b < BR_BINDING_TRIANGLES_1;
+    const bool triangleChunk = b >= BR_BINDING_TRIANGLES_1;
+    const std::uint32_t fallback = nodeChunk ? BR_BINDING_NODES : triangleChunk ? BR_BINDING_TRIANGLES : b;
+    kernel_->bind(b, buffers_[b] ? *buffers_[b] : *buffers_[fallback]);
+  }
 }
 
 // The lanes of a subgroup run in lock-step, so a subgroup integrates as long as its

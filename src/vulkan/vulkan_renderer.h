@@ -33,7 +33,16 @@ struct VulkanOptions {
   // pixel of the invocation, its scene queries and its integration steps, where the
   // device has VK_KHR_shader_clock (VulkanStats::clocked says whether it ran).
   bool clock = false;
+  // The largest BVH-node or triangle chunk buffer in bytes (0: the device's
+  // maxStorageBufferRange and maxMemoryAllocationSize); smaller values test the split.
+  std::uint64_t chunkBytes = 0;
 };
+
+// log2 of the elements per chunk buffer (gpu_scene.h, BR_CHUNKS) for `count` elements of
+// `elementBytes` each: 30 (all in chunk 0) when they fit `limitBytes`, else the largest
+// power of two of elements that fits, grown past the limit (vk::Buffer then warns) only
+// where BR_CHUNKS chunks would not hold them all.
+int gpuChunkShift(std::size_t count, std::size_t elementBytes, std::uint64_t limitBytes);
 
 // The tightest dopri5 tolerance the kernels follow in each precision (docs/vulkan.md).
 double gpuToleranceFloor(VulkanPrecision precision);
@@ -78,6 +87,11 @@ class VulkanRenderer {
 
   Film render(VulkanStats* stats = nullptr);
 
+  // Buffers the BVH nodes and the triangles were split into (1 where they fit the
+  // device's maxStorageBufferRange; at most BR_CHUNKS).
+  int nodeChunks() const { return nodeChunks_; }
+  int triangleChunks() const { return triangleChunks_; }
+
   // One rk4 step of each state with the kernels' physics (probe kernel, fp64 only).
   std::vector<GeodesicState> probeRk4(const std::vector<GeodesicState>& states, const std::vector<double>& steps);
 
@@ -96,6 +110,7 @@ class VulkanRenderer {
   Scene scene_;
   VulkanOptions options_;
   bool clocked_ = false;  // the timed kernel runs
+  int nodeChunks_ = 0, triangleChunks_ = 0;  // buffers the BVH nodes and triangles were split into
   ModelKind model_;
   std::unique_ptr<Spacetime> spacetime_;
   std::unique_ptr<Camera> camera_;
