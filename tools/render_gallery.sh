@@ -9,7 +9,9 @@
 # Environment: BENDRAY (the binary; default build/release/bendray), THREADS (worker
 # threads, default 2), VULKAN_EXR_DIR (optional: take the Vulkan images from
 # DIR/NAME.vulkan.exr, rendered elsewhere at the same resolution, e.g. on a GPU machine,
-# with DIR/info.txt holding that machine's `bendray info`). Needs /usr/bin/python3 with python3-openimageio and oiiotool.
+# with DIR/info.txt holding that machine's `bendray info`; a scene missing there, e.g.
+# one whose assets were too large to travel, is rendered here on the local Vulkan device
+# and its time marked so). Needs /usr/bin/python3 with python3-openimageio and oiiotool.
 # Scenes whose assets are missing (tools/fetch_assets.sh [--meshes] not run) are listed
 # as skipped. EXR -> PNG: oiiotool, linear -> sRGB, clamped.
 set -euo pipefail
@@ -32,9 +34,12 @@ RESULTS="$TMP/results.tsv"
 
 VULKAN=0
 VULKAN_EXR_DIR=${VULKAN_EXR_DIR:-}
+LOCAL_DEVICE=""
 if [ -n "$VULKAN_EXR_DIR" ]; then
   VULKAN=1
   INFO=$(cat "$VULKAN_EXR_DIR/info.txt")
+  LOCAL_DEVICE=$("$BENDRAY" info 2>/dev/null </dev/null | grep "^Vulkan device" | head -n 1 |
+    sed -E 's/^Vulkan device [0-9]+: //; s/, Vulkan .*//' || true)
 else
   INFO=$("$BENDRAY" info 2>/dev/null </dev/null || true)
   if echo "$INFO" | grep -q "^Vulkan device"; then VULKAN=1; fi
@@ -61,8 +66,20 @@ render_one() { # scene backend name -> "seconds" or "failed ..." ; writes $OUT/n
       cp "$VULKAN_EXR_DIR/$name.vulkan.exr" "$exr"
       oiiotool "$exr" --ch R,G,B --colorconvert linear sRGB -d uint8 -o "$OUT/$name.$backend.png"
       seconds "$exr"
-    else
+      return
+    fi
+    # Not rendered there (its assets did not travel): render it here, on the local
+    # Vulkan device if there is one, and mark the time as local.
+    if [ -z "$LOCAL_DEVICE" ]; then
       echo "failed: no $name.vulkan.exr from the GPU machine"
+      return
+    fi
+    if "$BENDRAY" render "$scene" --backend vulkan --width "$WIDTH" --height "$HEIGHT" --quiet -o "$exr" \
+         </dev/null >"$log" 2>&1; then
+      oiiotool "$exr" --ch R,G,B --colorconvert linear sRGB -d uint8 -o "$OUT/$name.$backend.png"
+      echo "$(seconds "$exr") local"
+    else
+      echo "failed (exit $?): $(tail -n 1 "$log")"
     fi
     return
   fi
@@ -105,9 +122,9 @@ done < <(find scenes -name '*.toml' -not -path 'scenes/sweeps/*' | sort)
 
 DEVICE=$(echo "$INFO" | grep "^Vulkan device" | head -n 1 | sed -E 's/^Vulkan device [0-9]+: //; s/, Vulkan .*//' || true)
 CPUINFO="$(grep 'model name' /proc/cpuinfo | head -n 1 | sed 's/.*: //'), $(nproc) hardware threads, $THREADS used"
-"$PY" - "$RESULTS" "$WIDTH" "$HEIGHT" "$VULKAN" "$DEVICE" "$CPUINFO" "$(date -u +%Y-%m-%d)" <<'PYEOF'
+"$PY" - "$RESULTS" "$WIDTH" "$HEIGHT" "$VULKAN" "$DEVICE" "$CPUINFO" "$(date -u +%Y-%m-%d)" "$LOCAL_DEVICE" <<'PYEOF'
 import sys, re, pathlib
-results, W, H, vulkan, device, cpuinfo, date = sys.argv[1:8]
+results, W, H, vulkan, device, cpuinfo, date, local_device = sys.argv[1:9]
 rows = [l.rstrip("\n").split("\t") for l in open(results) if l.strip()]
 
 def blurb(rel):
@@ -130,9 +147,10 @@ def cell(name, backend, t):
     return f"![{name} ({backend})](images/gallery/{name}.{backend}.png)"
 
 def secs(t):
+    local = t.endswith(" local")
     try:
-        return f"{float(t):.2f} s"
-    except ValueError:
+        return f"{float(t.split()[0]):.2f} s" + (f" (here, on {local_device})" if local else "")
+    except (ValueError, IndexError):
         return "—"
 
 out = ["# Gallery", "",
