@@ -44,11 +44,11 @@
 #include <cstdint>
 #include <cstdlib>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <memory>
 #include <string>
 #include <type_traits>
-#include <limits>
 #include <vector>
 
 using namespace bendray;
