@@ -115,7 +115,9 @@ def load_scene(path):
         "up": np.array(cam.get("up", [0, 1, 0]), float), "fov": float(cam["fov"]),
         "center": np.array(m.get("position", [0, 0, 0]), float), "axis": np.array(m.get("axis", [0, 1, 0]), float),
         "mass": mass, "spin": spin,
-        "inner": float(disks[0].get("inner", isco_radius(mass, spin))), "outer": float(disks[0].get("outer", 20.0)),
+        # bendray's default inner edge: the ISCO at its Cartesian radius sqrt(r^2 + a^2).
+        "inner": float(disks[0].get("inner", math.hypot(isco_radius(mass, spin), spin * mass))),
+        "outer": float(disks[0].get("outer", 20.0)),
     }
 
 

@@ -398,9 +398,10 @@ class SceneBuilder {
       t.fail("around", "a disk needs a mass to lie around, but the scene has none (spacetime.masses is empty)");
     o.around = static_cast<int>(t.integer("around", o.around, 0, static_cast<std::int64_t>(masses.size()) - 1));
     const MassSpec& m = masses[static_cast<std::size_t>(o.around)];
-    // Default inner edge: the prograde ISCO (Bardeen, Press & Teukolsky 1972), 6M at spin 0.
-    const double defaultInner =
-        usesSpin(scene_.spacetime.model) ? iscoRadius(std::abs(m.mass), m.spin, true) : 6.0 * std::abs(m.mass);
+    // Default inner edge: the prograde ISCO (Bardeen, Press & Teukolsky 1972), 6M at spin 0;
+    // in Kerr at its Cartesian radius sqrt(r_isco^2 + a^2) (disks are annuli in rho).
+    const double defaultInner = usesSpin(scene_.spacetime.model) ? iscoCartesianRadius(std::abs(m.mass), m.spin, true)
+                                                                 : 6.0 * std::abs(m.mass);
     o.inner = t.number("inner", defaultInner, Range::nonNegative());
     o.outer = t.number("outer", o.outer, Range::positive());
     if (!(o.inner < o.outer)) {

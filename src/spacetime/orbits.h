@@ -27,4 +27,14 @@ inline double iscoRadius(double mass, double spin, bool prograde = true) {
   return mass * (3.0 + z2 + (prograde ? -root : root));
 }
 
+// The equatorial ISCO as a Cartesian (Kerr-Schild) radius rho = sqrt(x^2 + y^2): in the
+// equatorial plane of Kerr-Schild coordinates x^2 + y^2 = r^2 + a^2 with r the
+// Boyer-Lindquist radius ((x^2 + y^2)/(r^2 + a^2) + z^2/r^2 = 1 at z = 0; Visser,
+// "The Kerr spacetime: a brief introduction", arXiv:0706.0622, eq. 21 ff.), a = spin *
+// mass. Disks are annuli in rho, so this is where a disk ending at the ISCO begins.
+inline double iscoCartesianRadius(double mass, double spin, bool prograde = true) {
+  const double r = iscoRadius(mass, spin, prograde), a = spin * mass;
+  return std::sqrt(r * r + a * a);
+}
+
 }  // namespace bendray

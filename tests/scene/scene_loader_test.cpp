@@ -272,9 +272,10 @@ normal = [0, 3, 0]
   const ObjectSpec& disk = s.objects[3];
   EXPECT_EQ(disk.type, ObjectKind::Disk);
   EXPECT_EQ(disk.around, 0);
-  // Kerr: the prograde ISCO of M = 1.5, a = 0.9 (2.32 M; Bardeen, Press & Teukolsky 1972).
-  EXPECT_NEAR(disk.inner, 1.5 * 2.3208, 1e-3);
-  EXPECT_DOUBLE_EQ(disk.inner, iscoRadius(1.5, 0.9, true));
+  // Kerr: the prograde ISCO of M = 1.5, a = 0.9 (r = 2.32 M; Bardeen, Press & Teukolsky
+  // 1972) at its Kerr-Schild Cartesian radius sqrt(r^2 + a^2), a = 1.35.
+  EXPECT_NEAR(disk.inner, std::sqrt(std::pow(1.5 * 2.3208, 2) + 1.35 * 1.35), 2e-3);
+  EXPECT_DOUBLE_EQ(disk.inner, iscoCartesianRadius(1.5, 0.9, true));
   EXPECT_EQ(disk.outer, 12);
   EXPECT_EQ(disk.shape, DiskShape::Sdf);
   EXPECT_EQ(disk.thickness, 0.25);
@@ -304,7 +305,7 @@ outer = 40
   // Schwarzschild ignores the spin: ISCO = 6M.
   EXPECT_EQ(parseScene(disk, "s.toml").objects[0].inner, 12.0);
   const Scene kerr = parseScene("[spacetime]\nmodel = \"kerr\"\n" + disk, "k.toml");
-  EXPECT_NEAR(kerr.objects[0].inner, 2 * 2.3208, 1e-3);
+  EXPECT_NEAR(kerr.objects[0].inner, std::sqrt(std::pow(2 * 2.3208, 2) + 1.8 * 1.8), 2e-3);
 }
 
 TEST(SceneLoader, CameraHorizonUsesSpinOnlyInKerr) {

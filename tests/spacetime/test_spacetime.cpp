@@ -101,6 +101,20 @@ TEST(Spacetime, CaptureThresholdLiesBetweenHorizonAndPhotonOrbit) {
   EXPECT_NEAR(iscoRadius(1.0, 0.0, true), 6.0, 1e-12);
 }
 
+// A disk is an annulus in the Cartesian radius of its plane; the Kerr-Schild radius r of
+// the point at iscoCartesianRadius in the equatorial plane is the Boyer-Lindquist ISCO
+// (the spin axis along y, so the plane is x-z).
+TEST(Spacetime, IscoCartesianRadiusLiesOnTheIsco) {
+  for (double spin : {0.0, 0.5, 0.9, 0.998}) {
+    const double mass = 1.5;
+    KerrSchildSpacetime st({holeAtOrigin(mass, spin, dvec3(0, 1, 0))}, true);
+    const double rho = iscoCartesianRadius(mass, spin, true);
+    for (const dvec3 p : {dvec3(rho, 0, 0), dvec3(0, 0, rho), rho * glm::normalize(dvec3(1, 0, -1))})
+      EXPECT_NEAR(st.massRadius(0, p), iscoRadius(mass, spin, true), 1e-12) << spin;
+    if (spin > 0) EXPECT_GT(rho, iscoRadius(mass, spin, true) + 1e-3) << spin;
+  }
+}
+
 TEST(Observer, StaticTetradIsOrthonormal) {
   for (double spin : {0.0, 0.9}) {
     std::vector<MassSpec> masses = {holeAtOrigin(1.0, spin, dvec3(0, 1, 0))};
