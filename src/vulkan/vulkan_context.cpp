@@ -189,6 +189,7 @@ Context::Context(const ContextOptions& options) {
       timeoutSeconds_ = envTimeout;
     else
       timeoutSeconds_ = info_.type == "CPU" ? kCpuSubmitTimeout : kGpuSubmitTimeout;
+    forceStaging_ = options.forceStaging;
     createDevice(options.needFloat64, options.wantClock);
     createCommandPool();
   } catch (...) {
@@ -375,6 +376,19 @@ std::uint32_t Context::memoryType(std::uint32_t typeBits, VkMemoryPropertyFlags 
   throw RuntimeError("Vulkan: no host-visible coherent memory type");
 }
 
+int Context::findMemoryType(std::uint32_t typeBits, VkMemoryPropertyFlags flags, bool onDeviceHeap) const {
+  int deviceHeap = -1;
+  VkDeviceSize largest = 0;
+  for (std::uint32_t h = 0; h < memory_.memoryHeapCount; ++h)
+    if ((memory_.memoryHeaps[h].flags & VK_MEMORY_HEAP_DEVICE_LOCAL_BIT) && memory_.memoryHeaps[h].size > largest)
+      largest = memory_.memoryHeaps[h].size, deviceHeap = static_cast<int>(h);
+  for (std::uint32_t i = 0; i < memory_.memoryTypeCount; ++i)
+    if ((typeBits & (1u << i)) && (memory_.memoryTypes[i].propertyFlags & flags) == flags &&
+        (!onDeviceHeap || static_cast<int>(memory_.memoryTypes[i].heapIndex) == deviceHeap))
+      return static_cast<int>(i);
+  return -1;
+}
+
 std::uint64_t Context::heapBytes(std::uint32_t typeBits, VkMemoryPropertyFlags flags) const {
   std::uint64_t largest = 0;
   for (std::uint32_t i = 0; i < memory_.memoryTypeCount; ++i)
@@ -484,8 +498,8 @@ void Context::submitAndWait(VkCommandBuffer commands) {
 
 // --- buffers ------------------------------------------------------------------------------
 
-Buffer::Buffer(Context& context, std::size_t bytes, std::string purpose)
-    : context_(context), purpose_(std::move(purpose)), size_(std::max<std::size_t>(bytes, 16)) {
+Buffer::Buffer(Context& context, std::size_t bytes, std::string purpose, Placement placement)
+    : context_(context), purpose_(std::move(purpose)), placement_(placement), size_(std::max<std::size_t>(bytes, 16)) {
   try {
     create();
   } catch (...) {
@@ -494,9 +508,13 @@ Buffer::Buffer(Context& context, std::size_t bytes, std::string purpose)
   }
 }
 
+namespace {
+constexpr VkMemoryPropertyFlags kHostVisible = VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT;
+constexpr VkMemoryPropertyFlags kHostCached = kHostVisible | VK_MEMORY_PROPERTY_HOST_CACHED_BIT;
+constexpr VkMemoryPropertyFlags kDeviceLocal = VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT;
+}  // namespace
+
 void Buffer::create() {
-  constexpr VkMemoryPropertyFlags kHostVisible = VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT;
-  const VkDevice d = context_.device();
   // Limits first. The specification allows binding no larger storage buffer than
   // maxStorageBufferRange and promises no larger allocation than maxMemoryAllocationSize,
   // but drivers may do more (lavapipe renders 320 MiB triangle buffers correctly past its
@@ -516,52 +534,120 @@ void Buffer::create() {
                              purpose_, formatBytes(size_), context_.info().name,
                              formatBytes(context_.maxAllocationBytes()))
                      .c_str());
+  constexpr VkBufferUsageFlags kStorage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT;
+  // The memory types a storage buffer may use (the same for every buffer of one usage).
+  std::uint32_t typeBits = 0;
+  {
+    VkBufferCreateInfo info{};
+    info.sType = VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO;
+    info.size = size_;
+    info.usage = kStorage | VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT;
+    info.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
+    VkBuffer probe = VK_NULL_HANDLE;
+    const VkResult r = vkCreateBuffer(context_.device(), &info, nullptr, &probe);
+    if (r != VK_SUCCESS) fail(r, "vkCreateBuffer", size_, VK_NULL_HANDLE);
+    VkMemoryRequirements req;
+    vkGetBufferMemoryRequirements(context_.device(), probe, &req);
+    vkDestroyBuffer(context_.device(), probe, nullptr);
+    typeBits = req.memoryTypeBits;
+  }
+  const int host = context_.findMemoryType(typeBits, kHostVisible);
+  int direct = -1, device = -1, staging = -1;
+  if (placement_ == Placement::Upload) {
+    direct = context_.findMemoryType(typeBits, kDeviceLocal | kHostVisible, true);
+    device = context_.findMemoryType(typeBits, kDeviceLocal);
+    staging = host;
+  } else if (placement_ == Placement::Readback) {
+    direct = context_.findMemoryType(typeBits, kDeviceLocal | kHostCached, true);
+    device = context_.findMemoryType(typeBits, kDeviceLocal);
+    staging = context_.findMemoryType(typeBits, kHostCached);
+    if (staging < 0) staging = host;
+  }
+  if (context_.forceStaging()) direct = -1;
+  if (placement_ == Placement::Host || direct >= 0 || device < 0 || staging < 0) {
+    // One mapped buffer: host memory, or device memory the host sees directly.
+    const int type = direct >= 0 ? direct : host;
+    if (type < 0) throw RuntimeError("Vulkan: no host-visible coherent memory type");
+    allocate(kStorage, static_cast<std::uint32_t>(type), buffer_, memory_, true);
+  } else {
+    allocate(kStorage | VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT,
+             static_cast<std::uint32_t>(device), buffer_, memory_, false);
+    allocate(VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT, static_cast<std::uint32_t>(staging),
+             staging_, stagingMemory_, true);
+  }
+  std::memset(mapped_, 0, size_);  // a staged device copy holds what upload() puts there
+}
+
+void Buffer::allocate(VkBufferUsageFlags usage, std::uint32_t type, VkBuffer& buffer, VkDeviceMemory& memory, bool map) {
+  const VkDevice d = context_.device();
   VkBufferCreateInfo info{};
   info.sType = VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO;
   info.size = size_;
-  info.usage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT;
+  info.usage = usage;
   info.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
-  VkResult r = vkCreateBuffer(d, &info, nullptr, &buffer_);
+  VkResult r = vkCreateBuffer(d, &info, nullptr, &buffer);
   if (r != VK_SUCCESS) {
-    buffer_ = VK_NULL_HANDLE;
-    fail(r, "vkCreateBuffer", size_);
+    buffer = VK_NULL_HANDLE;
+    fail(r, "vkCreateBuffer", size_, VK_NULL_HANDLE);
   }
   VkMemoryRequirements req;
-  vkGetBufferMemoryRequirements(d, buffer_, &req);
+  vkGetBufferMemoryRequirements(d, buffer, &req);
   VkMemoryAllocateInfo alloc{};
   alloc.sType = VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO;
   alloc.allocationSize = req.size;
-  alloc.memoryTypeIndex = context_.memoryType(req.memoryTypeBits, kHostVisible);
+  alloc.memoryTypeIndex = type;
   r = context_.injectedFault(Context::Site::Allocate);
-  if (r == VK_SUCCESS) r = vkAllocateMemory(d, &alloc, nullptr, &memory_);
+  if (r == VK_SUCCESS) r = vkAllocateMemory(d, &alloc, nullptr, &memory);
   if (r != VK_SUCCESS) {
-    memory_ = VK_NULL_HANDLE;
-    fail(r, "vkAllocateMemory", req.size);
+    memory = VK_NULL_HANDLE;
+    fail(r, "vkAllocateMemory", req.size, buffer);
   }
   context_.noteAllocation(size_);
-  counted_ = true;
-  r = vkBindBufferMemory(d, buffer_, memory_, 0);
-  if (r != VK_SUCCESS) fail(r, "vkBindBufferMemory", req.size);
+  ++counted_;
+  r = vkBindBufferMemory(d, buffer, memory, 0);
+  if (r != VK_SUCCESS) fail(r, "vkBindBufferMemory", req.size, buffer);
+  if (!map) return;
   r = context_.injectedFault(Context::Site::Map);
-  if (r == VK_SUCCESS) r = vkMapMemory(d, memory_, 0, VK_WHOLE_SIZE, 0, &mapped_);
+  if (r == VK_SUCCESS) r = vkMapMemory(d, memory, 0, VK_WHOLE_SIZE, 0, &mapped_);
   if (r != VK_SUCCESS) {
     mapped_ = nullptr;
-    fail(r, "vkMapMemory", req.size);
+    fail(r, "vkMapMemory", req.size, buffer);
   }
-  std::memset(mapped_, 0, size_);
+  mappedMemory_ = memory;
 }
 
-void Buffer::fail(VkResult result, const char* call, std::uint64_t bytes) {
-  constexpr VkMemoryPropertyFlags kHostVisible = VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT;
-  const std::size_t before = context_.allocatedBytes() - (counted_ ? size_ : 0);
-  const int buffers = context_.allocations() - (counted_ ? 1 : 0);
+// One submission: a copy between the staging buffer and the device buffer, with the
+// barriers that order it after earlier kernels (download) or before later ones (upload).
+void Buffer::copy(VkBuffer from, VkBuffer to, bool toDevice) {
+  VkCommandBuffer commands = context_.beginCommands();
+  VkMemoryBarrier before{};
+  before.sType = VK_STRUCTURE_TYPE_MEMORY_BARRIER;
+  before.srcAccessMask = toDevice ? VK_ACCESS_HOST_WRITE_BIT : VK_ACCESS_SHADER_WRITE_BIT;
+  before.dstAccessMask = VK_ACCESS_TRANSFER_READ_BIT | VK_ACCESS_TRANSFER_WRITE_BIT;
+  vkCmdPipelineBarrier(commands, toDevice ? VK_PIPELINE_STAGE_HOST_BIT : VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
+                       VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 1, &before, 0, nullptr, 0, nullptr);
+  VkBufferCopy region{0, 0, size_};
+  vkCmdCopyBuffer(commands, from, to, 1, &region);
+  VkMemoryBarrier after{};
+  after.sType = VK_STRUCTURE_TYPE_MEMORY_BARRIER;
+  after.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
+  after.dstAccessMask = toDevice ? VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT : VK_ACCESS_HOST_READ_BIT;
+  vkCmdPipelineBarrier(commands, VK_PIPELINE_STAGE_TRANSFER_BIT,
+                       toDevice ? VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT : VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &after, 0,
+                       nullptr, 0, nullptr);
+  context_.submitAndWait(commands);
+}
+
+void Buffer::fail(VkResult result, const char* call, std::uint64_t bytes, VkBuffer buffer) {
+  const std::size_t before = context_.allocatedBytes() - static_cast<std::size_t>(counted_) * size_;
+  const int buffers = context_.allocations() - counted_;
   if (result == VK_ERROR_OUT_OF_DEVICE_MEMORY || result == VK_ERROR_OUT_OF_HOST_MEMORY) {
     std::string heap;
     if (bytes > context_.maxAllocationBytes())
       heap = fmt::format(", over the device's maxMemoryAllocationSize {}", formatBytes(context_.maxAllocationBytes()));
-    if (result == VK_ERROR_OUT_OF_DEVICE_MEMORY && memory_ == VK_NULL_HANDLE && buffer_ != VK_NULL_HANDLE) {
+    if (result == VK_ERROR_OUT_OF_DEVICE_MEMORY && buffer != VK_NULL_HANDLE) {
       VkMemoryRequirements req;
-      vkGetBufferMemoryRequirements(context_.device(), buffer_, &req);
+      vkGetBufferMemoryRequirements(context_.device(), buffer, &req);
       heap += fmt::format(", in a memory heap of {}", formatBytes(context_.heapBytes(req.memoryTypeBits, kHostVisible)));
     }
     const std::string earlier =
@@ -583,11 +669,15 @@ void Buffer::fail(VkResult result, const char* call, std::uint64_t bytes) {
 void Buffer::release() {
   if (context_.abandoned()) return;  // a hung submission may still use it (Context::abandoned)
   const VkDevice d = context_.device();
-  if (mapped_) vkUnmapMemory(d, memory_);
-  if (buffer_) vkDestroyBuffer(d, buffer_, nullptr);
-  if (memory_) vkFreeMemory(d, memory_, nullptr);
-  if (counted_) context_.noteRelease(size_);
-  mapped_ = nullptr, buffer_ = VK_NULL_HANDLE, memory_ = VK_NULL_HANDLE, counted_ = false;
+  if (mapped_) vkUnmapMemory(d, mappedMemory_);
+  for (VkBuffer b : {buffer_, staging_})
+    if (b) vkDestroyBuffer(d, b, nullptr);
+  for (VkDeviceMemory m : {memory_, stagingMemory_})
+    if (m) vkFreeMemory(d, m, nullptr);
+  for (; counted_ > 0; --counted_) context_.noteRelease(size_);
+  mapped_ = nullptr, mappedMemory_ = VK_NULL_HANDLE;
+  buffer_ = staging_ = VK_NULL_HANDLE;
+  memory_ = stagingMemory_ = VK_NULL_HANDLE;
 }
 
 Buffer::~Buffer() { release(); }
@@ -595,6 +685,11 @@ Buffer::~Buffer() { release(); }
 void Buffer::upload(const void* source, std::size_t bytes) {
   BENDRAY_CHECK(bytes <= size_, "buffer upload larger than the buffer");
   if (bytes && source) std::memcpy(mapped_, source, bytes);
+  if (staged() && bytes && source) copy(staging_, buffer_, true);
+}
+
+void Buffer::download() {
+  if (staged()) copy(buffer_, staging_, false);
 }
 
 // --- kernels ------------------------------------------------------------------------------

@@ -37,6 +37,7 @@ struct ContextOptions {
   bool validation = false;   // VK_LAYER_KHRONOS_validation and a debug messenger
   bool needFloat64 = false;  // enable shaderFloat64 (RuntimeError if absent)
   bool wantClock = false;    // enable VK_KHR_shader_clock's subgroup clock where the device has it
+  bool forceStaging = false; // tests: Upload/Readback buffers go through staging copies even where mappable
   // Longest wait for one submission before the device is declared hung (and treated as
   // lost). 0: BENDRAY_VK_TIMEOUT (seconds) if set, else kGpuSubmitTimeout for a GPU and
   // kCpuSubmitTimeout for a CPU device such as lavapipe (docs/vulkan.md, "Faults").
@@ -84,12 +85,16 @@ class Context {
   std::uint32_t subgroupSize() const { return subgroupSize_; }
   // True when the device was created with VK_KHR_shader_clock's shaderSubgroupClock.
   bool shaderClock() const { return shaderClock_; }
+  bool forceStaging() const { return forceStaging_; }
   // What the debug messenger counted (validation on).
   int validationErrors() const { return errors_; }
   int validationWarnings() const { return warnings_; }
   const std::vector<std::string>& validationMessages() const { return messages_; }
 
   std::uint32_t memoryType(std::uint32_t typeBits, VkMemoryPropertyFlags flags) const;
+  // The first memory type in `typeBits` with `flags`, -1 if none; with `onDeviceHeap`, only
+  // types in the largest device-local heap (UMA devices, or a BAR that spans the VRAM).
+  int findMemoryType(std::uint32_t typeBits, VkMemoryPropertyFlags flags, bool onDeviceHeap = false) const;
   VkCommandBuffer beginCommands();
   // Submits, waits at most submitTimeout() seconds, frees the command buffer. A lost
   // device (VK_ERROR_DEVICE_LOST) or a timeout throws RuntimeError and marks the context
@@ -147,6 +152,7 @@ class Context {
   double timestampPeriod_ = 1;
   std::uint32_t subgroupSize_ = 1;
   bool shaderClock_ = false;
+  bool forceStaging_ = false;
   int errors_ = 0, warnings_ = 0;
   std::vector<std::string> messages_;
   std::uint64_t maxStorageRange_ = UINT32_MAX, maxAllocation_ = UINT64_MAX;
@@ -161,30 +167,55 @@ class Context {
 
 // A host-visible, host-coherent storage buffer, mapped for its lifetime.
 // `purpose` names the buffer in error messages ("the pixel buffer").
+// Where a buffer lives (docs/vulkan.md, "Memory"). Host: host-visible coherent memory,
+// mapped (the kernel reads and writes it across the bus on a discrete GPU). Upload:
+// written once by the host, read by the kernels: device-local memory, mapped directly
+// where the device-local heap is host-visible (lavapipe and other unified-memory devices,
+// or a BAR over the whole VRAM), else filled through a host-visible staging buffer and a
+// copy. Readback: written by the kernels, read by the host: device-local, mapped directly
+// where that memory is also host-cached, else copied into a host-cached staging buffer by
+// download().
+enum class Placement { Host, Upload, Readback };
+
 class Buffer {
  public:
-  Buffer(Context& context, std::size_t bytes, std::string purpose = "a storage buffer");
+  Buffer(Context& context, std::size_t bytes, std::string purpose = "a storage buffer",
+         Placement placement = Placement::Host);
   ~Buffer();
   Buffer(const Buffer&) = delete;
   Buffer& operator=(const Buffer&) = delete;
 
   VkBuffer handle() const { return buffer_; }
   std::size_t size() const { return size_; }
+  // The host's view: the buffer itself, or its staging copy.
   void* data() { return mapped_; }
+  // Copies into the host's view and, for a staged buffer, on to the device (one submission).
   void upload(const void* source, std::size_t bytes);
+  // A staged Readback buffer: copies the device's contents into the host's view (one
+  // submission); nothing to do otherwise.
+  void download();
+  // True when the host's view is a staging copy (a copy moves the data).
+  bool staged() const { return staging_ != VK_NULL_HANDLE; }
 
  private:
   void create();
   void release();
-  [[noreturn]] void fail(VkResult result, const char* call, std::uint64_t bytes);
+  // Creates a buffer with `usage` in memory type `type` (mapping it when `map`).
+  void allocate(VkBufferUsageFlags usage, std::uint32_t type, VkBuffer& buffer, VkDeviceMemory& memory, bool map);
+  void copy(VkBuffer from, VkBuffer to, bool toDevice);
+  [[noreturn]] void fail(VkResult result, const char* call, std::uint64_t bytes, VkBuffer buffer);
 
   Context& context_;
   std::string purpose_;
+  Placement placement_;
   VkBuffer buffer_ = VK_NULL_HANDLE;
   VkDeviceMemory memory_ = VK_NULL_HANDLE;
+  VkBuffer staging_ = VK_NULL_HANDLE;
+  VkDeviceMemory stagingMemory_ = VK_NULL_HANDLE;
   std::size_t size_ = 0;
   void* mapped_ = nullptr;
-  bool counted_ = false;
+  VkDeviceMemory mappedMemory_ = VK_NULL_HANDLE;
+  int counted_ = 0;  // allocations noted in the context
 };
 
 // One compute pipeline over storage buffers at the given bindings of set 0, with

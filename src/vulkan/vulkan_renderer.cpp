@@ -81,6 +81,7 @@ VulkanRenderer::VulkanRenderer(const Scene& scene, const VulkanOptions& options)
   co.validation = options_.validation;
   co.needFloat64 = scene_.vulkan.precision == VulkanPrecision::Fp64;
   co.wantClock = options_.clock;
+  co.forceStaging = options_.forceStaging;
   context_ = std::make_unique<vk::Context>(co);
   prepareBuffers();
 }
@@ -411,8 +412,12 @@ int gpuChunkShift(std::size_t count, std::size_t elementBytes, std::uint64_t lim
 
 void VulkanRenderer::prepareBuffers() {
   buffers_.resize(BR_BINDING_COUNT + 1);
+  // Scene data in device-local memory (staged where the host cannot map it), the pixels
+  // written there and read back (vk::Placement).
   auto make = [&](int binding, const void* data, std::size_t bytes) {
-    buffers_[static_cast<std::size_t>(binding)] = std::make_unique<vk::Buffer>(*context_, bytes, bufferPurpose(binding));
+    const vk::Placement where = binding == BR_BINDING_PIXELS ? vk::Placement::Readback : vk::Placement::Upload;
+    buffers_[static_cast<std::size_t>(binding)] =
+        std::make_unique<vk::Buffer>(*context_, bytes, bufferPurpose(binding), where);
     buffers_[static_cast<std::size_t>(binding)]->upload(data, bytes);
   };
   auto vecBytes = [](const auto& v) { return v.size() * sizeof(v[0]); };
@@ -527,6 +532,10 @@ Film VulkanRenderer::render(VulkanStats* stats) {
     rows = wholeGroups(static_cast<int>(
         std::clamp(fit, 1.0, static_cast<double>(rows) * std::max(options_.bandGrowth, 1))));
   }
+  const auto readStart = std::chrono::steady_clock::now();
+  buffers_[BR_BINDING_PIXELS]->download();
+  st.readbackMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - readStart).count();
+  st.readbackStaged = buffers_[BR_BINDING_PIXELS]->staged();
   const auto* out = static_cast<const GpuPixel*>(buffers_[BR_BINDING_PIXELS]->data());
   Film film(w, h);
   for (int j = 0; j < h; ++j)

@@ -36,6 +36,9 @@ struct VulkanOptions {
   // The largest BVH-node or triangle chunk buffer in bytes (0: the device's
   // maxStorageBufferRange and maxMemoryAllocationSize); smaller values test the split.
   std::uint64_t chunkBytes = 0;
+  // Tests: scene and pixel buffers go through staging copies, as on a discrete GPU whose
+  // device-local memory the host cannot map, even where it can (lavapipe).
+  bool forceStaging = false;
 };
 
 // log2 of the elements per chunk buffer (gpu_scene.h, BR_CHUNKS) for `count` elements of
@@ -51,6 +54,8 @@ struct VulkanStats {
   std::string device;
   double gpuMs = 0;          // sum of the tiles' timestamp intervals
   double seconds = 0;        // wall clock of render()
+  double readbackMs = 0;     // wall clock of copying the pixels to host memory (0 where it maps them)
+  bool readbackStaged = false;  // the pixels were copied from device-local memory
   int tiles = 0;             // dispatches (bands of rows)
   double tolerance = 0;      // dopri5 tolerance inside regions, 0: fixed rk4 steps
   std::int64_t steps = 0;    // primary-ray integration steps
