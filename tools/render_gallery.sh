@@ -149,7 +149,9 @@ def cell(name, backend, t):
 def secs(t):
     local = t.endswith(" local")
     try:
-        return f"{float(t.split()[0]):.2f} s" + (f" (here, on {local_device})" if local else "")
+        v = float(t.split()[0])
+        text = f"{v:.2f} s" if v >= 0.1 else f"{1000 * v:.1f} ms"
+        return text + (f" (here, on {local_device})" if local else "")
     except (ValueError, IndexError):
         return "—"
 
