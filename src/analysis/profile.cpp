@@ -407,7 +407,6 @@ nlohmann::json toJson(const ProfileResult& p) {
     regions["march_queries"] = r.primaryQueries - r.straightQueries;
     regions["secondary_queries"] = r.secondaryQueries;
     const GpuTimeSplit& g = p.gpuTime;
-    const double total = g.cyclesTotal > 0 ? g.cyclesTotal : 1.0;
     const auto ifClocked = [&](double v) { return g.clocked ? nlohmann::json(v) : nlohmann::json(nullptr); };
     split = {{"method", "GPU timestamps (the sum over dispatches); primary rays alone: a second render without "
                         "lights and with mirrors made diffuse (when the scene has either). Integration against "
@@ -421,17 +420,17 @@ nlohmann::json toJson(const ProfileResult& p) {
              {"clocked", g.clocked},
              {"clock_note", g.clockNote},
              {"clocked_gpu_ms", ifClocked(g.clockedGpuMs)},
-             {"integration_fraction", ifClocked(g.cyclesSteps / total)},
-             {"intersection_fraction", ifClocked(g.cyclesQueries / total)},
-             {"other_fraction", ifClocked(1.0 - (g.cyclesSteps + g.cyclesQueries) / total)},
-             {"integration_ms", ifClocked(g.gpuMs * g.cyclesSteps / total)},
-             {"intersection_ms", ifClocked(g.gpuMs * g.cyclesQueries / total)},
+             {"integration_fraction", ifClocked(g.integrationFraction())},
+             {"intersection_fraction", ifClocked(g.intersectionFraction())},
+             {"other_fraction", ifClocked(g.otherFraction())},
+             {"integration_ms", ifClocked(g.gpuMs * g.integrationFraction())},
+             {"intersection_ms", ifClocked(g.gpuMs * g.intersectionFraction())},
              {"step_lane_occupancy", p.vulkanStats.laneOccupancy},
              {"subgroup_size", p.vulkanStats.subgroupSize},
              {"cycles", {{"total", ifClocked(g.cyclesTotal)}, {"queries", ifClocked(g.cyclesQueries)},
                          {"steps", ifClocked(g.cyclesSteps)}}},
-             {"integration_seconds", ifClocked(g.gpuMs * 1e-3 * g.cyclesSteps / total)},
-             {"intersection_seconds", ifClocked(g.gpuMs * 1e-3 * g.cyclesQueries / total)}};
+             {"integration_seconds", ifClocked(g.gpuMs * 1e-3 * g.integrationFraction())},
+             {"intersection_seconds", ifClocked(g.gpuMs * 1e-3 * g.intersectionFraction())}};
   } else {
     const RenderStats& s = p.stats;
     render = {{"seconds", s.seconds}, {"rays", s.rays}, {"primary_rays", s.primaryRays},

@@ -91,6 +91,10 @@ struct GpuTimeSplit {
   double clockedGpuMs = 0;
   double cyclesTotal = 0, cyclesQueries = 0, cyclesSteps = 0;
   std::vector<float> pixelCycles;
+  // Shares of the invocations' cycles (0 without cycles).
+  double integrationFraction() const { return cyclesTotal > 0 ? cyclesSteps / cyclesTotal : 0.0; }
+  double intersectionFraction() const { return cyclesTotal > 0 ? cyclesQueries / cyclesTotal : 0.0; }
+  double otherFraction() const { return cyclesTotal > 0 ? 1.0 - integrationFraction() - intersectionFraction() : 0.0; }
 };
 
 struct ProfileOptions {

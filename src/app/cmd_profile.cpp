@@ -85,8 +85,8 @@ int run() {
         std::fprintf(stderr,
                      "GPU clock: integration %.0f%%, scene queries %.0f%%, other %.0f%% of the invocations' cycles "
                      "(timed kernel %.3f ms); step lanes %.0f%% busy\n",
-                     100 * g.cyclesSteps / g.cyclesTotal, 100 * g.cyclesQueries / g.cyclesTotal,
-                     100 * (1 - (g.cyclesSteps + g.cyclesQueries) / g.cyclesTotal), g.clockedGpuMs,
+                     100 * g.integrationFraction(), 100 * g.intersectionFraction(), 100 * g.otherFraction(),
+                     g.clockedGpuMs,
                      100 * p.vulkanStats.laneOccupancy);
       else
         std::fprintf(stderr, "GPU integration / intersection split: not measured (%s)\n", g.clockNote.c_str());

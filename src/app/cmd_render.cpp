@@ -85,8 +85,9 @@ int runVulkan(const Scene& scene, const std::filesystem::path& out) {
                                        : "fixed rk4",
                  stats.device.c_str(), stats.gpuMs,
                  stats.tiles, stats.seconds, static_cast<long long>(stats.steps), static_cast<long long>(stats.queries),
-                 100 * stats.laneOccupancy, stats.subgroupSize, static_cast<long long>(stats.fates[0]), static_cast<long long>(stats.fates[1]),
-                 static_cast<long long>(stats.fates[2]), static_cast<long long>(stats.fates[3]),
+                 100 * stats.laneOccupancy, stats.subgroupSize, static_cast<long long>(stats.fates[0]),
+                 static_cast<long long>(stats.fates[1]), static_cast<long long>(stats.fates[2]),
+                 static_cast<long long>(stats.fates[3]),
                  static_cast<long long>(stats.fates[4]));
     if (frameMs.size() > 1)
       std::fprintf(stderr, "%zu frames: GPU median %.3f ms, min %.3f ms, max %.3f ms\n", frameMs.size(), stats.gpuMs,

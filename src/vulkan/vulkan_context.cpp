@@ -534,23 +534,12 @@ void Buffer::create() {
                              purpose_, formatBytes(size_), context_.info().name,
                              formatBytes(context_.maxAllocationBytes()))
                      .c_str());
-  constexpr VkBufferUsageFlags kStorage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT;
-  // The memory types a storage buffer may use (the same for every buffer of one usage).
-  std::uint32_t typeBits = 0;
-  {
-    VkBufferCreateInfo info{};
-    info.sType = VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO;
-    info.size = size_;
-    info.usage = kStorage | VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT;
-    info.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
-    VkBuffer probe = VK_NULL_HANDLE;
-    const VkResult r = vkCreateBuffer(context_.device(), &info, nullptr, &probe);
-    if (r != VK_SUCCESS) fail(r, "vkCreateBuffer", size_, VK_NULL_HANDLE);
-    VkMemoryRequirements req;
-    vkGetBufferMemoryRequirements(context_.device(), probe, &req);
-    vkDestroyBuffer(context_.device(), probe, nullptr);
-    typeBits = req.memoryTypeBits;
-  }
+  // The buffer the kernels bind; transfer usage too, so that it can be staged.
+  constexpr VkBufferUsageFlags kTransfer = VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT;
+  buffer_ = makeBuffer(VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | kTransfer);
+  VkMemoryRequirements req;
+  vkGetBufferMemoryRequirements(context_.device(), buffer_, &req);
+  const std::uint32_t typeBits = req.memoryTypeBits;
   const int host = context_.findMemoryType(typeBits, kHostVisible);
   int direct = -1, device = -1, staging = -1;
   if (placement_ == Placement::Upload) {
@@ -568,35 +557,36 @@ void Buffer::create() {
     // One mapped buffer: host memory, or device memory the host sees directly.
     const int type = direct >= 0 ? direct : host;
     if (type < 0) throw RuntimeError("Vulkan: no host-visible coherent memory type");
-    allocate(kStorage, static_cast<std::uint32_t>(type), buffer_, memory_, true);
+    bindMemory(buffer_, static_cast<std::uint32_t>(type), memory_, true);
   } else {
-    allocate(kStorage | VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT,
-             static_cast<std::uint32_t>(device), buffer_, memory_, false);
-    allocate(VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT, static_cast<std::uint32_t>(staging),
-             staging_, stagingMemory_, true);
+    bindMemory(buffer_, static_cast<std::uint32_t>(device), memory_, false);
+    staging_ = makeBuffer(kTransfer);
+    bindMemory(staging_, static_cast<std::uint32_t>(staging), stagingMemory_, true);
   }
   std::memset(mapped_, 0, size_);  // a staged device copy holds what upload() puts there
 }
 
-void Buffer::allocate(VkBufferUsageFlags usage, std::uint32_t type, VkBuffer& buffer, VkDeviceMemory& memory, bool map) {
-  const VkDevice d = context_.device();
+VkBuffer Buffer::makeBuffer(VkBufferUsageFlags usage) {
   VkBufferCreateInfo info{};
   info.sType = VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO;
   info.size = size_;
   info.usage = usage;
   info.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
-  VkResult r = vkCreateBuffer(d, &info, nullptr, &buffer);
-  if (r != VK_SUCCESS) {
-    buffer = VK_NULL_HANDLE;
-    fail(r, "vkCreateBuffer", size_, VK_NULL_HANDLE);
-  }
+  VkBuffer buffer = VK_NULL_HANDLE;
+  const VkResult r = vkCreateBuffer(context_.device(), &info, nullptr, &buffer);
+  if (r != VK_SUCCESS) fail(r, "vkCreateBuffer", size_, VK_NULL_HANDLE);
+  return buffer;
+}
+
+void Buffer::bindMemory(VkBuffer buffer, std::uint32_t type, VkDeviceMemory& memory, bool map) {
+  const VkDevice d = context_.device();
   VkMemoryRequirements req;
   vkGetBufferMemoryRequirements(d, buffer, &req);
   VkMemoryAllocateInfo alloc{};
   alloc.sType = VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO;
   alloc.allocationSize = req.size;
   alloc.memoryTypeIndex = type;
-  r = context_.injectedFault(Context::Site::Allocate);
+  VkResult r = context_.injectedFault(Context::Site::Allocate);
   if (r == VK_SUCCESS) r = vkAllocateMemory(d, &alloc, nullptr, &memory);
   if (r != VK_SUCCESS) {
     memory = VK_NULL_HANDLE;

@@ -200,8 +200,9 @@ class Buffer {
  private:
   void create();
   void release();
-  // Creates a buffer with `usage` in memory type `type` (mapping it when `map`).
-  void allocate(VkBufferUsageFlags usage, std::uint32_t type, VkBuffer& buffer, VkDeviceMemory& memory, bool map);
+  VkBuffer makeBuffer(VkBufferUsageFlags usage);
+  // Allocates `buffer`'s memory in memory type `type` and binds it (mapping it when `map`).
+  void bindMemory(VkBuffer buffer, std::uint32_t type, VkDeviceMemory& memory, bool map);
   void copy(VkBuffer from, VkBuffer to, bool toDevice);
   [[noreturn]] void fail(VkResult result, const char* call, std::uint64_t bytes, VkBuffer buffer);
 

@@ -425,24 +425,24 @@ void VulkanRenderer::prepareBuffers() {
   if (options_.chunkBytes > 0) limit = std::min<std::uint64_t>(limit, options_.chunkBytes);
   params_.nodeChunkShift = gpuChunkShift(nodes_.size(), sizeof(GpuBvhNode), limit);
   params_.triangleChunkShift = gpuChunkShift(triangles_.size(), sizeof(GpuTriangle), limit);
-  // Chunk c of a split array; chunks past its end are bound to chunk 0's buffer.
+  // The buffers of a split array (chunk 0 always, even empty), their count returned; the
+  // kernel binds chunks past the array's end to chunk 0's buffer.
   auto makeChunks = [&](int first, int rest, const auto& v, int shift) {
     const std::size_t per = std::size_t{1} << shift;
-    for (int c = 0; c < BR_CHUNKS; ++c) {
-      const int binding = c == 0 ? first : rest + c - 1;
-      const std::size_t begin = std::min(v.size(), per * c), end = std::min(v.size(), begin + per);
-      if (c > 0 && begin >= v.size()) continue;
-      make(binding, v.data() + begin, (end - begin) * sizeof(v[0]));
-      ++(first == BR_BINDING_NODES ? nodeChunks_ : triangleChunks_);
+    int made = 0;
+    for (std::size_t begin = 0; made == 0 || (made < BR_CHUNKS && begin < v.size()); begin += per, ++made) {
+      const std::size_t end = std::min(v.size(), begin + per);
+      make(made == 0 ? first : rest + made - 1, v.data() + begin, (end - begin) * sizeof(v[0]));
     }
+    return made;
   };
   make(BR_BINDING_PARAMS, &params_, sizeof(params_));
   make(BR_BINDING_MASSES, masses_.data(), vecBytes(masses_));
   make(BR_BINDING_PRIMITIVES, primitives_.data(), vecBytes(primitives_));
   make(BR_BINDING_MATERIALS, materials_.data(), vecBytes(materials_));
   make(BR_BINDING_LIGHTS, lights_.data(), vecBytes(lights_));
-  makeChunks(BR_BINDING_NODES, BR_BINDING_NODES_1, nodes_, params_.nodeChunkShift);
-  makeChunks(BR_BINDING_TRIANGLES, BR_BINDING_TRIANGLES_1, triangles_, params_.triangleChunkShift);
+  nodeChunks_ = makeChunks(BR_BINDING_NODES, BR_BINDING_NODES_1, nodes_, params_.nodeChunkShift);
+  triangleChunks_ = makeChunks(BR_BINDING_TRIANGLES, BR_BINDING_TRIANGLES_1, triangles_, params_.triangleChunkShift);
   make(BR_BINDING_INSTANCES, instances_.data(), vecBytes(instances_));
   make(BR_BINDING_SKY, sky_.data(), vecBytes(sky_));
   const std::size_t pixels = static_cast<std::size_t>(scene_.render.width) * scene_.render.height;
@@ -466,21 +466,19 @@ void VulkanRenderer::prepareBuffers() {
   else
     makeKernel(kRenderFp32Spv, sizeof(kRenderFp32Spv));
   for (std::uint32_t b : bindings) {
-    const bool nodeChunk = b >= BR_BINDING_NODES_1 && b < BR_BINDING_TRIANGLES_1;
-    const bool triangleChunk = b >= BR_BINDING_TRIANGLES_1;
-    const std::uint32_t fallback = nodeChunk ? BR_BINDING_NODES : triangleChunk ? BR_BINDING_TRIANGLES : b;
-    kernel_->bind(b, buffers_[b] ? *buffers_[b] : *buffers_[fallback]);
+    // An unused chunk binding (only chunks have no buffer of their own) takes chunk 0's.
+    const std::uint32_t chunk0 = b < BR_BINDING_TRIANGLES_1 ? BR_BINDING_NODES : BR_BINDING_TRIANGLES;
+    kernel_->bind(b, buffers_[b] ? *buffers_[b] : *buffers_[chunk0]);
   }
 }
 
 // The lanes of a subgroup run in lock-step, so a subgroup integrates as long as its
 // longest ray. Invocations map to subgroups in local-index order (x + BR_LOCAL_SIZE * y
 // within a workgroup); lanes past the image edge count as idle.
-namespace {
-template <class Work>
-double occupancy(int w, const std::vector<std::pair<int, int>>& bands, int subgroup, const Work& workAt) {
+double laneOccupancy(const Film& film, const std::vector<std::pair<int, int>>& bands, int subgroup) {
   constexpr int L = BR_LOCAL_SIZE * BR_LOCAL_SIZE;
   BENDRAY_CHECK(subgroup > 0, "a subgroup has lanes");
+  const int w = film.width();
   double work = 0, slots = 0;
   for (const auto& [y0, rows] : bands)
     for (int gy = 0; gy < rows; gy += BR_LOCAL_SIZE)
@@ -491,19 +489,14 @@ double occupancy(int w, const std::vector<std::pair<int, int>>& bands, int subgr
           for (int idx = k; idx < k + lanes; ++idx) {
             const int x = gx + idx % BR_LOCAL_SIZE, y = gy + idx / BR_LOCAL_SIZE;
             if (x >= w || y >= rows) continue;
-            const double units = workAt(x, y0 + y);
-            sum += units;
-            most = std::max(most, units);
+            const double steps = film.at(Aov::Steps, x, y0 + y);
+            sum += steps;
+            most = std::max(most, steps);
           }
           work += sum;
           slots += most * lanes;
         }
   return slots > 0 ? work / slots : 1.0;
-}
-}  // namespace
-
-double laneOccupancy(const Film& film, const std::vector<std::pair<int, int>>& bands, int subgroup) {
-  return occupancy(film.width(), bands, subgroup, [&](int i, int j) { return film.at(Aov::Steps, i, j); });
 }
 
 Film VulkanRenderer::render(VulkanStats* stats) {
@@ -538,9 +531,14 @@ Film VulkanRenderer::render(VulkanStats* stats) {
   st.readbackStaged = buffers_[BR_BINDING_PIXELS]->staged();
   const auto* out = static_cast<const GpuPixel*>(buffers_[BR_BINDING_PIXELS]->data());
   Film film(w, h);
+  const std::size_t pixels = static_cast<std::size_t>(w) * h;
+  st.clocked = clocked_;
+  st.pixelStepsOutside.resize(pixels);
+  if (clocked_) st.pixelCycles.resize(pixels);
   for (int j = 0; j < h; ++j)
     for (int i = 0; i < w; ++i) {
-      const GpuPixel& g = out[static_cast<std::size_t>(j) * w + i];
+      const std::size_t k = static_cast<std::size_t>(j) * w + i;
+      const GpuPixel& g = out[k];
       PixelResult p;
       p.color = dvec3(vec3(g.color));
       p.alpha = g.color.w;
@@ -556,19 +554,14 @@ Film VulkanRenderer::render(VulkanStats* stats) {
       st.steps += static_cast<std::int64_t>(g.steps);
       st.stepsInside += static_cast<std::int64_t>(g.hit.w);
       st.queries += static_cast<std::int64_t>(g.queries);
+      st.pixelStepsOutside[k] = g.steps - g.hit.w;
       if (clocked_) {
         st.cyclesTotal += g.cycles.x;
         st.cyclesQueries += g.cycles.y;
         st.cyclesSteps += g.cycles.z;
+        st.pixelCycles[k] = g.cycles.x;
       }
     }
-  st.pixelStepsOutside.resize(static_cast<std::size_t>(w) * h);
-  for (std::size_t k = 0; k < st.pixelStepsOutside.size(); ++k) st.pixelStepsOutside[k] = out[k].steps - out[k].hit.w;
-  if (clocked_) {
-    st.clocked = true;
-    st.pixelCycles.resize(static_cast<std::size_t>(w) * h);
-    for (std::size_t k = 0; k < st.pixelCycles.size(); ++k) st.pixelCycles[k] = out[k].cycles.x;
-  }
   st.subgroupSize = static_cast<int>(context_->subgroupSize());
   st.laneOccupancy = laneOccupancy(film, bands, st.subgroupSize);
   st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
