@@ -213,12 +213,13 @@ bool intersectPrimitive(int k, rvec3 o, rvec3 d, real tNear, real tFar, out real
 }
 
 // Slab test of a float box against the ray on [0, tFar] (pbrt-v4's robust bound:
-// tFar grown by 1 + 2 gamma(3) against float rounding).
-bool hitsBox(vec3 lower, vec3 upper, vec3 o, vec3 invD, float tFar) {
+// tFar grown by 1 + 2 gamma(3) against float rounding); `enter` the entry distance, for
+// ordered traversal.
+bool hitsBoxAt(vec3 lower, vec3 upper, vec3 o, vec3 invD, float tFar, out float enter) {
   const vec3 t0 = (lower - o) * invD;
   const vec3 t1 = (upper - o) * invD;
   const vec3 tmin = min(t0, t1), tmax = max(t0, t1);
-  const float enter = max(max(tmin.x, tmin.y), max(tmin.z, 0.0));
+  enter = max(max(tmin.x, tmin.y), max(tmin.z, 0.0));
   const float leave = min(min(tmax.x, tmax.y), min(tmax.z, tFar)) * 1.0000004;
   return enter <= leave;
 }
@@ -264,6 +265,62 @@ GpuTriangle triangleAt(int k) {
   return triangles3[i];
 }
 
+// The nearest triangle of the mesh BVH at `root` on o + t d with t <= hit.t (object
+// space): hit.t and hit.normal (object space, unit) updated where one is found.
+bool intersectMesh(int root, rvec3 o, rvec3 d, inout Hit hit) {
+  const vec3 of = vec3(o), invD = safeInverse(vec3(d));
+  int stack[BR_BVH_STACK];
+  int top = 0;
+  int ref = root;
+  int best = -1;
+  real bestU = R(0.0), bestV = R(0.0);
+  while (true) {
+    if (ref >= 0) {
+      const GpuBvhNode node = nodeAt(ref);
+      float enter0, enter1;
+      const bool hit0 = hitsBoxAt(node.child0Lower.xyz, node.child0Upper.xyz, of, invD, float(hit.t), enter0);
+      const bool hit1 = hitsBoxAt(node.child1Lower.xyz, node.child1Upper.xyz, of, invD, float(hit.t), enter1);
+      const int ref0 = floatBitsToInt(node.child0Lower.w), ref1 = floatBitsToInt(node.child1Lower.w);
+      if (hit0 && hit1) {
+        const bool swap = enter1 < enter0;
+        stack[top++] = swap ? ref0 : ref1;
+        ref = swap ? ref1 : ref0;
+        continue;
+      }
+      if (hit0 || hit1) {
+        ref = hit0 ? ref0 : ref1;
+        continue;
+      }
+    } else {
+      const int first = (-ref - 1) >> 2, count = ((-ref - 1) & 3) + 1;
+      for (int j = first; j < first + count; ++j) {
+        real t, u, v;
+        if (!intersectTriangle(triangleAt(j), o, d, hit.t, t, u, v)) continue;
+        hit.t = t;
+        best = j;
+        bestU = u;
+        bestV = v;
+      }
+    }
+    if (top == 0) break;
+    ref = stack[--top];
+  }
+  if (best < 0) return false;
+  // The shading normal, read only for the hit: interpolated vertex normals where the mesh
+  // has them (the normal record, gpu_scene.h), else the geometric normal.
+  const GpuTriangle tri = triangleAt(best);
+  const rvec3 face = cross(rvec3(tri.v1.xyz - tri.v0.xyz), rvec3(tri.v2.xyz - tri.v0.xyz));
+  rvec3 n = face;
+  const int normals = floatBitsToInt(tri.v0.w);
+  if (normals >= 0) {
+    const GpuTriangle rec = triangleAt(normals);
+    n = (R(1.0) - bestU - bestV) * rvec3(rec.v0.xyz) + bestU * rvec3(rec.v1.xyz) + bestV * rvec3(rec.v2.xyz);
+    if (dot(n, n) == R(0.0)) n = face;
+  }
+  hit.normal = normalize(n);
+  return true;
+}
+
 int gQueries;
 #ifdef BR_CLOCK
 uint64_t gQueryCycles, gStepCycles;
@@ -302,72 +359,59 @@ bool intersectSceneUntimed(rvec3 o, rvec3 d, real tFar, out Hit hit) {
       found = true;
     }
   }
-  if (params.tlasRoot < 0) return found;
+  if (params.instanceCount == 0) return found;
 
   // Two levels: the top-level BVH over instance boxes, then each instance's mesh BVH in
   // object space (the ray mapped by the instance's inverse matrix; t is preserved
-  // because the direction is mapped without renormalizing).
+  // because the direction is mapped without renormalizing). Ordered traversal (Aila &
+  // Laine 2009): a node holds both children's boxes; of two hit children the nearer is
+  // visited next and the farther pushed; leaves are intersected when reached.
   int stack[BR_BVH_STACK];
   int top = 0;
-  stack[top++] = params.tlasRoot;
+  int ref = params.tlasRoot;
   const vec3 of = vec3(o), df = vec3(d);
   const vec3 invD = safeInverse(df);
-  while (top > 0) {
-    const GpuBvhNode node = nodeAt(stack[--top]);
-    if (!hitsBox(node.lower.xyz, node.upper.xyz, of, invD, float(hit.t))) continue;
-    // Links (gpu_scene.h): inner a >= 0 and b the children; leaf a = -(first + 1), b items.
-    const int linkA = floatBitsToInt(node.lower.w), linkB = floatBitsToInt(node.upper.w);
-    if (linkA >= 0) {
-      stack[top++] = linkA;
-      stack[top++] = linkB;
-      continue;
-    }
-    for (int k = -linkA - 1; k < -linkA - 1 + linkB; ++k) {
-      const GpuInstance inst = instances[k];
-      rvec3 lo = o, ld = d;
-      if (inst.identity == 0) {
-        lo = rvec3(inst.worldToObject * vec4(vec3(o), 1.0));
-        ld = rvec3(mat3(inst.worldToObject) * vec3(d));
-#ifndef BR_FP32
-        const dmat4 w2o = dmat4(inst.worldToObject);
-        lo = (w2o * dvec4(o, 1.0LF)).xyz;
-        ld = dmat3(w2o) * d;
-#endif
+  while (true) {
+    if (ref >= 0) {
+      const GpuBvhNode node = nodeAt(ref);
+      float enter0, enter1;
+      const bool hit0 = hitsBoxAt(node.child0Lower.xyz, node.child0Upper.xyz, of, invD, float(hit.t), enter0);
+      const bool hit1 = hitsBoxAt(node.child1Lower.xyz, node.child1Upper.xyz, of, invD, float(hit.t), enter1);
+      const int ref0 = floatBitsToInt(node.child0Lower.w), ref1 = floatBitsToInt(node.child1Lower.w);
+      if (hit0 && hit1) {
+        const bool swap = enter1 < enter0;
+        stack[top++] = swap ? ref0 : ref1;
+        ref = swap ? ref1 : ref0;
+        continue;
       }
-      const vec3 lof = vec3(lo), ldf = vec3(ld);
-      const vec3 linv = safeInverse(ldf);
-      int stack2[BR_BVH_STACK];
-      int top2 = 0;
-      stack2[top2++] = inst.blasRoot;
-      while (top2 > 0) {
-        const GpuBvhNode n2 = nodeAt(stack2[--top2]);
-        if (!hitsBox(n2.lower.xyz, n2.upper.xyz, lof, linv, float(hit.t))) continue;
-        const int a2 = floatBitsToInt(n2.lower.w), b2 = floatBitsToInt(n2.upper.w);
-        if (a2 >= 0) {
-          stack2[top2++] = a2;
-          stack2[top2++] = b2;
-          continue;
+      if (hit0 || hit1) {
+        ref = hit0 ? ref0 : ref1;
+        continue;
+      }
+    } else {
+      const int first = (-ref - 1) >> 2, count = ((-ref - 1) & 3) + 1;
+      for (int k = first; k < first + count; ++k) {
+        const GpuInstance inst = instances[k];
+        rvec3 lo = o, ld = d;
+        if (inst.identity == 0) {
+          lo = rvec3(inst.worldToObject * vec4(vec3(o), 1.0));
+          ld = rvec3(mat3(inst.worldToObject) * vec3(d));
+#ifndef BR_FP32
+          const dmat4 w2o = dmat4(inst.worldToObject);
+          lo = (w2o * dvec4(o, 1.0LF)).xyz;
+          ld = dmat3(w2o) * d;
+#endif
         }
-        for (int j = -a2 - 1; j < -a2 - 1 + b2; ++j) {
-          real t, u, v;
-          const GpuTriangle tri = triangleAt(j);
-          if (!intersectTriangle(tri, lo, ld, hit.t, t, u, v)) continue;
-          hit.t = t;
+        if (intersectMesh(inst.blasRoot, lo, ld, hit)) {
           hit.object = inst.object;
           hit.material = inst.material;
-          rvec3 n;
-          if (tri.n0.w > 0.5) {
-            n = (R(1.0) - u - v) * rvec3(tri.n0.xyz) + u * rvec3(tri.n1.xyz) + v * rvec3(tri.n2.xyz);
-            if (dot(n, n) == R(0.0)) n = cross(rvec3(tri.v1.xyz - tri.v0.xyz), rvec3(tri.v2.xyz - tri.v0.xyz));
-          } else {
-            n = cross(rvec3(tri.v1.xyz - tri.v0.xyz), rvec3(tri.v2.xyz - tri.v0.xyz));
-          }
-          if (inst.identity == 0) n = rvec3(mat3(inst.normalToWorld) * vec3(n));
-          hit.normal = normalize(n);
+          if (inst.identity == 0) hit.normal = normalize(rvec3(mat3(inst.normalToWorld) * vec3(hit.normal)));
           found = true;
         }
       }
     }
+    if (top == 0) break;
+    ref = stack[--top];
   }
   return found;
 }

@@ -17,19 +17,20 @@ read -r -a modes <<< "${BENCH_MODES:-adaptive uniform}"
 sets=()
 for s in ${BENCH_SETS:-}; do sets+=(--set "$s"); done
 mkdir -p "$out"
-printf '| scene | mode | GPU ms (median of %d) | min | max | steps | step lanes busy | dispatches |\n|---|---|---|---|---|---|---|---|\n' "$frames"
+printf '| scene | mode | GPU ms (median of %d) | min | max | steps | step lanes busy | dispatches | read back ms |\n|---|---|---|---|---|---|---|---|---|\n' "$frames"
 for s in "${scenes[@]}"; do
   for mode in "${modes[@]}"; do
     log=$($bendray render "scenes/$s.toml" --backend vulkan --width "${BENCH_WIDTH:-1920}" --height "${BENCH_HEIGHT:-1080}" \
       --set vulkan.mode="$mode" "${sets[@]}" --frames "$frames" -o /tmp/gpu_bench.png --stats --quiet 2>&1) || {
-      printf '| %s | %s | failed: %s | | | | | |\n' "$s" "$mode" "$(echo "$log" | tail -n 1)"; continue; }
+      printf '| %s | %s | failed: %s | | | | | | |\n' "$s" "$mode" "$(echo "$log" | tail -n 1)"; continue; }
     med=$(echo "$log" | sed -n 's/.*GPU median \([0-9.]*\) ms.*/\1/p')
     min=$(echo "$log" | sed -n 's/.*min \([0-9.]*\) ms.*/\1/p')
     max=$(echo "$log" | sed -n 's/.*max \([0-9.]*\) ms.*/\1/p')
     steps=$(echo "$log" | sed -n 's/.* \([0-9]*\) steps,.*/\1/p' | head -1)
     disp=$(echo "$log" | sed -n 's/.* in \([0-9]*\) dispatches.*/\1/p' | head -1)
     lanes=$(echo "$log" | sed -n 's/.*step lanes \([0-9]*%\) busy.*/\1/p' | head -1)
-    printf '| %s | %s | %s | %s | %s | %s | %s | %s |\n' "$s" "$mode" "$med" "$min" "$max" "$steps" "$lanes" "$disp"
+    rb=$(echo "$log" | sed -n 's/.*read back in \([0-9.]*\) ms.*/\1/p' | head -1)
+    printf '| %s | %s | %s | %s | %s | %s | %s | %s | %s |\n' "$s" "$mode" "$med" "$min" "$max" "$steps" "$lanes" "$disp" "$rb"
     [ "${CMP:-1}" = 0 ] && continue
     [ "$mode" = uniform ] && [ "$s" != bench/kerr_disk ] && continue
     $bendray render "scenes/$s.toml" --backend vulkan --width "${CMP_WIDTH:-320}" --height "${CMP_HEIGHT:-180}" \

@@ -99,7 +99,7 @@ struct GpuParams {
   int materialCount;
   int lightCount;
   int instanceCount;
-  int tlasRoot;          // node index of the top-level BVH root, -1 without meshes
+  int tlasRoot;          // child reference of the top-level BVH root (GpuBvhNode); instanceCount 0: no meshes
   int maxSteps;
   int maxBounces;
   int samples;
@@ -153,24 +153,30 @@ struct GpuLight {
   vec4 intensity;
 };
 
-// A BVH node (top level over instances or bottom level over one mesh's triangles), 32
-// bytes: the box, and two integers stored as the bits of lower.w (a) and upper.w (b).
-// Inner node: a >= 0, children at a and b (absolute node indices). Leaf: a = -(first + 1),
-// b items from `first` (instances for the top level, triangles otherwise).
+// A BVH node (top level over instances or bottom level over one mesh's triangles), 64
+// bytes: the boxes of both children (Aila & Laine 2009, "Understanding the efficiency of
+// ray traversal on GPUs"), so one fetch decides which to visit and in which order. A
+// child reference is stored as the bits of child0Lower.w / child1Lower.w: an inner
+// node's absolute index (>= 0), or a leaf of count (1..4) items from `first` (instances
+// for the top level, triangles otherwise) as -(first * 4 + count - 1) - 1. Leaves have no
+// node of their own; a tree of one leaf is just that reference (GpuParams::tlasRoot,
+// GpuInstance::blasRoot).
 struct GpuBvhNode {
-  vec4 lower;
-  vec4 upper;
+  vec4 child0Lower;
+  vec4 child0Upper;
+  vec4 child1Lower;
+  vec4 child1Upper;
 };
 
-// A triangle of a mesh, in the mesh's space (world for plain meshes, object space for
-// instanced ones). Normals: w = 1 when the mesh has per-vertex normals.
+// A triangle record, 48 bytes: either a triangle's vertices, in the mesh's space (world
+// for plain meshes, object space for instanced ones), with the bits of v0.w the index of
+// its normal record (-1 without per-vertex normals); or a normal record, that triangle's
+// three unit vertex normals in v0..v2.xyz. The kernel reads normals only at a hit, so the
+// vertex records, which traversal reads, come first and alone.
 struct GpuTriangle {
   vec4 v0;
   vec4 v1;
   vec4 v2;
-  vec4 n0;
-  vec4 n1;
-  vec4 n2;
 };
 
 // One placement of a mesh. Plain meshes are one instance with identity matrices (their

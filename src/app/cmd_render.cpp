@@ -92,6 +92,8 @@ int runVulkan(const Scene& scene, const std::filesystem::path& out) {
     if (frameMs.size() > 1)
       std::fprintf(stderr, "%zu frames: GPU median %.3f ms, min %.3f ms, max %.3f ms\n", frameMs.size(), stats.gpuMs,
                    frameMs.front(), frameMs.back());
+    std::fprintf(stderr, "pixels read back in %.3f ms (%s)\n", stats.readbackMs,
+                 stats.readbackStaged ? "copied from device memory" : "mapped");
   }
   std::printf("%s\n", out.string().c_str());
   return kExitSuccess;

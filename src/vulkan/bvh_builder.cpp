@@ -46,13 +46,15 @@ void* createLeaf(RTCThreadLocalAllocator alloc, const RTCBuildPrimitive* prims, 
   return node;
 }
 
-gpu::vec4 lowerOf(const RTCBounds& b) { return {b.lower_x, b.lower_y, b.lower_z, 0.0f}; }
+gpu::vec4 lowerOf(const RTCBounds& b, int ref) {
+  return {b.lower_x, b.lower_y, b.lower_z, std::bit_cast<float>(ref)};
+}
 gpu::vec4 upperOf(const RTCBounds& b) { return {b.upper_x, b.upper_y, b.upper_z, 0.0f}; }
 
 }  // namespace
 
-int buildBvh(const std::vector<BvhBox>& boxes, int itemOffset, std::vector<gpu::GpuBvhNode>& nodes,
-             std::vector<int>& order) {
+BvhRoot buildBvh(const std::vector<BvhBox>& boxes, int itemOffset, std::vector<gpu::GpuBvhNode>& nodes,
+                 std::vector<int>& order) {
   BENDRAY_CHECK(!boxes.empty(), "BVH over nothing");
   RTCDevice device = rtcNewDevice(nullptr);
   if (!device) throw RuntimeError("Embree: cannot create a device to build a GPU BVH");
@@ -93,7 +95,7 @@ int buildBvh(const std::vector<BvhBox>& boxes, int itemOffset, std::vector<gpu::
     throw RuntimeError(fmt::format("Embree: rtcBuildBVH failed (error {})", static_cast<int>(e)));
   }
 
-  // Flatten depth first; a single-leaf tree gets the bounds of all items.
+  BvhRoot result;
   all.lower_x = all.lower_y = all.lower_z = 1e30f;
   all.upper_x = all.upper_y = all.upper_z = -1e30f;
   for (const BvhBox& b : boxes) {
@@ -102,27 +104,33 @@ int buildBvh(const std::vector<BvhBox>& boxes, int itemOffset, std::vector<gpu::
     all.upper_x = std::max(all.upper_x, b.upper.x), all.upper_y = std::max(all.upper_y, b.upper.y);
     all.upper_z = std::max(all.upper_z, b.upper.z);
   }
-  std::function<int(const BuildNode*, const RTCBounds&)> flatten = [&](const BuildNode* n, const RTCBounds& box) {
+  result.box.lower = vec3(all.lower_x, all.lower_y, all.lower_z);
+  result.box.upper = vec3(all.upper_x, all.upper_y, all.upper_z);
+  // Flatten depth first: a leaf becomes a reference in its parent (no node of its own),
+  // an inner node one GpuBvhNode with both children's boxes (Aila & Laine 2009), so one
+  // fetch tests both children.
+  std::function<int(const BuildNode*)> flatten = [&](const BuildNode* n) {
+    if (n->count > 0) {
+      BENDRAY_CHECK(itemOffset + order.size() < (std::size_t{1} << 28), "BVH item index past a leaf reference's range");
+      const int ref = bvhLeafRef(itemOffset + static_cast<int>(order.size()), n->count);
+      for (int i = 0; i < n->count; ++i) order.push_back(static_cast<int>(n->items[i]));
+      return ref;
+    }
     const int index = static_cast<int>(nodes.size());
     nodes.push_back({});
-    gpu::GpuBvhNode out{};
-    out.lower = lowerOf(box);
-    out.upper = upperOf(box);
-    if (n->count > 0) {
-      setBvhLinks(out, -(itemOffset + static_cast<int>(order.size()) + 1), n->count);
-      for (int i = 0; i < n->count; ++i) order.push_back(static_cast<int>(n->items[i]));
-    } else {
-      const int left = flatten(n->children[0], n->bounds[0]);
-      const int right = flatten(n->children[1], n->bounds[1]);
-      setBvhLinks(out, left, right);
-    }
-    nodes[static_cast<std::size_t>(index)] = out;
+    const int left = flatten(n->children[0]);
+    const int right = flatten(n->children[1]);
+    gpu::GpuBvhNode& out = nodes[static_cast<std::size_t>(index)];
+    out.child0Lower = lowerOf(n->bounds[0], left);
+    out.child0Upper = upperOf(n->bounds[0]);
+    out.child1Lower = lowerOf(n->bounds[1], right);
+    out.child1Upper = upperOf(n->bounds[1]);
     return index;
   };
-  const int rootIndex = flatten(root, all);
+  result.ref = flatten(root);
   rtcReleaseBVH(bvh);
   rtcReleaseDevice(device);
-  return rootIndex;
+  return result;
 }
 
 }  // namespace bendray

@@ -1,6 +1,6 @@
 // BVHs for the GPU, built by Embree's rtcBuildBVH with our own node callbacks (Embree's
-// tutorials/bvh_builder) and flattened to GpuBvhNode arrays for stack-based traversal in
-// the kernel. Used for each mesh (over triangles) and for the top level (over instance
+// tutorials/bvh_builder) and flattened to GpuBvhNode arrays (each node holding both
+// children's boxes) for ordered stack-based traversal in the kernel. Used for each mesh (over triangles) and for the top level (over instance
 // boxes).
 #pragma once
 
@@ -13,26 +13,33 @@
 
 namespace bendray {
 
-// The node's two integers (gpu_scene.h), as the bits of lower.w and upper.w.
-inline void setBvhLinks(gpu::GpuBvhNode& node, int a, int b) {
-  node.lower.w = std::bit_cast<float>(a);
-  node.upper.w = std::bit_cast<float>(b);
+// A child reference (gpu_scene.h): an inner node's index (>= 0), or a leaf of `count`
+// (1..4) items from `first`, as -(first * 4 + count - 1) - 1.
+inline int bvhLeafRef(int first, int count) { return -(first * 4 + count - 1) - 1; }
+inline int bvhLeafFirst(int ref) { return (-ref - 1) >> 2; }
+inline int bvhLeafCount(int ref) { return ((-ref - 1) & 3) + 1; }
+// The child references of a node, stored as the bits of child0Lower.w and child1Lower.w.
+inline int bvhChild(const gpu::GpuBvhNode& node, int c) {
+  return std::bit_cast<int>(c == 0 ? node.child0Lower.w : node.child1Lower.w);
 }
-inline int bvhLinkA(const gpu::GpuBvhNode& node) { return std::bit_cast<int>(node.lower.w); }
-inline int bvhLinkB(const gpu::GpuBvhNode& node) { return std::bit_cast<int>(node.upper.w); }
 
 struct BvhBox {
   vec3 lower{0.0f};
   vec3 upper{0.0f};
 };
 
+struct BvhRoot {
+  int ref = 0;  // child reference of the root: a node, or a leaf where the tree is one leaf
+  BvhBox box;   // bounds of all items
+};
+
 // Builds a binary BVH (RTC_BUILD_QUALITY_MEDIUM, leaves of at most 4 items) over
-// `boxes`, appending its nodes to `nodes` (children indices absolute) and returning the
-// root's index. `order` receives the item indices in leaf order: leaf items are
+// `boxes`, appending its nodes to `nodes` (child indices absolute) and returning the
+// root. `order` receives the item indices in leaf order: leaf items are
 // order[first .. first + count) relative to `itemOffset` (the caller stores the items in
 // that order, from itemOffset on). Depth is limited so the kernel's traversal stack
 // (BR_BVH_STACK) cannot overflow. Throws RuntimeError when Embree fails.
-int buildBvh(const std::vector<BvhBox>& boxes, int itemOffset, std::vector<gpu::GpuBvhNode>& nodes,
-             std::vector<int>& order);
+BvhRoot buildBvh(const std::vector<BvhBox>& boxes, int itemOffset, std::vector<gpu::GpuBvhNode>& nodes,
+                 std::vector<int>& order);
 
 }  // namespace bendray

@@ -71,17 +71,16 @@ static_assert(offsetof(GpuLight, position) == 0);
 static_assert(offsetof(GpuLight, intensity) == 16);
 static_assert(sizeof(GpuLight) == 32);
 
-static_assert(offsetof(GpuBvhNode, lower) == 0);
-static_assert(offsetof(GpuBvhNode, upper) == 16);
-static_assert(sizeof(GpuBvhNode) == 32);
+static_assert(offsetof(GpuBvhNode, child0Lower) == 0);
+static_assert(offsetof(GpuBvhNode, child0Upper) == 16);
+static_assert(offsetof(GpuBvhNode, child1Lower) == 32);
+static_assert(offsetof(GpuBvhNode, child1Upper) == 48);
+static_assert(sizeof(GpuBvhNode) == 64);
 
 static_assert(offsetof(GpuTriangle, v0) == 0);
 static_assert(offsetof(GpuTriangle, v1) == 16);
 static_assert(offsetof(GpuTriangle, v2) == 32);
-static_assert(offsetof(GpuTriangle, n0) == 48);
-static_assert(offsetof(GpuTriangle, n1) == 64);
-static_assert(offsetof(GpuTriangle, n2) == 80);
-static_assert(sizeof(GpuTriangle) == 96);
+static_assert(sizeof(GpuTriangle) == 48);
 
 static_assert(offsetof(GpuInstance, worldToObject) == 0);
 static_assert(offsetof(GpuInstance, normalToWorld) == 64);

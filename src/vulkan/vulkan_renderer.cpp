@@ -149,11 +149,9 @@ void VulkanRenderer::prepareScene() {
     p.e2 = toVec4(frame.e2, 0);
     primitives_.push_back(p);
   }
-  prepareMeshes();
-  if (params_.tlasRoot >= 0) {
-    const GpuBvhNode& root = nodes_[static_cast<std::size_t>(params_.tlasRoot)];
-    finite.extend(dvec3(vec3(root.lower)));
-    finite.extend(dvec3(vec3(root.upper)));
+  if (const std::optional<BvhBox> meshes = prepareMeshes()) {
+    finite.extend(dvec3(meshes->lower));
+    finite.extend(dvec3(meshes->upper));
   }
 
   // Influence regions.
@@ -255,8 +253,9 @@ void VulkanRenderer::prepareScene() {
   prepareBackground();
 }
 
-void VulkanRenderer::prepareMeshes() {
-  params_.tlasRoot = -1;
+std::optional<BvhBox> VulkanRenderer::prepareMeshes() {
+  params_.tlasRoot = 0;
+  std::vector<GpuTriangle> normalRecords;
   struct Placement {
     GpuInstance instance;
     BvhBox box;
@@ -282,42 +281,48 @@ void VulkanRenderer::prepareMeshes() {
     for (std::size_t v = 0; v < positions.size(); ++v) positions[v] = vec3(dvec3(toSpace * dvec4(dvec3(mesh.positions[v]), 1.0)));
     const bool normals = mesh.normals.size() == mesh.positions.size();
     std::vector<BvhBox> boxes(mesh.triangles.size());
-    std::vector<GpuTriangle> tris(mesh.triangles.size());
+    std::vector<GpuTriangle> tris(mesh.triangles.size()), triNormals(normals ? mesh.triangles.size() : 0);
     for (std::size_t k = 0; k < mesh.triangles.size(); ++k) {
       const glm::uvec3 tri = mesh.triangles[k];
       const vec3 a = positions[tri.x], b = positions[tri.y], c = positions[tri.z];
       boxes[k].lower = glm::min(a, glm::min(b, c));
       boxes[k].upper = glm::max(a, glm::max(b, c));
       GpuTriangle& g = tris[k];
-      g.v0 = vec4(a, 0), g.v1 = vec4(b, 0), g.v2 = vec4(c, 0);
+      g.v0 = vec4(a, std::bit_cast<float>(-1)), g.v1 = vec4(b, 0), g.v2 = vec4(c, 0);
       if (normals) {
-        vec4* out[3] = {&g.n0, &g.n1, &g.n2};
+        vec4* out[3] = {&triNormals[k].v0, &triNormals[k].v1, &triNormals[k].v2};
         for (int corner = 0; corner < 3; ++corner) {
           const dvec3 n = normalMatrix * dvec3(mesh.normals[tri[corner]]);
           const double len = glm::length(n);
-          *out[corner] = vec4(len > 0 ? vec3(n / len) : vec3(0.0f), 1.0f);
+          *out[corner] = vec4(len > 0 ? vec3(n / len) : vec3(0.0f), 0.0f);
         }
       }
     }
     std::vector<int> order;
     const int offset = static_cast<int>(triangles_.size());
-    const int root = buildBvh(boxes, offset, nodes_, order);
-    for (int k : order) triangles_.push_back(tris[static_cast<std::size_t>(k)]);
-    const GpuBvhNode rootNode = nodes_[static_cast<std::size_t>(root)];
+    const BvhRoot root = buildBvh(boxes, offset, nodes_, order);
+    for (int k : order) {
+      triangles_.push_back(tris[static_cast<std::size_t>(k)]);
+      if (!normals) continue;
+      // The normal record's index among normal records for now; offset past the vertex
+      // records once every mesh is in (below).
+      triangles_.back().v0.w = std::bit_cast<float>(static_cast<int>(normalRecords.size()));
+      normalRecords.push_back(triNormals[static_cast<std::size_t>(k)]);
+    }
 
     const std::vector<dmat4> matrices = plain ? std::vector<dmat4>{dmat4(1.0)} : spec.instances;
     for (const dmat4& m : matrices) {
       Placement p{};
       p.instance.worldToObject = mat4(glm::inverse(m));
       p.instance.normalToWorld = mat4(dmat4(glm::transpose(glm::inverse(dmat3(m)))));
-      p.instance.blasRoot = root;
+      p.instance.blasRoot = root.ref;
       p.instance.object = static_cast<int>(o);
       p.instance.material = spec.material;
       p.instance.identity = plain ? 1 : 0;
       EmbreeScene::Box box;
       for (int c = 0; c < 8; ++c) {
-        const dvec3 corner((c & 1) ? rootNode.upper.x : rootNode.lower.x, (c & 2) ? rootNode.upper.y : rootNode.lower.y,
-                           (c & 4) ? rootNode.upper.z : rootNode.lower.z);
+        const dvec3 corner((c & 1) ? root.box.upper.x : root.box.lower.x, (c & 2) ? root.box.upper.y : root.box.lower.y,
+                           (c & 4) ? root.box.upper.z : root.box.lower.z);
         box.extend(dvec3(m * dvec4(corner, 1.0)));
       }
       // Pad against float rounding of the transformed ray (as toEmbreeBounds).
@@ -327,12 +332,19 @@ void VulkanRenderer::prepareMeshes() {
       placements.push_back(p);
     }
   }
-  if (placements.empty()) return;
+  // Normal records after all vertex records, so traversal reads the vertices alone.
+  const int vertexRecords = static_cast<int>(triangles_.size());
+  for (GpuTriangle& t : triangles_)
+    if (const int n = std::bit_cast<int>(t.v0.w); n >= 0) t.v0.w = std::bit_cast<float>(vertexRecords + n);
+  triangles_.insert(triangles_.end(), normalRecords.begin(), normalRecords.end());
+  if (placements.empty()) return std::nullopt;
   std::vector<BvhBox> boxes;
   for (const Placement& p : placements) boxes.push_back(p.box);
   std::vector<int> order;
-  params_.tlasRoot = buildBvh(boxes, 0, nodes_, order);
+  const BvhRoot tlas = buildBvh(boxes, 0, nodes_, order);
+  params_.tlasRoot = tlas.ref;
   for (int k : order) instances_.push_back(placements[static_cast<std::size_t>(k)].instance);
+  return tlas.box;
 }
 
 void VulkanRenderer::prepareBackground() {

@@ -6,6 +6,7 @@
 #include "image/film.h"
 #include "scene/scene.h"
 #include "spacetime/spacetime.h"
+#include "vulkan/bvh_builder.h"
 #include "vulkan/vulkan_context.h"
 
 #include <shared/gpu_scene.h>
@@ -13,6 +14,7 @@
 #include <array>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -108,7 +110,7 @@ class VulkanRenderer {
 
  private:
   void prepareScene();
-  void prepareMeshes();
+  std::optional<BvhBox> prepareMeshes();  // the box of every mesh placement, none without meshes
   void prepareBackground();
   void prepareBuffers();
 
