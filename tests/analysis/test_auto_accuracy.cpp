@@ -196,7 +196,7 @@ TEST(AutoAccuracy, HitPointsNearAMassMeetTheTarget) {
   for (double accuracy : {1.0, 0.25}) {
     const Measured m = measure(kNearGeometry, accuracy, reference);
     std::printf("dopri5, accuracy %.3g px: escape p99 %.3g px; hit points over %lld pixels: p99 %.3g px, mean %.3g px; "
-                "fates differ %.2f%%\n", accuracy, m.p99, m.hitP99, static_cast<long long>(m.hits), m.hitMean,
+                "fates differ %.2f%%\n", accuracy, m.p99, static_cast<long long>(m.hits), m.hitP99, m.hitMean,
                 100 * m.fateDisagreement);
     EXPECT_EQ(m.model, ModelKind::Kerr);
     EXPECT_GT(m.hits, 100);  // the disk and the sphere cover a good part of the frame
