@@ -94,6 +94,12 @@ int runVulkan(const Scene& scene, const std::filesystem::path& out) {
                    frameMs.front(), frameMs.back());
     std::fprintf(stderr, "pixels read back in %.3f ms (%s)\n", stats.readbackMs,
                  stats.readbackStaged ? "copied from device memory" : "mapped");
+    if (!renderer.kernelStatistics().empty()) {
+      std::string line;
+      for (const auto& [name, value] : renderer.kernelStatistics())
+        line += fmt::format("{}{} {}", line.empty() ? "" : ", ", name, value);
+      std::fprintf(stderr, "kernel, as the driver compiled it: %s\n", line.c_str());
+    }
   }
   std::printf("%s\n", out.string().c_str());
   return kExitSuccess;

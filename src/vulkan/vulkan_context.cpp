@@ -329,32 +329,51 @@ void Context::createDevice(bool needFloat64, bool wantClock) {
   info.queueCreateInfoCount = 1;
   info.pQueueCreateInfos = &queue;
   info.pEnabledFeatures = &features;
+  std::uint32_t n = 0;
+  vkEnumerateDeviceExtensionProperties(physical_, nullptr, &n, nullptr);
+  std::vector<VkExtensionProperties> extensions(n);
+  vkEnumerateDeviceExtensionProperties(physical_, nullptr, &n, extensions.data());
+  const auto listed = [&](const char* name) {
+    return std::any_of(extensions.begin(), extensions.end(),
+                       [&](const VkExtensionProperties& e) { return std::string(e.extensionName) == name; });
+  };
+  std::vector<const char*> enabled;
+  void* chain = nullptr;
   // The subgroup clock of the timed kernels (docs/vulkan.md, "Where the time goes").
   VkPhysicalDeviceShaderClockFeaturesKHR clock{};
   clock.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SHADER_CLOCK_FEATURES_KHR;
-  const char* clockExtension = VK_KHR_SHADER_CLOCK_EXTENSION_NAME;
-  if (wantClock) {
-    std::uint32_t n = 0;
-    vkEnumerateDeviceExtensionProperties(physical_, nullptr, &n, nullptr);
-    std::vector<VkExtensionProperties> extensions(n);
-    vkEnumerateDeviceExtensionProperties(physical_, nullptr, &n, extensions.data());
-    const bool listed = std::any_of(extensions.begin(), extensions.end(), [&](const VkExtensionProperties& e) {
-      return std::string(e.extensionName) == clockExtension;
-    });
-    if (listed) {
-      VkPhysicalDeviceFeatures2 query{};
-      query.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2;
-      query.pNext = &clock;
-      vkGetPhysicalDeviceFeatures2(physical_, &query);
-      if (clock.shaderSubgroupClock == VK_TRUE) {
-        clock.shaderDeviceClock = VK_FALSE;
-        info.pNext = &clock;
-        info.enabledExtensionCount = 1;
-        info.ppEnabledExtensionNames = &clockExtension;
-        shaderClock_ = true;
-      }
+  if (wantClock && listed(VK_KHR_SHADER_CLOCK_EXTENSION_NAME)) {
+    VkPhysicalDeviceFeatures2 query{};
+    query.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2;
+    query.pNext = &clock;
+    vkGetPhysicalDeviceFeatures2(physical_, &query);
+    if (clock.shaderSubgroupClock == VK_TRUE) {
+      clock.shaderDeviceClock = VK_FALSE;
+      clock.pNext = chain;
+      chain = &clock;
+      enabled.push_back(VK_KHR_SHADER_CLOCK_EXTENSION_NAME);
+      shaderClock_ = true;
     }
   }
+  // The compiler's statistics of a kernel (registers, spills, ...), where the driver
+  // reports them (VK_KHR_pipeline_executable_properties; NVIDIA does, lavapipe does not).
+  VkPhysicalDevicePipelineExecutablePropertiesFeaturesKHR executable{};
+  executable.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PIPELINE_EXECUTABLE_PROPERTIES_FEATURES_KHR;
+  if (listed(VK_KHR_PIPELINE_EXECUTABLE_PROPERTIES_EXTENSION_NAME)) {
+    VkPhysicalDeviceFeatures2 query{};
+    query.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2;
+    query.pNext = &executable;
+    vkGetPhysicalDeviceFeatures2(physical_, &query);
+    if (executable.pipelineExecutableInfo == VK_TRUE) {
+      executable.pNext = chain;
+      chain = &executable;
+      enabled.push_back(VK_KHR_PIPELINE_EXECUTABLE_PROPERTIES_EXTENSION_NAME);
+      kernelStatistics_ = true;
+    }
+  }
+  info.pNext = chain;
+  info.enabledExtensionCount = static_cast<std::uint32_t>(enabled.size());
+  info.ppEnabledExtensionNames = enabled.data();
   BENDRAY_VK_CHECK(vkCreateDevice(physical_, &info, nullptr, &device_));
   vkGetDeviceQueue(device_, queueFamily_, 0, &queue_);
 }
@@ -763,9 +782,52 @@ void ComputeKernel::preparePipeline(const std::uint32_t* spirv, std::size_t spir
   info.stage.module = shader;
   info.stage.pName = "main";
   info.layout = layout_;
+  if (context_.kernelStatistics()) info.flags |= VK_PIPELINE_CREATE_CAPTURE_STATISTICS_BIT_KHR;
   const VkResult r = vkCreateComputePipelines(context_.device(), VK_NULL_HANDLE, 1, &info, nullptr, &pipeline_);
   vkDestroyShaderModule(context_.device(), shader, nullptr);
   checkResult(r, "vkCreateComputePipelines", __FILE__, __LINE__);
+  if (context_.kernelStatistics()) readStatistics();
+}
+
+void ComputeKernel::readStatistics() {
+  const VkDevice d = context_.device();
+  const auto properties = reinterpret_cast<PFN_vkGetPipelineExecutablePropertiesKHR>(
+      vkGetDeviceProcAddr(d, "vkGetPipelineExecutablePropertiesKHR"));
+  const auto statistics = reinterpret_cast<PFN_vkGetPipelineExecutableStatisticsKHR>(
+      vkGetDeviceProcAddr(d, "vkGetPipelineExecutableStatisticsKHR"));
+  if (!properties || !statistics) return;
+  VkPipelineInfoKHR pipeline{};
+  pipeline.sType = VK_STRUCTURE_TYPE_PIPELINE_INFO_KHR;
+  pipeline.pipeline = pipeline_;
+  std::uint32_t count = 0;
+  if (properties(d, &pipeline, &count, nullptr) != VK_SUCCESS || count == 0) return;
+  std::vector<VkPipelineExecutablePropertiesKHR> executables(count);
+  for (auto& e : executables) e.sType = VK_STRUCTURE_TYPE_PIPELINE_EXECUTABLE_PROPERTIES_KHR;
+  if (properties(d, &pipeline, &count, executables.data()) != VK_SUCCESS) return;
+  for (std::uint32_t k = 0; k < count; ++k) {
+    VkPipelineExecutableInfoKHR which{};
+    which.sType = VK_STRUCTURE_TYPE_PIPELINE_EXECUTABLE_INFO_KHR;
+    which.pipeline = pipeline_;
+    which.executableIndex = k;
+    std::uint32_t n = 0;
+    if (statistics(d, &which, &n, nullptr) != VK_SUCCESS) continue;
+    std::vector<VkPipelineExecutableStatisticKHR> stats(n);
+    for (auto& st : stats) st.sType = VK_STRUCTURE_TYPE_PIPELINE_EXECUTABLE_STATISTIC_KHR;
+    if (statistics(d, &which, &n, stats.data()) != VK_SUCCESS) continue;
+    const std::string prefix = count > 1 ? fmt::format("{}: ", executables[k].name) : std::string();
+    for (std::uint32_t i = 0; i < n; ++i) {
+      const VkPipelineExecutableStatisticKHR& st = stats[i];
+      std::string value;
+      switch (st.format) {
+        case VK_PIPELINE_EXECUTABLE_STATISTIC_FORMAT_BOOL32_KHR: value = st.value.b32 ? "yes" : "no"; break;
+        case VK_PIPELINE_EXECUTABLE_STATISTIC_FORMAT_INT64_KHR: value = std::to_string(st.value.i64); break;
+        case VK_PIPELINE_EXECUTABLE_STATISTIC_FORMAT_UINT64_KHR: value = std::to_string(st.value.u64); break;
+        case VK_PIPELINE_EXECUTABLE_STATISTIC_FORMAT_FLOAT64_KHR: value = fmt::format("{:g}", st.value.f64); break;
+        default: continue;
+      }
+      statistics_.emplace_back(prefix + st.name, value);
+    }
+  }
 }
 
 void ComputeKernel::prepareTimestamps() {

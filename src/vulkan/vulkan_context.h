@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace bendray::vk {
@@ -85,6 +86,8 @@ class Context {
   std::uint32_t subgroupSize() const { return subgroupSize_; }
   // True when the device was created with VK_KHR_shader_clock's shaderSubgroupClock.
   bool shaderClock() const { return shaderClock_; }
+  // The driver reports its compiler's statistics of a kernel (ComputeKernel::statistics).
+  bool kernelStatistics() const { return kernelStatistics_; }
   bool forceStaging() const { return forceStaging_; }
   // What the debug messenger counted (validation on).
   int validationErrors() const { return errors_; }
@@ -152,6 +155,7 @@ class Context {
   double timestampPeriod_ = 1;
   std::uint32_t subgroupSize_ = 1;
   bool shaderClock_ = false;
+  bool kernelStatistics_ = false;
   bool forceStaging_ = false;
   int errors_ = 0, warnings_ = 0;
   std::vector<std::string> messages_;
@@ -233,12 +237,16 @@ class ComputeKernel {
   void bind(std::uint32_t binding, const Buffer& buffer);
   // Runs groups (x, y, 1) with the push constants; returns the GPU time in ms.
   double dispatch(std::uint32_t groupsX, std::uint32_t groupsY, const void* push);
+  // The driver compiler's statistics of the kernel, name and value ("Register Count",
+  // "64" on NVIDIA); empty where the device does not report them.
+  const std::vector<std::pair<std::string, std::string>>& statistics() const { return statistics_; }
 
  private:
   void release();
   void prepareDescriptorSet(const std::vector<std::uint32_t>& bindings);
   void preparePipeline(const std::uint32_t* spirv, std::size_t spirvBytes);
   void prepareTimestamps();
+  void readStatistics();
 
   Context& context_;
   std::uint32_t pushBytes_;
@@ -248,6 +256,7 @@ class ComputeKernel {
   VkPipelineLayout layout_ = VK_NULL_HANDLE;
   VkPipeline pipeline_ = VK_NULL_HANDLE;
   VkQueryPool queries_ = VK_NULL_HANDLE;
+  std::vector<std::pair<std::string, std::string>> statistics_;
 };
 
 }  // namespace bendray::vk

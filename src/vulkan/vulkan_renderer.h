@@ -98,6 +98,9 @@ class VulkanRenderer {
   // device's maxStorageBufferRange; at most BR_CHUNKS).
   int nodeChunks() const { return nodeChunks_; }
   int triangleChunks() const { return triangleChunks_; }
+  // The driver compiler's statistics of the render kernel (registers, ...; empty where the
+  // device does not report them: vk::ComputeKernel::statistics).
+  const std::vector<std::pair<std::string, std::string>>& kernelStatistics() const { return kernel_->statistics(); }
 
   // One rk4 step of each state with the kernels' physics (probe kernel, fp64 only).
   std::vector<GeodesicState> probeRk4(const std::vector<GeodesicState>& states, const std::vector<double>& steps);

@@ -513,6 +513,22 @@ TEST(Influence, TailIsFirstOrderExactAndTheRadiusMeetsTheTarget) {
   EXPECT_NEAR(influenceRadii(terms, in)[0], 4.0 / 0.0025, 1e-6);
 }
 
+// The driver's compiler statistics of the render kernel (VK_KHR_pipeline_executable_properties):
+// reported, each with a name and a value, exactly where the device offers them (NVIDIA;
+// lavapipe does not, so there the list is empty).
+TEST(Device, KernelStatisticsWhereTheDriverReportsThem) {
+  REQUIRE_DEVICE();
+  const Scene scene = loadScene(scenePath("kerr_disk.toml"), {"render.width=16", "render.height=8"});
+  VulkanRenderer gpu(scene, validated());
+  const auto& statistics = gpu.kernelStatistics();
+  EXPECT_EQ(statistics.empty(), !gpu.context().kernelStatistics());
+  for (const auto& [name, value] : statistics) {
+    EXPECT_FALSE(name.empty());
+    EXPECT_FALSE(value.empty()) << name;
+  }
+  EXPECT_EQ(gpu.context().validationErrors() + gpu.context().validationWarnings(), 0);
+}
+
 TEST(Device, AbsentDeviceIsAClearRuntimeError) {
   // Point the loader at no driver: creating the context must fail with a message that
   // suggests the CPU backend, never crash.
