@@ -58,6 +58,10 @@ endforeach()
 add_library(bendray_engine STATIC ${BENDRAY_ENGINE_SOURCES})
 target_include_directories(bendray_engine PUBLIC ${CMAKE_SOURCE_DIR}/src ${CMAKE_SOURCE_DIR}/kernels)
 target_compile_options(bendray_engine PRIVATE ${BENDRAY_WARNINGS})
+# Nothing reads errno after a math call; without it GCC emits sqrt as the bare instruction
+# instead of the instruction plus a branch to the library for negative arguments (which
+# return NaN either way, and NaN is what the tracer's checks look for).
+target_compile_options(bendray_engine PRIVATE $<$<CXX_COMPILER_ID:GNU,Clang>:-fno-math-errno>)
 target_compile_definitions(bendray_engine PUBLIC BENDRAY_VERSION="${PROJECT_VERSION}"
   GLM_FORCE_XYZW_ONLY GLM_ENABLE_EXPERIMENTAL)
 target_link_libraries(bendray_engine PUBLIC embree TBB::tbb glm::glm OpenImageIO::OpenImageIO

@@ -25,6 +25,20 @@ GeodesicState evalRhs(const ST& st, const GeodesicState& y) {
   return d;
 }
 
+// f(y) and H(y): from the right-hand side's own terms where the spacetime gives them
+// (KerrSchildSpacetime), else Spacetime::hamiltonian.
+template <class ST>
+GeodesicState evalRhs(const ST& st, const GeodesicState& y, double& hamiltonian) {
+  GeodesicState d;
+  if constexpr (requires { st.derivatives(y, d, hamiltonian); }) {
+    st.derivatives(y, d, hamiltonian);
+  } else {
+    st.derivatives(y, d);
+    hamiltonian = st.hamiltonian(y);
+  }
+  return d;
+}
+
 template <class ST>
 GeodesicState eulerStep(const ST&, const GeodesicState& y, const GeodesicState& k1, double h) {
   return y + h * k1;
@@ -66,10 +80,12 @@ bool gl4Step(const ST& st, const GeodesicState& y, const GeodesicState& k1, doub
 }
 
 // Dormand-Prince 5(4): y5 (propagated), err = y5 - y4, and the stages the dense output
-// needs. k1 is f(y); k7 = f(y5) becomes the next step's k1 (FSAL).
+// needs. k1 is f(y); k7 = f(y5) becomes the next step's k1 (FSAL), and h5 = H(y5) comes
+// with it (evalRhs with the Hamiltonian).
 struct Dopri5Result {
   GeodesicState y5, err;
   GeodesicState k1, k3, k4, k5, k6, k7;
+  double h5 = 0;
 };
 
 template <class ST>
@@ -86,7 +102,7 @@ Dopri5Result dopri5Step(const ST& st, const GeodesicState& y, const GeodesicStat
                               (-5103.0 / 18656.0) * r.k5));
   r.y5 = y + h * ((35.0 / 384.0) * k1 + (500.0 / 1113.0) * r.k3 + (125.0 / 192.0) * r.k4 +
                   (-2187.0 / 6784.0) * r.k5 + (11.0 / 84.0) * r.k6);
-  r.k7 = evalRhs(st, r.y5);
+  r.k7 = evalRhs(st, r.y5, r.h5);
   r.err = h * ((71.0 / 57600.0) * k1 + (-71.0 / 16695.0) * r.k3 + (71.0 / 1920.0) * r.k4 +
                (-17253.0 / 339200.0) * r.k5 + (22.0 / 525.0) * r.k6 + (-1.0 / 40.0) * r.k7);
   return r;

@@ -124,6 +124,14 @@ TraceResult traceImpl(const ST& st, const GeodesicState& start, const TraceOptio
   };
 
   const bool adaptive = is.method == IntegratorKind::Dopri5;
+  // dopri5's step memory is the step's coordinate path length relative to the local
+  // length scale (Spacetime::stepScale), not the affine step: a time transformation
+  // ds = scale dlambda (Sundman's; Hairer, Lubich & Wanner, "Geometric Numerical
+  // Integration", 2006, sec. VIII.2) under which the error of a step of given relative
+  // length changes slowly along the ray. The affine proposal carried over would not
+  // follow the scale: rays falling inward failed the next step's (smaller) tolerance
+  // about every other step, outgoing rays grew their steps late.
+  double relativeStep = 0;
   double h = 0;           // affine step
   double logErrPrev = std::log(1e-4);  // PI controller memory
   bool lastRejected = false;
@@ -154,14 +162,14 @@ TraceResult traceImpl(const ST& st, const GeodesicState& start, const TraceOptio
 
     const double rNear = std::max(st.stepScale(x0), 1e-12);
     // Fixed steps: h = step * r (distance to the nearest mass, Spacetime::stepScale) in
-    // coordinate path length.
-    const double hFixed = is.step * rNear / speed;
-    if (!adaptive || h == 0) h = hFixed;
+    // coordinate path length; dopri5 starts with that and then follows its controller.
+    h = (adaptive && relativeStep > 0 ? relativeStep : is.step) * rNear / speed;
 
-    // Attempt a step (retrying on dopri5 rejection or a chord too far from the curve).
+    // Attempt a step (retrying on dopri5 rejection).
     GeodesicState y1, f1;
+    double hamiltonian1 = 0;  // H(y1), from the evaluation of f1
     bool accepted = false;
-    double hNext = h, logErrNext = logErrPrev;
+    double relativeNext = relativeStep, logErrNext = logErrPrev;
     for (int attempt = 0; attempt < 60; ++attempt) {
       if (!(h * speed > 1e-13 * std::max(rNear, 1.0))) break;  // step underflow
       bool ok = true;
@@ -185,6 +193,7 @@ TraceResult traceImpl(const ST& st, const GeodesicState& start, const TraceOptio
         }
         y1 = r.y5;
         f1 = r.k7;
+        hamiltonian1 = r.h5;
         if (isect) dense.setDopri5(y, r, h);
         // PI step control (Gustafsson; Hairer & Wanner II.4), beta = 0.04:
         // fac = 0.9 err^-alpha errPrev^beta, with one log and one exp.
@@ -192,9 +201,9 @@ TraceResult traceImpl(const ST& st, const GeodesicState& start, const TraceOptio
         const double logErr = std::log(std::max(err, 1e-10));
         double fac = 0.9 * std::exp(-alpha * logErr + beta * logErrPrev);
         fac = std::clamp(fac, 0.2, lastRejected ? 1.0 : 10.0);
-        // Next step proposal, never longer than the distance to the nearest mass; taken
-        // (with the controller's memory) only once the sagitta test below passes too.
-        hNext = std::min(h * fac, rNear / speed);
+        // Next step proposal, relative to the scale; never longer than the distance to
+        // the nearest mass.
+        relativeNext = std::min(h * fac * speed / rNear, 1.0);
         logErrNext = logErr;
         ok = true;
       } else {
@@ -206,24 +215,12 @@ TraceResult traceImpl(const ST& st, const GeodesicState& start, const TraceOptio
           res.reason = "implicit Gauss-Legendre stages did not converge";
           break;
         }
-        f1 = evalRhs(st, y1);
+        f1 = evalRhs(st, y1, hamiltonian1);
         if (isect) dense.setHermite(y, f, y1, f1, h);
-      }
-      // Sagitta control near geometry: the chord must stay within segmentTolerance.
-      if (isect && opt.segmentTolerance > 0) {
-        const dvec3 a = x0, b = spatial(y1.x);
-        const dvec3 mid = dense.position(0.5);
-        const double sag = glm::length(mid - 0.5 * (a + b));
-        if (sag > opt.segmentTolerance && timedBounds([&] { return isect->nearGeometry(a, b, sag); })) {
-          const double shrink = std::clamp(0.9 * std::sqrt(opt.segmentTolerance / sag), 0.05, 0.7);
-          h *= shrink;
-          ++res.rejectedSteps;
-          continue;
-        }
       }
       accepted = true;
       if (adaptive) {
-        h = hNext;
+        relativeStep = relativeNext;
         logErrPrev = logErrNext;
         lastRejected = false;
       }
@@ -247,48 +244,84 @@ TraceResult traceImpl(const ST& st, const GeodesicState& start, const TraceOptio
 
     const dvec3 x1 = spatial(y1.x);
     const double chord = glm::length(x1 - x0);
-    // Geometry: the chord of this step is one query, skipped when no geometry is near it
-    // (a bounds test far cheaper than the query).
-    if (isect && timedBounds([&] { return isect->nearGeometry(x0, x1, 0.0); })) {
-      SegmentHit hit;
-      ++res.segmentQueries;
-      if (timed([&] { return isect->intersectSegment(x0, x1, hit); }) && res.pathLength + hit.t <= opt.maxPathLength) {
-        double ta = 0, tb = 1;
-        if (opt.refineHits) {
-          // Bisect on the curve: keep the half whose chord still hits, until the chord's
-          // sagitta is negligible against the tolerance.
-          for (int k = 0; k < 40; ++k) {
-            const dvec3 pa = dense.position(ta), pb = dense.position(tb);
-            const double tm = 0.5 * (ta + tb);
-            const dvec3 pm = dense.position(tm);
-            const double sag = glm::length(pm - 0.5 * (pa + pb));
-            if (sag < 1e-3 * opt.segmentTolerance || glm::length(pb - pa) < 1e-12 * rNear) break;
-            SegmentHit h2;
-            ++res.segmentQueries;
-            if (timed([&] { return isect->intersectSegment(pa, pm, h2); })) {
-              tb = tm;
-              hit = h2;
-              continue;
-            }
-            ++res.segmentQueries;
-            if (timed([&] { return isect->intersectSegment(pm, pb, h2); })) {
-              ta = tm;
-              hit = h2;
-              continue;
-            }
-            break;  // the curve slips between the two half-chords: keep the last hit
+    // Geometry. Near geometry the step's curve (its dense output) is cut into pieces
+    // whose chords stay within segmentTolerance of it: a piece whose midpoint sagitta
+    // |y(mid) - (y(a) + y(b))/2| exceeds the tolerance while geometry lies within that
+    // sagitta of its chord is halved (a quarter of the sagitta each), in order along the
+    // curve, so the first chord hit is the first hit. Each chord is one query, skipped
+    // when no geometry is near it (a bounds test far cheaper than the query). Cutting the
+    // dense output costs a few multiply-adds a piece where shortening the step to the
+    // tolerance costs whole integration steps.
+    if (isect) {
+      struct Piece {
+        double ta, tb;
+        dvec3 pa, pb;
+        int depth;
+      };
+      constexpr int kMaxDepth = 24;  // sagitta / 4^24: far below any tolerance
+      Piece pending[kMaxDepth + 2];
+      int top = 0;
+      pending[top++] = {0.0, 1.0, x0, x1, 0};
+      double along = 0;  // path length to the current piece along the earlier chords
+      bool found = false;
+      while (top > 0 && !found) {
+        const Piece c = pending[--top];
+        if (opt.segmentTolerance > 0 && c.depth < kMaxDepth) {
+          const double tm = 0.5 * (c.ta + c.tb);
+          const dvec3 pm = dense.position(tm);
+          const double sag = glm::length(pm - 0.5 * (c.pa + c.pb));
+          if (sag > opt.segmentTolerance && timedBounds([&] { return isect->nearGeometry(c.pa, c.pb, sag); })) {
+            pending[top++] = {tm, c.tb, pm, c.pb, c.depth + 1};
+            pending[top++] = {c.ta, tm, c.pa, pm, c.depth + 1};
+            continue;
           }
         }
-        const dvec3 pa = dense.position(ta), pb = dense.position(tb);
-        res.fate = Fate::Hit;
-        res.hasHit = true;
-        res.hit = hit;
-        const double frac = std::clamp(hit.t / std::max(glm::length(pb - pa), 1e-300), 0.0, 1.0);
-        res.state = dense.state(ta + frac * (tb - ta));
-        res.direction = glm::normalize(pb - pa);
-        if (opt.recordPath) res.path.push_back(res.state);
-        break;
+        const double pieceChord = glm::length(c.pb - c.pa);
+        SegmentHit hit;
+        if (timedBounds([&] { return isect->nearGeometry(c.pa, c.pb, 0.0); })) {
+          ++res.segmentQueries;
+          if (timed([&] { return isect->intersectSegment(c.pa, c.pb, hit); }) &&
+              res.pathLength + along + hit.t <= opt.maxPathLength) {
+            found = true;
+            double ta = c.ta, tb = c.tb;
+            if (opt.refineHits) {
+              // Bisect on the curve: keep the half whose chord still hits, until the
+              // chord's sagitta is negligible against the tolerance.
+              for (int k = 0; k < 40; ++k) {
+                const dvec3 pa = dense.position(ta), pb = dense.position(tb);
+                const double tm = 0.5 * (ta + tb);
+                const dvec3 pm = dense.position(tm);
+                const double sag = glm::length(pm - 0.5 * (pa + pb));
+                if (sag < 1e-3 * opt.segmentTolerance || glm::length(pb - pa) < 1e-12 * rNear) break;
+                SegmentHit h2;
+                ++res.segmentQueries;
+                if (timed([&] { return isect->intersectSegment(pa, pm, h2); })) {
+                  tb = tm;
+                  hit = h2;
+                  continue;
+                }
+                ++res.segmentQueries;
+                if (timed([&] { return isect->intersectSegment(pm, pb, h2); })) {
+                  ta = tm;
+                  hit = h2;
+                  continue;
+                }
+                break;  // the curve slips between the two half-chords: keep the last hit
+              }
+            }
+            const dvec3 pa = dense.position(ta), pb = dense.position(tb);
+            res.fate = Fate::Hit;
+            res.hasHit = true;
+            res.hit = hit;
+            const double frac = std::clamp(hit.t / std::max(glm::length(pb - pa), 1e-300), 0.0, 1.0);
+            res.state = dense.state(ta + frac * (tb - ta));
+            res.direction = glm::normalize(pb - pa);
+            if (opt.recordPath) res.path.push_back(res.state);
+          }
+        }
+        along += pieceChord;
       }
+      if (found) break;
     }
     // A gravitating body without geometry to hit (bendray trace on a bare spacetime).
     bool insideBody = false;
@@ -313,9 +346,10 @@ TraceResult traceImpl(const ST& st, const GeodesicState& start, const TraceOptio
       res.escapeDirection = res.direction;
       break;
     }
-    // One Hamiltonian a step serves both measures (DESIGN.md's |H|/p_t^2, reported, and
-    // the scale-free one that decides numerical failure).
-    const double hAbs = std::abs(st.hamiltonian(y));
+    // One Hamiltonian a step (from the evaluation of f at the step's end) serves both
+    // measures (DESIGN.md's |H|/p_t^2, reported, and the scale-free one that decides
+    // numerical failure).
+    const double hAbs = std::abs(hamiltonian1);
     double c = hAbs;
     if (st.hasMetric()) {
       const dvec3 pSp = spatial(y.p);

@@ -113,11 +113,16 @@ class KerrSchildSpacetime final : public Spacetime {
   KerrSchildSpacetime(const std::vector<MassSpec>& masses, bool withSpin);
   ModelKind kind() const override { return withSpin_ ? ModelKind::Kerr : ModelKind::Schwarzschild; }
   void derivatives(const GeodesicState& s, GeodesicState& ds) const override;
+  // The same right-hand side and H(s) from its terms (f (l.p)^2 is one of them), for the
+  // price of the right-hand side alone; equal to hamiltonian(s) to rounding.
+  void derivatives(const GeodesicState& s, GeodesicState& ds, double& hamiltonian) const;
   double hamiltonian(const GeodesicState& s) const override;
   dmat4 inverseMetric(const dvec4& x) const override;
   dmat4 metric(const dvec4& x) const override;
 
  private:
+  template <bool kWithHamiltonian>
+  void derivativesImpl(const GeodesicState& s, GeodesicState& ds, double* hamiltonian) const;
   bool withSpin_;
 };
 
@@ -133,29 +138,43 @@ inline void NewtonianSpacetime::derivatives(const GeodesicState& s, GeodesicStat
   ds.p = dvec4(0.0, dd);
 }
 
-inline void KerrSchildSpacetime::derivatives(const GeodesicState& s, GeodesicState& ds) const {
+template <bool kWithHamiltonian>
+inline void KerrSchildSpacetime::derivativesImpl(const GeodesicState& s, GeodesicState& ds,
+                                                 double* hamiltonian) const {
   const dvec3 x(s.x.y, s.x.z, s.x.w);
   const dvec3 p(s.p.y, s.p.z, s.p.w);
   const double pt = s.p.x;
   dvec3 velocity = p;
   double dtdl = -pt;
   dvec3 force(0.0);
+  double fLp2 = 0;  // sum of f (l.p)^2: H = 1/2 (eta p p - sum)
   for (const MassTerm& m : masses_) {
     if (m.a == 0) {
       const shared::KerrSchildTerm t = shared::schwarzschildTerm(x - m.center, p, pt, m.mass);
       velocity += t.velocity;
       dtdl += t.dtdl;
       force += t.force;
+      if constexpr (kWithHamiltonian) fLp2 += t.fLp2;
     } else {
       const shared::KerrSchildTerm t =
           shared::kerrTerm(m.frame.toLocal(x - m.center), m.frame.toLocal(p), pt, m.mass, m.a);
       velocity += m.frame.toWorld(t.velocity);
       dtdl += t.dtdl;
       force += m.frame.toWorld(t.force);
+      if constexpr (kWithHamiltonian) fLp2 += t.fLp2;
     }
   }
   ds.x = dvec4(dtdl, velocity);
   ds.p = dvec4(0.0, force);
+  if constexpr (kWithHamiltonian) *hamiltonian = 0.5 * (-pt * pt + glm::dot(p, p) - fLp2);
+}
+
+inline void KerrSchildSpacetime::derivatives(const GeodesicState& s, GeodesicState& ds) const {
+  derivativesImpl<false>(s, ds, nullptr);
+}
+
+inline void KerrSchildSpacetime::derivatives(const GeodesicState& s, GeodesicState& ds, double& hamiltonian) const {
+  derivativesImpl<true>(s, ds, &hamiltonian);
 }
 
 // The spacetime a scene asks for (model auto is resolved by the caller before this).
