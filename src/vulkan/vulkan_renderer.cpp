@@ -521,7 +521,11 @@ Film VulkanRenderer::render(VulkanStats* stats) {
   // Bands are whole rows of workgroups (a multiple of BR_LOCAL_SIZE rows) except the last,
   // so no workgroup straddles a band edge with idle lanes.
   const auto wholeGroups = [](int r) { return std::max((r + BR_LOCAL_SIZE - 1) / BR_LOCAL_SIZE, 1) * BR_LOCAL_SIZE; };
-  int rows = wholeGroups((std::max(options_.firstBandPixels, 1) + w - 1) / w);
+  const auto fitting = [&](double msPerRow) {
+    return static_cast<int>(std::clamp(std::floor(options_.dispatchMs / std::max(msPerRow, 1e-6)), 1.0, static_cast<double>(h)));
+  };
+  int rows = msPerRow_ > 0 ? wholeGroups(fitting(msPerRow_)) : wholeGroups((std::max(options_.firstBandPixels, 1) + w - 1) / w);
+  double slowest = 0;
   std::vector<std::pair<int, int>> bands;  // first row, rows
   for (int y = 0; y < h;) {
     if (interruptFlag()) throw RuntimeError("interrupted");
@@ -532,11 +536,11 @@ Film VulkanRenderer::render(VulkanStats* stats) {
     ++st.tiles;
     bands.emplace_back(y, rows);
     y += rows;
-    const double msPerRow = std::max(ms / rows, 1e-6);
-    const double fit = std::floor(options_.dispatchMs / msPerRow);
-    rows = wholeGroups(static_cast<int>(
-        std::clamp(fit, 1.0, static_cast<double>(rows) * std::max(options_.bandGrowth, 1))));
+    const double msPerRow = ms / rows;
+    slowest = std::max(slowest, msPerRow);
+    rows = wholeGroups(std::min(fitting(msPerRow), rows * std::max(options_.bandGrowth, 1)));
   }
+  msPerRow_ = slowest;
   const auto readStart = std::chrono::steady_clock::now();
   buffers_[BR_BINDING_PIXELS]->download();
   st.readbackMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - readStart).count();

@@ -27,7 +27,9 @@ struct VulkanOptions {
   // Frames dispatch in bands of whole rows, one submission each, so no dispatch runs long
   // enough to trip a driver watchdog: the first band has about firstBandPixels pixels,
   // each next one as many rows as the last band's GPU time per row says fit in
-  // dispatchMs (growing at most bandGrowth times per band).
+  // dispatchMs (growing at most bandGrowth times per band). Later frames of the same
+  // renderer start from the slowest rows of the frame before, so a frame that fits in
+  // dispatchMs is one dispatch.
   int firstBandPixels = 65536;
   double dispatchMs = 100.0;
   int bandGrowth = 16;
@@ -120,6 +122,7 @@ class VulkanRenderer {
   Scene scene_;
   VulkanOptions options_;
   bool clocked_ = false;  // the timed kernel runs
+  double msPerRow_ = 0;   // GPU time per row of the previous frame's slowest band (0: none yet)
   int nodeChunks_ = 0, triangleChunks_ = 0;  // buffers the BVH nodes and triangles were split into
   ModelKind model_;
   std::unique_ptr<Spacetime> spacetime_;

@@ -396,6 +396,29 @@ TEST(GpuChunks, SplitBuffersRenderTheSameImage) {
   EXPECT_EQ(sb.validationErrors + sb.validationWarnings, 0);
 }
 
+// Bands: the first frame starts small and grows (here at most 2x per band), a second
+// frame of the same renderer starts from the first one's slowest rows and, with a budget
+// no band can reach, is one dispatch; the image is the same bit for bit.
+TEST(GpuBands, LaterFramesStartFromTheLastFramesTiming) {
+  REQUIRE_DEVICE();
+  const Scene scene = loadScene(scenePath("kerr_disk.toml"), {"render.width=40", "render.height=48"});
+  VulkanOptions o = validated();
+  o.firstBandPixels = 1;  // one row, rounded up to a workgroup's 8
+  o.bandGrowth = 2;
+  o.dispatchMs = 1e9;
+  VulkanRenderer gpu(scene, o);
+  VulkanStats first, second;
+  const Film a = gpu.render(&first), b = gpu.render(&second);
+  EXPECT_EQ(first.tiles, 3);  // rows 8, 16, 24
+  EXPECT_EQ(second.tiles, 1);
+  EXPECT_EQ(first.steps, second.steps);
+  for (int j = 0; j < a.height(); ++j)
+    for (int i = 0; i < a.width(); ++i)
+      for (Aov aov : {Aov::Fate, Aov::Id, Aov::Steps, Aov::R, Aov::G, Aov::B, Aov::EscapeX, Aov::HitX})
+        ASSERT_EQ(a.at(aov, i, j), b.at(aov, i, j)) << i << "," << j;
+  EXPECT_EQ(second.validationErrors + second.validationWarnings, 0);
+}
+
 // Device-local buffers filled and read back through staging copies (a discrete GPU's
 // path, forced here): the same image bit for bit, with the validation layer quiet about
 // the copies and their barriers.
