@@ -1,13 +1,17 @@
 // Geodesic kernels: integration steps per second per core for every integrator x metric,
 // and the cost of one right-hand side, hand-written against automatic derivatives.
 // Run: build/release/bendray_bench --benchmark_filter=... (see docs/benchmarks.md).
+#include "cpu/cpu_renderer.h"
 #include "geodesic/integrators.h"
 #include "geodesic/tracer.h"
+#include "scene/scene_loader.h"
 #include "spacetime/metric_spacetime.h"
 #include "spacetime/observer.h"
 
 #include <benchmark/benchmark.h>
 
+#include <cstdlib>
+#include <filesystem>
 #include <memory>
 #include <vector>
 
@@ -84,6 +88,58 @@ void BM_RightHandSide(benchmark::State& state) {
   state.SetLabel(kNames[state.range(0)]);
 }
 BENCHMARK(BM_RightHandSide)->DenseRange(0, 3);
+
+// The Kerr right-hand side as the integrator sees it: each evaluation's input depends on
+// the previous one's output (a dopri5 stage waits for the one before), so this measures
+// latency where BM_RightHandSide (independent rays) measures throughput. Arg 1: with the
+// Hamiltonian from the same terms (the step's last stage, FSAL).
+void BM_KerrRightHandSideChained(benchmark::State& state) {
+  const KerrSchildSpacetime st(oneHole(0.9), true);
+  const std::vector<GeodesicState> rays = fan(st);
+  const bool withHamiltonian = state.range(0) != 0;
+  GeodesicState y = rays[27], d;
+  double h = 0;
+  for (auto _ : state) {
+    if (withHamiltonian) st.derivatives(y, d, h);
+    else st.derivatives(y, d);
+    // A step too small to move the state (1e-30), but one the next call must wait for.
+    y.x += 1e-30 * d.x;
+    y.p += 1e-30 * (d.p + h);
+  }
+  benchmark::DoNotOptimize(y);
+  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()));
+}
+BENCHMARK(BM_KerrRightHandSideChained)->Arg(0)->Arg(1);
+
+// Whole rays of the Gyoto comparison's frame (scenes/bench/kerr_disk.toml, dopri5 1e-6,
+// render.accuracy 0.001, docs/benchmarks.md), every 8th pixel of every 8th row of the
+// 512^2 frame, one thread: accepted steps per second, with the attempts (accepted +
+// rejected) and queries per ray as counters.
+void BM_KerrDiskRays(benchmark::State& state) {
+  const char* root = std::getenv("BENDRAY_SOURCE_DIR");  // run from the source root, or set it
+  const std::filesystem::path file = std::filesystem::path(root ? root : ".") / "scenes/bench/kerr_disk.toml";
+  const CpuRenderer renderer(loadScene(file, {"integrator.tolerance=1e-6", "render.accuracy=0.001"}));
+  EmbreeScene::enableFlushToZero();
+  std::vector<GeodesicState> rays;
+  for (int j = 4; j < 512; j += 8)
+    for (int i = 4; i < 512; i += 8) rays.push_back(renderer.camera().ray(i + 0.5, j + 0.5));
+  std::int64_t steps = 0, rejected = 0, queries = 0;
+  for (auto _ : state) {
+    for (const GeodesicState& r : rays) {
+      const TraceResult res = traceGeodesic(renderer.spacetime(), r, renderer.traceOptions());
+      steps += res.steps;
+      rejected += res.rejectedSteps;
+      queries += res.segmentQueries;
+      benchmark::DoNotOptimize(res.hit.point);
+    }
+  }
+  const double perRay = 1.0 / (static_cast<double>(state.iterations()) * static_cast<double>(rays.size()));
+  state.counters["steps_per_ray"] = static_cast<double>(steps) * perRay;
+  state.counters["attempts_per_ray"] = static_cast<double>(steps + rejected) * perRay;
+  state.counters["queries_per_ray"] = static_cast<double>(queries) * perRay;
+  state.SetItemsProcessed(steps);
+}
+BENCHMARK(BM_KerrDiskRays)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

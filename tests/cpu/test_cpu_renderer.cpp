@@ -286,3 +286,64 @@ TEST(CpuRenderer, TightSegmentToleranceNearADiskNeverUnderflows) {
   EXPECT_EQ(stats.fates[static_cast<int>(Fate::NumericalFailure)], 0);
   EXPECT_GT(stats.fates[static_cast<int>(Fate::Hit)], 100);
 }
+
+TEST(CpuRenderer, ChordsNearTheDiskCutTheCurveInsteadOfShorteningSteps) {
+  // Near geometry the step's dense output is cut into chords within the segment tolerance;
+  // the integration itself never depends on the geometry. So a ray's steps up to its hit
+  // are those of the same ray without geometry (bit for bit: the same states), whatever the
+  // segment tolerance; tightening the tolerance 1000x costs queries, not steps; and the
+  // hit points of the Kerr disk stay close to a tight reference's.
+  const std::filesystem::path file = std::filesystem::path(BENDRAY_SOURCE_DIR) / "scenes/bench/kerr_disk.toml";
+  const std::vector<std::string> common = {"render.width=32", "render.height=32", "integrator.tolerance=1e-6"};
+  auto with = [&](std::vector<std::string> extra) {
+    std::vector<std::string> o = common;
+    o.insert(o.end(), extra.begin(), extra.end());
+    return loadScene(file, o);
+  };
+  const double tight = 1e-5, loose = 1e-2;
+  CpuRenderer tightR(with({"integrator.segment_tolerance=1e-5"}));
+  CpuRenderer looseR(with({"integrator.segment_tolerance=1e-2"}));
+  CpuRenderer refR(with({"integrator.tolerance=1e-12", "integrator.segment_tolerance=1e-7"}));
+  TraceOptions bare = tightR.traceOptions();
+  bare.intersector = nullptr;
+  bare.recordPath = true;
+  int hits = 0, missesChecked = 0;
+  long stepsTight = 0, stepsLoose = 0, queriesTight = 0, queriesLoose = 0;
+  double worst = 0;
+  for (int j = 0; j < 32; ++j)
+    for (int i = 0; i < 32; ++i) {
+      const GeodesicState start = tightR.camera().ray(i + 0.5, j + 0.5);
+      const TraceResult a = tightR.tracePixel(i + 0.5, j + 0.5, true);
+      const TraceResult b = looseR.tracePixel(i + 0.5, j + 0.5, false);
+      const TraceResult ref = refR.tracePixel(i + 0.5, j + 0.5, false);
+      const TraceResult free = traceGeodesic(tightR.spacetime(), start, bare);
+      if (a.fate != Fate::Hit) {
+        // No geometry met: the same ray as without any.
+        ASSERT_EQ(a.steps, free.steps) << i << "," << j;
+        ASSERT_EQ(std::memcmp(&a.state, &free.state, sizeof(GeodesicState)), 0) << i << "," << j;
+        ++missesChecked;
+        continue;
+      }
+      ++hits;
+      // Up to the hit, every accepted state is the geometry-free ray's.
+      ASSERT_LE(a.steps, free.steps);
+      for (int k = 0; k < a.steps; ++k)
+        ASSERT_EQ(std::memcmp(&a.path[k], &free.path[k], sizeof(GeodesicState)), 0) << i << "," << j << " step " << k;
+      ASSERT_EQ(b.fate, Fate::Hit) << i << "," << j;
+      ASSERT_EQ(a.steps, b.steps) << "the segment tolerance changed the integration at " << i << "," << j;
+      stepsTight += a.steps;
+      stepsLoose += b.steps;
+      queriesTight += a.segmentQueries;
+      queriesLoose += b.segmentQueries;
+      if (ref.fate == Fate::Hit) worst = std::max(worst, glm::length(a.hit.point - ref.hit.point));
+    }
+  EXPECT_GT(hits, 100);
+  EXPECT_GT(missesChecked, 500);
+  EXPECT_EQ(stepsTight, stepsLoose);
+  EXPECT_GT(queriesTight, queriesLoose);
+  std::printf("hits %d: hit-point error at segment tolerance %g: %.3g (max); queries %ld vs %ld at %g\n", hits,
+              tight, worst, queriesTight, queriesLoose, loose);
+  // What remains is the integration error of dopri5 at 1e-6 accumulated from the camera at
+  // r = 100 (measured 1.4e-4 M at most; the chords' share is below 1e-5 M).
+  EXPECT_LT(worst, 3e-4);
+}

@@ -57,6 +57,66 @@ TEST(Spacetime, AnalyticKerrDerivativesMatchAutomaticDifferentiation) {
   }
 }
 
+TEST(Spacetime, KerrRightHandSideMatchesAutomaticDifferentiationCloseToTheHole) {
+  // Where the terms of the Kerr right-hand side are largest and its simplifications
+  // (f = 2 M r / d with d = 2 r^2 - rho^2 + a^2, from the defining equation of r) matter
+  // most: from just outside the horizon to r = 3, near the equatorial plane (the disk) and
+  // near the axis, against the metric differentiated automatically. An f or a gradient
+  // off by a term of relative size 1e-10 fails this.
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-1, 1), unit(0, 1);
+  for (double spin : {0.5, 0.9, 0.999}) {
+    std::vector<MassSpec> masses = {holeAtOrigin(1.0, spin, glm::normalize(dvec3(0.3, 1, -0.2)))};
+    KerrSchildSpacetime analytic(masses, true);
+    MetricSpacetime generic(kerrSchildMetricFunction(masses, true), ModelKind::Kerr, masses);
+    const Frame frame = Frame::fromAxis(masses[0].axis);
+    const double rPlus = 1.0 + std::sqrt(1.0 - spin * spin);
+    for (int k = 0; k < 300; ++k) {
+      // Boyer-Lindquist-like r in (r+ + 0.05, 3), polar angle near the plane, the axis, or anywhere.
+      const double r = rPlus + 0.05 + (3.0 - rPlus - 0.05) * unit(rng);
+      const double cosTheta = k % 3 == 0 ? 1e-3 * u(rng) : k % 3 == 1 ? std::copysign(1 - 1e-3 * unit(rng), u(rng)) : u(rng);
+      const double sinTheta = std::sqrt(1 - cosTheta * cosTheta), phi = 3.2 * u(rng);
+      const double a = spin;
+      const dvec3 local(std::sqrt(r * r + a * a) * sinTheta * std::cos(phi), std::sqrt(r * r + a * a) * sinTheta * std::sin(phi),
+                        r * cosTheta);
+      GeodesicState s;
+      s.x = dvec4(u(rng), frame.toWorld(local));
+      s.p = dvec4(-1.0 + 0.2 * u(rng), 3 * u(rng), 3 * u(rng), 3 * u(rng));
+      ASSERT_NEAR(analytic.massRadius(0, dvec3(s.x.y, s.x.z, s.x.w)), r, 1e-12);
+      GeodesicState da, dg;
+      analytic.derivatives(s, da);
+      generic.derivatives(s, dg);
+      ASSERT_LT(maxRelDiff(da, dg), 1e-11) << "spin " << spin << " sample " << k << " r " << r;
+    }
+  }
+}
+
+TEST(Spacetime, KerrSchildHamiltonianFromTheRightHandSideEqualsTheHamiltonian) {
+  // The tracer takes H at the end of a step from the right-hand side evaluated there
+  // (KerrSchildSpacetime::derivatives with the Hamiltonian): the same derivatives bit for
+  // bit, and H equal to hamiltonian() to rounding, for one hole and two.
+  std::mt19937 rng(5);
+  std::vector<MassSpec> two = {holeAtOrigin(1.0, 0.9, glm::normalize(dvec3(0.1, 1, 0.2))), holeAtOrigin(0.5, 0.0)};
+  two[1].position = dvec3(8, -3, 1);
+  for (const std::vector<MassSpec>& masses : {std::vector<MassSpec>{two[0]}, two}) {
+    for (bool withSpin : {true, false}) {
+      KerrSchildSpacetime st(masses, withSpin);
+      for (int k = 0; k < 200; ++k) {
+        const GeodesicState s = randomState(rng, 2.0, 60.0);
+        GeodesicState d1, d2;
+        double h = 0;
+        st.derivatives(s, d1);
+        st.derivatives(s, d2, h);
+        for (int i = 0; i < 4; ++i) {
+          ASSERT_EQ(d1.x[i], d2.x[i]);
+          ASSERT_EQ(d1.p[i], d2.p[i]);
+        }
+        ASSERT_NEAR(h, st.hamiltonian(s), 1e-14 * glm::dot(s.p, s.p)) << k;
+      }
+    }
+  }
+}
+
 TEST(Spacetime, KerrAtZeroSpinEqualsSchwarzschild) {
   std::mt19937 rng(11);
   std::vector<MassSpec> masses = {holeAtOrigin(1.0, 0.0, glm::normalize(dvec3(0.3, 1, 0.2)))};
