@@ -550,6 +550,7 @@ struct Trace {
   int material;
   int steps;
   int stepsInside;  // steps that start inside an influence region (uniform mode counts them)
+  int rejected;     // attempts rejected by dopri5's error test or the sagitta test
   rvec3 point;
   rvec3 normal;
   rvec3 direction;  // unit, of travel at the end
@@ -640,6 +641,7 @@ Trace traceRay(rvec4 x, rvec4 p, real maxPath) {
   tr.material = 0;
   tr.steps = 0;
   tr.stepsInside = 0;
+  tr.rejected = 0;
   tr.point = x.yzw;
   tr.normal = rvec3(R(0.0), R(0.0), R(1.0));
   tr.direction = rvec3(R(0.0), R(0.0), R(1.0));
@@ -657,11 +659,16 @@ Trace traceRay(rvec4 x, rvec4 p, real maxPath) {
   real ham;
   geodesicRhsH(x, p, fx, fp, ham);
   // dopri5 inside regions (params.control.x > 0), with the CPU tracer's error norm and PI
-  // controller; otherwise fixed rk4 steps. hAffine = 0: start from the fixed-step rule.
+  // controller; otherwise fixed rk4 steps. The controller's step memory is the step's
+  // coordinate length relative to the local scale (stepScale), as tracer.cpp: a
+  // Sundman-type time transformation (Hairer, Lubich & Wanner 2006, sec. VIII.2) under
+  // which a step's error changes slowly along the ray, where the affine step carried over
+  // made rays falling inward fail the next (smaller-scale) test about every other step.
+  // relativeStep = 0: start from the fixed-step rule.
   const real tolerance = real(params.control.x);
   const bool adaptiveSteps = tolerance > R(0.0) && !uniformMode;
   const real segmentTolerance = real(params.control.y);
-  real hAffine = R(0.0);
+  real relativeStep = R(0.0);
   real logErrPrev = controlLog(R(1e-4));
   bool lastRejected = false;
   real hRetry = R(0.0);  // > 0: the length of the next attempt after a rejection
@@ -698,7 +705,7 @@ Trace traceRay(rvec4 x, rvec4 p, real maxPath) {
       path += entry;
       geodesicRhsH(x, p, fx, fp, ham);
       marching = true;
-      hAffine = R(0.0);
+      relativeStep = R(0.0);
       lastRejected = false;
       hRetry = R(0.0);
       attempts = 0;
@@ -728,14 +735,14 @@ Trace traceRay(rvec4 x, rvec4 p, real maxPath) {
     // of loops nested in it) from cutting long rays short.
     const real scale = max(stepScale(x0), R(1e-12));
     real h = uniformMode ? real(params.limits.y) / speed : real(params.limits.x) * scale / speed;
-    if (adaptiveSteps && hAffine > R(0.0)) h = hAffine;
+    if (adaptiveSteps && relativeStep > R(0.0)) h = relativeStep * scale / speed;
     if (hRetry > R(0.0)) h = hRetry;
     if (!(h * speed > kStepFloor * max(scale, R(1.0))) || attempts >= 60) {  // step underflow
       tr.fate = kFailure;
       return tr;
     }
     rvec4 xn = x, pn = p, kx = fx, kp = fp;
-    real hNext = h, logErrNext = logErrPrev;
+    real relativeNext = relativeStep, logErrNext = logErrPrev;
     BR_CLOCK_START(stepStart);
     if (adaptiveSteps) {
       rvec4 ex, ep;
@@ -750,13 +757,14 @@ Trace traceRay(rvec4 x, rvec4 p, real maxPath) {
         hRetry = h * max(R(0.2), R(0.9) / sqrt(sqrt(sqrt(err))));
         lastRejected = true;
         ++attempts;
+        ++tr.rejected;
         continue;
       }
       // PI control (Gustafsson; Hairer & Wanner II.4), beta = 0.04, as tracer.cpp.
       const real beta = R(0.04), alpha = R(0.2) - R(0.75) * beta;
       const real logErr = controlLog(max(err, R(1e-10)));
       const real fac = clamp(R(0.9) * controlExp(-alpha * logErr + beta * logErrPrev), R(0.2), lastRejected ? R(1.0) : R(10.0));
-      hNext = min(h * fac, scale / speed);
+      relativeNext = min(h * fac * speed / scale, R(1.0));  // never past the nearest mass
       logErrNext = logErr;
     } else {
       rk4Step(xn, pn, kx, kp, h);
@@ -768,13 +776,14 @@ Trace traceRay(rvec4 x, rvec4 p, real maxPath) {
       if (sag > segmentTolerance && nearGeometry(x0, xn.yzw, sag)) {
         hRetry = h * clamp(R(0.9) * sqrt(segmentTolerance / sag), R(0.05), R(0.7));
         ++attempts;
+        ++tr.rejected;
         continue;
       }
     }
     hRetry = R(0.0);
     attempts = 0;
     if (adaptiveSteps) {
-      hAffine = hNext;
+      relativeStep = relativeNext;
       logErrPrev = logErrNext;
       lastRejected = false;
     }
@@ -1123,7 +1132,7 @@ void main() {
   vec3 color = vec3(0.0);
   GpuPixel px;
   px.steps = 0.0;
-  float stepsInside = 0.0;
+  float stepsInside = 0.0, rejected = 0.0;
   for (int s = 0; s < params.samples; ++s) {
     real jx = R(0.5), jy = R(0.5);
     if (params.samples > 1) {
@@ -1152,6 +1161,7 @@ void main() {
     color += radiance(x, p, tr);
     px.steps += float(tr.steps);
     stepsInside += float(tr.stepsInside);
+    rejected += float(tr.rejected);
     if (s == 0) {
       px.fate = float(tr.fate);
       px.id = tr.fate == kHit ? float(tr.object) : -1.0;
@@ -1162,9 +1172,9 @@ void main() {
   px.hit.w = stepsInside;
   px.color = vec4(color / float(params.samples), 1.0);
   px.queries = float(gQueries);
-  px.cycles = vec4(0.0);
+  px.cycles = vec4(0.0, 0.0, 0.0, rejected);
 #ifdef BR_CLOCK
-  px.cycles = vec4(float(clockARB() - invocationStart), float(gQueryCycles), float(gStepCycles), 0.0);
+  px.cycles.xyz = vec3(float(clockARB() - invocationStart), float(gQueryCycles), float(gStepCycles));
 #endif
   pixels[j * width + i] = px;
 }

@@ -26,7 +26,7 @@ for s in "${scenes[@]}"; do
     med=$(echo "$log" | sed -n 's/.*GPU median \([0-9.]*\) ms.*/\1/p')
     min=$(echo "$log" | sed -n 's/.*min \([0-9.]*\) ms.*/\1/p')
     max=$(echo "$log" | sed -n 's/.*max \([0-9.]*\) ms.*/\1/p')
-    steps=$(echo "$log" | sed -n 's/.* \([0-9]*\) steps,.*/\1/p' | head -1)
+    steps=$(echo "$log" | sed -n 's/.* \([0-9]*\) steps (\([0-9]*\) rejected).*/\1 (\2 rejected)/p' | head -1)
     disp=$(echo "$log" | sed -n 's/.* in \([0-9]*\) dispatches.*/\1/p' | head -1)
     lanes=$(echo "$log" | sed -n 's/.*step lanes \([0-9]*%\) busy.*/\1/p' | head -1)
     rb=$(echo "$log" | sed -n 's/.*read back in \([0-9.]*\) ms.*/\1/p' | head -1)

@@ -75,7 +75,7 @@ int runVulkan(const Scene& scene, const std::filesystem::path& out) {
   writeFilm(film, out);
   if (args.stats || !args.quiet) {
     std::fprintf(stderr,
-                 "%s: %dx%d, %s, vulkan %s (%s) on %s, GPU %.3f ms in %d dispatches (%.2f s wall), %lld steps, "
+                 "%s: %dx%d, %s, vulkan %s (%s) on %s, GPU %.3f ms in %d dispatches (%.2f s wall), %lld steps (%lld rejected), "
                  "%lld scene queries, step lanes %.0f%% busy (subgroups of %d); fates: escaped %lld, captured %lld, "
                  "hit %lld, budget %lld, failed %lld\n",
                  out.string().c_str(), scene.render.width, scene.render.height, toString(renderer.model()),
@@ -84,7 +84,8 @@ int runVulkan(const Scene& scene, const std::filesystem::path& out) {
                  : stats.tolerance > 0 ? fmt::format("dopri5 {:g}", stats.tolerance).c_str()
                                        : "fixed rk4",
                  stats.device.c_str(), stats.gpuMs,
-                 stats.tiles, stats.seconds, static_cast<long long>(stats.steps), static_cast<long long>(stats.queries),
+                 stats.tiles, stats.seconds, static_cast<long long>(stats.steps), static_cast<long long>(stats.rejected),
+                 static_cast<long long>(stats.queries),
                  100 * stats.laneOccupancy, stats.subgroupSize, static_cast<long long>(stats.fates[0]),
                  static_cast<long long>(stats.fates[1]), static_cast<long long>(stats.fates[2]),
                  static_cast<long long>(stats.fates[3]),

@@ -569,6 +569,7 @@ Film VulkanRenderer::render(VulkanStats* stats) {
       ++st.fates[static_cast<std::size_t>(fate)];
       st.steps += static_cast<std::int64_t>(g.steps);
       st.stepsInside += static_cast<std::int64_t>(g.hit.w);
+      st.rejected += static_cast<std::int64_t>(g.cycles.w);
       st.queries += static_cast<std::int64_t>(g.queries);
       st.pixelStepsOutside[k] = g.steps - g.hit.w;
       if (clocked_) {

@@ -64,6 +64,7 @@ struct VulkanStats {
   double tolerance = 0;      // dopri5 tolerance inside regions, 0: fixed rk4 steps
   std::int64_t steps = 0;    // primary-ray integration steps
   std::int64_t stepsInside = 0;  // of which start inside an influence region (all, in adaptive mode)
+  std::int64_t rejected = 0;     // primary rays' step attempts rejected (dopri5 error test, sagitta test)
   std::vector<float> pixelStepsOutside;  // per pixel, row-major: primary steps outside every region
   std::int64_t queries = 0;  // scene queries of all rays
   int subgroupSize = 1;       // lanes that run in lock-step
