@@ -613,6 +613,9 @@ void finishHit(inout Trace tr, Hit h, rvec3 o, rvec3 d) {
   tr.direction = d;
 }
 
+// The most chords a step near geometry is cut into before it is retried shorter.
+const int kMaxPieces = 8;
+
 #ifdef BR_FP32
 const real kStepFloor = R(1e-6);
 #else
@@ -771,15 +774,26 @@ Trace traceRay(rvec4 x, rvec4 p, real maxPath) {
       geodesicRhsH(xn, pn, kx, kp, ham);
       BR_CLOCK_ADD(gStepCycles, stepStart);
     }
+    // Near geometry a step whose chord strays more than the segment tolerance from the
+    // curve is cut into `pieces` chords of its cubic Hermite interpolant (each piece's
+    // sagitta about sag / pieces^2), queried in order below, as tracer.cpp cuts the
+    // step's dense output: a few multiply-adds a piece instead of whole integration steps
+    // retried shorter. Only a step that would need more than kMaxPieces is retried.
+    int pieces = 1;
     if (!uniformMode && segmentTolerance > R(0.0)) {
       const real sag = R(0.125) * length(h * (fx.yzw - kx.yzw));
       if (sag > segmentTolerance && nearGeometry(x0, xn.yzw, sag)) {
-        hRetry = h * clamp(R(0.9) * sqrt(segmentTolerance / sag), R(0.05), R(0.7));
-        ++attempts;
-        ++tr.rejected;
-        continue;
+        const real needed = ceil(sqrt(sag / segmentTolerance));
+        if (needed > real(kMaxPieces)) {
+          hRetry = h * clamp(R(0.9) * sqrt(real(kMaxPieces) * real(kMaxPieces) * segmentTolerance / sag), R(0.05), R(0.7));
+          ++attempts;
+          ++tr.rejected;
+          continue;
+        }
+        pieces = int(needed);
       }
     }
+    const rvec3 v0 = h * fx.yzw;  // the step's end velocities, for the Hermite pieces
     hRetry = R(0.0);
     attempts = 0;
     if (adaptiveSteps) {
@@ -799,14 +813,26 @@ Trace traceRay(rvec4 x, rvec4 p, real maxPath) {
       tr.fate = kFailure;
       return tr;
     }
-    const real chord = length(x1 - x0);
-    if (chord > R(0.0)) {
-      Hit hit;
-      const rvec3 dc = (x1 - x0) / chord;
-      if (intersectScene(x0, dc, chord, hit) && path + hit.t <= maxPath) {
-        finishHit(tr, hit, x0, dc);
-        return tr;
+    // The step's chords (one, or its Hermite pieces), one query each, in order.
+    const rvec3 v1 = h * fx.yzw;
+    rvec3 a = x0;
+    real chord = R(0.0);
+    for (int k = 1; k <= pieces; ++k) {
+      const real s = real(k) / real(pieces), s2 = s * s, s3 = s2 * s;
+      const rvec3 b = k == pieces ? x1
+                                  : (R(2.0) * s3 - R(3.0) * s2 + R(1.0)) * x0 + (s3 - R(2.0) * s2 + s) * v0 +
+                                        (R(3.0) * s2 - R(2.0) * s3) * x1 + (s3 - s2) * v1;
+      const real len = length(b - a);
+      if (len > R(0.0)) {
+        Hit hit;
+        const rvec3 dc = (b - a) / len;
+        if (intersectScene(a, dc, len, hit) && path + chord + hit.t <= maxPath) {
+          finishHit(tr, hit, a, dc);
+          return tr;
+        }
       }
+      chord += len;
+      a = b;
     }
     path += chord;
     if (path >= maxPath) {
