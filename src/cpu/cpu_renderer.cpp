@@ -12,6 +12,7 @@
 #include <atomic>
 #include <chrono>
 #include <optional>
+#include <vector>
 
 namespace bendray {
 
@@ -144,19 +145,23 @@ dvec3 CpuRenderer::shade(const TraceResult& r, int depth, Counters& c) const {
   return dvec3(0.0);
 }
 
-PixelResult CpuRenderer::renderPixel(int i, int j, Counters& c) const {
+dvec2 CpuRenderer::samplePosition(int i, int j, int s) const {
+  double jx = 0.5, jy = 0.5;
+  if (scene_.render.samples > 1) {
+    const std::uint64_t key = mix(scene_.render.seed ^ mix(static_cast<std::uint64_t>(j) * 65536u + i) ^
+                                  (static_cast<std::uint64_t>(s) << 40));
+    jx = toUnit(mix(key));
+    jy = toUnit(mix(key + 1));
+  }
+  return {i + jx, j + jy};
+}
+
+PixelResult CpuRenderer::renderPixel(const TraceResult* primary, Counters& c) const {
   const int samples = scene_.render.samples;
   PixelResult out;
   dvec3 color(0.0);
   for (int s = 0; s < samples; ++s) {
-    double jx = 0.5, jy = 0.5;
-    if (samples > 1) {
-      const std::uint64_t key = mix(scene_.render.seed ^ mix(static_cast<std::uint64_t>(j) * 65536u + i) ^
-                                    (static_cast<std::uint64_t>(s) << 40));
-      jx = toUnit(mix(key));
-      jy = toUnit(mix(key + 1));
-    }
-    const TraceResult r = traceGeodesic(*spacetime_, camera_->ray(i + jx, j + jy), traceOptions_);
+    const TraceResult& r = primary[s];
     ++c.rays;
     c.steps += r.steps;
     c.queries += r.segmentQueries;
@@ -176,7 +181,7 @@ PixelResult CpuRenderer::renderPixel(int i, int j, Counters& c) const {
 }
 
 Film CpuRenderer::render(const RenderOptions& options, RenderStats* stats) {
-  const int w = scene_.render.width, h = scene_.render.height;
+  const int w = scene_.render.width, h = scene_.render.height, samples = scene_.render.samples;
   Film film(w, h);
   std::optional<tbb::global_control> limit;
   if (options.threads > 0)
@@ -192,6 +197,8 @@ Film CpuRenderer::render(const RenderOptions& options, RenderStats* stats) {
       [&](const tbb::blocked_range2d<int>& range) {
         EmbreeScene::enableFlushToZero();
         Counters c;
+        std::vector<GeodesicState> starts;
+        std::vector<TraceResult> primary;
         for (int ty = range.rows().begin(); ty < range.rows().end(); ++ty)
           for (int tx = range.cols().begin(); tx < range.cols().end(); ++tx) {
             if (interruptFlag().load(std::memory_order_relaxed)) {
@@ -200,8 +207,22 @@ Film CpuRenderer::render(const RenderOptions& options, RenderStats* stats) {
             }
             const int x0 = tx * kTile, y0 = ty * kTile;
             const int x1 = std::min(w, x0 + kTile), y1 = std::min(h, y0 + kTile);
+            // The tile's primary rays traced together (lockstep lanes where the
+            // spacetime allows: traceGeodesics), then shaded pixel by pixel.
+            starts.clear();
             for (int j = y0; j < y1; ++j)
-              for (int i = x0; i < x1; ++i) film.set(i, j, renderPixel(i, j, c));
+              for (int i = x0; i < x1; ++i)
+                for (int s = 0; s < samples; ++s) {
+                  const dvec2 at = samplePosition(i, j, s);
+                  starts.push_back(camera_->ray(at.x, at.y));
+                }
+            primary.resize(starts.size());
+            traceGeodesics(*spacetime_, starts.data(), static_cast<int>(starts.size()), traceOptions_,
+                           primary.data());
+            std::size_t k = 0;
+            for (int j = y0; j < y1; ++j)
+              for (int i = x0; i < x1; ++i, k += static_cast<std::size_t>(samples))
+                film.set(i, j, renderPixel(&primary[k], c));
             progress.advance(static_cast<std::int64_t>(x1 - x0) * (y1 - y0));
           }
         rays += c.rays;

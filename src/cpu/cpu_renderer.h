@@ -62,7 +62,12 @@ class CpuRenderer {
   };
   dvec3 shade(const TraceResult& r, int depth, Counters& c) const;
   bool lightVisible(const dvec3& point, const dvec3& normal, const Light& light, Counters& c) const;
-  PixelResult renderPixel(int i, int j, Counters& c) const;
+  // Where sample s of pixel (i, j) looks, in pixel coordinates: the centre, or jittered
+  // deterministically with samples > 1.
+  dvec2 samplePosition(int i, int j, int s) const;
+  // A pixel from its samples' primary rays, traced (primary[s] for sample s): shading,
+  // the mean colour, the AOVs of the first sample.
+  PixelResult renderPixel(const TraceResult* primary, Counters& c) const;
 
   Scene scene_;
   ModelKind model_;

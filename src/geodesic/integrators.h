@@ -81,30 +81,52 @@ bool gl4Step(const ST& st, const GeodesicState& y, const GeodesicState& k1, doub
 
 // Dormand-Prince 5(4): y5 (propagated), err = y5 - y4, and the stages the dense output
 // needs. k1 is f(y); k7 = f(y5) becomes the next step's k1 (FSAL), and h5 = H(y5) comes
-// with it (evalRhs with the Hamiltonian).
-struct Dopri5Result {
-  GeodesicState y5, err;
-  GeodesicState k1, k3, k4, k5, k6, k7;
-  double h5 = 0;
+// with it (evalRhs with the Hamiltonian). State is GeodesicState for one ray, or a block
+// of rays side by side (GeodesicLanes, spacetime/kerr_schild_lanes.h) with Scalar one
+// number a ray (LaneScalars).
+template <class State, class Scalar>
+struct Dopri5Stages {
+  State y5, err;
+  State k1, k3, k4, k5, k6, k7;
+  Scalar h5{};
 };
+using Dopri5Result = Dopri5Stages<GeodesicState, double>;
+
+// One dopri5 step of affine length h from y, k1 = f(y): rhs(in, out, hamiltonian)
+// evaluates f (and H where hamiltonian is not null). Written once for both kinds of
+// State: a block of rays runs every ray's operations of the one-ray step in the same
+// order (its operators act ray by ray), so each ray's result is the one-ray step's bit
+// for bit, and the right-hand sides of rays side by side overlap where one ray's stages
+// wait for each other.
+template <class State, class Scalar, class Rhs>
+void dopri5Stages(const Rhs& rhs, const State& y, const State& k1, const Scalar& h, Dopri5Stages<State, Scalar>& r) {
+  State k2;
+  r.k1 = k1;
+  rhs(y + (h * (1.0 / 5.0)) * k1, k2, static_cast<Scalar*>(nullptr));
+  rhs(y + h * ((3.0 / 40.0) * k1 + (9.0 / 40.0) * k2), r.k3, static_cast<Scalar*>(nullptr));
+  rhs(y + h * ((44.0 / 45.0) * k1 + (-56.0 / 15.0) * k2 + (32.0 / 9.0) * r.k3), r.k4,
+      static_cast<Scalar*>(nullptr));
+  rhs(y + h * ((19372.0 / 6561.0) * k1 + (-25360.0 / 2187.0) * k2 + (64448.0 / 6561.0) * r.k3 +
+               (-212.0 / 729.0) * r.k4),
+      r.k5, static_cast<Scalar*>(nullptr));
+  rhs(y + h * ((9017.0 / 3168.0) * k1 + (-355.0 / 33.0) * k2 + (46732.0 / 5247.0) * r.k3 +
+               (49.0 / 176.0) * r.k4 + (-5103.0 / 18656.0) * r.k5),
+      r.k6, static_cast<Scalar*>(nullptr));
+  r.y5 = y + h * ((35.0 / 384.0) * k1 + (500.0 / 1113.0) * r.k3 + (125.0 / 192.0) * r.k4 +
+                  (-2187.0 / 6784.0) * r.k5 + (11.0 / 84.0) * r.k6);
+  rhs(r.y5, r.k7, &r.h5);
+  r.err = h * ((71.0 / 57600.0) * k1 + (-71.0 / 16695.0) * r.k3 + (71.0 / 1920.0) * r.k4 +
+               (-17253.0 / 339200.0) * r.k5 + (22.0 / 525.0) * r.k6 + (-1.0 / 40.0) * r.k7);
+}
 
 template <class ST>
 Dopri5Result dopri5Step(const ST& st, const GeodesicState& y, const GeodesicState& k1, double h) {
   Dopri5Result r;
-  r.k1 = k1;
-  const GeodesicState k2 = evalRhs(st, y + (h * (1.0 / 5.0)) * k1);
-  r.k3 = evalRhs(st, y + h * ((3.0 / 40.0) * k1 + (9.0 / 40.0) * k2));
-  r.k4 = evalRhs(st, y + h * ((44.0 / 45.0) * k1 + (-56.0 / 15.0) * k2 + (32.0 / 9.0) * r.k3));
-  r.k5 = evalRhs(st, y + h * ((19372.0 / 6561.0) * k1 + (-25360.0 / 2187.0) * k2 +
-                              (64448.0 / 6561.0) * r.k3 + (-212.0 / 729.0) * r.k4));
-  r.k6 = evalRhs(st, y + h * ((9017.0 / 3168.0) * k1 + (-355.0 / 33.0) * k2 +
-                              (46732.0 / 5247.0) * r.k3 + (49.0 / 176.0) * r.k4 +
-                              (-5103.0 / 18656.0) * r.k5));
-  r.y5 = y + h * ((35.0 / 384.0) * k1 + (500.0 / 1113.0) * r.k3 + (125.0 / 192.0) * r.k4 +
-                  (-2187.0 / 6784.0) * r.k5 + (11.0 / 84.0) * r.k6);
-  r.k7 = evalRhs(st, r.y5, r.h5);
-  r.err = h * ((71.0 / 57600.0) * k1 + (-71.0 / 16695.0) * r.k3 + (71.0 / 1920.0) * r.k4 +
-               (-17253.0 / 339200.0) * r.k5 + (22.0 / 525.0) * r.k6 + (-1.0 / 40.0) * r.k7);
+  const auto rhs = [&st](const GeodesicState& in, GeodesicState& out, double* hamiltonian) {
+    if (hamiltonian) out = evalRhs(st, in, *hamiltonian);
+    else out = evalRhs(st, in);
+  };
+  dopri5Stages(rhs, y, k1, h, r);
   return r;
 }
 

@@ -1,11 +1,13 @@
 #include "geodesic/tracer.h"
 
 #include "geodesic/integrators.h"
+#include "spacetime/kerr_schild_lanes.h"
 
 #include <shared/straight_tail.h>
 
 #include <algorithm>
 #include <chrono>
+#include <optional>
 
 namespace bendray {
 
@@ -81,49 +83,312 @@ template <class F>
   }
 }
 
+// One ray's integration as a machine that stops where a step needs its stages: begin()
+// runs the checks before a step, and the ray then waits for a step attempt, which
+// tookDopri5 (the stages computed by the caller, so that traceGeodesics can compute
+// several rays' at once) or takeFixedStep (the fixed-step methods) consumes; each
+// returns false once the ray has its fate. Driven one ray at a time (traceImpl) or in
+// lockstep lanes (traceLanes), the same calls in the same order give the same ray.
 template <class ST>
-TraceResult traceImpl(const ST& st, const GeodesicState& start, const TraceOptions& opt) {
-  const IntegratorSettings& is = opt.integrator;
-  const SegmentIntersector* isect = opt.intersector;
-  TraceResult res;
-  GeodesicState y = start;
-  GeodesicState f = evalRhs(st, y);
-  res.constraintMax = st.relativeConstraint(y);
-  if (opt.recordPath) res.path.push_back(y);
+class GeodesicWalk {
+ public:
+  GeodesicWalk(const ST& st, const GeodesicState& start, const TraceOptions& opt)
+      : st_(st), opt_(opt), is_(opt.integrator), isect_(opt.intersector), y_(start) {
+    f_ = evalRhs(st_, y_);
+    res_.constraintMax = st_.relativeConstraint(y_);
+    if (opt_.recordPath) res_.path.push_back(y_);
+  }
+
+  const GeodesicState& state() const { return y_; }
+  const GeodesicState& rate() const { return f_; }  // f(state())
+  double step() const { return h_; }                // the affine step to attempt
+  TraceResult& result() { return res_; }
+
+  // Before a step: escape, step budget; the step to attempt. False: the ray has its fate.
+  bool begin() {
+    x0_ = spatial(y_.x);
+    const dvec3 v0 = spatial(f_.x);
+    speed_ = glm::length(v0);
+    if (!(speed_ > 0) || !std::isfinite(speed_)) {
+      res_.fate = Fate::NumericalFailure;
+      res_.reason = "non-finite or zero velocity";
+      return false;
+    }
+    const dvec3 d0 = v0 / speed_;
+    if (st_.masses().empty() || hasEscaped(st_, x0_, d0, is_.escapeTolerance)) {
+      res_.state = y_;
+      finishStraight(x0_, d0);
+      return false;
+    }
+    if (res_.steps >= is_.maxSteps) {
+      res_.fate = Fate::BudgetExhausted;
+      res_.reason = "step budget exhausted";
+      res_.state = y_;
+      res_.direction = d0;
+      return false;
+    }
+    rNear_ = std::max(st_.stepScale(x0_), 1e-12);
+    // Fixed steps: h = step * r (distance to the nearest mass, Spacetime::stepScale) in
+    // coordinate path length; dopri5 starts with that and then follows its controller.
+    h_ = (adaptive() && relativeStep_ > 0 ? relativeStep_ : is_.step) * rNear_ / speed_;
+    attempt_ = 0;
+    return attemptAllowed();
+  }
+
+  // dopri5's attempt of step() from state(): rejected (a shorter step to attempt) or
+  // accepted (and the next step begun). False: the ray has its fate.
+  bool tookDopri5(const Dopri5Result& r) {
+    // Error norm: positions relative to the local length scale, momenta to |p|.
+    const double sx = is_.tolerance * rNear_;
+    const double sp = is_.tolerance * std::max(std::abs(y_.p.x), glm::length(spatial(y_.p)));
+    double e2 = 0;
+    for (int i = 1; i < 4; ++i) {
+      e2 += (r.err.x[i] / sx) * (r.err.x[i] / sx);
+      e2 += (r.err.p[i] / sp) * (r.err.p[i] / sp);
+    }
+    double err = std::sqrt(e2 / 6.0);
+    if (!std::isfinite(err)) err = 1e10;
+    if (err > 1.0) {
+      h_ *= std::max(0.2, 0.9 / std::sqrt(std::sqrt(std::sqrt(err))));  // ~ err^(-1/8), cautious
+      lastRejected_ = true;
+      ++res_.rejectedSteps;
+      ++attempt_;
+      return attemptAllowed();
+    }
+    if (isect_) dense_.setDopri5(y_, r, h_);
+    // PI step control (Gustafsson; Hairer & Wanner II.4), beta = 0.04:
+    // fac = 0.9 err^-alpha errPrev^beta, with one log and one exp.
+    constexpr double beta = 0.04, alpha = 0.2 - 0.75 * beta;
+    const double logErr = std::log(std::max(err, 1e-10));
+    double fac = 0.9 * std::exp(-alpha * logErr + beta * logErrPrev_);
+    fac = std::clamp(fac, 0.2, lastRejected_ ? 1.0 : 10.0);
+    // Next step proposal, relative to the scale; never longer than the distance to the
+    // nearest mass.
+    relativeStep_ = std::min(h_ * fac * speed_ / rNear_, 1.0);
+    logErrPrev_ = logErr;
+    lastRejected_ = false;
+    return accepted(r.y5, r.k7, r.h5);
+  }
+
+  // A fixed-step method's step (euler, rk4, gl4). False: the ray has its fate.
+  bool takeFixedStep() {
+    GeodesicState y1, f1;
+    double hamiltonian1 = 0;  // H(y1), from the evaluation of f1
+    bool ok = true;
+    if (is_.method == IntegratorKind::Euler) y1 = eulerStep(st_, y_, f_, h_);
+    else if (is_.method == IntegratorKind::Rk4) y1 = rk4Step(st_, y_, f_, h_);
+    else ok = gl4Step(st_, y_, f_, h_, y1);
+    if (!ok) {
+      res_.fate = Fate::NumericalFailure;
+      res_.reason = "implicit Gauss-Legendre stages did not converge";
+      return false;
+    }
+    f1 = evalRhs(st_, y1, hamiltonian1);
+    if (isect_) dense_.setHermite(y_, f_, y1, f1, h_);
+    return accepted(y1, f1, hamiltonian1);
+  }
+
+ private:
+  bool adaptive() const { return is_.method == IntegratorKind::Dopri5; }
 
   // Intersector calls, timed when profiling: every query, and one bounds test in
   // kBoundsTestSample (they are many and cost about what a clock read does).
-  const bool timeQueries = opt.timeQueries;
-  const std::vector<dvec4>* const regions = opt.regions;
-  auto timed = [&](const auto& call) {
-    return timeQueries ? timedCall(call, res.querySeconds, res.timedQueries) : call();
-  };
-  auto timedBounds = [&](const auto& call) {
-    if (!timeQueries) return call();
-    if (res.boundsTests++ % kBoundsTestSample != 0) return call();
-    return timedCall(call, res.boundsSeconds, res.timedBoundsTests);
-  };
+  template <class F>
+  bool timed(const F& call) {
+    return opt_.timeQueries ? timedCall(call, res_.querySeconds, res_.timedQueries) : call();
+  }
+  template <class F>
+  bool timedBounds(const F& call) {
+    if (!opt_.timeQueries) return call();
+    if (res_.boundsTests++ % kBoundsTestSample != 0) return call();
+    return timedCall(call, res_.boundsSeconds, res_.timedBoundsTests);
+  }
 
-  auto finishStraight = [&](const dvec3& x, const dvec3& d) {
+  // Another attempt of the step is allowed (at most 60, none below underflow).
+  bool attemptAllowed() {
+    if (attempt_ < 60 && h_ * speed_ > 1e-13 * std::max(rNear_, 1.0)) return true;
+    res_.fate = Fate::NumericalFailure;
+    res_.reason = "step size underflow";
+    res_.state = y_;
+    return false;
+  }
+
+  void finishStraight(const dvec3& x, const dvec3& d) {
     // Past every influence region: one long straight query, then the asymptotic direction.
-    res.direction = d;
-    const double remaining = opt.maxPathLength - res.pathLength;
-    if (isect) {
+    res_.direction = d;
+    const double remaining = opt_.maxPathLength - res_.pathLength;
+    if (isect_) {
       SegmentHit hit;
-      ++res.segmentQueries;
-      if (timed([&] { return isect->intersectRay(x, d, remaining, hit); })) {
-        res.fate = Fate::Hit;
-        res.hasHit = true;
-        res.hit = hit;
+      ++res_.segmentQueries;
+      if (timed([&] { return isect_->intersectRay(x, d, remaining, hit); })) {
+        res_.fate = Fate::Hit;
+        res_.hasHit = true;
+        res_.hit = hit;
         return;
       }
     }
-    res.fate = Fate::Escaped;
-    res.reachedMaxPath = std::isfinite(remaining);
-    res.escapeDirection = applyTail(st, x, d);
-  };
+    res_.fate = Fate::Escaped;
+    res_.reachedMaxPath = std::isfinite(remaining);
+    res_.escapeDirection = applyTail(st_, x, d);
+  }
 
-  const bool adaptive = is.method == IntegratorKind::Dopri5;
+  // The step from state() to y1 (f1 = f(y1), hamiltonian1 = H(y1)) is accepted:
+  // geometry along it, bodies, the constraint, capture; then the next step begun.
+  bool accepted(const GeodesicState& y1, const GeodesicState& f1, double hamiltonian1) {
+    ++res_.steps;
+    if (opt_.regions) countRegionStep(*opt_.regions, x0_, res_);
+    if (!isFinite(y1.x) || !isFinite(y1.p) || !isFinite(f1.x)) {
+      res_.fate = Fate::NumericalFailure;
+      res_.reason = "non-finite state";
+      res_.state = y_;
+      return false;
+    }
+    const dvec3 x1 = spatial(y1.x);
+    const double chord = glm::length(x1 - x0_);
+    if (isect_ && intersectStep(x1)) return false;
+    // A gravitating body without geometry to hit (bendray trace on a bare spacetime).
+    bool insideBody = false;
+    for (const MassTerm& m : st_.masses())
+      if (m.bodyRadius > 0 && glm::length(x1 - m.center) < m.bodyRadius) {
+        res_.fate = Fate::Hit;
+        res_.hasHit = true;
+        res_.hit.object = m.object;
+        res_.hit.point = x1;
+        res_.hit.normal = glm::normalize(x1 - m.center);
+        insideBody = true;
+      }
+    y_ = y1;
+    f_ = f1;
+    res_.pathLength += chord;
+    if (opt_.recordPath) res_.path.push_back(y_);
+    if (res_.pathLength >= opt_.maxPathLength && !insideBody) {
+      res_.fate = Fate::Escaped;
+      res_.reachedMaxPath = true;
+      res_.state = y_;
+      res_.direction = glm::normalize(spatial(f_.x));
+      res_.escapeDirection = res_.direction;
+      return false;
+    }
+    // One Hamiltonian a step (from the evaluation of f at the step's end) serves both
+    // measures (DESIGN.md's |H|/p_t^2, reported, and the scale-free one that decides
+    // numerical failure).
+    const double hAbs = std::abs(hamiltonian1);
+    double c = hAbs;
+    if (st_.hasMetric()) {
+      const dvec3 pSp = spatial(y_.p);
+      res_.constraintMax = std::max(res_.constraintMax, hAbs / (y_.p.x * y_.p.x));
+      c = hAbs / std::max(y_.p.x * y_.p.x, glm::dot(pSp, pSp));
+    } else {
+      res_.constraintMax = std::max(res_.constraintMax, hAbs);
+    }
+    if (insideBody) {
+      res_.state = y_;
+      res_.direction = glm::normalize(spatial(f_.x));
+      return false;
+    }
+    if (!(c <= opt_.constraintLimit)) {
+      res_.fate = Fate::NumericalFailure;
+      res_.reason = "constraint |H| / max(p_t^2, |p|^2) exceeded its limit";
+      res_.state = y_;
+      return false;
+    }
+    const int captured = st_.capturedBy(x1, x0_);
+    if (captured >= 0) {
+      res_.fate = Fate::Captured;
+      res_.capturedBy = captured;
+      res_.state = y_;
+      res_.direction = glm::normalize(spatial(f_.x));
+      return false;
+    }
+    return begin();
+  }
+
+  // Geometry along the accepted step x0_ -> x1 (its curve in dense_). Near geometry the
+  // step's curve (its dense output) is cut into pieces whose chords stay within
+  // segmentTolerance of it: a piece whose midpoint sagitta |y(mid) - (y(a) + y(b))/2|
+  // exceeds the tolerance while geometry lies within that sagitta of its chord is halved
+  // (a quarter of the sagitta each), in order along the curve, so the first chord hit is
+  // the first hit. Each chord is one query, skipped when no geometry is near it (a
+  // bounds test far cheaper than the query). Cutting the dense output costs a few
+  // multiply-adds a piece where shortening the step to the tolerance costs whole
+  // integration steps. True: a hit (the ray's fate).
+  bool intersectStep(const dvec3& x1) {
+    struct Piece {
+      double ta, tb;
+      dvec3 pa, pb;
+      int depth;
+    };
+    constexpr int kMaxDepth = 24;  // sagitta / 4^24: far below any tolerance
+    Piece pending[kMaxDepth + 2];
+    int top = 0;
+    pending[top++] = {0.0, 1.0, x0_, x1, 0};
+    double along = 0;  // path length to the current piece along the earlier chords
+    while (top > 0) {
+      const Piece c = pending[--top];
+      if (opt_.segmentTolerance > 0 && c.depth < kMaxDepth) {
+        const double tm = 0.5 * (c.ta + c.tb);
+        const dvec3 pm = dense_.position(tm);
+        const double sag = glm::length(pm - 0.5 * (c.pa + c.pb));
+        if (sag > opt_.segmentTolerance && timedBounds([&] { return isect_->nearGeometry(c.pa, c.pb, sag); })) {
+          pending[top++] = {tm, c.tb, pm, c.pb, c.depth + 1};
+          pending[top++] = {c.ta, tm, c.pa, pm, c.depth + 1};
+          continue;
+        }
+      }
+      const double pieceChord = glm::length(c.pb - c.pa);
+      SegmentHit hit;
+      if (timedBounds([&] { return isect_->nearGeometry(c.pa, c.pb, 0.0); })) {
+        ++res_.segmentQueries;
+        if (timed([&] { return isect_->intersectSegment(c.pa, c.pb, hit); }) &&
+            res_.pathLength + along + hit.t <= opt_.maxPathLength) {
+          double ta = c.ta, tb = c.tb;
+          if (opt_.refineHits) {
+            // Bisect on the curve: keep the half whose chord still hits, until the
+            // chord's sagitta is negligible against the tolerance.
+            for (int k = 0; k < 40; ++k) {
+              const dvec3 pa = dense_.position(ta), pb = dense_.position(tb);
+              const double tm = 0.5 * (ta + tb);
+              const dvec3 pm = dense_.position(tm);
+              const double sag = glm::length(pm - 0.5 * (pa + pb));
+              if (sag < 1e-3 * opt_.segmentTolerance || glm::length(pb - pa) < 1e-12 * rNear_) break;
+              SegmentHit h2;
+              ++res_.segmentQueries;
+              if (timed([&] { return isect_->intersectSegment(pa, pm, h2); })) {
+                tb = tm;
+                hit = h2;
+                continue;
+              }
+              ++res_.segmentQueries;
+              if (timed([&] { return isect_->intersectSegment(pm, pb, h2); })) {
+                ta = tm;
+                hit = h2;
+                continue;
+              }
+              break;  // the curve slips between the two half-chords: keep the last hit
+            }
+          }
+          const dvec3 pa = dense_.position(ta), pb = dense_.position(tb);
+          res_.fate = Fate::Hit;
+          res_.hasHit = true;
+          res_.hit = hit;
+          const double frac = std::clamp(hit.t / std::max(glm::length(pb - pa), 1e-300), 0.0, 1.0);
+          res_.state = dense_.state(ta + frac * (tb - ta));
+          res_.direction = glm::normalize(pb - pa);
+          if (opt_.recordPath) res_.path.push_back(res_.state);
+          return true;
+        }
+      }
+      along += pieceChord;
+    }
+    return false;
+  }
+
+  const ST& st_;
+  const TraceOptions& opt_;
+  const IntegratorSettings& is_;
+  const SegmentIntersector* isect_;
+  TraceResult res_;
+  GeodesicState y_, f_;
   // dopri5's step memory is the step's coordinate path length relative to the local
   // length scale (Spacetime::stepScale), not the affine step: a time transformation
   // ds = scale dlambda (Sundman's; Hairer, Lubich & Wanner, "Geometric Numerical
@@ -131,254 +396,88 @@ TraceResult traceImpl(const ST& st, const GeodesicState& start, const TraceOptio
   // length changes slowly along the ray. The affine proposal carried over would not
   // follow the scale: rays falling inward failed the next step's (smaller) tolerance
   // about every other step, outgoing rays grew their steps late.
-  double relativeStep = 0;
-  double h = 0;           // affine step
-  double logErrPrev = std::log(1e-4);  // PI controller memory
-  bool lastRejected = false;
-  DenseStep dense;
+  double relativeStep_ = 0;
+  double logErrPrev_ = std::log(1e-4);  // PI controller memory
+  bool lastRejected_ = false;
+  // The step being attempted: its start, speed |dx/dlambda|, length scale, affine step
+  // and attempt count.
+  dvec3 x0_{0.0};
+  double speed_ = 0, rNear_ = 0, h_ = 0;
+  int attempt_ = 0;
+  DenseStep dense_;
+};
 
+template <class ST>
+TraceResult traceImpl(const ST& st, const GeodesicState& start, const TraceOptions& opt) {
+  GeodesicWalk<ST> walk(st, start, opt);
+  const bool adaptive = opt.integrator.method == IntegratorKind::Dopri5;
+  bool live = walk.begin();
+  while (live)
+    live = adaptive ? walk.tookDopri5(dopri5Step(st, walk.state(), walk.rate(), walk.step()))
+                    : walk.takeFixedStep();
+  return std::move(walk.result());
+}
+
+// kKerrLanes rays in lockstep: each lane a GeodesicWalk of its own (state, step,
+// controller memory, fate), the dopri5 stages of all lanes waiting for an attempt
+// computed together (dopri5Stages over kerrSchildDerivativesLanes); the rest (error
+// norm, accept or reject, geometry, capture, escape) lane by lane. A lane whose ray has
+// its fate takes the next ray, so lanes stay busy until the rays run out; lanes left
+// idle at the end compute a copy of a busy lane's stages, which nobody reads.
+void traceLanes(const KerrSchildSpacetime& st, const GeodesicState* starts, int count, const TraceOptions& opt,
+                TraceResult* results) {
+  constexpr int W = kKerrLanes;
+  std::optional<GeodesicWalk<KerrSchildSpacetime>> lane[W];
+  int rayOf[W] = {};
+  int next = 0;
+  // Gives lane l the next ray that needs a step, finishing rays that need none.
+  const auto refill = [&](int l) {
+    lane[l].reset();
+    while (next < count) {
+      const int k = next++;
+      if (!isFinite(starts[k].x) || !isFinite(starts[k].p)) {
+        results[k] = TraceResult{};
+        results[k].fate = Fate::NumericalFailure;
+        results[k].reason = "non-finite initial state";
+        continue;
+      }
+      lane[l].emplace(st, starts[k], opt);
+      rayOf[l] = k;
+      if (lane[l]->begin()) return;
+      results[k] = std::move(lane[l]->result());
+      lane[l].reset();
+    }
+  };
+  for (int l = 0; l < W; ++l) refill(l);
+  const auto rhs = [&st](const GeodesicLanes& in, GeodesicLanes& out, LaneScalars* hamiltonian) {
+    LaneScalars unused;
+    kerrSchildDerivativesLanes(st, in, out, hamiltonian ? *hamiltonian : unused);
+  };
+  GeodesicLanes y, f;
+  LaneScalars h;
+  Dopri5Stages<GeodesicLanes, LaneScalars> r;
+  int busy[W];
   for (;;) {
-    const dvec3 x0 = spatial(y.x);
-    const dvec3 v0 = spatial(f.x);
-    const double speed = glm::length(v0);
-    if (!(speed > 0) || !std::isfinite(speed)) {
-      res.fate = Fate::NumericalFailure;
-      res.reason = "non-finite or zero velocity";
-      break;
+    int n = 0;
+    for (int l = 0; l < W; ++l)
+      if (lane[l]) busy[n++] = l;
+    if (n == 0) break;
+    for (int k = 0; k < W; ++k) {
+      const GeodesicWalk<KerrSchildSpacetime>& walk = *lane[busy[std::min(k, n - 1)]];
+      y.setLane(k, walk.state());
+      f.setLane(k, walk.rate());
+      h.v[k] = walk.step();
     }
-    const dvec3 d0 = v0 / speed;
-    if (st.masses().empty() || hasEscaped(st, x0, d0, is.escapeTolerance)) {
-      res.state = y;
-      finishStraight(x0, d0);
-      break;
-    }
-    if (res.steps >= is.maxSteps) {
-      res.fate = Fate::BudgetExhausted;
-      res.reason = "step budget exhausted";
-      res.state = y;
-      res.direction = d0;
-      break;
-    }
-
-    const double rNear = std::max(st.stepScale(x0), 1e-12);
-    // Fixed steps: h = step * r (distance to the nearest mass, Spacetime::stepScale) in
-    // coordinate path length; dopri5 starts with that and then follows its controller.
-    h = (adaptive && relativeStep > 0 ? relativeStep : is.step) * rNear / speed;
-
-    // Attempt a step (retrying on dopri5 rejection).
-    GeodesicState y1, f1;
-    double hamiltonian1 = 0;  // H(y1), from the evaluation of f1
-    bool accepted = false;
-    double relativeNext = relativeStep, logErrNext = logErrPrev;
-    for (int attempt = 0; attempt < 60; ++attempt) {
-      if (!(h * speed > 1e-13 * std::max(rNear, 1.0))) break;  // step underflow
-      bool ok = true;
-      if (is.method == IntegratorKind::Dopri5) {
-        const Dopri5Result r = dopri5Step(st, y, f, h);
-        // Error norm: positions relative to the local length scale, momenta to |p|.
-        const double sx = is.tolerance * rNear;
-        const double sp = is.tolerance * std::max(std::abs(y.p.x), glm::length(spatial(y.p)));
-        double e2 = 0;
-        for (int i = 1; i < 4; ++i) {
-          e2 += (r.err.x[i] / sx) * (r.err.x[i] / sx);
-          e2 += (r.err.p[i] / sp) * (r.err.p[i] / sp);
-        }
-        double err = std::sqrt(e2 / 6.0);
-        if (!std::isfinite(err)) err = 1e10;
-        if (err > 1.0) {
-          h *= std::max(0.2, 0.9 / std::sqrt(std::sqrt(std::sqrt(err))));  // ~ err^(-1/8), cautious
-          lastRejected = true;
-          ++res.rejectedSteps;
-          continue;
-        }
-        y1 = r.y5;
-        f1 = r.k7;
-        hamiltonian1 = r.h5;
-        if (isect) dense.setDopri5(y, r, h);
-        // PI step control (Gustafsson; Hairer & Wanner II.4), beta = 0.04:
-        // fac = 0.9 err^-alpha errPrev^beta, with one log and one exp.
-        constexpr double beta = 0.04, alpha = 0.2 - 0.75 * beta;
-        const double logErr = std::log(std::max(err, 1e-10));
-        double fac = 0.9 * std::exp(-alpha * logErr + beta * logErrPrev);
-        fac = std::clamp(fac, 0.2, lastRejected ? 1.0 : 10.0);
-        // Next step proposal, relative to the scale; never longer than the distance to
-        // the nearest mass.
-        relativeNext = std::min(h * fac * speed / rNear, 1.0);
-        logErrNext = logErr;
-        ok = true;
-      } else {
-        if (is.method == IntegratorKind::Euler) y1 = eulerStep(st, y, f, h);
-        else if (is.method == IntegratorKind::Rk4) y1 = rk4Step(st, y, f, h);
-        else ok = gl4Step(st, y, f, h, y1);
-        if (!ok) {
-          res.fate = Fate::NumericalFailure;
-          res.reason = "implicit Gauss-Legendre stages did not converge";
-          break;
-        }
-        f1 = evalRhs(st, y1, hamiltonian1);
-        if (isect) dense.setHermite(y, f, y1, f1, h);
-      }
-      accepted = true;
-      if (adaptive) {
-        relativeStep = relativeNext;
-        logErrPrev = logErrNext;
-        lastRejected = false;
-      }
-      break;
-    }
-    if (res.fate == Fate::NumericalFailure && !res.reason.empty()) break;
-    if (!accepted) {
-      res.fate = Fate::NumericalFailure;
-      res.reason = "step size underflow";
-      res.state = y;
-      break;
-    }
-    ++res.steps;
-    if (regions) countRegionStep(*regions, x0, res);
-    if (!isFinite(y1.x) || !isFinite(y1.p) || !isFinite(f1.x)) {
-      res.fate = Fate::NumericalFailure;
-      res.reason = "non-finite state";
-      res.state = y;
-      break;
-    }
-
-    const dvec3 x1 = spatial(y1.x);
-    const double chord = glm::length(x1 - x0);
-    // Geometry. Near geometry the step's curve (its dense output) is cut into pieces
-    // whose chords stay within segmentTolerance of it: a piece whose midpoint sagitta
-    // |y(mid) - (y(a) + y(b))/2| exceeds the tolerance while geometry lies within that
-    // sagitta of its chord is halved (a quarter of the sagitta each), in order along the
-    // curve, so the first chord hit is the first hit. Each chord is one query, skipped
-    // when no geometry is near it (a bounds test far cheaper than the query). Cutting the
-    // dense output costs a few multiply-adds a piece where shortening the step to the
-    // tolerance costs whole integration steps.
-    if (isect) {
-      struct Piece {
-        double ta, tb;
-        dvec3 pa, pb;
-        int depth;
-      };
-      constexpr int kMaxDepth = 24;  // sagitta / 4^24: far below any tolerance
-      Piece pending[kMaxDepth + 2];
-      int top = 0;
-      pending[top++] = {0.0, 1.0, x0, x1, 0};
-      double along = 0;  // path length to the current piece along the earlier chords
-      bool found = false;
-      while (top > 0 && !found) {
-        const Piece c = pending[--top];
-        if (opt.segmentTolerance > 0 && c.depth < kMaxDepth) {
-          const double tm = 0.5 * (c.ta + c.tb);
-          const dvec3 pm = dense.position(tm);
-          const double sag = glm::length(pm - 0.5 * (c.pa + c.pb));
-          if (sag > opt.segmentTolerance && timedBounds([&] { return isect->nearGeometry(c.pa, c.pb, sag); })) {
-            pending[top++] = {tm, c.tb, pm, c.pb, c.depth + 1};
-            pending[top++] = {c.ta, tm, c.pa, pm, c.depth + 1};
-            continue;
-          }
-        }
-        const double pieceChord = glm::length(c.pb - c.pa);
-        SegmentHit hit;
-        if (timedBounds([&] { return isect->nearGeometry(c.pa, c.pb, 0.0); })) {
-          ++res.segmentQueries;
-          if (timed([&] { return isect->intersectSegment(c.pa, c.pb, hit); }) &&
-              res.pathLength + along + hit.t <= opt.maxPathLength) {
-            found = true;
-            double ta = c.ta, tb = c.tb;
-            if (opt.refineHits) {
-              // Bisect on the curve: keep the half whose chord still hits, until the
-              // chord's sagitta is negligible against the tolerance.
-              for (int k = 0; k < 40; ++k) {
-                const dvec3 pa = dense.position(ta), pb = dense.position(tb);
-                const double tm = 0.5 * (ta + tb);
-                const dvec3 pm = dense.position(tm);
-                const double sag = glm::length(pm - 0.5 * (pa + pb));
-                if (sag < 1e-3 * opt.segmentTolerance || glm::length(pb - pa) < 1e-12 * rNear) break;
-                SegmentHit h2;
-                ++res.segmentQueries;
-                if (timed([&] { return isect->intersectSegment(pa, pm, h2); })) {
-                  tb = tm;
-                  hit = h2;
-                  continue;
-                }
-                ++res.segmentQueries;
-                if (timed([&] { return isect->intersectSegment(pm, pb, h2); })) {
-                  ta = tm;
-                  hit = h2;
-                  continue;
-                }
-                break;  // the curve slips between the two half-chords: keep the last hit
-              }
-            }
-            const dvec3 pa = dense.position(ta), pb = dense.position(tb);
-            res.fate = Fate::Hit;
-            res.hasHit = true;
-            res.hit = hit;
-            const double frac = std::clamp(hit.t / std::max(glm::length(pb - pa), 1e-300), 0.0, 1.0);
-            res.state = dense.state(ta + frac * (tb - ta));
-            res.direction = glm::normalize(pb - pa);
-            if (opt.recordPath) res.path.push_back(res.state);
-          }
-        }
-        along += pieceChord;
-      }
-      if (found) break;
-    }
-    // A gravitating body without geometry to hit (bendray trace on a bare spacetime).
-    bool insideBody = false;
-    for (const MassTerm& m : st.masses())
-      if (m.bodyRadius > 0 && glm::length(x1 - m.center) < m.bodyRadius) {
-        res.fate = Fate::Hit;
-        res.hasHit = true;
-        res.hit.object = m.object;
-        res.hit.point = x1;
-        res.hit.normal = glm::normalize(x1 - m.center);
-        insideBody = true;
-      }
-    y = y1;
-    f = f1;
-    res.pathLength += chord;
-    if (opt.recordPath) res.path.push_back(y);
-    if (res.pathLength >= opt.maxPathLength && !insideBody) {
-      res.fate = Fate::Escaped;
-      res.reachedMaxPath = true;
-      res.state = y;
-      res.direction = glm::normalize(spatial(f.x));
-      res.escapeDirection = res.direction;
-      break;
-    }
-    // One Hamiltonian a step (from the evaluation of f at the step's end) serves both
-    // measures (DESIGN.md's |H|/p_t^2, reported, and the scale-free one that decides
-    // numerical failure).
-    const double hAbs = std::abs(hamiltonian1);
-    double c = hAbs;
-    if (st.hasMetric()) {
-      const dvec3 pSp = spatial(y.p);
-      res.constraintMax = std::max(res.constraintMax, hAbs / (y.p.x * y.p.x));
-      c = hAbs / std::max(y.p.x * y.p.x, glm::dot(pSp, pSp));
-    } else {
-      res.constraintMax = std::max(res.constraintMax, hAbs);
-    }
-    if (insideBody) {
-      res.state = y;
-      res.direction = glm::normalize(spatial(f.x));
-      break;
-    }
-    if (!(c <= opt.constraintLimit)) {
-      res.fate = Fate::NumericalFailure;
-      res.reason = "constraint |H| / max(p_t^2, |p|^2) exceeded its limit";
-      res.state = y;
-      break;
-    }
-    const int captured = st.capturedBy(x1, x0);
-    if (captured >= 0) {
-      res.fate = Fate::Captured;
-      res.capturedBy = captured;
-      res.state = y;
-      res.direction = glm::normalize(spatial(f.x));
-      break;
+    dopri5Stages(rhs, y, f, h, r);
+    for (int k = 0; k < n; ++k) {
+      const int l = busy[k];
+      const Dopri5Result one{r.y5.lane(k), r.err.lane(k), r.k1.lane(k), r.k3.lane(k), r.k4.lane(k),
+                             r.k5.lane(k), r.k6.lane(k), r.k7.lane(k), r.h5.v[k]};
+      if (lane[l]->tookDopri5(one)) continue;
+      results[rayOf[l]] = std::move(lane[l]->result());
+      refill(l);
     }
   }
-  return res;
 }
 
 }  // namespace
@@ -407,6 +506,15 @@ TraceResult traceGeodesic(const Spacetime& st, const GeodesicState& start, const
     return r;
   }
   return visitSpacetime(st, [&](const auto& concrete) { return traceImpl(concrete, start, opt); });
+}
+
+void traceGeodesics(const Spacetime& st, const GeodesicState* starts, int count, const TraceOptions& opt,
+                    TraceResult* results) {
+  if (opt.integrator.method == IntegratorKind::Dopri5 && kerrLanesSupported(st)) {
+    traceLanes(static_cast<const KerrSchildSpacetime&>(st), starts, count, opt, results);
+    return;
+  }
+  for (int k = 0; k < count; ++k) results[k] = traceGeodesic(st, starts[k], opt);
 }
 
 }  // namespace bendray

@@ -80,6 +80,13 @@ inline constexpr int kBoundsTestSample = 8;
 
 TraceResult traceGeodesic(const Spacetime& st, const GeodesicState& start, const TraceOptions& opt);
 
+// traceGeodesic of starts[k] into results[k] for k < count, each result the same bit for
+// bit. With one Kerr-Schild mass (kerrLanesSupported) and dopri5, kKerrLanes rays at a
+// time in lockstep lanes, whose right-hand sides are evaluated together (BM_KerrDiskRays:
+// about 1.5x the rays per second of one ray at a time; docs/benchmarks.md).
+void traceGeodesics(const Spacetime& st, const GeodesicState* starts, int count, const TraceOptions& opt,
+                    TraceResult* results);
+
 // What TraceOptions::timeQueries costs, measured on an empty call (the fastest of five
 // batches of `calls`): the time a timed call adds to its caller, and the part of it that
 // falls inside the timed interval (and so into TraceResult::querySeconds).

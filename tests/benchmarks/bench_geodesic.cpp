@@ -6,6 +6,7 @@
 #include "geodesic/tracer.h"
 #include "scene/scene_loader.h"
 #include "spacetime/metric_spacetime.h"
+#include "spacetime/kerr_schild_lanes.h"
 #include "spacetime/observer.h"
 
 #include <benchmark/benchmark.h>
@@ -111,10 +112,31 @@ void BM_KerrRightHandSideChained(benchmark::State& state) {
 }
 BENCHMARK(BM_KerrRightHandSideChained)->Arg(0)->Arg(1);
 
+// The same chain, kKerrLanes rays side by side through the lanes' right-hand side
+// (kerrSchildDerivativesLanes, with H; what traceGeodesics' lockstep lanes evaluate):
+// items are single-ray right-hand sides, so the time per item compares with the chained
+// one-ray benchmark above.
+void BM_KerrRightHandSideLanes(benchmark::State& state) {
+  const KerrSchildSpacetime st(oneHole(0.9), true);
+  const std::vector<GeodesicState> rays = fan(st);
+  GeodesicLanes y, d;
+  LaneScalars h;
+  for (int l = 0; l < kKerrLanes; ++l) y.setLane(l, rays[static_cast<std::size_t>(27 + 5 * l)]);
+  for (auto _ : state) {
+    kerrSchildDerivativesLanes(st, y, d, h);
+    for (int c = 0; c < 8; ++c)
+      for (int l = 0; l < kKerrLanes; ++l) y.v[c][l] += 1e-30 * (d.v[c][l] + h.v[l]);
+  }
+  benchmark::DoNotOptimize(y);
+  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()) * kKerrLanes);
+}
+BENCHMARK(BM_KerrRightHandSideLanes);
+
 // Whole rays of the Gyoto comparison's frame (scenes/bench/kerr_disk.toml, dopri5 1e-6,
 // render.accuracy 0.001, docs/benchmarks.md), every 8th pixel of every 8th row of the
 // 512^2 frame, one thread: accepted steps per second, with the attempts (accepted +
-// rejected) and queries per ray as counters.
+// rejected) and queries per ray as counters. Arg 0: one ray at a time (traceGeodesic);
+// 1: all of them through traceGeodesics (lockstep lanes, as the renderer traces a tile).
 void BM_KerrDiskRays(benchmark::State& state) {
   const char* root = std::getenv("BENDRAY_SOURCE_DIR");  // run from the source root, or set it
   const std::filesystem::path file = std::filesystem::path(root ? root : ".") / "scenes/bench/kerr_disk.toml";
@@ -124,14 +146,22 @@ void BM_KerrDiskRays(benchmark::State& state) {
   for (int j = 4; j < 512; j += 8)
     for (int i = 4; i < 512; i += 8) rays.push_back(renderer.camera().ray(i + 0.5, j + 0.5));
   std::int64_t steps = 0, rejected = 0, queries = 0;
+  const bool lanes = state.range(0) != 0;
+  std::vector<TraceResult> results(rays.size());
   for (auto _ : state) {
-    for (const GeodesicState& r : rays) {
-      const TraceResult res = traceGeodesic(renderer.spacetime(), r, renderer.traceOptions());
+    if (lanes) {
+      traceGeodesics(renderer.spacetime(), rays.data(), static_cast<int>(rays.size()), renderer.traceOptions(),
+                     results.data());
+    } else {
+      for (std::size_t k = 0; k < rays.size(); ++k)
+        results[k] = traceGeodesic(renderer.spacetime(), rays[k], renderer.traceOptions());
+    }
+    for (const TraceResult& res : results) {
       steps += res.steps;
       rejected += res.rejectedSteps;
       queries += res.segmentQueries;
-      benchmark::DoNotOptimize(res.hit.point);
     }
+    benchmark::DoNotOptimize(results.data());
   }
   const double perRay = 1.0 / (static_cast<double>(state.iterations()) * static_cast<double>(rays.size()));
   state.counters["steps_per_ray"] = static_cast<double>(steps) * perRay;
@@ -139,7 +169,7 @@ void BM_KerrDiskRays(benchmark::State& state) {
   state.counters["queries_per_ray"] = static_cast<double>(queries) * perRay;
   state.SetItemsProcessed(steps);
 }
-BENCHMARK(BM_KerrDiskRays)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_KerrDiskRays)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -3,6 +3,7 @@
 #include "cpu/cpu_renderer.h"
 #include "scene/mesh.h"
 #include "scene/scene_loader.h"
+#include "spacetime/kerr_schild_lanes.h"
 #include "physics_helpers.h"
 
 #include <gtest/gtest.h>
@@ -346,4 +347,89 @@ TEST(CpuRenderer, ChordsNearTheDiskCutTheCurveInsteadOfShorteningSteps) {
   // What remains is the integration error of dopri5 at 1e-6 accumulated from the camera at
   // r = 100 (measured 1.4e-4 M at most; the chords' share is below 1e-5 M).
   EXPECT_LT(worst, 3e-4);
+}
+
+namespace {
+
+// Every primary ray of `renderer` traced by traceGeodesics (lockstep lanes where the
+// spacetime allows) and one at a time by traceGeodesic: the same results bit for bit;
+// and the rendered image's AOVs are those of the one-ray results. Returns the number of
+// rays that hit geometry.
+int expectLanesEqualOneRay(const CpuRenderer& renderer) {
+  const Scene& s = renderer.scene();
+  std::vector<GeodesicState> starts;
+  for (int j = 0; j < s.render.height; ++j)
+    for (int i = 0; i < s.render.width; ++i) starts.push_back(renderer.camera().ray(i + 0.5, j + 0.5));
+  std::vector<TraceResult> lanes(starts.size());
+  traceGeodesics(renderer.spacetime(), starts.data(), static_cast<int>(starts.size()), renderer.traceOptions(),
+                 lanes.data());
+  CpuRenderer copy(s);
+  RenderOptions opt;
+  opt.quiet = true;
+  const Film film = copy.render(opt);
+  int hits = 0;
+  const auto same = [](const auto& a, const auto& b) { return std::memcmp(&a, &b, sizeof a) == 0; };
+  for (std::size_t k = 0; k < starts.size(); ++k) {
+    const int i = static_cast<int>(k) % s.render.width, j = static_cast<int>(k) / s.render.width;
+    const TraceResult one = traceGeodesic(renderer.spacetime(), starts[k], renderer.traceOptions());
+    const TraceResult& lane = lanes[k];
+    EXPECT_EQ(lane.fate, one.fate) << i << "," << j;
+    EXPECT_EQ(lane.steps, one.steps) << i << "," << j;
+    EXPECT_EQ(lane.rejectedSteps, one.rejectedSteps) << i << "," << j;
+    EXPECT_EQ(lane.segmentQueries, one.segmentQueries) << i << "," << j;
+    EXPECT_TRUE(same(lane.state, one.state)) << i << "," << j;
+    EXPECT_TRUE(same(lane.hit.point, one.hit.point)) << i << "," << j;
+    EXPECT_TRUE(same(lane.escapeDirection, one.escapeDirection)) << i << "," << j;
+    EXPECT_TRUE(same(lane.constraintMax, one.constraintMax)) << i << "," << j;
+    EXPECT_EQ(static_cast<int>(film.at(Aov::Fate, i, j)), static_cast<int>(one.fate)) << i << "," << j;
+    EXPECT_EQ(film.at(Aov::Steps, i, j), static_cast<float>(one.steps)) << i << "," << j;
+    if (one.fate == Fate::Hit) {
+      EXPECT_EQ(film.at(Aov::HitX, i, j), static_cast<float>(one.hit.point.x)) << i << "," << j;
+      ++hits;
+    }
+    if (one.fate == Fate::Escaped) {
+      EXPECT_EQ(film.at(Aov::EscapeX, i, j), static_cast<float>(one.escapeDirection.x)) << i << "," << j;
+    }
+    EXPECT_EQ(film.at(Aov::Constraint, i, j), static_cast<float>(one.constraintMax)) << i << "," << j;
+  }
+  return hits;
+}
+
+}  // namespace
+
+TEST(CpuRenderer, LockstepLanesGiveTheOneRayImageBitForBit) {
+  // The Gyoto comparison's frame (bench/kerr_disk at its settings), at 40 x 40.
+  const std::filesystem::path file = std::filesystem::path(BENDRAY_SOURCE_DIR) / "scenes/bench/kerr_disk.toml";
+  const CpuRenderer disk(loadScene(file, {"render.width=40", "render.height=40", "integrator.tolerance=1e-6",
+                                          "render.accuracy=0.001"}));
+  ASSERT_TRUE(kerrLanesSupported(disk.spacetime()));
+  EXPECT_GT(expectLanesEqualOneRay(disk), 200);
+  // Geometry close to the hole (a disk from 2.4 M, a sphere, a plane 3 M below), where
+  // rays end on hits, captures and escapes next to each other in the lanes; and spin 0
+  // (the Schwarzschild term).
+  for (const double spin : {0.9, 0.0}) {
+    Scene s = baseScene(36, 24);
+    s.spacetime.model = spin > 0 ? ModelKind::Kerr : ModelKind::Schwarzschild;
+    s.spacetime.masses = {hole(1.0, spin)};
+    s.camera.position = dvec3(0, 3, -25);
+    s.camera.lookAt = dvec3(0.0);
+    ObjectSpec ring;
+    ring.type = ObjectKind::Disk;
+    ring.inner = 2.4;
+    ring.outer = 10;
+    s.objects.push_back(ring);
+    ObjectSpec sphere;
+    sphere.type = ObjectKind::Sphere;
+    sphere.center = dvec3(4, 1, 3);
+    sphere.radius = 1.5;
+    s.objects.push_back(sphere);
+    ObjectSpec plane;
+    plane.type = ObjectKind::Plane;
+    plane.point = dvec3(0, -3, 0);
+    plane.normal = dvec3(0, 1, 0);
+    s.objects.push_back(plane);
+    const CpuRenderer near(s);
+    ASSERT_TRUE(kerrLanesSupported(near.spacetime()));
+    EXPECT_GT(expectLanesEqualOneRay(near), 200) << "spin " << spin;
+  }
 }

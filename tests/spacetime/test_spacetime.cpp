@@ -1,5 +1,6 @@
 // Spacetime tests: analytic vs automatic derivatives, limits, tetrads.
 #include "physics_helpers.h"
+#include "spacetime/kerr_schild_lanes.h"
 #include "spacetime/metric_spacetime.h"
 #include "spacetime/observer.h"
 #include "spacetime/orbits.h"
@@ -7,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cstring>
 #include <random>
 
 using namespace bendray;
@@ -112,6 +114,45 @@ TEST(Spacetime, KerrSchildHamiltonianFromTheRightHandSideEqualsTheHamiltonian) {
           ASSERT_EQ(d1.p[i], d2.p[i]);
         }
         ASSERT_NEAR(h, st.hamiltonian(s), 1e-14 * glm::dot(s.p, s.p)) << k;
+      }
+    }
+  }
+}
+
+TEST(Spacetime, KerrRightHandSideOverLanesEqualsTheOneRayRightHandSideBitForBit) {
+  // The lockstep tracer's right-hand side (kerrSchildDerivativesLanes, kKerrLanes rays
+  // side by side) gives each lane exactly KerrSchildSpacetime::derivatives with the
+  // Hamiltonian, from just outside the horizon to r = 60, on a tilted spin axis, a = 0.9,
+  // 0.999 and 0 (the Schwarzschild term); and a lane's result does not depend on its
+  // neighbours (the same ray in every lane).
+  std::mt19937 rng(17);
+  for (const double spin : {0.9, 0.999, 0.0}) {
+    const std::vector<MassSpec> hole = {holeAtOrigin(1.0, spin, glm::normalize(dvec3(0.1, 1, 0.2)))};
+    const KerrSchildSpacetime st(hole, spin > 0);
+    ASSERT_TRUE(kerrLanesSupported(st));
+    const double rPlus = 1.0 + std::sqrt(1.0 - spin * spin);
+    for (int k = 0; k < 200; ++k) {
+      GeodesicLanes in, out;
+      LaneScalars h;
+      GeodesicState one[kKerrLanes];
+      for (int l = 0; l < kKerrLanes; ++l) {
+        one[l] = randomState(rng, rPlus + 0.05, k % 2 ? 3.0 : 60.0);
+        in.setLane(l, one[l]);
+      }
+      kerrSchildDerivativesLanes(st, in, out, h);
+      GeodesicLanes same, sameOut;
+      LaneScalars sameH;
+      for (int l = 0; l < kKerrLanes; ++l) same.setLane(l, one[0]);
+      kerrSchildDerivativesLanes(st, same, sameOut, sameH);
+      for (int l = 0; l < kKerrLanes; ++l) {
+        GeodesicState d;
+        double hOne = 0;
+        st.derivatives(one[l], d, hOne);
+        const GeodesicState lane = out.lane(l);
+        ASSERT_EQ(std::memcmp(&lane, &d, sizeof d), 0) << "spin " << spin << " sample " << k << " lane " << l;
+        ASSERT_EQ(std::memcmp(&h.v[l], &hOne, sizeof hOne), 0) << "spin " << spin << " sample " << k << " lane " << l;
+        const GeodesicState first = out.lane(0), copy = sameOut.lane(l);
+        ASSERT_EQ(std::memcmp(&first, &copy, sizeof d), 0) << "lane " << l;
       }
     }
   }
