@@ -99,7 +99,7 @@ using Dopri5Result = Dopri5Stages<GeodesicState, double>;
 // for bit, and the right-hand sides of rays side by side overlap where one ray's stages
 // wait for each other.
 template <class State, class Scalar, class Rhs>
-void dopri5Stages(const Rhs& rhs, const State& y, const State& k1, const Scalar& h, Dopri5Stages<State, Scalar>& r) {
+[[gnu::always_inline]] inline void dopri5Stages(const Rhs& rhs, const State& y, const State& k1, const Scalar& h, Dopri5Stages<State, Scalar>& r) {
   State k2;
   r.k1 = k1;
   rhs(y + (h * (1.0 / 5.0)) * k1, k2, static_cast<Scalar*>(nullptr));
