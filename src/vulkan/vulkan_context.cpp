@@ -339,14 +339,18 @@ void Context::createDevice(bool needFloat64, bool wantClock) {
   };
   std::vector<const char*> enabled;
   void* chain = nullptr;
+  // Fills an extension's feature struct from the device.
+  const auto queryFeatures = [&](void* extensionFeatures) {
+    VkPhysicalDeviceFeatures2 query{};
+    query.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2;
+    query.pNext = extensionFeatures;
+    vkGetPhysicalDeviceFeatures2(physical_, &query);
+  };
   // The subgroup clock of the timed kernels (docs/vulkan.md, "Where the time goes").
   VkPhysicalDeviceShaderClockFeaturesKHR clock{};
   clock.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SHADER_CLOCK_FEATURES_KHR;
   if (wantClock && listed(VK_KHR_SHADER_CLOCK_EXTENSION_NAME)) {
-    VkPhysicalDeviceFeatures2 query{};
-    query.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2;
-    query.pNext = &clock;
-    vkGetPhysicalDeviceFeatures2(physical_, &query);
+    queryFeatures(&clock);
     if (clock.shaderSubgroupClock == VK_TRUE) {
       clock.shaderDeviceClock = VK_FALSE;
       clock.pNext = chain;
@@ -360,10 +364,7 @@ void Context::createDevice(bool needFloat64, bool wantClock) {
   VkPhysicalDevicePipelineExecutablePropertiesFeaturesKHR executable{};
   executable.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PIPELINE_EXECUTABLE_PROPERTIES_FEATURES_KHR;
   if (listed(VK_KHR_PIPELINE_EXECUTABLE_PROPERTIES_EXTENSION_NAME)) {
-    VkPhysicalDeviceFeatures2 query{};
-    query.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2;
-    query.pNext = &executable;
-    vkGetPhysicalDeviceFeatures2(physical_, &query);
+    queryFeatures(&executable);
     if (executable.pipelineExecutableInfo == VK_TRUE) {
       executable.pNext = chain;
       chain = &executable;
