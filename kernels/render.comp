@@ -265,6 +265,26 @@ GpuTriangle triangleAt(int k) {
   return triangles3[i];
 }
 
+// No child reference (INT_MIN: leaf references, -(first * 4 + count - 1) - 1, stay far above it).
+const int kNoRef = int(0x80000000u);
+
+// One inner node of an ordered traversal: its children hit on [0, tFar], the nearer
+// returned to visit next and the farther in `later` to push (kNoRef where none).
+int visitNode(int ref, vec3 o, vec3 invD, float tFar, out int later) {
+  const GpuBvhNode node = nodeAt(ref);
+  float enter0, enter1;
+  const bool hit0 = hitsBoxAt(node.child0Lower.xyz, node.child0Upper.xyz, o, invD, tFar, enter0);
+  const bool hit1 = hitsBoxAt(node.child1Lower.xyz, node.child1Upper.xyz, o, invD, tFar, enter1);
+  const int ref0 = floatBitsToInt(node.child0Lower.w), ref1 = floatBitsToInt(node.child1Lower.w);
+  later = kNoRef;
+  if (hit0 && hit1) {
+    const bool swap = enter1 < enter0;
+    later = swap ? ref0 : ref1;
+    return swap ? ref1 : ref0;
+  }
+  return hit0 ? ref0 : hit1 ? ref1 : kNoRef;
+}
+
 // The nearest triangle of the mesh BVH at `root` on o + t d with t <= hit.t (object
 // space): hit.t and hit.normal (object space, unit) updated where one is found.
 bool intersectMesh(int root, rvec3 o, rvec3 d, inout Hit hit) {
@@ -276,21 +296,10 @@ bool intersectMesh(int root, rvec3 o, rvec3 d, inout Hit hit) {
   real bestU = R(0.0), bestV = R(0.0);
   while (true) {
     if (ref >= 0) {
-      const GpuBvhNode node = nodeAt(ref);
-      float enter0, enter1;
-      const bool hit0 = hitsBoxAt(node.child0Lower.xyz, node.child0Upper.xyz, of, invD, float(hit.t), enter0);
-      const bool hit1 = hitsBoxAt(node.child1Lower.xyz, node.child1Upper.xyz, of, invD, float(hit.t), enter1);
-      const int ref0 = floatBitsToInt(node.child0Lower.w), ref1 = floatBitsToInt(node.child1Lower.w);
-      if (hit0 && hit1) {
-        const bool swap = enter1 < enter0;
-        stack[top++] = swap ? ref0 : ref1;
-        ref = swap ? ref1 : ref0;
-        continue;
-      }
-      if (hit0 || hit1) {
-        ref = hit0 ? ref0 : ref1;
-        continue;
-      }
+      int later;
+      ref = visitNode(ref, of, invD, float(hit.t), later);
+      if (later != kNoRef) stack[top++] = later;
+      if (ref != kNoRef) continue;
     } else {
       const int first = (-ref - 1) >> 2, count = ((-ref - 1) & 3) + 1;
       for (int j = first; j < first + count; ++j) {
@@ -373,21 +382,10 @@ bool intersectSceneUntimed(rvec3 o, rvec3 d, real tFar, out Hit hit) {
   const vec3 invD = safeInverse(df);
   while (true) {
     if (ref >= 0) {
-      const GpuBvhNode node = nodeAt(ref);
-      float enter0, enter1;
-      const bool hit0 = hitsBoxAt(node.child0Lower.xyz, node.child0Upper.xyz, of, invD, float(hit.t), enter0);
-      const bool hit1 = hitsBoxAt(node.child1Lower.xyz, node.child1Upper.xyz, of, invD, float(hit.t), enter1);
-      const int ref0 = floatBitsToInt(node.child0Lower.w), ref1 = floatBitsToInt(node.child1Lower.w);
-      if (hit0 && hit1) {
-        const bool swap = enter1 < enter0;
-        stack[top++] = swap ? ref0 : ref1;
-        ref = swap ? ref1 : ref0;
-        continue;
-      }
-      if (hit0 || hit1) {
-        ref = hit0 ? ref0 : ref1;
-        continue;
-      }
+      int later;
+      ref = visitNode(ref, of, invD, float(hit.t), later);
+      if (later != kNoRef) stack[top++] = later;
+      if (ref != kNoRef) continue;
     } else {
       const int first = (-ref - 1) >> 2, count = ((-ref - 1) & 3) + 1;
       for (int k = first; k < first + count; ++k) {
