@@ -34,6 +34,27 @@ MassSpec hole(double mass = 1.0, double spin = 0.0) {
   return m;
 }
 
+// A hole (Kerr for spin > 0, else Schwarzschild) seen from (0, 3, -25), a thin disk
+// from 2.4 M to 10 M in its equatorial plane and a sphere of radius 1.5 at `sphere`.
+Scene diskAndSphereNearHole(int w, int h, double spin, dvec3 sphere) {
+  Scene s = baseScene(w, h);
+  s.spacetime.model = spin > 0 ? ModelKind::Kerr : ModelKind::Schwarzschild;
+  s.spacetime.masses = {hole(1.0, spin)};
+  s.camera.position = dvec3(0, 3, -25);
+  s.camera.lookAt = dvec3(0.0);
+  ObjectSpec disk;
+  disk.type = ObjectKind::Disk;
+  disk.inner = 2.4;
+  disk.outer = 10;
+  s.objects.push_back(disk);
+  ObjectSpec ball;
+  ball.type = ObjectKind::Sphere;
+  ball.center = sphere;
+  ball.radius = 1.5;
+  s.objects.push_back(ball);
+  return s;
+}
+
 }  // namespace
 
 TEST(CpuRenderer, SchwarzschildShadowRadiusSeenByAStaticObserver) {
@@ -70,22 +91,8 @@ TEST(CpuRenderer, SchwarzschildShadowRadiusSeenByAStaticObserver) {
 }
 
 TEST(CpuRenderer, AovsAreConsistentAndDeterministicAcrossThreadCounts) {
-  Scene s = baseScene(48, 32);
-  s.spacetime.model = ModelKind::Kerr;
-  s.spacetime.masses = {hole(1.0, 0.9)};
-  s.camera.position = dvec3(0, 3, -25);
-  s.camera.lookAt = dvec3(0.0);
+  Scene s = diskAndSphereNearHole(48, 32, 0.9, dvec3(6, 1, 4));
   s.render.samples = 2;
-  ObjectSpec disk;
-  disk.type = ObjectKind::Disk;
-  disk.inner = 2.4;
-  disk.outer = 10;
-  s.objects.push_back(disk);
-  ObjectSpec sphere;
-  sphere.type = ObjectKind::Sphere;
-  sphere.center = dvec3(6, 1, 4);
-  sphere.radius = 1.5;
-  s.objects.push_back(sphere);
   s.lights.push_back(Light{LightKind::Point, dvec3(5, 10, -10), dvec3(300.0)});
   CpuRenderer renderer(s);
   RenderOptions one, two;
@@ -408,21 +415,7 @@ TEST(CpuRenderer, LockstepLanesGiveTheOneRayImageBitForBit) {
   // rays end on hits, captures and escapes next to each other in the lanes; and spin 0
   // (the Schwarzschild term).
   for (const double spin : {0.9, 0.0}) {
-    Scene s = baseScene(36, 24);
-    s.spacetime.model = spin > 0 ? ModelKind::Kerr : ModelKind::Schwarzschild;
-    s.spacetime.masses = {hole(1.0, spin)};
-    s.camera.position = dvec3(0, 3, -25);
-    s.camera.lookAt = dvec3(0.0);
-    ObjectSpec ring;
-    ring.type = ObjectKind::Disk;
-    ring.inner = 2.4;
-    ring.outer = 10;
-    s.objects.push_back(ring);
-    ObjectSpec sphere;
-    sphere.type = ObjectKind::Sphere;
-    sphere.center = dvec3(4, 1, 3);
-    sphere.radius = 1.5;
-    s.objects.push_back(sphere);
+    Scene s = diskAndSphereNearHole(36, 24, spin, dvec3(4, 1, 3));
     ObjectSpec plane;
     plane.type = ObjectKind::Plane;
     plane.point = dvec3(0, -3, 0);
