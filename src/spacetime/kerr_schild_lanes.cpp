@@ -1,5 +1,13 @@
 #include "spacetime/kerr_schild_lanes.h"
 
+// The test suite compiles this file a second time for the baseline target alone, under
+// another name (tests/spacetime/kerr_lanes_baseline.cpp), so that the clone a CPU without
+// AVX2 runs is tested on every machine.
+#ifndef BENDRAY_LANES_FUNCTION
+#define BENDRAY_LANES_FUNCTION kerrSchildDerivativesLanes
+#define BENDRAY_LANES_TARGETS __attribute__((target_clones("avx2", "default")))
+#endif
+
 namespace bendray {
 
 namespace {
@@ -54,8 +62,8 @@ template <bool kSpin>
 
 }  // namespace
 
-__attribute__((target_clones("avx2", "default")))
-void kerrSchildDerivativesLanes(const KerrSchildSpacetime& st, const GeodesicLanes& s, GeodesicLanes& ds,
+BENDRAY_LANES_TARGETS
+void BENDRAY_LANES_FUNCTION(const KerrSchildSpacetime& st, const GeodesicLanes& s, GeodesicLanes& ds,
                                 LaneScalars& hamiltonian) {
   const MassTerm& m = st.masses().front();
   if (m.a == 0) laneTerms<false>(m, s, ds, hamiltonian);

@@ -119,40 +119,51 @@ TEST(Spacetime, KerrSchildHamiltonianFromTheRightHandSideEqualsTheHamiltonian) {
   }
 }
 
+namespace bendray {
+// kerr_lanes_baseline.cpp: the same source built for the baseline target alone.
+void kerrSchildDerivativesLanesBaseline(const KerrSchildSpacetime& st, const GeodesicLanes& s, GeodesicLanes& ds,
+                                        LaneScalars& hamiltonian);
+}  // namespace bendray
+
 TEST(Spacetime, KerrRightHandSideOverLanesEqualsTheOneRayRightHandSideBitForBit) {
   // The lockstep tracer's right-hand side (kerrSchildDerivativesLanes, kKerrLanes rays
   // side by side) gives each lane exactly KerrSchildSpacetime::derivatives with the
   // Hamiltonian, from just outside the horizon to r = 60, on a tilted spin axis, a = 0.9,
   // 0.999 and 0 (the Schwarzschild term); and a lane's result does not depend on its
-  // neighbours (the same ray in every lane).
-  std::mt19937 rng(17);
-  for (const double spin : {0.9, 0.999, 0.0}) {
-    const std::vector<MassSpec> hole = {holeAtOrigin(1.0, spin, glm::normalize(dvec3(0.1, 1, 0.2)))};
-    const KerrSchildSpacetime st(hole, spin > 0);
-    ASSERT_TRUE(kerrLanesSupported(st));
-    const double rPlus = 1.0 + std::sqrt(1.0 - spin * spin);
-    for (int k = 0; k < 200; ++k) {
-      GeodesicLanes in, out;
-      LaneScalars h;
-      GeodesicState one[kKerrLanes];
-      for (int l = 0; l < kKerrLanes; ++l) {
-        one[l] = randomState(rng, rPlus + 0.05, k % 2 ? 3.0 : 60.0);
-        in.setLane(l, one[l]);
-      }
-      kerrSchildDerivativesLanes(st, in, out, h);
-      GeodesicLanes same, sameOut;
-      LaneScalars sameH;
-      for (int l = 0; l < kKerrLanes; ++l) same.setLane(l, one[0]);
-      kerrSchildDerivativesLanes(st, same, sameOut, sameH);
-      for (int l = 0; l < kKerrLanes; ++l) {
-        GeodesicState d;
-        double hOne = 0;
-        st.derivatives(one[l], d, hOne);
-        const GeodesicState lane = out.lane(l);
-        ASSERT_EQ(std::memcmp(&lane, &d, sizeof d), 0) << "spin " << spin << " sample " << k << " lane " << l;
-        ASSERT_EQ(std::memcmp(&h.v[l], &hOne, sizeof hOne), 0) << "spin " << spin << " sample " << k << " lane " << l;
-        const GeodesicState first = out.lane(0), copy = sameOut.lane(l);
-        ASSERT_EQ(std::memcmp(&first, &copy, sizeof d), 0) << "lane " << l;
+  // neighbours (the same ray in every lane). Both the clone the dispatcher picks here
+  // (AVX2 where the CPU has it) and the baseline build are checked.
+  using Lanes = void (*)(const KerrSchildSpacetime&, const GeodesicLanes&, GeodesicLanes&, LaneScalars&);
+  for (const Lanes lanesRhs : {Lanes(&kerrSchildDerivativesLanes), Lanes(&kerrSchildDerivativesLanesBaseline)}) {
+    SCOPED_TRACE(lanesRhs == &kerrSchildDerivativesLanes ? "dispatched clone" : "baseline build");
+    std::mt19937 rng(17);
+    for (const double spin : {0.9, 0.999, 0.0}) {
+      const std::vector<MassSpec> hole = {holeAtOrigin(1.0, spin, glm::normalize(dvec3(0.1, 1, 0.2)))};
+      const KerrSchildSpacetime st(hole, spin > 0);
+      ASSERT_TRUE(kerrLanesSupported(st));
+      const double rPlus = 1.0 + std::sqrt(1.0 - spin * spin);
+      for (int k = 0; k < 200; ++k) {
+        GeodesicLanes in, out;
+        LaneScalars h;
+        GeodesicState one[kKerrLanes];
+        for (int l = 0; l < kKerrLanes; ++l) {
+          one[l] = randomState(rng, rPlus + 0.05, k % 2 ? 3.0 : 60.0);
+          in.setLane(l, one[l]);
+        }
+        lanesRhs(st, in, out, h);
+        GeodesicLanes same, sameOut;
+        LaneScalars sameH;
+        for (int l = 0; l < kKerrLanes; ++l) same.setLane(l, one[0]);
+        lanesRhs(st, same, sameOut, sameH);
+        for (int l = 0; l < kKerrLanes; ++l) {
+          GeodesicState d;
+          double hOne = 0;
+          st.derivatives(one[l], d, hOne);
+          const GeodesicState lane = out.lane(l);
+          ASSERT_EQ(std::memcmp(&lane, &d, sizeof d), 0) << "spin " << spin << " sample " << k << " lane " << l;
+          ASSERT_EQ(std::memcmp(&h.v[l], &hOne, sizeof hOne), 0) << "spin " << spin << " sample " << k << " lane " << l;
+          const GeodesicState first = out.lane(0), copy = sameOut.lane(l);
+          ASSERT_EQ(std::memcmp(&first, &copy, sizeof d), 0) << "lane " << l;
+        }
       }
     }
   }
@@ -212,7 +223,9 @@ TEST(Spacetime, IscoCartesianRadiusLiesOnTheIsco) {
     const double rho = iscoCartesianRadius(mass, spin, true);
     for (const dvec3 p : {dvec3(rho, 0, 0), dvec3(0, 0, rho), rho * glm::normalize(dvec3(1, 0, -1))})
       EXPECT_NEAR(st.massRadius(0, p), iscoRadius(mass, spin, true), 1e-12) << spin;
-    if (spin > 0) EXPECT_GT(rho, iscoRadius(mass, spin, true) + 1e-3) << spin;
+    if (spin > 0) {
+      EXPECT_GT(rho, iscoRadius(mass, spin, true) + 1e-3) << spin;
+    }
   }
 }
 
