@@ -409,12 +409,12 @@ int Context::findMemoryType(std::uint32_t typeBits, VkMemoryPropertyFlags flags,
   return -1;
 }
 
-std::uint64_t Context::heapBytes(std::uint32_t typeBits, VkMemoryPropertyFlags flags) const {
-  std::uint64_t largest = 0;
-  for (std::uint32_t i = 0; i < memory_.memoryTypeCount; ++i)
-    if ((typeBits & (1u << i)) && (memory_.memoryTypes[i].propertyFlags & flags) == flags)
-      largest = std::max<std::uint64_t>(largest, memory_.memoryHeaps[memory_.memoryTypes[i].heapIndex].size);
-  return largest;
+std::uint64_t Context::heapBytes(std::uint32_t type) const {
+  return memory_.memoryHeaps[memory_.memoryTypes[type].heapIndex].size;
+}
+
+bool Context::deviceLocal(std::uint32_t type) const {
+  return (memory_.memoryTypes[type].propertyFlags & VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT) != 0;
 }
 
 VkResult Context::injectedFault(Site site) {
@@ -594,7 +594,7 @@ VkBuffer Buffer::makeBuffer(VkBufferUsageFlags usage) {
   info.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
   VkBuffer buffer = VK_NULL_HANDLE;
   const VkResult r = vkCreateBuffer(context_.device(), &info, nullptr, &buffer);
-  if (r != VK_SUCCESS) fail(r, "vkCreateBuffer", size_, VK_NULL_HANDLE);
+  if (r != VK_SUCCESS) fail(r, "vkCreateBuffer", size_, -1);
   return buffer;
 }
 
@@ -610,18 +610,18 @@ void Buffer::bindMemory(VkBuffer buffer, std::uint32_t type, VkDeviceMemory& mem
   if (r == VK_SUCCESS) r = vkAllocateMemory(d, &alloc, nullptr, &memory);
   if (r != VK_SUCCESS) {
     memory = VK_NULL_HANDLE;
-    fail(r, "vkAllocateMemory", req.size, buffer);
+    fail(r, "vkAllocateMemory", req.size, static_cast<int>(type));
   }
   context_.noteAllocation(size_);
   ++counted_;
   r = vkBindBufferMemory(d, buffer, memory, 0);
-  if (r != VK_SUCCESS) fail(r, "vkBindBufferMemory", req.size, buffer);
+  if (r != VK_SUCCESS) fail(r, "vkBindBufferMemory", req.size, static_cast<int>(type));
   if (!map) return;
   r = context_.injectedFault(Context::Site::Map);
   if (r == VK_SUCCESS) r = vkMapMemory(d, memory, 0, VK_WHOLE_SIZE, 0, &mapped_);
   if (r != VK_SUCCESS) {
     mapped_ = nullptr;
-    fail(r, "vkMapMemory", req.size, buffer);
+    fail(r, "vkMapMemory", req.size, static_cast<int>(type));
   }
   mappedMemory_ = memory;
 }
@@ -648,17 +648,17 @@ void Buffer::copy(VkBuffer from, VkBuffer to, bool toDevice) {
   context_.submitAndWait(commands);
 }
 
-void Buffer::fail(VkResult result, const char* call, std::uint64_t bytes, VkBuffer buffer) {
+void Buffer::fail(VkResult result, const char* call, std::uint64_t bytes, int type) {
   const std::size_t before = context_.allocatedBytes() - static_cast<std::size_t>(counted_) * size_;
   const int buffers = context_.allocations() - counted_;
   if (result == VK_ERROR_OUT_OF_DEVICE_MEMORY || result == VK_ERROR_OUT_OF_HOST_MEMORY) {
     std::string heap;
     if (bytes > context_.maxAllocationBytes())
       heap = fmt::format(", over the device's maxMemoryAllocationSize {}", formatBytes(context_.maxAllocationBytes()));
-    if (result == VK_ERROR_OUT_OF_DEVICE_MEMORY && buffer != VK_NULL_HANDLE) {
-      VkMemoryRequirements req;
-      vkGetBufferMemoryRequirements(context_.device(), buffer, &req);
-      heap += fmt::format(", in a memory heap of {}", formatBytes(context_.heapBytes(req.memoryTypeBits, kHostVisible)));
+    if (result == VK_ERROR_OUT_OF_DEVICE_MEMORY && type >= 0) {
+      const auto t = static_cast<std::uint32_t>(type);
+      heap += fmt::format(", in a {} memory heap of {}", context_.deviceLocal(t) ? "device-local" : "host",
+                          formatBytes(context_.heapBytes(t)));
     }
     const std::string earlier =
         buffers == 0 ? std::string("the first buffer")

@@ -118,8 +118,9 @@ class Context {
   void noteRelease(std::size_t bytes) { allocatedBytes_ -= bytes, --allocations_; }
   std::size_t allocatedBytes() const { return allocatedBytes_; }
   int allocations() const { return allocations_; }
-  // Size of the largest heap the memory types in `typeBits` with `flags` live in.
-  std::uint64_t heapBytes(std::uint32_t typeBits, VkMemoryPropertyFlags flags) const;
+  // Size of the heap memory type `type` lives in, and whether that type is device-local.
+  std::uint64_t heapBytes(std::uint32_t type) const;
+  bool deviceLocal(std::uint32_t type) const;
 
   // Device limits for a storage buffer (maxStorageBufferRange, maxMemoryAllocationSize):
   // a Buffer past them warns on stderr (docs/vulkan.md, "Faults").
@@ -208,7 +209,8 @@ class Buffer {
   // Allocates `buffer`'s memory in memory type `type` and binds it (mapping it when `map`).
   void bindMemory(VkBuffer buffer, std::uint32_t type, VkDeviceMemory& memory, bool map);
   void copy(VkBuffer from, VkBuffer to, bool toDevice);
-  [[noreturn]] void fail(VkResult result, const char* call, std::uint64_t bytes, VkBuffer buffer);
+  // `type`: the memory type an allocation failed in, or -1 where none was chosen yet.
+  [[noreturn]] void fail(VkResult result, const char* call, std::uint64_t bytes, int type);
 
   Context& context_;
   std::string purpose_;

@@ -147,7 +147,9 @@ TEST_F(VulkanFaults, OutOfDeviceMemorySaysHowMuchAndForWhat) {
   expectCleanFailure(r, "out of device memory (VK_ERROR_OUT_OF_DEVICE_MEMORY) allocating", 0, fileCount());
   EXPECT_NE(r.output.find(" bytes"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("for the scene parameters"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("memory heap of"), std::string::npos) << r.output;
+  // The heap of the memory type the allocation failed in: the scene parameters go to
+  // device-local memory (on lavapipe its one heap, 2 GiB, is device-local too).
+  EXPECT_NE(r.output.find("in a device-local memory heap of"), std::string::npos) << r.output;
 }
 
 TEST_F(VulkanFaults, OutOfHostMemory) {
