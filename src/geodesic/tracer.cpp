@@ -1,7 +1,7 @@
 #include "geodesic/tracer.h"
 
 #include "geodesic/integrators.h"
-#include "spacetime/kerr_schild_lanes.h"
+#include "geodesic/dopri5_lanes.h"
 
 #include <shared/straight_tail.h>
 
@@ -420,7 +420,7 @@ TraceResult traceImpl(const ST& st, const GeodesicState& start, const TraceOptio
 
 // kKerrLanes rays in lockstep: each lane a GeodesicWalk of its own (state, step,
 // controller memory, fate), the dopri5 stages of all lanes waiting for an attempt
-// computed together (dopri5Stages over kerrSchildDerivativesLanes); the rest (error
+// computed together (kerrSchildDopri5Lanes, geodesic/dopri5_lanes.h); the rest (error
 // norm, accept or reject, geometry, capture, escape) lane by lane. A lane whose ray has
 // its fate takes the next ray, so lanes stay busy until the rays run out; lanes left
 // idle at the end compute a copy of a busy lane's stages, which nobody reads.
@@ -449,13 +449,9 @@ void traceLanes(const KerrSchildSpacetime& st, const GeodesicState* starts, int 
     }
   };
   for (int l = 0; l < W; ++l) refill(l);
-  const auto rhs = [&st](const GeodesicLanes& in, GeodesicLanes& out, LaneScalars* hamiltonian) {
-    LaneScalars unused;
-    kerrSchildDerivativesLanes(st, in, out, hamiltonian ? *hamiltonian : unused);
-  };
   GeodesicLanes y, f;
   LaneScalars h;
-  Dopri5Stages<GeodesicLanes, LaneScalars> r;
+  Dopri5Lanes r;
   int busy[W];
   for (;;) {
     int n = 0;
@@ -468,7 +464,7 @@ void traceLanes(const KerrSchildSpacetime& st, const GeodesicState* starts, int 
       f.setLane(k, walk.rate());
       h.v[k] = walk.step();
     }
-    dopri5Stages(rhs, y, f, h, r);
+    kerrSchildDopri5Lanes(st, y, f, h, r);
     for (int k = 0; k < n; ++k) {
       const int l = busy[k];
       const Dopri5Result one{r.y5.lane(k), r.err.lane(k), r.k1.lane(k), r.k3.lane(k), r.k4.lane(k),

@@ -1,6 +1,7 @@
 // Geodesic tests against analytic physics: deflection (weak and strong field), the
 // integrators' convergence orders, photon orbits and their instability, conservation.
 #include "geodesic/camera.h"
+#include "geodesic/dopri5_lanes.h"
 #include "geodesic/integrators.h"
 #include "geodesic/tracer.h"
 #include "physics_helpers.h"
@@ -10,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
 
 using namespace bendray;
 using bendray::testing::darwinDeflection;
@@ -211,6 +213,58 @@ GeodesicState kerrCircularPhoton(double mass, double spin, bool prograde) {
 }
 
 }  // namespace
+
+namespace bendray {
+// dopri5_lanes_baseline.cpp: the same source built for the baseline target alone.
+void kerrSchildDopri5LanesBaseline(const KerrSchildSpacetime& st, const GeodesicLanes& y, const GeodesicLanes& k1,
+                                   const LaneScalars& h, Dopri5Lanes& r);
+}  // namespace bendray
+
+TEST(Integrators, Dopri5StepOverLanesEqualsTheOneRayStepBitForBit) {
+  // The lockstep tracer's step (kerrSchildDopri5Lanes) gives each lane exactly
+  // dopri5Step's stages, end state, error and Hamiltonian, for null rays of random
+  // directions from r = 2.2 to 40 with steps from 1e-3 to 3 (some far too long, so
+  // errors are large), a = 0.9 on a tilted axis and a = 0; both the clone the dispatcher
+  // picks here (AVX2 where the CPU has it) and the baseline build.
+  using Step = void (*)(const KerrSchildSpacetime&, const GeodesicLanes&, const GeodesicLanes&, const LaneScalars&,
+                        Dopri5Lanes&);
+  for (const Step lanesStep : {Step(&kerrSchildDopri5Lanes), Step(&kerrSchildDopri5LanesBaseline)}) {
+    SCOPED_TRACE(lanesStep == &kerrSchildDopri5Lanes ? "dispatched clone" : "baseline build");
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<double> unit(-1.0, 1.0), radius(2.2, 40.0), logStep(-3.0, 0.5);
+    for (const double spin : {0.9, 0.0}) {
+      const KerrSchildSpacetime st({holeAtOrigin(1.0, spin, glm::normalize(dvec3(0.1, 1, 0.2)))}, spin > 0);
+      for (int k = 0; k < 50; ++k) {
+        GeodesicLanes y, f;
+        LaneScalars h;
+        GeodesicState one[kKerrLanes];
+        for (int l = 0; l < kKerrLanes; ++l) {
+          dvec3 x(unit(rng), unit(rng), unit(rng)), d(unit(rng), unit(rng), unit(rng));
+          if (glm::length(x) < 1e-3) x = dvec3(1, 0, 0);
+          if (glm::length(d) < 1e-3) d = dvec3(0, 1, 0);
+          one[l] = nullState(st, radius(rng) * glm::normalize(x), glm::normalize(d));
+          y.setLane(l, one[l]);
+          f.setLane(l, evalRhs(st, one[l]));
+          h.v[l] = std::pow(10.0, logStep(rng));
+        }
+        Dopri5Lanes r;
+        lanesStep(st, y, f, h, r);
+        for (int l = 0; l < kKerrLanes; ++l) {
+          const Dopri5Result want = dopri5Step(st, one[l], evalRhs(st, one[l]), h.v[l]);
+          const GeodesicState got[] = {r.y5.lane(l), r.err.lane(l), r.k1.lane(l), r.k3.lane(l),
+                                       r.k4.lane(l), r.k5.lane(l), r.k6.lane(l), r.k7.lane(l)};
+          const GeodesicState expected[] = {want.y5, want.err, want.k1, want.k3, want.k4, want.k5, want.k6, want.k7};
+          for (int s = 0; s < 8; ++s)
+            for (int i = 0; i < 4; ++i) {
+              ASSERT_EQ(got[s].x[i], expected[s].x[i]) << "state " << s << " lane " << l << " case " << k;
+              ASSERT_EQ(got[s].p[i], expected[s].p[i]) << "state " << s << " lane " << l << " case " << k;
+            }
+          ASSERT_EQ(r.h5.v[l], want.h5) << "lane " << l << " case " << k;
+        }
+      }
+    }
+  }
+}
 
 TEST(PhotonOrbits, CircularOrbitsStayCircularForOneOrbit) {
   struct Case { double spin; bool prograde; };
