@@ -321,10 +321,10 @@ class GeodesicWalk {
     constexpr int kMaxDepth = 24;  // sagitta / 4^24: far below any tolerance
     Piece pending[kMaxDepth + 2];
     int top = 0;
-    pending[top++] = {0.0, 1.0, x0_, x1, 0};
     double along = 0;  // path length to the current piece along the earlier chords
-    while (top > 0) {
-      const Piece c = pending[--top];
+    // The whole step first (held in registers: a copy through the stack costs a stalled
+    // load on most steps, those that need one chord), then the pieces pending.
+    for (Piece c{0.0, 1.0, x0_, x1, 0};; c = pending[--top]) {
       if (opt_.segmentTolerance > 0 && c.depth < kMaxDepth) {
         const double tm = 0.5 * (c.ta + c.tb);
         const dvec3 pm = dense_.position(tm);
@@ -379,8 +379,8 @@ class GeodesicWalk {
         }
       }
       along += pieceChord;
+      if (top == 0) return false;
     }
-    return false;
   }
 
   const ST& st_;
