@@ -1,10 +1,13 @@
 #include "geodesic/dopri5_lanes.h"
 
+#include <cmath>
+
 // The test suite compiles this file a second time for the baseline target alone, under
 // another name (tests/geodesic/dopri5_lanes_baseline.cpp), so that the clone a CPU
 // without AVX2 runs is tested on every machine.
 #ifndef BENDRAY_DOPRI5_LANES_FUNCTION
 #define BENDRAY_DOPRI5_LANES_FUNCTION kerrSchildDopri5Lanes
+#define BENDRAY_DOPRI5_LANES_NORMS dopri5LaneErrorNorms
 #define BENDRAY_DOPRI5_LANES_TARGETS __attribute__((target_clones("avx2", "default")))
 #endif
 
@@ -77,6 +80,26 @@ void BENDRAY_DOPRI5_LANES_FUNCTION(const KerrSchildSpacetime& st, const Geodesic
       r.err.v[c][l] = h.v[l] * ((71.0 / 57600.0) * k1.v[c][l] + (-71.0 / 16695.0) * r.k3.v[c][l] +
                                 (71.0 / 1920.0) * r.k4.v[c][l] + (-17253.0 / 339200.0) * r.k5.v[c][l] +
                                 (22.0 / 525.0) * r.k6.v[c][l] + (-1.0 / 40.0) * r.k7.v[c][l]);
+}
+
+BENDRAY_DOPRI5_LANES_TARGETS
+void BENDRAY_DOPRI5_LANES_NORMS(const GeodesicLanes& err, const GeodesicLanes& y, double tolerance,
+                                const LaneScalars& lengthScale, LaneScalars& norm) {
+  for (int l = 0; l < W; ++l) {
+    const double sx = tolerance * lengthScale.v[l];
+    // std::max(|p_t|, glm::length(p)) as dopri5ErrorNorm takes it: (a < b) ? b : a, and
+    // the length as glm sums the squares, (x^2 + y^2) + z^2.
+    const double pt = std::abs(y.v[4][l]);
+    const double p = std::sqrt(y.v[5][l] * y.v[5][l] + y.v[6][l] * y.v[6][l] + y.v[7][l] * y.v[7][l]);
+    const double sp = tolerance * (pt < p ? p : pt);
+    double e2 = 0;
+    for (int i = 1; i < 4; ++i) {
+      e2 += (err.v[i][l] / sx) * (err.v[i][l] / sx);
+      e2 += (err.v[4 + i][l] / sp) * (err.v[4 + i][l] / sp);
+    }
+    const double n = std::sqrt(e2 / 6.0);
+    norm.v[l] = std::isfinite(n) ? n : 1e10;
+  }
 }
 
 }  // namespace bendray

@@ -20,4 +20,10 @@ using Dopri5Lanes = Dopri5Stages<GeodesicLanes, LaneScalars>;
 void kerrSchildDopri5Lanes(const KerrSchildSpacetime& st, const GeodesicLanes& y, const GeodesicLanes& k1,
                            const LaneScalars& h, Dopri5Lanes& r);
 
+// Lane by lane, norm = dopri5ErrorNorm(err, y, tolerance, lengthScale) (integrators.h),
+// bit for bit: the rays' error norms side by side, where one ray's would wait on its
+// chain of square roots and divisions.
+void dopri5LaneErrorNorms(const GeodesicLanes& err, const GeodesicLanes& y, double tolerance,
+                          const LaneScalars& lengthScale, LaneScalars& norm);
+
 }  // namespace bendray

@@ -15,6 +15,7 @@
 #include "spacetime/spacetime.h"
 
 #include <algorithm>
+#include <cmath>
 
 namespace bendray {
 
@@ -117,6 +118,22 @@ template <class State, class Scalar, class Rhs>
   rhs(r.y5, r.k7, &r.h5);
   r.err = h * ((71.0 / 57600.0) * k1 + (-71.0 / 16695.0) * r.k3 + (71.0 / 1920.0) * r.k4 +
                (-17253.0 / 339200.0) * r.k5 + (22.0 / 525.0) * r.k6 + (-1.0 / 40.0) * r.k7);
+}
+
+// dopri5's error norm, the root mean square of err (y5 - y4) with positions relative to
+// tolerance * lengthScale (the local length scale) and momenta to tolerance * |p| (the
+// larger of |p_t| and the spatial |p| of y, the step's start); a non-finite norm is 1e10
+// (a rejection). The lanes' version (dopri5LaneErrorNorms) runs the same operations.
+inline double dopri5ErrorNorm(const GeodesicState& err, const GeodesicState& y, double tolerance, double lengthScale) {
+  const double sx = tolerance * lengthScale;
+  const double sp = tolerance * std::max(std::abs(y.p.x), glm::length(dvec3(y.p.y, y.p.z, y.p.w)));
+  double e2 = 0;
+  for (int i = 1; i < 4; ++i) {
+    e2 += (err.x[i] / sx) * (err.x[i] / sx);
+    e2 += (err.p[i] / sp) * (err.p[i] / sp);
+  }
+  const double norm = std::sqrt(e2 / 6.0);
+  return std::isfinite(norm) ? norm : 1e10;
 }
 
 template <class ST>

@@ -135,19 +135,16 @@ class GeodesicWalk {
     return attemptAllowed();
   }
 
-  // dopri5's attempt of step() from state(): rejected (a shorter step to attempt) or
-  // accepted (and the next step begun). False: the ray has its fate.
+  // The length scale of the step to attempt (the error norm's, dopri5ErrorNorm).
+  double lengthScale() const { return rNear_; }
+
+  // dopri5's attempt of step() from state(), with its error norm (dopri5ErrorNorm of
+  // r.err at lengthScale()): rejected (a shorter step to attempt) or accepted (and the
+  // next step begun). False: the ray has its fate.
   bool tookDopri5(const Dopri5Result& r) {
-    // Error norm: positions relative to the local length scale, momenta to |p|.
-    const double sx = is_.tolerance * rNear_;
-    const double sp = is_.tolerance * std::max(std::abs(y_.p.x), glm::length(spatial(y_.p)));
-    double e2 = 0;
-    for (int i = 1; i < 4; ++i) {
-      e2 += (r.err.x[i] / sx) * (r.err.x[i] / sx);
-      e2 += (r.err.p[i] / sp) * (r.err.p[i] / sp);
-    }
-    double err = std::sqrt(e2 / 6.0);
-    if (!std::isfinite(err)) err = 1e10;
+    return tookDopri5(r, dopri5ErrorNorm(r.err, y_, is_.tolerance, rNear_));
+  }
+  bool tookDopri5(const Dopri5Result& r, double err) {
     if (err > 1.0) {
       h_ *= std::max(0.2, 0.9 / std::sqrt(std::sqrt(std::sqrt(err))));  // ~ err^(-1/8), cautious
       lastRejected_ = true;
@@ -450,7 +447,7 @@ void traceLanes(const KerrSchildSpacetime& st, const GeodesicState* starts, int 
   };
   for (int l = 0; l < W; ++l) refill(l);
   GeodesicLanes y, f;
-  LaneScalars h;
+  LaneScalars h, lengthScale, errorNorm;
   Dopri5Lanes r;
   int busy[W];
   for (;;) {
@@ -463,13 +460,15 @@ void traceLanes(const KerrSchildSpacetime& st, const GeodesicState* starts, int 
       y.setLane(k, walk.state());
       f.setLane(k, walk.rate());
       h.v[k] = walk.step();
+      lengthScale.v[k] = walk.lengthScale();
     }
     kerrSchildDopri5Lanes(st, y, f, h, r);
+    dopri5LaneErrorNorms(r.err, y, opt.integrator.tolerance, lengthScale, errorNorm);
     for (int k = 0; k < n; ++k) {
       const int l = busy[k];
       const Dopri5Result one{r.y5.lane(k), r.err.lane(k), r.k1.lane(k), r.k3.lane(k), r.k4.lane(k),
                              r.k5.lane(k), r.k6.lane(k), r.k7.lane(k), r.h5.v[k]};
-      if (lane[l]->tookDopri5(one)) continue;
+      if (lane[l]->tookDopri5(one, errorNorm.v[k])) continue;
       results[rayOf[l]] = std::move(lane[l]->result());
       refill(l);
     }

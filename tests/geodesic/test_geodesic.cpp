@@ -218,17 +218,23 @@ namespace bendray {
 // dopri5_lanes_baseline.cpp: the same source built for the baseline target alone.
 void kerrSchildDopri5LanesBaseline(const KerrSchildSpacetime& st, const GeodesicLanes& y, const GeodesicLanes& k1,
                                    const LaneScalars& h, Dopri5Lanes& r);
+void dopri5LaneErrorNormsBaseline(const GeodesicLanes& err, const GeodesicLanes& y, double tolerance,
+                                  const LaneScalars& lengthScale, LaneScalars& norm);
 }  // namespace bendray
 
 TEST(Integrators, Dopri5StepOverLanesEqualsTheOneRayStepBitForBit) {
   // The lockstep tracer's step (kerrSchildDopri5Lanes) gives each lane exactly
-  // dopri5Step's stages, end state, error and Hamiltonian, for null rays of random
+  // dopri5Step's stages, end state, error and Hamiltonian, and its error norms
+  // (dopri5LaneErrorNorms) dopri5ErrorNorm's, for null rays of random
   // directions from r = 2.2 to 40 with steps from 1e-3 to 3 (some far too long, so
   // errors are large), a = 0.9 on a tilted axis and a = 0; both the clone the dispatcher
   // picks here (AVX2 where the CPU has it) and the baseline build.
   using Step = void (*)(const KerrSchildSpacetime&, const GeodesicLanes&, const GeodesicLanes&, const LaneScalars&,
                         Dopri5Lanes&);
-  for (const Step lanesStep : {Step(&kerrSchildDopri5Lanes), Step(&kerrSchildDopri5LanesBaseline)}) {
+  using Norms = void (*)(const GeodesicLanes&, const GeodesicLanes&, double, const LaneScalars&, LaneScalars&);
+  const std::pair<Step, Norms> builds[] = {{&kerrSchildDopri5Lanes, &dopri5LaneErrorNorms},
+                                           {&kerrSchildDopri5LanesBaseline, &dopri5LaneErrorNormsBaseline}};
+  for (const auto& [lanesStep, lanesNorms] : builds) {
     SCOPED_TRACE(lanesStep == &kerrSchildDopri5Lanes ? "dispatched clone" : "baseline build");
     std::mt19937 rng(5);
     std::uniform_real_distribution<double> unit(-1.0, 1.0), radius(2.2, 40.0), logStep(-3.0, 0.5);
@@ -249,8 +255,12 @@ TEST(Integrators, Dopri5StepOverLanesEqualsTheOneRayStepBitForBit) {
         }
         Dopri5Lanes r;
         lanesStep(st, y, f, h, r);
+        LaneScalars lengthScale, norm;
+        for (int l = 0; l < kKerrLanes; ++l) lengthScale.v[l] = glm::length(xyz(one[l].x)) * (0.5 + 0.1 * l);
+        lanesNorms(r.err, y, 1e-8, lengthScale, norm);
         for (int l = 0; l < kKerrLanes; ++l) {
           const Dopri5Result want = dopri5Step(st, one[l], evalRhs(st, one[l]), h.v[l]);
+          ASSERT_EQ(norm.v[l], dopri5ErrorNorm(want.err, one[l], 1e-8, lengthScale.v[l])) << "lane " << l;
           const GeodesicState got[] = {r.y5.lane(l), r.err.lane(l), r.k1.lane(l), r.k3.lane(l),
                                        r.k4.lane(l), r.k5.lane(l), r.k6.lane(l), r.k7.lane(l)};
           const GeodesicState expected[] = {want.y5, want.err, want.k1, want.k3, want.k4, want.k5, want.k6, want.k7};
