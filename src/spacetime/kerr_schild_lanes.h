@@ -28,13 +28,11 @@ struct LaneScalars {
 struct GeodesicLanes {
   double v[8][kKerrLanes];
 
+  // Built in registers and stored whole: a state stored component by component and then
+  // copied (as the tracer copies a step's result) stalls every wide load of the copy on
+  // store forwarding.
   GeodesicState lane(int l) const {
-    GeodesicState s;
-    for (int c = 0; c < 4; ++c) {
-      s.x[c] = v[c][l];
-      s.p[c] = v[4 + c][l];
-    }
-    return s;
+    return {dvec4(v[0][l], v[1][l], v[2][l], v[3][l]), dvec4(v[4][l], v[5][l], v[6][l], v[7][l])};
   }
   void setLane(int l, const GeodesicState& s) {
     for (int c = 0; c < 4; ++c) {
