@@ -82,8 +82,9 @@ TraceResult traceGeodesic(const Spacetime& st, const GeodesicState& start, const
 
 // traceGeodesic of starts[k] into results[k] for k < count, each result the same bit for
 // bit. With one Kerr-Schild mass (kerrLanesSupported) and dopri5, kKerrLanes rays at a
-// time in lockstep lanes, whose right-hand sides are evaluated together (BM_KerrDiskRays:
-// about 1.5x the rays per second of one ray at a time; docs/benchmarks.md).
+// time in lockstep lanes, whose dopri5 steps and error norms are computed together
+// (BM_KerrDiskRays: about 2.2x the rays per second of one ray at a time;
+// docs/benchmarks.md).
 void traceGeodesics(const Spacetime& st, const GeodesicState* starts, int count, const TraceOptions& opt,
                     TraceResult* results);
 
