@@ -219,8 +219,9 @@ TEST(AutoAccuracy, FixedStepRuleInvertsTheMeasuredBound) {
     EXPECT_EQ(i.method, IntegratorKind::Rk4);
     EXPECT_TRUE(c.integrator.stepChosen);
     EXPECT_NEAR(i.step, std::clamp(free, kMinFixedStep, kMaxFixedStep), 1e-15);
-    if (free <= kMaxFixedStep && free >= kMinFixedStep)
+    if (free <= kMaxFixedStep && free >= kMinFixedStep) {
       EXPECT_NEAR(c.integrator.expectedErrorRadians, c.target / 6, 1e-9 * c.target);
+    }
     EXPECT_EQ(c.integrator.stepClamped, free < kMinFixedStep);
     EXPECT_EQ(i.maxSteps, std::max(1000, static_cast<int>(std::ceil(kBudgetSafety * kFixedStepWorstSteps / i.step))));
     const std::string text = explainChoice(c);

@@ -237,7 +237,9 @@ TEST(Budgets, TinyStepBudgetFinishesFastWithAFateForEveryPixel) {
       // camera at r = 2.2 M (inside the 2.5 M capture threshold), where the rays that fall
       // inward are captured at once and the others run out of budget.
       EXPECT_GT(stats.fates[1] + stats.fates[3], 16 * 9 / 2) << what;
-      if (std::string(r.name) == "near_horizon") EXPECT_GT(stats.fates[1], 0) << what;
+      if (std::string(r.name) == "near_horizon") {
+        EXPECT_GT(stats.fates[1], 0) << what;
+      }
       for (float s : f.plane(Aov::Steps)) EXPECT_LE(s, 3.0f) << what;
     }
 }
