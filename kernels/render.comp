@@ -41,6 +41,7 @@ layout(std430, set = 0, binding = BR_BINDING_TRIANGLES_1 + 1) readonly buffer Tr
 layout(std430, set = 0, binding = BR_BINDING_TRIANGLES_1 + 2) readonly buffer TriangleBuffer3 { GpuTriangle triangles3[]; };
 layout(std430, set = 0, binding = BR_BINDING_INSTANCES) readonly buffer InstanceBuffer { GpuInstance instances[]; };
 layout(std430, set = 0, binding = BR_BINDING_SKY) readonly buffer SkyBuffer { vec4 sky[]; };
+layout(set = 0, binding = BR_BINDING_SKY_IMAGE) uniform sampler2D skyImage;
 layout(std430, set = 0, binding = BR_BINDING_PIXELS) writeonly buffer PixelBuffer { GpuPixel pixels[]; };
 
 layout(push_constant) uniform PushConstants { GpuPush tile; };
@@ -881,7 +882,7 @@ float meanSquareWave(float x, float h, float size) {
 vec3 skyTexel(int i, int j) {
   i = ((i % params.skyWidth) + params.skyWidth) % params.skyWidth;
   j = clamp(j, 0, params.skyHeight - 1);
-  return sky[j * params.skyWidth + i].xyz;
+  return texelFetch(skyImage, ivec2(i, j), 0).xyz;
 }
 
 // The procedural star field (src/image/star_field.cpp), uploaded by the renderer: sky[c]

@@ -27,7 +27,7 @@ using mat4 = glm::mat4;
 #define BR_BINDING_NODES 5
 #define BR_BINDING_TRIANGLES 6
 #define BR_BINDING_INSTANCES 7
-#define BR_BINDING_SKY 8
+#define BR_BINDING_SKY 8  // the star field of a `stars` background
 #define BR_BINDING_PIXELS 9
 #define BR_BINDING_PROBE 10
 // The BVH nodes and the triangles are split into up to BR_CHUNKS buffers of a power-of-two
@@ -39,6 +39,9 @@ using mat4 = glm::mat4;
 #define BR_BINDING_NODES_1 11
 #define BR_BINDING_TRIANGLES_1 (BR_BINDING_NODES_1 + BR_CHUNKS - 1)
 #define BR_BINDING_COUNT (BR_BINDING_TRIANGLES_1 + BR_CHUNKS - 1)
+// The equirectangular sky of an `image` background: a sampled image (combined image
+// sampler), not a storage buffer; a 1 x 1 texel for the other backgrounds.
+#define BR_BINDING_SKY_IMAGE (BR_BINDING_COUNT + 1)
 
 // Spacetime models (GpuParams::model).
 #define BR_MODEL_FLAT 0

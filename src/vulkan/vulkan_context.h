@@ -126,6 +126,8 @@ class Context {
   // a Buffer past them warns on stderr (docs/vulkan.md, "Faults").
   std::uint64_t maxStorageBufferRange() const { return maxStorageRange_; }
   std::uint64_t maxAllocationBytes() const { return maxAllocation_; }
+  // Largest width or height of a 2D image (maxImageDimension2D, at least 4096).
+  std::uint32_t maxImageDimension2D() const { return maxImage2D_; }
 
   // Fault injection (BENDRAY_VK_FAULT): at a call site of the given kind, the VkResult to
   // report instead of calling the driver, or VK_SUCCESS to call it.
@@ -161,6 +163,7 @@ class Context {
   int errors_ = 0, warnings_ = 0;
   std::vector<std::string> messages_;
   std::uint64_t maxStorageRange_ = UINT32_MAX, maxAllocation_ = UINT64_MAX;
+  std::uint32_t maxImage2D_ = 4096;
   double timeoutSeconds_ = kGpuSubmitTimeout;
   bool lost_ = false, abandoned_ = false;
   long long submissions_ = 0;
@@ -225,18 +228,49 @@ class Buffer {
   int counted_ = 0;  // allocations noted in the context
 };
 
-// One compute pipeline over storage buffers at the given bindings of set 0, with
-// `pushBytes` of push constants.
+// A 2D image of float RGBA texels (VK_FORMAT_R32G32B32A32_SFLOAT, a format every Vulkan
+// device can sample) in device-local memory, filled once through a host-visible staging
+// buffer and then read by kernels through the texture path (`sampler2D` and texelFetch,
+// with a nearest-texel sampler: the kernel filters itself, in full float precision).
+class Image {
+ public:
+  // `rgba`: width x height texels, row by row, four floats each.
+  Image(Context& context, std::uint32_t width, std::uint32_t height, const float* rgba,
+        std::string purpose = "an image");
+  ~Image();
+  Image(const Image&) = delete;
+  Image& operator=(const Image&) = delete;
+
+  VkImageView view() const { return view_; }
+  VkSampler sampler() const { return sampler_; }
+
+ private:
+  void create(const float* rgba);
+  void release();
+
+  Context& context_;
+  std::string purpose_;
+  std::uint32_t width_, height_;
+  VkImage image_ = VK_NULL_HANDLE;
+  VkDeviceMemory memory_ = VK_NULL_HANDLE;
+  VkImageView view_ = VK_NULL_HANDLE;
+  VkSampler sampler_ = VK_NULL_HANDLE;
+};
+
+// One compute pipeline over storage buffers at the given bindings of set 0, and combined
+// image samplers at `imageBindings`, with `pushBytes` of push constants.
 class ComputeKernel {
  public:
   ComputeKernel(Context& context, const std::uint32_t* spirv, std::size_t spirvBytes,
-                const std::vector<std::uint32_t>& bindings, std::uint32_t pushBytes);
+                const std::vector<std::uint32_t>& bindings, std::uint32_t pushBytes,
+                const std::vector<std::uint32_t>& imageBindings = {});
   ~ComputeKernel();
   ComputeKernel(const ComputeKernel&) = delete;
   ComputeKernel& operator=(const ComputeKernel&) = delete;
 
   // Points binding `binding` at `buffer` (whole range).
   void bind(std::uint32_t binding, const Buffer& buffer);
+  void bind(std::uint32_t binding, const Image& image);
   // Runs groups (x, y, 1) with the push constants; returns the GPU time in ms.
   double dispatch(std::uint32_t groupsX, std::uint32_t groupsY, const void* push);
   // The driver compiler's statistics of the kernel, name and value ("Register Count",
@@ -245,7 +279,7 @@ class ComputeKernel {
 
  private:
   void release();
-  void prepareDescriptorSet(const std::vector<std::uint32_t>& bindings);
+  void prepareDescriptorSet(const std::vector<std::uint32_t>& bindings, const std::vector<std::uint32_t>& imageBindings);
   void preparePipeline(const std::uint32_t* spirv, std::size_t spirvBytes);
   void prepareTimestamps();
   void readStatistics();

@@ -57,7 +57,7 @@ std::string bufferPurpose(int binding) {
     return fmt::format("the triangle buffer (chunk {})", binding - BR_BINDING_TRIANGLES_1 + 1);
   static const char* const kNames[] = {"the scene parameters", "the mass buffer",     "the primitive buffer",
                                        "the material buffer",  "the light buffer",    "the BVH node buffer",
-                                       "the triangle buffer",  "the instance buffer", "the sky image buffer",
+                                       "the triangle buffer",  "the instance buffer", "the star buffer",
                                        "the pixel buffer"};
   return binding >= 0 && binding <= BR_BINDING_PIXELS ? kNames[binding] : "a storage buffer";
 }
@@ -89,6 +89,7 @@ VulkanRenderer::VulkanRenderer(const Scene& scene, const VulkanOptions& options)
 VulkanRenderer::~VulkanRenderer() {
   kernel_.reset();
   buffers_.clear();
+  skyTexture_.reset();
   context_.reset();
 }
 
@@ -352,6 +353,7 @@ void VulkanRenderer::prepareBackground() {
   params_.skyWidth = 1;
   params_.skyHeight = 1;
   sky_.assign(1, vec4(0.0f));
+  skyImage_.assign(1, vec4(0.0f));
   params_.background1.w = static_cast<float>(b.intensity);
   switch (b.type) {
     case BackgroundKind::Color:
@@ -399,11 +401,11 @@ void VulkanRenderer::prepareBackground() {
   if (!in->read_image(0, 0, 0, channels, OIIO::TypeDesc::FLOAT, pixels.data()))
     throw RuntimeError(fmt::format("cannot read the pixels of '{}': {}", b.path.string(), in->geterror()));
   const bool srgb = !spec.format.is_floating_point();
-  sky_.resize(static_cast<std::size_t>(spec.width) * spec.height);
-  for (std::size_t k = 0; k < sky_.size(); ++k)
+  skyImage_.assign(static_cast<std::size_t>(spec.width) * spec.height, vec4(0.0f));
+  for (std::size_t k = 0; k < skyImage_.size(); ++k)
     for (int c = 0; c < 3; ++c) {
       const float v = pixels[k * channels + (channels >= 3 ? c : 0)];
-      sky_[k][c] = srgb ? srgbDecode(v) : v;
+      skyImage_[k][c] = srgb ? srgbDecode(v) : v;
     }
   params_.skyWidth = spec.width;
   params_.skyHeight = spec.height;
@@ -459,6 +461,9 @@ void VulkanRenderer::prepareBuffers() {
   make(BR_BINDING_SKY, sky_.data(), vecBytes(sky_));
   const std::size_t pixels = static_cast<std::size_t>(scene_.render.width) * scene_.render.height;
   make(BR_BINDING_PIXELS, nullptr, pixels * sizeof(GpuPixel));
+  const bool imageSky = params_.backgroundKind == BR_BACKGROUND_IMAGE;
+  skyTexture_ = std::make_unique<vk::Image>(*context_, imageSky ? params_.skyWidth : 1, imageSky ? params_.skyHeight : 1,
+                                            &skyImage_[0][0], "the sky image");
 
   const bool fp64 = scene_.vulkan.precision == VulkanPrecision::Fp64;
   std::vector<std::uint32_t> bindings;
@@ -467,7 +472,8 @@ void VulkanRenderer::prepareBuffers() {
   clocked_ = options_.clock && context_->shaderClock();
   const auto makeKernel = [&](const std::uint32_t* code, std::size_t bytes) {
     kernel_ = std::make_unique<vk::ComputeKernel>(*context_, code, bytes, bindings,
-                                                  static_cast<std::uint32_t>(sizeof(GpuPush)));
+                                                  static_cast<std::uint32_t>(sizeof(GpuPush)),
+                                                  std::vector<std::uint32_t>{BR_BINDING_SKY_IMAGE});
   };
   if (fp64 && clocked_)
     makeKernel(kRenderFp64ClockSpv, sizeof(kRenderFp64ClockSpv));
@@ -482,6 +488,7 @@ void VulkanRenderer::prepareBuffers() {
     const std::uint32_t chunk0 = b < BR_BINDING_TRIANGLES_1 ? BR_BINDING_NODES : BR_BINDING_TRIANGLES;
     kernel_->bind(b, buffers_[b] ? *buffers_[b] : *buffers_[chunk0]);
   }
+  kernel_->bind(BR_BINDING_SKY_IMAGE, *skyTexture_);
 }
 
 // The lanes of a subgroup run in lock-step, so a subgroup integrates as long as its

@@ -138,11 +138,13 @@ class VulkanRenderer {
   std::vector<gpu::GpuBvhNode> nodes_;
   std::vector<gpu::GpuTriangle> triangles_;
   std::vector<gpu::GpuInstance> instances_;
-  std::vector<gpu::vec4> sky_;
+  std::vector<gpu::vec4> sky_;       // the star field (BR_BINDING_SKY)
+  std::vector<gpu::vec4> skyImage_;  // the image sky's texels, params_.skyWidth x skyHeight
 
   std::unique_ptr<vk::Context> context_;
   std::unique_ptr<vk::ComputeKernel> kernel_;
   std::vector<std::unique_ptr<vk::Buffer>> buffers_;  // indexed by binding
+  std::unique_ptr<vk::Image> skyTexture_;             // BR_BINDING_SKY_IMAGE
 };
 
 }  // namespace bendray
