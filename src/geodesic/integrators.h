@@ -155,6 +155,17 @@ class DenseStep {
   void setHermite(const GeodesicState& y0, const GeodesicState& f0, const GeodesicState& y1,
                   const GeodesicState& f1, double h);
   void setDopri5(const GeodesicState& y0, const Dopri5Result& r, double h);
+  // dopri5's curve from coefficients setDopri5 would compute (c1 = y0; the lockstep
+  // tracer's come from kerrSchildStepEndLanes, geodesic/tracer_lanes.h).
+  void setDopri5(const GeodesicState& c1, const GeodesicState& c2, const GeodesicState& c3,
+                 const GeodesicState& c4, const GeodesicState& c5) {
+    dopri_ = true;
+    c1_ = c1;
+    c2_ = c2;
+    c3_ = c3;
+    c4_ = c4;
+    c5_ = c5;
+  }
   dvec3 position(double theta) const;
   GeodesicState state(double theta) const;  // dopri5: dense; hermite: positions only + linear p
 

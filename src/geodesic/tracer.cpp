@@ -2,6 +2,7 @@
 
 #include "geodesic/integrators.h"
 #include "geodesic/dopri5_lanes.h"
+#include "geodesic/tracer_lanes.h"
 
 #include <shared/straight_tail.h>
 
@@ -42,11 +43,7 @@ dvec3 applyTail(const Spacetime& st, const dvec3& position, const dvec3& directi
   return glm::normalize(d);
 }
 
-namespace {
-
-// Escape test: moving away from every mass (within 60 degrees of the outward radial) and
-// the error left after the first-order tail (estimated as tail * 4M/r, the size of the
-// second-order remainder) below tolerance.
+// Escape test (tracer.h).
 bool hasEscaped(const Spacetime& st, const dvec3& x, const dvec3& d, double tolerance) {
   double residual = 0;
   for (const MassTerm& m : st.masses()) {
@@ -60,6 +57,8 @@ bool hasEscaped(const Spacetime& st, const dvec3& x, const dvec3& d, double tole
   }
   return residual < tolerance;
 }
+
+namespace {
 
 // An intersector call timed into (seconds, count) (TraceOptions::timeQueries), kept out
 // of line so that the untimed path stays as small as before.
@@ -105,17 +104,19 @@ class GeodesicWalk {
   TraceResult& result() { return res_; }
 
   // Before a step: escape, step budget; the step to attempt. False: the ray has its fate.
-  bool begin() {
+  // end: the speed, direction, escape test and length scale at state(), computed by the
+  // lockstep tracer (kerrSchildStepEndLanes), or null to compute them here.
+  bool begin(const StepEnd* end = nullptr) {
     x0_ = spatial(y_.x);
     const dvec3 v0 = spatial(f_.x);
-    speed_ = glm::length(v0);
+    speed_ = end ? end->speed : glm::length(v0);
     if (!(speed_ > 0) || !std::isfinite(speed_)) {
       res_.fate = Fate::NumericalFailure;
       res_.reason = "non-finite or zero velocity";
       return false;
     }
-    const dvec3 d0 = v0 / speed_;
-    if (st_.masses().empty() || hasEscaped(st_, x0_, d0, is_.escapeTolerance)) {
+    const dvec3 d0 = end ? end->direction : v0 / speed_;
+    if (st_.masses().empty() || (end ? end->escaped : hasEscaped(st_, x0_, d0, is_.escapeTolerance))) {
       res_.state = y_;
       finishStraight(x0_, d0);
       return false;
@@ -127,7 +128,7 @@ class GeodesicWalk {
       res_.direction = d0;
       return false;
     }
-    rNear_ = std::max(st_.stepScale(x0_), 1e-12);
+    rNear_ = end ? end->lengthScale : std::max(st_.stepScale(x0_), 1e-12);
     // Fixed steps: h = step * r (distance to the nearest mass, Spacetime::stepScale) in
     // coordinate path length; dopri5 starts with that and then follows its controller.
     h_ = (adaptive() && relativeStep_ > 0 ? relativeStep_ : is_.step) * rNear_ / speed_;
@@ -145,26 +146,21 @@ class GeodesicWalk {
     return tookDopri5(r, dopri5ErrorNorm(r.err, y_, is_.tolerance, rNear_));
   }
   bool tookDopri5(const Dopri5Result& r, double err) {
-    if (err > 1.0) {
-      h_ *= std::max(0.2, 0.9 / std::sqrt(std::sqrt(std::sqrt(err))));  // ~ err^(-1/8), cautious
-      lastRejected_ = true;
-      ++res_.rejectedSteps;
-      ++attempt_;
-      return attemptAllowed();
-    }
+    if (rejected(err)) return attemptAllowed();
     if (isect_) dense_.setDopri5(y_, r, h_);
-    // PI step control (Gustafsson; Hairer & Wanner II.4), beta = 0.04:
-    // fac = 0.9 err^-alpha errPrev^beta, with one log and one exp.
-    constexpr double beta = 0.04, alpha = 0.2 - 0.75 * beta;
-    const double logErr = std::log(std::max(err, 1e-10));
-    double fac = 0.9 * std::exp(-alpha * logErr + beta * logErrPrev_);
-    fac = std::clamp(fac, 0.2, lastRejected_ ? 1.0 : 10.0);
-    // Next step proposal, relative to the scale; never longer than the distance to the
-    // nearest mass.
-    relativeStep_ = std::min(h_ * fac * speed_ / rNear_, 1.0);
-    logErrPrev_ = logErr;
-    lastRejected_ = false;
+    control(err);
     return accepted(r.y5, r.k7, r.h5);
+  }
+  // The same for lane k of the lockstep tracer's step r, with its error norm, dense output
+  // and step end (kerrSchildStepEndLanes): the same decisions from the same numbers.
+  bool tookDopri5(const Dopri5Lanes& r, int k, double err, const Dopri5DenseLanes& dense, const StepEnd& end) {
+    if (rejected(err)) return attemptAllowed();
+    if (isect_) {
+      denseLanes_ = &dense;  // copied into dense_ only if the step's geometry needs the curve
+      denseLane_ = k;
+    }
+    control(err);
+    return accepted(r.y5.lane(k), r.k7.lane(k), r.h5.v[k], &end);
   }
 
   // A fixed-step method's step (euler, rk4, gl4). False: the ray has its fate.
@@ -187,6 +183,42 @@ class GeodesicWalk {
 
  private:
   bool adaptive() const { return is_.method == IntegratorKind::Dopri5; }
+
+  // dopri5's error norm err rejects the step: a shorter step to attempt.
+  bool rejected(double err) {
+    if (!(err > 1.0)) return false;
+    h_ *= std::max(0.2, 0.9 / std::sqrt(std::sqrt(std::sqrt(err))));  // ~ err^(-1/8), cautious
+    lastRejected_ = true;
+    ++res_.rejectedSteps;
+    ++attempt_;
+    return true;
+  }
+
+  // The step is accepted with error norm err: the next step's proposal.
+  void control(double err) {
+    // PI step control (Gustafsson; Hairer & Wanner II.4), beta = 0.04:
+    // fac = 0.9 err^-alpha errPrev^beta, with one log and one exp.
+    constexpr double beta = 0.04, alpha = 0.2 - 0.75 * beta;
+    const double logErr = std::log(std::max(err, 1e-10));
+    double fac = 0.9 * std::exp(-alpha * logErr + beta * logErrPrev_);
+    fac = std::clamp(fac, 0.2, lastRejected_ ? 1.0 : 10.0);
+    // Next step proposal, relative to the scale; never longer than the distance to the
+    // nearest mass.
+    relativeStep_ = std::min(h_ * fac * speed_ / rNear_, 1.0);
+    logErrPrev_ = logErr;
+    lastRejected_ = false;
+  }
+
+  // The step's curve (its dense output), copied from the lanes' where they computed it.
+  const DenseStep& curve() {
+    if (denseLanes_) {
+      const Dopri5DenseLanes& d = *denseLanes_;
+      const int k = denseLane_;
+      dense_.setDopri5(y_, d.c2.lane(k), d.c3.lane(k), d.c4.lane(k), d.c5.lane(k));
+      denseLanes_ = nullptr;
+    }
+    return dense_;
+  }
 
   // Intersector calls, timed when profiling: every query, and one bounds test in
   // kBoundsTestSample (they are many and cost about what a clock read does).
@@ -230,19 +262,23 @@ class GeodesicWalk {
   }
 
   // The step from state() to y1 (f1 = f(y1), hamiltonian1 = H(y1)) is accepted:
-  // geometry along it, bodies, the constraint, capture; then the next step begun.
-  bool accepted(const GeodesicState& y1, const GeodesicState& f1, double hamiltonian1) {
+  // geometry along it, bodies, the constraint, capture; then the next step begun. end:
+  // the step's tests computed by the lockstep tracer, or null to compute them here.
+  bool accepted(const GeodesicState& y1, const GeodesicState& f1, double hamiltonian1,
+                const StepEnd* end = nullptr) {
     ++res_.steps;
     if (opt_.regions) countRegionStep(*opt_.regions, x0_, res_);
-    if (!isFinite(y1.x) || !isFinite(y1.p) || !isFinite(f1.x)) {
+    if (end ? !end->finite : !isFinite(y1.x) || !isFinite(y1.p) || !isFinite(f1.x)) {
       res_.fate = Fate::NumericalFailure;
       res_.reason = "non-finite state";
       res_.state = y_;
       return false;
     }
     const dvec3 x1 = spatial(y1.x);
-    const double chord = glm::length(x1 - x0_);
-    if (isect_ && intersectStep(x1)) return false;
+    const double chord = end ? end->chord : glm::length(x1 - x0_);
+    const bool hit = isect_ && intersectStep(x1, chord, end);
+    denseLanes_ = nullptr;
+    if (hit) return false;
     // A gravitating body without geometry to hit (bendray trace on a bare spacetime).
     bool insideBody = false;
     for (const MassTerm& m : st_.masses())
@@ -273,8 +309,8 @@ class GeodesicWalk {
     double c = hAbs;
     if (st_.hasMetric()) {
       const dvec3 pSp = spatial(y_.p);
-      res_.constraintMax = std::max(res_.constraintMax, hAbs / (y_.p.x * y_.p.x));
-      c = hAbs / std::max(y_.p.x * y_.p.x, glm::dot(pSp, pSp));
+      res_.constraintMax = std::max(res_.constraintMax, end ? end->relativeConstraint : hAbs / (y_.p.x * y_.p.x));
+      c = end ? end->scaledConstraint : hAbs / std::max(y_.p.x * y_.p.x, glm::dot(pSp, pSp));
     } else {
       res_.constraintMax = std::max(res_.constraintMax, hAbs);
     }
@@ -289,7 +325,7 @@ class GeodesicWalk {
       res_.state = y_;
       return false;
     }
-    const int captured = st_.capturedBy(x1, x0_);
+    const int captured = end ? (end->captured ? 0 : -1) : st_.capturedBy(x1, x0_);
     if (captured >= 0) {
       res_.fate = Fate::Captured;
       res_.capturedBy = captured;
@@ -297,7 +333,7 @@ class GeodesicWalk {
       res_.direction = glm::normalize(spatial(f_.x));
       return false;
     }
-    return begin();
+    return begin(end);
   }
 
   // Geometry along the accepted step x0_ -> x1 (its curve in dense_). Near geometry the
@@ -308,8 +344,9 @@ class GeodesicWalk {
   // the first hit. Each chord is one query, skipped when no geometry is near it (a
   // bounds test far cheaper than the query). Cutting the dense output costs a few
   // multiply-adds a piece where shortening the step to the tolerance costs whole
-  // integration steps. True: a hit (the ray's fate).
-  bool intersectStep(const dvec3& x1) {
+  // integration steps. chord: |x1 - x0_|; end: the whole step's midpoint and sagitta
+  // where the lockstep tracer computed them (else null). True: a hit (the ray's fate).
+  bool intersectStep(const dvec3& x1, double chord, const StepEnd* end) {
     struct Piece {
       double ta, tb;
       dvec3 pa, pb;
@@ -324,15 +361,16 @@ class GeodesicWalk {
     for (Piece c{0.0, 1.0, x0_, x1, 0};; c = pending[--top]) {
       if (opt_.segmentTolerance > 0 && c.depth < kMaxDepth) {
         const double tm = 0.5 * (c.ta + c.tb);
-        const dvec3 pm = dense_.position(tm);
-        const double sag = glm::length(pm - 0.5 * (c.pa + c.pb));
+        const bool whole = c.depth == 0 && end;
+        const dvec3 pm = whole ? end->midpoint : curve().position(tm);
+        const double sag = whole ? end->sagitta : glm::length(pm - 0.5 * (c.pa + c.pb));
         if (sag > opt_.segmentTolerance && timedBounds([&] { return isect_->nearGeometry(c.pa, c.pb, sag); })) {
           pending[top++] = {tm, c.tb, pm, c.pb, c.depth + 1};
           pending[top++] = {c.ta, tm, c.pa, pm, c.depth + 1};
           continue;
         }
       }
-      const double pieceChord = glm::length(c.pb - c.pa);
+      const double pieceChord = c.depth == 0 ? chord : glm::length(c.pb - c.pa);
       SegmentHit hit;
       if (timedBounds([&] { return isect_->nearGeometry(c.pa, c.pb, 0.0); })) {
         ++res_.segmentQueries;
@@ -343,9 +381,9 @@ class GeodesicWalk {
             // Bisect on the curve: keep the half whose chord still hits, until the
             // chord's sagitta is negligible against the tolerance.
             for (int k = 0; k < 40; ++k) {
-              const dvec3 pa = dense_.position(ta), pb = dense_.position(tb);
+              const dvec3 pa = curve().position(ta), pb = curve().position(tb);
               const double tm = 0.5 * (ta + tb);
-              const dvec3 pm = dense_.position(tm);
+              const dvec3 pm = curve().position(tm);
               const double sag = glm::length(pm - 0.5 * (pa + pb));
               if (sag < 1e-3 * opt_.segmentTolerance || glm::length(pb - pa) < 1e-12 * rNear_) break;
               SegmentHit h2;
@@ -364,12 +402,12 @@ class GeodesicWalk {
               break;  // the curve slips between the two half-chords: keep the last hit
             }
           }
-          const dvec3 pa = dense_.position(ta), pb = dense_.position(tb);
+          const dvec3 pa = curve().position(ta), pb = curve().position(tb);
           res_.fate = Fate::Hit;
           res_.hasHit = true;
           res_.hit = hit;
           const double frac = std::clamp(hit.t / std::max(glm::length(pb - pa), 1e-300), 0.0, 1.0);
-          res_.state = dense_.state(ta + frac * (tb - ta));
+          res_.state = curve().state(ta + frac * (tb - ta));
           res_.direction = glm::normalize(pb - pa);
           if (opt_.recordPath) res_.path.push_back(res_.state);
           return true;
@@ -402,6 +440,10 @@ class GeodesicWalk {
   double speed_ = 0, rNear_ = 0, h_ = 0;
   int attempt_ = 0;
   DenseStep dense_;
+  // Lockstep lanes: the dense output of the step being accepted, lane denseLane_ of
+  // *denseLanes_, until curve() copies it into dense_.
+  const Dopri5DenseLanes* denseLanes_ = nullptr;
+  int denseLane_ = 0;
 };
 
 template <class ST>
@@ -417,10 +459,11 @@ TraceResult traceImpl(const ST& st, const GeodesicState& start, const TraceOptio
 
 // kKerrLanes rays in lockstep: each lane a GeodesicWalk of its own (state, step,
 // controller memory, fate), the dopri5 stages of all lanes waiting for an attempt
-// computed together (kerrSchildDopri5Lanes, geodesic/dopri5_lanes.h); the rest (error
-// norm, accept or reject, geometry, capture, escape) lane by lane. A lane whose ray has
-// its fate takes the next ray, so lanes stay busy until the rays run out; lanes left
-// idle at the end compute a copy of a busy lane's stages, which nobody reads.
+// computed together (kerrSchildDopri5Lanes, geodesic/dopri5_lanes.h), then their error
+// norms, dense output and step-end tests (kerrSchildStepEndLanes, geodesic/tracer_lanes.h);
+// accept or reject, geometry and the controller's log and exp lane by lane. A lane
+// whose ray has its fate takes the next ray, so lanes stay busy until the rays run out;
+// lanes left idle at the end compute a copy of a busy lane's step, which nobody reads.
 void traceLanes(const KerrSchildSpacetime& st, const GeodesicState* starts, int count, const TraceOptions& opt,
                 TraceResult* results) {
   constexpr int W = kKerrLanes;
@@ -449,6 +492,8 @@ void traceLanes(const KerrSchildSpacetime& st, const GeodesicState* starts, int 
   GeodesicLanes y, f;
   LaneScalars h, lengthScale, errorNorm;
   Dopri5Lanes r;
+  Dopri5DenseLanes dense;
+  StepEndLanes ends;
   int busy[W];
   for (;;) {
     int n = 0;
@@ -464,11 +509,10 @@ void traceLanes(const KerrSchildSpacetime& st, const GeodesicState* starts, int 
     }
     kerrSchildDopri5Lanes(st, y, f, h, r);
     dopri5LaneErrorNorms(r.err, y, opt.integrator.tolerance, lengthScale, errorNorm);
+    kerrSchildStepEndLanes(st, y, h, r, opt.integrator.escapeTolerance, dense, ends);
     for (int k = 0; k < n; ++k) {
       const int l = busy[k];
-      const Dopri5Result one{r.y5.lane(k), r.err.lane(k), r.k1.lane(k), r.k3.lane(k), r.k4.lane(k),
-                             r.k5.lane(k), r.k6.lane(k), r.k7.lane(k), r.h5.v[k]};
-      if (lane[l]->tookDopri5(one, errorNorm.v[k])) continue;
+      if (lane[l]->tookDopri5(r, k, errorNorm.v[k], dense, ends.lane(k))) continue;
       results[rayOf[l]] = std::move(lane[l]->result());
       refill(l);
     }

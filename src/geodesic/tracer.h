@@ -82,8 +82,8 @@ TraceResult traceGeodesic(const Spacetime& st, const GeodesicState& start, const
 
 // traceGeodesic of starts[k] into results[k] for k < count, each result the same bit for
 // bit. With one Kerr-Schild mass (kerrLanesSupported) and dopri5, kKerrLanes rays at a
-// time in lockstep lanes, whose dopri5 steps and error norms are computed together
-// (BM_KerrDiskRays: about 2.2x the rays per second of one ray at a time;
+// time in lockstep lanes, whose dopri5 steps, error norms and step-end tests are computed
+// together (BM_KerrDiskRays: about 2.6x the rays per second of one ray at a time;
 // docs/benchmarks.md).
 void traceGeodesics(const Spacetime& st, const GeodesicState* starts, int count, const TraceOptions& opt,
                     TraceResult* results);
@@ -103,5 +103,11 @@ double remainingBending(const Spacetime& st, const dvec3& position, const dvec3&
 
 // `direction` turned by each mass's first-order tail toward that mass.
 dvec3 applyTail(const Spacetime& st, const dvec3& position, const dvec3& direction);
+
+// The tracer's escape test of a ray at `position` moving along the unit `direction`:
+// moving away from every mass (within 60 degrees of the outward radial) and the error
+// left after the first-order tail (estimated as tail * 4M/r, the size of the
+// second-order remainder) below `tolerance`.
+bool hasEscaped(const Spacetime& st, const dvec3& position, const dvec3& direction, double tolerance);
 
 }  // namespace bendray

@@ -4,13 +4,16 @@
 #include "geodesic/dopri5_lanes.h"
 #include "geodesic/integrators.h"
 #include "geodesic/tracer.h"
+#include "geodesic/tracer_lanes.h"
 #include "physics_helpers.h"
 #include "spacetime/observer.h"
 #include "spacetime/orbits.h"
 
 #include <gtest/gtest.h>
+#include <shared/straight_tail.h>
 
 #include <cmath>
+#include <cstring>
 #include <random>
 
 using namespace bendray;
@@ -273,6 +276,170 @@ TEST(Integrators, Dopri5StepOverLanesEqualsTheOneRayStepBitForBit) {
         }
       }
     }
+  }
+}
+
+namespace bendray {
+// tracer_lanes_baseline.cpp: the same source built for the baseline target alone.
+void kerrSchildStepEndLanesBaseline(const KerrSchildSpacetime& st, const GeodesicLanes& y0, const LaneScalars& h,
+                                    const Dopri5Lanes& r, double escapeTolerance, Dopri5DenseLanes& dense,
+                                    StepEndLanes& end);
+}  // namespace bendray
+
+TEST(Integrators, StepEndTestsOverLanesEqualTheOneRayTracersBitForBit) {
+  // The lockstep tracer's tests of a step's end (kerrSchildStepEndLanes) give each lane
+  // exactly what the one-ray tracer computes: DenseStep::setDopri5's curve, the chord,
+  // the curve's midpoint and sagitta, the finiteness test, both constraint measures,
+  // Spacetime::capturedBy, the speed and direction, hasEscaped and Spacetime::stepScale.
+  // Steps from r = 1.0 M to 1e5 M with random stages (the function reads nothing else),
+  // near the horizon moving in and out, far out moving nearly radially (so rays escape
+  // and some do not), with non-finite states and a zero velocity mixed in; a hole off
+  // the origin at a = 0.9 on a tilted axis and at a = 0, and a gravitating body; both the
+  // clone the dispatcher picks here (AVX2 where the CPU has it) and the baseline build.
+  using StepEndFunction = void (*)(const KerrSchildSpacetime&, const GeodesicLanes&, const LaneScalars&, const Dopri5Lanes&,
+                           double, Dopri5DenseLanes&, StepEndLanes&);
+  const StepEndFunction builds[] = {&kerrSchildStepEndLanes, &kerrSchildStepEndLanesBaseline};
+  const auto same = [](double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; };
+  const auto sameVec = [&](const dvec3& a, const dvec3& b) { return same(a.x, b.x) && same(a.y, b.y) && same(a.z, b.z); };
+  MassSpec hole;
+  hole.position = dvec3(3.0, -2.0, 0.5);
+  hole.mass = 1.7;  // not 1, so that a product with the mass reordered rounds differently
+  hole.axis = glm::normalize(dvec3(0.1, 1, 0.2));
+  MassSpec body = hole;
+  body.bodyRadius = 6.8;
+  body.object = 0;
+  for (const StepEndFunction lanesStepEnd : builds) {
+    SCOPED_TRACE(lanesStepEnd == &kerrSchildStepEndLanes ? "dispatched clone" : "baseline build");
+    int captured = 0, escaped = 0, stayed = 0, shrunk = 0, broken = 0, pinned = 0;
+    for (const double spin : {0.9, 0.0}) {
+      for (const bool isBody : {false, true}) {
+        MassSpec m = isBody ? body : hole;
+        m.spin = spin;
+        const KerrSchildSpacetime st({m}, spin > 0);
+        ASSERT_TRUE(kerrLanesSupported(st));
+        const MassTerm& term = st.masses().front();
+        std::mt19937 rng(11);
+        std::uniform_real_distribution<double> unit(-1.0, 1.0), positive(0.0, 1.0);
+        const auto direction = [&] {
+          dvec3 d(unit(rng), unit(rng), unit(rng));
+          return glm::length(d) < 1e-3 ? dvec3(0, 0, 1) : glm::normalize(d);
+        };
+        const auto state = [&] {
+          GeodesicState s;
+          for (int i = 0; i < 4; ++i) {
+            s.x[i] = unit(rng);
+            s.p[i] = unit(rng);
+          }
+          return s;
+        };
+        for (int k = 0; k < 400; ++k) {
+          GeodesicLanes y0;
+          LaneScalars h;
+          Dopri5Lanes r;
+          for (int l = 0; l < kKerrLanes; ++l) {
+            const int kind = (k + l) % 4;  // 0, 1: near the horizon; 2: in between; 3: far out
+            const double r0 = kind < 2 ? 1.0 + 2.0 * positive(rng) : kind == 2 ? 3.0 + 40.0 * positive(rng)
+                                                                         : std::pow(10.0, 1.5 + 3.5 * positive(rng));
+            const dvec3 radial = direction();
+            GeodesicState start = state(), end = state(), rate = state();
+            start.x = dvec4(unit(rng), term.center + r0 * term.mass * radial);
+            // Inward near the horizon (kind 0), else anywhere; far out nearly radially.
+            const double length = r0 * term.mass * std::pow(10.0, -3.0 + 3.0 * positive(rng));
+            const dvec3 move = kind == 0 ? glm::normalize(-radial + 0.5 * direction())
+                                         : kind == 3 ? glm::normalize(radial + 0.02 * positive(rng) * direction())
+                                                     : direction();
+            end.x = dvec4(unit(rng), xyz(start.x) + length * move);
+            end.p.x = -std::pow(10.0, unit(rng));
+            rate.x = dvec4(unit(rng), (0.5 + positive(rng)) * (kind == 3 && k % 3 == 0 ? move : direction()));
+            if (k % 29 == 0 && l == 1) rate.x = dvec4(rate.x.x, 0.0, 0.0, 0.0);  // zero velocity
+            if (k % 31 == 0 && l == 2) end.p.z = std::nan("");
+            if (k % 37 == 0 && l == 3) rate.x.w = kInfinity;
+            if (k % 41 == 0 && l == 4) end.x.x = -kInfinity;
+            if (k % 5 == 0 && kind < 2) end.x = dvec4(end.x.x, xyz(start.x));  // no move: r1 == r0
+            y0.setLane(l, start);
+            h.v[l] = std::pow(10.0, -3.0 + 3.0 * positive(rng));
+            r.y5.setLane(l, end);
+            r.k7.setLane(l, rate);
+            r.h5.v[l] = 1e-9 * unit(rng);
+            for (GeodesicLanes* stage : {&r.k1, &r.k3, &r.k4, &r.k5, &r.k6, &r.err}) stage->setLane(l, state());
+          }
+          constexpr double kTolerance = 1e-7;
+          Dopri5DenseLanes dense;
+          StepEndLanes ends;
+          lanesStepEnd(st, y0, h, r, kTolerance, dense, ends);
+          for (int l = 0; l < kKerrLanes; ++l) {
+            SCOPED_TRACE(::testing::Message() << "spin " << spin << " body " << isBody << " case " << k << " lane " << l);
+            const GeodesicState start = y0.lane(l);
+            const Dopri5Result one{r.y5.lane(l), r.err.lane(l), r.k1.lane(l), r.k3.lane(l), r.k4.lane(l),
+                                   r.k5.lane(l), r.k6.lane(l), r.k7.lane(l), r.h5.v[l]};
+            const StepEnd got = ends.lane(l);
+            // The curve: DenseStep from the lanes' coefficients against setDopri5's.
+            DenseStep want, fromLanes;
+            want.setDopri5(start, one, h.v[l]);
+            fromLanes.setDopri5(start, dense.c2.lane(l), dense.c3.lane(l), dense.c4.lane(l), dense.c5.lane(l));
+            for (const double theta : {0.0, 0.125, 0.5, 0.7, 1.0}) {
+              const GeodesicState a = want.state(theta), b = fromLanes.state(theta);
+              for (int i = 0; i < 4; ++i) {
+                ASSERT_TRUE(same(a.x[i], b.x[i])) << "theta " << theta << " x " << i;
+                ASSERT_TRUE(same(a.p[i], b.p[i])) << "theta " << theta << " p " << i;
+              }
+            }
+            const dvec3 x0 = xyz(start.x), x1 = xyz(one.y5.x);
+            const bool finite = isFinite(one.y5.x) && isFinite(one.y5.p) && isFinite(one.k7.x);
+            ASSERT_EQ(got.finite, finite);
+            broken += !finite;
+            ASSERT_TRUE(same(got.chord, glm::length(x1 - x0)));
+            const dvec3 mid = want.position(0.5);
+            ASSERT_TRUE(sameVec(got.midpoint, mid));
+            ASSERT_TRUE(same(got.sagitta, glm::length(mid - 0.5 * (x0 + x1))));
+            const double hAbs = std::abs(one.h5);
+            const dvec3 p(one.y5.p.y, one.y5.p.z, one.y5.p.w);
+            ASSERT_TRUE(same(got.relativeConstraint, hAbs / (one.y5.p.x * one.y5.p.x)));
+            ASSERT_TRUE(same(got.scaledConstraint, hAbs / std::max(one.y5.p.x * one.y5.p.x, glm::dot(p, p))));
+            if (!finite) continue;  // the tracer reads nothing else of a non-finite step
+            ASSERT_EQ(got.captured, st.capturedBy(x1, x0) == 0);
+            captured += got.captured;
+            const double scale = st.stepScale(x1);
+            ASSERT_TRUE(same(got.lengthScale, std::max(scale, 1e-12)));
+            shrunk += scale < glm::length(x1 - term.center);
+            const dvec3 v = xyz(one.k7.x);
+            ASSERT_TRUE(same(got.speed, glm::length(v)));
+            if (!(got.speed > 0)) continue;  // the tracer reads no direction or escape then
+            ASSERT_TRUE(sameVec(got.direction, v / got.speed));
+            ASSERT_EQ(got.escaped, hasEscaped(st, x1, v / got.speed, kTolerance));
+            escaped += got.escaped;
+            // The escape residual bit for bit: the test flips exactly at tolerance = residual.
+            const dvec3 rel = x1 - term.center, d = v / got.speed;
+            const double dist = glm::length(rel);
+            dvec3 toward;
+            const double residual =
+                0.0 + std::abs(shared::straightTail(rel, d, term.mass, false, toward)) * 4.0 * std::abs(term.mass) / dist;
+            if (l == k % kKerrLanes && !(glm::dot(rel, d) < 0.5 * dist) && !(dist < 10.0 * std::abs(term.mass)) &&
+                !(dist < 2.0 * term.bodyRadius) && residual > 0 && std::isfinite(residual)) {
+              const double above = std::nextafter(residual, kInfinity);
+              ASSERT_FALSE(hasEscaped(st, x1, d, residual));
+              ASSERT_TRUE(hasEscaped(st, x1, d, above));
+              StepEndLanes at, past;
+              lanesStepEnd(st, y0, h, r, residual, dense, at);
+              lanesStepEnd(st, y0, h, r, above, dense, past);
+              ASSERT_FALSE(at.lane(l).escaped);
+              ASSERT_TRUE(past.lane(l).escaped);
+              ++pinned;
+            }
+            // Moving outward far out, yet more bending to come than the tolerance.
+            stayed += !got.escaped && glm::dot(x1 - term.center, v) > 0.6 * glm::length(x1 - term.center) * got.speed &&
+                      glm::length(x1 - term.center) > 20.0;
+          }
+        }
+      }
+    }
+    // Each decision went both ways.
+    EXPECT_GT(captured, 500);
+    EXPECT_GT(escaped, 500);
+    EXPECT_GT(stayed, 200);
+    EXPECT_GT(shrunk, 1000);
+    EXPECT_GT(broken, 50);
+    EXPECT_GT(pinned, 100);
   }
 }
 
