@@ -2,13 +2,19 @@
 
 #include <cmath>
 
-// The test suite compiles this file a second time for the baseline target alone, under
-// another name (tests/geodesic/dopri5_lanes_baseline.cpp), so that the clone a CPU
-// without AVX2 runs is tested on every machine.
+// The test suite compiles this file again for the baseline target alone and for AVX2
+// alone, under other names (tests/geodesic/dopri5_lanes_baseline.cpp,
+// dopri5_lanes_avx2.cpp), so that the clones a CPU without AVX-512 or without AVX2 runs
+// are tested too.
 #ifndef BENDRAY_DOPRI5_LANES_FUNCTION
 #define BENDRAY_DOPRI5_LANES_FUNCTION kerrSchildDopri5Lanes
 #define BENDRAY_DOPRI5_LANES_NORMS dopri5LaneErrorNorms
-#define BENDRAY_DOPRI5_LANES_TARGETS __attribute__((target_clones("avx2", "default")))
+// Clones for AVX-512, AVX2 and the baseline, chosen at run time. AVX-512 brings fused
+// multiply-adds, which GCC would contract a * b + c into (C++ defaults to
+// -ffp-contract=fast) and round once where the one-ray code rounds twice: contraction is
+// off for these functions, so every lane keeps the one-ray code's roundings.
+#define BENDRAY_DOPRI5_LANES_TARGETS \
+  __attribute__((target_clones("avx512f", "avx2", "default"), optimize("fp-contract=off")))
 #endif
 
 namespace bendray {

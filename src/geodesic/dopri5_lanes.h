@@ -4,9 +4,9 @@
 // dopri5Stages (integrators.h) over GeodesicLanes builds every stage's input from
 // temporaries a block of rays wide, one operator at a time; here each stage input is one
 // pass over the block, and the whole step is compiled for the baseline target and, where
-// the CPU has it, AVX2 (chosen at run time, without FMA). Every lane runs the one-ray
-// step's floating-point operations in the same order, so each lane equals dopri5Step of
-// the same ray bit for bit.
+// the CPU has them, AVX2 and AVX-512 (chosen at run time, without fused multiply-adds).
+// Every lane runs the one-ray step's floating-point operations in the same order, so
+// each lane equals dopri5Step of the same ray bit for bit.
 #pragma once
 
 #include "geodesic/integrators.h"

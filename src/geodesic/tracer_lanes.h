@@ -8,7 +8,8 @@
 // computed from the step over lanes (y0, y5, k7, h5) side by side, and the tracer keeps
 // only the decisions per lane. Every lane runs the one-ray code's floating-point
 // operations in the same order (compiled for the baseline target and, where the CPU has
-// it, AVX2, without FMA), so each value equals the one-ray tracer's bit for bit.
+// them, AVX2 and AVX-512, without fused multiply-adds), so each value equals the one-ray
+// tracer's bit for bit.
 #pragma once
 
 #include "geodesic/dopri5_lanes.h"

@@ -1,11 +1,16 @@
 #include "spacetime/kerr_schild_lanes.h"
 
-// The test suite compiles this file a second time for the baseline target alone, under
-// another name (tests/spacetime/kerr_lanes_baseline.cpp), so that the clone a CPU without
-// AVX2 runs is tested on every machine.
+// The test suite compiles this file again for the baseline target alone and for AVX2
+// alone, under other names (tests/spacetime/kerr_lanes_baseline.cpp, kerr_lanes_avx2.cpp),
+// so that the clones a CPU without AVX-512 or without AVX2 runs are tested too.
 #ifndef BENDRAY_LANES_FUNCTION
 #define BENDRAY_LANES_FUNCTION kerrSchildDerivativesLanes
-#define BENDRAY_LANES_TARGETS __attribute__((target_clones("avx2", "default")))
+// Clones for AVX-512, AVX2 and the baseline, chosen at run time. AVX-512 brings fused
+// multiply-adds, which GCC would contract a * b + c into (C++ defaults to
+// -ffp-contract=fast) and round once where the one-ray code rounds twice: contraction is
+// off for these functions, so every lane keeps the one-ray code's roundings.
+#define BENDRAY_LANES_TARGETS \
+  __attribute__((target_clones("avx512f", "avx2", "default"), optimize("fp-contract=off")))
 #endif
 
 namespace bendray {

@@ -74,8 +74,8 @@ inline bool kerrLanesSupported(const Spacetime& st) {
 
 // Lane by lane, ds = f(s) and hamiltonian = H(s): KerrSchildSpacetime::derivatives(s, ds,
 // hamiltonian) of each lane, bit for bit. Requires kerrLanesSupported(st). Compiled for
-// the baseline target and, where the CPU has it, AVX2 (chosen at run time; without FMA,
-// so no multiply-add is fused that the one-ray code rounds twice).
+// the baseline target and, where the CPU has them, AVX2 and AVX-512 (chosen at run time;
+// without fused multiply-adds, so none is fused that the one-ray code rounds twice).
 void kerrSchildDerivativesLanes(const KerrSchildSpacetime& st, const GeodesicLanes& s, GeodesicLanes& ds,
                                 LaneScalars& hamiltonian);
 

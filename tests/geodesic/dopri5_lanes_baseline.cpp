@@ -1,5 +1,5 @@
 // The lanes' dopri5 step and error norms built for the baseline x86-64 target only, without the AVX2
-// clone that the dispatcher picks on machines that have it, so that the test of
+// and AVX-512 clones that the dispatcher picks on machines that have them, so that the test of
 // test_geodesic.cpp holds the clone of older CPUs to the one-ray step too.
 #define BENDRAY_DOPRI5_LANES_FUNCTION kerrSchildDopri5LanesBaseline
 #define BENDRAY_DOPRI5_LANES_NORMS dopri5LaneErrorNormsBaseline

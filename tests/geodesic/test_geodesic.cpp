@@ -15,6 +15,8 @@
 #include <cmath>
 #include <cstring>
 #include <random>
+#include <utility>
+#include <vector>
 
 using namespace bendray;
 using bendray::testing::darwinDeflection;
@@ -223,6 +225,11 @@ void kerrSchildDopri5LanesBaseline(const KerrSchildSpacetime& st, const Geodesic
                                    const LaneScalars& h, Dopri5Lanes& r);
 void dopri5LaneErrorNormsBaseline(const GeodesicLanes& err, const GeodesicLanes& y, double tolerance,
                                   const LaneScalars& lengthScale, LaneScalars& norm);
+// dopri5_lanes_avx2.cpp: the same source built for AVX2 alone.
+void kerrSchildDopri5LanesAvx2(const KerrSchildSpacetime& st, const GeodesicLanes& y, const GeodesicLanes& k1,
+                               const LaneScalars& h, Dopri5Lanes& r);
+void dopri5LaneErrorNormsAvx2(const GeodesicLanes& err, const GeodesicLanes& y, double tolerance,
+                              const LaneScalars& lengthScale, LaneScalars& norm);
 }  // namespace bendray
 
 TEST(Integrators, Dopri5StepOverLanesEqualsTheOneRayStepBitForBit) {
@@ -230,15 +237,22 @@ TEST(Integrators, Dopri5StepOverLanesEqualsTheOneRayStepBitForBit) {
   // dopri5Step's stages, end state, error and Hamiltonian, and its error norms
   // (dopri5LaneErrorNorms) dopri5ErrorNorm's, for null rays of random
   // directions from r = 2.2 to 40 with steps from 1e-3 to 3 (some far too long, so
-  // errors are large), a = 0.9 on a tilted axis and a = 0; both the clone the dispatcher
-  // picks here (AVX2 where the CPU has it) and the baseline build.
+  // errors are large), a = 0.9 on a tilted axis and a = 0; the clone the dispatcher picks
+  // here (AVX-512 or AVX2 where the CPU has them), the AVX2 build (where the CPU has AVX2)
+  // and the baseline build.
   using Step = void (*)(const KerrSchildSpacetime&, const GeodesicLanes&, const GeodesicLanes&, const LaneScalars&,
                         Dopri5Lanes&);
   using Norms = void (*)(const GeodesicLanes&, const GeodesicLanes&, double, const LaneScalars&, LaneScalars&);
-  const std::pair<Step, Norms> builds[] = {{&kerrSchildDopri5Lanes, &dopri5LaneErrorNorms},
-                                           {&kerrSchildDopri5LanesBaseline, &dopri5LaneErrorNormsBaseline}};
-  for (const auto& [lanesStep, lanesNorms] : builds) {
-    SCOPED_TRACE(lanesStep == &kerrSchildDopri5Lanes ? "dispatched clone" : "baseline build");
+  struct Build {
+    Step step;
+    Norms norms;
+    const char* name;
+  };
+  std::vector<Build> builds = {{&kerrSchildDopri5Lanes, &dopri5LaneErrorNorms, "dispatched clone"},
+                               {&kerrSchildDopri5LanesBaseline, &dopri5LaneErrorNormsBaseline, "baseline build"}};
+  if (__builtin_cpu_supports("avx2")) builds.push_back({&kerrSchildDopri5LanesAvx2, &dopri5LaneErrorNormsAvx2, "AVX2 build"});
+  for (const auto& [lanesStep, lanesNorms, build] : builds) {
+    SCOPED_TRACE(build);
     std::mt19937 rng(5);
     std::uniform_real_distribution<double> unit(-1.0, 1.0), radius(2.2, 40.0), logStep(-3.0, 0.5);
     for (const double spin : {0.9, 0.0}) {
@@ -284,6 +298,10 @@ namespace bendray {
 void kerrSchildStepEndLanesBaseline(const KerrSchildSpacetime& st, const GeodesicLanes& y0, const LaneScalars& h,
                                     const Dopri5Lanes& r, double escapeTolerance, Dopri5DenseLanes& dense,
                                     StepEndLanes& end);
+// tracer_lanes_avx2.cpp: the same source built for AVX2 alone.
+void kerrSchildStepEndLanesAvx2(const KerrSchildSpacetime& st, const GeodesicLanes& y0, const LaneScalars& h,
+                                const Dopri5Lanes& r, double escapeTolerance, Dopri5DenseLanes& dense,
+                                StepEndLanes& end);
 }  // namespace bendray
 
 TEST(Integrators, StepEndTestsOverLanesEqualTheOneRayTracersBitForBit) {
@@ -294,11 +312,14 @@ TEST(Integrators, StepEndTestsOverLanesEqualTheOneRayTracersBitForBit) {
   // Steps from r = 1.0 M to 1e5 M with random stages (the function reads nothing else),
   // near the horizon moving in and out, far out moving nearly radially (so rays escape
   // and some do not), with non-finite states and a zero velocity mixed in; a hole off
-  // the origin at a = 0.9 on a tilted axis and at a = 0, and a gravitating body; both the
-  // clone the dispatcher picks here (AVX2 where the CPU has it) and the baseline build.
+  // the origin at a = 0.9 on a tilted axis and at a = 0, and a gravitating body; the clone
+  // the dispatcher picks here (AVX-512 or AVX2 where the CPU has them), the AVX2 build
+  // (where the CPU has AVX2) and the baseline build.
   using StepEndFunction = void (*)(const KerrSchildSpacetime&, const GeodesicLanes&, const LaneScalars&, const Dopri5Lanes&,
                            double, Dopri5DenseLanes&, StepEndLanes&);
-  const StepEndFunction builds[] = {&kerrSchildStepEndLanes, &kerrSchildStepEndLanesBaseline};
+  std::vector<std::pair<StepEndFunction, const char*>> builds = {{&kerrSchildStepEndLanes, "dispatched clone"},
+                                                                 {&kerrSchildStepEndLanesBaseline, "baseline build"}};
+  if (__builtin_cpu_supports("avx2")) builds.emplace_back(&kerrSchildStepEndLanesAvx2, "AVX2 build");
   const auto same = [](double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; };
   const auto sameVec = [&](const dvec3& a, const dvec3& b) { return same(a.x, b.x) && same(a.y, b.y) && same(a.z, b.z); };
   MassSpec hole;
@@ -308,8 +329,8 @@ TEST(Integrators, StepEndTestsOverLanesEqualTheOneRayTracersBitForBit) {
   MassSpec body = hole;
   body.bodyRadius = 6.8;
   body.object = 0;
-  for (const StepEndFunction lanesStepEnd : builds) {
-    SCOPED_TRACE(lanesStepEnd == &kerrSchildStepEndLanes ? "dispatched clone" : "baseline build");
+  for (const auto& [lanesStepEnd, build] : builds) {
+    SCOPED_TRACE(build);
     int captured = 0, escaped = 0, stayed = 0, shrunk = 0, broken = 0, pinned = 0;
     for (const double spin : {0.9, 0.0}) {
       for (const bool isBody : {false, true}) {

@@ -1,5 +1,5 @@
 // The lanes' step-end tests built for the baseline x86-64 target only, without the AVX2
-// clone that the dispatcher picks on machines that have it, so that the test of
+// and AVX-512 clones that the dispatcher picks on machines that have them, so that the test of
 // test_geodesic.cpp holds the clone of older CPUs to the one-ray tracer's tests too.
 #define BENDRAY_STEP_END_LANES_FUNCTION kerrSchildStepEndLanesBaseline
 #define BENDRAY_STEP_END_LANES_TARGETS

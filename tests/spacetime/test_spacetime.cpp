@@ -10,6 +10,8 @@
 
 #include <cstring>
 #include <random>
+#include <utility>
+#include <vector>
 
 using namespace bendray;
 using bendray::testing::holeAtOrigin;
@@ -123,6 +125,9 @@ namespace bendray {
 // kerr_lanes_baseline.cpp: the same source built for the baseline target alone.
 void kerrSchildDerivativesLanesBaseline(const KerrSchildSpacetime& st, const GeodesicLanes& s, GeodesicLanes& ds,
                                         LaneScalars& hamiltonian);
+// kerr_lanes_avx2.cpp: the same source built for AVX2 alone.
+void kerrSchildDerivativesLanesAvx2(const KerrSchildSpacetime& st, const GeodesicLanes& s, GeodesicLanes& ds,
+                                    LaneScalars& hamiltonian);
 }  // namespace bendray
 
 TEST(Spacetime, KerrRightHandSideOverLanesEqualsTheOneRayRightHandSideBitForBit) {
@@ -130,11 +135,15 @@ TEST(Spacetime, KerrRightHandSideOverLanesEqualsTheOneRayRightHandSideBitForBit)
   // side by side) gives each lane exactly KerrSchildSpacetime::derivatives with the
   // Hamiltonian, from just outside the horizon to r = 60, on a tilted spin axis, a = 0.9,
   // 0.999 and 0 (the Schwarzschild term); and a lane's result does not depend on its
-  // neighbours (the same ray in every lane). Both the clone the dispatcher picks here
-  // (AVX2 where the CPU has it) and the baseline build are checked.
+  // neighbours (the same ray in every lane). The clone the dispatcher picks here (AVX-512
+  // or AVX2 where the CPU has them), the AVX2 build (where the CPU has AVX2) and the
+  // baseline build are checked.
   using Lanes = void (*)(const KerrSchildSpacetime&, const GeodesicLanes&, GeodesicLanes&, LaneScalars&);
-  for (const Lanes lanesRhs : {Lanes(&kerrSchildDerivativesLanes), Lanes(&kerrSchildDerivativesLanesBaseline)}) {
-    SCOPED_TRACE(lanesRhs == &kerrSchildDerivativesLanes ? "dispatched clone" : "baseline build");
+  std::vector<std::pair<Lanes, const char*>> builds = {{&kerrSchildDerivativesLanes, "dispatched clone"},
+                                                       {&kerrSchildDerivativesLanesBaseline, "baseline build"}};
+  if (__builtin_cpu_supports("avx2")) builds.emplace_back(&kerrSchildDerivativesLanesAvx2, "AVX2 build");
+  for (const auto& [lanesRhs, build] : builds) {
+    SCOPED_TRACE(build);
     std::mt19937 rng(17);
     for (const double spin : {0.9, 0.999, 0.0}) {
       const std::vector<MassSpec> hole = {holeAtOrigin(1.0, spin, glm::normalize(dvec3(0.1, 1, 0.2)))};
