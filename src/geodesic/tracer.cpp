@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdint>
 #include <optional>
 
 namespace bendray {
@@ -461,16 +462,20 @@ TraceResult traceImpl(const ST& st, const GeodesicState& start, const TraceOptio
 // controller memory, fate), the dopri5 stages of all lanes waiting for an attempt
 // computed together (kerrSchildDopri5Lanes, geodesic/dopri5_lanes.h), then their error
 // norms, dense output and step-end tests (kerrSchildStepEndLanes, geodesic/tracer_lanes.h);
-// accept or reject, geometry and the controller's log and exp lane by lane. A lane
-// whose ray has its fate takes the next ray, so lanes stay busy until the rays run out;
-// lanes left idle at the end compute a copy of a busy lane's step, which nobody reads.
+// accept or reject, geometry and the controller's log and exp lane by lane. The lanes'
+// states stay in the block between steps (an accepted step's end is its lane's next
+// start). A lane whose ray has its fate takes the next ray, so lanes stay busy until the
+// rays run out; lanes left idle at the end compute on a stale state, which nobody reads.
 void traceLanes(const KerrSchildSpacetime& st, const GeodesicState* starts, int count, const TraceOptions& opt,
                 TraceResult* results) {
   constexpr int W = kKerrLanes;
   std::optional<GeodesicWalk<KerrSchildSpacetime>> lane[W];
   int rayOf[W] = {};
   int next = 0;
-  // Gives lane l the next ray that needs a step, finishing rays that need none.
+  GeodesicLanes y, f;
+  LaneScalars h, lengthScale, errorNorm;
+  // Gives lane l the next ray that needs a step, finishing rays that need none, and puts
+  // its state in the block.
   const auto refill = [&](int l) {
     lane[l].reset();
     while (next < count) {
@@ -483,39 +488,56 @@ void traceLanes(const KerrSchildSpacetime& st, const GeodesicState* starts, int 
       }
       lane[l].emplace(st, starts[k], opt);
       rayOf[l] = k;
-      if (lane[l]->begin()) return;
+      if (lane[l]->begin()) {
+        y.setLane(l, lane[l]->state());
+        f.setLane(l, lane[l]->rate());
+        h.v[l] = lane[l]->step();
+        lengthScale.v[l] = lane[l]->lengthScale();
+        return;
+      }
       results[k] = std::move(lane[l]->result());
       lane[l].reset();
     }
   };
   for (int l = 0; l < W; ++l) refill(l);
-  GeodesicLanes y, f;
-  LaneScalars h, lengthScale, errorNorm;
+  // Lanes that never had a ray compute on a copy of lane 0 (which has one unless none has).
+  for (int l = 1; l < W; ++l)
+    if (!lane[l]) {
+      for (int c = 0; c < 8; ++c) {
+        y.v[c][l] = y.v[c][0];
+        f.v[c][l] = f.v[c][0];
+      }
+      h.v[l] = h.v[0];
+      lengthScale.v[l] = lengthScale.v[0];
+    }
   Dopri5Lanes r;
   Dopri5DenseLanes dense;
   StepEndLanes ends;
-  int busy[W];
-  for (;;) {
-    int n = 0;
-    for (int l = 0; l < W; ++l)
-      if (lane[l]) busy[n++] = l;
-    if (n == 0) break;
-    for (int k = 0; k < W; ++k) {
-      const GeodesicWalk<KerrSchildSpacetime>& walk = *lane[busy[std::min(k, n - 1)]];
-      y.setLane(k, walk.state());
-      f.setLane(k, walk.rate());
-      h.v[k] = walk.step();
-      lengthScale.v[k] = walk.lengthScale();
-    }
+  for (bool any = lane[0].has_value(); any;) {
     kerrSchildDopri5Lanes(st, y, f, h, r);
     dopri5LaneErrorNorms(r.err, y, opt.integrator.tolerance, lengthScale, errorNorm);
     kerrSchildStepEndLanes(st, y, h, r, opt.integrator.escapeTolerance, dense, ends);
-    for (int k = 0; k < n; ++k) {
-      const int l = busy[k];
-      if (lane[l]->tookDopri5(r, k, errorNorm.v[k], dense, ends.lane(k))) continue;
+    // Lanes whose step was accepted and whose ray goes on start from the step's end.
+    std::int64_t moved[W] = {};
+    any = false;
+    for (int l = 0; l < W; ++l) {
+      if (!lane[l]) continue;
+      if (lane[l]->tookDopri5(r, l, errorNorm.v[l], dense, ends.lane(l))) {
+        moved[l] = !(errorNorm.v[l] > 1.0);
+        h.v[l] = lane[l]->step();
+        lengthScale.v[l] = lane[l]->lengthScale();
+        any = true;
+        continue;
+      }
       results[rayOf[l]] = std::move(lane[l]->result());
       refill(l);
+      any = any || lane[l].has_value();
     }
+    for (int c = 0; c < 8; ++c)
+      for (int l = 0; l < W; ++l) {
+        y.v[c][l] = moved[l] != 0 ? r.y5.v[c][l] : y.v[c][l];
+        f.v[c][l] = moved[l] != 0 ? r.k7.v[c][l] : f.v[c][l];
+      }
   }
 }
 
