@@ -154,13 +154,16 @@ class GeodesicWalk {
   }
   // The same for lane k of the lockstep tracer's step r, with its error norm, dense output
   // and step end (kerrSchildStepEndLanes): the same decisions from the same numbers.
-  bool tookDopri5(const Dopri5Lanes& r, int k, double err, const Dopri5DenseLanes& dense, const StepEnd& end) {
+  // logErr and expOfExponent: logErrorNorm(err) and std::exp(controlExponent(logErr)) where
+  // the step is accepted (err <= 1).
+  bool tookDopri5(const Dopri5Lanes& r, int k, double err, double logErr, double expOfExponent,
+                  const Dopri5DenseLanes& dense, const StepEnd& end) {
     if (rejected(err)) return attemptAllowed();
     if (isect_) {
       denseLanes_ = &dense;  // copied into dense_ only if the step's geometry needs the curve
       denseLane_ = k;
     }
-    control(err);
+    control(logErr, expOfExponent);
     return accepted(r.y5.lane(k), r.k7.lane(k), r.h5.v[k], &end);
   }
 
@@ -197,11 +200,12 @@ class GeodesicWalk {
 
   // The step is accepted with error norm err: the next step's proposal.
   void control(double err) {
-    // PI step control (Gustafsson; Hairer & Wanner II.4), beta = 0.04:
-    // fac = 0.9 err^-alpha errPrev^beta, with one log and one exp.
-    constexpr double beta = 0.04, alpha = 0.2 - 0.75 * beta;
-    const double logErr = std::log(std::max(err, 1e-10));
-    double fac = 0.9 * std::exp(-alpha * logErr + beta * logErrPrev_);
+    const double logErr = logErrorNorm(err);
+    control(logErr, std::exp(controlExponent(logErr)));
+  }
+  // The same from logErrorNorm(err) and std::exp(controlExponent(logErr)).
+  void control(double logErr, double expOfExponent) {
+    double fac = 0.9 * expOfExponent;
     fac = std::clamp(fac, 0.2, lastRejected_ ? 1.0 : 10.0);
     // Next step proposal, relative to the scale; never longer than the distance to the
     // nearest mass.
@@ -210,6 +214,18 @@ class GeodesicWalk {
     lastRejected_ = false;
   }
 
+  // PI step control (Gustafsson; Hairer & Wanner II.4), beta = 0.04:
+  // fac = 0.9 err^-alpha errPrev^beta, with one log and one exp.
+  static constexpr double kBeta = 0.04, kAlpha = 0.2 - 0.75 * kBeta;
+
+ public:
+  // The controller's log err and the exponent of fac = 0.9 exp(-alpha log err + beta log
+  // errPrev) for an accepted step's error norm err (public so that the lockstep tracer
+  // can run every lane's log and exp back to back).
+  static double logErrorNorm(double err) { return std::log(std::max(err, 1e-10)); }
+  double controlExponent(double logErr) const { return -kAlpha * logErr + kBeta * logErrPrev_; }
+
+ private:
   // The step's curve (its dense output), copied from the lanes' where they computed it.
   const DenseStep& curve() {
     if (denseLanes_) {
@@ -519,10 +535,17 @@ void traceLanes(const KerrSchildSpacetime& st, const GeodesicState* starts, int 
     kerrSchildStepEndLanes(st, y, h, r, opt.integrator.escapeTolerance, dense, ends);
     // Lanes whose step was accepted and whose ray goes on start from the step's end.
     std::int64_t moved[W] = {};
+    // The controller's log and exp of every accepted lane back to back, so that the calls
+    // overlap.
+    double logErr[W] = {}, expOfExponent[W] = {};
+    for (int l = 0; l < W; ++l)
+      if (lane[l] && !(errorNorm.v[l] > 1.0)) logErr[l] = lane[l]->logErrorNorm(errorNorm.v[l]);
+    for (int l = 0; l < W; ++l)
+      if (lane[l] && !(errorNorm.v[l] > 1.0)) expOfExponent[l] = std::exp(lane[l]->controlExponent(logErr[l]));
     any = false;
     for (int l = 0; l < W; ++l) {
       if (!lane[l]) continue;
-      if (lane[l]->tookDopri5(r, l, errorNorm.v[l], dense, ends.lane(l))) {
+      if (lane[l]->tookDopri5(r, l, errorNorm.v[l], logErr[l], expOfExponent[l], dense, ends.lane(l))) {
         moved[l] = !(errorNorm.v[l] > 1.0);
         h.v[l] = lane[l]->step();
         lengthScale.v[l] = lane[l]->lengthScale();
