@@ -108,15 +108,14 @@ class GeodesicWalk {
   // end: the speed, direction, escape test and length scale at state(), computed by the
   // lockstep tracer (kerrSchildStepEndLanes), or null to compute them here.
   bool begin(const StepEnd* end = nullptr) {
-    x0_ = spatial(y_.x);
-    const dvec3 v0 = spatial(f_.x);
-    speed_ = end ? end->speed : glm::length(v0);
+    x0_ = end ? end->position : spatial(y_.x);
+    speed_ = end ? end->speed : glm::length(spatial(f_.x));
     if (!(speed_ > 0) || !std::isfinite(speed_)) {
       res_.fate = Fate::NumericalFailure;
       res_.reason = "non-finite or zero velocity";
       return false;
     }
-    const dvec3 d0 = end ? end->direction : v0 / speed_;
+    const dvec3 d0 = end ? end->direction : spatial(f_.x) / speed_;
     if (st_.masses().empty() || (end ? end->escaped : hasEscaped(st_, x0_, d0, is_.escapeTolerance))) {
       res_.state = y_;
       finishStraight(x0_, d0);
@@ -291,7 +290,7 @@ class GeodesicWalk {
       res_.state = y_;
       return false;
     }
-    const dvec3 x1 = spatial(y1.x);
+    const dvec3 x1 = end ? end->position : spatial(y1.x);
     const double chord = end ? end->chord : glm::length(x1 - x0_);
     const bool hit = isect_ && intersectStep(x1, chord, end);
     denseLanes_ = nullptr;

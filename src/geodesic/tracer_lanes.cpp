@@ -98,6 +98,9 @@ template <bool kSpin>
     for (int c = 0; c < 8; ++c) finite &= flag(std::abs(r.y5.v[c][l]) <= kLargest);
     for (int c = 0; c < 4; ++c) finite &= flag(std::abs(r.k7.v[c][l]) <= kLargest);
     end.finite[l] = finite;
+    end.position[0].v[l] = x1;
+    end.position[1].v[l] = y1;
+    end.position[2].v[l] = z1;
     // The chord: glm::length(x1 - x0).
     const double cx = x1 - x0, cy = y1 - y0y, cz = z1 - z0;
     end.chord.v[l] = std::sqrt(cx * cx + cy * cy + cz * cz);

@@ -27,6 +27,8 @@ struct Dopri5DenseLanes {
 // One lane's step end, as the tracer reads it (StepEndLanes::lane).
 struct StepEnd {
   bool finite;       // y5 and the coordinate velocity at it are finite
+  dvec3 position;    // x1, the spatial position of y5 (read from the lanes, where a copy
+                     // of a just-stored state would stall the loads on store forwarding)
   double chord;      // |x1 - x0|, the step's chord
   dvec3 midpoint;    // the dense position at theta = 1/2
   double sagitta;    // |midpoint - (x0 + x1) / 2|
@@ -43,13 +45,14 @@ struct StepEnd {
 
 // Every lane's StepEnd, side by side.
 struct StepEndLanes {
-  LaneScalars chord, midpoint[3], sagitta, relativeConstraint, scaledConstraint, speed, direction[3], lengthScale;
+  LaneScalars position[3], chord, midpoint[3], sagitta, relativeConstraint, scaledConstraint, speed, direction[3], lengthScale;
   // 1 or 0 (numbers as wide as the others, so that the lanes' loop stays in vector
   // registers).
   std::int64_t finite[kKerrLanes], captured[kKerrLanes], escaped[kKerrLanes];
 
   StepEnd lane(int l) const {
     return {finite[l] != 0,
+            dvec3(position[0].v[l], position[1].v[l], position[2].v[l]),
             chord.v[l],
             dvec3(midpoint[0].v[l], midpoint[1].v[l], midpoint[2].v[l]),
             sagitta.v[l],

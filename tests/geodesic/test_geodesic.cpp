@@ -408,6 +408,7 @@ TEST(Integrators, StepEndTestsOverLanesEqualTheOneRayTracersBitForBit) {
             const dvec3 x0 = xyz(start.x), x1 = xyz(one.y5.x);
             const bool finite = isFinite(one.y5.x) && isFinite(one.y5.p) && isFinite(one.k7.x);
             ASSERT_EQ(got.finite, finite);
+            ASSERT_TRUE(sameVec(got.position, x1));
             broken += !finite;
             ASSERT_TRUE(same(got.chord, glm::length(x1 - x0)));
             const dvec3 mid = want.position(0.5);
