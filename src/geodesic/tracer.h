@@ -83,7 +83,7 @@ TraceResult traceGeodesic(const Spacetime& st, const GeodesicState& start, const
 // traceGeodesic of starts[k] into results[k] for k < count, each result the same bit for
 // bit. With one Kerr-Schild mass (kerrLanesSupported) and dopri5, kKerrLanes rays at a
 // time in lockstep lanes, whose dopri5 steps, error norms and step-end tests are computed
-// together (BM_KerrDiskRays: about 2.6x the rays per second of one ray at a time;
+// together (BM_KerrDiskRays: about 3.5x the rays per second of one ray at a time;
 // docs/benchmarks.md).
 void traceGeodesics(const Spacetime& st, const GeodesicState* starts, int count, const TraceOptions& opt,
                     TraceResult* results);
