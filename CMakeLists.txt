@@ -62,6 +62,10 @@ target_compile_options(bendray_engine PRIVATE ${BENDRAY_WARNINGS})
 # instead of the instruction plus a branch to the library for negative arguments (which
 # return NaN either way, and NaN is what the tracer's checks look for).
 target_compile_options(bendray_engine PRIVATE $<$<CXX_COMPILER_ID:GNU,Clang>:-fno-math-errno>)
+# No multiply-add is fused: the lockstep tracer's AVX-512 clones (which have FMA) must
+# round every product as the one-ray code does, bit for bit (src/geodesic/tracer_lanes.cpp).
+set(BENDRAY_NO_CONTRACT $<$<CXX_COMPILER_ID:GNU,Clang>:-ffp-contract=off>)
+target_compile_options(bendray_engine PRIVATE ${BENDRAY_NO_CONTRACT})
 target_compile_definitions(bendray_engine PUBLIC BENDRAY_VERSION="${PROJECT_VERSION}"
   GLM_FORCE_XYZW_ONLY GLM_ENABLE_EXPERIMENTAL)
 target_link_libraries(bendray_engine PUBLIC embree TBB::tbb glm::glm OpenImageIO::OpenImageIO
@@ -86,7 +90,7 @@ if(BENDRAY_BUILD_TESTS)
       return()
     endif()
     add_executable(test_${name} ${_tsrc})
-    target_compile_options(test_${name} PRIVATE ${BENDRAY_WARNINGS})
+    target_compile_options(test_${name} PRIVATE ${BENDRAY_WARNINGS} ${BENDRAY_NO_CONTRACT})
     target_include_directories(test_${name} PRIVATE ${CMAKE_SOURCE_DIR}/tests)
     target_compile_definitions(test_${name} PRIVATE
       BENDRAY_SOURCE_DIR="${CMAKE_SOURCE_DIR}" BENDRAY_BINARY="$<TARGET_FILE:bendray>")

@@ -6,11 +6,11 @@
 #ifndef BENDRAY_LANES_FUNCTION
 #define BENDRAY_LANES_FUNCTION kerrSchildDerivativesLanes
 // Clones for AVX-512, AVX2 and the baseline, chosen at run time. AVX-512 brings fused
-// multiply-adds, which GCC would contract a * b + c into (C++ defaults to
-// -ffp-contract=fast) and round once where the one-ray code rounds twice: contraction is
-// off for these functions, so every lane keeps the one-ray code's roundings.
-#define BENDRAY_LANES_TARGETS \
-  __attribute__((target_clones("avx512f", "avx2", "default"), optimize("fp-contract=off")))
+// multiply-adds, which GCC would contract a * b + c into (GNU C++ defaults to
+// -ffp-contract=fast) and round once where the one-ray code rounds twice: the engine and
+// the tests are built with -ffp-contract=off (CMakeLists.txt), so every lane keeps the
+// one-ray code's roundings.
+#define BENDRAY_LANES_TARGETS __attribute__((target_clones("avx512f", "avx2", "default")))
 #endif
 
 namespace bendray {
