@@ -703,7 +703,7 @@ void Buffer::download() {
   if (staged()) copy(buffer_, staging_, false);
 }
 
-// --- kernels ------------------------------------------------------------------------------
+// --- images -------------------------------------------------------------------------------
 
 Image::Image(Context& context, std::uint32_t width, std::uint32_t height, const float* rgba, std::string purpose)
     : context_(context), purpose_(std::move(purpose)), width_(width), height_(height) {
@@ -812,6 +812,8 @@ void Image::create(const float* rgba) {
   sampler.maxLod = 0.0f;
   context_.check(vkCreateSampler(d, &sampler, nullptr, &sampler_), "vkCreateSampler");
 }
+
+// --- kernels ------------------------------------------------------------------------------
 
 ComputeKernel::ComputeKernel(Context& context, const std::uint32_t* spirv, std::size_t spirvBytes,
                              const std::vector<std::uint32_t>& bindings, std::uint32_t pushBytes,
