@@ -143,9 +143,7 @@ class GeodesicWalk {
   // r.err at lengthScale()): rejected (a shorter step to attempt) or accepted (and the
   // next step begun). False: the ray has its fate.
   bool tookDopri5(const Dopri5Result& r) {
-    return tookDopri5(r, dopri5ErrorNorm(r.err, y_, is_.tolerance, rNear_));
-  }
-  bool tookDopri5(const Dopri5Result& r, double err) {
+    const double err = dopri5ErrorNorm(r.err, y_, is_.tolerance, rNear_);
     if (rejected(err)) return attemptAllowed();
     if (isect_) dense_.setDopri5(y_, r, h_);
     control(err);
@@ -462,6 +460,16 @@ class GeodesicWalk {
   int denseLane_ = 0;
 };
 
+bool finiteStart(const GeodesicState& start) { return isFinite(start.x) && isFinite(start.p); }
+
+// The result of a ray that cannot start (traceGeodesic and the lockstep lanes alike).
+TraceResult nonFiniteStart() {
+  TraceResult r;
+  r.fate = Fate::NumericalFailure;
+  r.reason = "non-finite initial state";
+  return r;
+}
+
 template <class ST>
 TraceResult traceImpl(const ST& st, const GeodesicState& start, const TraceOptions& opt) {
   GeodesicWalk<ST> walk(st, start, opt);
@@ -495,10 +503,8 @@ void traceLanes(const KerrSchildSpacetime& st, const GeodesicState* starts, int 
     lane[l].reset();
     while (next < count) {
       const int k = next++;
-      if (!isFinite(starts[k].x) || !isFinite(starts[k].p)) {
-        results[k] = TraceResult{};
-        results[k].fate = Fate::NumericalFailure;
-        results[k].reason = "non-finite initial state";
+      if (!finiteStart(starts[k])) {
+        results[k] = nonFiniteStart();
         continue;
       }
       lane[l].emplace(st, starts[k], opt);
@@ -582,12 +588,7 @@ QueryTimerCost calibrateQueryTimer(int calls) {
 }
 
 TraceResult traceGeodesic(const Spacetime& st, const GeodesicState& start, const TraceOptions& opt) {
-  if (!isFinite(start.x) || !isFinite(start.p)) {
-    TraceResult r;
-    r.fate = Fate::NumericalFailure;
-    r.reason = "non-finite initial state";
-    return r;
-  }
+  if (!finiteStart(start)) return nonFiniteStart();
   return visitSpacetime(st, [&](const auto& concrete) { return traceImpl(concrete, start, opt); });
 }
 

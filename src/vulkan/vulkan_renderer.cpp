@@ -464,6 +464,7 @@ void VulkanRenderer::prepareBuffers() {
   const bool imageSky = params_.backgroundKind == BR_BACKGROUND_IMAGE;
   skyTexture_ = std::make_unique<vk::Image>(*context_, imageSky ? params_.skyWidth : 1, imageSky ? params_.skyHeight : 1,
                                             &skyImage_[0][0], "the sky image");
+  std::vector<vec4>().swap(skyImage_);  // on the device now: the host copy is not read again
 
   const bool fp64 = scene_.vulkan.precision == VulkanPrecision::Fp64;
   std::vector<std::uint32_t> bindings;

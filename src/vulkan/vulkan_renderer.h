@@ -139,7 +139,7 @@ class VulkanRenderer {
   std::vector<gpu::GpuTriangle> triangles_;
   std::vector<gpu::GpuInstance> instances_;
   std::vector<gpu::vec4> sky_;       // the star field (BR_BINDING_SKY)
-  std::vector<gpu::vec4> skyImage_;  // the image sky's texels, params_.skyWidth x skyHeight
+  std::vector<gpu::vec4> skyImage_;  // the image sky's texels (skyWidth x skyHeight) until uploaded
 
   std::unique_ptr<vk::Context> context_;
   std::unique_ptr<vk::ComputeKernel> kernel_;
