@@ -56,7 +56,7 @@ void expectFatesMatch(const nlohmann::json& p, const ExrCounts& exr) {
 TEST(Profile, CpuStepsInsideAndOutsideTheRegionsAddUpAndTheSplitIsMeasured) {
   TempDir dir("profile-cpu");
   const auto log = dir / "log.txt";
-  ASSERT_EQ(testing::runBendray("profile " + quoted(demoScene()) + " --width 40 --height 24 -q -o " +
+  ASSERT_EQ(testing::runBendray("profile " + quoted(demoScene()) + " --width 80 --height 48 -q -o " +
                                     quoted((dir / "p").string()),
                                 log),
             0)
@@ -89,14 +89,17 @@ TEST(Profile, CpuStepsInsideAndOutsideTheRegionsAddUpAndTheSplitIsMeasured) {
   EXPECT_TRUE(std::filesystem::exists(dir / "p" / "steps_outside_regions.png"));
 
   // Flat space: every ray is one straight query and nothing else to integrate, so the
-  // query is a large share of the tracer's time (about 0.6 measured).
+  // query is a large share of the tracer's time (about 0.55 measured). The frame is large
+  // enough (about 35 ms of tracer time) that a thread preempted now and then on a loaded
+  // machine adds to both shares in proportion: at 64x48 (0.3 ms) one preemption outside
+  // a query took the share to 0.19, at 320x240 under load to 0.14.
   ASSERT_EQ(testing::runBendray("profile " + quoted(std::string(BENDRAY_SOURCE_DIR) + "/scenes/validation/flat_hits.toml") +
-                                    " --width 64 --height 48 -q -o " + quoted((dir / "flat").string()),
+                                    " --width 640 --height 480 -q -o " + quoted((dir / "flat").string()),
                                 log),
             0)
       << testing::readText(log);
   const nlohmann::json flat = nlohmann::json::parse(testing::readText(dir / "flat" / "profile.json"));
-  EXPECT_EQ(flat["time_split"]["primary_pass"]["timed_queries"].get<long long>(), 64 * 48);
+  EXPECT_EQ(flat["time_split"]["primary_pass"]["timed_queries"].get<long long>(), 640 * 480);
   EXPECT_GT(flat["time_split"]["intersection_fraction"].get<double>(), 0.2);
   EXPECT_EQ(flat["influence_regions"]["steps_total"].get<long long>(), 0);
 }
