@@ -732,9 +732,8 @@ Trace traceRay(rvec4 x, rvec4 p, real maxPath) {
     // (tracer.cpp's sagitta control; here the sagitta is the cubic Hermite midpoint's
     // offset from the chord, |h (f0 - f1)| / 8, from the end points' velocities).
     // A rejected attempt (dopri5's error test or the sagitta test) goes round the main
-    // loop again with hRetry rather than through a nested retry loop: one loop keeps
-    // lavapipe's loop-iteration limit (llvmpipe caps a loop's iterations, counting those
-    // of loops nested in it) from cutting long rays short.
+    // loop again with hRetry rather than through a nested retry loop, which would spend
+    // lavapipe's loop cap (the probe at the end of main) on passes that step nowhere.
     const real scale = max(stepScale(x0), R(1e-12));
     real h = uniformMode ? real(params.limits.y) / speed : real(params.limits.x) * scale / speed;
     if (adaptiveSteps && relativeStep > R(0.0)) h = relativeStep * scale / speed;
@@ -1194,6 +1193,18 @@ void main() {
       px.hit = vec4(tr.fate == kHit ? vec3(tr.point) : vec3(0.0), 0.0);
     }
   }
+  // The loop-cap probe. llvmpipe (lavapipe) bounds every shader invocation's loops: one
+  // counter per invocation's group of SIMD lanes, set to LP_MAX_TGSI_LOOP_ITERATIONS
+  // (65535) and decremented at every pass round any loop, ends all its loops once it runs
+  // out (Mesa, gallivm/lp_bld_ir_common.c, lp_exec_endloop). A ray cut short that way
+  // falls out of traceRay's loop as budget exhausted, whatever integrator.max_steps, and
+  // every later loop of the group (shadow rays, BVH traversals) stops after one pass. A
+  // loop of params.loopProbe (2, unknown to the compiler) passes that runs fewer tells
+  // that this happened to the group this pixel ran in; the host counts and reports these
+  // pixels. Elsewhere the probe always runs its two passes.
+  int probePasses = 0;
+  for (int k = 0; k < params.loopProbe; ++k) ++probePasses;
+  if (probePasses < params.loopProbe) px.fate += float(BR_FATE_LOOP_CAP);
   px.hit.w = stepsInside;
   px.color = vec4(color / float(params.samples), 1.0);
   px.queries = float(gQueries);

@@ -113,7 +113,7 @@ struct GpuParams {
   int seedHi;
   int nodeChunkShift;    // log2 of the nodes per chunk buffer (BR_CHUNKS)
   int triangleChunkShift;
-  int chunkPad0;
+  int loopProbe;         // 2: the trip count of the kernel's loop-cap probe (render.comp)
   int chunkPad1;
 };
 
@@ -193,11 +193,15 @@ struct GpuInstance {
   int identity;        // 1: no transform
 };
 
+// Added to GpuPixel::fate where the device ended the invocation's loops early (lavapipe's
+// cap on the loop iterations of a shader invocation; render.comp, docs/vulkan.md).
+#define BR_FATE_LOOP_CAP 16
+
 // One pixel's result (film AOVs of sample 0; colour averaged over samples).
 struct GpuPixel {
   vec4 color;          // rgb, alpha
   vec4 escape;         // escape direction xyz; w: max |H| / p_t^2
-  float fate;
+  float fate;          // Fate, plus BR_FATE_LOOP_CAP where the loop-cap probe ran short
   float id;
   float steps;
   float queries;

@@ -407,6 +407,10 @@ SweepOutcome runSweep(const SweepSpec& spec, const fs::path& dir, const SweepOpt
       row.steps = stats.steps;
       row.segmentQueries = stats.queries;
       row.device = stats.device;
+      if (stats.loopCapPixels > 0) {
+        row.note = loopCapWarning(stats);
+        std::fprintf(stderr, "bendray: warning: %s: %s\n", label.c_str(), row.note.c_str());
+      }
       row.gpuMsMedian = median(gpuMs);
       row.gpuMsMin = *std::min_element(gpuMs.begin(), gpuMs.end());
       const bool uniform = scene.vulkan.mode == VulkanMode::Uniform;

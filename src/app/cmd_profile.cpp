@@ -51,6 +51,8 @@ int run() {
              dir / "gpu_cycles_heatmap.png");
   writeTextAtomic(dir / "profile.json", toJson(p).dump(2) + "\n");
 
+  if (p.vulkanStats.loopCapPixels > 0)
+    std::fprintf(stderr, "bendray: warning: %s\n", loopCapWarning(p.vulkanStats).c_str());
   std::string why;
   if (runPythonTool("plot_profile.py", {dir.string()}, &why) != 0)
     std::fprintf(stderr, "bendray: warning: no profile charts (%s); profile.json is complete\n", why.c_str());

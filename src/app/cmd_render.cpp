@@ -73,6 +73,7 @@ int runVulkan(const Scene& scene, const std::filesystem::path& out) {
   std::sort(frameMs.begin(), frameMs.end());
   stats.gpuMs = frameMs[frameMs.size() / 2];
   writeFilm(film, out);
+  if (stats.loopCapPixels > 0) std::fprintf(stderr, "bendray: warning: %s\n", loopCapWarning(stats).c_str());
   if (args.stats || !args.quiet) {
     std::fprintf(stderr,
                  "%s: %dx%d, %s, vulkan %s (%s) on %s, GPU %.3f ms in %d dispatches (%.2f s wall), %lld steps (%lld rejected), "

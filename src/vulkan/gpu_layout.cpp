@@ -43,6 +43,7 @@ static_assert(offsetof(GpuParams, seedLo) == 552);
 static_assert(offsetof(GpuParams, seedHi) == 556);
 static_assert(offsetof(GpuParams, nodeChunkShift) == 560);
 static_assert(offsetof(GpuParams, triangleChunkShift) == 564);
+static_assert(offsetof(GpuParams, loopProbe) == 568);
 static_assert(sizeof(GpuParams) == 576);
 
 static_assert(offsetof(GpuMass, centerHi) == 0);

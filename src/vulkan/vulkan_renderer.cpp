@@ -247,6 +247,7 @@ void VulkanRenderer::prepareScene() {
   params_.lightCount = static_cast<int>(lights_.size());
   params_.instanceCount = static_cast<int>(instances_.size());
   params_.maxSteps = scene_.integrator.maxSteps;
+  params_.loopProbe = 2;
   params_.maxBounces = scene_.render.maxBounces;
   params_.samples = scene_.render.samples;
   params_.seedLo = static_cast<int>(static_cast<std::uint32_t>(scene_.render.seed & 0xffffffffu));
@@ -492,6 +493,17 @@ void VulkanRenderer::prepareBuffers() {
   kernel_->bind(BR_BINDING_SKY_IMAGE, *skyTexture_);
 }
 
+std::string loopCapWarning(const VulkanStats& stats) {
+  if (stats.loopCapPixels <= 0) return "";
+  std::int64_t pixels = 0;
+  for (std::int64_t n : stats.fates) pixels += n;
+  return fmt::format(
+      "{} of {} pixels were cut short by {}, which ends a shader invocation's loops after 65535 passes in all: "
+      "their rays end as budget exhausted whatever integrator.max_steps, and their shading may be wrong; render "
+      "this scene with --backend cpu, on a GPU, or with fewer steps a ray (docs/vulkan.md, \"Lavapipe's loop cap\")",
+      stats.loopCapPixels, pixels, stats.device.empty() ? std::string("the device") : stats.device);
+}
+
 // The lanes of a subgroup run in lock-step, so a subgroup integrates as long as its
 // longest ray. Invocations map to subgroups in local-index order (x + BR_LOCAL_SIZE * y
 // within a workgroup); lanes past the image edge count as idle.
@@ -566,7 +578,12 @@ Film VulkanRenderer::render(VulkanStats* stats) {
       PixelResult p;
       p.color = dvec3(vec3(g.color));
       p.alpha = g.color.w;
-      const int fate = std::clamp(static_cast<int>(g.fate), 0, kFateCount - 1);
+      int raw = static_cast<int>(g.fate);
+      if (raw >= BR_FATE_LOOP_CAP) {
+        raw -= BR_FATE_LOOP_CAP;
+        ++st.loopCapPixels;
+      }
+      const int fate = std::clamp(raw, 0, kFateCount - 1);
       p.fate = static_cast<Fate>(fate);
       p.id = static_cast<int>(g.id);
       p.steps = g.steps;
@@ -603,6 +620,7 @@ Film VulkanRenderer::render(VulkanStats* stats) {
   film.metadata["bendray:seconds"] = fmt::format("{:.6f}", st.seconds);
   film.metadata["bendray:steps"] = std::to_string(st.steps);
   film.metadata["bendray:segment_queries"] = std::to_string(st.queries);
+  film.metadata["bendray:loop_cap_pixels"] = std::to_string(st.loopCapPixels);
   film.metadata["bendray:version"] = BENDRAY_VERSION;
   film.metadata["bendray:pixel_angle"] = fmt::format("{:.17g}", camera_->pixelAngle());
   film.metadata["bendray:camera_position"] = fmt::format("{:.17g},{:.17g},{:.17g}", scene_.camera.position.x,

@@ -67,6 +67,10 @@ struct VulkanStats {
   std::int64_t rejected = 0;     // primary rays' step attempts rejected (dopri5 error test, sagitta test)
   std::vector<float> pixelStepsOutside;  // per pixel, row-major: primary steps outside every region
   std::int64_t queries = 0;  // scene queries of all rays
+  // Pixels whose invocation the device cut short: lavapipe ends all loops of a group of
+  // SIMD lanes after 65535 passes in all (docs/vulkan.md, "Lavapipe's loop cap"). Their
+  // rays may end as budget exhausted and their shading may be wrong; 0 on GPUs.
+  std::int64_t loopCapPixels = 0;
   int subgroupSize = 1;       // lanes that run in lock-step
   double laneOccupancy = 1;   // primary steps / (subgroup lanes x the subgroup's most steps)
   // The timed kernel's subgroup clock cycles, summed over pixels: whole invocations, scene
@@ -85,6 +89,10 @@ struct VulkanStats {
 // the primary steps taken over the lanes x longest-ray steps each subgroup runs for
 // (docs/vulkan.md, "Where the time goes"). 1 when no subgroup steps.
 double laneOccupancy(const Film& film, const std::vector<std::pair<int, int>>& bands, int subgroup);
+
+// What to tell the user of a frame with stats.loopCapPixels > 0 (one sentence, no
+// trailing newline); "" when there are none.
+std::string loopCapWarning(const VulkanStats& stats);
 
 class VulkanRenderer {
  public:

@@ -316,6 +316,32 @@ TEST(Sweep, VulkanRowsWithoutADeviceAreSkippedWithTheReason) {
   for (const auto& e : std::filesystem::directory_iterator(dir / "out")) EXPECT_NE(e.path().extension(), ".exr");
 }
 
+// A Vulkan row whose pixels the device cut short (lavapipe's loop cap, docs/vulkan.md)
+// says so in its note, in the row and in results.csv; on a GPU the note stays empty.
+TEST(Sweep, VulkanRowCutShortByTheDeviceSaysSoInItsNote) {
+  REQUIRE_DEVICE();
+  TempDir dir("sweep-cap");
+  testing::writeText(dir / "sweep.toml", "scene = \"" + std::string(BENDRAY_SOURCE_DIR) +
+                                             "/scenes/validation/schwarzschild_checker.toml\"\n"
+                                             "runs = 1\n"
+                                             "set = [\"render.width=32\", \"render.height=24\"]\n"
+                                             "[reference]\nintegrator.tolerance = 1e-8\n"
+                                             "[[grid]]\nbackend = \"vulkan\"\nvulkan.mode = \"uniform\"\n"
+                                             "vulkan.uniform_step = 0.1\n");
+  SweepOptions options;
+  options.quiet = true;
+  options.charts = false;
+  const SweepOutcome out = runSweep(loadSweep(dir / "sweep.toml"), dir / "out", options);
+  ASSERT_EQ(out.rows.size(), 1u);
+  ASSERT_TRUE(out.rows[0].rendered) << out.rows[0].note;
+  const bool lavapipe = out.rows[0].device.find("llvmpipe") != std::string::npos;
+  EXPECT_EQ(out.rows[0].note.find("of 768 pixels were cut short by") != std::string::npos, lavapipe) << out.rows[0].note;
+  const auto csv = parseCsv(readWholeFile(out.resultsCsv));
+  ASSERT_EQ(csv.size(), 2u);
+  EXPECT_EQ(csv[1].back(), out.rows[0].note);
+  EXPECT_EQ(csv[0].back(), "note");
+}
+
 TEST(Sweep, VulkanRowsHaveErrorsAndTimes) {
   REQUIRE_DEVICE();
   TempDir dir("sweep-vk");
@@ -343,6 +369,7 @@ vulkan.precision = "fp32"
   ASSERT_EQ(out.rows.size(), 4u);
   for (const SweepRow& r : out.rows) {
     ASSERT_TRUE(r.rendered) << r.note;
+    EXPECT_EQ(r.note, "");  // no device cuts these short
     EXPECT_GT(r.timeMedian, 0);
     EXPECT_GT(r.steps, 0);
     EXPECT_GT(r.metrics.escapeErrorPixels.count, 200);  // most of the 432 pixels escape

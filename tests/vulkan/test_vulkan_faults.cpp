@@ -254,5 +254,19 @@ TEST_F(VulkanFaults, RealTimeoutIsBounded) {
   expectCleanFailure(r, "did not finish within 1e-09 s", 0, fileCount());
 }
 
+// A device limit that cuts rays short is no fault: the image is written (exit 0), and the
+// warning names the count even under --quiet (lavapipe's loop cap; docs/vulkan.md).
+TEST_F(VulkanFaults, LoopCapIsAWarningEvenWhenQuiet) {
+  REQUIRE_ANY_DEVICE();
+  const RunResult r = render("", "--width 32 --height 24 --device 0 --set vulkan.mode=uniform --set vulkan.uniform_step=0.1");
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_TRUE(fs::exists(out())) << r.output;
+  const bool lavapipe = vk::listDevices().front().name.find("llvmpipe") != std::string::npos;
+  EXPECT_EQ(r.output.find("bendray: warning: ") != std::string::npos, lavapipe) << r.output;
+  if (lavapipe) {
+    EXPECT_NE(r.output.find("of 768 pixels were cut short by llvmpipe"), std::string::npos) << r.output;
+  }
+}
+
 }  // namespace
 }  // namespace bendray
