@@ -458,6 +458,10 @@ void VulkanRenderer::prepareBuffers() {
   make(BR_BINDING_LIGHTS, lights_.data(), vecBytes(lights_));
   nodeChunks_ = makeChunks(BR_BINDING_NODES, BR_BINDING_NODES_1, nodes_, params_.nodeChunkShift);
   triangleChunks_ = makeChunks(BR_BINDING_TRIANGLES, BR_BINDING_TRIANGLES_1, triangles_, params_.triangleChunkShift);
+  // On the device now and not read again: a large mesh's flattened BVH and triangles
+  // would otherwise stay in host memory for the renderer's life.
+  std::vector<GpuBvhNode>().swap(nodes_);
+  std::vector<GpuTriangle>().swap(triangles_);
   make(BR_BINDING_INSTANCES, instances_.data(), vecBytes(instances_));
   make(BR_BINDING_SKY, sky_.data(), vecBytes(sky_));
   const std::size_t pixels = static_cast<std::size_t>(scene_.render.width) * scene_.render.height;

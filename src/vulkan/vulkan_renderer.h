@@ -143,8 +143,8 @@ class VulkanRenderer {
   std::vector<gpu::GpuPrimitive> primitives_;
   std::vector<gpu::GpuMaterial> materials_;
   std::vector<gpu::GpuLight> lights_;
-  std::vector<gpu::GpuBvhNode> nodes_;
-  std::vector<gpu::GpuTriangle> triangles_;
+  std::vector<gpu::GpuBvhNode> nodes_;          // until uploaded (prepareBuffers)
+  std::vector<gpu::GpuTriangle> triangles_;     // until uploaded
   std::vector<gpu::GpuInstance> instances_;
   std::vector<gpu::vec4> sky_;       // the star field (BR_BINDING_SKY)
   std::vector<gpu::vec4> skyImage_;  // the image sky's texels (skyWidth x skyHeight) until uploaded
