@@ -42,7 +42,7 @@ layout(std430, set = 0, binding = BR_BINDING_TRIANGLES_1 + 2) readonly buffer Tr
 layout(std430, set = 0, binding = BR_BINDING_INSTANCES) readonly buffer InstanceBuffer { GpuInstance instances[]; };
 layout(std430, set = 0, binding = BR_BINDING_SKY) readonly buffer SkyBuffer { vec4 sky[]; };
 layout(set = 0, binding = BR_BINDING_SKY_IMAGE) uniform sampler2D skyImage;
-layout(std430, set = 0, binding = BR_BINDING_PIXELS) writeonly buffer PixelBuffer { GpuPixel pixels[]; };
+layout(std430, set = 0, binding = BR_BINDING_PIXELS) buffer PixelBuffer { GpuPixel pixels[]; };
 
 layout(push_constant) uniform PushConstants { GpuPush tile; };
 
@@ -1153,11 +1153,26 @@ void main() {
 
   const rvec4 camera = hiLo4(params.cameraHi, params.cameraLo);
   const uint64_t seed = (uint64_t(uint(params.seedHi)) << 32) | uint64_t(uint(params.seedLo));
-  vec3 color = vec3(0.0);
+  // A frame's samples may come in several dispatches (VulkanOptions::samplesPerDispatch):
+  // the first starts the pixel, each later one adds its samples' share of the colour and
+  // its counts to what the ones before wrote. The AOVs are sample 0's.
+  const int k = j * width + i;
   GpuPixel px;
-  px.steps = 0.0;
+  if (tile.sampleBegin == 0) {
+    px.color = vec4(0.0);
+    px.escape = vec4(0.0);
+    px.fate = float(kFailure);
+    px.id = -1.0;
+    px.steps = 0.0;
+    px.queries = 0.0;
+    px.hit = vec4(0.0);
+    px.cycles = vec4(0.0);
+  } else {
+    px = pixels[k];
+  }
+  vec3 color = vec3(0.0);
   float stepsInside = 0.0, rejected = 0.0;
-  for (int s = 0; s < params.samples; ++s) {
+  for (int s = tile.sampleBegin; s < tile.sampleEnd; ++s) {
     real jx = R(0.5), jy = R(0.5);
     if (params.samples > 1) {
       const uint64_t key = mixHash(seed ^ mixHash(uint64_t(j) * 65536ul + uint64_t(i)) ^ (uint64_t(s) << 40));
@@ -1203,14 +1218,14 @@ void main() {
   // that this happened to the group this pixel ran in; the host counts and reports these
   // pixels. Elsewhere the probe always runs its two passes.
   int probePasses = 0;
-  for (int k = 0; k < params.loopProbe; ++k) ++probePasses;
-  if (probePasses < params.loopProbe) px.fate += float(BR_FATE_LOOP_CAP);
-  px.hit.w = stepsInside;
-  px.color = vec4(color / float(params.samples), 1.0);
-  px.queries = float(gQueries);
-  px.cycles = vec4(0.0, 0.0, 0.0, rejected);
+  for (int q = 0; q < params.loopProbe; ++q) ++probePasses;
+  if (probePasses < params.loopProbe && px.fate < float(BR_FATE_LOOP_CAP)) px.fate += float(BR_FATE_LOOP_CAP);
+  px.hit.w += stepsInside;
+  px.color = vec4(px.color.xyz + color / float(params.samples), 1.0);
+  px.queries += float(gQueries);
+  px.cycles.w += rejected;
 #ifdef BR_CLOCK
-  px.cycles.xyz = vec3(float(clockARB() - invocationStart), float(gQueryCycles), float(gStepCycles));
+  px.cycles.xyz += vec3(float(clockARB() - invocationStart), float(gQueryCycles), float(gStepCycles));
 #endif
-  pixels[j * width + i] = px;
+  pixels[k] = px;
 }

@@ -218,6 +218,10 @@ struct GpuPush {
   int tileY;
   int tileWidth;
   int tileHeight;
+  // The samples [sampleBegin, sampleEnd) of this dispatch. A dispatch that does not start
+  // at sample 0 adds to the pixels the dispatches before it wrote (render.comp).
+  int sampleBegin;
+  int sampleEnd;
 };
 
 #ifdef __cplusplus

@@ -101,6 +101,6 @@ static_assert(offsetof(GpuPixel, hit) == 48);
 static_assert(offsetof(GpuPixel, cycles) == 64);
 static_assert(sizeof(GpuPixel) == 80);
 
-static_assert(sizeof(GpuPush) == 16);
+static_assert(sizeof(GpuPush) == 24);
 
 }  // namespace bendray::gpu

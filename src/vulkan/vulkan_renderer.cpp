@@ -549,15 +549,26 @@ Film VulkanRenderer::render(VulkanStats* stats) {
     return static_cast<int>(std::clamp(std::floor(options_.dispatchMs / std::max(msPerRow, 1e-6)), 1.0, static_cast<double>(h)));
   };
   int rows = msPerRow_ > 0 ? wholeGroups(fitting(msPerRow_)) : wholeGroups((std::max(options_.firstBandPixels, 1) + w - 1) / w);
+  const int samples = scene_.render.samples;
+  const int perDispatch = options_.samplesPerDispatch > 0 ? std::min(options_.samplesPerDispatch, samples)
+                          : context_->info().type == "CPU" ? 1
+                                                           : samples;
+  st.samplesPerDispatch = perDispatch;
   double slowest = 0;
   std::vector<std::pair<int, int>> bands;  // first row, rows
   for (int y = 0; y < h;) {
-    if (interruptFlag()) throw RuntimeError("interrupted");
     rows = std::min(rows, h - y);
-    GpuPush push{0, y, w, rows};
-    const double ms = kernel_->dispatch(groups(w), groups(rows), &push);
-    st.gpuMs += ms;
-    ++st.tiles;
+    // The band's samples, perDispatch at a time; its rows are sized by its slowest
+    // dispatch.
+    double ms = 0;
+    for (int s = 0; s < samples; s += perDispatch) {
+      if (interruptFlag()) throw RuntimeError("interrupted");
+      GpuPush push{0, y, w, rows, s, std::min(samples, s + perDispatch)};
+      const double dispatchMs = kernel_->dispatch(groups(w), groups(rows), &push);
+      st.gpuMs += dispatchMs;
+      ++st.tiles;
+      ms = std::max(ms, dispatchMs);
+    }
     bands.emplace_back(y, rows);
     y += rows;
     const double msPerRow = ms / rows;
@@ -654,7 +665,7 @@ std::vector<GeodesicState> VulkanRenderer::probeRk4(const std::vector<GeodesicSt
   kernel.bind(BR_BINDING_PARAMS, *buffers_[BR_BINDING_PARAMS]);
   kernel.bind(BR_BINDING_MASSES, *buffers_[BR_BINDING_MASSES]);
   kernel.bind(BR_BINDING_PROBE, probe);
-  GpuPush push{0, 0, static_cast<int>(states.size()), 1};
+  GpuPush push{0, 0, static_cast<int>(states.size()), 1, 0, 0};
   kernel.dispatch(static_cast<std::uint32_t>((states.size() + 63) / 64), 1, &push);
   const auto* out = static_cast<const double*>(probe.data());
   std::vector<GeodesicState> result(states.size());

@@ -43,6 +43,11 @@ struct VulkanOptions {
   // Tests: scene and pixel buffers go through staging copies, as on a discrete GPU whose
   // device-local memory the host cannot map, even where it can (lavapipe).
   bool forceStaging = false;
+  // Samples a pixel gets from one dispatch; a band of rows takes ceil(render.samples /
+  // samplesPerDispatch) dispatches. 0: 1 on a CPU device (lavapipe, whose loop cap counts
+  // every sample of an invocation: docs/vulkan.md, "Lavapipe's loop cap"), all samples at
+  // once on a GPU.
+  int samplesPerDispatch = 0;
 };
 
 // log2 of the elements per chunk buffer (gpu_scene.h, BR_CHUNKS) for `count` elements of
@@ -60,7 +65,8 @@ struct VulkanStats {
   double seconds = 0;        // wall clock of render()
   double readbackMs = 0;     // wall clock of copying the pixels to host memory (0 where it maps them)
   bool readbackStaged = false;  // the pixels were copied from device-local memory
-  int tiles = 0;             // dispatches (bands of rows)
+  int tiles = 0;             // dispatches (bands of rows, times the sample chunks)
+  int samplesPerDispatch = 1;  // samples each dispatch gave a pixel (the last one may give fewer)
   double tolerance = 0;      // dopri5 tolerance inside regions, 0: fixed rk4 steps
   std::int64_t steps = 0;    // primary-ray integration steps
   std::int64_t stepsInside = 0;  // of which start inside an influence region (all, in adaptive mode)
