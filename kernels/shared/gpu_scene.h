@@ -207,8 +207,9 @@ struct GpuPixel {
   float queries;
   vec4 hit;            // xyz: world coordinates of the first hit (fate 2), else 0;
                        // w: the primary steps (all samples) that start inside an influence region
-  vec4 cycles;         // xyz, timed kernel (BR_CLOCK): subgroup clock cycles of the invocation,
-                       // its scene queries, its integration steps; else 0. w: the primary
+  vec4 cycles;         // xyz, timed kernel (BR_CLOCK): subgroup clock cycles of the pixel's
+                       // invocations (one per dispatch of its samples), of their scene
+                       // queries and of their integration steps; else 0. w: the primary
                        // rays' rejected step attempts (all samples)
 };
 

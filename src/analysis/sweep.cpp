@@ -302,7 +302,7 @@ std::vector<OrderFit> fitOrders(const std::vector<SweepRow>& rows, const std::ve
     for (const SweepRow& r : rows) {
       const std::string value = r.config.get(knob);
       const double error = r.metrics.escapeErrorPixels.mean;
-      if (!r.rendered || value.empty() || !(error > 0)) continue;
+      if (!r.rendered || r.loopCapPixels > 0 || value.empty() || !(error > 0)) continue;
       std::string signature;
       for (const SweepSetting& s : r.config.settings)
         if (s.key != knob) signature += fmt::format("{}{}={}", signature.empty() ? "" : ", ", s.key, s.display);
@@ -407,6 +407,7 @@ SweepOutcome runSweep(const SweepSpec& spec, const fs::path& dir, const SweepOpt
       row.steps = stats.steps;
       row.segmentQueries = stats.queries;
       row.device = stats.device;
+      row.loopCapPixels = stats.loopCapPixels;
       if (stats.loopCapPixels > 0) {
         row.note = loopCapWarning(stats);
         std::fprintf(stderr, "bendray: warning: %s: %s\n", label.c_str(), row.note.c_str());

@@ -52,6 +52,9 @@ struct SweepRow {
   double gpuMsMin = std::numeric_limits<double>::quiet_NaN();
   std::string device;
   std::int64_t steps = 0, segmentQueries = 0;
+  // Vulkan: pixels the device cut short (VulkanStats::loopCapPixels); such a row's errors
+  // are not the method's, so fitOrders leaves it out.
+  std::int64_t loopCapPixels = 0;
   CompareResult metrics;
   std::string testPng, diffPng, stepsPng, referencePng;  // relative to the sweep folder
 };

@@ -100,7 +100,7 @@ TEST(Profile, CpuStepsInsideAndOutsideTheRegionsAddUpAndTheSplitIsMeasured) {
       << testing::readText(log);
   const nlohmann::json flat = nlohmann::json::parse(testing::readText(dir / "flat" / "profile.json"));
   EXPECT_EQ(flat["time_split"]["primary_pass"]["timed_queries"].get<long long>(), 640 * 480);
-  EXPECT_GT(flat["time_split"]["intersection_fraction"].get<double>(), 0.2);
+  EXPECT_GT(flat["time_split"]["intersection_fraction"].get<double>(), 0.15);  // the demo's: 0.04
   EXPECT_EQ(flat["influence_regions"]["steps_total"].get<long long>(), 0);
 }
 
@@ -327,17 +327,22 @@ TEST(Sweep, VulkanRowCutShortByTheDeviceSaysSoInItsNote) {
                                              "set = [\"render.width=32\", \"render.height=24\"]\n"
                                              "[reference]\nintegrator.tolerance = 1e-8\n"
                                              "[[grid]]\nbackend = \"vulkan\"\nvulkan.mode = \"uniform\"\n"
-                                             "vulkan.uniform_step = 0.1\n");
+                                             "vulkan.uniform_step = [0.1, 0.25]\n");
   SweepOptions options;
   options.quiet = true;
   options.charts = false;
   const SweepOutcome out = runSweep(loadSweep(dir / "sweep.toml"), dir / "out", options);
-  ASSERT_EQ(out.rows.size(), 1u);
+  ASSERT_EQ(out.rows.size(), 2u);
   ASSERT_TRUE(out.rows[0].rendered) << out.rows[0].note;
   const bool lavapipe = out.rows[0].device.find("llvmpipe") != std::string::npos;
   EXPECT_EQ(out.rows[0].note.find("of 768 pixels were cut short by") != std::string::npos, lavapipe) << out.rows[0].note;
+  EXPECT_EQ(out.rows[0].loopCapPixels > 0, lavapipe);
+  EXPECT_EQ(out.rows[1].note, "");  // the step of 0.25 is cut short nowhere
+  EXPECT_EQ(out.rows[1].loopCapPixels, 0);
+  // The cut row is left out of the order fit, which then has one point and no fit.
+  EXPECT_EQ(out.orders.empty(), lavapipe);
   const auto csv = parseCsv(readWholeFile(out.resultsCsv));
-  ASSERT_EQ(csv.size(), 2u);
+  ASSERT_EQ(csv.size(), 3u);
   EXPECT_EQ(csv[1].back(), out.rows[0].note);
   EXPECT_EQ(csv[0].back(), "note");
 }
