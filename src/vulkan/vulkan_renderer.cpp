@@ -505,7 +505,7 @@ std::string loopCapWarning(const VulkanStats& stats) {
       "{} of {} pixels were cut short by {}, which ends a shader invocation's loops after 65535 passes in all: "
       "their rays end as budget exhausted whatever integrator.max_steps, and their shading may be wrong; render "
       "this scene with --backend cpu, on a GPU, or with fewer steps a ray (docs/vulkan.md, \"Lavapipe's loop cap\")",
-      stats.loopCapPixels, pixels, stats.device.empty() ? std::string("the device") : stats.device);
+      stats.loopCapPixels, pixels, stats.device);
 }
 
 // The lanes of a subgroup run in lock-step, so a subgroup integrates as long as its

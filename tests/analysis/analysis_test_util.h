@@ -1,6 +1,8 @@
 // Helpers of the analysis tests: temporary folders and running the bendray executable.
 #pragma once
 
+#include "analysis/sweep.h"
+
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -66,6 +68,15 @@ inline std::string schwarzschildScene(int width, int height) {
          "[spacetime]\nmodel = \"schwarzschild\"\n[[spacetime.masses]]\nposition = [0, 0, 0]\nmass = 1\n"
          "[integrator]\nmethod = \"dopri5\"\ntolerance = 1e-9\nmax_steps = 20000\n"
          "[background]\ntype = \"checker\"\ncolor = [0.05, 0.05, 0.08]\ncolor2 = [0.6, 0.6, 0.7]\nsize = 10\n";
+}
+
+// runSweep into `out` without progress lines or charts (the tests read the rows and
+// results.csv).
+inline SweepOutcome quietSweep(const SweepSpec& spec, const std::filesystem::path& out) {
+  SweepOptions options;
+  options.quiet = true;
+  options.charts = false;
+  return runSweep(spec, out, options);
 }
 
 }  // namespace bendray::testing

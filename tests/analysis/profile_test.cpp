@@ -299,10 +299,7 @@ TEST(Sweep, VulkanRowsWithoutADeviceAreSkippedWithTheReason) {
   testing::writeText(dir / "scene.toml", testing::schwarzschildScene(8, 6));
   testing::writeText(dir / "sweep.toml", "scene = \"scene.toml\"\nruns = 1\n[[grid]]\nbackend = \"vulkan\"\n"
                                          "vulkan.device = 999\n");
-  SweepOptions options;
-  options.quiet = true;
-  options.charts = false;
-  const SweepOutcome out = runSweep(loadSweep(dir / "sweep.toml"), dir / "out", options);
+  const SweepOutcome out = testing::quietSweep(loadSweep(dir / "sweep.toml"), dir / "out");
   ASSERT_EQ(out.rows.size(), 1u);
   EXPECT_FALSE(out.rows[0].rendered);
   EXPECT_EQ(out.rows[0].note.rfind("skipped: ", 0), 0u) << out.rows[0].note;
@@ -328,10 +325,7 @@ TEST(Sweep, VulkanRowCutShortByTheDeviceSaysSoInItsNote) {
                                              "[reference]\nintegrator.tolerance = 1e-8\n"
                                              "[[grid]]\nbackend = \"vulkan\"\nvulkan.mode = \"uniform\"\n"
                                              "vulkan.uniform_step = [0.1, 0.25]\n");
-  SweepOptions options;
-  options.quiet = true;
-  options.charts = false;
-  const SweepOutcome out = runSweep(loadSweep(dir / "sweep.toml"), dir / "out", options);
+  const SweepOutcome out = testing::quietSweep(loadSweep(dir / "sweep.toml"), dir / "out");
   ASSERT_EQ(out.rows.size(), 2u);
   ASSERT_TRUE(out.rows[0].rendered) << out.rows[0].note;
   const bool lavapipe = out.rows[0].device.find("llvmpipe") != std::string::npos;
@@ -367,10 +361,7 @@ vulkan.precision = "fp32"
 )");
   const SweepSpec spec = loadSweep(dir / "sweep.toml");
   ASSERT_EQ(spec.configs.size(), 4u);
-  SweepOptions options;
-  options.quiet = true;
-  options.charts = false;
-  const SweepOutcome out = runSweep(spec, dir / "out", options);
+  const SweepOutcome out = testing::quietSweep(spec, dir / "out");
   ASSERT_EQ(out.rows.size(), 4u);
   for (const SweepRow& r : out.rows) {
     ASSERT_TRUE(r.rendered) << r.note;

@@ -44,10 +44,7 @@ TEST_F(SweepTest, ErrorsFallAndRk4HasOrderFour) {
   const SweepSpec spec = loadSweep(dir / "sweep.toml");
   ASSERT_EQ(spec.configs.size(), 7u);
   EXPECT_EQ(spec.keys, (std::vector<std::string>{"integrator.method", "integrator.step", "integrator.tolerance"}));
-  SweepOptions options;
-  options.quiet = true;
-  options.charts = false;
-  const SweepOutcome out = runSweep(spec, dir / "out", options);
+  const SweepOutcome out = testing::quietSweep(spec, dir / "out");
   ASSERT_EQ(out.rows.size(), 7u);
   for (const SweepRow& r : out.rows) {
     ASSERT_TRUE(r.rendered);
@@ -105,7 +102,7 @@ TEST_F(SweepTest, ErrorsFallAndRk4HasOrderFour) {
   const auto written = std::filesystem::last_write_time(refFile);
   SweepSpec again = loadSweep(dir / "sweep.toml");
   again.configs.resize(1);
-  runSweep(again, dir / "out", options);
+  testing::quietSweep(again, dir / "out");
   EXPECT_EQ(std::filesystem::last_write_time(refFile), written);
 }
 
@@ -132,10 +129,7 @@ TEST_F(SweepTest, WidthAloneKeepsTheAspectRatioAndGetsItsOwnReference) {
   const SweepSpec spec = loadSweep(dir / "res.toml");
   ASSERT_EQ(spec.configs.size(), 2u);
   EXPECT_EQ(spec.configs[0].get("render.height"), "12");
-  SweepOptions options;
-  options.quiet = true;
-  options.charts = false;
-  const SweepOutcome out = runSweep(spec, dir / "res", options);
+  const SweepOutcome out = testing::quietSweep(spec, dir / "res");
   EXPECT_EQ(out.rows[0].metrics.width, 16);
   EXPECT_EQ(out.rows[0].metrics.height, 12);
   EXPECT_EQ(out.rows[1].metrics.width, 32);
@@ -161,10 +155,7 @@ TEST(SweepHits, HitPointColumnsAreFilledAndFallWithTheStep) {
                      "scene = \"scene.toml\"\nruns = 1\n[reference]\nintegrator.method = \"dopri5\"\n"
                      "integrator.tolerance = 1e-12\n[[grid]]\nintegrator.method = [\"rk4\"]\n"
                      "integrator.step = [0.4, 0.1]\n");
-  SweepOptions options;
-  options.quiet = true;
-  options.charts = false;
-  const SweepOutcome out = runSweep(loadSweep(dir / "sweep.toml"), dir / "out", options);
+  const SweepOutcome out = testing::quietSweep(loadSweep(dir / "sweep.toml"), dir / "out");
   const auto csv = parseCsv(readWholeFile(out.resultsCsv));
   ASSERT_EQ(csv.size(), 3u);
   std::map<std::string, std::size_t> col;
