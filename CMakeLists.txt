@@ -24,6 +24,7 @@ find_package(CLI11 CONFIG REQUIRED)
 find_package(fmt CONFIG REQUIRED)
 find_package(nlohmann_json 3 CONFIG REQUIRED)
 find_package(Threads REQUIRED)
+find_package(Vulkan REQUIRED COMPONENTS glslangValidator)
 
 # OpenImageIO's exported target names /usr/include/opencv4 as an include directory even
 # though nothing of OpenCV is needed to use it; drop directories that do not exist so
@@ -47,35 +48,62 @@ if(BENDRAY_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
-# --- the engine -------------------------------------------------------------------------
-set(BENDRAY_MODULES core spacetime geodesic scene image cpu analysis)
-set(BENDRAY_ENGINE_SOURCES "")
-foreach(m IN LISTS BENDRAY_MODULES)
-  file(GLOB _src CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/${m}/*.cpp)
-  list(APPEND BENDRAY_ENGINE_SOURCES ${_src})
-endforeach()
-
-add_library(bendray_engine STATIC ${BENDRAY_ENGINE_SOURCES})
-target_include_directories(bendray_engine PUBLIC ${CMAKE_SOURCE_DIR}/src ${CMAKE_SOURCE_DIR}/kernels)
-target_compile_options(bendray_engine PRIVATE ${BENDRAY_WARNINGS})
+# --- the engine: one library per module, bottom to top ----------------------------------
+# docs/architecture.md draws the graph. A module may include its own headers, those of the
+# modules it DEPENDS on (directly or through them) and kernels/shared/; the layering check
+# (cmake/check_layering.cmake) runs before every build and fails it on any other include.
 # Nothing reads errno after a math call; without it GCC emits sqrt as the bare instruction
 # instead of the instruction plus a branch to the library for negative arguments (which
 # return NaN either way, and NaN is what the tracer's checks look for).
-target_compile_options(bendray_engine PRIVATE $<$<CXX_COMPILER_ID:GNU,Clang>:-fno-math-errno>)
+set(BENDRAY_NO_ERRNO $<$<CXX_COMPILER_ID:GNU,Clang>:-fno-math-errno>)
 # No multiply-add is fused: the lockstep tracer's AVX-512 clones (which have FMA) must
 # round every product as the one-ray code does, bit for bit (src/geodesic/tracer_lanes.cpp).
 set(BENDRAY_NO_CONTRACT $<$<CXX_COMPILER_ID:GNU,Clang>:-ffp-contract=off>)
-target_compile_options(bendray_engine PRIVATE ${BENDRAY_NO_CONTRACT})
-target_compile_definitions(bendray_engine PUBLIC BENDRAY_VERSION="${PROJECT_VERSION}"
-  GLM_FORCE_XYZW_ONLY GLM_ENABLE_EXPERIMENTAL)
-target_link_libraries(bendray_engine PUBLIC embree TBB::tbb glm::glm OpenImageIO::OpenImageIO
-  assimp::assimp tomlplusplus::tomlplusplus fmt::fmt nlohmann_json::nlohmann_json Threads::Threads)
+set(BENDRAY_LAYERS "")
+macro(bendray_add_module name)
+  cmake_parse_arguments(_mod "" "" "DEPENDS;LIBS" ${ARGN})
+  file(GLOB _src CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/${name}/*.cpp)
+  add_library(bendray_${name} STATIC ${_src})
+  target_include_directories(bendray_${name} PUBLIC ${CMAKE_SOURCE_DIR}/src ${CMAKE_SOURCE_DIR}/kernels)
+  target_compile_options(bendray_${name} PRIVATE ${BENDRAY_WARNINGS} ${BENDRAY_NO_ERRNO} ${BENDRAY_NO_CONTRACT})
+  target_compile_definitions(bendray_${name} PUBLIC BENDRAY_VERSION="${PROJECT_VERSION}"
+    GLM_FORCE_XYZW_ONLY GLM_ENABLE_EXPERIMENTAL)
+  foreach(_dep IN LISTS _mod_DEPENDS)
+    target_link_libraries(bendray_${name} PUBLIC bendray_${_dep})
+  endforeach()
+  target_link_libraries(bendray_${name} PUBLIC ${_mod_LIBS})
+  add_dependencies(bendray_${name} bendray_layering)
+  string(REPLACE ";" "," _deps "${_mod_DEPENDS}")
+  list(APPEND BENDRAY_LAYERS "${name}:${_deps}")
+endmacro()
+
+bendray_add_module(core LIBS glm::glm fmt::fmt Threads::Threads)
+bendray_add_module(scene DEPENDS core LIBS assimp::assimp)
+bendray_add_module(spacetime DEPENDS scene)
+bendray_add_module(geodesic DEPENDS spacetime)
+bendray_add_module(image DEPENDS geodesic LIBS OpenImageIO::OpenImageIO)
+bendray_add_module(render DEPENDS image)
+bendray_add_module(loader DEPENDS image LIBS tomlplusplus::tomlplusplus)
+bendray_add_module(cpu DEPENDS render LIBS embree TBB::tbb)
+# The Vulkan module's kernels are compiled below (bendray_kernels).
+bendray_add_module(vulkan DEPENDS render LIBS embree Vulkan::Vulkan OpenImageIO::OpenImageIO)
+bendray_add_module(analysis DEPENDS loader cpu vulkan LIBS nlohmann_json::nlohmann_json TBB::tbb)
+# The graph as declared above, the layering check's input (app, the top, may include all).
+list(APPEND BENDRAY_LAYERS "app:analysis")
+list(JOIN BENDRAY_LAYERS "|" BENDRAY_GRAPH)
+add_custom_target(bendray_layering
+  COMMAND ${CMAKE_COMMAND} "-DGRAPH=${BENDRAY_GRAPH}" -DSOURCE_DIR=${CMAKE_SOURCE_DIR}/src
+          -P ${CMAKE_SOURCE_DIR}/cmake/check_layering.cmake
+  COMMENT "Checking the module layering of src/" VERBATIM)
+# Everything below the command line, for the tests and benchmarks.
+add_library(bendray_engine INTERFACE)
+target_link_libraries(bendray_engine INTERFACE bendray_analysis)
 
 # --- the command line -------------------------------------------------------------------
 file(GLOB BENDRAY_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/app/*.cpp)
 add_executable(bendray ${BENDRAY_APP_SOURCES})
 target_compile_options(bendray PRIVATE ${BENDRAY_WARNINGS})
-target_link_libraries(bendray PRIVATE bendray_engine CLI11::CLI11)
+target_link_libraries(bendray PRIVATE bendray_analysis CLI11::CLI11)
 
 # --- tests ------------------------------------------------------------------------------
 # One GoogleTest executable per folder under tests/ (test_<folder>), linking the engine;
@@ -98,9 +126,17 @@ if(BENDRAY_BUILD_TESTS)
     add_dependencies(test_${name} bendray)
     gtest_discover_tests(test_${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
   endfunction()
-  foreach(m core spacetime geodesic scene image cpu analysis cli vulkan stability scene_library)
+  foreach(m core spacetime geodesic scene loader image cpu analysis cli vulkan stability scene_library)
     bendray_add_test_module(${m})
   endforeach()
+  # The module layering (cmake/check_layering.cmake, also run before every build), and a
+  # test that the check refuses a forbidden include.
+  add_test(NAME Layering.SourcesFollowTheModuleGraph
+    COMMAND ${CMAKE_COMMAND} "-DGRAPH=${BENDRAY_GRAPH}" -DSOURCE_DIR=${CMAKE_SOURCE_DIR}/src
+            -P ${CMAKE_SOURCE_DIR}/cmake/check_layering.cmake)
+  add_test(NAME Layering.ForbiddenIncludeFailsTheCheck
+    COMMAND ${CMAKE_COMMAND} "-DGRAPH=${BENDRAY_GRAPH}" -DSOURCE_DIR=${CMAKE_SOURCE_DIR}/src
+            -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR} -P ${CMAKE_SOURCE_DIR}/cmake/test_layering_rejects.cmake)
 endif()
 
 # --- benchmarks (not part of ctest) -----------------------------------------------------
@@ -116,7 +152,6 @@ endif()
 # --- Vulkan backend (issue 4) -------------------------------------------------------------
 # Kernels compiled to SPIR-V at build time and embedded as C arrays: render.comp in fp32
 # (-DBR_FP32) and fp64, each also timed (-DBR_CLOCK), probe.comp in fp64.
-find_package(Vulkan REQUIRED COMPONENTS glslangValidator)
 set(BENDRAY_KERNEL_DIR ${CMAKE_SOURCE_DIR}/kernels)
 set(BENDRAY_SPV_DIR ${CMAKE_BINARY_DIR}/generated/kernels)
 file(MAKE_DIRECTORY ${BENDRAY_SPV_DIR})
@@ -142,11 +177,8 @@ foreach(variant "render_fp32;render.comp;kRenderFp32Spv;-DBR_FP32"
   list(APPEND BENDRAY_SPV_HEADERS ${_out})
 endforeach()
 add_custom_target(bendray_kernels DEPENDS ${BENDRAY_SPV_HEADERS})
-file(GLOB BENDRAY_VULKAN_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/vulkan/*.cpp)
-target_sources(bendray_engine PRIVATE ${BENDRAY_VULKAN_SOURCES})
-add_dependencies(bendray_engine bendray_kernels)
-target_include_directories(bendray_engine PRIVATE ${BENDRAY_SPV_DIR})
-target_link_libraries(bendray_engine PUBLIC Vulkan::Vulkan)
+add_dependencies(bendray_vulkan bendray_kernels)
+target_include_directories(bendray_vulkan PRIVATE ${BENDRAY_SPV_DIR})
 # --- end of the Vulkan backend ------------------------------------------------------------
 
 # --- the optional scene-loader fuzzer (docs/stability.md) --------------------------------
@@ -154,7 +186,7 @@ option(BENDRAY_BUILD_FUZZERS "Build the libFuzzer targets (clang only; see tools
 if(CMAKE_CXX_COMPILER_ID MATCHES "Clang" AND BENDRAY_BUILD_FUZZERS)
   # The loader's sources only, with toml++ compiled in header-only so the parser is
   # instrumented too (tools/fuzz.sh builds the same target without CMake).
-  file(GLOB _fuzzscene CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/scene/*.cpp)
+  file(GLOB _fuzzscene CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/scene/*.cpp ${CMAKE_SOURCE_DIR}/src/loader/*.cpp)
   add_executable(fuzz_scene_loader ${CMAKE_SOURCE_DIR}/tests/fuzz/fuzz_scene_loader.cpp
     ${_fuzzscene} ${CMAKE_SOURCE_DIR}/src/core/error.cpp)
   target_include_directories(fuzz_scene_loader PRIVATE ${CMAKE_SOURCE_DIR}/src ${CMAKE_SOURCE_DIR}/kernels)

@@ -21,6 +21,7 @@
 #include "shared/compat.h"
 #include "shared/gpu_scene.h"
 #include "shared/kerr_schild.h"
+#include "shared/primitives.h"
 #include "shared/straight_tail.h"
 
 layout(local_size_x = BR_LOCAL_SIZE, local_size_y = BR_LOCAL_SIZE, local_size_z = 1) in;
@@ -186,24 +187,23 @@ bool intersectPrimitive(int k, rvec3 o, rvec3 d, real tNear, real tFar, out real
   real t = a;
   real f = sdfDisk(lo + t * ld, radius, inner, h, n);
   int steps = 1;
-  const int kMaxSdfSteps = 512;
   if (a <= tNear && abs(f) <= tolerance) {
     while (abs(f) <= tolerance) {
       t += tolerance / speed;
-      if (t > b || ++steps > kMaxSdfSteps) return false;
+      if (t > b || ++steps > kSdfMaxSteps) return false;
       f = sdfDisk(lo + t * ld, radius, inner, h, n);
     }
   }
   if (f < R(0.0)) {
     while (f < -tolerance) {
       t += -f / speed;
-      if (t > b || ++steps > kMaxSdfSteps) return false;
+      if (t > b || ++steps > kSdfMaxSteps) return false;
       f = sdfDisk(lo + t * ld, radius, inner, h, n);
     }
   } else {
     while (f > tolerance) {
       t += f / speed;
-      if (t > b || ++steps > kMaxSdfSteps) return false;
+      if (t > b || ++steps > kSdfMaxSteps) return false;
       f = sdfDisk(lo + t * ld, radius, inner, h, n);
     }
   }

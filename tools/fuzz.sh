@@ -57,7 +57,7 @@ flags=(-std=c++20 -g -O1 -fno-omit-frame-pointer -fsanitize=fuzzer,address,undef
        -fno-sanitize-recover=undefined
        -Isrc -Ikernels -DBENDRAY_VERSION=\"fuzz\" -DGLM_FORCE_XYZW_ONLY -DGLM_ENABLE_EXPERIMENTAL
        -DTOML_HEADER_ONLY=1 -DTOML_SHARED_LIB=0 "${toml_assert[@]}")
-sources=(tests/fuzz/fuzz_scene_loader.cpp src/scene/*.cpp src/core/error.cpp)
+sources=(tests/fuzz/fuzz_scene_loader.cpp src/scene/*.cpp src/loader/*.cpp src/core/error.cpp)
 
 # Rebuild an object only when its source (or any header under src/) is newer.
 objects=()

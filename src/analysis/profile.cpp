@@ -3,9 +3,9 @@
 #include "core/error.h"
 #include "core/progress.h"
 #include "cpu/embree_scene.h"
+#include "render/influence.h"
 #include "scene/mesh.h"
 #include "spacetime/orbits.h"
-#include "vulkan/influence.h"
 
 #include <tbb/blocked_range.h>
 #include <tbb/global_control.h>
@@ -276,70 +276,6 @@ const std::array<const char*, 5>& causeNames() {
   return names;
 }
 
-std::vector<double> vulkanInfluenceRadii(const Scene& scene, const Spacetime& spacetime, double pixelAngle) {
-  // The box of the finite geometry (VulkanRenderer::prepareScene): analytic spheres and
-  // disks, and each mesh copy's box (the 8 corners of its object-space vertex box under
-  // its matrix, padded by 1e-6 of its size; plain meshes in world vertices), in float.
-  EmbreeScene::Box finite;
-  bool planes = false;
-  for (const ObjectSpec& spec : scene.objects) {
-    switch (spec.type) {
-      case ObjectKind::Sphere:
-        finite.extend(spec.center - spec.radius);
-        finite.extend(spec.center + spec.radius);
-        break;
-      case ObjectKind::Plane: planes = true; break;
-      case ObjectKind::Disk:
-        if (spec.around >= 0 && spec.around < static_cast<int>(scene.spacetime.masses.size())) {
-          const dvec3 c = scene.spacetime.masses[static_cast<std::size_t>(spec.around)].position;
-          finite.extend(c - spec.outer);
-          finite.extend(c + spec.outer);
-        }
-        break;
-      case ObjectKind::Mesh:
-      case ObjectKind::Instances: {
-        const bool plain = spec.type == ObjectKind::Mesh;
-        if (!plain && spec.instances.empty()) break;
-        const TriangleMesh mesh = loadObjectMesh(spec);
-        const dmat4 toSpace = plain ? spec.transform : dmat4(1.0);
-        vec3 lo(std::numeric_limits<float>::max()), hi(-std::numeric_limits<float>::max());
-        for (const auto& v : mesh.positions) {
-          const vec3 q = vec3(dvec3(toSpace * dvec4(dvec3(v), 1.0)));
-          lo = glm::min(lo, q);
-          hi = glm::max(hi, q);
-        }
-        const std::vector<dmat4> matrices = plain ? std::vector<dmat4>{dmat4(1.0)} : spec.instances;
-        for (const dmat4& m : matrices) {
-          EmbreeScene::Box box;
-          for (int c = 0; c < 8; ++c) {
-            const dvec3 corner((c & 1) ? hi.x : lo.x, (c & 2) ? hi.y : lo.y, (c & 4) ? hi.z : lo.z);
-            box.extend(dvec3(m * dvec4(corner, 1.0)));
-          }
-          const double pad = 1e-6 * std::max({glm::length(box.lower), glm::length(box.upper), 1.0});
-          finite.extend(dvec3(vec3(box.lower - pad)));
-          finite.extend(dvec3(vec3(box.upper + pad)));
-        }
-        break;
-      }
-    }
-  }
-  InfluenceInput in;
-  in.accuracy = scene.render.accuracy;
-  in.pixelAngle = pixelAngle;
-  in.infiniteGeometry = planes;
-  for (const MassTerm& m : spacetime.masses()) {
-    double reach = 0;
-    if (!finite.empty())
-      for (int c = 0; c < 8; ++c) {
-        const dvec3 corner((c & 1) ? finite.upper.x : finite.lower.x, (c & 2) ? finite.upper.y : finite.lower.y,
-                           (c & 4) ? finite.upper.z : finite.lower.z);
-        reach = std::max(reach, glm::length(corner - m.center));
-      }
-    in.geometryReach.push_back(reach);
-  }
-  return influenceRadii(spacetime.masses(), in);
-}
-
 ProfileResult profileScene(const Scene& scene, const ProfileOptions& options) {
   ProfileResult p;
   p.backend = options.backend;
@@ -354,7 +290,7 @@ ProfileResult profileScene(const Scene& scene, const ProfileOptions& options) {
   if (options.backend != "cpu") throw RuntimeError("profile: unknown backend '" + options.backend + "'");
   CpuRenderer renderer(scene);
   p.film = renderer.render(options.render, &p.stats);
-  p.regions.radii = vulkanInfluenceRadii(renderer.scene(), renderer.spacetime(), renderer.camera().pixelAngle());
+  p.regions.radii = sceneInfluenceRadii(renderer.scene(), renderer.spacetime(), renderer.camera().pixelAngle());
   for (const MassTerm& m : renderer.spacetime().masses()) p.regions.centers.push_back(m.center);
   primaryPass(renderer, options.render, p);
   p.regions.note = "the CPU integrates everywhere until a ray escapes (tracer.cpp hasEscaped); counted on a second "

@@ -47,7 +47,7 @@ struct StepHistogram {
 
 // Steps of the primary rays inside and outside the influence regions: the balls of
 // radius radii[i] around each mass, as the Vulkan backend computes them for the scene
-// (src/vulkan/influence.h). A step counts as inside when it starts inside a region.
+// (src/render/influence.h). A step counts as inside when it starts inside a region.
 struct RegionSteps {
   std::vector<double> radii;
   std::vector<dvec3> centers;
@@ -123,13 +123,6 @@ struct ProfileResult {
 const std::array<const char*, 5>& causeNames();
 
 ProfileResult profileScene(const Scene& scene, const ProfileOptions& options);
-
-// The influence radii the Vulkan backend computes for the scene a renderer built
-// (CpuRenderer::scene(), after the auto choice) around the masses of its spacetime:
-// src/vulkan/influence.h with the reach of the finite geometry as
-// VulkanRenderer::prepareScene measures it. Held to VulkanRenderer::influenceRadii by a
-// test where a device exists.
-std::vector<double> vulkanInfluenceRadii(const Scene& scene, const Spacetime& spacetime, double pixelAngle);
 
 nlohmann::json toJson(const ProfileResult& p);
 

@@ -8,7 +8,7 @@
 #include "core/progress.h"
 #include "cpu/cpu_renderer.h"
 #include "image/image_io.h"
-#include "scene/scene_loader.h"
+#include "loader/scene_loader.h"
 #include "vulkan/vulkan_renderer.h"
 
 #include <fmt/format.h>

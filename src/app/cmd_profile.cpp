@@ -6,7 +6,7 @@
 #include "app/commands.h"
 #include "core/error.h"
 #include "image/image_io.h"
-#include "scene/scene_loader.h"
+#include "loader/scene_loader.h"
 
 #include <fmt/format.h>
 

@@ -5,7 +5,7 @@
 #include "core/error.h"
 #include "cpu/cpu_renderer.h"
 #include "image/image_io.h"
-#include "scene/scene_loader.h"
+#include "loader/scene_loader.h"
 #include "spacetime/model_choice.h"
 #include "vulkan/vulkan_renderer.h"
 

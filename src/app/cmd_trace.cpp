@@ -4,7 +4,7 @@
 #include "app/commands.h"
 #include "core/error.h"
 #include "cpu/cpu_renderer.h"
-#include "scene/scene_loader.h"
+#include "loader/scene_loader.h"
 #include "spacetime/observer.h"
 
 #include <fmt/format.h>

@@ -2,7 +2,6 @@
 
 #include "core/error.h"
 #include "core/progress.h"
-#include "spacetime/model_choice.h"
 
 #include <fmt/format.h>
 #include <tbb/blocked_range2d.h>
@@ -10,6 +9,7 @@
 #include <tbb/parallel_for.h>
 
 #include <atomic>
+#include <utility>
 #include <chrono>
 #include <optional>
 #include <vector>
@@ -30,24 +30,21 @@ double toUnit(std::uint64_t x) { return static_cast<double>(x >> 11) * 0x1.0p-53
 
 }  // namespace
 
-CpuRenderer::CpuRenderer(const Scene& scene) : scene_(applyAutoChoice(scene)), model_(resolveModel(scene_)) {
-  spacetime_ = makeSpacetime(model_, model_ == ModelKind::Flat ? std::vector<MassSpec>{}
-                                                               : scene_.spacetime.masses);
+CpuRenderer::CpuRenderer(const Scene& scene) : CpuRenderer(makeRenderSetup(scene)) {}
+
+CpuRenderer::CpuRenderer(RenderSetup setup)
+    : scene_(std::move(setup.scene)),
+      model_(setup.model),
+      spacetime_(std::move(setup.spacetime)),
+      camera_(std::move(setup.camera)) {
   if (!scene_.objects.empty()) geometry_ = std::make_unique<EmbreeScene>(scene_);
   background_ = makeBackground(scene_.background, scene_.file);
-  camera_ = std::make_unique<Camera>(scene_.camera, scene_.render.width, scene_.render.height, *spacetime_);
 
   traceOptions_.integrator = scene_.integrator;
   traceOptions_.intersector = geometry_.get();
   // Segment tolerance: the scene's, or derived from the pixel footprint.
   const double tol = scene_.integrator.segmentTolerance;
   traceOptions_.segmentTolerance = tol > 0 ? tol : footprintSegmentTolerance(scene_, *spacetime_, *camera_);
-}
-
-double footprintSegmentTolerance(const Scene& scene, const Spacetime& spacetime, const Camera& camera) {
-  double dist = spacetime.nearestMassDistance(scene.camera.position);
-  if (!std::isfinite(dist)) dist = glm::length(scene.camera.position - scene.camera.lookAt);
-  return scene.render.accuracy * camera.pixelAngle() * std::max(dist, 1e-6);
 }
 
 TraceResult CpuRenderer::tracePixel(double px, double py, bool recordPath) const {

@@ -8,6 +8,7 @@
 #include "geodesic/tracer.h"
 #include "image/background.h"
 #include "image/film.h"
+#include "render/render_setup.h"
 #include "scene/scene.h"
 
 #include <array>
@@ -34,11 +35,6 @@ struct RenderStats {
 inline const dvec3 kNumericalFailureColor{1.0, 0.0, 1.0};  // magenta
 inline const dvec3 kBudgetExhaustedColor{0.0, 1.0, 1.0};   // cyan
 
-// The segment tolerance derived from the pixel footprint when the scene leaves
-// integrator.segment_tolerance at 0: the accuracy target's share of the footprint at the
-// distance of the nearest mass from the camera (or of look_at without masses).
-double footprintSegmentTolerance(const Scene& scene, const Spacetime& spacetime, const Camera& camera);
-
 class CpuRenderer {
  public:
   // Builds the spacetime, the Embree scene, the background and the camera.
@@ -57,6 +53,7 @@ class CpuRenderer {
   const TraceOptions& traceOptions() const { return traceOptions_; }
 
  private:
+  explicit CpuRenderer(RenderSetup setup);
   struct Counters {
     std::int64_t rays = 0, steps = 0, queries = 0;
   };

@@ -10,6 +10,8 @@
 #include "core/error.h"
 #include "scene/mesh.h"
 
+#include <shared/primitives.h>
+
 #include <fmt/format.h>
 #include <pmmintrin.h>
 #include <xmmintrin.h>
@@ -51,7 +53,7 @@ struct EmbreeScene::AnalyticData {
 struct EmbreeScene::NearEntry {
   AnalyticKind kind = AnalyticKind::Sphere;
   bool triangles = false;  // mesh: box test only
-  Box box;
+  Bounds3d box;
   dvec3 center{0.0};       // sphere centre, plane point, disk centre
   dvec3 normal{0.0};       // plane normal, disk axis
   double radius = 0;       // sphere radius
@@ -190,7 +192,7 @@ bool intersectPlane(const EmbreeScene::AnalyticData& p, const dvec3& o, const dv
   double t;
   if (!planeCrossing(p.center, p.frame.e3, o, d, tNear, tFar, t)) return false;
   const dvec3 x = o + t * d;
-  constexpr double kExtent = EmbreeScene::kPlaneExtent;
+  const double kExtent = shared::kPlaneExtent;
   if (std::abs(x.x) > kExtent || std::abs(x.y) > kExtent || std::abs(x.z) > kExtent) return false;
   hit.t = t;
   hit.normal = p.frame.e3;
@@ -259,7 +261,7 @@ bool intersectSdfDisk(const EmbreeScene::AnalyticData& disk, const dvec3& o, con
   }
   if (lo > hi) return false;
 
-  const double tolerance = EmbreeScene::kSdfTolerance * disk.radius;
+  const double tolerance = shared::kSdfTolerance * disk.radius;
   const double speed = glm::length(localDir);  // SDF distance per unit t
   const auto at = [&](double t) { return sdfDisk(disk, localOrigin + t * localDir); };
   double t = lo;
@@ -270,7 +272,7 @@ bool intersectSdfDisk(const EmbreeScene::AnalyticData& disk, const dvec3& o, con
     // before deciding whether the march goes in or out.
     while (std::abs(f.value) <= tolerance) {
       t += tolerance / speed;
-      if (t > hi || ++steps > EmbreeScene::kSdfMaxSteps) return false;
+      if (t > hi || ++steps > shared::kSdfMaxSteps) return false;
       f = at(t);
     }
   }
@@ -279,13 +281,13 @@ bool intersectSdfDisk(const EmbreeScene::AnalyticData& disk, const dvec3& o, con
     // distance to the boundary, so no step crosses it.
     while (f.value < -tolerance) {
       t += -f.value / speed;
-      if (t > hi || ++steps > EmbreeScene::kSdfMaxSteps) return false;
+      if (t > hi || ++steps > shared::kSdfMaxSteps) return false;
       f = at(t);
     }
   } else {
     while (f.value > tolerance) {
       t += f.value / speed;
-      if (t > hi || ++steps > EmbreeScene::kSdfMaxSteps) return false;
+      if (t > hi || ++steps > shared::kSdfMaxSteps) return false;
       f = at(t);
     }
   }
@@ -367,16 +369,6 @@ void analyticIntersect(const RTCIntersectFunctionNArguments* args) {
   }
 }
 
-// World box of the unit-less box [lo, hi] under the affine map m (its 8 corners).
-EmbreeScene::Box transformBox(const dmat4& m, const dvec3& lo, const dvec3& hi) {
-  EmbreeScene::Box box;
-  for (int corner = 0; corner < 8; ++corner) {
-    const dvec3 p((corner & 1) ? hi.x : lo.x, (corner & 2) ? hi.y : lo.y, (corner & 4) ? hi.z : lo.z);
-    box.extend(dvec3(m * dvec4(p, 1.0)));
-  }
-  return box;
-}
-
 // Half-extents of a disk of radius r with unit normal n, thickened by h along n:
 // r sqrt(1 - n_i^2) + h |n_i| per axis (the rim's extent plus the slab's).
 dvec3 diskHalfExtent(const dvec3& n, double r, double h) {
@@ -416,21 +408,21 @@ bool nearPlane(const dvec3& a, const dvec3& b, const dvec3& point, const dvec3& 
 struct InstanceNearQuery {
   dvec3 a, b, lower, upper;
   double margin = 0;
-  const std::vector<EmbreeScene::Box>* boxes = nullptr;
+  const std::vector<Bounds3d>* boxes = nullptr;
   const std::vector<dvec4>* spheres = nullptr;
   bool near = false;
 };
 
 void instanceBoxBounds(const RTCBoundsFunctionArguments* args) {
-  const auto* boxes = static_cast<const std::vector<EmbreeScene::Box>*>(args->geometryUserPtr);
-  const EmbreeScene::Box& box = (*boxes)[args->primID];
+  const auto* boxes = static_cast<const std::vector<Bounds3d>*>(args->geometryUserPtr);
+  const Bounds3d& box = (*boxes)[args->primID];
   *args->bounds_o = toEmbreeBounds(box.lower, box.upper);
 }
 
 bool instanceNearCandidate(RTCPointQueryFunctionArguments* args) {
   auto* q = static_cast<InstanceNearQuery*>(args->userPtr);
   if (q->near) return false;
-  const EmbreeScene::Box& box = (*q->boxes)[args->primID];
+  const Bounds3d& box = (*q->boxes)[args->primID];
   if (!boxesOverlap(q->lower, q->upper, box.lower, box.upper)) return false;
   const dvec4& sphere = (*q->spheres)[args->primID];
   if (segmentPointDistance(q->a, q->b, dvec3(sphere)) > sphere.w + q->margin) return false;
@@ -443,7 +435,7 @@ bool instanceNearCandidate(RTCPointQueryFunctionArguments* args) {
 
 void EmbreeScene::buildInstanceBounds() {
   if (instanceBoxes_.empty()) return;
-  for (const Box& box : instanceBoxes_) instanceBounds_.extend(box);
+  for (const Bounds3d& box : instanceBoxes_) instanceBounds_.extend(box);
   instanceBoundsScene_ = rtcNewScene(device_);
   RTCGeometry geometry = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_USER);
   rtcSetGeometryUserPrimitiveCount(geometry, static_cast<unsigned>(instanceBoxes_.size()));
@@ -462,7 +454,7 @@ void EmbreeScene::enableFlushToZero() {
 }
 
 EmbreeScene::EmbreeScene(const Scene& scene)
-    : sceneFile_(scene.file.string()), deviceError_(std::make_unique<std::string>()) {
+    : deviceError_(std::make_unique<std::string>()) {
   enableFlushToZero();  // the building thread traces nothing, but Embree builds on it too
   try {
     device_ = rtcNewDevice(nullptr);
@@ -524,7 +516,7 @@ namespace {
 // A triangle geometry holding `mesh` with every vertex mapped by `toSpace` (identity for
 // the object space of instances); returns the geometry and fills `data`.
 RTCGeometry newTriangleGeometry(RTCDevice device, const TriangleMesh& mesh, const dmat4& toSpace,
-                                EmbreeScene::TriangleData& data, EmbreeScene::Box& box) {
+                                EmbreeScene::TriangleData& data, Bounds3d& box) {
   RTCGeometry geometry = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
   auto* vertices = static_cast<float*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
                                                                3 * sizeof(float), mesh.positions.size()));
@@ -558,11 +550,12 @@ RTCGeometry newTriangleGeometry(RTCDevice device, const TriangleMesh& mesh, cons
 }  // namespace
 
 void EmbreeScene::addMesh(int object, const ObjectSpec& spec) {
-  if (!(std::abs(glm::determinant(dmat3(spec.transform))) > 0) || !std::isfinite(glm::determinant(spec.transform)))
-    throw InputError(sceneFile_, spec.line, "objects.transform", "the mesh transform is singular or not finite");
+  // Scenes are validated by the loader (docs/scenes.md); what follows relies on it.
+  BENDRAY_CHECK(std::isfinite(glm::determinant(spec.transform)) && glm::determinant(dmat3(spec.transform)) != 0,
+                "a mesh transform the loader would refuse");
   const TriangleMesh mesh = loadObjectMesh(spec);
   auto data = std::make_unique<TriangleData>();
-  Box box;
+  Bounds3d box;
   RTCGeometry geometry = newTriangleGeometry(device_, mesh, spec.transform, *data, box);
   const unsigned geomID = rtcAttachGeometry(scene_, geometry);
   rtcReleaseGeometry(geometry);
@@ -581,8 +574,8 @@ void EmbreeScene::addMesh(int object, const ObjectSpec& spec) {
 void EmbreeScene::addInstances(int object, const ObjectSpec& spec) {
   if (spec.instances.empty()) return;
   for (const dmat4& m : spec.instances)
-    if (!(std::abs(glm::determinant(dmat3(m))) > 0) || !std::isfinite(glm::determinant(m)))
-      throw InputError(sceneFile_, spec.line, "objects.instances", "an instance matrix is singular or not finite");
+    BENDRAY_CHECK(std::isfinite(glm::determinant(m)) && glm::determinant(dmat3(m)) != 0,
+                  "an instance matrix the loader would refuse");
 
   // The mesh once, in object space, in its own scene.
   const TriangleMesh mesh = loadObjectMesh(spec);
@@ -591,7 +584,7 @@ void EmbreeScene::addInstances(int object, const ObjectSpec& spec) {
   rtcSetSceneFlags(child, RTC_SCENE_FLAG_ROBUST);
   rtcSetSceneBuildQuality(child, RTC_BUILD_QUALITY_HIGH);
   auto data = std::make_unique<TriangleData>();
-  Box objectBox;
+  Bounds3d objectBox;
   RTCGeometry geometry = newTriangleGeometry(device_, mesh, dmat4(1.0), *data, objectBox);
   // The mesh's bounding sphere about its box centre: rotated instances have loose boxes,
   // and nearGeometry tests both.
@@ -603,7 +596,7 @@ void EmbreeScene::addInstances(int object, const ObjectSpec& spec) {
   rtcCommitScene(child);
   checkDevice("building an instanced mesh");
 
-  Box objectBounds;
+  Bounds3d objectBounds;
   for (const dmat4& m : spec.instances) {
     RTCGeometry instance = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_INSTANCE);
     rtcSetGeometryInstancedScene(instance, child);
@@ -618,7 +611,7 @@ void EmbreeScene::addInstances(int object, const ObjectSpec& spec) {
     if (geometries_.size() <= geomID) geometries_.resize(geomID + 1);
     geometries_[geomID] = GeometryRef{object, data.get(), nullptr, static_cast<int>(instanceTransforms_.size())};
     instanceTransforms_.push_back({glm::inverse(m), glm::transpose(glm::inverse(dmat3(m)))});
-    Box box = transformBox(m, objectBox.lower, objectBox.upper);
+    Bounds3d box = transformBounds(m, objectBox);
     const dvec3 center = dvec3(m * dvec4(objectCenter, 1.0));
     const double radius = objectRadius * spectralNormBound(dmat3(m)) * (1 + 1e-6);  // float vertices
     box.lower = glm::max(box.lower, center - radius);
@@ -636,10 +629,10 @@ void EmbreeScene::addInstances(int object, const ObjectSpec& spec) {
 void EmbreeScene::addAnalytic(int object, const ObjectSpec& spec, const Scene& scene) {
   auto data = std::make_unique<AnalyticData>();
   NearEntry entry;
-  Box box;
+  Bounds3d box;
   switch (spec.type) {
     case ObjectKind::Sphere: {
-      if (!(spec.radius > 0)) throw InputError(sceneFile_, spec.line, "objects.radius", "a sphere radius must be > 0");
+      BENDRAY_CHECK(spec.radius > 0, "a sphere radius the loader would refuse");
       data->kind = AnalyticKind::Sphere;
       data->center = spec.center;
       data->radius = spec.radius;
@@ -648,25 +641,22 @@ void EmbreeScene::addAnalytic(int object, const ObjectSpec& spec, const Scene& s
     }
     case ObjectKind::Plane: {
       const double length = glm::length(spec.normal);
-      if (!(length > 0)) throw InputError(sceneFile_, spec.line, "objects.normal", "a plane normal must not be zero");
+      BENDRAY_CHECK(length > 0, "a plane normal the loader would refuse");
       data->kind = AnalyticKind::Plane;
       data->center = spec.point;
       data->frame = Frame::fromAxis(spec.normal / length);
       // The plane within the cube |x_i| <= kPlaneExtent: thin along an axis it is
       // perpendicular to, the cube's full width along the others.
       const dvec3 n = data->frame.e3;
-      box = {dvec3(-kPlaneExtent), dvec3(kPlaneExtent)};
+      box = {dvec3(-shared::kPlaneExtent), dvec3(shared::kPlaneExtent)};
       for (int i = 0; i < 3; ++i)
         if (std::abs(n[i]) == 1.0) box.lower[i] = box.upper[i] = spec.point[i];
       break;
     }
     case ObjectKind::Disk: {
-      if (spec.around < 0 || spec.around >= static_cast<int>(scene.spacetime.masses.size()))
-        throw InputError(sceneFile_, spec.line, "objects.around",
-                         fmt::format("a disk lies around mass {}, but the scene has {} masses", spec.around,
-                                     scene.spacetime.masses.size()));
-      if (!(spec.outer > spec.inner) || spec.inner < 0)
-        throw InputError(sceneFile_, spec.line, "objects.outer", "a disk needs 0 <= inner < outer");
+      BENDRAY_CHECK(spec.around >= 0 && spec.around < static_cast<int>(scene.spacetime.masses.size()),
+                    "a disk around a mass the scene lacks (the loader refuses it)");
+      BENDRAY_CHECK(spec.outer > spec.inner && spec.inner >= 0, "disk radii the loader would refuse");
       const MassSpec& mass = scene.spacetime.masses[spec.around];
       data->kind = spec.shape == DiskShape::Sdf ? AnalyticKind::SdfDisk : AnalyticKind::ThinDisk;
       data->center = mass.position;
@@ -674,8 +664,7 @@ void EmbreeScene::addAnalytic(int object, const ObjectSpec& spec, const Scene& s
       data->radius = spec.outer;
       data->inner = spec.inner;
       if (spec.shape == DiskShape::Sdf) {
-        if (!(spec.thickness > 0))
-          throw InputError(sceneFile_, spec.line, "objects.thickness", "an sdf disk needs a thickness > 0");
+        BENDRAY_CHECK(spec.thickness > 0, "an sdf disk thickness the loader would refuse");
         data->halfThickness = 0.5 * spec.thickness;
       }
       const dvec3 extent = diskHalfExtent(data->frame.e3, data->radius, data->halfThickness);

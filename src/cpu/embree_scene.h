@@ -6,12 +6,13 @@
 //   one placement traverses faster without an instance level).
 // * Instances load their mesh once into a child RTCScene and add one
 //   RTC_GEOMETRY_TYPE_INSTANCE per matrix; memory is one mesh plus about 2 KiB per
-//   instance (measured in tests/cpu/test_embree_scene.cpp).
+//   instance (measured in tests/cpu/embree_scene_test.cpp).
 // * Spheres, planes, thin disks and SDF disks are RTC_GEOMETRY_TYPE_USER primitives with
 //   exact callbacks that run in double precision on the caller's double ray.
 #pragma once
 
-#include "geodesic/tracer.h"
+#include "core/bounds.h"
+#include "geodesic/segment_intersector.h"
 #include "scene/scene.h"
 
 #include <embree3/rtcore.h>
@@ -26,23 +27,6 @@ namespace bendray {
 
 class EmbreeScene final : public SegmentIntersector {
  public:
-  // An axis-aligned box in world coordinates (empty when lower > upper).
-  struct Box {
-    dvec3 lower{kInfinity};
-    dvec3 upper{-kInfinity};
-    bool empty() const { return lower.x > upper.x || lower.y > upper.y || lower.z > upper.z; }
-    void extend(const dvec3& p) { lower = glm::min(lower, p), upper = glm::max(upper, p); }
-    void extend(const Box& b) { lower = glm::min(lower, b.lower), upper = glm::max(upper, b.upper); }
-  };
-
-  // Planes are infinite but Embree needs finite bounds: a plane exists only inside the
-  // cube |x|, |y|, |z| <= kPlaneExtent around the world origin (scene units).
-  static constexpr double kPlaneExtent = 1e7;
-  // SDF disks: sphere tracing stops when the SDF is below kSdfTolerance * outer radius,
-  // and gives up (a miss) after kSdfMaxSteps evaluations.
-  static constexpr double kSdfTolerance = 1e-6;
-  static constexpr int kSdfMaxSteps = 512;
-
   // Builds every object of `scene.objects` (meshes through loadMesh). Bad objects
   // (a disk around a missing mass, a mesh file that cannot be read) are InputErrors;
   // Embree failures are RuntimeErrors carrying Embree's message.
@@ -62,7 +46,7 @@ class EmbreeScene final : public SegmentIntersector {
   bool nearGeometry(const dvec3& a, const dvec3& b, double margin) const override;
 
   // World bounds of all finite geometry (planes excluded); empty for a scene of planes.
-  const Box& bounds() const { return bounds_; }
+  const Bounds3d& bounds() const { return bounds_; }
   // Triangles as traversed: a mesh counts once per instance.
   std::size_t triangleCount() const { return triangleCount_; }
   // Internal records the callbacks and hit reconstruction read; public only so that the
@@ -87,7 +71,6 @@ class EmbreeScene final : public SegmentIntersector {
     int instance = -1;     // instances: index into instanceTransforms_
   };
 
-  std::string sceneFile_;  // for InputErrors ("" for scenes built in code)
   RTCDevice device_ = nullptr;
   RTCScene scene_ = nullptr;
   std::vector<RTCScene> childScenes_;
@@ -97,12 +80,12 @@ class EmbreeScene final : public SegmentIntersector {
   std::vector<std::unique_ptr<AnalyticData>> analyticData_;
   std::vector<NearEntry> nearEntries_;
   std::vector<InstanceTransform> instanceTransforms_;  // every instance, all objects
-  std::vector<Box> instanceBoxes_;            // world box of every instance, same order
+  std::vector<Bounds3d> instanceBoxes_;            // world box of every instance, same order
   std::vector<dvec4> instanceSpheres_;        // world bounding sphere (centre, radius), same order
   RTCScene instanceBoundsScene_ = nullptr;    // the instance boxes as user primitives, for
                                               // nearGeometry's point queries
-  Box instanceBounds_;                        // union of all instance boxes
-  Box bounds_;
+  Bounds3d instanceBounds_;                        // union of all instance boxes
+  Bounds3d bounds_;
   std::size_t triangleCount_ = 0;
 };
 

@@ -3,33 +3,14 @@
 // step's chord is one query), the asymptotic escape direction, and the health signal.
 #pragma once
 
-#include "image/film.h"
+#include "geodesic/fate.h"
+#include "geodesic/segment_intersector.h"
 #include "spacetime/spacetime.h"
 
 #include <string>
 #include <vector>
 
 namespace bendray {
-
-struct SegmentHit {
-  double t = 0;        // distance along the queried segment or ray
-  int object = -1;     // index into Scene::objects
-  int primitive = -1;
-  dvec3 point{0.0};
-  dvec3 normal{0.0};   // geometric or shading normal, unit, world
-};
-
-// Scene geometry as the tracer sees it. Implemented by the CPU renderer (Embree).
-class SegmentIntersector {
- public:
-  virtual ~SegmentIntersector() = default;
-  // First hit on the straight segment a -> b (0 < t <= |b - a|).
-  virtual bool intersectSegment(const dvec3& a, const dvec3& b, SegmentHit& hit) const = 0;
-  // First hit on the ray origin + t dir (dir unit), 0 < t <= tMax (tMax may be infinite).
-  virtual bool intersectRay(const dvec3& origin, const dvec3& dir, double tMax, SegmentHit& hit) const = 0;
-  // Conservative: false only if no geometry lies within `margin` of the segment a -> b.
-  virtual bool nearGeometry(const dvec3& a, const dvec3& b, double margin) const = 0;
-};
 
 struct TraceOptions {
   IntegratorSettings integrator;

@@ -6,17 +6,6 @@
 
 namespace bendray {
 
-const char* toString(Fate f) {
-  switch (f) {
-    case Fate::Escaped: return "escaped";
-    case Fate::Captured: return "captured";
-    case Fate::Hit: return "hit";
-    case Fate::BudgetExhausted: return "budget_exhausted";
-    case Fate::NumericalFailure: return "numerical_failure";
-  }
-  return "unknown";
-}
-
 Film::Film(int width, int height) : width_(width), height_(height) {
   BENDRAY_CHECK(width > 0 && height > 0, "film size must be positive");
   for (auto& p : planes_) p.assign(pixelCount(), 0.0f);

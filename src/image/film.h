@@ -2,6 +2,7 @@
 #pragma once
 
 #include "core/math.h"
+#include "geodesic/fate.h"
 
 #include <array>
 #include <cstddef>
@@ -10,11 +11,6 @@
 #include <vector>
 
 namespace bendray {
-
-// Ray fates (DESIGN.md): every pixel has exactly one.
-enum class Fate : int { Escaped = 0, Captured = 1, Hit = 2, BudgetExhausted = 3, NumericalFailure = 4 };
-inline constexpr int kFateCount = 5;
-const char* toString(Fate);
 
 // DESIGN.md's channels, then the hit point (an extension: docs/rendering.md "Output").
 enum class Aov : int {

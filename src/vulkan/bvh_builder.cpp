@@ -53,7 +53,7 @@ gpu::vec4 upperOf(const RTCBounds& b) { return {b.upper_x, b.upper_y, b.upper_z,
 
 }  // namespace
 
-BvhRoot buildBvh(const std::vector<BvhBox>& boxes, int itemOffset, std::vector<gpu::GpuBvhNode>& nodes,
+BvhRoot buildBvh(const std::vector<Bounds3f>& boxes, int itemOffset, std::vector<gpu::GpuBvhNode>& nodes,
                  std::vector<int>& order) {
   BENDRAY_CHECK(!boxes.empty(), "BVH over nothing");
   RTCDevice device = rtcNewDevice(nullptr);
@@ -98,7 +98,7 @@ BvhRoot buildBvh(const std::vector<BvhBox>& boxes, int itemOffset, std::vector<g
   BvhRoot result;
   all.lower_x = all.lower_y = all.lower_z = 1e30f;
   all.upper_x = all.upper_y = all.upper_z = -1e30f;
-  for (const BvhBox& b : boxes) {
+  for (const Bounds3f& b : boxes) {
     all.lower_x = std::min(all.lower_x, b.lower.x), all.lower_y = std::min(all.lower_y, b.lower.y);
     all.lower_z = std::min(all.lower_z, b.lower.z);
     all.upper_x = std::max(all.upper_x, b.upper.x), all.upper_y = std::max(all.upper_y, b.upper.y);

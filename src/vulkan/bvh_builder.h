@@ -4,6 +4,7 @@
 // boxes).
 #pragma once
 
+#include "core/bounds.h"
 #include "core/math.h"
 
 #include <shared/gpu_scene.h>
@@ -23,14 +24,9 @@ inline int bvhChild(const gpu::GpuBvhNode& node, int c) {
   return std::bit_cast<int>(c == 0 ? node.child0Lower.w : node.child1Lower.w);
 }
 
-struct BvhBox {
-  vec3 lower{0.0f};
-  vec3 upper{0.0f};
-};
-
 struct BvhRoot {
   int ref = 0;  // child reference of the root: a node, or a leaf where the tree is one leaf
-  BvhBox box;   // bounds of all items
+  Bounds3f box;   // bounds of all items
 };
 
 // Builds a binary BVH (RTC_BUILD_QUALITY_MEDIUM, leaves of at most 4 items) over
@@ -39,7 +35,7 @@ struct BvhRoot {
 // order[first .. first + count) relative to `itemOffset` (the caller stores the items in
 // that order, from itemOffset on). Depth is limited so the kernel's traversal stack
 // (BR_BVH_STACK) cannot overflow. Throws RuntimeError when Embree fails.
-BvhRoot buildBvh(const std::vector<BvhBox>& boxes, int itemOffset, std::vector<gpu::GpuBvhNode>& nodes,
+BvhRoot buildBvh(const std::vector<Bounds3f>& boxes, int itemOffset, std::vector<gpu::GpuBvhNode>& nodes,
                  std::vector<int>& order);
 
 }  // namespace bendray

@@ -2,17 +2,17 @@
 
 #include "core/error.h"
 #include "core/progress.h"
-#include "cpu/cpu_renderer.h"
-#include "cpu/embree_scene.h"
 #include "image/star_field.h"
+#include "render/influence.h"
+#include "render/render_setup.h"
+#include "render/scene_bounds.h"
 #include "scene/mesh.h"
-#include "spacetime/model_choice.h"
 #include "spacetime/orbits.h"
 #include "vulkan/bvh_builder.h"
-#include "vulkan/influence.h"
 
 #include <OpenImageIO/imageio.h>
 #include <fmt/format.h>
+#include <shared/primitives.h>
 
 #include <algorithm>
 #include <chrono>
@@ -69,9 +69,14 @@ std::string bufferPurpose(int binding) {
 double gpuToleranceFloor(VulkanPrecision precision) { return precision == VulkanPrecision::Fp64 ? 1e-12 : 1e-6; }
 
 VulkanRenderer::VulkanRenderer(const Scene& scene, const VulkanOptions& options)
-    : scene_(applyAutoChoice(scene, true)), options_(options), model_(resolveModel(scene_)) {
-  spacetime_ = makeSpacetime(model_, model_ == ModelKind::Flat ? std::vector<MassSpec>{} : scene_.spacetime.masses);
-  camera_ = std::make_unique<Camera>(scene_.camera, scene_.render.width, scene_.render.height, *spacetime_);
+    : VulkanRenderer(makeRenderSetup(scene), options) {}
+
+VulkanRenderer::VulkanRenderer(RenderSetup setup, const VulkanOptions& options)
+    : scene_(std::move(setup.scene)),
+      options_(options),
+      model_(setup.model),
+      spacetime_(std::move(setup.spacetime)),
+      camera_(std::move(setup.camera)) {
   if (spacetime_->masses().size() > BR_MAX_MASSES)
     throw RuntimeError(fmt::format("the Vulkan backend supports at most {} masses, the scene has {}; use --backend cpu",
                                    BR_MAX_MASSES, spacetime_->masses().size()));
@@ -98,7 +103,7 @@ void VulkanRenderer::prepareScene() {
 
   // Analytic primitives (EmbreeScene::addAnalytic semantics and checks).
   const std::string file = scene_.file.string();
-  EmbreeScene::Box finite;
+  Bounds3d finite;
   bool planes = false;
   for (std::size_t o = 0; o < scene_.objects.size(); ++o) {
     const ObjectSpec& spec = scene_.objects[o];
@@ -150,30 +155,16 @@ void VulkanRenderer::prepareScene() {
     p.e2 = toVec4(frame.e2, 0);
     primitives_.push_back(p);
   }
-  if (const std::optional<BvhBox> meshes = prepareMeshes()) {
+  if (const std::optional<Bounds3f> meshes = prepareMeshes()) {
     finite.extend(dvec3(meshes->lower));
     finite.extend(dvec3(meshes->upper));
   }
 
   // Influence regions.
-  InfluenceInput in;
-  in.accuracy = scene_.render.accuracy;
-  in.pixelAngle = camera_->pixelAngle();
-  in.infiniteGeometry = planes;
-  for (const MassTerm& m : terms) {
-    double reach = 0;
-    if (!finite.empty())
-      for (int c = 0; c < 8; ++c) {
-        const dvec3 corner((c & 1) ? finite.upper.x : finite.lower.x, (c & 2) ? finite.upper.y : finite.lower.y,
-                           (c & 4) ? finite.upper.z : finite.lower.z);
-        reach = std::max(reach, glm::length(corner - m.center));
-      }
-    in.geometryReach.push_back(reach);
-  }
-  radii_ = bendray::influenceRadii(terms, in);
+  radii_ = bendray::influenceRadii(terms, influenceInput(scene_, terms, camera_->pixelAngle(), {finite, planes}));
 
   // Masses.
-  EmbreeScene::Box world = finite;
+  Bounds3d world = finite;
   for (std::size_t i = 0; i < terms.size(); ++i) {
     const MassTerm& m = terms[i];
     GpuMass g{};
@@ -221,7 +212,7 @@ void VulkanRenderer::prepareScene() {
   params_.world = toVec4(worldCenter, 0.5 * glm::length(world.upper - world.lower) * 1.0001);
   params_.limits = vec4(static_cast<float>(scene_.integrator.step), static_cast<float>(scene_.vulkan.uniformStep), 1e-2f, 0);
   params_.footprint = vec4(static_cast<float>(0.5 * camera_->pixelAngle()), static_cast<float>(camera_->pixelAngle()),
-                           static_cast<float>(EmbreeScene::kPlaneExtent), static_cast<float>(EmbreeScene::kSdfTolerance));
+                           static_cast<float>(shared::kPlaneExtent), static_cast<float>(shared::kSdfTolerance));
   // Inside regions: dopri5 at the scene's tolerance (no tighter than the precision
   // follows) when the scene asks for dopri5, fixed rk4 steps for every fixed-step method.
   // The segment tolerance is the CPU renderer's (cpu_renderer.cpp), a quarter of it when
@@ -255,12 +246,12 @@ void VulkanRenderer::prepareScene() {
   prepareBackground();
 }
 
-std::optional<BvhBox> VulkanRenderer::prepareMeshes() {
+std::optional<Bounds3f> VulkanRenderer::prepareMeshes() {
   params_.tlasRoot = 0;
   std::vector<GpuTriangle> normalRecords;
   struct Placement {
     GpuInstance instance;
-    BvhBox box;
+    Bounds3f box;
   };
   std::vector<Placement> placements;
   const std::string file = scene_.file.string();
@@ -282,7 +273,7 @@ std::optional<BvhBox> VulkanRenderer::prepareMeshes() {
     std::vector<vec3> positions(mesh.positions.size());
     for (std::size_t v = 0; v < positions.size(); ++v) positions[v] = vec3(dvec3(toSpace * dvec4(dvec3(mesh.positions[v]), 1.0)));
     const bool normals = mesh.normals.size() == mesh.positions.size();
-    std::vector<BvhBox> boxes(mesh.triangles.size());
+    std::vector<Bounds3f> boxes(mesh.triangles.size());
     std::vector<GpuTriangle> tris(mesh.triangles.size()), triNormals(normals ? mesh.triangles.size() : 0);
     for (std::size_t k = 0; k < mesh.triangles.size(); ++k) {
       const glm::uvec3 tri = mesh.triangles[k];
@@ -321,16 +312,7 @@ std::optional<BvhBox> VulkanRenderer::prepareMeshes() {
       p.instance.object = static_cast<int>(o);
       p.instance.material = spec.material;
       p.instance.identity = plain ? 1 : 0;
-      EmbreeScene::Box box;
-      for (int c = 0; c < 8; ++c) {
-        const dvec3 corner((c & 1) ? root.box.upper.x : root.box.lower.x, (c & 2) ? root.box.upper.y : root.box.lower.y,
-                           (c & 4) ? root.box.upper.z : root.box.lower.z);
-        box.extend(dvec3(m * dvec4(corner, 1.0)));
-      }
-      // Pad against float rounding of the transformed ray (as toEmbreeBounds).
-      const double pad = 1e-6 * std::max({glm::length(box.lower), glm::length(box.upper), 1.0});
-      p.box.lower = vec3(box.lower - pad);
-      p.box.upper = vec3(box.upper + pad);
+      p.box = placementBounds(root.box, m);
       placements.push_back(p);
     }
   }
@@ -340,7 +322,7 @@ std::optional<BvhBox> VulkanRenderer::prepareMeshes() {
     if (const int n = std::bit_cast<int>(t.v0.w); n >= 0) t.v0.w = std::bit_cast<float>(vertexRecords + n);
   triangles_.insert(triangles_.end(), normalRecords.begin(), normalRecords.end());
   if (placements.empty()) return std::nullopt;
-  std::vector<BvhBox> boxes;
+  std::vector<Bounds3f> boxes;
   for (const Placement& p : placements) boxes.push_back(p.box);
   std::vector<int> order;
   const BvhRoot tlas = buildBvh(boxes, 0, nodes_, order);

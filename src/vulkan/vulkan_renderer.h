@@ -4,6 +4,7 @@
 
 #include "geodesic/camera.h"
 #include "image/film.h"
+#include "render/render_setup.h"
 #include "scene/scene.h"
 #include "spacetime/spacetime.h"
 #include "vulkan/bvh_builder.h"
@@ -129,8 +130,9 @@ class VulkanRenderer {
   ModelKind model() const { return model_; }
 
  private:
+  VulkanRenderer(RenderSetup setup, const VulkanOptions& options);
   void prepareScene();
-  std::optional<BvhBox> prepareMeshes();  // the box of every mesh placement, none without meshes
+  std::optional<Bounds3f> prepareMeshes();  // the box of every mesh placement, none without meshes
   void prepareBackground();
   void prepareBuffers();
 

@@ -7,7 +7,8 @@
 #include "analysis/text_files.h"
 #include "analysis_test_util.h"
 #include "image/image_io.h"
-#include "scene/scene_loader.h"
+#include "render/influence.h"
+#include "loader/scene_loader.h"
 #include "vulkan/vulkan_context.h"
 #include "vulkan/vulkan_renderer.h"
 
@@ -189,7 +190,7 @@ TEST(Profile, InfluenceRadiiAreTheVulkanRenderers) {
   for (const std::string& file : {(dir / "scene.toml").string(), demoScene()}) {
     const Scene scene = loadScene(file);
     const CpuRenderer cpu(scene);
-    const std::vector<double> mine = vulkanInfluenceRadii(cpu.scene(), cpu.spacetime(), cpu.camera().pixelAngle());
+    const std::vector<double> mine = sceneInfluenceRadii(cpu.scene(), cpu.spacetime(), cpu.camera().pixelAngle());
     const VulkanRenderer gpu(scene);
     const std::vector<double>& theirs = gpu.influenceRadii();
     ASSERT_EQ(mine.size(), theirs.size()) << file;

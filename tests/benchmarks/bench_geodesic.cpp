@@ -4,7 +4,7 @@
 #include "cpu/cpu_renderer.h"
 #include "geodesic/integrators.h"
 #include "geodesic/tracer.h"
-#include "scene/scene_loader.h"
+#include "loader/scene_loader.h"
 #include "spacetime/metric_spacetime.h"
 #include "spacetime/kerr_schild_lanes.h"
 #include "spacetime/observer.h"

@@ -33,7 +33,7 @@
 #include "cpu/cpu_renderer.h"
 #include "cpu/embree_scene.h"
 #include "scene/mesh.h"
-#include "scene/scene_loader.h"
+#include "loader/scene_loader.h"
 
 #include <benchmark/benchmark.h>
 #include <embree3/rtcore.h>

@@ -4,7 +4,7 @@
 // undefined behaviour is a finding. Built by tools/fuzz.sh (clang, -fsanitize=fuzzer,
 // address,undefined), or by CMake with -DBENDRAY_BUILD_FUZZERS=ON under clang.
 #include "core/error.h"
-#include "scene/scene_loader.h"
+#include "loader/scene_loader.h"
 
 #include <cstddef>
 #include <cstdint>

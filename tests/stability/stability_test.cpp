@@ -9,7 +9,7 @@
 //  * the safe defaults (dopri5, tolerance 1e-8) stay healthy on the shipped scenes.
 // Images are tiny (the test module runs in well under a minute on two cores).
 #include "cpu/cpu_renderer.h"
-#include "scene/scene_loader.h"
+#include "loader/scene_loader.h"
 
 #include <gtest/gtest.h>
 

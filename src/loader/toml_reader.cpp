@@ -1,4 +1,4 @@
-#include "scene/toml_reader.h"
+#include "loader/toml_reader.h"
 
 #include "core/error.h"
 

@@ -1,4 +1,4 @@
-#include "vulkan/influence.h"
+#include "render/influence.h"
 
 #include <algorithm>
 #include <cmath>
@@ -22,6 +22,26 @@ std::vector<double> influenceRadii(const std::vector<MassTerm>& masses, const In
     radii.push_back(r);
   }
   return radii;
+}
+
+InfluenceInput influenceInput(const Scene& scene, const std::vector<MassTerm>& masses, double pixelAngle,
+                              const GeometryBounds& bounds) {
+  InfluenceInput in;
+  in.accuracy = scene.render.accuracy;
+  in.pixelAngle = pixelAngle;
+  in.infiniteGeometry = bounds.planes;
+  for (const MassTerm& m : masses) {
+    double reach = 0;
+    if (!bounds.finite.empty())
+      for (int c = 0; c < 8; ++c) reach = std::max(reach, glm::length(bounds.finite.corner(c) - m.center));
+    in.geometryReach.push_back(reach);
+  }
+  return in;
+}
+
+std::vector<double> sceneInfluenceRadii(const Scene& scene, const Spacetime& spacetime, double pixelAngle) {
+  const InfluenceInput in = influenceInput(scene, spacetime.masses(), pixelAngle, sceneGeometryBounds(scene));
+  return influenceRadii(spacetime.masses(), in);
 }
 
 }  // namespace bendray

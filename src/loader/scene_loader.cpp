@@ -1,11 +1,11 @@
 // Scene files (docs/scenes.md) to Scene: the schema of every section, the checks of
 // every value, and the resolution of defaults that depend on other keys (disk inner
 // radius, gravitating spheres). Typed reading and error reporting are in toml_reader.
-#include "scene/scene_loader.h"
+#include "loader/scene_loader.h"
 
 #include "core/error.h"
 #include "image/film.h"
-#include "scene/toml_reader.h"
+#include "loader/toml_reader.h"
 #include "spacetime/orbits.h"
 
 #include <fmt/format.h>
@@ -314,7 +314,18 @@ class SceneBuilder {
     const dvec3 translate = t.vector3("translate", dvec3(0));
     const dvec3 rotate = t.vector3("rotate", dvec3(0));
     const dvec3 scale = t.scalarOrVector3("scale", dvec3(1), Range::positive());
-    return composeTransform(translate, rotate, scale);
+    const dmat4 m = composeTransform(translate, rotate, scale);
+    if (!invertible(m))
+      t.fail("scale", fmt::format("the transform is singular in double precision (scale {}); both renderers "
+                                  "need its inverse",
+                                  formatVector(scale)));
+    return m;
+  }
+
+  // Both renderers invert object-to-world matrices (normals, instance rays): a matrix
+  // whose linear part underflows to a zero determinant, or that is not finite, has none.
+  static bool invertible(const dmat4& m) {
+    return std::abs(glm::determinant(dmat3(m))) > 0 && std::isfinite(glm::determinant(m));
   }
 
   void readInstances(const TableReader& t, ObjectSpec& o) const {
@@ -370,6 +381,9 @@ class SceneBuilder {
                          fmt::format("expected a scale s > 0, found {}", fields[6]));
       out.push_back(composeTransform({fields[0], fields[1], fields[2]}, {fields[3], fields[4], fields[5]},
                                      dvec3(fields[6])));
+      if (!invertible(out.back()))
+        throw InputError(file.string(), lineNumber, key,
+                         fmt::format("the transform is singular in double precision (scale {})", fields[6]));
     }
   }
 

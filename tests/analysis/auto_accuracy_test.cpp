@@ -4,7 +4,7 @@
 // (compareFilms), for dopri5 (auto's method) and for rk4 (auto's step).
 #include "analysis/compare.h"
 #include "cpu/cpu_renderer.h"
-#include "scene/scene_loader.h"
+#include "loader/scene_loader.h"
 #include "spacetime/model_choice.h"
 
 #include <fmt/format.h>

@@ -1,7 +1,7 @@
 // spacetime.model = "auto": the per-mass decisions and the integrator settings they imply
 // (src/spacetime/model_choice.h, docs/accuracy.md). Rendering checks are in
-// tests/analysis/test_auto_accuracy.cpp.
-#include "scene/scene_loader.h"
+// tests/analysis/auto_accuracy_test.cpp.
+#include "loader/scene_loader.h"
 #include "spacetime/model_choice.h"
 
 #include <gtest/gtest.h>

@@ -2,7 +2,7 @@
 // segment refinement near a hole, flat-space hits.
 #include "cpu/cpu_renderer.h"
 #include "scene/mesh.h"
-#include "scene/scene_loader.h"
+#include "loader/scene_loader.h"
 #include "spacetime/kerr_schild_lanes.h"
 #include "physics_helpers.h"
 

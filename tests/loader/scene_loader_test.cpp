@@ -1,8 +1,8 @@
 // Scene files to Scene: every key reaches its field, defaults hold, and bad input is an
 // InputError naming the file, line and key.
-#include "scene/scene_loader.h"
+#include "loader/scene_loader.h"
 
-#include "scene_test_util.h"
+#include "../scene/scene_test_util.h"
 #include "spacetime/orbits.h"
 
 #include <glm/gtc/matrix_transform.hpp>
@@ -358,6 +358,11 @@ TEST(SceneLoader, TransformsFileErrorsNameThatFileAndLine) {
   EXPECT_EQ(e.key(), "objects.0.transforms_file");
   EXPECT_NE(e.detail().find("expected 7 numbers"), std::string::npos) << e.what();
 
+  dir.write("t.txt", "0 0 0 0 0 0 1\n0 0 0 0 0 0 1e-120\n");
+  const InputError singular = expectInputError([&] { parseScene(text, dir.path() / "s.toml"); });
+  EXPECT_EQ(singular.line(), 2);
+  EXPECT_NE(singular.detail().find("singular"), std::string::npos) << singular.what();
+
   dir.write("t.txt", "0 0 zero 0 0 0 1\n");
   const InputError word = expectInputError([&] { parseScene(text, dir.path() / "s.toml"); });
   EXPECT_EQ(word.line(), 1);
@@ -481,6 +486,11 @@ const BadScene kBadScenes[] = {
      "> 0, found 0"},
     {"MeshScaleVectorNegative", "[[objects]]\ntype = \"mesh\"\npath = \"tri.obj\"\nscale = [1, -1, 1]\n", 4,
      "objects.0.scale", "> 0"},
+    {"MeshScaleUnderflows", "[[objects]]\ntype = \"mesh\"\npath = \"tri.obj\"\nscale = 1e-120\n", 4,
+     "objects.0.scale", "singular in double precision"},
+    {"InstanceScaleUnderflows",
+     "[[objects]]\ntype = \"instances\"\npath = \"tri.obj\"\ntransforms = [{ scale = [1, 1e-200, 1e-200] }]\n", 4,
+     "objects.0.transforms.0.scale", "singular in double precision"},
     {"MeshRotateString", "[[objects]]\ntype = \"mesh\"\npath = \"tri.obj\"\nrotate = \"x\"\n", 4,
      "objects.0.rotate", "expected an array of 3 numbers, found string \"x\""},
     {"InstancesWithoutTransforms", "[[objects]]\ntype = \"instances\"\npath = \"tri.obj\"\n", 1,

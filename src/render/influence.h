@@ -1,6 +1,8 @@
 // Influence regions of the adaptive Vulkan renderer (docs/vulkan.md "Influence regions").
 #pragma once
 
+#include "render/scene_bounds.h"
+#include "scene/scene.h"
 #include "spacetime/spacetime.h"
 
 #include <vector>
@@ -28,5 +30,14 @@ struct InfluenceInput {
 //   bending before it reaches geometry, so R_hit = 4 |M| / eps, needed only out to the
 //   farthest geometry: R = max(R_esc, min(R_hit, reach)).
 std::vector<double> influenceRadii(const std::vector<MassTerm>& masses, const InfluenceInput& input);
+
+// The input for a scene whose geometry has `bounds`, seen at `pixelAngle`: render.accuracy,
+// and each mass's distance to the farthest corner of the finite geometry's box.
+InfluenceInput influenceInput(const Scene& scene, const std::vector<MassTerm>& masses, double pixelAngle,
+                              const GeometryBounds& bounds);
+
+// The radii the adaptive renderer uses for `scene` (its geometry's bounds from
+// sceneGeometryBounds, meshes loaded), without a device: `profile` charts them.
+std::vector<double> sceneInfluenceRadii(const Scene& scene, const Spacetime& spacetime, double pixelAngle);
 
 }  // namespace bendray

@@ -1,8 +1,8 @@
 // `--set section.key=value` overrides: applied to the TOML before validation, so they
 // get the same checks; errors about them name "--set" and the key.
-#include "scene/scene_loader.h"
+#include "loader/scene_loader.h"
 
-#include "scene_test_util.h"
+#include "../scene/scene_test_util.h"
 
 #include <string>
 #include <vector>

@@ -5,6 +5,8 @@
 
 #include "core/error.h"
 
+#include <shared/primitives.h>
+
 #include <gtest/gtest.h>
 
 #include <unistd.h>
@@ -296,7 +298,7 @@ TEST_F(EmbreeSceneTest, SdfDiskAgreesWithThinDiskWithinItsThickness) {
   sdfScene.objects = {diskSpec(0, inner, outer, DiskShape::Sdf, thickness)};
   const EmbreeScene thin(thinScene), sdf(sdfScene);
   const Frame frame = Frame::fromAxis(mass.axis);
-  const double tolerance = EmbreeScene::kSdfTolerance * outer;
+  const double tolerance = shared::kSdfTolerance * outer;
 
   std::mt19937_64 rng(5);
   std::uniform_real_distribution<double> uniform(0, 1);
@@ -566,10 +568,10 @@ TEST_F(EmbreeSceneTest, NearGeometryIsFalseFarAndTrueNearEachKind) {
   EXPECT_EQ(es.triangleCount(), 320u);
 }
 
-TEST_F(EmbreeSceneTest, BadObjectsAreInputErrors) {
+// Scenes come validated from the loader (tests/loader); what the renderer still reports
+// as bad input is what only reading the files shows.
+TEST_F(EmbreeSceneTest, UnreadableMeshIsAnInputError) {
   Scene scene;
-  scene.objects = {diskSpec(2, 6, 20, DiskShape::Thin, 0)};  // no masses
-  EXPECT_THROW(EmbreeScene{scene}, InputError);
   ObjectSpec mesh;
   mesh.type = ObjectKind::Mesh;
   mesh.path = dir_ / "missing.obj";

@@ -1,0 +1,82 @@
+# The module layering of src/ (docs/architecture.md, "Modules"): every `#include "M/..."`
+# in src/<module>/ must name the module itself, a module it depends on (directly or
+# through others), or no module at all (kernels/shared/ and generated headers). Fails
+# with the file, line and the edge that the graph does not allow.
+#
+#   cmake -DGRAPH="core:;scene:core;..." -DSOURCE_DIR=src -P check_layering.cmake
+#
+# GRAPH lists "module:dep1,dep2" for every module (CMakeLists.txt, bendray_add_module),
+# separated by ";" or "|".
+cmake_minimum_required(VERSION 3.25)
+if(NOT DEFINED GRAPH OR NOT DEFINED SOURCE_DIR)
+  message(FATAL_ERROR "check_layering: pass -DGRAPH=... and -DSOURCE_DIR=...")
+endif()
+
+get_filename_component(SOURCE_DIR "${SOURCE_DIR}" ABSOLUTE)
+string(REPLACE "|" ";" GRAPH "${GRAPH}")
+set(_modules "")
+foreach(entry IN LISTS GRAPH)
+  string(REPLACE ":" ";" _parts "${entry}")
+  list(GET _parts 0 _name)
+  list(LENGTH _parts _n)
+  set(_deps "")
+  if(_n GREATER 1)
+    list(GET _parts 1 _deps)
+    string(REPLACE "," ";" _deps "${_deps}")
+  endif()
+  list(APPEND _modules ${_name})
+  set(_direct_${_name} ${_deps})
+endforeach()
+
+# The modules each one may reach: itself and the closure of its dependencies.
+foreach(m IN LISTS _modules)
+  set(_reach ${m})
+  set(_todo ${_direct_${m}})
+  while(_todo)
+    list(POP_FRONT _todo d)
+    if(NOT d IN_LIST _modules)
+      message(FATAL_ERROR "check_layering: module '${m}' depends on '${d}', which is not a module")
+    endif()
+    if(NOT d IN_LIST _reach)
+      list(APPEND _reach ${d})
+      list(APPEND _todo ${_direct_${d}})
+    endif()
+  endwhile()
+  set(_reach_${m} ${_reach})
+endforeach()
+
+set(_violations 0)
+file(GLOB _dirs LIST_DIRECTORIES true RELATIVE ${SOURCE_DIR} ${SOURCE_DIR}/*)
+foreach(dir IN LISTS _dirs)
+  if(NOT IS_DIRECTORY ${SOURCE_DIR}/${dir})
+    continue()
+  endif()
+  if(NOT dir IN_LIST _modules)
+    message(SEND_ERROR "src/${dir}/ is not a module of the graph: add it with bendray_add_module")
+    math(EXPR _violations "${_violations} + 1")
+    continue()
+  endif()
+  file(GLOB _files ${SOURCE_DIR}/${dir}/*.h ${SOURCE_DIR}/${dir}/*.cpp)
+  foreach(f IN LISTS _files)
+    # One list element per line: brackets and semicolons would join or split elements.
+    file(READ ${f} _text)
+    string(REGEX REPLACE "[][;\\]" "_" _text "${_text}")
+    string(REPLACE "\n" ";" _lines "${_text}")
+    set(_line 0)
+    foreach(text IN LISTS _lines)
+      math(EXPR _line "${_line} + 1")
+      if(text MATCHES "^[ \t]*#[ \t]*include[ \t]*\"([A-Za-z0-9_]+)/")
+        set(target ${CMAKE_MATCH_1})
+        if(target IN_LIST _modules AND NOT target IN_LIST _reach_${dir})
+          file(RELATIVE_PATH _rel ${SOURCE_DIR}/.. ${f})
+          message(SEND_ERROR "${_rel}:${_line}: module '${dir}' includes '${target}/', "
+                             "which it does not depend on (allowed: ${_reach_${dir}})")
+          math(EXPR _violations "${_violations} + 1")
+        endif()
+      endif()
+    endforeach()
+  endforeach()
+endforeach()
+if(_violations GREATER 0)
+  message(FATAL_ERROR "check_layering: ${_violations} include(s) against the module graph")
+endif()
