@@ -120,7 +120,6 @@ find_package(Vulkan REQUIRED COMPONENTS glslangValidator)
 set(BENDRAY_KERNEL_DIR ${CMAKE_SOURCE_DIR}/kernels)
 set(BENDRAY_SPV_DIR ${CMAKE_BINARY_DIR}/generated/kernels)
 file(MAKE_DIRECTORY ${BENDRAY_SPV_DIR})
-file(GLOB BENDRAY_KERNEL_HEADERS CONFIGURE_DEPENDS ${BENDRAY_KERNEL_DIR}/shared/*.h)
 set(BENDRAY_SPV_HEADERS "")
 # The timed variants (-DBR_CLOCK, VK_KHR_shader_clock) serve `bendray profile --backend vulkan`.
 foreach(variant "render_fp32;render.comp;kRenderFp32Spv;-DBR_FP32"
@@ -134,10 +133,13 @@ foreach(variant "render_fp32;render.comp;kRenderFp32Spv;-DBR_FP32"
   list(GET variant 3 _define)
   string(REPLACE "," ";" _define "${_define}")
   set(_out ${BENDRAY_SPV_DIR}/${_name}.spv.h)
+  # glslang's depfile lists every file the kernel includes (kernels/shared/, the stages
+  # in kernels/render/), so a change to any of them rebuilds the SPIR-V.
   add_custom_command(OUTPUT ${_out}
     COMMAND Vulkan::glslangValidator -V --target-env vulkan1.2 ${_define} -I${BENDRAY_KERNEL_DIR}
-            --vn ${_symbol} -o ${_out} ${BENDRAY_KERNEL_DIR}/${_source}
-    DEPENDS ${BENDRAY_KERNEL_DIR}/${_source} ${BENDRAY_KERNEL_HEADERS}
+            --vn ${_symbol} --depfile ${_out}.d -o ${_out} ${BENDRAY_KERNEL_DIR}/${_source}
+    DEPENDS ${BENDRAY_KERNEL_DIR}/${_source}
+    DEPFILE ${_out}.d
     COMMENT "glslang: ${_source} -> ${_name}.spv.h" VERBATIM)
   list(APPEND BENDRAY_SPV_HEADERS ${_out})
 endforeach()
