@@ -12,10 +12,13 @@
 // lookup. Uniform mode (the seed paper's baseline) marches every ray with one fixed step
 // length until it leaves the world's bounding sphere.
 //
-// The stages, one file each under render/, in the order they are included (each uses
-// only those before it): bindings, profiling (counters and clocks), scene_query, launch
-// (states of rays that leave a surface), walk (traceRay), sky, shading (radiance),
-// sampling (the jitter); main below runs them for each sample of the pixel.
+// The stages, one file each under render/, included in order (each uses only those
+// before it): bindings (descriptor set, push constants), profiling (counters, clocks, the
+// loop-cap probe), scene_query (primitives, BVH, intersectScene), launch (camera rays,
+// rays that leave a surface, relaunch), regions (influence regions, straight tails), walk
+// (traceRay: one ray to its fate), sky (backgrounds), shading (radiance: mirrors, shadow
+// rays), sampling (the jitter), film (the pixel's record). main, at the end, is the list
+// of stages each sample of a pixel goes through.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
 #ifdef BR_CLOCK
@@ -46,99 +49,32 @@ const int kFailure = 4;
 #include "render/profiling.glsl"
 #include "render/scene_query.glsl"
 #include "render/launch.glsl"
+#include "render/regions.glsl"
 #include "render/walk.glsl"
 #include "render/sky.glsl"
 #include "render/shading.glsl"
 #include "render/sampling.glsl"
+#include "render/film.glsl"
 
+// One pixel's samples of this dispatch (pbrt-v4's wavefront render loop, one pixel at a
+// time): each sample's jitter, its camera ray, the radiance along it (the walk of every
+// ray it takes, with sky and shading) and its record on the film; then the loop-cap
+// probe and the pixel written.
 void main() {
   const int i = tile.tileX + int(gl_GlobalInvocationID.x);
   const int j = tile.tileY + int(gl_GlobalInvocationID.y);
-  if (int(gl_GlobalInvocationID.x) >= tile.tileWidth || int(gl_GlobalInvocationID.y) >= tile.tileHeight) return;
-  const int width = int(params.image.x), height = int(params.image.y);
-  if (i >= width || j >= height) return;
-  gQueries = 0;
-#ifdef BR_CLOCK
-  const uint64_t invocationStart = clockARB();
-  gQueryCycles = 0ul;
-  gStepCycles = 0ul;
-#endif
-
-  const rvec4 camera = hiLo4(params.cameraHi, params.cameraLo);
-  const uint64_t seed = (uint64_t(uint(params.seedHi)) << 32) | uint64_t(uint(params.seedLo));
-  // A frame's samples may come in several dispatches (VulkanOptions::samplesPerDispatch):
-  // the first starts the pixel, each later one adds its samples' share of the colour and
-  // its counts to what the ones before wrote. The AOVs are sample 0's.
-  const int k = j * width + i;
-  GpuPixel px;
-  if (tile.sampleBegin == 0) {
-    px.color = vec4(0.0);
-    px.escape = vec4(0.0);
-    px.fate = float(kFailure);
-    px.id = -1.0;
-    px.steps = 0.0;
-    px.queries = 0.0;
-    px.hit = vec4(0.0);
-    px.cycles = vec4(0.0);
-  } else {
-    px = pixels[k];
-  }
-  vec3 color = vec3(0.0);
-  float stepsInside = 0.0, rejected = 0.0;
+  if (!pixelInFrame(i, j)) return;
+  startCounters();
+  PixelSamples film = openPixel(i, j);
   for (int s = tile.sampleBegin; s < tile.sampleEnd; ++s) {
-    real jx = R(0.5), jy = R(0.5);
-    if (params.samples > 1) {
-      const uint64_t key = mixHash(seed ^ mixHash(uint64_t(j) * 65536ul + uint64_t(i)) ^ (uint64_t(s) << 40));
-      jx = real(toUnit(mixHash(key)));
-      jy = real(toUnit(mixHash(key + 1ul)));
-    }
-    // Camera::localDirection.
-    const real u = R(2.0) * (real(i) + jx) / real(width) - R(1.0);
-    const real v = R(1.0) - R(2.0) * (real(j) + jy) / real(height);
-    const real tanHalf = real(params.image.z), aspect = real(params.image.w);
-    const rvec3 n = normalize(rvec3(u * tanHalf * aspect, v * tanHalf, R(1.0)));
-    rvec4 x = camera, p;
-    if (params.model == BR_MODEL_NEWTONIAN) {
-      const rvec4 spatial = n.x * hiLo4(params.contravariantHi[1], params.contravariantLo[1]) +
-                            n.y * hiLo4(params.contravariantHi[2], params.contravariantLo[2]) +
-                            n.z * hiLo4(params.contravariantHi[3], params.contravariantLo[3]);
-      p = rvec4(R(0.0), normalize(spatial.yzw));
-    } else {
-      p = hiLo4(params.covariantHi[0], params.covariantLo[0]) +
-          n.x * hiLo4(params.covariantHi[1], params.covariantLo[1]) +
-          n.y * hiLo4(params.covariantHi[2], params.covariantLo[2]) +
-          n.z * hiLo4(params.covariantHi[3], params.covariantLo[3]);
-    }
+    real jx, jy;
+    sampleJitter(i, j, s, jx, jy);
+    rvec4 x, p;
+    cameraRay(i, j, jx, jy, x, p);
     Trace tr;
-    color += radiance(x, p, tr);
-    px.steps += float(tr.steps);
-    stepsInside += float(tr.stepsInside);
-    rejected += float(tr.rejected);
-    if (s == 0) {
-      px.fate = float(tr.fate);
-      px.id = tr.fate == kHit ? float(tr.object) : -1.0;
-      px.escape = vec4(tr.fate == kEscaped ? vec3(tr.escape) : vec3(0.0), float(tr.constraint));
-      px.hit = vec4(tr.fate == kHit ? vec3(tr.point) : vec3(0.0), 0.0);
-    }
+    const vec3 color = radiance(x, p, tr);
+    addSample(film, s, color, tr);
   }
-  // The loop-cap probe. llvmpipe (lavapipe) bounds every shader invocation's loops: one
-  // counter per invocation's group of SIMD lanes, set to LP_MAX_TGSI_LOOP_ITERATIONS
-  // (65535) and decremented at every pass round any loop, ends all its loops once it runs
-  // out (Mesa, gallivm/lp_bld_ir_common.c, lp_exec_endloop). A ray cut short that way
-  // falls out of traceRay's loop as budget exhausted, whatever integrator.max_steps, and
-  // every later loop of the group (shadow rays, BVH traversals) stops after one pass. A
-  // loop of params.loopProbe (2, unknown to the compiler) passes that runs fewer tells
-  // that this happened to the group this pixel ran in; the host counts and reports these
-  // pixels. Elsewhere the probe always runs its two passes.
-  int probePasses = 0;
-  for (int q = 0; q < params.loopProbe; ++q) ++probePasses;
-  if (probePasses < params.loopProbe && px.fate < float(BR_FATE_LOOP_CAP)) px.fate += float(BR_FATE_LOOP_CAP);
-  px.hit.w += stepsInside;
-  px.color = vec4(px.color.xyz + color / float(params.samples), 1.0);
-  px.queries += float(gQueries);
-  px.cycles.w += rejected;
-#ifdef BR_CLOCK
-  px.cycles.xyz += vec3(float(clockARB() - invocationStart), float(gQueryCycles), float(gStepCycles));
-#endif
-  pixels[k] = px;
+  probeLoopCap(film.px);
+  closePixel(film);
 }

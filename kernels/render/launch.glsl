@@ -1,6 +1,28 @@
-// Launch states of rays that do not start at the camera (src/geodesic/camera.cpp
-// rayFromPoint): shadow and mirror rays leaving a surface, and the relaunch where a
-// straight stretch enters an influence region.
+// Launch states (src/geodesic/camera.cpp): the camera's rays, the rays that leave a
+// surface (shadow and mirror rays: rayFromPoint), and the relaunch where a straight
+// stretch enters an influence region.
+
+// The camera ray through the image point (i + jx, j + jy) (Camera::localDirection): its
+// state (x, p) from the observer's tetrad, uploaded as basis vectors (gpu_scene.h).
+void cameraRay(int i, int j, real jx, real jy, out rvec4 x, out rvec4 p) {
+  const int width = int(params.image.x), height = int(params.image.y);
+  const real u = R(2.0) * (real(i) + jx) / real(width) - R(1.0);
+  const real v = R(1.0) - R(2.0) * (real(j) + jy) / real(height);
+  const real tanHalf = real(params.image.z), aspect = real(params.image.w);
+  const rvec3 n = normalize(rvec3(u * tanHalf * aspect, v * tanHalf, R(1.0)));
+  x = hiLo4(params.cameraHi, params.cameraLo);
+  if (params.model == BR_MODEL_NEWTONIAN) {
+    const rvec4 spatial = n.x * hiLo4(params.contravariantHi[1], params.contravariantLo[1]) +
+                          n.y * hiLo4(params.contravariantHi[2], params.contravariantLo[2]) +
+                          n.z * hiLo4(params.contravariantHi[3], params.contravariantLo[3]);
+    p = rvec4(R(0.0), normalize(spatial.yzw));
+  } else {
+    p = hiLo4(params.covariantHi[0], params.covariantLo[0]) +
+        n.x * hiLo4(params.covariantHi[1], params.covariantLo[1]) +
+        n.y * hiLo4(params.covariantHi[2], params.covariantLo[2]) +
+        n.z * hiLo4(params.covariantHi[3], params.covariantLo[3]);
+  }
+}
 
 // g_{mu nu} at x: exact for one Kerr-Schild mass (eta + f l l), the inverse of the
 // superposed g^{mu nu} otherwise (KerrSchildSpacetime::metric).

@@ -345,3 +345,12 @@ bool intersectSceneUntimed(rvec3 o, rvec3 d, real tFar, out Hit hit) {
   }
   return found;
 }
+
+// Whether the box around the chord a -> b, widened by margin, can touch any geometry
+// (the box of the finite geometry; always with a plane).
+bool nearGeometry(rvec3 a, rvec3 b, real margin) {
+  if (params.geometryLower.w == 0.0) return false;
+  if (params.geometryUpper.w != 0.0) return true;
+  const vec3 lo = vec3(min(a, b) - margin), hi = vec3(max(a, b) + margin);
+  return all(lessThanEqual(lo, params.geometryUpper.xyz)) && all(greaterThanEqual(hi, params.geometryLower.xyz));
+}

@@ -1,5 +1,10 @@
-// The walk of one ray to its fate (src/geodesic/tracer.cpp): straight stretches between
-// influence regions, integration steps inside them, every chord one scene query.
+// The walk of one ray to its fate, as src/geodesic/tracer.cpp's GeodesicWalk: straight
+// stretches between influence regions (one scene query each) and integration steps
+// inside them (every chord one scene query). traceRay is a short loop over one Walk, the
+// ray's state; each of its steps is a function named as the GeodesicWalk member that does
+// the same on the CPU (begin, attemptAllowed, tookDopri5 with rejected and control,
+// takeFixedStep, accepted with intersectStep) or, where the CPU has none, by what it does
+// (straightStretch, leavesWorld, cutStep).
 
 struct Trace {
   int fate;
@@ -14,52 +19,6 @@ struct Trace {
   rvec3 escape;     // asymptotic direction (escaped)
   real constraint;  // max |H| / p_t^2
 };
-
-// Sum over masses of the first-order turn still to come at (pos, d), as a rotation of d.
-rvec3 applyTail(rvec3 pos, rvec3 d) {
-  rvec3 turned = d;
-  for (int i = 0; i < params.massCount; ++i) {
-    rvec3 toward;
-    const real turn = straightTail(pos - massCenter(i), d, massM(i), params.model == BR_MODEL_NEWTONIAN, toward);
-    turned += turn * toward;
-  }
-  return normalize(turned);
-}
-
-// The bending a straight stretch a -> b (direction d) ignores, to first order: the tail
-// at a minus the tail at b, for each mass.
-rvec3 bendStretch(rvec3 a, rvec3 b, rvec3 d) {
-  rvec3 turned = d;
-  for (int i = 0; i < params.massCount; ++i) {
-    rvec3 towardA, towardB;
-    const bool newtonian = params.model == BR_MODEL_NEWTONIAN;
-    const real ta = straightTail(a - massCenter(i), d, massM(i), newtonian, towardA);
-    const real tb = straightTail(b - massCenter(i), d, massM(i), newtonian, towardB);
-    turned += (ta - tb) * towardA;
-  }
-  return normalize(turned);
-}
-
-int insideRegion(rvec3 pos) {
-  for (int i = 0; i < params.massCount; ++i) {
-    const rvec3 rel = pos - massCenter(i);
-    const real radius = real(masses[i].radii.z);
-    if (dot(rel, rel) < radius * radius) return i;
-  }
-  return -1;
-}
-
-// Distance along d (unit) from pos to where it next enters an influence region, or kInf.
-real nextRegionEntry(rvec3 pos, rvec3 d) {
-  real best = kInf;
-  for (int i = 0; i < params.massCount; ++i) {
-    real t0, t1;
-    if (!sphereRoots(pos, d, massCenter(i), real(masses[i].radii.z), t0, t1)) continue;
-    if (t1 <= R(0.0)) continue;  // behind
-    best = min(best, max(t0, R(0.0)));
-  }
-  return best;
-}
 
 void finishHit(inout Trace tr, Hit h, rvec3 o, rvec3 d) {
   tr.fate = kHit;
@@ -83,238 +42,352 @@ const real kStepFloor = R(1e-13);
 real controlLog(real v) { return real(log(float(v))); }
 real controlExp(real v) { return real(exp(float(v))); }
 
-// Whether the box around the chord a -> b, widened by margin, can touch any geometry
-// (the box of the finite geometry; always with a plane).
-bool nearGeometry(rvec3 a, rvec3 b, real margin) {
-  if (params.geometryLower.w == 0.0) return false;
-  if (params.geometryUpper.w != 0.0) return true;
-  const vec3 lo = vec3(min(a, b) - margin), hi = vec3(max(a, b) + margin);
-  return all(lessThanEqual(lo, params.geometryUpper.xyz)) && all(greaterThanEqual(hi, params.geometryLower.xyz));
+// One ray's walk (GeodesicWalk's members): the result so far, the state and its rate, the
+// step controller's memory and the step being attempted.
+struct Walk {
+  Trace tr;
+  rvec4 x, p;    // the state (spacetime.h convention: x = (t, x, y, z), p = (p_t, p_i))
+  rvec4 fx, fp;  // its rate, d(x, p)/d(lambda)
+  real path;     // coordinate path length so far
+  real maxPath;  // the ray ends as escaped after this path length (shadow rays toward a light)
+  bool marching;  // integrating (inside an influence region; everywhere in uniform mode)
+  // Settings, read once.
+  bool metric;       // not the newtonian model: |H| / p_t^2 is the constraint
+  bool uniformMode;  // BR_MODE_UNIFORM
+  bool adaptive;     // dopri5 inside regions (params.control.x > 0), else fixed rk4 steps
+  real tolerance, segmentTolerance;
+  rvec3 worldCenter;
+  real worldRadius;
+  // dopri5's step memory is the step's coordinate length relative to the local scale
+  // (stepScale), as tracer.cpp: a Sundman-type time transformation (Hairer, Lubich &
+  // Wanner 2006, sec. VIII.2) under which a step's error changes slowly along the ray,
+  // where the affine step carried over made rays falling inward fail the next
+  // (smaller-scale) test about every other step. relativeStep = 0: start from the
+  // fixed-step rule. logErrPrev: the PI controller's memory.
+  real relativeStep;
+  real logErrPrev;
+  bool lastRejected;
+  real hRetry;   // > 0: the length of the next attempt after a rejection
+  int attempts;  // rejections of the step being attempted
+  // The step being attempted: its start, speed |dx/dlambda| and direction there, its
+  // length scale and its affine length.
+  rvec3 x0, d0;
+  real speed, scale, h;
+};
+
+// One attempt of a step from the walk's state: its end state and rate, H there, and the
+// controller's proposal for the step after it (dopri5; committed once it is accepted).
+struct Attempt {
+  rvec4 x, p, fx, fp;
+  real ham;
+  real relativeNext, logErrNext;
+};
+
+// The walk of a ray from (x, p) that has taken no step yet.
+Walk startWalk(rvec4 x, rvec4 p, real maxPath) {
+  Walk w;
+  w.tr.fate = kFailure;
+  w.tr.object = -1;
+  w.tr.material = 0;
+  w.tr.steps = 0;
+  w.tr.stepsInside = 0;
+  w.tr.rejected = 0;
+  w.tr.point = x.yzw;
+  w.tr.normal = rvec3(R(0.0), R(0.0), R(1.0));
+  w.tr.direction = rvec3(R(0.0), R(0.0), R(1.0));
+  w.tr.escape = rvec3(R(0.0));
+  w.tr.constraint = R(0.0);
+  w.metric = params.model != BR_MODEL_NEWTONIAN;
+  if (w.metric && p.x != R(0.0)) w.tr.constraint = abs(hamiltonian(x, p)) / (p.x * p.x);
+  if (params.model == BR_MODEL_NEWTONIAN) w.tr.constraint = abs(hamiltonian(x, p));
+  w.uniformMode = params.mode == BR_MODE_UNIFORM;
+  w.worldCenter = rvec3(params.world.xyz);
+  w.worldRadius = real(params.world.w);
+  w.path = R(0.0);
+  w.maxPath = maxPath;
+  w.marching = params.massCount > 0 && (w.uniformMode || insideRegion(x.yzw) >= 0);
+  w.x = x;
+  w.p = p;
+  geodesicRhs(x, p, w.fx, w.fp);
+  w.tolerance = real(params.control.x);
+  w.adaptive = w.tolerance > R(0.0) && !w.uniformMode;
+  w.segmentTolerance = real(params.control.y);
+  w.relativeStep = R(0.0);
+  w.logErrPrev = controlLog(R(1e-4));
+  w.lastRejected = false;
+  w.hRetry = R(0.0);
+  w.attempts = 0;
+  return w;
+}
+
+// Before a step (GeodesicWalk::begin): the speed and direction at the state. False: the
+// ray has its fate (a zero or non-finite velocity).
+bool begin(inout Walk w) {
+  w.x0 = w.x.yzw;
+  w.speed = length(w.fx.yzw);
+  if (!(w.speed > R(0.0)) || isinf(w.speed) || isnan(w.speed)) {
+    w.tr.fate = kFailure;
+    return false;
+  }
+  w.d0 = w.fx.yzw / w.speed;
+  return true;
+}
+
+// Outside every region: straight to the next region (or infinity), one query
+// (GeodesicWalk::finishStraight where no region is left). False: the ray has its fate (a
+// hit, or escaped); true: it entered a region, relaunched there along the direction its
+// first-order bending turned it to, and marches on.
+bool straightStretch(inout Walk w) {
+  const real entry = params.massCount > 0 ? nextRegionEntry(w.x0, w.d0) : kInf;
+  const real remaining = w.maxPath - w.path;
+  const real reach = min(entry, remaining);
+  Hit h;
+  if (intersectScene(w.x0, w.d0, reach, h)) {
+    finishHit(w.tr, h, w.x0, w.d0);
+    return false;
+  }
+  if (entry >= remaining) {
+    w.tr.fate = kEscaped;
+    w.tr.direction = w.d0;
+    w.tr.escape = reach >= kInf ? applyTail(w.x0, w.d0) : w.d0;
+    return false;
+  }
+  const rvec3 x1 = w.x0 + entry * w.d0;
+  const rvec3 d1 = bendStretch(w.x0, x1, w.d0);
+  relaunch(x1, d1, w.x, w.p);
+  w.x.x += entry;
+  w.path += entry;
+  geodesicRhs(w.x, w.p, w.fx, w.fp);
+  w.marching = true;
+  w.relativeStep = R(0.0);
+  w.lastRejected = false;
+  w.hRetry = R(0.0);
+  w.attempts = 0;
+  return true;
+}
+
+// Uniform mode leaves the march only beyond everything, moving outward. True: the walk
+// goes straight from here.
+bool leavesWorld(inout Walk w) {
+  if (!w.uniformMode) return false;
+  const rvec3 rel = w.x0 - w.worldCenter;
+  if (dot(rel, rel) > w.worldRadius * w.worldRadius && dot(rel, w.d0) > R(0.0)) {
+    w.marching = false;
+    return true;
+  }
+  return false;
+}
+
+// The step to attempt (GeodesicWalk::begin's step budget and step length, then
+// attemptAllowed). Fixed steps: h = step * stepScale in coordinate length (tracer.cpp),
+// or the uniform mode's step length; dopri5 starts from the same rule and then follows
+// its controller; an attempt after a rejection has length hRetry. False: the ray has its
+// fate (the step budget is spent, or the step underflowed or was attempted 60 times).
+bool attemptAllowed(inout Walk w) {
+  if (w.tr.steps >= params.maxSteps) {
+    w.tr.fate = kBudget;
+    w.tr.direction = w.d0;
+    return false;
+  }
+  w.scale = max(stepScale(w.x0), R(1e-12));
+  w.h = w.uniformMode ? real(params.limits.y) / w.speed : real(params.limits.x) * w.scale / w.speed;
+  if (w.adaptive && w.relativeStep > R(0.0)) w.h = w.relativeStep * w.scale / w.speed;
+  if (w.hRetry > R(0.0)) w.h = w.hRetry;
+  if (!(w.h * w.speed > kStepFloor * max(w.scale, R(1.0))) || w.attempts >= 60) {  // step underflow
+    w.tr.fate = kFailure;
+    return false;
+  }
+  return true;
+}
+
+// dopri5's error norm err rejects the attempt (GeodesicWalk::rejected): a shorter one next.
+// A rejected attempt goes round traceRay's loop again with hRetry rather than through a
+// nested retry loop, which would spend lavapipe's loop cap (the probe at the end of main)
+// on passes that step nowhere.
+bool rejected(inout Walk w, real err) {
+  if (!(err > R(1.0))) return false;
+  w.hRetry = w.h * max(R(0.2), R(0.9) / sqrt(sqrt(sqrt(err))));
+  w.lastRejected = true;
+  ++w.attempts;
+  ++w.tr.rejected;
+  return true;
+}
+
+// The attempt is accepted with error norm err (GeodesicWalk::control): PI control
+// (Gustafsson; Hairer & Wanner II.4), beta = 0.04, as tracer.cpp; the next step's
+// proposal relative to the scale, never past the nearest mass.
+void control(Walk w, inout Attempt a, real err) {
+  const real beta = R(0.04), alpha = R(0.2) - R(0.75) * beta;
+  const real logErr = controlLog(max(err, R(1e-10)));
+  const real fac = clamp(R(0.9) * controlExp(-alpha * logErr + beta * w.logErrPrev), R(0.2), w.lastRejected ? R(1.0) : R(10.0));
+  a.relativeNext = min(w.h * fac * w.speed / w.scale, R(1.0));
+  a.logErrNext = logErr;
+}
+
+// dopri5's attempt of the step (GeodesicWalk::tookDopri5), with the CPU tracer's error
+// norm: positions relative to the local length scale, momenta to |p|. False: rejected.
+bool tookDopri5(inout Walk w, out Attempt a) {
+  a.x = w.x;
+  a.p = w.p;
+  a.fx = w.fx;
+  a.fp = w.fp;
+  a.relativeNext = w.relativeStep;
+  a.logErrNext = w.logErrPrev;
+  BR_CLOCK_START(stepStart);
+  rvec4 ex, ep;
+  dopri5Step(a.x, a.p, a.fx, a.fp, w.h, ex, ep, a.ham);
+  BR_CLOCK_ADD(gStepCycles, stepStart);
+  const rvec3 qx = ex.yzw / (w.tolerance * w.scale);
+  const rvec3 qp = ep.yzw / (w.tolerance * max(abs(w.p.x), length(w.p.yzw)));
+  real err = sqrt((dot(qx, qx) + dot(qp, qp)) / R(6.0));
+  if (isnan(err) || isinf(err)) err = R(1e10);
+  if (rejected(w, err)) return false;
+  control(w, a, err);
+  return true;
+}
+
+// A fixed rk4 step (GeodesicWalk::takeFixedStep).
+void takeFixedStep(Walk w, out Attempt a) {
+  a.x = w.x;
+  a.p = w.p;
+  a.fx = w.fx;
+  a.fp = w.fp;
+  a.relativeNext = w.relativeStep;
+  a.logErrNext = w.logErrPrev;
+  BR_CLOCK_START(stepStart);
+  rk4Step(a.x, a.p, a.fx, a.fp, w.h);
+  geodesicRhsH(a.x, a.p, a.fx, a.fp, a.ham);
+  BR_CLOCK_ADD(gStepCycles, stepStart);
+}
+
+// The chords the attempt's curve is cut into (the part of GeodesicWalk::intersectStep
+// that cuts the step's dense output). Near geometry a step whose chord strays more than
+// the segment tolerance from the curve (here the sagitta is the cubic Hermite midpoint's
+// offset from the chord, |h (f0 - f1)| / 8, from the end points' velocities) is cut into
+// that many chords of its cubic Hermite interpolant (each piece's sagitta about sag /
+// pieces^2), queried in order by intersectStep: a few multiply-adds a piece instead of
+// whole integration steps retried shorter. 0: the step would need more than kMaxPieces
+// and is rejected, to be retried shorter.
+int cutStep(inout Walk w, Attempt a) {
+  int pieces = 1;
+  if (!w.uniformMode && w.segmentTolerance > R(0.0)) {
+    const real sag = R(0.125) * length(w.h * (w.fx.yzw - a.fx.yzw));
+    if (sag > w.segmentTolerance && nearGeometry(w.x0, a.x.yzw, sag)) {
+      const real needed = ceil(sqrt(sag / w.segmentTolerance));
+      if (needed > real(kMaxPieces)) {
+        w.hRetry = w.h * clamp(R(0.9) * sqrt(real(kMaxPieces) * real(kMaxPieces) * w.segmentTolerance / sag), R(0.05), R(0.7));
+        ++w.attempts;
+        ++w.tr.rejected;
+        return 0;
+      }
+      pieces = int(needed);
+    }
+  }
+  return pieces;
+}
+
+// Geometry along the accepted step w.x0 -> x1 (GeodesicWalk::intersectStep): its chords
+// (one, or its Hermite pieces from the end velocities v0 and h f(x1)), one query each, in
+// order; the path length grows by them. True: a hit (the ray's fate).
+bool intersectStep(inout Walk w, rvec3 v0, rvec3 x1, int pieces) {
+  const rvec3 v1 = w.h * w.fx.yzw;
+  rvec3 a = w.x0;
+  real chord = R(0.0);
+  for (int k = 1; k <= pieces; ++k) {
+    const real s = real(k) / real(pieces), s2 = s * s, s3 = s2 * s;
+    const rvec3 b = k == pieces ? x1
+                                : (R(2.0) * s3 - R(3.0) * s2 + R(1.0)) * w.x0 + (s3 - R(2.0) * s2 + s) * v0 +
+                                      (R(3.0) * s2 - R(2.0) * s3) * x1 + (s3 - s2) * v1;
+    const real len = length(b - a);
+    if (len > R(0.0)) {
+      Hit hit;
+      const rvec3 dc = (b - a) / len;
+      if (intersectScene(a, dc, len, hit) && w.path + chord + hit.t <= w.maxPath) {
+        finishHit(w.tr, hit, a, dc);
+        return true;
+      }
+    }
+    chord += len;
+    a = b;
+  }
+  w.path += chord;
+  return false;
+}
+
+// The attempt cut into `pieces` chords is accepted (GeodesicWalk::accepted): the walk
+// moves to its end, then geometry along it, the path length, the constraint and capture.
+// False: the ray has its fate.
+bool accepted(inout Walk w, Attempt a, int pieces) {
+  const rvec3 v0 = w.h * w.fx.yzw;  // the step's start velocity, for the Hermite pieces
+  w.hRetry = R(0.0);
+  w.attempts = 0;
+  if (w.adaptive) {
+    w.relativeStep = a.relativeNext;
+    w.logErrPrev = a.logErrNext;
+    w.lastRejected = false;
+  }
+  w.x = a.x;
+  w.p = a.p;
+  w.fx = a.fx;
+  w.fp = a.fp;
+  ++w.tr.steps;
+  // Adaptive mode marches only inside regions; uniform mode marches everywhere.
+  if (!w.uniformMode || insideRegion(w.x0) >= 0) ++w.tr.stepsInside;
+  const rvec3 x1 = w.x.yzw;
+  if (any(isnan(w.x)) || any(isinf(w.x)) || any(isnan(w.p)) || any(isinf(w.p)) || any(isnan(w.fx))) {
+    w.tr.fate = kFailure;
+    return false;
+  }
+  if (intersectStep(w, v0, x1, pieces)) return false;
+  if (w.path >= w.maxPath) {
+    w.tr.fate = kEscaped;
+    w.tr.direction = normalize(w.fx.yzw);
+    w.tr.escape = w.tr.direction;
+    return false;
+  }
+  if (w.metric) {
+    const real hv = abs(a.ham);
+    w.tr.constraint = max(w.tr.constraint, hv / (w.p.x * w.p.x));
+    const real scaled = hv / max(w.p.x * w.p.x, dot(w.p.yzw, w.p.yzw));
+    if (!(scaled <= real(params.limits.z))) {
+      w.tr.fate = kFailure;
+      return false;
+    }
+  } else {
+    w.tr.constraint = max(w.tr.constraint, abs(a.ham));
+  }
+  if (capturedBy(x1, w.x0) >= 0) {
+    w.tr.fate = kCaptured;
+    w.tr.direction = normalize(w.fx.yzw);
+    return false;
+  }
+  if (!w.uniformMode && insideRegion(x1) < 0) w.marching = false;
+  return true;
 }
 
 // Traces one ray from (x, p) to its fate. maxPath: stop as escaped after this coordinate
-// path length (shadow rays toward a light).
+// path length (shadow rays toward a light). Every pass of the loop is one step or one
+// attempt of one (lavapipe's loop cap counts passes: main's probe).
 Trace traceRay(rvec4 x, rvec4 p, real maxPath) {
-  Trace tr;
-  tr.fate = kFailure;
-  tr.object = -1;
-  tr.material = 0;
-  tr.steps = 0;
-  tr.stepsInside = 0;
-  tr.rejected = 0;
-  tr.point = x.yzw;
-  tr.normal = rvec3(R(0.0), R(0.0), R(1.0));
-  tr.direction = rvec3(R(0.0), R(0.0), R(1.0));
-  tr.escape = rvec3(R(0.0));
-  tr.constraint = R(0.0);
-  const bool metric = params.model != BR_MODEL_NEWTONIAN;
-  if (metric && p.x != R(0.0)) tr.constraint = abs(hamiltonian(x, p)) / (p.x * p.x);
-  if (params.model == BR_MODEL_NEWTONIAN) tr.constraint = abs(hamiltonian(x, p));
-  const bool uniformMode = params.mode == BR_MODE_UNIFORM;
-  const rvec3 worldCenter = rvec3(params.world.xyz);
-  const real worldRadius = real(params.world.w);
-  real path = R(0.0);
-  bool marching = params.massCount > 0 && (uniformMode || insideRegion(x.yzw) >= 0);
-  rvec4 fx, fp;
-  real ham;
-  geodesicRhsH(x, p, fx, fp, ham);
-  // dopri5 inside regions (params.control.x > 0), with the CPU tracer's error norm and PI
-  // controller; otherwise fixed rk4 steps. The controller's step memory is the step's
-  // coordinate length relative to the local scale (stepScale), as tracer.cpp: a
-  // Sundman-type time transformation (Hairer, Lubich & Wanner 2006, sec. VIII.2) under
-  // which a step's error changes slowly along the ray, where the affine step carried over
-  // made rays falling inward fail the next (smaller-scale) test about every other step.
-  // relativeStep = 0: start from the fixed-step rule.
-  const real tolerance = real(params.control.x);
-  const bool adaptiveSteps = tolerance > R(0.0) && !uniformMode;
-  const real segmentTolerance = real(params.control.y);
-  real relativeStep = R(0.0);
-  real logErrPrev = controlLog(R(1e-4));
-  bool lastRejected = false;
-  real hRetry = R(0.0);  // > 0: the length of the next attempt after a rejection
-  int attempts = 0;       // rejections of the step being attempted
-
+  Walk w = startWalk(x, p, maxPath);
   for (int guard = 0; guard < 1000000; ++guard) {
-    const rvec3 x0 = x.yzw;
-    const real speed = length(fx.yzw);
-    if (!(speed > R(0.0)) || isinf(speed) || isnan(speed)) {
-      tr.fate = kFailure;
-      return tr;
-    }
-    const rvec3 d0 = fx.yzw / speed;
-    if (!marching) {
-      // Straight: to the next region (or infinity), one query.
-      const real entry = params.massCount > 0 ? nextRegionEntry(x0, d0) : kInf;
-      const real remaining = maxPath - path;
-      const real reach = min(entry, remaining);
-      Hit h;
-      if (intersectScene(x0, d0, reach, h)) {
-        finishHit(tr, h, x0, d0);
-        return tr;
-      }
-      if (entry >= remaining) {
-        tr.fate = kEscaped;
-        tr.direction = d0;
-        tr.escape = reach >= kInf ? applyTail(x0, d0) : d0;
-        return tr;
-      }
-      const rvec3 x1 = x0 + entry * d0;
-      const rvec3 d1 = bendStretch(x0, x1, d0);
-      relaunch(x1, d1, x, p);
-      x.x += entry;
-      path += entry;
-      geodesicRhsH(x, p, fx, fp, ham);
-      marching = true;
-      relativeStep = R(0.0);
-      lastRejected = false;
-      hRetry = R(0.0);
-      attempts = 0;
+    if (!begin(w)) return w.tr;
+    if (!w.marching) {
+      if (!straightStretch(w)) return w.tr;
       continue;
     }
-    if (uniformMode) {
-      // Uniform mode leaves the march only beyond everything, moving outward.
-      const rvec3 rel = x0 - worldCenter;
-      if (dot(rel, rel) > worldRadius * worldRadius && dot(rel, d0) > R(0.0)) {
-        marching = false;
-        continue;
-      }
-    }
-    if (tr.steps >= params.maxSteps) {
-      tr.fate = kBudget;
-      tr.direction = d0;
-      return tr;
-    }
-    // Fixed steps: h = step * stepScale in coordinate length (tracer.cpp), or the uniform
-    // mode's step length; dopri5 starts from the same rule. A step whose chord strays
-    // more than the segment tolerance from the curve near geometry is retried shorter
-    // (tracer.cpp's sagitta control; here the sagitta is the cubic Hermite midpoint's
-    // offset from the chord, |h (f0 - f1)| / 8, from the end points' velocities).
-    // A rejected attempt (dopri5's error test or the sagitta test) goes round the main
-    // loop again with hRetry rather than through a nested retry loop, which would spend
-    // lavapipe's loop cap (the probe at the end of main) on passes that step nowhere.
-    const real scale = max(stepScale(x0), R(1e-12));
-    real h = uniformMode ? real(params.limits.y) / speed : real(params.limits.x) * scale / speed;
-    if (adaptiveSteps && relativeStep > R(0.0)) h = relativeStep * scale / speed;
-    if (hRetry > R(0.0)) h = hRetry;
-    if (!(h * speed > kStepFloor * max(scale, R(1.0))) || attempts >= 60) {  // step underflow
-      tr.fate = kFailure;
-      return tr;
-    }
-    rvec4 xn = x, pn = p, kx = fx, kp = fp;
-    real relativeNext = relativeStep, logErrNext = logErrPrev;
-    BR_CLOCK_START(stepStart);
-    if (adaptiveSteps) {
-      rvec4 ex, ep;
-      dopri5Step(xn, pn, kx, kp, h, ex, ep, ham);
-      BR_CLOCK_ADD(gStepCycles, stepStart);
-      // Error norm: positions relative to the local length scale, momenta to |p|.
-      const rvec3 qx = ex.yzw / (tolerance * scale);
-      const rvec3 qp = ep.yzw / (tolerance * max(abs(p.x), length(p.yzw)));
-      real err = sqrt((dot(qx, qx) + dot(qp, qp)) / R(6.0));
-      if (isnan(err) || isinf(err)) err = R(1e10);
-      if (err > R(1.0)) {
-        hRetry = h * max(R(0.2), R(0.9) / sqrt(sqrt(sqrt(err))));
-        lastRejected = true;
-        ++attempts;
-        ++tr.rejected;
-        continue;
-      }
-      // PI control (Gustafsson; Hairer & Wanner II.4), beta = 0.04, as tracer.cpp.
-      const real beta = R(0.04), alpha = R(0.2) - R(0.75) * beta;
-      const real logErr = controlLog(max(err, R(1e-10)));
-      const real fac = clamp(R(0.9) * controlExp(-alpha * logErr + beta * logErrPrev), R(0.2), lastRejected ? R(1.0) : R(10.0));
-      relativeNext = min(h * fac * speed / scale, R(1.0));  // never past the nearest mass
-      logErrNext = logErr;
+    if (leavesWorld(w)) continue;
+    if (!attemptAllowed(w)) return w.tr;
+    Attempt a;
+    if (w.adaptive) {
+      if (!tookDopri5(w, a)) continue;  // rejected: attempted again, shorter
     } else {
-      rk4Step(xn, pn, kx, kp, h);
-      geodesicRhsH(xn, pn, kx, kp, ham);
-      BR_CLOCK_ADD(gStepCycles, stepStart);
+      takeFixedStep(w, a);
     }
-    // Near geometry a step whose chord strays more than the segment tolerance from the
-    // curve is cut into `pieces` chords of its cubic Hermite interpolant (each piece's
-    // sagitta about sag / pieces^2), queried in order below, as tracer.cpp cuts the
-    // step's dense output: a few multiply-adds a piece instead of whole integration steps
-    // retried shorter. Only a step that would need more than kMaxPieces is retried.
-    int pieces = 1;
-    if (!uniformMode && segmentTolerance > R(0.0)) {
-      const real sag = R(0.125) * length(h * (fx.yzw - kx.yzw));
-      if (sag > segmentTolerance && nearGeometry(x0, xn.yzw, sag)) {
-        const real needed = ceil(sqrt(sag / segmentTolerance));
-        if (needed > real(kMaxPieces)) {
-          hRetry = h * clamp(R(0.9) * sqrt(real(kMaxPieces) * real(kMaxPieces) * segmentTolerance / sag), R(0.05), R(0.7));
-          ++attempts;
-          ++tr.rejected;
-          continue;
-        }
-        pieces = int(needed);
-      }
-    }
-    const rvec3 v0 = h * fx.yzw;  // the step's end velocities, for the Hermite pieces
-    hRetry = R(0.0);
-    attempts = 0;
-    if (adaptiveSteps) {
-      relativeStep = relativeNext;
-      logErrPrev = logErrNext;
-      lastRejected = false;
-    }
-    x = xn;
-    p = pn;
-    fx = kx;
-    fp = kp;
-    ++tr.steps;
-    // Adaptive mode marches only inside regions; uniform mode marches everywhere.
-    if (!uniformMode || insideRegion(x0) >= 0) ++tr.stepsInside;
-    const rvec3 x1 = x.yzw;
-    if (any(isnan(x)) || any(isinf(x)) || any(isnan(p)) || any(isinf(p)) || any(isnan(fx))) {
-      tr.fate = kFailure;
-      return tr;
-    }
-    // The step's chords (one, or its Hermite pieces), one query each, in order.
-    const rvec3 v1 = h * fx.yzw;
-    rvec3 a = x0;
-    real chord = R(0.0);
-    for (int k = 1; k <= pieces; ++k) {
-      const real s = real(k) / real(pieces), s2 = s * s, s3 = s2 * s;
-      const rvec3 b = k == pieces ? x1
-                                  : (R(2.0) * s3 - R(3.0) * s2 + R(1.0)) * x0 + (s3 - R(2.0) * s2 + s) * v0 +
-                                        (R(3.0) * s2 - R(2.0) * s3) * x1 + (s3 - s2) * v1;
-      const real len = length(b - a);
-      if (len > R(0.0)) {
-        Hit hit;
-        const rvec3 dc = (b - a) / len;
-        if (intersectScene(a, dc, len, hit) && path + chord + hit.t <= maxPath) {
-          finishHit(tr, hit, a, dc);
-          return tr;
-        }
-      }
-      chord += len;
-      a = b;
-    }
-    path += chord;
-    if (path >= maxPath) {
-      tr.fate = kEscaped;
-      tr.direction = normalize(fx.yzw);
-      tr.escape = tr.direction;
-      return tr;
-    }
-    if (metric) {
-      const real hv = abs(ham);
-      tr.constraint = max(tr.constraint, hv / (p.x * p.x));
-      const real scaled = hv / max(p.x * p.x, dot(p.yzw, p.yzw));
-      if (!(scaled <= real(params.limits.z))) {
-        tr.fate = kFailure;
-        return tr;
-      }
-    } else {
-      tr.constraint = max(tr.constraint, abs(ham));
-    }
-    if (capturedBy(x1, x0) >= 0) {
-      tr.fate = kCaptured;
-      tr.direction = normalize(fx.yzw);
-      return tr;
-    }
-    if (!uniformMode && insideRegion(x1) < 0) marching = false;
+    const int pieces = cutStep(w, a);
+    if (pieces == 0) continue;  // too far from its chord near geometry: attempted again, shorter
+    if (!accepted(w, a, pieces)) return w.tr;
   }
-  tr.fate = kBudget;
-  return tr;
+  w.tr.fate = kBudget;
+  return w.tr;
 }

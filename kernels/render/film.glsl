@@ -1,0 +1,65 @@
+// The pixel's film record (src/image/film.h): the AOVs of sample 0 and the colour averaged
+// over the samples (GpuPixel). A frame's samples may come in several dispatches
+// (VulkanOptions::samplesPerDispatch): the first starts the pixel, each later one adds
+// its samples' share of the colour and its counts to what the ones before wrote.
+
+// One dispatch's samples of one pixel.
+struct PixelSamples {
+  int index;          // the pixel's, row-major
+  GpuPixel px;        // its record: started, or as the dispatches before wrote it
+  vec3 color;         // the colour sum of this dispatch's samples
+  float stepsInside;  // their primary steps that start inside an influence region
+  float rejected;     // their primary rays' rejected step attempts
+};
+
+// Whether invocation (i, j) of the tile is a pixel of the frame.
+bool pixelInFrame(int i, int j) {
+  if (int(gl_GlobalInvocationID.x) >= tile.tileWidth || int(gl_GlobalInvocationID.y) >= tile.tileHeight) return false;
+  const int width = int(params.image.x), height = int(params.image.y);
+  return i < width && j < height;
+}
+
+// Pixel (i, j) before this dispatch's samples.
+PixelSamples openPixel(int i, int j) {
+  PixelSamples f;
+  f.index = j * int(params.image.x) + i;
+  if (tile.sampleBegin == 0) {
+    f.px.color = vec4(0.0);
+    f.px.escape = vec4(0.0);
+    f.px.fate = float(kFailure);
+    f.px.id = -1.0;
+    f.px.steps = 0.0;
+    f.px.queries = 0.0;
+    f.px.hit = vec4(0.0);
+    f.px.cycles = vec4(0.0);
+  } else {
+    f.px = pixels[f.index];
+  }
+  f.color = vec3(0.0);
+  f.stepsInside = 0.0;
+  f.rejected = 0.0;
+  return f;
+}
+
+// Sample s's colour and its camera ray's trace tr (the AOVs, where s is sample 0).
+void addSample(inout PixelSamples f, int s, vec3 color, Trace tr) {
+  f.color += color;
+  f.px.steps += float(tr.steps);
+  f.stepsInside += float(tr.stepsInside);
+  f.rejected += float(tr.rejected);
+  if (s == 0) {
+    f.px.fate = float(tr.fate);
+    f.px.id = tr.fate == kHit ? float(tr.object) : -1.0;
+    f.px.escape = vec4(tr.fate == kEscaped ? vec3(tr.escape) : vec3(0.0), float(tr.constraint));
+    f.px.hit = vec4(tr.fate == kHit ? vec3(tr.point) : vec3(0.0), 0.0);
+  }
+}
+
+// The pixel written with this dispatch's samples and the invocation's counters.
+void closePixel(inout PixelSamples f) {
+  f.px.hit.w += f.stepsInside;
+  f.px.color = vec4(f.px.color.xyz + f.color / float(params.samples), 1.0);
+  addCounters(f.px);
+  f.px.cycles.w += f.rejected;
+  pixels[f.index] = f.px;
+}
