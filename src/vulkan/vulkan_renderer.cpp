@@ -9,6 +9,7 @@
 #include "scene/mesh.h"
 #include "spacetime/orbits.h"
 #include "vulkan/bvh_builder.h"
+#include "vulkan/capabilities.h"
 
 #include <OpenImageIO/imageio.h>
 #include <fmt/format.h>
@@ -77,9 +78,7 @@ VulkanRenderer::VulkanRenderer(RenderSetup setup, const VulkanOptions& options)
       model_(setup.model),
       spacetime_(std::move(setup.spacetime)),
       camera_(std::move(setup.camera)) {
-  if (spacetime_->masses().size() > BR_MAX_MASSES)
-    throw RuntimeError(fmt::format("the Vulkan backend supports at most {} masses, the scene has {}; use --backend cpu",
-                                   BR_MAX_MASSES, spacetime_->masses().size()));
+  checkVulkanCapabilities(scene_);
   prepareScene();
   vk::ContextOptions co;
   co.device = options_.device >= 0 ? options_.device : scene_.vulkan.device;
