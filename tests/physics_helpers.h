@@ -39,7 +39,8 @@ inline GeodesicState nullState(const Spacetime& st, const dvec3& x, const dvec3&
   return s;
 }
 
-// Exact Schwarzschild deflection (Darwin 1959) for impact parameter b: PHYSICS.md.
+// Exact Schwarzschild deflection (Darwin 1959) for impact parameter b:
+// docs/physics.md "Reference formulas".
 inline double darwinDeflection(double mass, double b) {
   // Roots of 2M u^3 - u^2 + 1/b^2 = 0 (trigonometric method for three real roots).
   const double a3 = 2 * mass, a2 = -1.0, a0 = 1.0 / (b * b);

@@ -18,7 +18,7 @@ metric is the Boyer-Lindquist one to rounding)
     t_KS = t_BL + (a term in r only: irrelevant for a stationary scene),
 in the mass's frame (z along its spin axis; bendray's Frame::fromAxis, Duff et al. 2017,
 gives the x and y axes). The camera is put at the Boyer-Lindquist point of bendray's
-camera, and bendray's tetrad (DESIGN.md, "Camera": a static observer, forward, up and right
+camera, and bendray's tetrad (docs/conventions.md "Camera": a static observer, forward, up and right
 projected and Gram-Schmidt-orthonormalized in the Kerr-Schild metric) is computed here and
 handed to Gyoto in Boyer-Lindquist components as a FullySpecified observer, with
 ScreenVector1 = -right, ScreenVector2 = -up, ScreenVector3 = forward and a Rectilinear
@@ -222,7 +222,7 @@ def check_transform(a):
 # --- bendray's camera -------------------------------------------------------------------
 
 class Camera:
-    """DESIGN.md "Camera", in the mass's local frame (the same tetrad as src/spacetime/observer.cpp)."""
+    """docs/conventions.md "Camera", in the mass's local frame (the same tetrad as src/spacetime/observer.cpp)."""
 
     def __init__(self, sc):
         self.sc = sc

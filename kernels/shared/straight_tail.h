@@ -12,7 +12,7 @@
 //
 // before it reaches infinity, to first order in M/b, for every c in [-1, 1] (rays that
 // pass the mass as well as rays that leave it). Derivation (GR), two ways that agree:
-// (1) the orbit equation dphi/du = (1/b^2 - u^2 + 2 M u^3)^(-1/2) (PHYSICS.md) expanded
+// (1) the orbit equation dphi/du = (1/b^2 - u^2 + 2 M u^3)^(-1/2) (docs/physics.md) expanded
 //     to first order in M, minus the change of the tangent's angle to the radial
 //     direction, sin(psi) = u b (1 + 2 M u^3 b^2)^(-1/2);
 // (2) the Born approximation: the impulse of the Kerr-Schild force
@@ -20,8 +20,8 @@
 //     (M/b)(4 - c - 2c^2 - c^3), minus the first-order angle between the coordinate
 //     velocity and the covariant momentum, (2M/b)(1 - c^2)(1 + c).
 // At c = -1 (from infinity) T = 4M/b, Einstein's deflection; the newtonian one is 2M/b.
-// The second-order remainder is below (15 pi / 4)(M/b)^2 (PHYSICS.md, weak-field series);
-// spin adds at most 4 |a| M / b^2.
+// The second-order remainder is below (15 pi / 4)(M/b)^2 (the weak-field series of
+// docs/physics.md "Reference formulas"); spin adds at most 4 |a| M / b^2.
 //
 // Written as M s^3 (2 + c) / (r (1 + c)^2) for c >= 0 (s = sin psi), which stays exact
 // in floating point as psi -> 0 (it falls as M b^3 / r^4 there).

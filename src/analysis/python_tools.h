@@ -1,6 +1,6 @@
-// Running the plotting scripts of tools/ with Debian's Python (DESIGN.md: the python3
-// first on PATH may lack matplotlib, so /usr/bin/python3 unless BENDRAY_PYTHON names
-// another interpreter).
+// Running the plotting scripts of tools/ with Debian's Python (the python3 first on PATH
+// may lack matplotlib, so /usr/bin/python3 unless BENDRAY_PYTHON names another
+// interpreter; docs/analysis.md "Finding the tools").
 #pragma once
 
 #include <filesystem>

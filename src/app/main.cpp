@@ -1,5 +1,5 @@
-// bendray command line (DESIGN.md "Command line"). Exit status: 0 success, 1 runtime
-// failure, 2 bad input.
+// bendray command line (docs/conventions.md "Command line"). Exit status: 0 success,
+// 1 runtime failure, 2 bad input (docs/conventions.md "Exit statuses").
 #include "app/commands.h"
 #include "core/error.h"
 #include "core/progress.h"

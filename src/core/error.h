@@ -34,7 +34,7 @@ class RuntimeError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-// Exit statuses of the command line (DESIGN.md).
+// Exit statuses of the command line (docs/conventions.md "Exit statuses").
 inline constexpr int kExitSuccess = 0;
 inline constexpr int kExitRuntimeFailure = 1;
 inline constexpr int kExitBadInput = 2;

@@ -31,7 +31,8 @@ struct RenderStats {
   std::array<std::int64_t, kFateCount> fates{};  // of the pixels (first sample)
 };
 
-// Colours of the fates that have no radiance (DESIGN.md: failures are never black).
+// Colours of the fates that have no radiance (failures are never black:
+// docs/conventions.md "Ray fates").
 inline const dvec3 kNumericalFailureColor{1.0, 0.0, 1.0};  // magenta
 inline const dvec3 kBudgetExhaustedColor{0.0, 1.0, 1.0};   // cyan
 

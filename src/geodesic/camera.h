@@ -1,6 +1,6 @@
-// The pinhole camera of DESIGN.md, carried by a static observer (a ZAMO inside an
-// ergoregion). Pixel coordinates are continuous: pixel (i, j) covers [i, i+1) x [j, j+1),
-// its centre is (i + 0.5, j + 0.5), j counts rows from the top.
+// The pinhole camera of docs/conventions.md "Camera", carried by a static observer (a
+// ZAMO inside an ergoregion). Pixel coordinates are continuous: pixel (i, j) covers
+// [i, i+1) x [j, j+1), its centre is (i + 0.5, j + 0.5), j counts rows from the top.
 #pragma once
 
 #include "scene/scene.h"
@@ -29,8 +29,8 @@ class Camera {
 };
 
 // The backward-traced state leaving `position` along the world coordinate direction
-// `direction`, projected onto the static observer's rest space there (DESIGN.md "A
-// direction at a point").
+// `direction`, projected onto the static observer's rest space there
+// (docs/conventions.md "A direction at a point").
 GeodesicState rayFromPoint(const Spacetime& st, const dvec3& position, const dvec3& direction);
 
 }  // namespace bendray

@@ -317,8 +317,8 @@ class GeodesicWalk {
       return false;
     }
     // One Hamiltonian a step (from the evaluation of f at the step's end) serves both
-    // measures (DESIGN.md's |H|/p_t^2, reported, and the scale-free one that decides
-    // numerical failure).
+    // measures (|H|/p_t^2, reported, and the scale-free one that decides numerical
+    // failure; docs/conventions.md "Geodesics").
     const double hAbs = std::abs(hamiltonian1);
     double c = hAbs;
     if (st_.hasMetric()) {

@@ -1,4 +1,4 @@
-// Tracing one null geodesic to its fate (DESIGN.md "Ray fates"): integration with step
+// Tracing one null geodesic to its fate (docs/conventions.md "Ray fates"): integration with step
 // control, capture, hits against scene geometry through a segment intersector (every
 // step's chord is one query), the asymptotic escape direction, and the health signal.
 #pragma once

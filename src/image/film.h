@@ -1,4 +1,4 @@
-// The film both renderers fill: one float plane per AOV (DESIGN.md "Images").
+// The film both renderers fill: one float plane per AOV (docs/conventions.md "EXR channels").
 #pragma once
 
 #include "core/math.h"
@@ -12,7 +12,7 @@
 
 namespace bendray {
 
-// DESIGN.md's channels, then the hit point (an extension: docs/rendering.md "Output").
+// The AOVs in the order of their EXR channels (docs/conventions.md "EXR channels").
 enum class Aov : int {
   R, G, B, A, Fate, Id, Steps, EscapeX, EscapeY, EscapeZ, Constraint, HitX, HitY, HitZ, Count
 };

@@ -1,4 +1,4 @@
-// Influence regions of the adaptive Vulkan renderer (docs/vulkan.md "Influence regions").
+// Influence regions of the adaptive Vulkan renderer (docs/vulkan.md "The influence radius").
 #pragma once
 
 #include "render/scene_bounds.h"
@@ -23,7 +23,7 @@ struct InfluenceInput {
 // target: each of the N masses gets eps = accuracy * pixelAngle / N, and
 //   escape directions:  R_esc = |M| sqrt(k / eps),  k = 2 (15 pi / 4) + 4 |a| / |M|
 //   (twice the second-order remainder (15 pi/4)(M/b)^2 of the weak-field series,
-//   PHYSICS.md, as measured for rays starting at finite distance in tests/vulkan, plus
+//   docs/physics.md, as measured for rays starting at finite distance in tests/vulkan, plus
 //   the spin term 4 a M / b^2), and at least 10 |M|, twice the capture radius and
 //   twice a gravitating body's radius;
 //   hit points: a straight stretch passing the mass at b > R ignores up to 4 |M| / R of

@@ -24,7 +24,7 @@ namespace bendray {
 enum class MassAction { Ignore, Schwarzschild, Kerr };
 const char* toString(MassAction);
 
-// The shares of eps (docs/accuracy.md "Error budget"); they sum to 2/3 of eps.
+// The shares of eps (docs/accuracy.md "The target and its budget"); they sum to 2/3 of eps.
 inline constexpr double kIgnoreShare = 0.25;       // all ignored masses together
 inline constexpr double kSpinShare = 0.25;         // all zeroed spins together
 inline constexpr double kIntegrationShare = 1.0 / 6.0;  // integration: the fit, safety 3

@@ -1,5 +1,6 @@
 // Observers and their orthonormal frames (tetrads), and the covariant momentum of a ray
-// traced backward from an observer (DESIGN.md "Camera", PHYSICS.md "Observers").
+// traced backward from an observer (docs/conventions.md "Camera",
+// docs/physics.md "Observers and the camera").
 #pragma once
 
 #include "spacetime/spacetime.h"
@@ -22,7 +23,8 @@ struct Tetrad {
 // The tetrad of the static observer at `position` (a ZAMO where g_tt >= 0, inside an
 // ergoregion), with e_forward along the projection of `forward`, e_up along the
 // h-orthogonalised projection of `up`, and e_right completing a right-handed frame as
-// DESIGN.md specifies (right = cross(forward, up) projected and orthogonalised).
+// docs/conventions.md "Camera" specifies (right = cross(forward, up) projected and
+// orthogonalised).
 // Throws RuntimeError inside a horizon, where no such observer exists.
 Tetrad observerTetrad(const Spacetime& st, const dvec3& position, const dvec3& forward,
                       const dvec3& up);

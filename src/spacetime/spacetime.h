@@ -59,7 +59,7 @@ class Spacetime {
 
   const std::vector<MassTerm>& masses() const { return masses_; }
 
-  // |H| relative to p_t^2 (the health signal of a ray; DESIGN.md).
+  // |H| relative to p_t^2 (the health signal of a ray; docs/conventions.md "Geodesics").
   double relativeConstraint(const GeodesicState& s) const;
   // |H| relative to the largest squared momentum component, max(p_t^2, |p|^2): the
   // scale-free measure used to call a ray a numerical failure. Near a horizon the
@@ -182,7 +182,7 @@ std::unique_ptr<Spacetime> makeSpacetime(ModelKind model, const std::vector<Mass
 
 // The capture threshold of a hole: r+ + delta with delta half the gap to the prograde
 // equatorial photon orbit, the innermost spherical photon orbit, so no captured ray
-// could have escaped (DESIGN.md "Capture"); newtonian: 2|M|.
+// could have escaped (docs/conventions.md "Capture"); newtonian: 2|M|.
 double captureRadius(ModelKind model, double mass, double spin);
 
 // Calls f(concrete) with the concrete spacetime type, so hot loops are devirtualized.

@@ -1,8 +1,9 @@
 // libFuzzer target for the scene loader (issue 7): any input text must either parse into
-// a Scene or be refused with an InputError (DESIGN.md: every problem in a scene file is an
-// error naming file, line and key). Any other exception, a crash, a hang, a leak or
-// undefined behaviour is a finding. Built by tools/fuzz.sh (clang, -fsanitize=fuzzer,
-// address,undefined), or by CMake with -DBENDRAY_BUILD_FUZZERS=ON under clang.
+// a Scene or be refused with an InputError (every problem in a scene file is an error
+// naming file, line and key: docs/conventions.md "Scene files"). Any other exception, a
+// crash, a hang, a leak or undefined behaviour is a finding. Built by tools/fuzz.sh
+// (clang, -fsanitize=fuzzer,address,undefined), or by CMake with -DBENDRAY_BUILD_FUZZERS=ON
+// under clang.
 #include "core/error.h"
 #include "loader/scene_loader.h"
 

@@ -88,7 +88,7 @@ TEST(Deflection, WeakFieldNewtonianIsHalfOfEinsteins) {
   ASSERT_EQ(s.result.fate, Fate::Escaped);
   const double mb = 1.0 / s.b;
   EXPECT_NEAR(s.deflection / (2 * mb), 1.0, 5e-3);
-  // Soldner's hyperbola, to second order: 2M/b + pi (M/b)^2 (PHYSICS.md).
+  // Soldner's hyperbola, to second order: 2M/b + pi (M/b)^2 (docs/physics.md).
   EXPECT_NEAR(s.deflection, 2 * mb + M_PI * mb * mb, 1e-7);
   // White hole: the same bending, away from the mass.
   std::vector<MassSpec> white = {holeAtOrigin(-1.0)};

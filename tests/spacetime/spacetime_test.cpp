@@ -280,7 +280,7 @@ TEST(Observer, RayMomentumIsNullWithUnitLocalEnergy) {
     EXPECT_NEAR(pu, 1.0, 1e-13);
   }
   // Schwarzschild static observer: the local radial angle psi relates to b by
-  // b = r sin(psi)/sqrt(1 - 2M/r) (PHYSICS.md).
+  // b = r sin(psi)/sqrt(1 - 2M/r) (docs/physics.md "Reference formulas").
   std::vector<MassSpec> one = {holeAtOrigin(1.0)};
   KerrSchildSpacetime schw(one, false);
   const double r0 = 20.0;
