@@ -1,4 +1,4 @@
-// Influence regions and the straight stretches between them (src/vulkan/influence.h;
+// Influence regions and the straight stretches between them (src/render/influence.h;
 // src/geodesic/tracer.cpp applyTail): outside every region a ray is a straight line whose
 // first-order bending (straight_tail.h) is applied where it enters a region or escapes.
 

@@ -1,6 +1,6 @@
 // The box of a scene's finite geometry as both renderers see it: what the adaptive
 // renderer's influence regions must reach (render/influence.h) and what `profile` charts
-// (docs/vulkan.md, "Influence regions").
+// (docs/vulkan.md, "The influence radius").
 #pragma once
 
 #include "core/bounds.h"
