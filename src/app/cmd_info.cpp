@@ -1,7 +1,7 @@
 // bendray info: versions, Embree/TBB configuration, Vulkan devices.
 #include "app/commands.h"
 #include "core/error.h"
-#include "vulkan/vulkan_context.h"
+#include "vulkan/context.h"
 
 #include <OpenImageIO/oiioversion.h>
 #include <embree3/rtcore.h>

@@ -8,7 +8,7 @@
 #include "scene/scene.h"
 #include "spacetime/spacetime.h"
 #include "vulkan/bvh_builder.h"
-#include "vulkan/vulkan_context.h"
+#include "vulkan/compute_kernel.h"
 
 #include <shared/gpu_scene.h>
 

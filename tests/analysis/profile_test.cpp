@@ -9,7 +9,7 @@
 #include "image/image_io.h"
 #include "render/influence.h"
 #include "loader/scene_loader.h"
-#include "vulkan/vulkan_context.h"
+#include "vulkan/context.h"
 #include "vulkan/vulkan_renderer.h"
 
 #include <gtest/gtest.h>

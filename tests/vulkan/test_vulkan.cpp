@@ -6,7 +6,7 @@
 #include "loader/scene_loader.h"
 #include "spacetime/orbits.h"
 #include "render/influence.h"
-#include "vulkan/vulkan_context.h"
+#include "vulkan/context.h"
 #include "vulkan/vulkan_renderer.h"
 #include "../scene/scene_test_util.h"
 

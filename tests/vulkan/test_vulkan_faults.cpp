@@ -4,7 +4,7 @@
 // status (1), the message, that the process ends promptly, and that no output file (and
 // no temporary file) is left behind. Tests that need a device skip where none exists.
 #include "core/error.h"
-#include "vulkan/vulkan_context.h"
+#include "vulkan/context.h"
 
 #include <shared/gpu_scene.h>
 
