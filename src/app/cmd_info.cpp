@@ -32,8 +32,9 @@ int run() {
   if (devices.empty()) std::printf("Vulkan: no device (no loader or driver): use --backend cpu\n");
   for (const vk::DeviceInfo& d : devices)
     std::printf("Vulkan device %d: %s (%s), Vulkan %u.%u, shaderFloat64 %s, shaderInt64 %s%s\n", d.index,
-                d.name.c_str(), d.type.c_str(), VK_API_VERSION_MAJOR(d.apiVersion), VK_API_VERSION_MINOR(d.apiVersion),
-                d.float64 ? "yes" : "no", d.int64 ? "yes" : "no", d.suitable ? "" : " (not usable)");
+                d.name.c_str(), vk::deviceKindName(d.kind), VK_API_VERSION_MAJOR(d.apiVersion),
+                VK_API_VERSION_MINOR(d.apiVersion), d.float64 ? "yes" : "no", d.int64 ? "yes" : "no",
+                d.suitable ? "" : " (not usable)");
   return kExitSuccess;
 }
 }  // namespace

@@ -80,7 +80,7 @@ Context::Context(const ContextOptions& options) {
     else if (envTimeout > 0)
       timeoutSeconds_ = envTimeout;
     else
-      timeoutSeconds_ = info_.type == "CPU" ? kCpuSubmitTimeout : kGpuSubmitTimeout;
+      timeoutSeconds_ = info_.kind == DeviceKind::Cpu ? kCpuSubmitTimeout : kGpuSubmitTimeout;
     forceStaging_ = options.forceStaging;
     createDevice(options.needFloat64, options.wantClock);
     createCommandPool();

@@ -2,19 +2,26 @@
 
 namespace bendray::vk {
 
-namespace {
-
-const char* typeName(VkPhysicalDeviceType type) {
+DeviceKind deviceKind(VkPhysicalDeviceType type) {
   switch (type) {
-    case VK_PHYSICAL_DEVICE_TYPE_DISCRETE_GPU: return "discrete GPU";
-    case VK_PHYSICAL_DEVICE_TYPE_INTEGRATED_GPU: return "integrated GPU";
-    case VK_PHYSICAL_DEVICE_TYPE_VIRTUAL_GPU: return "virtual GPU";
-    case VK_PHYSICAL_DEVICE_TYPE_CPU: return "CPU";
-    default: return "other";
+    case VK_PHYSICAL_DEVICE_TYPE_DISCRETE_GPU: return DeviceKind::Discrete;
+    case VK_PHYSICAL_DEVICE_TYPE_INTEGRATED_GPU: return DeviceKind::Integrated;
+    case VK_PHYSICAL_DEVICE_TYPE_VIRTUAL_GPU: return DeviceKind::Virtual;
+    case VK_PHYSICAL_DEVICE_TYPE_CPU: return DeviceKind::Cpu;
+    default: return DeviceKind::Other;
   }
 }
 
-}  // namespace
+const char* deviceKindName(DeviceKind kind) {
+  switch (kind) {
+    case DeviceKind::Discrete: return "discrete GPU";
+    case DeviceKind::Integrated: return "integrated GPU";
+    case DeviceKind::Virtual: return "virtual GPU";
+    case DeviceKind::Cpu: return "CPU";
+    case DeviceKind::Other: break;
+  }
+  return "other";
+}
 
 DeviceInfo describeDevice(VkPhysicalDevice device, int index) {
   VkPhysicalDeviceProperties props;
@@ -24,7 +31,7 @@ DeviceInfo describeDevice(VkPhysicalDevice device, int index) {
   DeviceInfo d;
   d.index = index;
   d.name = props.deviceName;
-  d.type = typeName(props.deviceType);
+  d.kind = deviceKind(props.deviceType);
   d.apiVersion = props.apiVersion;
   d.float64 = features.shaderFloat64 == VK_TRUE;
   d.int64 = features.shaderInt64 == VK_TRUE;

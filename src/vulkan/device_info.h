@@ -11,10 +11,17 @@
 
 namespace bendray::vk {
 
+// VkPhysicalDeviceType, for the choices that depend on what runs the kernels (a CPU
+// device such as lavapipe is given longer submission timeouts and one sample a dispatch).
+enum class DeviceKind { Cpu, Integrated, Discrete, Virtual, Other };
+DeviceKind deviceKind(VkPhysicalDeviceType type);
+// For messages and listings: "discrete GPU", "integrated GPU", "virtual GPU", "CPU", "other".
+const char* deviceKindName(DeviceKind kind);
+
 struct DeviceInfo {
   int index = 0;
   std::string name;
-  std::string type;            // "discrete GPU", "CPU", ...
+  DeviceKind kind = DeviceKind::Other;
   std::uint32_t apiVersion = 0;
   bool float64 = false;        // shaderFloat64
   bool int64 = false;          // shaderInt64

@@ -532,8 +532,8 @@ Film VulkanRenderer::render(VulkanStats* stats) {
   int rows = msPerRow_ > 0 ? wholeGroups(fitting(msPerRow_)) : wholeGroups((std::max(options_.firstBandPixels, 1) + w - 1) / w);
   const int samples = scene_.render.samples;
   const int perDispatch = options_.samplesPerDispatch > 0 ? std::min(options_.samplesPerDispatch, samples)
-                          : context_->info().type == "CPU" ? 1
-                                                           : samples;
+                          : context_->info().kind == vk::DeviceKind::Cpu ? 1
+                                                                         : samples;
   st.samplesPerDispatch = perDispatch;
   double slowest = 0;
   std::vector<std::pair<int, int>> bands;  // first row, rows
