@@ -116,7 +116,8 @@ void Buffer::bindMemory(VkBuffer buffer, std::uint32_t type, VkDeviceMemory& mem
 // One submission: a copy between the staging buffer and the device buffer, with the
 // barriers that order it after earlier kernels (download) or before later ones (upload).
 void Buffer::copy(VkBuffer from, VkBuffer to, bool toDevice) {
-  VkCommandBuffer commands = context_.beginCommands();
+  CommandBuffer recording = context_.beginCommands();
+  const VkCommandBuffer commands = recording.handle();
   VkMemoryBarrier before{};
   before.sType = VK_STRUCTURE_TYPE_MEMORY_BARRIER;
   before.srcAccessMask = toDevice ? VK_ACCESS_HOST_WRITE_BIT : VK_ACCESS_SHADER_WRITE_BIT;
@@ -132,7 +133,7 @@ void Buffer::copy(VkBuffer from, VkBuffer to, bool toDevice) {
   vkCmdPipelineBarrier(commands, VK_PIPELINE_STAGE_TRANSFER_BIT,
                        toDevice ? VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT : VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &after, 0,
                        nullptr, 0, nullptr);
-  context_.submitAndWait(commands);
+  context_.submitAndWait(std::move(recording));
 }
 
 void Buffer::fail(VkResult result, const char* call, std::uint64_t bytes, int type) {

@@ -174,7 +174,8 @@ void ComputeKernel::bind(std::uint32_t binding, const Image& image) {
 }
 
 double ComputeKernel::dispatch(std::uint32_t groupsX, std::uint32_t groupsY, const void* push) {
-  VkCommandBuffer commands = context_.beginCommands();
+  CommandBuffer recording = context_.beginCommands();
+  const VkCommandBuffer commands = recording.handle();
   vkCmdResetQueryPool(commands, queries_, 0, 2);
   vkCmdBindPipeline(commands, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline_);
   vkCmdBindDescriptorSets(commands, VK_PIPELINE_BIND_POINT_COMPUTE, layout_, 0, 1, &set_, 0, nullptr);
@@ -198,7 +199,7 @@ double ComputeKernel::dispatch(std::uint32_t groupsX, std::uint32_t groupsY, con
   barrier.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
   vkCmdPipelineBarrier(commands, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &barrier, 0,
                        nullptr, 0, nullptr);
-  context_.submitAndWait(commands);
+  context_.submitAndWait(std::move(recording));
   std::uint64_t stamps[2] = {0, 0};
   // The fence has signalled, so WAIT_BIT returns at once (or VK_ERROR_DEVICE_LOST).
   context_.check(vkGetQueryPoolResults(context_.device(), queries_, 0, 2, sizeof(stamps), stamps,

@@ -327,63 +327,54 @@ void Context::check(VkResult result, const char* call) {
                                  static_cast<int>(result), info_.name));
 }
 
-VkCommandBuffer Context::beginCommands() {
+CommandBuffer Context::beginCommands() {
   if (lost_) throw RuntimeError(fmt::format("Vulkan: the device {} was lost; no more work can be submitted", info_.name));
   VkCommandBufferAllocateInfo alloc{};
   alloc.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO;
   alloc.commandPool = commandPool_;
   alloc.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
   alloc.commandBufferCount = 1;
-  VkCommandBuffer commands;
-  check(vkAllocateCommandBuffers(device_, &alloc, &commands), "vkAllocateCommandBuffers");
+  VkCommandBuffer handle = VK_NULL_HANDLE;
+  check(vkAllocateCommandBuffers(device_, &alloc, &handle), "vkAllocateCommandBuffers");
+  CommandBuffer commands(device_, commandPool_, handle);
   VkCommandBufferBeginInfo begin{};
   begin.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO;
   begin.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
-  const VkResult r = vkBeginCommandBuffer(commands, &begin);
-  if (r != VK_SUCCESS) vkFreeCommandBuffers(device_, commandPool_, 1, &commands);
-  check(r, "vkBeginCommandBuffer");
+  check(vkBeginCommandBuffer(handle, &begin), "vkBeginCommandBuffer");
   return commands;
 }
 
 // Every wait is bounded (timeoutSeconds_): a submission that does not finish in time is
-// reported as a hang and the device treated as lost, rather than waiting forever.
-void Context::submitAndWait(VkCommandBuffer commands) {
-  const auto freeCommands = [&] { vkFreeCommandBuffers(device_, commandPool_, 1, &commands); };
-  if (lost_) {
-    freeCommands();
-    throw RuntimeError(fmt::format("Vulkan: the device {} was lost; no more work can be submitted", info_.name));
-  }
-  VkResult r = vkEndCommandBuffer(commands);
+// reported as a hang and the device treated as lost, rather than waiting forever. Every
+// way out frees the command buffer (`commands` goes out of scope), except a hung
+// submission that still runs it.
+void Context::submitAndWait(CommandBuffer commands) {
+  if (lost_) throw RuntimeError(fmt::format("Vulkan: the device {} was lost; no more work can be submitted", info_.name));
+  const VkCommandBuffer handle = commands.handle();
+  VkResult r = vkEndCommandBuffer(handle);
   if (r == VK_SUCCESS) r = vkResetFences(device_, 1, &fence_);
-  if (r != VK_SUCCESS) {
-    freeCommands();
-    check(r, "vkEndCommandBuffer/vkResetFences");
-  }
+  check(r, "vkEndCommandBuffer/vkResetFences");
   VkSubmitInfo submit{};
   submit.sType = VK_STRUCTURE_TYPE_SUBMIT_INFO;
   submit.commandBufferCount = 1;
-  submit.pCommandBuffers = &commands;
+  submit.pCommandBuffers = &handle;
   ++submissions_;
   r = injectedFault(Site::Submit);
   if (r == VK_SUCCESS) r = vkQueueSubmit(queue_, 1, &submit, fence_);
-  if (r != VK_SUCCESS) {
-    freeCommands();  // not submitted (or, on a lost device, never to run)
-    check(r, "vkQueueSubmit");
-  }
+  check(r, "vkQueueSubmit");  // not submitted (or, on a lost device, never to run): freed
   r = injectedFault(Site::Wait);
   if (r == VK_SUCCESS) r = vkWaitForFences(device_, 1, &fence_, VK_TRUE, toNanoseconds(timeoutSeconds_));
-  if (r == VK_SUCCESS) {
-    freeCommands();
-    return;
-  }
+  if (r == VK_SUCCESS) return;
   // Failed or timed out: the command buffer may still be pending. Give it a grace period
   // (a lost device answers at once); free it only once it is no longer running.
   lost_ = true;
   const VkResult settled = vkWaitForFences(device_, 1, &fence_, VK_TRUE, kGraceNs);
-  if (settled == VK_SUCCESS || settled == VK_ERROR_DEVICE_LOST)
-    freeCommands();
-  else
+  if (settled == VK_SUCCESS || settled == VK_ERROR_DEVICE_LOST) {
+    commands.free();
+  } else {
+    commands.abandon();
     abandoned_ = true;
+  }
   if (r == VK_TIMEOUT)
     throw RuntimeError(fmt::format("Vulkan: submission {} on {} did not finish within {} s: the device is treated "
                                    "as hung (lost) and the render stopped (BENDRAY_VK_TIMEOUT=SECONDS sets the "

@@ -5,6 +5,7 @@
 // kernels (buffer.h, image.h, compute_kernel.h) are made on a Context.
 #pragma once
 
+#include "vulkan/command_buffer.h"
 #include "vulkan/device_info.h"
 #include "vulkan/fault_injection.h"
 #include "vulkan/vk_check.h"
@@ -71,11 +72,12 @@ class Context {
   // The first memory type in `typeBits` with `flags`, -1 if none; with `onDeviceHeap`, only
   // types in the largest device-local heap (UMA devices, or a BAR that spans the VRAM).
   int findMemoryType(std::uint32_t typeBits, VkMemoryPropertyFlags flags, bool onDeviceHeap = false) const;
-  VkCommandBuffer beginCommands();
+  // A command buffer begun for one submission; it is freed when it goes out of scope.
+  CommandBuffer beginCommands();
   // Submits, waits at most submitTimeout() seconds, frees the command buffer. A lost
   // device (VK_ERROR_DEVICE_LOST) or a timeout throws RuntimeError and marks the context
   // lost: every later submission throws at once.
-  void submitAndWait(VkCommandBuffer commands);
+  void submitAndWait(CommandBuffer commands);
   double submitTimeout() const { return timeoutSeconds_; }
   bool lost() const { return lost_; }
   // True once a hung submission did not finish even after a grace period: the device

@@ -74,7 +74,8 @@ void Image::create(const float* rgba) {
   const std::size_t bytes = std::size_t{width_} * height_ * 4 * sizeof(float);
   Buffer staging(context_, bytes, purpose_ + " (staging)", Placement::Host);
   staging.upload(rgba, bytes);
-  VkCommandBuffer commands = context_.beginCommands();
+  CommandBuffer recording = context_.beginCommands();
+  const VkCommandBuffer commands = recording.handle();
   VkImageMemoryBarrier toTransfer{};
   toTransfer.sType = VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER;
   toTransfer.srcAccessMask = 0;
@@ -97,7 +98,7 @@ void Image::create(const float* rgba) {
   toShader.newLayout = VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL;
   vkCmdPipelineBarrier(commands, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 0, nullptr,
                        0, nullptr, 1, &toShader);
-  context_.submitAndWait(commands);
+  context_.submitAndWait(std::move(recording));
 
   VkImageViewCreateInfo view{};
   view.sType = VK_STRUCTURE_TYPE_IMAGE_VIEW_CREATE_INFO;
