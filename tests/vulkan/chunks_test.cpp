@@ -1,0 +1,61 @@
+// Scene buffers split into chunks (gpuChunkShift, VulkanOptions::chunkBytes).
+#include "loader/scene_loader.h"
+#include "vulkan/vulkan_renderer.h"
+#include "vulkan_test_util.h"
+
+#include <glm/gtc/matrix_transform.hpp>
+#include <gtest/gtest.h>
+
+#include <string>
+
+namespace bendray {
+namespace {
+
+using test::scenePath;
+using test::validated;
+
+TEST(GpuChunks, ShiftFitsTheLimitAndAtMostFourChunks) {
+  EXPECT_EQ(gpuChunkShift(10, 32, 1000), 30);   // 320 bytes fit: one buffer
+  EXPECT_EQ(gpuChunkShift(1, 4000, 1000), 30);  // a single element cannot be split
+  EXPECT_EQ(gpuChunkShift(50, 32, 1000), 4);    // 16 per chunk (512 bytes), 4 chunks hold 64
+  EXPECT_EQ(gpuChunkShift(100, 32, 1000), 5);   // 16 per chunk would need 7: grown to 32
+  EXPECT_EQ(gpuChunkShift(3240320, 96, 134217728), 20);  // the 3.2M-triangle dragon on lavapipe
+  EXPECT_EQ(gpuChunkShift(6480639, 32, 134217728), 22);  // its BVH nodes
+}
+
+// A mesh placed twice (two-level BVH) beside the hole, its nodes and triangles split into
+// several buffers: the image is the one of the unsplit upload, bit for bit.
+TEST(GpuChunks, SplitBuffersRenderTheSameImage) {
+  REQUIRE_DEVICE();
+  Scene scene = loadScene(scenePath("schwarzschild_checker.toml"), {"render.width=48", "render.height=36"});
+  ObjectSpec mesh;
+  mesh.type = ObjectKind::Instances;
+  mesh.path = std::string(BENDRAY_SOURCE_DIR) + "/tests/fuzz/data/tri.obj";
+  mesh.subdivide = 4;  // 2 x 256 triangles
+  mesh.instances = {glm::translate(dmat4(1.0), dvec3(4, -2, 0)) * glm::scale(dmat4(1.0), dvec3(5.0)),
+                    glm::translate(dmat4(1.0), dvec3(-9, -1, 3)) * glm::scale(dmat4(1.0), dvec3(4.0))};
+  scene.objects.push_back(mesh);
+  VulkanRenderer whole(scene, validated());
+  EXPECT_EQ(whole.nodeChunks(), 1);
+  EXPECT_EQ(whole.triangleChunks(), 1);
+  VulkanOptions small = validated();
+  small.chunkBytes = 4096;  // 64 nodes, 85 -> 64 triangle records per chunk, grown to fit four chunks
+  VulkanRenderer split(scene, small);
+  EXPECT_GT(split.nodeChunks(), 1);
+  EXPECT_GT(split.triangleChunks(), 1);
+  EXPECT_LE(split.triangleChunks(), BR_CHUNKS);
+  VulkanStats sa, sb;
+  const Film a = whole.render(&sa), b = split.render(&sb);
+  int hits = 0;
+  for (int j = 0; j < a.height(); ++j)
+    for (int i = 0; i < a.width(); ++i) {
+      for (Aov aov : {Aov::Fate, Aov::Id, Aov::Steps, Aov::R, Aov::HitX, Aov::HitY})
+        ASSERT_EQ(a.at(aov, i, j), b.at(aov, i, j)) << i << "," << j;
+      hits += static_cast<int>(a.at(Aov::Fate, i, j)) == 2;
+    }
+  EXPECT_GT(hits, 50);  // the mesh is in view
+  EXPECT_EQ(sb.validationErrors + sb.validationWarnings, 0);
+}
+
+}  // namespace
+}  // namespace bendray
