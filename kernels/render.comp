@@ -28,6 +28,7 @@
 #endif
 
 #include "shared/compat.h"
+#include "shared/fate.h"
 #include "shared/gpu_scene.h"
 #include "shared/kerr_schild.h"
 #include "shared/primitives.h"
@@ -39,13 +40,6 @@
 
 const real kInf = R(1e30);
 const float kPi = 3.14159265358979323846;
-
-// Fates (film.h).
-const int kEscaped = 0;
-const int kCaptured = 1;
-const int kHit = 2;
-const int kBudget = 3;
-const int kFailure = 4;
 
 #include "render/profiling.glsl"
 #include "render/scene_query.glsl"

@@ -15,23 +15,29 @@ struct PixelSamples {
 // Whether invocation (i, j) of the tile is a pixel of the frame.
 bool pixelInFrame(int i, int j) {
   if (int(gl_GlobalInvocationID.x) >= tile.tileWidth || int(gl_GlobalInvocationID.y) >= tile.tileHeight) return false;
-  const int width = int(params.image.x), height = int(params.image.y);
+  const int width = int(params.width), height = int(params.height);
   return i < width && j < height;
 }
 
 // Pixel (i, j) before this dispatch's samples.
 PixelSamples openPixel(int i, int j) {
   PixelSamples f;
-  f.index = j * int(params.image.x) + i;
+  f.index = j * int(params.width) + i;
   if (tile.sampleBegin == 0) {
-    f.px.color = vec4(0.0);
-    f.px.escape = vec4(0.0);
-    f.px.fate = float(kFailure);
+    f.px.color = vec3(0.0);
+    f.px.alpha = 0.0;
+    f.px.escape = vec3(0.0);
+    f.px.constraint = 0.0;
+    f.px.fate = float(BR_FATE_NUMERICAL_FAILURE);
     f.px.id = -1.0;
     f.px.steps = 0.0;
     f.px.queries = 0.0;
-    f.px.hit = vec4(0.0);
-    f.px.cycles = vec4(0.0);
+    f.px.hit = vec3(0.0);
+    f.px.stepsInside = 0.0;
+    f.px.cycles = 0.0;
+    f.px.queryCycles = 0.0;
+    f.px.stepCycles = 0.0;
+    f.px.rejected = 0.0;
   } else {
     f.px = pixels[f.index];
   }
@@ -49,17 +55,19 @@ void addSample(inout PixelSamples f, int s, vec3 color, Trace tr) {
   f.rejected += float(tr.rejected);
   if (s == 0) {
     f.px.fate = float(tr.fate);
-    f.px.id = tr.fate == kHit ? float(tr.object) : -1.0;
-    f.px.escape = vec4(tr.fate == kEscaped ? vec3(tr.escape) : vec3(0.0), float(tr.constraint));
-    f.px.hit = vec4(tr.fate == kHit ? vec3(tr.point) : vec3(0.0), 0.0);
+    f.px.id = tr.fate == BR_FATE_HIT ? float(tr.object) : -1.0;
+    f.px.escape = tr.fate == BR_FATE_ESCAPED ? vec3(tr.escape) : vec3(0.0);
+    f.px.constraint = float(tr.constraint);
+    f.px.hit = tr.fate == BR_FATE_HIT ? vec3(tr.point) : vec3(0.0);
   }
 }
 
 // The pixel written with this dispatch's samples and the invocation's counters.
 void closePixel(inout PixelSamples f) {
-  f.px.hit.w += f.stepsInside;
-  f.px.color = vec4(f.px.color.xyz + f.color / float(params.samples), 1.0);
+  f.px.stepsInside += f.stepsInside;
+  f.px.color += f.color / float(params.samples);
+  f.px.alpha = 1.0;
   addCounters(f.px);
-  f.px.cycles.w += f.rejected;
+  f.px.rejected += f.rejected;
   pixels[f.index] = f.px;
 }

@@ -5,10 +5,10 @@
 // The camera ray through the image point (i + jx, j + jy) (Camera::localDirection): its
 // state (x, p) from the observer's tetrad, uploaded as basis vectors (gpu_scene.h).
 void cameraRay(int i, int j, real jx, real jy, out rvec4 x, out rvec4 p) {
-  const int width = int(params.image.x), height = int(params.image.y);
+  const int width = int(params.width), height = int(params.height);
   const real u = R(2.0) * (real(i) + jx) / real(width) - R(1.0);
   const real v = R(1.0) - R(2.0) * (real(j) + jy) / real(height);
-  const real tanHalf = real(params.image.z), aspect = real(params.image.w);
+  const real tanHalf = real(params.tanHalfFov), aspect = real(params.aspect);
   const rvec3 n = normalize(rvec3(u * tanHalf * aspect, v * tanHalf, R(1.0)));
   x = hiLo4(params.cameraHi, params.cameraLo);
   if (params.model == BR_MODEL_NEWTONIAN) {
@@ -86,8 +86,8 @@ bool launchState(rvec3 pos, rvec3 dir, out rvec4 x, out rvec4 p) {
     return true;
   }
   for (int i = 0; i < params.massCount; ++i) {
-    if (real(masses[i].spin.z) <= R(0.0)) continue;
-    if (massRadius(i, pos) <= real(masses[i].radii.w)) return false;
+    if (real(masses[i].captureHi) <= R(0.0)) continue;
+    if (massRadius(i, pos) <= real(masses[i].horizonRadius)) return false;
   }
   const rmat4 g = metricAt(pos);
   rvec4 u;

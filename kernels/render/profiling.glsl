@@ -27,7 +27,9 @@ void startCounters() {
 void addCounters(inout GpuPixel px) {
   px.queries += float(gQueries);
 #ifdef BR_CLOCK
-  px.cycles.xyz += vec3(float(clockARB() - gInvocationStart), float(gQueryCycles), float(gStepCycles));
+  px.cycles += float(clockARB() - gInvocationStart);
+  px.queryCycles += float(gQueryCycles);
+  px.stepCycles += float(gStepCycles);
 #endif
 }
 

@@ -30,7 +30,7 @@ rvec3 bendStretch(rvec3 a, rvec3 b, rvec3 d) {
 int insideRegion(rvec3 pos) {
   for (int i = 0; i < params.massCount; ++i) {
     const rvec3 rel = pos - massCenter(i);
-    const real radius = real(masses[i].radii.z);
+    const real radius = real(masses[i].influenceRadius);
     if (dot(rel, rel) < radius * radius) return i;
   }
   return -1;
@@ -41,7 +41,7 @@ real nextRegionEntry(rvec3 pos, rvec3 d) {
   real best = kInf;
   for (int i = 0; i < params.massCount; ++i) {
     real t0, t1;
-    if (!sphereRoots(pos, d, massCenter(i), real(masses[i].radii.z), t0, t1)) continue;
+    if (!sphereRoots(pos, d, massCenter(i), real(masses[i].influenceRadius), t0, t1)) continue;
     if (t1 <= R(0.0)) continue;  // behind
     best = min(best, max(t0, R(0.0)));
   }

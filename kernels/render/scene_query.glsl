@@ -65,9 +65,9 @@ real sdfDisk(rvec3 q, real outer, real inner, real h, out rvec3 normal) {
 
 bool intersectPrimitive(int k, rvec3 o, rvec3 d, real tNear, real tFar, out real tHit, out rvec3 normal) {
   const GpuPrimitive prim = primitives[k];
-  const rvec3 center = rvec3(prim.centerRadius.xyz);
-  const real radius = real(prim.centerRadius.w);
-  const rvec3 axis = rvec3(prim.axisInner.xyz);
+  const rvec3 center = rvec3(prim.center);
+  const real radius = real(prim.radius);
+  const rvec3 axis = rvec3(prim.axis);
   tHit = R(0.0);
   normal = axis;
   if (prim.kind == BR_PRIM_SPHERE) {
@@ -83,12 +83,12 @@ bool intersectPrimitive(int k, rvec3 o, rvec3 d, real tNear, real tFar, out real
     real t;
     if (!planeCrossing(center, axis, o, d, tNear, tFar, t)) return false;
     const rvec3 x = o + t * d;
-    const real extent = real(params.footprint.z);
+    const real extent = real(params.planeExtent);
     if (abs(x.x) > extent || abs(x.y) > extent || abs(x.z) > extent) return false;
     tHit = t;
     return true;
   }
-  const real inner = real(prim.axisInner.w);
+  const real inner = real(prim.innerRadius);
   if (prim.kind == BR_PRIM_THIN_DISK) {
     real t;
     if (!planeCrossing(center, axis, o, d, tNear, tFar, t)) return false;
@@ -100,8 +100,8 @@ bool intersectPrimitive(int k, rvec3 o, rvec3 d, real tNear, real tFar, out real
     return true;
   }
   // SDF disk: sphere tracing on the part of the ray inside ball and slab.
-  const rvec3 e1 = rvec3(prim.e1Thickness.xyz), e2 = rvec3(prim.e2.xyz);
-  const real h = real(prim.e1Thickness.w);
+  const rvec3 e1 = rvec3(prim.e1), e2 = rvec3(prim.e2);
+  const real h = real(prim.halfThickness);
   const rvec3 rel = o - center;
   const rvec3 lo = rvec3(dot(e1, rel), dot(e2, rel), dot(axis, rel));
   const rvec3 ld = rvec3(dot(e1, d), dot(e2, d), dot(axis, d));
@@ -121,7 +121,7 @@ bool intersectPrimitive(int k, rvec3 o, rvec3 d, real tNear, real tFar, out real
     return false;
   }
   if (a > b) return false;
-  const real tolerance = real(params.footprint.w) * radius;
+  const real tolerance = real(params.sdfTolerance) * radius;
   const real speed = length(ld);
   rvec3 n;
   real t = a;
@@ -172,7 +172,7 @@ vec3 safeInverse(vec3 d) {
 
 // Moller-Trumbore (1997); barycentrics for the shading normal.
 bool intersectTriangle(GpuTriangle tri, rvec3 o, rvec3 d, real tFar, out real t, out real u, out real v) {
-  const rvec3 p0 = rvec3(tri.v0.xyz), e1 = rvec3(tri.v1.xyz) - p0, e2 = rvec3(tri.v2.xyz) - p0;
+  const rvec3 p0 = rvec3(tri.v0), e1 = rvec3(tri.v1) - p0, e2 = rvec3(tri.v2) - p0;
   const rvec3 pv = cross(d, e2);
   const real det = dot(e1, pv);
   t = R(0.0);
@@ -214,9 +214,9 @@ const int kNoRef = int(0x80000000u);
 int visitNode(int ref, vec3 o, vec3 invD, float tFar, out int later) {
   const GpuBvhNode node = nodeAt(ref);
   float enter0, enter1;
-  const bool hit0 = hitsBoxAt(node.child0Lower.xyz, node.child0Upper.xyz, o, invD, tFar, enter0);
-  const bool hit1 = hitsBoxAt(node.child1Lower.xyz, node.child1Upper.xyz, o, invD, tFar, enter1);
-  const int ref0 = floatBitsToInt(node.child0Lower.w), ref1 = floatBitsToInt(node.child1Lower.w);
+  const bool hit0 = hitsBoxAt(node.child0Lower, node.child0Upper, o, invD, tFar, enter0);
+  const bool hit1 = hitsBoxAt(node.child1Lower, node.child1Upper, o, invD, tFar, enter1);
+  const int ref0 = node.child0, ref1 = node.child1;
   later = kNoRef;
   if (hit0 && hit1) {
     const bool swap = enter1 < enter0;
@@ -259,12 +259,12 @@ bool intersectMesh(int root, rvec3 o, rvec3 d, inout Hit hit) {
   // The shading normal, read only for the hit: interpolated vertex normals where the mesh
   // has them (the normal record, gpu_scene.h), else the geometric normal.
   const GpuTriangle tri = triangleAt(best);
-  const rvec3 face = cross(rvec3(tri.v1.xyz - tri.v0.xyz), rvec3(tri.v2.xyz - tri.v0.xyz));
+  const rvec3 face = cross(rvec3(tri.v1 - tri.v0), rvec3(tri.v2 - tri.v0));
   rvec3 n = face;
-  const int normals = floatBitsToInt(tri.v0.w);
+  const int normals = tri.normalRecord;
   if (normals >= 0) {
     const GpuTriangle rec = triangleAt(normals);
-    n = (R(1.0) - bestU - bestV) * rvec3(rec.v0.xyz) + bestU * rvec3(rec.v1.xyz) + bestV * rvec3(rec.v2.xyz);
+    n = (R(1.0) - bestU - bestV) * rvec3(rec.v0) + bestU * rvec3(rec.v1) + bestV * rvec3(rec.v2);
     if (dot(n, n) == R(0.0)) n = face;
   }
   hit.normal = normalize(n);
@@ -348,8 +348,8 @@ bool intersectSceneUntimed(rvec3 o, rvec3 d, real tFar, out Hit hit) {
 // Whether the box around the chord a -> b, widened by margin, can touch any geometry
 // (the box of the finite geometry; always with a plane).
 bool nearGeometry(rvec3 a, rvec3 b, real margin) {
-  if (params.geometryLower.w == 0.0) return false;
-  if (params.geometryUpper.w != 0.0) return true;
+  if (params.hasGeometry == 0) return false;
+  if (params.unboundedGeometry != 0) return true;
   const vec3 lo = vec3(min(a, b) - margin), hi = vec3(max(a, b) + margin);
-  return all(lessThanEqual(lo, params.geometryUpper.xyz)) && all(greaterThanEqual(hi, params.geometryLower.xyz));
+  return all(lessThanEqual(lo, params.geometryUpper)) && all(greaterThanEqual(hi, params.geometryLower));
 }

@@ -25,13 +25,13 @@ ShadowRay nextShadowRay(int k, rvec3 point, rvec3 n, vec3 albedo, vec3 throughpu
   s.contribution = vec3(0.0);
   s.straight = vec3(0.0);
   for (; k < params.lightCount; ++k) {
-    const rvec3 lightPos = rvec3(lights[k].position.xyz);
+    const rvec3 lightPos = rvec3(lights[k].position);
     const rvec3 toLight = lightPos - point;
     const real d2 = dot(toLight, toLight);
     const real cosTheta = dot(n, toLight) / sqrt(d2);
     if (cosTheta <= R(0.0)) continue;
     // Lambertian: (albedo / pi) I cos(theta) / d^2.
-    const vec3 c = throughput * (albedo / kPi * lights[k].intensity.xyz * float(cosTheta / d2));
+    const vec3 c = throughput * (albedo / kPi * lights[k].intensity * float(cosTheta / d2));
     const real distance = sqrt(d2);
     const rvec3 dir = toLight / distance;
     const real eps = surfaceOffset(point);
@@ -75,7 +75,7 @@ vec3 radiance(rvec4 x, rvec4 p, out Trace first) {
     const Trace tr = traceRay(x, p, maxPath);
     if (ray == 0) first = tr;
     if (light >= 0) {
-      if (tr.fate == kEscaped) sum += contribution;
+      if (tr.fate == BR_FATE_ESCAPED) sum += contribution;
       const ShadowRay next = nextShadowRay(light + 1, surfacePoint, surfaceNormal, albedo, throughput);
       sum += next.straight;
       if (next.light < 0) return sum;
@@ -86,19 +86,19 @@ vec3 radiance(rvec4 x, rvec4 p, out Trace first) {
       contribution = next.contribution;
       continue;
     }
-    if (tr.fate == kEscaped) return throughput * background(tr.escape);
-    if (tr.fate == kCaptured) return vec3(0.0);
-    if (tr.fate == kBudget) return throughput * vec3(0.0, 1.0, 1.0);
-    if (tr.fate == kFailure) return throughput * vec3(1.0, 0.0, 1.0);
+    if (tr.fate == BR_FATE_ESCAPED) return throughput * background(tr.escape);
+    if (tr.fate == BR_FATE_CAPTURED) return vec3(0.0);
+    if (tr.fate == BR_FATE_BUDGET_EXHAUSTED) return throughput * vec3(0.0, 1.0, 1.0);
+    if (tr.fate == BR_FATE_NUMERICAL_FAILURE) return throughput * vec3(1.0, 0.0, 1.0);
     const GpuMaterial mat = materials[tr.material];
     rvec3 n = tr.normal;
     if (dot(n, tr.direction) > R(0.0)) n = -n;
     const rvec3 point = tr.point;
-    if (mat.type == BR_MAT_EMISSIVE) return throughput * mat.color.xyz * mat.color.w;
+    if (mat.type == BR_MAT_EMISSIVE) return throughput * mat.color * mat.emission;
     if (mat.type == BR_MAT_DIFFUSE) {
       surfacePoint = point;
       surfaceNormal = n;
-      albedo = mat.color.xyz;
+      albedo = mat.color;
       const ShadowRay next = nextShadowRay(0, point, n, albedo, throughput);
       sum += next.straight;
       if (next.light < 0) return sum;
@@ -115,7 +115,7 @@ vec3 radiance(rvec4 x, rvec4 p, out Trace first) {
     const rvec3 d = tr.direction;
     const rvec3 refl = d - R(2.0) * dot(d, n) * n;
     if (!launchState(point + n * surfaceOffset(point), refl, x, p)) return vec3(0.0);
-    throughput *= mat.color.xyz;
+    throughput *= mat.color;
     maxPath = kInf;
   }
   return sum;

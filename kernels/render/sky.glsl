@@ -110,19 +110,19 @@ vec3 starField(vec3 d, float footprint) {
 
 vec3 background(rvec3 direction) {
   const vec3 d = normalize(vec3(direction));
-  if (params.backgroundKind == BR_BACKGROUND_STARS) return starField(d, max(params.footprint.x, 0.0)) * params.background1.w;
-  if (params.backgroundKind == BR_BACKGROUND_COLOR) return params.background0.xyz;
+  if (params.backgroundKind == BR_BACKGROUND_STARS) return starField(d, max(params.skyFootprint, 0.0)) * params.skyIntensity;
+  if (params.backgroundKind == BR_BACKGROUND_COLOR) return params.backgroundColor;
   if (params.backgroundKind == BR_BACKGROUND_CHECKER) {
     const float kDegrees = 180.0 / kPi;
-    const float size = params.background0.w;
+    const float size = params.checkerSize;
     const float latitude = atan(d.y, length(d.xz)) * kDegrees;
     const float longitude = atan(d.x, d.z) * kDegrees;
-    const float halfWidth = max(params.footprint.x, 0.0) * kDegrees;
+    const float halfWidth = max(params.skyFootprint, 0.0) * kDegrees;
     const float cosLatitude = cos(latitude / kDegrees);
     const float lonHalfWidth = cosLatitude * 180.0 > halfWidth ? halfWidth / cosLatitude : 180.0;
     const float a = meanSquareWave(longitude, lonHalfWidth, size), b = meanSquareWave(latitude, halfWidth, size);
     const float odd = a + b - 2.0 * a * b;
-    return params.background0.xyz * (1.0 - odd) + params.background1.xyz * odd;
+    return params.backgroundColor * (1.0 - odd) + params.checkerColor2 * odd;
   }
   // Equirectangular image (environment_map.h): longitude 2 pi (0.5 - s), latitude
   // pi (0.5 - t); bilinear between texel centres, wrapping in longitude.
@@ -134,5 +134,5 @@ vec3 background(rvec3 direction) {
   const int x0 = int(floor(fx)), y0 = int(floor(fy));
   const float ax = fx - float(x0), ay = fy - float(y0);
   const vec3 c = mix(mix(skyTexel(x0, y0), skyTexel(x0 + 1, y0), ax), mix(skyTexel(x0, y0 + 1), skyTexel(x0 + 1, y0 + 1), ax), ay);
-  return c * params.background1.w;
+  return c * params.skyIntensity;
 }

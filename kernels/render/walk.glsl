@@ -21,7 +21,7 @@ struct Trace {
 };
 
 void finishHit(inout Trace tr, Hit h, rvec3 o, rvec3 d) {
-  tr.fate = kHit;
+  tr.fate = BR_FATE_HIT;
   tr.object = h.object;
   tr.material = h.material;
   tr.point = o + h.t * d;
@@ -54,7 +54,7 @@ struct Walk {
   // Settings, read once.
   bool metric;       // not the newtonian model: |H| / p_t^2 is the constraint
   bool uniformMode;  // BR_MODE_UNIFORM
-  bool adaptive;     // dopri5 inside regions (params.control.x > 0), else fixed rk4 steps
+  bool adaptive;     // dopri5 inside regions (params.tolerance > 0), else fixed rk4 steps
   real tolerance, segmentTolerance;
   rvec3 worldCenter;
   real worldRadius;
@@ -86,7 +86,7 @@ struct Attempt {
 // The walk of a ray from (x, p) that has taken no step yet.
 Walk startWalk(rvec4 x, rvec4 p, real maxPath) {
   Walk w;
-  w.tr.fate = kFailure;
+  w.tr.fate = BR_FATE_NUMERICAL_FAILURE;
   w.tr.object = -1;
   w.tr.material = 0;
   w.tr.steps = 0;
@@ -101,17 +101,17 @@ Walk startWalk(rvec4 x, rvec4 p, real maxPath) {
   if (w.metric && p.x != R(0.0)) w.tr.constraint = abs(hamiltonian(x, p)) / (p.x * p.x);
   if (params.model == BR_MODEL_NEWTONIAN) w.tr.constraint = abs(hamiltonian(x, p));
   w.uniformMode = params.mode == BR_MODE_UNIFORM;
-  w.worldCenter = rvec3(params.world.xyz);
-  w.worldRadius = real(params.world.w);
+  w.worldCenter = rvec3(params.worldCenter);
+  w.worldRadius = real(params.worldRadius);
   w.path = R(0.0);
   w.maxPath = maxPath;
   w.marching = params.massCount > 0 && (w.uniformMode || insideRegion(x.yzw) >= 0);
   w.x = x;
   w.p = p;
   geodesicRhs(x, p, w.fx, w.fp);
-  w.tolerance = real(params.control.x);
+  w.tolerance = real(params.tolerance);
   w.adaptive = w.tolerance > R(0.0) && !w.uniformMode;
-  w.segmentTolerance = real(params.control.y);
+  w.segmentTolerance = real(params.segmentTolerance);
   w.relativeStep = R(0.0);
   w.logErrPrev = controlLog(R(1e-4));
   w.lastRejected = false;
@@ -126,7 +126,7 @@ bool begin(inout Walk w) {
   w.x0 = w.x.yzw;
   w.speed = length(w.fx.yzw);
   if (!(w.speed > R(0.0)) || isinf(w.speed) || isnan(w.speed)) {
-    w.tr.fate = kFailure;
+    w.tr.fate = BR_FATE_NUMERICAL_FAILURE;
     return false;
   }
   w.d0 = w.fx.yzw / w.speed;
@@ -147,7 +147,7 @@ bool straightStretch(inout Walk w) {
     return false;
   }
   if (entry >= remaining) {
-    w.tr.fate = kEscaped;
+    w.tr.fate = BR_FATE_ESCAPED;
     w.tr.direction = w.d0;
     w.tr.escape = reach >= kInf ? applyTail(w.x0, w.d0) : w.d0;
     return false;
@@ -185,16 +185,16 @@ bool leavesWorld(inout Walk w) {
 // fate (the step budget is spent, or the step underflowed or was attempted 60 times).
 bool attemptAllowed(inout Walk w) {
   if (w.tr.steps >= params.maxSteps) {
-    w.tr.fate = kBudget;
+    w.tr.fate = BR_FATE_BUDGET_EXHAUSTED;
     w.tr.direction = w.d0;
     return false;
   }
   w.scale = max(stepScale(w.x0), R(1e-12));
-  w.h = w.uniformMode ? real(params.limits.y) / w.speed : real(params.limits.x) * w.scale / w.speed;
+  w.h = w.uniformMode ? real(params.uniformStep) / w.speed : real(params.step) * w.scale / w.speed;
   if (w.adaptive && w.relativeStep > R(0.0)) w.h = w.relativeStep * w.scale / w.speed;
   if (w.hRetry > R(0.0)) w.h = w.hRetry;
   if (!(w.h * w.speed > kStepFloor * max(w.scale, R(1.0))) || w.attempts >= 60) {  // step underflow
-    w.tr.fate = kFailure;
+    w.tr.fate = BR_FATE_NUMERICAL_FAILURE;
     return false;
   }
   return true;
@@ -335,12 +335,12 @@ bool accepted(inout Walk w, Attempt a, int pieces) {
   if (!w.uniformMode || insideRegion(w.x0) >= 0) ++w.tr.stepsInside;
   const rvec3 x1 = w.x.yzw;
   if (any(isnan(w.x)) || any(isinf(w.x)) || any(isnan(w.p)) || any(isinf(w.p)) || any(isnan(w.fx))) {
-    w.tr.fate = kFailure;
+    w.tr.fate = BR_FATE_NUMERICAL_FAILURE;
     return false;
   }
   if (intersectStep(w, v0, x1, pieces)) return false;
   if (w.path >= w.maxPath) {
-    w.tr.fate = kEscaped;
+    w.tr.fate = BR_FATE_ESCAPED;
     w.tr.direction = normalize(w.fx.yzw);
     w.tr.escape = w.tr.direction;
     return false;
@@ -349,15 +349,15 @@ bool accepted(inout Walk w, Attempt a, int pieces) {
     const real hv = abs(a.ham);
     w.tr.constraint = max(w.tr.constraint, hv / (w.p.x * w.p.x));
     const real scaled = hv / max(w.p.x * w.p.x, dot(w.p.yzw, w.p.yzw));
-    if (!(scaled <= real(params.limits.z))) {
-      w.tr.fate = kFailure;
+    if (!(scaled <= real(params.constraintLimit))) {
+      w.tr.fate = BR_FATE_NUMERICAL_FAILURE;
       return false;
     }
   } else {
     w.tr.constraint = max(w.tr.constraint, abs(a.ham));
   }
   if (capturedBy(x1, w.x0) >= 0) {
-    w.tr.fate = kCaptured;
+    w.tr.fate = BR_FATE_CAPTURED;
     w.tr.direction = normalize(w.fx.yzw);
     return false;
   }
@@ -388,6 +388,6 @@ Trace traceRay(rvec4 x, rvec4 p, real maxPath) {
     if (pieces == 0) continue;  // too far from its chord near geometry: attempted again, shorter
     if (!accepted(w, a, pieces)) return w.tr;
   }
-  w.tr.fate = kBudget;
+  w.tr.fate = BR_FATE_BUDGET_EXHAUSTED;
   return w.tr;
 }

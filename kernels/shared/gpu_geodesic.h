@@ -14,14 +14,14 @@
 // used (the same address in every invocation: a broadcast load from cache). Copying them
 // into per-invocation arrays would put those arrays in local memory.
 #ifdef BR_FP32
-rvec3 massCenter(int i) { return masses[i].centerHi.xyz; }
-real massM(int i) { return masses[i].centerHi.w; }
-real massA(int i) { return masses[i].spin.x; }
+rvec3 massCenter(int i) { return masses[i].centerHi; }
+real massM(int i) { return masses[i].massHi; }
+real massA(int i) { return masses[i].spinHi; }
 rvec3 massAxis(int i, int k) { return masses[i].frameHi[k].xyz; }
 #else
-rvec3 massCenter(int i) { return rvec3(masses[i].centerHi.xyz) + rvec3(masses[i].centerLo.xyz); }
-real massM(int i) { return real(masses[i].centerHi.w) + real(masses[i].centerLo.w); }
-real massA(int i) { return real(masses[i].spin.x) + real(masses[i].spin.y); }
+rvec3 massCenter(int i) { return rvec3(masses[i].centerHi) + rvec3(masses[i].centerLo); }
+real massM(int i) { return real(masses[i].massHi) + real(masses[i].massLo); }
+real massA(int i) { return real(masses[i].spinHi) + real(masses[i].spinLo); }
 rvec3 massAxis(int i, int k) { return rvec3(masses[i].frameHi[k].xyz) + rvec3(masses[i].frameLo[k].xyz); }
 #endif
 
@@ -149,10 +149,10 @@ real stepScale(rvec3 pos) {
   real best = R(1e30);
   for (int i = 0; i < params.massCount; ++i) {
     real d = length(pos - massCenter(i));
-    const real capture = real(masses[i].spin.z) + real(masses[i].spin.w);
+    const real capture = real(masses[i].captureHi) + real(masses[i].captureLo);
     // No horizon shell in the newtonian model (Spacetime::stepScale).
     if (capture > R(0.0) && params.model != BR_MODEL_NEWTONIAN) {
-      const real rPlus = real(masses[i].radii.w);
+      const real rPlus = real(masses[i].horizonRadius);
       if (d < R(2.0) * capture) {
         const real r = massRadius(i, pos);
         d = min(d, R(4.0) * max(r - rPlus, R(1e-9) * massM(i)));
@@ -169,7 +169,7 @@ real stepScale(rvec3 pos) {
 int capturedBy(rvec3 pos, rvec3 prev) {
   int holes = 0;
   for (int i = 0; i < params.massCount; ++i) {
-    const real capture = real(masses[i].spin.z) + real(masses[i].spin.w);
+    const real capture = real(masses[i].captureHi) + real(masses[i].captureLo);
     if (capture <= R(0.0)) continue;
     holes += 1;
     const rvec3 d = pos - massCenter(i);
@@ -181,7 +181,7 @@ int capturedBy(rvec3 pos, rvec3 prev) {
   if (holes < 2 || params.model == BR_MODEL_NEWTONIAN) return -1;
   real bound = R(0.0);
   for (int i = 0; i < params.massCount; ++i) {
-    const real capture = real(masses[i].spin.z) + real(masses[i].spin.w);
+    const real capture = real(masses[i].captureHi) + real(masses[i].captureLo);
     if (capture > R(0.0))
       bound += R(2.0) * massM(i) / max(length(pos - massCenter(i)) - abs(massA(i)), R(1e-12) * massM(i));
   }
@@ -190,7 +190,7 @@ int capturedBy(rvec3 pos, rvec3 prev) {
   int nearest = -1;
   real best = R(1e30);
   for (int i = 0; i < params.massCount; ++i) {
-    const real capture = real(masses[i].spin.z) + real(masses[i].spin.w);
+    const real capture = real(masses[i].captureHi) + real(masses[i].captureLo);
     if (capture <= R(0.0)) continue;
     sum += kerrSchildF(toLocal(i, pos - massCenter(i)), massM(i), massA(i));
     const real dist = length(pos - massCenter(i));

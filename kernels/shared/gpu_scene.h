@@ -1,7 +1,9 @@
 // Buffer structs the Vulkan renderer shares with its kernels (nvpro-samples
 // `host_device.h` style: one declaration, read by both C++ and GLSL, so they cannot
-// drift). std430 layout, members only scalars, vec4 and mat4; the C++ side checks every
-// size and offset with static_assert (src/vulkan/gpu_layout.cpp).
+// drift). std430 layout, members only scalars, vec4, mat4 and a vec3 at a 16-byte offset
+// followed by a 4-byte scalar (std430 puts the scalar in the vec3's last 4 bytes, as C++
+// does); every meaning its own member. The C++ side checks every size and offset with
+// static_assert (src/vulkan/gpu_layout.cpp).
 //
 // Precision: geometry is float. The physics inputs that fp64 kernels need to full double
 // precision (camera basis, mass centres, frames, spins) are stored as hi/lo float pairs,
@@ -11,9 +13,12 @@
 #ifndef BENDRAY_SHARED_GPU_SCENE_H
 #define BENDRAY_SHARED_GPU_SCENE_H
 
+#include "fate.h"
+
 #ifdef __cplusplus
 #include <glm/glm.hpp>
 namespace bendray::gpu {
+using vec3 = glm::vec3;
 using vec4 = glm::vec4;
 using mat4 = glm::mat4;
 #endif
@@ -83,103 +88,133 @@ struct GpuParams {
   mat4 covariantLo;
   mat4 contravariantHi;
   mat4 contravariantLo;
-  vec4 cameraHi;         // (t, x, y, z)
+  vec4 cameraHi;           // (t, x, y, z)
   vec4 cameraLo;
-  vec4 image;            // width, height, tan(fov/2), aspect
-  vec4 background0;      // colour (checker: first colour) times intensity; w: checker size (degrees)
-  vec4 background1;      // checker: second colour times intensity; w: intensity (image)
-  mat4 worldToSky;       // image background: world direction to map direction
-  vec4 world;            // bounding sphere of regions and finite geometry (uniform mode): centre, radius
-  vec4 limits;           // step factor, uniform step length, constraint limit, max path (unused)
-  vec4 footprint;        // background footprint (radians), pixel angle, plane extent, sdf tolerance
-  vec4 control;          // dopri5 tolerance (0: fixed rk4 steps), segment tolerance, unused, unused
-  vec4 geometryLower;    // box of the finite geometry; w: 1 when the scene has geometry
-  vec4 geometryUpper;    // w: 1 when some geometry is unbounded (a plane)
-  int model;             // BR_MODEL_*
-  int mode;              // BR_MODE_*
+  float width;             // render.width, render.height (pixels)
+  float height;
+  float tanHalfFov;        // tan(camera.fov / 2)
+  float aspect;            // width / height
+  vec3 backgroundColor;    // colour (checker: the first colour) times intensity
+  float checkerSize;       // checker: square size (degrees)
+  vec3 checkerColor2;      // checker: the second colour times intensity
+  float skyIntensity;      // stars and image: background.intensity
+  mat4 worldToSky;         // image background: world direction to map direction
+  vec3 worldCenter;        // bounding sphere of regions and finite geometry (uniform mode)
+  float worldRadius;
+  vec3 geometryLower;      // box of the finite geometry (0 without)
+  int hasGeometry;         // 1: the scene has geometry (finite or a plane)
+  vec3 geometryUpper;
+  int unboundedGeometry;   // 1: some geometry is unbounded (a plane)
+  float step;              // integrator.step: the fixed step's factor on stepScale
+  float uniformStep;       // uniform mode's step length
+  float constraintLimit;   // numerical failure beyond |H| / max(p_t^2, |p|^2) of this
+  float tolerance;         // dopri5 tolerance inside regions (0: fixed rk4 steps)
+  float segmentTolerance;  // chord-to-curve distance allowed near geometry (0: none)
+  float skyFootprint;      // the background's footprint: half the pixel angle (radians)
+  float planeExtent;       // half extent of a plane (EmbreeScene::kPlaneExtent)
+  float sdfTolerance;      // sdf disk sphere-tracing tolerance, relative to its radius
+  int model;               // BR_MODEL_*
+  int mode;                // BR_MODE_*
   int massCount;
   int primitiveCount;
   int materialCount;
   int lightCount;
   int instanceCount;
-  int tlasRoot;          // child reference of the top-level BVH root (GpuBvhNode); instanceCount 0: no meshes
+  int tlasRoot;            // child reference of the top-level BVH root (GpuBvhNode); instanceCount 0: no meshes
   int maxSteps;
   int maxBounces;
   int samples;
-  int backgroundKind;
-  int skyWidth;
-  int skyHeight;
-  int seedLo;            // render.seed, low and high 32 bits
+  int backgroundKind;      // BR_BACKGROUND_*
+  int skyWidth;            // image: texels; stars: cells per cube face edge
+  int skyHeight;           // image: texels; stars: the star count
+  int seedLo;              // render.seed, low and high 32 bits
   int seedHi;
-  int nodeChunkShift;    // log2 of the nodes per chunk buffer (BR_CHUNKS)
+  int nodeChunkShift;      // log2 of the nodes per chunk buffer (BR_CHUNKS)
   int triangleChunkShift;
-  int loopProbe;         // 2: the trip count of the kernel's loop-cap probe (render.comp)
-  int chunkPad1;
+  int loopProbe;           // 2: the trip count of the kernel's loop-cap probe (render/profiling.glsl)
+  int pad0;
 };
 
 // One mass (spacetime.masses, then gravitating spheres), as MassTerm.
 struct GpuMass {
-  vec4 centerHi;     // centre xyz, w: mass
-  vec4 centerLo;     // centre xyz lo, w: mass lo
-  vec4 spin;         // a = spin * mass (hi, lo), capture radius (hi, lo; 0: none)
-  mat4 frameHi;      // columns e1, e2, e3 (e3 = spin axis), unused
+  vec3 centerHi;          // centre
+  float massHi;           // M
+  vec3 centerLo;
+  float massLo;
+  float spinHi;           // a = spin * M
+  float spinLo;
+  float captureHi;        // capture radius (0: none)
+  float captureLo;
+  mat4 frameHi;           // columns e1, e2, e3 (e3 = spin axis), unused
   mat4 frameLo;
-  vec4 radii;        // capture radius (float), body radius (0: a hole), influence radius, horizon r+
-  int object;        // gravitating sphere: index into Scene::objects, else -1
-  int pad0;
-  int pad1;
-  int pad2;
+  float bodyRadius;       // a gravitating sphere's radius (0: a hole)
+  float influenceRadius;  // the influence region's radius (src/vulkan/influence.h)
+  float horizonRadius;    // r+ (newtonian: 2 |M|; 0 without a capture radius)
+  int object;             // gravitating sphere: index into Scene::objects, else -1
 };
 
 // A sphere, a plane, or a disk in a mass's equatorial plane (embree_scene.cpp semantics).
 struct GpuPrimitive {
-  vec4 centerRadius;   // sphere centre / plane point / disk centre; w: sphere radius or disk outer radius
-  vec4 axisInner;      // plane normal / disk axis (frame e3); w: disk inner radius
-  vec4 e1Thickness;    // frame e1; w: sdf disk half thickness
-  vec4 e2;             // frame e2
-  int kind;            // BR_PRIM_*
-  int object;          // index into Scene::objects
+  vec3 center;          // sphere centre / plane point / disk centre
+  float radius;         // sphere radius / disk outer radius
+  vec3 axis;            // plane normal / disk axis (frame e3)
+  float innerRadius;    // disk inner radius
+  vec3 e1;              // frame e1
+  float halfThickness;  // sdf disk half thickness
+  vec3 e2;              // frame e2
+  int kind;             // BR_PRIM_*
+  int object;           // index into Scene::objects
   int material;
   int pad0;
+  int pad1;
 };
 
 struct GpuMaterial {
-  vec4 color;          // rgb; w: emission factor
-  int type;            // BR_MAT_*
+  vec3 color;      // rgb
+  float emission;  // emission factor (emissive)
+  int type;        // BR_MAT_*
   int pad0;
   int pad1;
   int pad2;
 };
 
 struct GpuLight {
-  vec4 position;
-  vec4 intensity;
+  vec3 position;
+  float pad0;
+  vec3 intensity;
+  float pad1;
 };
 
 // A BVH node (top level over instances or bottom level over one mesh's triangles), 64
 // bytes: the boxes of both children (Aila & Laine 2009, "Understanding the efficiency of
-// ray traversal on GPUs"), so one fetch decides which to visit and in which order. A
-// child reference is stored as the bits of child0Lower.w / child1Lower.w: an inner
-// node's absolute index (>= 0), or a leaf of count (1..4) items from `first` (instances
-// for the top level, triangles otherwise) as -(first * 4 + count - 1) - 1. Leaves have no
-// node of their own; a tree of one leaf is just that reference (GpuParams::tlasRoot,
-// GpuInstance::blasRoot).
+// ray traversal on GPUs"), so one fetch decides which to visit and in which order, and
+// their references: an inner node's absolute index (>= 0), or a leaf of count (1..4)
+// items from `first` (instances for the top level, triangles otherwise) as
+// -(first * 4 + count - 1) - 1. Leaves have no node of their own; a tree of one leaf is
+// just that reference (GpuParams::tlasRoot, GpuInstance::blasRoot).
 struct GpuBvhNode {
-  vec4 child0Lower;
-  vec4 child0Upper;
-  vec4 child1Lower;
-  vec4 child1Upper;
+  vec3 child0Lower;
+  int child0;
+  vec3 child0Upper;
+  int pad0;
+  vec3 child1Lower;
+  int child1;
+  vec3 child1Upper;
+  int pad1;
 };
 
 // A triangle record, 48 bytes: either a triangle's vertices, in the mesh's space (world
-// for plain meshes, object space for instanced ones), with the bits of v0.w the index of
-// its normal record (-1 without per-vertex normals); or a normal record, that triangle's
-// three unit vertex normals in v0..v2.xyz. The kernel reads normals only at a hit, so the
-// vertex records, which traversal reads, come first and alone.
+// for plain meshes, object space for instanced ones), with the index of its normal record
+// (-1 without per-vertex normals); or a normal record, that triangle's three unit vertex
+// normals in v0..v2. The kernel reads normals only at a hit, so the vertex records, which
+// traversal reads, come first and alone.
 struct GpuTriangle {
-  vec4 v0;
-  vec4 v1;
-  vec4 v2;
+  vec3 v0;
+  int normalRecord;  // vertex record: its normal record's index, or -1; unused in a normal record
+  vec3 v1;
+  int pad0;
+  vec3 v2;
+  int pad1;
 };
 
 // One placement of a mesh. Plain meshes are one instance with identity matrices (their
@@ -193,24 +228,25 @@ struct GpuInstance {
   int identity;        // 1: no transform
 };
 
-// Added to GpuPixel::fate where the device ended the invocation's loops early (lavapipe's
-// cap on the loop iterations of a shader invocation; render.comp, docs/vulkan.md).
-#define BR_FATE_LOOP_CAP 16
-
 // One pixel's result (film AOVs of sample 0; colour averaged over samples).
 struct GpuPixel {
-  vec4 color;          // rgb, alpha
-  vec4 escape;         // escape direction xyz; w: max |H| / p_t^2
-  float fate;          // Fate, plus BR_FATE_LOOP_CAP where the loop-cap probe ran short
-  float id;
-  float steps;
-  float queries;
-  vec4 hit;            // xyz: world coordinates of the first hit (fate 2), else 0;
-                       // w: the primary steps (all samples) that start inside an influence region
-  vec4 cycles;         // xyz, timed kernel (BR_CLOCK): subgroup clock cycles of the pixel's
-                       // invocations (one per dispatch of its samples), of their scene
-                       // queries and of their integration steps; else 0. w: the primary
-                       // rays' rejected step attempts (all samples)
+  vec3 color;          // rgb, averaged over the samples
+  float alpha;
+  vec3 escape;         // escape direction (escaped), else 0
+  float constraint;    // max |H| / p_t^2 along the ray
+  float fate;          // BR_FATE_* (fate.h), plus BR_FATE_LOOP_CAP where the loop-cap probe ran short
+  float id;            // the object hit, -1 for none
+  float steps;         // the primary steps (all samples)
+  float queries;       // the scene queries (all rays of all samples)
+  vec3 hit;            // world coordinates of the first hit (fate hit), else 0
+  float stepsInside;   // the primary steps (all samples) that start inside an influence region
+  // Timed kernel (BR_CLOCK): subgroup clock cycles of the pixel's invocations (one per
+  // dispatch of its samples), of their scene queries and of their integration steps;
+  // else 0.
+  float cycles;
+  float queryCycles;
+  float stepCycles;
+  float rejected;      // the primary rays' rejected step attempts (all samples)
 };
 
 // Push constants: the tile of this dispatch.

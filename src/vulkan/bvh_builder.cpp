@@ -46,10 +46,8 @@ void* createLeaf(RTCThreadLocalAllocator alloc, const RTCBuildPrimitive* prims, 
   return node;
 }
 
-gpu::vec4 lowerOf(const RTCBounds& b, int ref) {
-  return {b.lower_x, b.lower_y, b.lower_z, std::bit_cast<float>(ref)};
-}
-gpu::vec4 upperOf(const RTCBounds& b) { return {b.upper_x, b.upper_y, b.upper_z, 0.0f}; }
+gpu::vec3 lowerOf(const RTCBounds& b) { return {b.lower_x, b.lower_y, b.lower_z}; }
+gpu::vec3 upperOf(const RTCBounds& b) { return {b.upper_x, b.upper_y, b.upper_z}; }
 
 }  // namespace
 
@@ -121,9 +119,11 @@ BvhRoot buildBvh(const std::vector<Bounds3f>& boxes, int itemOffset, std::vector
     const int left = flatten(n->children[0]);
     const int right = flatten(n->children[1]);
     gpu::GpuBvhNode& out = nodes[static_cast<std::size_t>(index)];
-    out.child0Lower = lowerOf(n->bounds[0], left);
+    out.child0Lower = lowerOf(n->bounds[0]);
+    out.child0 = left;
     out.child0Upper = upperOf(n->bounds[0]);
-    out.child1Lower = lowerOf(n->bounds[1], right);
+    out.child1Lower = lowerOf(n->bounds[1]);
+    out.child1 = right;
     out.child1Upper = upperOf(n->bounds[1]);
     return index;
   };

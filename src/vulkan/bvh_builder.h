@@ -9,7 +9,6 @@
 
 #include <shared/gpu_scene.h>
 
-#include <bit>
 #include <vector>
 
 namespace bendray {
@@ -19,10 +18,8 @@ namespace bendray {
 inline int bvhLeafRef(int first, int count) { return -(first * 4 + count - 1) - 1; }
 inline int bvhLeafFirst(int ref) { return (-ref - 1) >> 2; }
 inline int bvhLeafCount(int ref) { return ((-ref - 1) & 3) + 1; }
-// The child references of a node, stored as the bits of child0Lower.w and child1Lower.w.
-inline int bvhChild(const gpu::GpuBvhNode& node, int c) {
-  return std::bit_cast<int>(c == 0 ? node.child0Lower.w : node.child1Lower.w);
-}
+// The child references of a node.
+inline int bvhChild(const gpu::GpuBvhNode& node, int c) { return c == 0 ? node.child0 : node.child1; }
 
 struct BvhRoot {
   int ref = 0;  // child reference of the root: a node, or a leaf where the tree is one leaf

@@ -37,10 +37,12 @@ void split(double x, float& hi, float& lo) {
   hi = static_cast<float>(x);
   lo = static_cast<float>(x - static_cast<double>(hi));
 }
+void split(const dvec3& v, vec3& hi, vec3& lo) {
+  for (int i = 0; i < 3; ++i) split(v[i], hi[i], lo[i]);
+}
 void split(const dvec4& v, vec4& hi, vec4& lo) {
   for (int i = 0; i < 4; ++i) split(v[i], hi[i], lo[i]);
 }
-vec4 toVec4(const dvec3& v, double w) { return vec4(vec3(v), static_cast<float>(w)); }
 
 // sRGB decoding (IEC 61966-2-1:1999), as environment_map.cpp.
 float srgbDecode(float encoded) {
@@ -114,7 +116,8 @@ void VulkanRenderer::prepareScene() {
       case ObjectKind::Sphere:
         if (!(spec.radius > 0)) throw InputError(file, spec.line, "objects.radius", "a sphere radius must be > 0");
         p.kind = BR_PRIM_SPHERE;
-        p.centerRadius = toVec4(spec.center, spec.radius);
+        p.center = vec3(spec.center);
+        p.radius = static_cast<float>(spec.radius);
         finite.extend(spec.center - spec.radius);
         finite.extend(spec.center + spec.radius);
         break;
@@ -123,7 +126,7 @@ void VulkanRenderer::prepareScene() {
         if (!(length > 0)) throw InputError(file, spec.line, "objects.normal", "a plane normal must not be zero");
         p.kind = BR_PRIM_PLANE;
         frame = Frame::fromAxis(spec.normal / length);
-        p.centerRadius = toVec4(spec.point, 0);
+        p.center = vec3(spec.point);
         planes = true;
         break;
       }
@@ -137,7 +140,8 @@ void VulkanRenderer::prepareScene() {
         const MassSpec& mass = scene_.spacetime.masses[static_cast<std::size_t>(spec.around)];
         frame = Frame::fromAxis(mass.axis);
         p.kind = spec.shape == DiskShape::Sdf ? BR_PRIM_SDF_DISK : BR_PRIM_THIN_DISK;
-        p.centerRadius = toVec4(mass.position, spec.outer);
+        p.center = vec3(mass.position);
+        p.radius = static_cast<float>(spec.outer);
         if (spec.shape == DiskShape::Sdf) {
           if (!(spec.thickness > 0))
             throw InputError(file, spec.line, "objects.thickness", "an sdf disk needs a thickness > 0");
@@ -149,9 +153,12 @@ void VulkanRenderer::prepareScene() {
       case ObjectKind::Mesh:
       case ObjectKind::Instances: continue;
     }
-    p.axisInner = toVec4(frame.e3, spec.type == ObjectKind::Disk ? spec.inner : 0.0);
-    p.e1Thickness = toVec4(frame.e1, spec.type == ObjectKind::Disk && spec.shape == DiskShape::Sdf ? 0.5 * spec.thickness : 0.0);
-    p.e2 = toVec4(frame.e2, 0);
+    p.axis = vec3(frame.e3);
+    p.innerRadius = spec.type == ObjectKind::Disk ? static_cast<float>(spec.inner) : 0.0f;
+    p.e1 = vec3(frame.e1);
+    const bool sdf = spec.type == ObjectKind::Disk && spec.shape == DiskShape::Sdf;
+    p.halfThickness = sdf ? static_cast<float>(0.5 * spec.thickness) : 0.0f;
+    p.e2 = vec3(frame.e2);
     primitives_.push_back(p);
   }
   if (const std::optional<Bounds3f> meshes = prepareMeshes()) {
@@ -167,16 +174,18 @@ void VulkanRenderer::prepareScene() {
   for (std::size_t i = 0; i < terms.size(); ++i) {
     const MassTerm& m = terms[i];
     GpuMass g{};
-    split(dvec4(m.center, m.mass), g.centerHi, g.centerLo);
-    split(m.a, g.spin.x, g.spin.y);
-    split(m.captureRadius, g.spin.z, g.spin.w);
+    split(m.center, g.centerHi, g.centerLo);
+    split(m.mass, g.massHi, g.massLo);
+    split(m.a, g.spinHi, g.spinLo);
+    split(m.captureRadius, g.captureHi, g.captureLo);
     split(dvec4(m.frame.e1, 0), g.frameHi[0], g.frameLo[0]);
     split(dvec4(m.frame.e2, 0), g.frameHi[1], g.frameLo[1]);
     split(dvec4(m.frame.e3, 0), g.frameHi[2], g.frameLo[2]);
     const double rPlus = spacetime_->isNewtonian() ? 2.0 * std::abs(m.mass)
                                                    : (m.captureRadius > 0 ? horizonRadius(m.mass, m.a / m.mass) : 0.0);
-    g.radii = vec4(static_cast<float>(m.captureRadius), static_cast<float>(m.bodyRadius), static_cast<float>(radii_[i]),
-                   static_cast<float>(rPlus));
+    g.bodyRadius = static_cast<float>(m.bodyRadius);
+    g.influenceRadius = static_cast<float>(radii_[i]);
+    g.horizonRadius = static_cast<float>(rPlus);
     g.object = m.object;
     masses_.push_back(g);
     world.extend(m.center - radii_[i]);
@@ -185,12 +194,18 @@ void VulkanRenderer::prepareScene() {
 
   for (const Material& m : scene_.materials) {
     GpuMaterial g{};
-    g.color = toVec4(m.color, m.emission);
+    g.color = vec3(m.color);
+    g.emission = static_cast<float>(m.emission);
     g.type = m.type == MaterialKind::Diffuse ? BR_MAT_DIFFUSE : m.type == MaterialKind::Mirror ? BR_MAT_MIRROR : BR_MAT_EMISSIVE;
     materials_.push_back(g);
   }
   if (materials_.empty()) materials_.push_back(GpuMaterial{});
-  for (const Light& l : scene_.lights) lights_.push_back({toVec4(l.position, 1), toVec4(l.intensity, 0)});
+  for (const Light& l : scene_.lights) {
+    GpuLight g{};
+    g.position = vec3(l.position);
+    g.intensity = vec3(l.intensity);
+    lights_.push_back(g);
+  }
 
   // Camera: the tetrad on the CPU (observer.cpp), as covariant basis vectors.
   const Tetrad& t = camera_->tetrad();
@@ -203,15 +218,20 @@ void VulkanRenderer::prepareScene() {
   }
   split(t.position, params_.cameraHi, params_.cameraLo);
   const double tanHalf = std::tan(0.5 * scene_.camera.fov * kPi / 180.0);
-  params_.image = vec4(static_cast<float>(scene_.render.width), static_cast<float>(scene_.render.height),
-                       static_cast<float>(tanHalf),
-                       static_cast<float>(static_cast<double>(scene_.render.width) / scene_.render.height));
+  params_.width = static_cast<float>(scene_.render.width);
+  params_.height = static_cast<float>(scene_.render.height);
+  params_.tanHalfFov = static_cast<float>(tanHalf);
+  params_.aspect = static_cast<float>(static_cast<double>(scene_.render.width) / scene_.render.height);
   if (world.empty()) world = {dvec3(-1.0), dvec3(1.0)};
   const dvec3 worldCenter = 0.5 * (world.lower + world.upper);
-  params_.world = toVec4(worldCenter, 0.5 * glm::length(world.upper - world.lower) * 1.0001);
-  params_.limits = vec4(static_cast<float>(scene_.integrator.step), static_cast<float>(scene_.vulkan.uniformStep), 1e-2f, 0);
-  params_.footprint = vec4(static_cast<float>(0.5 * camera_->pixelAngle()), static_cast<float>(camera_->pixelAngle()),
-                           static_cast<float>(shared::kPlaneExtent), static_cast<float>(shared::kSdfTolerance));
+  params_.worldCenter = vec3(worldCenter);
+  params_.worldRadius = static_cast<float>(0.5 * glm::length(world.upper - world.lower) * 1.0001);
+  params_.step = static_cast<float>(scene_.integrator.step);
+  params_.uniformStep = static_cast<float>(scene_.vulkan.uniformStep);
+  params_.constraintLimit = 1e-2f;
+  params_.skyFootprint = static_cast<float>(0.5 * camera_->pixelAngle());
+  params_.planeExtent = static_cast<float>(shared::kPlaneExtent);
+  params_.sdfTolerance = static_cast<float>(shared::kSdfTolerance);
   // Inside regions: dopri5 at the scene's tolerance (no tighter than the precision
   // follows) when the scene asks for dopri5, fixed rk4 steps for every fixed-step method.
   // The segment tolerance is the CPU renderer's (cpu_renderer.cpp), a quarter of it when
@@ -223,10 +243,12 @@ void VulkanRenderer::prepareScene() {
                                : 0.0;
   double segment = scene_.integrator.segmentTolerance;
   if (segment <= 0) segment = 0.25 * footprintSegmentTolerance(scene_, *spacetime_, *camera_);
-  params_.control = vec4(static_cast<float>(tolerance), static_cast<float>(segment), 0, 0);
-  const bool anyGeometry = !finite.empty() || planes;
-  params_.geometryLower = finite.empty() ? vec4(0, 0, 0, anyGeometry ? 1 : 0) : toVec4(finite.lower, 1);
-  params_.geometryUpper = finite.empty() ? vec4(0, 0, 0, planes ? 1 : 0) : toVec4(finite.upper, planes ? 1 : 0);
+  params_.tolerance = static_cast<float>(tolerance);
+  params_.segmentTolerance = static_cast<float>(segment);
+  params_.hasGeometry = !finite.empty() || planes ? 1 : 0;
+  params_.unboundedGeometry = planes ? 1 : 0;
+  params_.geometryLower = finite.empty() ? vec3(0.0f) : vec3(finite.lower);
+  params_.geometryUpper = finite.empty() ? vec3(0.0f) : vec3(finite.upper);
   params_.model = model_ == ModelKind::Flat ? BR_MODEL_FLAT
                   : model_ == ModelKind::Newtonian ? BR_MODEL_NEWTONIAN
                                                    : BR_MODEL_KERR_SCHILD;
@@ -280,13 +302,14 @@ std::optional<Bounds3f> VulkanRenderer::prepareMeshes() {
       boxes[k].lower = glm::min(a, glm::min(b, c));
       boxes[k].upper = glm::max(a, glm::max(b, c));
       GpuTriangle& g = tris[k];
-      g.v0 = vec4(a, std::bit_cast<float>(-1)), g.v1 = vec4(b, 0), g.v2 = vec4(c, 0);
+      g.v0 = a, g.v1 = b, g.v2 = c;
+      g.normalRecord = -1;
       if (normals) {
-        vec4* out[3] = {&triNormals[k].v0, &triNormals[k].v1, &triNormals[k].v2};
+        vec3* out[3] = {&triNormals[k].v0, &triNormals[k].v1, &triNormals[k].v2};
         for (int corner = 0; corner < 3; ++corner) {
           const dvec3 n = normalMatrix * dvec3(mesh.normals[tri[corner]]);
           const double len = glm::length(n);
-          *out[corner] = vec4(len > 0 ? vec3(n / len) : vec3(0.0f), 0.0f);
+          *out[corner] = len > 0 ? vec3(n / len) : vec3(0.0f);
         }
       }
     }
@@ -298,7 +321,7 @@ std::optional<Bounds3f> VulkanRenderer::prepareMeshes() {
       if (!normals) continue;
       // The normal record's index among normal records for now; offset past the vertex
       // records once every mesh is in (below).
-      triangles_.back().v0.w = std::bit_cast<float>(static_cast<int>(normalRecords.size()));
+      triangles_.back().normalRecord = static_cast<int>(normalRecords.size());
       normalRecords.push_back(triNormals[static_cast<std::size_t>(k)]);
     }
 
@@ -318,7 +341,7 @@ std::optional<Bounds3f> VulkanRenderer::prepareMeshes() {
   // Normal records after all vertex records, so traversal reads the vertices alone.
   const int vertexRecords = static_cast<int>(triangles_.size());
   for (GpuTriangle& t : triangles_)
-    if (const int n = std::bit_cast<int>(t.v0.w); n >= 0) t.v0.w = std::bit_cast<float>(vertexRecords + n);
+    if (t.normalRecord >= 0) t.normalRecord += vertexRecords;
   triangles_.insert(triangles_.end(), normalRecords.begin(), normalRecords.end());
   if (placements.empty()) return std::nullopt;
   std::vector<Bounds3f> boxes;
@@ -336,17 +359,18 @@ void VulkanRenderer::prepareBackground() {
   params_.skyHeight = 1;
   sky_.assign(1, vec4(0.0f));
   skyImage_.assign(1, vec4(0.0f));
-  params_.background1.w = static_cast<float>(b.intensity);
+  params_.skyIntensity = static_cast<float>(b.intensity);
   switch (b.type) {
     case BackgroundKind::Color:
       params_.backgroundKind = BR_BACKGROUND_COLOR;
-      params_.background0 = toVec4(b.color * b.intensity, 0);
+      params_.backgroundColor = vec3(b.color * b.intensity);
       return;
     case BackgroundKind::Checker:
       if (!(b.checkerSize > 0)) throw InputError(scene_.file.string(), 0, "background.size", "must be > 0 (degrees)");
       params_.backgroundKind = BR_BACKGROUND_CHECKER;
-      params_.background0 = toVec4(b.color * b.intensity, b.checkerSize);
-      params_.background1 = toVec4(b.color2 * b.intensity, b.intensity);
+      params_.backgroundColor = vec3(b.color * b.intensity);
+      params_.checkerSize = static_cast<float>(b.checkerSize);
+      params_.checkerColor2 = vec3(b.color2 * b.intensity);
       return;
     case BackgroundKind::Stars: {
       // The CPU's star field (star_field.h), uploaded: kCellCount + 1 cell starts, then
@@ -355,14 +379,13 @@ void VulkanRenderer::prepareBackground() {
         throw InputError(scene_.file.string(), 0, "background.density", "must be finite and >= 0");
       const StarField field(b.starDensity, 1.0);
       params_.backgroundKind = BR_BACKGROUND_STARS;
-      params_.background0 = vec4(0.0f);
       params_.skyWidth = StarField::kCellsPerFaceEdge;
       params_.skyHeight = static_cast<int>(field.stars().size());
       sky_.clear();
       for (int start : field.cellStart()) sky_.push_back(vec4(static_cast<float>(start), 0, 0, 0));
       for (const Star& star : field.stars()) {
-        sky_.push_back(toVec4(star.direction, 0));
-        sky_.push_back(toVec4(star.tint * star.flux, 0));
+        sky_.push_back(vec4(vec3(star.direction), 0.0f));
+        sky_.push_back(vec4(vec3(star.tint * star.flux), 0.0f));
       }
       return;
     }
@@ -521,7 +544,7 @@ Film VulkanRenderer::render(VulkanStats* stats) {
   const int w = scene_.render.width, h = scene_.render.height;
   VulkanStats st;
   st.device = context_->info().name;
-  st.tolerance = params_.control.x;
+  st.tolerance = params_.tolerance;
   const auto groups = [](int n) { return static_cast<std::uint32_t>((n + BR_LOCAL_SIZE - 1) / BR_LOCAL_SIZE); };
   // Bands are whole rows of workgroups (a multiple of BR_LOCAL_SIZE rows) except the last,
   // so no workgroup straddles a band edge with idle lanes.
@@ -572,8 +595,8 @@ Film VulkanRenderer::render(VulkanStats* stats) {
       const std::size_t k = static_cast<std::size_t>(j) * w + i;
       const GpuPixel& g = out[k];
       PixelResult p;
-      p.color = dvec3(vec3(g.color));
-      p.alpha = g.color.w;
+      p.color = dvec3(g.color);
+      p.alpha = g.alpha;
       int raw = static_cast<int>(g.fate);
       if (raw >= BR_FATE_LOOP_CAP) {
         raw -= BR_FATE_LOOP_CAP;
@@ -583,21 +606,21 @@ Film VulkanRenderer::render(VulkanStats* stats) {
       p.fate = static_cast<Fate>(fate);
       p.id = static_cast<int>(g.id);
       p.steps = g.steps;
-      p.escape = dvec3(vec3(g.escape));
-      p.constraint = g.escape.w;
-      p.hit = dvec3(vec3(g.hit));
+      p.escape = dvec3(g.escape);
+      p.constraint = g.constraint;
+      p.hit = dvec3(g.hit);
       film.set(i, j, p);
       ++st.fates[static_cast<std::size_t>(fate)];
       st.steps += static_cast<std::int64_t>(g.steps);
-      st.stepsInside += static_cast<std::int64_t>(g.hit.w);
-      st.rejected += static_cast<std::int64_t>(g.cycles.w);
+      st.stepsInside += static_cast<std::int64_t>(g.stepsInside);
+      st.rejected += static_cast<std::int64_t>(g.rejected);
       st.queries += static_cast<std::int64_t>(g.queries);
-      st.pixelStepsOutside[k] = g.steps - g.hit.w;
+      st.pixelStepsOutside[k] = g.steps - g.stepsInside;
       if (clocked_) {
-        st.cyclesTotal += g.cycles.x;
-        st.cyclesQueries += g.cycles.y;
-        st.cyclesSteps += g.cycles.z;
-        st.pixelCycles[k] = g.cycles.x;
+        st.cyclesTotal += g.cycles;
+        st.cyclesQueries += g.queryCycles;
+        st.cyclesSteps += g.stepCycles;
+        st.pixelCycles[k] = g.cycles;
       }
     }
   st.subgroupSize = static_cast<int>(context_->subgroupSize());
