@@ -2,18 +2,10 @@
 
 #include "core/error.h"
 #include "core/progress.h"
-#include "image/star_field.h"
-#include "render/influence.h"
 #include "render/render_setup.h"
-#include "render/scene_bounds.h"
-#include "scene/mesh.h"
-#include "spacetime/orbits.h"
-#include "vulkan/bvh_builder.h"
 #include "vulkan/capabilities.h"
 
-#include <OpenImageIO/imageio.h>
 #include <fmt/format.h>
-#include <shared/primitives.h>
 
 #include <algorithm>
 #include <chrono>
@@ -32,24 +24,6 @@ using namespace gpu;
 
 namespace {
 
-// x = hi + lo (gpu_scene.h).
-void split(double x, float& hi, float& lo) {
-  hi = static_cast<float>(x);
-  lo = static_cast<float>(x - static_cast<double>(hi));
-}
-void split(const dvec3& v, vec3& hi, vec3& lo) {
-  for (int i = 0; i < 3; ++i) split(v[i], hi[i], lo[i]);
-}
-void split(const dvec4& v, vec4& hi, vec4& lo) {
-  for (int i = 0; i < 4; ++i) split(v[i], hi[i], lo[i]);
-}
-
-// sRGB decoding (IEC 61966-2-1:1999), as environment_map.cpp.
-float srgbDecode(float encoded) {
-  if (encoded <= 0.04045f) return encoded / 12.92f;
-  return std::pow((encoded + 0.055f) / 1.055f, 2.4f);
-}
-
 constexpr int kProbeStride = 18;  // probe.comp
 
 // What each binding's buffer holds, for out-of-memory messages (vk::Buffer).
@@ -67,10 +41,6 @@ std::string bufferPurpose(int binding) {
 
 }  // namespace
 
-// The tightest dopri5 tolerance each precision can follow (docs/vulkan.md): below it the
-// error estimate and the accumulated position are swamped by rounding.
-double gpuToleranceFloor(VulkanPrecision precision) { return precision == VulkanPrecision::Fp64 ? 1e-12 : 1e-6; }
-
 VulkanRenderer::VulkanRenderer(const Scene& scene, const VulkanOptions& options)
     : VulkanRenderer(makeRenderSetup(scene), options) {}
 
@@ -81,7 +51,7 @@ VulkanRenderer::VulkanRenderer(RenderSetup setup, const VulkanOptions& options)
       spacetime_(std::move(setup.spacetime)),
       camera_(std::move(setup.camera)) {
   checkVulkanCapabilities(scene_);
-  prepareScene();
+  gpu_ = buildGpuScene(scene_, model_, *spacetime_, *camera_);
   vk::ContextOptions co;
   co.device = options_.device >= 0 ? options_.device : scene_.vulkan.device;
   co.validation = options_.validation;
@@ -97,327 +67,6 @@ VulkanRenderer::~VulkanRenderer() {
   buffers_.clear();
   skyTexture_.reset();
   context_.reset();
-}
-
-void VulkanRenderer::prepareScene() {
-  const auto& terms = spacetime_->masses();
-
-  // Analytic primitives (EmbreeScene::addAnalytic semantics and checks).
-  const std::string file = scene_.file.string();
-  Bounds3d finite;
-  bool planes = false;
-  for (std::size_t o = 0; o < scene_.objects.size(); ++o) {
-    const ObjectSpec& spec = scene_.objects[o];
-    GpuPrimitive p{};
-    p.object = static_cast<int>(o);
-    p.material = spec.material;
-    Frame frame;
-    switch (spec.type) {
-      case ObjectKind::Sphere:
-        if (!(spec.radius > 0)) throw InputError(file, spec.line, "objects.radius", "a sphere radius must be > 0");
-        p.kind = BR_PRIM_SPHERE;
-        p.center = vec3(spec.center);
-        p.radius = static_cast<float>(spec.radius);
-        finite.extend(spec.center - spec.radius);
-        finite.extend(spec.center + spec.radius);
-        break;
-      case ObjectKind::Plane: {
-        const double length = glm::length(spec.normal);
-        if (!(length > 0)) throw InputError(file, spec.line, "objects.normal", "a plane normal must not be zero");
-        p.kind = BR_PRIM_PLANE;
-        frame = Frame::fromAxis(spec.normal / length);
-        p.center = vec3(spec.point);
-        planes = true;
-        break;
-      }
-      case ObjectKind::Disk: {
-        if (spec.around < 0 || spec.around >= static_cast<int>(scene_.spacetime.masses.size()))
-          throw InputError(file, spec.line, "objects.around",
-                           fmt::format("a disk lies around mass {}, but the scene has {} masses", spec.around,
-                                       scene_.spacetime.masses.size()));
-        if (!(spec.outer > spec.inner) || spec.inner < 0)
-          throw InputError(file, spec.line, "objects.outer", "a disk needs 0 <= inner < outer");
-        const MassSpec& mass = scene_.spacetime.masses[static_cast<std::size_t>(spec.around)];
-        frame = Frame::fromAxis(mass.axis);
-        p.kind = spec.shape == DiskShape::Sdf ? BR_PRIM_SDF_DISK : BR_PRIM_THIN_DISK;
-        p.center = vec3(mass.position);
-        p.radius = static_cast<float>(spec.outer);
-        if (spec.shape == DiskShape::Sdf) {
-          if (!(spec.thickness > 0))
-            throw InputError(file, spec.line, "objects.thickness", "an sdf disk needs a thickness > 0");
-        }
-        finite.extend(mass.position - spec.outer);
-        finite.extend(mass.position + spec.outer);
-        break;
-      }
-      case ObjectKind::Mesh:
-      case ObjectKind::Instances: continue;
-    }
-    p.axis = vec3(frame.e3);
-    p.innerRadius = spec.type == ObjectKind::Disk ? static_cast<float>(spec.inner) : 0.0f;
-    p.e1 = vec3(frame.e1);
-    const bool sdf = spec.type == ObjectKind::Disk && spec.shape == DiskShape::Sdf;
-    p.halfThickness = sdf ? static_cast<float>(0.5 * spec.thickness) : 0.0f;
-    p.e2 = vec3(frame.e2);
-    primitives_.push_back(p);
-  }
-  if (const std::optional<Bounds3f> meshes = prepareMeshes()) {
-    finite.extend(dvec3(meshes->lower));
-    finite.extend(dvec3(meshes->upper));
-  }
-
-  // Influence regions.
-  radii_ = bendray::influenceRadii(terms, influenceInput(scene_, terms, camera_->pixelAngle(), {finite, planes}));
-
-  // Masses.
-  Bounds3d world = finite;
-  for (std::size_t i = 0; i < terms.size(); ++i) {
-    const MassTerm& m = terms[i];
-    GpuMass g{};
-    split(m.center, g.centerHi, g.centerLo);
-    split(m.mass, g.massHi, g.massLo);
-    split(m.a, g.spinHi, g.spinLo);
-    split(m.captureRadius, g.captureHi, g.captureLo);
-    split(dvec4(m.frame.e1, 0), g.frameHi[0], g.frameLo[0]);
-    split(dvec4(m.frame.e2, 0), g.frameHi[1], g.frameLo[1]);
-    split(dvec4(m.frame.e3, 0), g.frameHi[2], g.frameLo[2]);
-    const double rPlus = spacetime_->isNewtonian() ? 2.0 * std::abs(m.mass)
-                                                   : (m.captureRadius > 0 ? horizonRadius(m.mass, m.a / m.mass) : 0.0);
-    g.bodyRadius = static_cast<float>(m.bodyRadius);
-    g.influenceRadius = static_cast<float>(radii_[i]);
-    g.horizonRadius = static_cast<float>(rPlus);
-    g.object = m.object;
-    masses_.push_back(g);
-    world.extend(m.center - radii_[i]);
-    world.extend(m.center + radii_[i]);
-  }
-
-  for (const Material& m : scene_.materials) {
-    GpuMaterial g{};
-    g.color = vec3(m.color);
-    g.emission = static_cast<float>(m.emission);
-    g.type = m.type == MaterialKind::Diffuse ? BR_MAT_DIFFUSE : m.type == MaterialKind::Mirror ? BR_MAT_MIRROR : BR_MAT_EMISSIVE;
-    materials_.push_back(g);
-  }
-  if (materials_.empty()) materials_.push_back(GpuMaterial{});
-  for (const Light& l : scene_.lights) {
-    GpuLight g{};
-    g.position = vec3(l.position);
-    g.intensity = vec3(l.intensity);
-    lights_.push_back(g);
-  }
-
-  // Camera: the tetrad on the CPU (observer.cpp), as covariant basis vectors.
-  const Tetrad& t = camera_->tetrad();
-  const dmat4& g = t.metric;
-  const dvec4 cov[4] = {g * (-t.u), g * t.right, g * t.up, g * t.forward};
-  const dvec4 con[4] = {t.u, t.right, t.up, t.forward};
-  for (int c = 0; c < 4; ++c) {
-    split(cov[c], params_.covariantHi[c], params_.covariantLo[c]);
-    split(con[c], params_.contravariantHi[c], params_.contravariantLo[c]);
-  }
-  split(t.position, params_.cameraHi, params_.cameraLo);
-  const double tanHalf = std::tan(0.5 * scene_.camera.fov * kPi / 180.0);
-  params_.width = static_cast<float>(scene_.render.width);
-  params_.height = static_cast<float>(scene_.render.height);
-  params_.tanHalfFov = static_cast<float>(tanHalf);
-  params_.aspect = static_cast<float>(static_cast<double>(scene_.render.width) / scene_.render.height);
-  if (world.empty()) world = {dvec3(-1.0), dvec3(1.0)};
-  const dvec3 worldCenter = 0.5 * (world.lower + world.upper);
-  params_.worldCenter = vec3(worldCenter);
-  params_.worldRadius = static_cast<float>(0.5 * glm::length(world.upper - world.lower) * 1.0001);
-  params_.step = static_cast<float>(scene_.integrator.step);
-  params_.uniformStep = static_cast<float>(scene_.vulkan.uniformStep);
-  params_.constraintLimit = 1e-2f;
-  params_.skyFootprint = static_cast<float>(0.5 * camera_->pixelAngle());
-  params_.planeExtent = static_cast<float>(shared::kPlaneExtent);
-  params_.sdfTolerance = static_cast<float>(shared::kSdfTolerance);
-  // Inside regions: dopri5 at the scene's tolerance (no tighter than the precision
-  // follows) when the scene asks for dopri5, fixed rk4 steps for every fixed-step method.
-  // The segment tolerance is the CPU renderer's (cpu_renderer.cpp), a quarter of it when
-  // derived from the pixel footprint: the kernel intersects the chord itself where the CPU
-  // refines the hit on the curve, so its chords must stay closer to the curve (with the
-  // CPU's value, 0.7 % of the pixels of the 1000-bunny scene changed fate at silhouettes).
-  const double tolerance = scene_.integrator.method == IntegratorKind::Dopri5
-                               ? std::max(scene_.integrator.tolerance, gpuToleranceFloor(scene_.vulkan.precision))
-                               : 0.0;
-  double segment = scene_.integrator.segmentTolerance;
-  if (segment <= 0) segment = 0.25 * footprintSegmentTolerance(scene_, *spacetime_, *camera_);
-  params_.tolerance = static_cast<float>(tolerance);
-  params_.segmentTolerance = static_cast<float>(segment);
-  params_.hasGeometry = !finite.empty() || planes ? 1 : 0;
-  params_.unboundedGeometry = planes ? 1 : 0;
-  params_.geometryLower = finite.empty() ? vec3(0.0f) : vec3(finite.lower);
-  params_.geometryUpper = finite.empty() ? vec3(0.0f) : vec3(finite.upper);
-  params_.model = model_ == ModelKind::Flat ? BR_MODEL_FLAT
-                  : model_ == ModelKind::Newtonian ? BR_MODEL_NEWTONIAN
-                                                   : BR_MODEL_KERR_SCHILD;
-  params_.mode = scene_.vulkan.mode == VulkanMode::Uniform ? BR_MODE_UNIFORM : BR_MODE_ADAPTIVE;
-  params_.massCount = static_cast<int>(masses_.size());
-  params_.primitiveCount = static_cast<int>(primitives_.size());
-  params_.materialCount = static_cast<int>(materials_.size());
-  params_.lightCount = static_cast<int>(lights_.size());
-  params_.instanceCount = static_cast<int>(instances_.size());
-  params_.maxSteps = scene_.integrator.maxSteps;
-  params_.loopProbe = 2;
-  params_.maxBounces = scene_.render.maxBounces;
-  params_.samples = scene_.render.samples;
-  params_.seedLo = static_cast<int>(static_cast<std::uint32_t>(scene_.render.seed & 0xffffffffu));
-  params_.seedHi = static_cast<int>(static_cast<std::uint32_t>(scene_.render.seed >> 32));
-  prepareBackground();
-}
-
-std::optional<Bounds3f> VulkanRenderer::prepareMeshes() {
-  params_.tlasRoot = 0;
-  std::vector<GpuTriangle> normalRecords;
-  struct Placement {
-    GpuInstance instance;
-    Bounds3f box;
-  };
-  std::vector<Placement> placements;
-  const std::string file = scene_.file.string();
-  for (std::size_t o = 0; o < scene_.objects.size(); ++o) {
-    const ObjectSpec& spec = scene_.objects[o];
-    if (spec.type != ObjectKind::Mesh && spec.type != ObjectKind::Instances) continue;
-    if (spec.type == ObjectKind::Instances && spec.instances.empty()) continue;
-    const bool plain = spec.type == ObjectKind::Mesh;
-    if (plain && (!(std::abs(glm::determinant(dmat3(spec.transform))) > 0) || !std::isfinite(glm::determinant(spec.transform))))
-      throw InputError(file, spec.line, "objects.transform", "the mesh transform is singular or not finite");
-    for (const dmat4& m : spec.instances)
-      if (!(std::abs(glm::determinant(dmat3(m))) > 0) || !std::isfinite(glm::determinant(m)))
-        throw InputError(file, spec.line, "objects.instances", "an instance matrix is singular or not finite");
-    const TriangleMesh mesh = loadObjectMesh(spec);
-    // Plain meshes in world space (the transform baked in, as the CPU does); instanced
-    // meshes once, in object space.
-    const dmat4 toSpace = plain ? spec.transform : dmat4(1.0);
-    const dmat3 normalMatrix = glm::transpose(glm::inverse(dmat3(toSpace)));
-    std::vector<vec3> positions(mesh.positions.size());
-    for (std::size_t v = 0; v < positions.size(); ++v) positions[v] = vec3(dvec3(toSpace * dvec4(dvec3(mesh.positions[v]), 1.0)));
-    const bool normals = mesh.normals.size() == mesh.positions.size();
-    std::vector<Bounds3f> boxes(mesh.triangles.size());
-    std::vector<GpuTriangle> tris(mesh.triangles.size()), triNormals(normals ? mesh.triangles.size() : 0);
-    for (std::size_t k = 0; k < mesh.triangles.size(); ++k) {
-      const glm::uvec3 tri = mesh.triangles[k];
-      const vec3 a = positions[tri.x], b = positions[tri.y], c = positions[tri.z];
-      boxes[k].lower = glm::min(a, glm::min(b, c));
-      boxes[k].upper = glm::max(a, glm::max(b, c));
-      GpuTriangle& g = tris[k];
-      g.v0 = a, g.v1 = b, g.v2 = c;
-      g.normalRecord = -1;
-      if (normals) {
-        vec3* out[3] = {&triNormals[k].v0, &triNormals[k].v1, &triNormals[k].v2};
-        for (int corner = 0; corner < 3; ++corner) {
-          const dvec3 n = normalMatrix * dvec3(mesh.normals[tri[corner]]);
-          const double len = glm::length(n);
-          *out[corner] = len > 0 ? vec3(n / len) : vec3(0.0f);
-        }
-      }
-    }
-    std::vector<int> order;
-    const int offset = static_cast<int>(triangles_.size());
-    const BvhRoot root = buildBvh(boxes, offset, nodes_, order);
-    for (int k : order) {
-      triangles_.push_back(tris[static_cast<std::size_t>(k)]);
-      if (!normals) continue;
-      // The normal record's index among normal records for now; offset past the vertex
-      // records once every mesh is in (below).
-      triangles_.back().normalRecord = static_cast<int>(normalRecords.size());
-      normalRecords.push_back(triNormals[static_cast<std::size_t>(k)]);
-    }
-
-    const std::vector<dmat4> matrices = plain ? std::vector<dmat4>{dmat4(1.0)} : spec.instances;
-    for (const dmat4& m : matrices) {
-      Placement p{};
-      p.instance.worldToObject = mat4(glm::inverse(m));
-      p.instance.normalToWorld = mat4(dmat4(glm::transpose(glm::inverse(dmat3(m)))));
-      p.instance.blasRoot = root.ref;
-      p.instance.object = static_cast<int>(o);
-      p.instance.material = spec.material;
-      p.instance.identity = plain ? 1 : 0;
-      p.box = placementBounds(root.box, m);
-      placements.push_back(p);
-    }
-  }
-  // Normal records after all vertex records, so traversal reads the vertices alone.
-  const int vertexRecords = static_cast<int>(triangles_.size());
-  for (GpuTriangle& t : triangles_)
-    if (t.normalRecord >= 0) t.normalRecord += vertexRecords;
-  triangles_.insert(triangles_.end(), normalRecords.begin(), normalRecords.end());
-  if (placements.empty()) return std::nullopt;
-  std::vector<Bounds3f> boxes;
-  for (const Placement& p : placements) boxes.push_back(p.box);
-  std::vector<int> order;
-  const BvhRoot tlas = buildBvh(boxes, 0, nodes_, order);
-  params_.tlasRoot = tlas.ref;
-  for (int k : order) instances_.push_back(placements[static_cast<std::size_t>(k)].instance);
-  return tlas.box;
-}
-
-void VulkanRenderer::prepareBackground() {
-  const BackgroundSettings& b = scene_.background;
-  params_.skyWidth = 1;
-  params_.skyHeight = 1;
-  sky_.assign(1, vec4(0.0f));
-  skyImage_.assign(1, vec4(0.0f));
-  params_.skyIntensity = static_cast<float>(b.intensity);
-  switch (b.type) {
-    case BackgroundKind::Color:
-      params_.backgroundKind = BR_BACKGROUND_COLOR;
-      params_.backgroundColor = vec3(b.color * b.intensity);
-      return;
-    case BackgroundKind::Checker:
-      if (!(b.checkerSize > 0)) throw InputError(scene_.file.string(), 0, "background.size", "must be > 0 (degrees)");
-      params_.backgroundKind = BR_BACKGROUND_CHECKER;
-      params_.backgroundColor = vec3(b.color * b.intensity);
-      params_.checkerSize = static_cast<float>(b.checkerSize);
-      params_.checkerColor2 = vec3(b.color2 * b.intensity);
-      return;
-    case BackgroundKind::Stars: {
-      // The CPU's star field (star_field.h), uploaded: kCellCount + 1 cell starts, then
-      // two texels per star (direction; tint x flux). The kernel sums the same kernels.
-      if (!(b.starDensity >= 0) || !std::isfinite(b.starDensity))
-        throw InputError(scene_.file.string(), 0, "background.density", "must be finite and >= 0");
-      const StarField field(b.starDensity, 1.0);
-      params_.backgroundKind = BR_BACKGROUND_STARS;
-      params_.skyWidth = StarField::kCellsPerFaceEdge;
-      params_.skyHeight = static_cast<int>(field.stars().size());
-      sky_.clear();
-      for (int start : field.cellStart()) sky_.push_back(vec4(static_cast<float>(start), 0, 0, 0));
-      for (const Star& star : field.stars()) {
-        sky_.push_back(vec4(vec3(star.direction), 0.0f));
-        sky_.push_back(vec4(vec3(star.tint * star.flux), 0.0f));
-      }
-      return;
-    }
-    case BackgroundKind::Image: break;
-  }
-  params_.backgroundKind = BR_BACKGROUND_IMAGE;
-  auto in = OIIO::ImageInput::open(b.path.string());
-  if (!in)
-    throw InputError(scene_.file.string(), 0, "background.path",
-                     fmt::format("'{}': cannot read the image ({})", b.path.string(), OIIO::geterror()));
-  const OIIO::ImageSpec spec = in->spec();
-  if (spec.width != 2 * spec.height)
-    throw RuntimeError(fmt::format("the Vulkan backend reads equirectangular skies only (width = 2 x height); '{}' is "
-                                   "{} x {}: use --backend cpu",
-                                   b.path.string(), spec.width, spec.height));
-  const int channels = spec.nchannels;
-  std::vector<float> pixels(static_cast<std::size_t>(spec.width) * spec.height * channels);
-  if (!in->read_image(0, 0, 0, channels, OIIO::TypeDesc::FLOAT, pixels.data()))
-    throw RuntimeError(fmt::format("cannot read the pixels of '{}': {}", b.path.string(), in->geterror()));
-  const bool srgb = !spec.format.is_floating_point();
-  skyImage_.assign(static_cast<std::size_t>(spec.width) * spec.height, vec4(0.0f));
-  for (std::size_t k = 0; k < skyImage_.size(); ++k)
-    for (int c = 0; c < 3; ++c) {
-      const float v = pixels[k * channels + (channels >= 3 ? c : 0)];
-      skyImage_[k][c] = srgb ? srgbDecode(v) : v;
-    }
-  params_.skyWidth = spec.width;
-  params_.skyHeight = spec.height;
-  // environment_map.cpp: look up the map at the world direction turned by -rotation.
-  const double theta = b.rotation * kPi / 180.0;
-  const double c = std::cos(theta), s = std::sin(theta);
-  params_.worldToSky = mat4(glm::mat3(dmat3(dvec3(c, 0, s), dvec3(0, 1, 0), dvec3(-s, 0, c))));
 }
 
 int gpuChunkShift(std::size_t count, std::size_t elementBytes, std::uint64_t limitBytes) {
@@ -442,8 +91,8 @@ void VulkanRenderer::prepareBuffers() {
   auto vecBytes = [](const auto& v) { return v.size() * sizeof(v[0]); };
   std::uint64_t limit = std::min(context_->maxStorageBufferRange(), context_->maxAllocationBytes());
   if (options_.chunkBytes > 0) limit = std::min<std::uint64_t>(limit, options_.chunkBytes);
-  params_.nodeChunkShift = gpuChunkShift(nodes_.size(), sizeof(GpuBvhNode), limit);
-  params_.triangleChunkShift = gpuChunkShift(triangles_.size(), sizeof(GpuTriangle), limit);
+  gpu_.params.nodeChunkShift = gpuChunkShift(gpu_.nodes.size(), sizeof(GpuBvhNode), limit);
+  gpu_.params.triangleChunkShift = gpuChunkShift(gpu_.triangles.size(), sizeof(GpuTriangle), limit);
   // The buffers of a split array (chunk 0 always, even empty), their count returned; the
   // kernel binds chunks past the array's end to chunk 0's buffer.
   auto makeChunks = [&](int first, int rest, const auto& v, int shift) {
@@ -455,25 +104,25 @@ void VulkanRenderer::prepareBuffers() {
     }
     return made;
   };
-  make(BR_BINDING_PARAMS, &params_, sizeof(params_));
-  make(BR_BINDING_MASSES, masses_.data(), vecBytes(masses_));
-  make(BR_BINDING_PRIMITIVES, primitives_.data(), vecBytes(primitives_));
-  make(BR_BINDING_MATERIALS, materials_.data(), vecBytes(materials_));
-  make(BR_BINDING_LIGHTS, lights_.data(), vecBytes(lights_));
-  nodeChunks_ = makeChunks(BR_BINDING_NODES, BR_BINDING_NODES_1, nodes_, params_.nodeChunkShift);
-  triangleChunks_ = makeChunks(BR_BINDING_TRIANGLES, BR_BINDING_TRIANGLES_1, triangles_, params_.triangleChunkShift);
+  make(BR_BINDING_PARAMS, &gpu_.params, sizeof(gpu_.params));
+  make(BR_BINDING_MASSES, gpu_.masses.data(), vecBytes(gpu_.masses));
+  make(BR_BINDING_PRIMITIVES, gpu_.primitives.data(), vecBytes(gpu_.primitives));
+  make(BR_BINDING_MATERIALS, gpu_.materials.data(), vecBytes(gpu_.materials));
+  make(BR_BINDING_LIGHTS, gpu_.lights.data(), vecBytes(gpu_.lights));
+  nodeChunks_ = makeChunks(BR_BINDING_NODES, BR_BINDING_NODES_1, gpu_.nodes, gpu_.params.nodeChunkShift);
+  triangleChunks_ = makeChunks(BR_BINDING_TRIANGLES, BR_BINDING_TRIANGLES_1, gpu_.triangles, gpu_.params.triangleChunkShift);
   // On the device now and not read again: a large mesh's flattened BVH and triangles
   // would otherwise stay in host memory for the renderer's life.
-  std::vector<GpuBvhNode>().swap(nodes_);
-  std::vector<GpuTriangle>().swap(triangles_);
-  make(BR_BINDING_INSTANCES, instances_.data(), vecBytes(instances_));
-  make(BR_BINDING_SKY, sky_.data(), vecBytes(sky_));
+  std::vector<GpuBvhNode>().swap(gpu_.nodes);
+  std::vector<GpuTriangle>().swap(gpu_.triangles);
+  make(BR_BINDING_INSTANCES, gpu_.instances.data(), vecBytes(gpu_.instances));
+  make(BR_BINDING_SKY, gpu_.sky.data(), vecBytes(gpu_.sky));
   const std::size_t pixels = static_cast<std::size_t>(scene_.render.width) * scene_.render.height;
   make(BR_BINDING_PIXELS, nullptr, pixels * sizeof(GpuPixel));
-  const bool imageSky = params_.backgroundKind == BR_BACKGROUND_IMAGE;
-  skyTexture_ = std::make_unique<vk::Image>(*context_, imageSky ? params_.skyWidth : 1, imageSky ? params_.skyHeight : 1,
-                                            &skyImage_[0][0], "the sky image");
-  std::vector<vec4>().swap(skyImage_);  // on the device now: the host copy is not read again
+  const bool imageSky = gpu_.params.backgroundKind == BR_BACKGROUND_IMAGE;
+  skyTexture_ = std::make_unique<vk::Image>(*context_, imageSky ? gpu_.params.skyWidth : 1, imageSky ? gpu_.params.skyHeight : 1,
+                                            &gpu_.skyImage[0][0], "the sky image");
+  std::vector<vec4>().swap(gpu_.skyImage);  // on the device now: the host copy is not read again
 
   const bool fp64 = scene_.vulkan.precision == VulkanPrecision::Fp64;
   std::vector<std::uint32_t> bindings;
@@ -544,7 +193,7 @@ Film VulkanRenderer::render(VulkanStats* stats) {
   const int w = scene_.render.width, h = scene_.render.height;
   VulkanStats st;
   st.device = context_->info().name;
-  st.tolerance = params_.tolerance;
+  st.tolerance = gpu_.params.tolerance;
   const auto groups = [](int n) { return static_cast<std::uint32_t>((n + BR_LOCAL_SIZE - 1) / BR_LOCAL_SIZE); };
   // Bands are whole rows of workgroups (a multiple of BR_LOCAL_SIZE rows) except the last,
   // so no workgroup straddles a band edge with idle lanes.
@@ -626,7 +275,7 @@ Film VulkanRenderer::render(VulkanStats* stats) {
   st.subgroupSize = static_cast<int>(context_->subgroupSize());
   st.laneOccupancy = laneOccupancy(film, bands, st.subgroupSize);
   st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  st.influenceRadii = radii_;
+  st.influenceRadii = gpu_.influenceRadii;
   st.validationErrors = context_->validationErrors();
   st.validationWarnings = context_->validationWarnings();
   film.metadata["bendray:backend"] = "vulkan";

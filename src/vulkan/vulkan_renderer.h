@@ -7,7 +7,7 @@
 #include "render/render_setup.h"
 #include "scene/scene.h"
 #include "spacetime/spacetime.h"
-#include "vulkan/bvh_builder.h"
+#include "vulkan/gpu_scene_builder.h"
 #include "vulkan/vulkan_context.h"
 
 #include <shared/gpu_scene.h>
@@ -15,7 +15,6 @@
 #include <array>
 #include <cstdint>
 #include <memory>
-#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -56,9 +55,6 @@ struct VulkanOptions {
 // power of two of elements that fits, grown past the limit (vk::Buffer then warns) only
 // where BR_CHUNKS chunks would not hold them all.
 int gpuChunkShift(std::size_t count, std::size_t elementBytes, std::uint64_t limitBytes);
-
-// The tightest dopri5 tolerance the kernels follow in each precision (docs/vulkan.md).
-double gpuToleranceFloor(VulkanPrecision precision);
 
 struct VulkanStats {
   std::string device;
@@ -126,14 +122,11 @@ class VulkanRenderer {
   const vk::Context& context() const { return *context_; }
   const Spacetime& spacetime() const { return *spacetime_; }
   const Camera& camera() const { return *camera_; }
-  const std::vector<double>& influenceRadii() const { return radii_; }
+  const std::vector<double>& influenceRadii() const { return gpu_.influenceRadii; }
   ModelKind model() const { return model_; }
 
  private:
   VulkanRenderer(RenderSetup setup, const VulkanOptions& options);
-  void prepareScene();
-  std::optional<Bounds3f> prepareMeshes();  // the box of every mesh placement, none without meshes
-  void prepareBackground();
   void prepareBuffers();
 
   Scene scene_;
@@ -144,18 +137,9 @@ class VulkanRenderer {
   ModelKind model_;
   std::unique_ptr<Spacetime> spacetime_;
   std::unique_ptr<Camera> camera_;
-  std::vector<double> radii_;
-
-  gpu::GpuParams params_{};
-  std::vector<gpu::GpuMass> masses_;
-  std::vector<gpu::GpuPrimitive> primitives_;
-  std::vector<gpu::GpuMaterial> materials_;
-  std::vector<gpu::GpuLight> lights_;
-  std::vector<gpu::GpuBvhNode> nodes_;          // until uploaded (prepareBuffers)
-  std::vector<gpu::GpuTriangle> triangles_;     // until uploaded
-  std::vector<gpu::GpuInstance> instances_;
-  std::vector<gpu::vec4> sky_;       // the star field (BR_BINDING_SKY)
-  std::vector<gpu::vec4> skyImage_;  // the image sky's texels (skyWidth x skyHeight) until uploaded
+  // The packed scene (buildGpuScene); its nodes, triangles and sky image are freed once
+  // they are on the device (prepareBuffers).
+  GpuScene gpu_;
 
   std::unique_ptr<vk::Context> context_;
   std::unique_ptr<vk::ComputeKernel> kernel_;
