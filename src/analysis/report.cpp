@@ -1,6 +1,7 @@
 #include "analysis/report.h"
 
 #include "analysis/text_files.h"
+#include "core/atomic_file.h"
 #include "core/error.h"
 
 #include <fmt/format.h>
@@ -245,7 +246,7 @@ fs::path writeReport(const fs::path& dir) {
   else if (fs::exists(dir / "profile.json")) html = page("bendray profile: " + dir.filename().string(), profileBody(dir));
   else throw InputError(dir.string(), 0, "", "neither results.csv (a sweep) nor profile.json (a profile) is in this folder");
   const fs::path out = dir / "report.html";
-  writeTextAtomic(out, html);
+  writeFileAtomic(out, html);
   return out;
 }
 

@@ -1,5 +1,5 @@
-// Text outputs of the analysis commands (JSON, CSV, HTML), written completely or not at
-// all, and the base64 that embeds images in the report.
+// Reading whole input files, the base64 that embeds images in the report, and a content
+// hash. Outputs are written through writeFileAtomic (core/atomic_file.h).
 #pragma once
 
 #include <cstdint>
@@ -9,13 +9,6 @@
 #include <vector>
 
 namespace bendray {
-
-// Writes `text` to a temporary file beside `file`, then renames it over `file`.
-// Throws RuntimeError when that fails.
-void writeTextAtomic(const std::filesystem::path& file, std::string_view text);
-
-// Gives a temporary file the permissions of an ordinary new file (0666 & ~umask).
-void makeReadable(const std::filesystem::path& file);
 
 // The whole file as bytes; throws InputError naming it when it cannot be read.
 std::string readWholeFile(const std::filesystem::path& file);

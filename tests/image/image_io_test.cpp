@@ -3,6 +3,7 @@
 
 #include "core/error.h"
 #include "image_test_util.h"
+#include "unprivileged.h"
 
 #include <OpenImageIO/imageio.h>
 #include <gtest/gtest.h>
@@ -164,16 +165,39 @@ TEST(ImageIo, WritingIntoAMissingDirectoryThrowsAndLeavesNothing) {
   EXPECT_EQ(dir.entries(), std::vector<std::string>{"plain"});
 }
 
+// Run as an unprivileged user (root, as in CI, writes into read-only directories): the
+// write is refused, no temporary is left and the old file keeps its bytes. Everything
+// that touches OpenImageIO runs in the child, which owns the directory.
 TEST(ImageIo, WritingIntoAReadOnlyDirectoryThrowsAndLeavesNoTemporary) {
-  if (geteuid() == 0) GTEST_SKIP() << "root writes into read-only directories";
   TempDir dir;
-  writeFilm(makeFilm(), dir / "film.exr");
-  const std::string before = fileBytes(dir / "film.exr");
-  std::filesystem::permissions(dir.path(), std::filesystem::perms::owner_read | std::filesystem::perms::owner_exec);
-  EXPECT_THROW(writeFilm(makeFilm(), dir / "film.exr"), RuntimeError);
+  const int status = test::runUnprivileged(dir.path(), [&] {
+    for (const std::string name : {"film.exr", "film.png"}) {
+      try {
+        writeFilm(makeFilm(), dir / name);
+      } catch (...) {
+        return 10;  // a writable directory must take the file
+      }
+    }
+    const std::string exr = fileBytes(dir / "film.exr"), png = fileBytes(dir / "film.png");
+    std::filesystem::permissions(dir.path(), std::filesystem::perms::owner_read | std::filesystem::perms::owner_exec);
+    for (const std::string name : {"film.exr", "film.png", "new.exr"}) {
+      try {
+        writeFilm(makeFilm(), dir / name);
+        return 11;  // the write was not refused
+      } catch (const RuntimeError&) {
+      }
+    }
+    if (dir.entries() != std::vector<std::string>{"film.exr", "film.png"}) return 12;
+    if (fileBytes(dir / "film.exr") != exr || fileBytes(dir / "film.png") != png) return 13;
+    return 0;
+  });
   std::filesystem::permissions(dir.path(), std::filesystem::perms::owner_all);
-  EXPECT_EQ(dir.entries(), std::vector<std::string>{"film.exr"});
-  EXPECT_EQ(fileBytes(dir / "film.exr"), before);
+  EXPECT_NE(status, test::kCannotDropPrivileges) << "could not run the test as an unprivileged user";
+  EXPECT_NE(status, 10) << "writing into a writable directory failed";
+  EXPECT_NE(status, 11) << "writing into a read-only directory did not throw";
+  EXPECT_NE(status, 12) << "a temporary or a new file was left in the read-only directory";
+  EXPECT_NE(status, 13) << "a refused write changed the existing file";
+  EXPECT_EQ(status, 0);
 }
 
 TEST(ImageIo, FailedWriteLeavesExistingFileUntouched) {
