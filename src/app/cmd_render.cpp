@@ -1,6 +1,8 @@
 // bendray render SCENE [-o OUT.exr|.png] [--backend cpu|vulkan] [--width N] [--height N]
 //                [--set section.key=value ...] [--threads N] [--quiet] [--device N] [--stats]
-//                [--frames N] [--explain]
+//                [--frames N] [--explain] [--strict]
+// Exit status: 0, 1 (a runtime failure; with --strict also a written image with any pixel
+// out of step budget, failed or cut short by the device), 2 (bad input).
 #include "app/commands.h"
 #include "core/error.h"
 #include "cpu/cpu_renderer.h"
@@ -12,6 +14,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <array>
 #include <cstdio>
 #include <filesystem>
 
@@ -29,7 +32,23 @@ struct RenderArgs {
   bool stats = false;
   bool explain = false;
   int frames = 1;
+  bool strict = false;
 } args;
+
+// --strict: the image is written either way; its exit status says whether every pixel's
+// ray ended as it should (escaped, captured or hit).
+int strictStatus(const std::filesystem::path& out, const std::array<std::int64_t, kFateCount>& fates,
+                 std::int64_t cutShort) {
+  const std::int64_t budget = fates[static_cast<int>(Fate::BudgetExhausted)];
+  const std::int64_t failed = fates[static_cast<int>(Fate::NumericalFailure)];
+  if (!args.strict || budget + failed + cutShort == 0) return kExitSuccess;
+  std::fprintf(stderr,
+               "bendray: error: --strict: %s has %lld pixels out of step budget, %lld failed and %lld cut short "
+               "by the device\n",
+               out.string().c_str(), static_cast<long long>(budget), static_cast<long long>(failed),
+               static_cast<long long>(cutShort));
+  return kExitRuntimeFailure;
+}
 
 // --explain: the auto choice and its reasoning (docs/accuracy.md), and for the CPU
 // backend the cost measured on a grid of probe rays.
@@ -74,6 +93,7 @@ int runVulkan(const Scene& scene, const std::filesystem::path& out) {
   stats.gpuMs = frameMs[frameMs.size() / 2];
   writeFilm(film, out);
   if (stats.loopCapPixels > 0) std::fprintf(stderr, "bendray: warning: %s\n", loopCapWarning(stats).c_str());
+  if (stats.invalidFatePixels > 0) std::fprintf(stderr, "bendray: warning: %s\n", invalidFateWarning(stats).c_str());
   if (args.stats || !args.quiet) {
     std::fprintf(stderr,
                  "%s: %dx%d, %s, vulkan %s (%s) on %s, GPU %.3f ms in %d dispatches (%.2f s wall), %lld steps (%lld rejected), "
@@ -104,7 +124,7 @@ int runVulkan(const Scene& scene, const std::filesystem::path& out) {
     }
   }
   std::printf("%s\n", out.string().c_str());
-  return kExitSuccess;
+  return strictStatus(out, stats.fates, stats.loopCapPixels);
 }
 
 void checkOutputExtension(const std::filesystem::path& out) {
@@ -148,7 +168,7 @@ int run() {
                  static_cast<long long>(stats.fates[4]));
   }
   std::printf("%s\n", out.string().c_str());
-  return kExitSuccess;
+  return strictStatus(out, stats.fates, 0);
 }
 }  // namespace
 
@@ -167,6 +187,11 @@ CommandSpec registerRender(CLI::App& app) {
   sub->add_flag("--stats", args.stats, "Print the Vulkan GPU time and counters (even with --quiet)");
   sub->add_option("--frames", args.frames, "Vulkan: render the frame N times and report the median GPU time")
       ->check(CLI::PositiveNumber);
+  sub->add_flag("--strict", args.strict,
+                "Exit with status 1 if any pixel ran out of step budget, failed or was cut short by the device "
+                "(the image is still written)");
+  sub->footer("Exit status: 0 written; 1 runtime failure, or with --strict a written image with such pixels; "
+              "2 bad input (scene file, line and key named), nothing written.");
   return {sub, &run};
 }
 

@@ -4,8 +4,10 @@
 #include "loader/scene_loader.h"
 
 #include "core/error.h"
+#include "core/math.h"
 #include "image/film.h"
 #include "loader/toml_reader.h"
+#include "shared/kerr_schild.h"
 #include "spacetime/orbits.h"
 
 #include <fmt/format.h>
@@ -439,12 +441,19 @@ class SceneBuilder {
       for (std::size_t i = 0; i < s.masses.size(); ++i) {
         const MassSpec& m = s.masses[i];
         if (m.object >= 0 || m.mass <= 0) continue;
-        const double horizon = horizonRadius(m.mass, usesSpin(s.model) ? m.spin : 0.0);
-        const double distance = glm::length(p - m.position);
-        if (distance <= horizon)
+        // The horizon is the spheroid r = r+ of the Kerr-Schild radius r (kernels/shared/
+        // kerr_schild.h), which reaches beyond |x - c| = r+ off the spin axis (to
+        // sqrt(r+^2 + a^2) on the equator): a camera farther than r+ from the centre may
+        // still be inside (a = 0.9, equator, |x| = 1.6: r = 1.32 < r+ = 1.44).
+        const double spin = usesSpin(s.model) ? m.spin : 0.0;
+        const double horizon = horizonRadius(m.mass, spin);
+        const double a = spin * m.mass;
+        const dvec3 local = Frame::fromAxis(glm::length(m.axis) > 0 ? m.axis : dvec3(0, 0, 1)).toLocal(p - m.position);
+        const double r = a == 0 ? glm::length(local) : shared::kerrSchildRadius(local, a);
+        if (r <= horizon)
           camera.fail(key, fmt::format("the camera at {} is inside the horizon of spacetime.masses.{} "
-                                       "(distance {} <= horizon radius {}); no static observer exists there",
-                                       formatVector(p), i, distance, horizon));
+                                       "(radius r = {:.6g} <= r+ = {:.6g}); no static observer exists there",
+                                       formatVector(p), i, r, horizon));
       }
     }
     for (std::size_t i = 0; i < scene_.objects.size(); ++i) {
@@ -474,6 +483,12 @@ Scene parseScene(std::string_view text, const std::filesystem::path& file,
     throw InputError(file.string(), static_cast<int>(e.source().begin.line), "",
                      fmt::format("TOML syntax error: {}", e.description()));
   }
+  // Nothing but whitespace and comments: every value would be a default, which is never
+  // what a user who names a scene file means.
+  if (root.empty())
+    throw InputError(file.string(), 1, "",
+                     "the scene file is empty (it holds no table or key); a scene needs at least a "
+                     "[camera] or [render] section (docs/scenes.md)");
   applyOverrides(root, doc.overrides());
   return SceneBuilder(doc, root, file).build();
 }

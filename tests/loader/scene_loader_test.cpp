@@ -26,8 +26,8 @@ void expectNear(const dvec3& actual, const dvec3& expected, double tolerance = 1
 
 dvec3 apply(const dmat4& m, const dvec3& p) { return dvec3(m * dvec4(p, 1.0)); }
 
-TEST(SceneLoader, EmptySceneHasTheDefaults) {
-  const Scene s = parseScene("", "empty.toml");
+TEST(SceneLoader, EmptySectionHasTheDefaults) {
+  const Scene s = parseScene("[render]\n", "empty.toml");
   EXPECT_EQ(s.file, std::filesystem::path("empty.toml"));
   EXPECT_EQ(s.render.width, 640);
   EXPECT_EQ(s.render.height, 360);
@@ -413,6 +413,19 @@ const BadScene kBadScenes[] = {
      "camera.up", "not parallel"},
     {"CameraInHorizon", "[camera]\nposition = [0, 0, -1.5]\n[[spacetime.masses]]\nmass = 1\n", 2,
      "camera.position", "inside the horizon of spacetime.masses.0"},
+    // a = 0.9 on the equator at |x| = 1.6: the Kerr-Schild radius r = 1.32 is inside
+    // r+ = 1.44 although |x - c| is not (no static observer or ZAMO exists there).
+    {"CameraInKerrHorizonOffAxis",
+     "[camera]\nposition = [1.6, 0, 0]\nlook_at = [0, 0, 9]\n[spacetime]\nmodel = \"kerr\"\n"
+     "[[spacetime.masses]]\nmass = 1\nspin = 0.9\n",
+     2, "camera.position", "r = 1.32288 <= r+ = 1.43589"},
+    // The spin axis along x puts (0, 1.6, 0) on the equator: inside too.
+    {"CameraInTiltedKerrHorizon",
+     "[camera]\nposition = [0, 1.6, 0]\nlook_at = [0, 0, 9]\n[spacetime]\nmodel = \"kerr\"\n"
+     "[[spacetime.masses]]\nmass = 1\nspin = 0.9\naxis = [1, 0, 0]\n",
+     2, "camera.position", "inside the horizon"},
+    {"EmptyFile", "", 1, "", "the scene file is empty"},
+    {"OnlyComments", "# a scene\n\n   # nothing else\n", 1, "", "the scene file is empty"},
     {"CameraInSphere", "[camera]\nposition = [0, 0, 0.5]\n[[objects]]\ntype = \"sphere\"\n", 2,
      "camera.position", "inside sphere objects.0"},
     {"ModelUnknown", "[spacetime]\nmodel = \"einstein\"\n", 2, "spacetime.model",
@@ -503,6 +516,16 @@ const BadScene kBadScenes[] = {
     {"SecondObjectLine", "[[objects]]\ntype = \"plane\"\n\n[[objects]]\ntype = \"sphere\"\ncenter = [0, 0, 9]\nradius = \"big\"\n",
      7, "objects.1.radius", "expected a number, found string \"big\""},
 };
+
+// On the spin axis (+y by default) the Kerr-Schild radius is |x|: at 1.6 the camera is outside
+// r+ = 1.44 and the loader must not refuse it (a radius test stricter than r would).
+TEST(SceneLoader, CameraOutsideKerrHorizonOnTheAxisLoads) {
+  const Scene s = parseScene(
+      "[camera]\nposition = [0, 1.6, 0]\nlook_at = [9, 0, 0]\n[spacetime]\nmodel = \"kerr\"\n"
+      "[[spacetime.masses]]\nmass = 1\nspin = 0.9\n",
+      "axis.toml");
+  EXPECT_EQ(s.camera.position, dvec3(0, 1.6, 0));
+}
 
 class BadSceneTest : public ::testing::TestWithParam<BadScene> {};
 
