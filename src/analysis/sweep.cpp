@@ -4,6 +4,8 @@
 #include "analysis/python_tools.h"
 #include "analysis/report.h"
 #include "analysis/text_files.h"
+#include "core/atomic_file.h"
+#include "core/build_id.h"
 #include "core/error.h"
 #include "core/progress.h"
 #include "cpu/cpu_renderer.h"
@@ -118,7 +120,7 @@ std::string csvOf(const SweepSpec& spec, const std::vector<SweepRow>& rows) {
   std::vector<std::string> header = {"config"};
   header.insert(header.end(), spec.keys.begin(), spec.keys.end());
   for (const char* c : {"method", "time_median_s", "time_min_s", "gpu_ms_median", "gpu_ms_min", "device", "runs", "steps", "segment_queries", "steps_per_pixel",
-                        "fate_disagreement", "id_disagreement", "rmse", "psnr_db", "ssim", "delta_e_mean",
+                        "steps_max", "pixel_angle", "fate_disagreement", "id_disagreement", "rmse", "psnr_db", "ssim", "delta_e_mean",
                         "delta_e_p99", "delta_e_max", "escape_pixels", "escape_px_mean", "escape_px_p50",
                         "escape_px_p99", "escape_px_max", "hit_pixels", "hit_px_mean", "hit_px_p50", "hit_px_p99",
                         "hit_px_max", "constraint_max", "constraint_p99",
@@ -139,7 +141,10 @@ std::string csvOf(const SweepSpec& spec, const std::vector<SweepRow>& rows) {
       f.push_back(std::to_string(spec.runs));
       f.push_back(std::to_string(row.steps));
       f.push_back(std::to_string(row.segmentQueries));
-      for (double v : {m.testStepsMean, m.fateDisagreement, m.idDisagreement, m.rmse, m.psnr, m.ssim, m.deltaE.mean,
+      f.push_back(number(m.testStepsMean));
+      f.push_back(number(row.stepsMax));
+      f.push_back(number(row.pixelAngle));
+      for (double v : {m.fateDisagreement, m.idDisagreement, m.rmse, m.psnr, m.ssim, m.deltaE.mean,
                        m.deltaE.p99, m.deltaE.max})
         f.push_back(number(v));
       f.push_back(std::to_string(m.escapeErrorPixels.count));
@@ -152,7 +157,7 @@ std::string csvOf(const SweepSpec& spec, const std::vector<SweepRow>& rows) {
       for (double v : {m.testConstraint.max, m.testConstraint.p99}) f.push_back(number(v));
       f.push_back(std::to_string(m.testConstraint.aboveThreshold));
     } else {
-      f.resize(f.size() + 30);
+      f.resize(f.size() + 32);
     }
     for (const std::string* s : {&row.referencePng, &row.testPng, &row.diffPng, &row.stepsPng, &row.note})
       f.push_back(*s);
@@ -327,6 +332,42 @@ std::vector<OrderFit> fitOrders(const std::vector<SweepRow>& rows, const std::ve
   return fits;
 }
 
+namespace {
+
+constexpr const char* kReferenceKeyAttribute = "bendray:reference_key";
+
+// What a reference image depends on, hashed (16 hex digits): the build (a hash of its
+// sources, core/build_id.h), the scene text, the effective overrides, and the contents
+// of every file the reference scene reads (meshes, the sky image) and the instance
+// transforms (which a transforms file may hold). `hashes` caches file hashes by path.
+std::string referenceKey(const std::string& sceneBytes, const std::vector<std::string>& overrides, const Scene& scene,
+                         std::map<fs::path, std::uint64_t>& hashes) {
+  // Later overrides of a key win, so the hash is over the effective key -> value map.
+  std::map<std::string, std::string> effective;
+  for (const std::string& o : overrides) {
+    const std::size_t eq = o.find('=');
+    effective[o.substr(0, eq)] = o.substr(eq + 1);
+  }
+  std::uint64_t hash = fnv1a64(buildSourceHash());
+  hash = fnv1a64(sceneBytes, hash);
+  for (const auto& [key, value] : effective) hash = fnv1a64(fmt::format("\n{}={}", key, value), hash);
+  auto addFile = [&](const fs::path& file) {
+    auto it = hashes.find(file);
+    if (it == hashes.end()) it = hashes.emplace(file, fnv1a64(readWholeFile(file))).first;
+    hash = fnv1a64(fmt::format("\n{} {:016x}", file.filename().string(), it->second), hash);
+  };
+  if (scene.background.type == BackgroundKind::Image) addFile(scene.background.path);
+  for (const ObjectSpec& o : scene.objects) {
+    if (o.type != ObjectKind::Mesh && o.type != ObjectKind::Instances) continue;
+    addFile(o.path);
+    for (const dmat4& m : o.instances)
+      hash = fnv1a64(std::string_view(reinterpret_cast<const char*>(&m), sizeof m), hash);
+  }
+  return fmt::format("{:016x}", hash);
+}
+
+}  // namespace
+
 SweepOutcome runSweep(const SweepSpec& spec, const fs::path& dir, const SweepOptions& options) {
   std::error_code error;
   fs::create_directories(dir / "images", error);
@@ -336,6 +377,7 @@ SweepOutcome runSweep(const SweepSpec& spec, const fs::path& dir, const SweepOpt
   SweepOutcome outcome;
   outcome.resultsCsv = dir / "results.csv";
   std::map<std::string, Film> references;  // cache file name -> film
+  std::map<fs::path, std::uint64_t> contentHashes;  // of the files the references read
   RenderOptions renderOptions;
   renderOptions.threads = spec.threads;
   renderOptions.quiet = true;
@@ -351,7 +393,7 @@ SweepOutcome runSweep(const SweepSpec& spec, const fs::path& dir, const SweepOpt
       row.note = note;
       if (!options.quiet) std::fprintf(stderr, "[%zu/%zu] %s: %s\n", n + 1, total, label.c_str(), row.note.c_str());
       outcome.rows.push_back(row);
-      writeTextAtomic(outcome.resultsCsv, csvOf(spec, outcome.rows));
+      writeFileAtomic(outcome.resultsCsv, csvOf(spec, outcome.rows));
     };
     const Scene scene = loadScene(spec.scene, overridesOf(spec, c));
     // The Vulkan renderer first (without a device the row is skipped before the
@@ -366,27 +408,30 @@ SweepOutcome runSweep(const SweepSpec& spec, const fs::path& dir, const SweepOpt
       }
     }
 
-    // The reference, cached by a hash of the scene text and every override it gets.
+    // The reference, cached under its key (referenceKey).
     const std::vector<std::string> refOverrides = referenceOverridesOf(spec, c);
-    // Later overrides of a key win, so the hash is over the effective key -> value map.
-    std::map<std::string, std::string> effective;
-    for (const std::string& o : refOverrides) {
-      const std::size_t eq = o.find('=');
-      effective[o.substr(0, eq)] = o.substr(eq + 1);
-    }
-    std::uint64_t hash = fnv1a64(sceneBytes);
-    hash = fnv1a64(BENDRAY_VERSION, hash);
-    for (const auto& [key, value] : effective) hash = fnv1a64(fmt::format("\n{}={}", key, value), hash);
-    const std::string refName = fmt::format("reference-{:016x}", hash);
+    const Scene refScene = loadScene(spec.scene, refOverrides);
+    const std::string refKey = referenceKey(sceneBytes, refOverrides, refScene, contentHashes);
+    const std::string refName = "reference-" + refKey;
     const fs::path refFile = dir / (refName + ".exr");
     if (!references.count(refName)) {
+      bool cached = false;
       if (fs::exists(refFile)) {
-        references[refName] = readFilm(refFile);
-        if (!options.quiet) std::fprintf(stderr, "reference %s (cached)\n", refFile.string().c_str());
-      } else {
+        Film film = readFilm(refFile);
+        // A file of that name from elsewhere (or a hash collision) is rendered anew.
+        const auto stored = film.metadata.find(kReferenceKeyAttribute);
+        if (stored != film.metadata.end() && stored->second == refKey) {
+          references[refName] = std::move(film);
+          cached = true;
+          if (!options.quiet) std::fprintf(stderr, "reference %s (cached)\n", refFile.string().c_str());
+        }
+      }
+      if (!cached) {
         if (!options.quiet) std::fprintf(stderr, "rendering the reference %s\n", refFile.string().c_str());
-        CpuRenderer refRenderer(loadScene(spec.scene, refOverrides));
+        CpuRenderer refRenderer(refScene);
         Film film = refRenderer.render(renderOptions);
+        film.metadata[kReferenceKeyAttribute] = refKey;
+        film.metadata["bendray:build"] = buildSourceHash();
         writeFilm(film, refFile);
         references[refName] = std::move(film);
       }
@@ -408,9 +453,10 @@ SweepOutcome runSweep(const SweepSpec& spec, const fs::path& dir, const SweepOpt
       row.segmentQueries = stats.queries;
       row.device = stats.device;
       row.loopCapPixels = stats.loopCapPixels;
-      if (stats.loopCapPixels > 0) {
-        row.note = loopCapWarning(stats);
-        std::fprintf(stderr, "bendray: warning: %s: %s\n", label.c_str(), row.note.c_str());
+      for (const std::string& warning : {loopCapWarning(stats), invalidFateWarning(stats)}) {
+        if (warning.empty()) continue;
+        row.note += (row.note.empty() ? "" : "; ") + warning;
+        std::fprintf(stderr, "bendray: warning: %s: %s\n", label.c_str(), warning.c_str());
       }
       row.gpuMsMedian = median(gpuMs);
       row.gpuMsMin = *std::min_element(gpuMs.begin(), gpuMs.end());
@@ -437,6 +483,9 @@ SweepOutcome runSweep(const SweepSpec& spec, const fs::path& dir, const SweepOpt
     compareOptions.referenceName = refFile.string();
     compareOptions.testName = label;
     row.metrics = compareFilms(reference, film, compareOptions);
+    const std::vector<float>& steps = film.plane(Aov::Steps);
+    row.stepsMax = steps.empty() ? 0.0 : *std::max_element(steps.begin(), steps.end());
+    row.pixelAngle = row.metrics.pixelAngle;
 
     const std::string stem = fmt::format("images/config-{:03d}", n);
     row.testPng = stem + "-test.png";
@@ -456,7 +505,7 @@ SweepOutcome runSweep(const SweepSpec& spec, const fs::path& dir, const SweepOpt
     row.metrics.deltaEMap.clear();
     row.metrics.escapeErrorMap.clear();
     outcome.rows.push_back(std::move(row));
-    writeTextAtomic(outcome.resultsCsv, csvOf(spec, outcome.rows));
+    writeFileAtomic(outcome.resultsCsv, csvOf(spec, outcome.rows));
   }
 
   outcome.orders = fitOrders(outcome.rows, spec.keys);
@@ -473,7 +522,7 @@ SweepOutcome runSweep(const SweepSpec& spec, const fs::path& dir, const SweepOpt
                                   {"keys", spec.keys},
                                   {"error_metric", kSweepErrorColumn},
                                   {"orders", orders}};
-  writeTextAtomic(dir / "summary.json", summary.dump(2) + "\n");
+  writeFileAtomic(dir / "summary.json", summary.dump(2) + "\n");
   if (!options.quiet)
     for (const OrderFit& f : outcome.orders)
       std::fprintf(stderr, "fitted order of the escape error in %s (%s): %.2f over %d points\n", f.key.c_str(),

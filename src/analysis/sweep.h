@@ -55,6 +55,10 @@ struct SweepRow {
   // Vulkan: pixels the device cut short (VulkanStats::loopCapPixels); such a row's errors
   // are not the method's, so fitOrders leaves it out.
   std::int64_t loopCapPixels = 0;
+  // The worst pixel's steps (the steps AOV, all samples) and the camera's pixel angle
+  // (radians; errors in px times it are angles): what the fixed-step fits of
+  // tools/fit_fixed_step.py need.
+  double stepsMax = 0, pixelAngle = 0;
   CompareResult metrics;
   std::string testPng, diffPng, stepsPng, referencePng;  // relative to the sweep folder
 };

@@ -4,7 +4,9 @@
 #include "analysis/sweep.h"
 #include "analysis/text_files.h"
 #include "analysis_test_util.h"
+#include "core/build_id.h"
 #include "core/error.h"
+#include "image/image_io.h"
 
 #include <gtest/gtest.h>
 
@@ -121,6 +123,76 @@ TEST_F(SweepTest, BadSweepFilesNameTheFileLineAndKey) {
   EXPECT_THROW(loadSweep(dir / "bad3.toml"), InputError);
   const auto log = dir / "log.txt";
   EXPECT_EQ(testing::runBendray("sweep " + (dir / "bad.toml").string() + " -o " + (dir / "o").string(), log), 2);
+}
+
+// The cache key covers what the scene text does not hold: a referenced mesh whose
+// content changes gets a new reference, an unchanged one keeps the cached file, and the
+// key and the build are in the reference EXR's metadata.
+TEST_F(SweepTest, ChangingAReferencedFileInvalidatesTheCachedReference) {
+  testing::writeText(dir / "tri.obj", "v -4 -4 8\nv 4 -4 8\nv 0 4 8\nf 1 2 3\n");
+  testing::writeText(dir / "mesh.toml", testing::schwarzschildScene(16, 12) +
+                                            "[[objects]]\ntype = \"mesh\"\npath = \"tri.obj\"\n");
+  testing::writeText(dir / "mesh_sweep.toml", "scene = \"mesh.toml\"\nruns = 1\n[reference]\n"
+                                              "integrator.tolerance = 1e-10\n[[grid]]\nintegrator.tolerance = [1e-6]\n");
+  auto referenceOf = [&] {
+    const SweepOutcome out = testing::quietSweep(loadSweep(dir / "mesh_sweep.toml"), dir / "mesh_out");
+    EXPECT_EQ(out.rows.size(), 1u);
+    return out.rows.empty() ? std::string() : out.rows[0].referencePng;
+  };
+  const std::string first = referenceOf();
+  ASSERT_EQ(first.rfind("images/reference-", 0), 0u) << first;
+  const std::string key = first.substr(17, 16);
+  const auto refFile = dir / "mesh_out" / ("reference-" + key + ".exr");
+  ASSERT_TRUE(std::filesystem::exists(refFile));
+  const Film film = readFilm(refFile);
+  EXPECT_EQ(film.metadata.at("bendray:reference_key"), key);
+  EXPECT_EQ(film.metadata.at("bendray:build"), buildSourceHash());
+  EXPECT_EQ(std::string(buildSourceHash()).size(), 16u);
+  const auto written = std::filesystem::last_write_time(refFile);
+
+  EXPECT_EQ(referenceOf(), first) << "nothing changed: the same reference";
+  EXPECT_EQ(std::filesystem::last_write_time(refFile), written) << "and it was read, not rendered again";
+
+  // Same size, same scene text, one vertex moved: a new reference.
+  testing::writeText(dir / "tri.obj", "v -4 -4 8\nv 4 -4 8\nv 1 4 8\nf 1 2 3\n");
+  const std::string moved = referenceOf();
+  EXPECT_NE(moved, first);
+  EXPECT_TRUE(std::filesystem::exists(dir / "mesh_out" / ("reference-" + moved.substr(17, 16) + ".exr")));
+  // A stale file under the new name (from elsewhere) is not trusted: rendered anew.
+  const auto movedFile = dir / "mesh_out" / ("reference-" + moved.substr(17, 16) + ".exr");
+  std::filesystem::copy_file(refFile, movedFile, std::filesystem::copy_options::overwrite_existing);
+  EXPECT_EQ(referenceOf(), moved);
+  EXPECT_EQ(readFilm(movedFile).metadata.at("bendray:reference_key"), moved.substr(17, 16));
+}
+
+// The committed sweeps (docs/accuracy.md reproduces its tables and charts from them)
+// load, and each fixed-step sweep has the grid tools/fit_fixed_step.py reads: rk4 and
+// gl4 at six steps, euler at three.
+TEST(SweepFiles, CommittedSweepsLoadWithTheGridsTheirScriptsRead) {
+  int fixed = 0;
+  for (const auto& e : std::filesystem::directory_iterator(std::filesystem::path(BENDRAY_SOURCE_DIR) / "scenes/sweeps")) {
+    const std::string name = e.path().filename().string();
+    if (e.path().extension() != ".toml" || name.rfind("auto_scene", 0) == 0) continue;
+    SCOPED_TRACE(name);
+    const bool fixedStep = name.rfind("fixed_step_", 0) == 0;
+    fixed += fixedStep;
+    SweepSpec spec;
+    try {
+      spec = loadSweep(e.path());
+    } catch (const InputError& error) {
+      // A scene of meshes or skies from assets/ (tools/fetch_assets.sh) not fetched here.
+      if (std::string(error.what()).find("/assets/") != std::string::npos &&
+          std::string(error.what()).find("not found") != std::string::npos)
+        continue;
+      throw;
+    }
+    EXPECT_FALSE(spec.configs.empty());
+    if (!fixedStep) continue;
+    std::map<std::string, int> perMethod;
+    for (const SweepConfig& c : spec.configs) ++perMethod[c.get("integrator.method")];
+    EXPECT_EQ(perMethod, (std::map<std::string, int>{{"euler", 3}, {"gl4", 6}, {"rk4", 6}}));
+  }
+  EXPECT_EQ(fixed, 9);
 }
 
 TEST_F(SweepTest, WidthAloneKeepsTheAspectRatioAndGetsItsOwnReference) {
