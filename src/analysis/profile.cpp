@@ -337,7 +337,8 @@ nlohmann::json toJson(const ProfileResult& p) {
     render = {{"seconds", s.seconds},   {"gpu_ms", s.gpuMs},     {"dispatches", s.tiles},
               {"device", s.device},     {"steps", s.steps},      {"scene_queries", s.queries},
               {"mode", p.vulkanMode},   {"precision", p.vulkanPrecision},
-              {"dopri5_tolerance", s.tolerance}, {"loop_cap_pixels", s.loopCapPixels}};
+              {"dopri5_tolerance", s.tolerance}, {"loop_cap_pixels", s.loopCapPixels},
+              {"invalid_fate_pixels", s.invalidFatePixels}};
     regions["primary_queries"] = r.primaryQueries;
     regions["straight_queries"] = r.straightQueries;
     regions["march_queries"] = r.primaryQueries - r.straightQueries;

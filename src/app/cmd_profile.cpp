@@ -4,6 +4,7 @@
 #include "analysis/python_tools.h"
 #include "analysis/text_files.h"
 #include "app/commands.h"
+#include "core/atomic_file.h"
 #include "core/error.h"
 #include "image/image_io.h"
 #include "loader/scene_loader.h"
@@ -49,10 +50,12 @@ int run() {
     writePng(stepsPanel(p.gpuTime.pixelCycles, p.film.width(), p.film.height(), "GPU CLOCK CYCLES PER PIXEL",
                         "SUBGROUP CLOCK CYCLES"),
              dir / "gpu_cycles_heatmap.png");
-  writeTextAtomic(dir / "profile.json", toJson(p).dump(2) + "\n");
+  writeFileAtomic(dir / "profile.json", toJson(p).dump(2) + "\n");
 
   if (p.vulkanStats.loopCapPixels > 0)
     std::fprintf(stderr, "bendray: warning: %s\n", loopCapWarning(p.vulkanStats).c_str());
+  if (p.vulkanStats.invalidFatePixels > 0)
+    std::fprintf(stderr, "bendray: warning: %s\n", invalidFateWarning(p.vulkanStats).c_str());
   std::string why;
   if (runPythonTool("plot_profile.py", {dir.string()}, &why) != 0)
     std::fprintf(stderr, "bendray: warning: no profile charts (%s); profile.json is complete\n", why.c_str());

@@ -6,7 +6,11 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <atomic>
 #include <functional>
+#include <memory>
+#include <mutex>
+#include <string>
 
 namespace bendray {
 
@@ -21,30 +25,56 @@ struct BuildNode {
   unsigned items[4]{};
 };
 
-void* createNode(RTCThreadLocalAllocator alloc, unsigned int childCount, void*) {
-  BENDRAY_CHECK(childCount <= 2, "binary BVH expected");
+// The callbacks run on Embree's TBB worker threads, where nothing may throw or abort
+// through Embree's frames: a broken expectation is recorded here (the first message
+// kept) and turned into a RuntimeError once rtcBuildBVH has returned.
+struct BuildState {
+  std::atomic<bool> failed{false};
+  std::mutex mutex;
+  std::string message;
+  void fail(const char* what) noexcept {
+    if (failed.exchange(true)) return;
+    try {
+      const std::lock_guard<std::mutex> lock(mutex);
+      message = what;
+    } catch (...) {
+    }
+  }
+};
+
+void* createNode(RTCThreadLocalAllocator alloc, unsigned int childCount, void* user) {
+  if (childCount > 2) static_cast<BuildState*>(user)->fail("Embree made a node of more than 2 children");
   void* memory = rtcThreadLocalAlloc(alloc, sizeof(BuildNode), 16);
   return new (memory) BuildNode();
 }
 
-void setChildren(void* nodePtr, void** children, unsigned int childCount, void*) {
+void setChildren(void* nodePtr, void** children, unsigned int childCount, void* user) {
   auto* node = static_cast<BuildNode*>(nodePtr);
-  for (unsigned i = 0; i < childCount; ++i) node->children[i] = static_cast<BuildNode*>(children[i]);
+  if (childCount != 2) static_cast<BuildState*>(user)->fail("Embree gave an inner node other than 2 children");
+  for (unsigned i = 0; i < std::min(childCount, 2u); ++i) node->children[i] = static_cast<BuildNode*>(children[i]);
 }
 
 void setBounds(void* nodePtr, const RTCBounds** bounds, unsigned int childCount, void*) {
   auto* node = static_cast<BuildNode*>(nodePtr);
-  for (unsigned i = 0; i < childCount; ++i) node->bounds[i] = *bounds[i];
+  for (unsigned i = 0; i < std::min(childCount, 2u); ++i) node->bounds[i] = *bounds[i];
 }
 
-void* createLeaf(RTCThreadLocalAllocator alloc, const RTCBuildPrimitive* prims, size_t count, void*) {
-  BENDRAY_CHECK(count >= 1 && count <= 4, "leaf size out of range");
+void* createLeaf(RTCThreadLocalAllocator alloc, const RTCBuildPrimitive* prims, size_t count, void* user) {
+  if (count < 1 || count > 4) static_cast<BuildState*>(user)->fail("Embree made a leaf of other than 1 to 4 items");
   void* memory = rtcThreadLocalAlloc(alloc, sizeof(BuildNode), 16);
   auto* node = new (memory) BuildNode();
-  node->count = static_cast<int>(count);
-  for (size_t i = 0; i < count; ++i) node->items[i] = prims[i].primID;
+  node->count = static_cast<int>(std::clamp<size_t>(count, 1, 4));
+  for (int i = 0; i < node->count; ++i) node->items[i] = prims[i].primID;
   return node;
 }
+
+// Owners of the Embree device and BVH: released however buildBvh leaves.
+struct DeviceRelease {
+  void operator()(RTCDevice d) const { rtcReleaseDevice(d); }
+};
+struct BvhRelease {
+  void operator()(RTCBVH b) const { rtcReleaseBVH(b); }
+};
 
 gpu::vec4 lowerOf(const RTCBounds& b, int ref) {
   return {b.lower_x, b.lower_y, b.lower_z, std::bit_cast<float>(ref)};
@@ -56,7 +86,7 @@ gpu::vec4 upperOf(const RTCBounds& b) { return {b.upper_x, b.upper_y, b.upper_z,
 BvhRoot buildBvh(const std::vector<Bounds3f>& boxes, int itemOffset, std::vector<gpu::GpuBvhNode>& nodes,
                  std::vector<int>& order) {
   BENDRAY_CHECK(!boxes.empty(), "BVH over nothing");
-  RTCDevice device = rtcNewDevice(nullptr);
+  const std::unique_ptr<RTCDeviceTy, DeviceRelease> device(rtcNewDevice(nullptr));
   if (!device) throw RuntimeError("Embree: cannot create a device to build a GPU BVH");
   std::vector<RTCBuildPrimitive> prims(boxes.size());
   RTCBounds all{};
@@ -67,7 +97,10 @@ BvhRoot buildBvh(const std::vector<Bounds3f>& boxes, int itemOffset, std::vector
     p.geomID = 0;
     p.primID = static_cast<unsigned>(i);
   }
-  RTCBVH bvh = rtcNewBVH(device);
+  // Declared after the device, so released before it.
+  const std::unique_ptr<RTCBVHTy, BvhRelease> bvh(rtcNewBVH(device.get()));
+  if (!bvh) throw RuntimeError("Embree: cannot create a BVH");
+  BuildState state;
   RTCBuildArguments args = rtcDefaultBuildArguments();
   args.byteSize = sizeof(args);
   args.buildFlags = RTC_BUILD_FLAG_NONE;
@@ -79,7 +112,7 @@ BvhRoot buildBvh(const std::vector<Bounds3f>& boxes, int itemOffset, std::vector
   args.maxLeafSize = 4;
   args.traversalCost = 1.0f;
   args.intersectionCost = 1.0f;
-  args.bvh = bvh;
+  args.bvh = bvh.get();
   args.primitives = prims.data();
   args.primitiveCount = prims.size();
   args.primitiveArrayCapacity = prims.size();
@@ -87,13 +120,12 @@ BvhRoot buildBvh(const std::vector<Bounds3f>& boxes, int itemOffset, std::vector
   args.setNodeChildren = setChildren;
   args.setNodeBounds = setBounds;
   args.createLeaf = createLeaf;
+  args.userPtr = &state;
   auto* root = static_cast<BuildNode*>(rtcBuildBVH(&args));
-  if (!root) {
-    const RTCError e = rtcGetDeviceError(device);
-    rtcReleaseBVH(bvh);
-    rtcReleaseDevice(device);
-    throw RuntimeError(fmt::format("Embree: rtcBuildBVH failed (error {})", static_cast<int>(e)));
-  }
+  if (!root)
+    throw RuntimeError(fmt::format("Embree: rtcBuildBVH failed (error {})",
+                                   static_cast<int>(rtcGetDeviceError(device.get()))));
+  if (state.failed) throw RuntimeError(fmt::format("building a GPU BVH: {}", state.message));
 
   BvhRoot result;
   all.lower_x = all.lower_y = all.lower_z = 1e30f;
@@ -111,7 +143,10 @@ BvhRoot buildBvh(const std::vector<Bounds3f>& boxes, int itemOffset, std::vector
   // fetch tests both children.
   std::function<int(const BuildNode*)> flatten = [&](const BuildNode* n) {
     if (n->count > 0) {
-      BENDRAY_CHECK(itemOffset + order.size() < (std::size_t{1} << 28), "BVH item index past a leaf reference's range");
+      // A leaf reference holds its first item in 28 bits (gpu_scene.h).
+      if (static_cast<std::size_t>(itemOffset) + order.size() + static_cast<std::size_t>(n->count) > kMaxBvhItems)
+        throw RuntimeError(fmt::format("the scene has more BVH items than a GPU leaf reference can address ({})",
+                                       kMaxBvhItems));
       const int ref = bvhLeafRef(itemOffset + static_cast<int>(order.size()), n->count);
       for (int i = 0; i < n->count; ++i) order.push_back(static_cast<int>(n->items[i]));
       return ref;
@@ -128,8 +163,6 @@ BvhRoot buildBvh(const std::vector<Bounds3f>& boxes, int itemOffset, std::vector
     return index;
   };
   result.ref = flatten(root);
-  rtcReleaseBVH(bvh);
-  rtcReleaseDevice(device);
   return result;
 }
 

@@ -16,6 +16,8 @@ namespace bendray {
 
 // A child reference (gpu_scene.h): an inner node's index (>= 0), or a leaf of `count`
 // (1..4) items from `first`, as -(first * 4 + count - 1) - 1.
+// Items a leaf reference can address (its first item in 28 bits).
+inline constexpr std::size_t kMaxBvhItems = std::size_t{1} << 28;
 inline int bvhLeafRef(int first, int count) { return -(first * 4 + count - 1) - 1; }
 inline int bvhLeafFirst(int ref) { return (-ref - 1) >> 2; }
 inline int bvhLeafCount(int ref) { return ((-ref - 1) & 3) + 1; }
@@ -34,7 +36,9 @@ struct BvhRoot {
 // root. `order` receives the item indices in leaf order: leaf items are
 // order[first .. first + count) relative to `itemOffset` (the caller stores the items in
 // that order, from itemOffset on). Depth is limited so the kernel's traversal stack
-// (BR_BVH_STACK) cannot overflow. Throws RuntimeError when Embree fails.
+// (BR_BVH_STACK) cannot overflow. Throws RuntimeError when Embree fails, when its
+// callbacks broke an expectation (recorded on its threads, thrown after the build), or
+// when the items reach past kMaxBvhItems; Embree's device and BVH are released either way.
 BvhRoot buildBvh(const std::vector<Bounds3f>& boxes, int itemOffset, std::vector<gpu::GpuBvhNode>& nodes,
                  std::vector<int>& order);
 

@@ -205,7 +205,8 @@ double ComputeKernel::dispatch(std::uint32_t groupsX, std::uint32_t groupsY, con
   context_.check(vkGetQueryPoolResults(context_.device(), queries_, 0, 2, sizeof(stamps), stamps,
                                        sizeof(std::uint64_t), VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT),
                  "vkGetQueryPoolResults");
-  return static_cast<double>(stamps[1] - stamps[0]) * context_.timestampPeriod() * 1e-6;
+  return static_cast<double>(timestampTicks(stamps[0], stamps[1], context_.timestampValidBits())) *
+         context_.timestampPeriod() * 1e-6;
 }
 
 }  // namespace bendray::vk

@@ -205,6 +205,7 @@ void Context::createDevice(bool needFloat64, bool wantClock) {
   for (std::uint32_t i = 0; i < count && !found; ++i)
     if ((families[i].queueFlags & VK_QUEUE_COMPUTE_BIT) && families[i].timestampValidBits > 0) {
       queueFamily_ = i;
+      timestampValidBits_ = families[i].timestampValidBits;
       found = true;
     }
   if (!found) throw RuntimeError("Vulkan: the device has no compute queue with timestamps");

@@ -19,6 +19,14 @@
 
 namespace bendray::vk {
 
+// Ticks from timestamp `begin` to `end` of a queue whose timestamps have `validBits`
+// significant bits (VkQueueFamilyProperties::timestampValidBits): the bits above are
+// undefined, and the counter wraps modulo 2^validBits.
+inline std::uint64_t timestampTicks(std::uint64_t begin, std::uint64_t end, std::uint32_t validBits) {
+  const std::uint64_t mask = validBits >= 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << validBits) - 1;
+  return (end - begin) & mask;
+}
+
 struct ContextOptions {
   int device = -1;           // -1: the first suitable device
   bool validation = false;   // VK_LAYER_KHRONOS_validation and a debug messenger
@@ -56,6 +64,8 @@ class Context {
   const DeviceInfo& info() const { return info_; }
   // Nanoseconds per timestamp tick.
   double timestampPeriod() const { return timestampPeriod_; }
+  // Significant bits of the compute queue's timestamps (timestampTicks).
+  std::uint32_t timestampValidBits() const { return timestampValidBits_; }
   // Invocations per subgroup (SIMD lanes that run in lock-step): 32 on NVIDIA, 8 on lavapipe with 256-bit vectors.
   std::uint32_t subgroupSize() const { return subgroupSize_; }
   // True when the device was created with VK_KHR_shader_clock's shaderSubgroupClock.
@@ -131,6 +141,7 @@ class Context {
   VkPhysicalDeviceMemoryProperties memory_{};
   DeviceInfo info_;
   double timestampPeriod_ = 1;
+  std::uint32_t timestampValidBits_ = 64;
   std::uint32_t subgroupSize_ = 1;
   bool shaderClock_ = false;
   bool kernelStatistics_ = false;

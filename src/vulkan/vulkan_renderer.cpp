@@ -2,6 +2,7 @@
 
 #include "core/error.h"
 #include "core/progress.h"
+#include "image/image_module.h"
 #include "image/star_field.h"
 #include "render/influence.h"
 #include "render/render_setup.h"
@@ -11,7 +12,6 @@
 #include "vulkan/bvh_builder.h"
 #include "vulkan/capabilities.h"
 
-#include <OpenImageIO/imageio.h>
 #include <fmt/format.h>
 #include <shared/primitives.h>
 
@@ -369,20 +369,16 @@ void VulkanRenderer::prepareBackground() {
     case BackgroundKind::Image: break;
   }
   params_.backgroundKind = BR_BACKGROUND_IMAGE;
-  auto in = OIIO::ImageInput::open(b.path.string());
-  if (!in)
-    throw InputError(scene_.file.string(), 0, "background.path",
-                     fmt::format("'{}': cannot read the image ({})", b.path.string(), OIIO::geterror()));
-  const OIIO::ImageSpec spec = in->spec();
+  ImagePixels spec;
+  if (const std::string why = imageModule().readPixels(b.path, spec); !why.empty())
+    throw InputError(scene_.file.string(), 0, "background.path", fmt::format("'{}': {}", b.path.string(), why));
   if (spec.width != 2 * spec.height)
     throw RuntimeError(fmt::format("the Vulkan backend reads equirectangular skies only (width = 2 x height); '{}' is "
                                    "{} x {}: use --backend cpu",
                                    b.path.string(), spec.width, spec.height));
-  const int channels = spec.nchannels;
-  std::vector<float> pixels(static_cast<std::size_t>(spec.width) * spec.height * channels);
-  if (!in->read_image(0, 0, 0, channels, OIIO::TypeDesc::FLOAT, pixels.data()))
-    throw RuntimeError(fmt::format("cannot read the pixels of '{}': {}", b.path.string(), in->geterror()));
-  const bool srgb = !spec.format.is_floating_point();
+  const int channels = spec.channels;
+  const std::vector<float>& pixels = spec.pixels;
+  const bool srgb = !spec.floatingPoint;
   skyImage_.assign(static_cast<std::size_t>(spec.width) * spec.height, vec4(0.0f));
   for (std::size_t k = 0; k < skyImage_.size(); ++k)
     for (int c = 0; c < 3; ++c) {
@@ -489,6 +485,33 @@ std::string loopCapWarning(const VulkanStats& stats) {
       stats.loopCapPixels, pixels, stats.device);
 }
 
+GpuFate decodeGpuFate(float raw) {
+  GpuFate out;
+  float value = raw;
+  if (value >= static_cast<float>(BR_FATE_LOOP_CAP) && value < static_cast<float>(BR_FATE_LOOP_CAP + kFateCount)) {
+    out.loopCap = true;
+    value -= static_cast<float>(BR_FATE_LOOP_CAP);
+  }
+  // Comparisons first: a NaN or a huge value must not reach the integer conversion.
+  if (!(value >= 0.0f && value < static_cast<float>(kFateCount)) || value != std::floor(value)) {
+    out.outOfRange = true;
+    out.loopCap = false;
+    out.fate = Fate::NumericalFailure;
+    return out;
+  }
+  out.fate = static_cast<Fate>(static_cast<int>(value));
+  return out;
+}
+
+std::string invalidFateWarning(const VulkanStats& stats) {
+  if (stats.invalidFatePixels <= 0) return "";
+  std::int64_t pixels = 0;
+  for (std::int64_t n : stats.fates) pixels += n;
+  return fmt::format("{} of {} pixels came back from {} with no valid fate (a kernel fault); they are counted as "
+                     "failed (fate 4)",
+                     stats.invalidFatePixels, pixels, stats.device);
+}
+
 // The lanes of a subgroup run in lock-step, so a subgroup integrates as long as its
 // longest ray. Invocations map to subgroups in local-index order (x + BR_LOCAL_SIZE * y
 // within a workgroup); lanes past the image edge count as idle.
@@ -574,13 +597,11 @@ Film VulkanRenderer::render(VulkanStats* stats) {
       PixelResult p;
       p.color = dvec3(vec3(g.color));
       p.alpha = g.color.w;
-      int raw = static_cast<int>(g.fate);
-      if (raw >= BR_FATE_LOOP_CAP) {
-        raw -= BR_FATE_LOOP_CAP;
-        ++st.loopCapPixels;
-      }
-      const int fate = std::clamp(raw, 0, kFateCount - 1);
-      p.fate = static_cast<Fate>(fate);
+      const GpuFate decoded = decodeGpuFate(g.fate);
+      st.loopCapPixels += decoded.loopCap;
+      st.invalidFatePixels += decoded.outOfRange;
+      const int fate = static_cast<int>(decoded.fate);
+      p.fate = decoded.fate;
       p.id = static_cast<int>(g.id);
       p.steps = g.steps;
       p.escape = dvec3(vec3(g.escape));
@@ -617,6 +638,7 @@ Film VulkanRenderer::render(VulkanStats* stats) {
   film.metadata["bendray:steps"] = std::to_string(st.steps);
   film.metadata["bendray:segment_queries"] = std::to_string(st.queries);
   film.metadata["bendray:loop_cap_pixels"] = std::to_string(st.loopCapPixels);
+  film.metadata["bendray:invalid_fate_pixels"] = std::to_string(st.invalidFatePixels);
   film.metadata["bendray:version"] = BENDRAY_VERSION;
   film.metadata["bendray:pixel_angle"] = fmt::format("{:.17g}", camera_->pixelAngle());
   film.metadata["bendray:camera_position"] = fmt::format("{:.17g},{:.17g},{:.17g}", scene_.camera.position.x,

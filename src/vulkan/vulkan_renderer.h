@@ -78,6 +78,8 @@ struct VulkanStats {
   // SIMD lanes after 65535 passes in all (docs/vulkan.md, "Lavapipe's loop cap"). Their
   // rays may end as budget exhausted and their shading may be wrong; 0 on GPUs.
   std::int64_t loopCapPixels = 0;
+  // Pixels whose fate from the kernel was out of range (decodeGpuFate); counted as failed.
+  std::int64_t invalidFatePixels = 0;
   int subgroupSize = 1;       // lanes that run in lock-step
   double laneOccupancy = 1;   // primary steps / (subgroup lanes x the subgroup's most steps)
   // The timed kernel's subgroup clock cycles, summed over pixels: whole invocations, scene
@@ -100,6 +102,21 @@ double laneOccupancy(const Film& film, const std::vector<std::pair<int, int>>& b
 // What to tell the user of a frame with stats.loopCapPixels > 0 (one sentence, no
 // trailing newline); "" when there are none.
 std::string loopCapWarning(const VulkanStats& stats);
+
+// A pixel's fate as the kernel wrote it (GpuPixel::fate): a Fate, plus BR_FATE_LOOP_CAP
+// where the device cut the invocation short. Any other value (not an integer, out of
+// range, NaN: a kernel bug or a corrupted buffer) is no fate at all: it is reported as
+// outOfRange and the pixel counted as a numerical failure, never passed off as a valid
+// fate.
+struct GpuFate {
+  Fate fate = Fate::NumericalFailure;
+  bool loopCap = false;
+  bool outOfRange = false;
+};
+GpuFate decodeGpuFate(float raw);
+
+// What to tell the user of a frame with stats.invalidFatePixels > 0; "" when none.
+std::string invalidFateWarning(const VulkanStats& stats);
 
 class VulkanRenderer {
  public:

@@ -78,9 +78,9 @@ TEST(Profile, CpuStepsInsideAndOutsideTheRegionsAddUpAndTheSplitIsMeasured) {
   const auto& t = p["time_split"];
   EXPECT_GE(t["integration_seconds"].get<double>(), 0.0);
   EXPECT_GE(t["intersection_seconds"].get<double>(), 0.0);
-  EXPECT_NEAR(t["integration_seconds"].get<double>() + t["intersection_seconds"].get<double>() +
-                  t["other_seconds"].get<double>(),
-              p["render"]["seconds"].get<double>(), 1e-9);
+  // other = the render's time less the tracer's: the tracer's share cannot exceed the
+  // whole render (a split that counted a pass twice, or the overhead not removed, would).
+  EXPECT_GE(t["other_seconds"].get<double>(), -1e-9);
   // The demo has a disk and two spheres: some calls are timed. Its queries are cheap
   // (about 1% of the tracer's time at 160x90), within the timer's noise at this size.
   EXPECT_GT(t["primary_pass"]["timed_queries"].get<long long>(), 0);
@@ -233,7 +233,8 @@ TEST(Profile, VulkanFatesMatchTheExrAndStepsAddUp) {
     const double intersection = split["intersection_fraction"].get<double>();
     EXPECT_GT(integration, 0.0);
     EXPECT_GT(intersection, 0.0);
-    EXPECT_NEAR(integration + intersection + split["other_fraction"].get<double>(), 1.0, 1e-9);
+    // Queries and steps are parts of an invocation's cycles: together no more than all.
+    EXPECT_GE(split["other_fraction"].get<double>(), -1e-9);
     EXPECT_NEAR(split["integration_ms"].get<double>(), integration * split["gpu_ms"].get<double>(), 1e-9);
     EXPECT_TRUE(std::filesystem::exists(dir / "demo" / "gpu_cycles_heatmap.png"));
   } else {
@@ -329,13 +330,19 @@ TEST(Sweep, VulkanRowCutShortByTheDeviceSaysSoInItsNote) {
   const SweepOutcome out = testing::quietSweep(loadSweep(dir / "sweep.toml"), dir / "out");
   ASSERT_EQ(out.rows.size(), 2u);
   ASSERT_TRUE(out.rows[0].rendered) << out.rows[0].note;
-  const bool lavapipe = out.rows[0].device.find("llvmpipe") != std::string::npos;
-  EXPECT_EQ(out.rows[0].note.find("of 768 pixels were cut short by") != std::string::npos, lavapipe) << out.rows[0].note;
-  EXPECT_EQ(out.rows[0].loopCapPixels > 0, lavapipe);
+  // Whether the device cut the fine row short is what it detected, not its name.
+  const bool cut = out.rows[0].loopCapPixels > 0;
+  EXPECT_EQ(out.rows[0].note.find(std::to_string(out.rows[0].loopCapPixels) + " of 768 pixels were cut short by") !=
+                std::string::npos,
+            cut)
+      << out.rows[0].note;
+  if (!cut) {  // then the rays finished: their fates are the reference's
+    EXPECT_LT(out.rows[0].metrics.fateDisagreement, 0.02) << out.rows[0].device;
+  }
   EXPECT_EQ(out.rows[1].note, "");  // the step of 0.25 is cut short nowhere
   EXPECT_EQ(out.rows[1].loopCapPixels, 0);
   // The cut row is left out of the order fit, which then has one point and no fit.
-  EXPECT_EQ(out.orders.empty(), lavapipe);
+  EXPECT_EQ(out.orders.empty(), cut);
   const auto csv = parseCsv(readWholeFile(out.resultsCsv));
   ASSERT_EQ(csv.size(), 3u);
   EXPECT_EQ(csv[1].back(), out.rows[0].note);

@@ -4,6 +4,7 @@
 // status (1), the message, that the process ends promptly, and that no output file (and
 // no temporary file) is left behind. Tests that need a device skip where none exists.
 #include "core/error.h"
+#include "image/image_io.h"
 #include "vulkan/context.h"
 
 #include <shared/gpu_scene.h>
@@ -260,11 +261,22 @@ TEST_F(VulkanFaults, LoopCapIsAWarningEvenWhenQuiet) {
   REQUIRE_ANY_DEVICE();
   const RunResult r = render("", "--width 32 --height 24 --device 0 --set vulkan.mode=uniform --set vulkan.uniform_step=0.1");
   EXPECT_EQ(r.status, 0) << r.output;
-  EXPECT_TRUE(fs::exists(out())) << r.output;
-  const bool lavapipe = vk::listDevices().front().name.find("llvmpipe") != std::string::npos;
-  EXPECT_EQ(r.output.find("bendray: warning: ") != std::string::npos, lavapipe) << r.output;
-  if (lavapipe) {
-    EXPECT_NE(r.output.find("of 768 pixels were cut short by llvmpipe"), std::string::npos) << r.output;
+  ASSERT_TRUE(fs::exists(out())) << r.output;
+  // Whether this device cuts these rays short is what the renderer detected (the EXR's
+  // count), not what its name suggests.
+  const long long cut = std::stoll(readFilm(out()).metadata.at("bendray:loop_cap_pixels"));
+  EXPECT_EQ(r.output.find("bendray: warning: ") != std::string::npos, cut > 0) << r.output;
+  if (cut > 0) {
+    EXPECT_NE(r.output.find(std::to_string(cut) + " of 768 pixels were cut short by"), std::string::npos) << r.output;
+  }
+  // --strict: the same image, and exit status 1 exactly when pixels were cut short.
+  fs::remove(out());
+  const RunResult strict =
+      render("", "--width 32 --height 24 --device 0 --set vulkan.mode=uniform --set vulkan.uniform_step=0.1 --strict");
+  EXPECT_EQ(strict.status, cut > 0 ? 1 : 0) << strict.output;
+  EXPECT_TRUE(fs::exists(out())) << strict.output;
+  if (cut > 0) {
+    EXPECT_NE(strict.output.find(std::to_string(cut) + " cut short by the device"), std::string::npos) << strict.output;
   }
 }
 

@@ -37,13 +37,17 @@ TEST(LoopCap, PixelsCutShortByTheDeviceAreCountedAndReported) {
   EXPECT_EQ(coarse.loopCapPixels, 0);
   EXPECT_EQ(coarse.fates[kBudget], 0);
   const VulkanStats fine = render({"vulkan.mode=uniform", "vulkan.uniform_step=0.1"});
-  if (fine.device.find("llvmpipe") != std::string::npos) {
+  // Rays of about 1400 steps: a device with the cap (lavapipe) cuts them short and must
+  // say so; one without finishes them all. Which holds follows the detection.
+  if (fine.loopCapPixels > 0) {
     // Every escaping ray is cut short; the captured ones share groups with them.
     EXPECT_EQ(fine.fates[static_cast<int>(Fate::Escaped)], 0);
     EXPECT_GT(fine.fates[kBudget], 600);
     EXPECT_GE(fine.loopCapPixels, fine.fates[kBudget]);
-    EXPECT_LE(fine.loopCapPixels, 32 * 24);
-    EXPECT_NE(loopCapWarning(fine).find(fmt::format("{} of 768 pixels were cut short by llvmpipe", fine.loopCapPixels)),
+    // The count is of whole groups of lanes that share the counter (a subgroup: 8 on a
+    // 256-bit CPU, docs/vulkan.md); a count per sample or per dispatch would not be.
+    EXPECT_EQ(fine.loopCapPixels % fine.subgroupSize, 0) << fine.loopCapPixels << " of subgroups of " << fine.subgroupSize;
+    EXPECT_NE(loopCapWarning(fine).find(fmt::format("{} of 768 pixels were cut short by {}", fine.loopCapPixels, fine.device)),
               std::string::npos)
         << loopCapWarning(fine);
   } else {

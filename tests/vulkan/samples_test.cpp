@@ -89,20 +89,25 @@ TEST(GpuSamples, ManySamplesMatchTheCpu) {
   std::printf("64 samples: mean colour difference %.3g of the mean colour\n", diff / lit);
   EXPECT_GT(lit, 0.1 * static_cast<double>(reference.pixelCount()));
   EXPECT_LT(diff / lit, 0.01);
-  if (lavapipe) {
-    VulkanOptions once = validated();
-    once.samplesPerDispatch = 64;
-    VulkanRenderer whole(scene, once);
-    VulkanStats cut;
-    const Film bad = whole.render(&cut);
-    EXPECT_GT(cut.loopCapPixels, reference.pixelCount() / 2);  // detected, not silent
-    double badDiff = 0;
-    for (int j = 0; j < reference.height(); ++j)
-      for (int i = 0; i < reference.width(); ++i)
-        badDiff += std::abs(colorSum(reference.get(i, j)) - colorSum(bad.get(i, j)));
-    std::printf("64 samples in one dispatch on lavapipe: %lld pixels cut short, colour off by %.3g\n",
-                static_cast<long long>(cut.loopCapPixels), badDiff / lit);
-    EXPECT_GT(badDiff / lit, 0.05);
+  // All 64 samples in one dispatch: where the device caps an invocation's loops
+  // (lavapipe, docs/vulkan.md) the pixels are cut short, which the renderer must detect
+  // (they come out off by far more than the chunked image); where it does not, the image
+  // is the CPU's too. Which holds follows the detection, not the device's name.
+  VulkanOptions once = validated();
+  once.samplesPerDispatch = 64;
+  VulkanRenderer whole(scene, once);
+  VulkanStats cut;
+  const Film single = whole.render(&cut);
+  double singleDiff = 0;
+  for (int j = 0; j < reference.height(); ++j)
+    for (int i = 0; i < reference.width(); ++i)
+      singleDiff += std::abs(colorSum(reference.get(i, j)) - colorSum(single.get(i, j)));
+  std::printf("64 samples in one dispatch: %lld pixels cut short, colour off by %.3g\n",
+              static_cast<long long>(cut.loopCapPixels), singleDiff / lit);
+  if (cut.loopCapPixels > 0) {
+    EXPECT_GT(singleDiff / lit, 0.05) << "pixels flagged as cut short came out right";
+  } else {
+    EXPECT_LT(singleDiff / lit, 0.01) << "pixels came out wrong and none was flagged as cut short";
   }
 }
 
