@@ -18,6 +18,8 @@ find_package(embree 3 CONFIG REQUIRED)
 find_package(TBB CONFIG REQUIRED)
 find_package(glm CONFIG REQUIRED)
 find_package(OpenImageIO CONFIG REQUIRED)
+find_package(OpenEXR CONFIG REQUIRED)
+find_package(PNG REQUIRED)
 find_package(assimp CONFIG REQUIRED)
 find_package(tomlplusplus CONFIG REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
@@ -81,12 +83,15 @@ bendray_add_module(core LIBS glm::glm fmt::fmt Threads::Threads)
 bendray_add_module(scene DEPENDS core LIBS assimp::assimp)
 bendray_add_module(spacetime DEPENDS scene)
 bendray_add_module(geodesic DEPENDS spacetime)
-bendray_add_module(image DEPENDS geodesic LIBS OpenImageIO::OpenImageIO)
+# Films are written and read with OpenEXR and libpng; OpenImageIO (skies, JPEG) is in
+# the image module below, loaded with dlopen (src/image/image_module.h).
+bendray_add_module(image DEPENDS geodesic LIBS ${CMAKE_DL_LIBS})
+target_link_libraries(bendray_image PRIVATE OpenEXR::OpenEXR PNG::PNG)
 bendray_add_module(render DEPENDS image)
 bendray_add_module(loader DEPENDS image LIBS tomlplusplus::tomlplusplus)
 bendray_add_module(cpu DEPENDS render LIBS embree TBB::tbb)
 # The Vulkan module's kernels are compiled below (bendray_kernels).
-bendray_add_module(vulkan DEPENDS render LIBS embree Vulkan::Vulkan OpenImageIO::OpenImageIO)
+bendray_add_module(vulkan DEPENDS render LIBS embree Vulkan::Vulkan)
 bendray_add_module(analysis DEPENDS loader cpu vulkan LIBS nlohmann_json::nlohmann_json TBB::tbb)
 # The graph as declared above, the layering check's input (app, the top, may include all).
 list(APPEND BENDRAY_LAYERS "app:analysis")
@@ -99,11 +104,41 @@ add_custom_target(bendray_layering
 add_library(bendray_engine INTERFACE)
 target_link_libraries(bendray_engine INTERFACE bendray_analysis)
 
+# The build's identity (src/core/build_id.h): a hash of the sources, recomputed at every
+# build and recompiled only when it changes.
+set(BENDRAY_BUILD_ID_SOURCE ${CMAKE_BINARY_DIR}/generated/build_id.cpp)
+add_custom_target(bendray_build_id
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_SOURCE_DIR} -DOUT=${BENDRAY_BUILD_ID_SOURCE}
+          -P ${CMAKE_SOURCE_DIR}/cmake/build_id.cmake
+  BYPRODUCTS ${BENDRAY_BUILD_ID_SOURCE} VERBATIM)
+target_sources(bendray_core PRIVATE ${BENDRAY_BUILD_ID_SOURCE})
+add_dependencies(bendray_core bendray_build_id)
+
+# The image module (src/image/image_module.h): everything that touches OpenImageIO (skies,
+# JPEG), in a shared module the programs load with dlopen when they first need it, so that
+# a command which needs neither starts without OpenImageIO's ~260 libraries (films are
+# written with OpenEXR and libpng, which load in milliseconds). It carries its own copies
+# of the two core files it uses and lies next to the programs.
+file(GLOB BENDRAY_IMAGE_MODULE_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/image/oiio/*.cpp)
+add_library(bendray_image_io MODULE ${BENDRAY_IMAGE_MODULE_SOURCES}
+  ${CMAKE_SOURCE_DIR}/src/core/error.cpp ${CMAKE_SOURCE_DIR}/src/core/atomic_file.cpp)
+set_target_properties(bendray_image_io PROPERTIES PREFIX "" LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+target_include_directories(bendray_image_io PRIVATE ${CMAKE_SOURCE_DIR}/src ${CMAKE_SOURCE_DIR}/kernels)
+target_compile_options(bendray_image_io PRIVATE ${BENDRAY_WARNINGS})
+target_compile_definitions(bendray_image_io PRIVATE GLM_FORCE_XYZW_ONLY GLM_ENABLE_EXPERIMENTAL)
+target_link_libraries(bendray_image_io PRIVATE OpenImageIO::OpenImageIO glm::glm fmt::fmt)
+target_link_options(bendray_image_io PRIVATE -Wl,--no-undefined)
+add_dependencies(bendray_image bendray_image_io)
+
 # --- the command line -------------------------------------------------------------------
 file(GLOB BENDRAY_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/app/*.cpp)
 add_executable(bendray ${BENDRAY_APP_SOURCES})
 target_compile_options(bendray PRIVATE ${BENDRAY_WARNINGS})
 target_link_libraries(bendray PRIVATE bendray_analysis CLI11::CLI11)
+# `bendray info` prints the OpenImageIO version it was built against (a header's macro;
+# nothing of the library is linked).
+target_include_directories(bendray SYSTEM PRIVATE
+  $<TARGET_PROPERTY:OpenImageIO::OpenImageIO,INTERFACE_INCLUDE_DIRECTORIES>)
 
 # --- tests ------------------------------------------------------------------------------
 # One GoogleTest executable per folder under tests/ (test_<folder>), linking the engine;
@@ -122,7 +157,8 @@ if(BENDRAY_BUILD_TESTS)
     target_include_directories(test_${name} PRIVATE ${CMAKE_SOURCE_DIR}/tests)
     target_compile_definitions(test_${name} PRIVATE
       BENDRAY_SOURCE_DIR="${CMAKE_SOURCE_DIR}" BENDRAY_BINARY="$<TARGET_FILE:bendray>")
-    target_link_libraries(test_${name} PRIVATE bendray_engine GTest::gtest_main)
+    # Tests write and inspect images with OpenImageIO directly.
+    target_link_libraries(test_${name} PRIVATE bendray_engine OpenImageIO::OpenImageIO GTest::gtest_main)
     add_dependencies(test_${name} bendray)
     gtest_discover_tests(test_${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
   endfunction()

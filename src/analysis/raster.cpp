@@ -1,20 +1,14 @@
 #include "analysis/raster.h"
 
-#include "analysis/text_files.h"
 #include "core/error.h"
+#include "image/image_io.h"
 
-#include <OpenImageIO/imageio.h>
 #include <fmt/format.h>
 
 #include <algorithm>
 #include <cctype>
-#include <cerrno>
 #include <cmath>
-#include <cstring>
 #include <map>
-#include <system_error>
-#include <sys/stat.h>
-#include <unistd.h>
 
 namespace bendray {
 
@@ -267,33 +261,7 @@ Rgb8Image hstack(const std::vector<Rgb8Image>& panels, int gap) {
 }
 
 void writePng(const Rgb8Image& img, const std::filesystem::path& file) {
-  const std::filesystem::path dir = file.parent_path();
-  std::string pattern = ((dir.empty() ? std::filesystem::path(".") : dir) /
-                         fmt::format(".{}.tmp.XXXXXX.png", file.stem().string()))
-                            .string();
-  std::vector<char> name(pattern.begin(), pattern.end());
-  name.push_back('\0');
-  const int fd = mkstemps(name.data(), 4);
-  if (fd < 0) throw RuntimeError(fmt::format("cannot write '{}': {}", file.string(), std::strerror(errno)));
-  close(fd);
-  const std::string temporary(name.data());
-  OIIO::ImageSpec spec(img.width, img.height, 3, OIIO::TypeDesc::UINT8);
-  spec.attribute("oiio:ColorSpace", "sRGB");
-  auto out = OIIO::ImageOutput::create(temporary);
-  const bool ok = out && out->open(temporary, spec) && out->write_image(OIIO::TypeDesc::UINT8, img.rgb.data()) &&
-                  out->close();
-  std::error_code error;
-  if (!ok) {
-    const std::string message = out ? out->geterror() : OIIO::geterror();
-    std::filesystem::remove(temporary, error);
-    throw RuntimeError(fmt::format("cannot write '{}': {}", file.string(), message));
-  }
-  makeReadable(temporary);
-  std::filesystem::rename(temporary, file, error);
-  if (error) {
-    std::filesystem::remove(temporary, error);
-    throw RuntimeError(fmt::format("cannot move a temporary PNG to '{}'", file.string()));
-  }
+  writeRgb8(img.width, img.height, img.rgb, file);
 }
 
 }  // namespace bendray

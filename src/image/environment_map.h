@@ -22,19 +22,10 @@
 #pragma once
 
 #include "image/background.h"
-
-#include <OpenImageIO/oiioversion.h>
+#include "image/image_module.h"
 
 #include <filesystem>
 #include <memory>
-#include <vector>
-
-OIIO_NAMESPACE_BEGIN
-class TextureSystem;
-namespace Filesystem {
-class IOMemReader;
-}
-OIIO_NAMESPACE_END
 
 namespace bendray {
 
@@ -53,12 +44,7 @@ class EnvironmentMap : public Background {
   dvec3 radiance(const dvec3& direction, double footprint) const override;
 
  private:
-  OIIO::TextureSystem* textures_ = nullptr;
-  void* handle_ = nullptr;  // OIIO::TextureSystem::TextureHandle
-  // An in-memory EXR (a resampled cube map or a decoded 8-bit image) and its reader.
-  std::vector<unsigned char> memoryImage_;
-  std::unique_ptr<OIIO::Filesystem::IOMemReader> memoryReader_;
-  void* memoryReaderPointer_ = nullptr;
+  std::unique_ptr<EnvironmentLookup> lookup_;  // the image module's (image_module.h)
   double intensity_;
   dmat3 worldToMap_;
 };

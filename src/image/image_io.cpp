@@ -1,23 +1,32 @@
-// Film output and input through OpenImageIO, and the display transform (image_io.h).
+// Film output and input, and the display transform (image_io.h). EXR and PNG files are
+// written and read here with OpenEXR and libpng, which load in a few milliseconds;
+// JPEG goes through the image module (image_module.h, OpenImageIO), loaded only then.
 #include "image/image_io.h"
 
+#include "core/atomic_file.h"
 #include "core/error.h"
+#include "image/image_module.h"
 
-#include <OpenImageIO/imageio.h>
-
+#include <OpenEXR/ImfChannelList.h>
+#include <OpenEXR/ImfFrameBuffer.h>
+#include <OpenEXR/ImfHeader.h>
+#include <OpenEXR/ImfInputFile.h>
+#include <OpenEXR/ImfOutputFile.h>
+#include <OpenEXR/ImfStringAttribute.h>
+#include <OpenEXR/ImfThreading.h>
 #include <fmt/format.h>
-#include <sys/stat.h>
+#include <fmt/ranges.h>
+#include <png.h>
 
 #include <algorithm>
+#include <array>
 #include <cctype>
-#include <cerrno>
 #include <cmath>
 #include <cstdint>
-#include <cstdlib>
-#include <cstring>
+#include <exception>
+#include <mutex>
 #include <string_view>
-#include <system_error>
-#include <unistd.h>
+#include <thread>
 #include <vector>
 
 namespace bendray {
@@ -43,67 +52,6 @@ FileKind fileKindOf(const std::filesystem::path& file) {
                                file.extension().string()));
 }
 
-// Attributes that OpenImageIO or OpenEXR put into every EXR header themselves; readFilm
-// leaves them out of Film::metadata so that a round trip gives back what was written.
-bool isFormatAttribute(std::string_view name) {
-  return name.starts_with("oiio:") || name.starts_with("openexr:") || name == "compression" ||
-         name == "DateTime";
-}
-
-// A temporary file beside `target`: ".NAME.tmp.XXXXXX.EXT", created empty and
-// exclusively (mkstemps), so that no two writers share one. The real extension stays
-// last because OpenImageIO picks the format from it.
-std::filesystem::path createTemporaryBeside(const std::filesystem::path& target) {
-  const std::filesystem::path dir = target.parent_path();
-  const std::string ext = target.extension().string();
-  const std::string name = "." + target.stem().string() + ".tmp.XXXXXX" + ext;
-  std::string pattern = (dir.empty() ? std::filesystem::path(name) : dir / name).string();
-  std::vector<char> buffer(pattern.begin(), pattern.end());
-  buffer.push_back('\0');
-  const int fd = mkstemps(buffer.data(), static_cast<int>(ext.size()));
-  if (fd < 0) {
-    throw RuntimeError(fmt::format("cannot create a temporary file in '{}' to write '{}': {}",
-                                   dir.empty() ? std::string(".") : dir.string(), target.string(),
-                                   std::strerror(errno)));
-  }
-  close(fd);
-  return std::filesystem::path(buffer.data());
-}
-
-// Removes `path` on destruction unless released (the temporary of a failed write).
-class TemporaryFile {
- public:
-  explicit TemporaryFile(std::filesystem::path path) : path_(std::move(path)) {}
-  TemporaryFile(const TemporaryFile&) = delete;
-  TemporaryFile& operator=(const TemporaryFile&) = delete;
-  ~TemporaryFile() {
-    if (!path_.empty()) {
-      std::error_code ignored;
-      std::filesystem::remove(path_, ignored);
-    }
-  }
-  const std::filesystem::path& path() const { return path_; }
-  void release() { path_.clear(); }
-
- private:
-  std::filesystem::path path_;
-};
-
-// Writes `pixels` (interleaved, spec.nchannels floats per pixel) to `file` with the format
-// its extension names. Throws RuntimeError with OpenImageIO's message on failure.
-void writeImage(const std::filesystem::path& file, const OIIO::ImageSpec& spec, OIIO::TypeDesc pixelType,
-                const void* pixels) {
-  auto out = OIIO::ImageOutput::create(file.string());
-  if (!out) {
-    throw RuntimeError(fmt::format("cannot write '{}': {}", file.string(), OIIO::geterror()));
-  }
-  const bool ok = out->open(file.string(), spec) && out->write_image(pixelType, pixels) && out->close();
-  if (!ok) {
-    const std::string message = out->geterror();
-    throw RuntimeError(fmt::format("cannot write '{}': {}", file.string(), message));
-  }
-}
-
 // sRGB transfer function (IEC 61966-2-1:1999, eq. for the encoding of linear values):
 // linear light in [0, 1] to the non-linear sRGB value in [0, 1].
 double srgbEncode(double linear) {
@@ -122,6 +70,71 @@ double acesFilmic(double x) {
 
 std::uint8_t quantize(double v) {
   return static_cast<std::uint8_t>(std::lround(std::clamp(v, 0.0, 1.0) * 255.0));
+}
+
+// Attributes that OpenEXR (or OpenImageIO, for files it wrote) puts into every EXR
+// header; readFilm leaves them out of Film::metadata so that a round trip gives back what
+// was written.
+bool isFormatAttribute(std::string_view name) {
+  return name.starts_with("oiio:") || name.starts_with("openexr:") || name == "compression" ||
+         name == "DateTime";
+}
+
+// OpenEXR compresses blocks of scanlines on this many threads (its pool is made once).
+void useExrThreads() {
+  static std::once_flag once;
+  std::call_once(once, [] { Imf::setGlobalThreadCount(static_cast<int>(std::max(1u, std::thread::hardware_concurrency()))); });
+}
+
+// Every AOV as a FLOAT channel (half would round ids and step counts), ZIP-compressed,
+// the metadata as string attributes. A film read without hit points is written without
+// them.
+void writeExr(const Film& film, const std::filesystem::path& file) {
+  const int width = film.width(), height = film.height();
+  if (width <= 0 || height <= 0)
+    throw RuntimeError(fmt::format("cannot write '{}': the image is {} x {}", file.string(), width, height));
+  AtomicFile temporary(file);
+  try {
+    useExrThreads();
+    Imf::Header header(width, height);
+    header.compression() = Imf::ZIP_COMPRESSION;
+    for (const auto& [key, value] : film.metadata) header.insert(key, Imf::StringAttribute(value));
+    Imf::FrameBuffer frame;
+    for (int a = 0; a < kAovCount; ++a) {
+      if (!film.hasHitPoints && isOptionalAov(static_cast<Aov>(a))) continue;
+      header.channels().insert(kAovNames[a], Imf::Channel(Imf::FLOAT));
+      // OpenEXR reads the planes only; its slices take a non-const base.
+      char* base = reinterpret_cast<char*>(const_cast<float*>(film.plane(static_cast<Aov>(a)).data()));
+      frame.insert(kAovNames[a], Imf::Slice(Imf::FLOAT, base, sizeof(float), sizeof(float) * width));
+    }
+    Imf::OutputFile out(temporary.temporaryPath().c_str(), header);
+    out.setFrameBuffer(frame);
+    out.writePixels(height);
+  } catch (const std::exception& e) {
+    throw RuntimeError(fmt::format("cannot write '{}': {}", file.string(), e.what()));
+  }
+  temporary.commit();
+}
+
+// 8-bit sRGB RGB through libpng's simplified API (which marks the file sRGB).
+void writePngFile(int width, int height, const std::vector<std::uint8_t>& rgb, const std::filesystem::path& file) {
+  if (width <= 0 || height <= 0)
+    throw RuntimeError(fmt::format("cannot write '{}': the image is {} x {}", file.string(), width, height));
+  png_image image{};
+  image.version = PNG_IMAGE_VERSION;
+  image.width = static_cast<png_uint_32>(width);
+  image.height = static_cast<png_uint_32>(height);
+  image.format = PNG_FORMAT_RGB;
+  png_alloc_size_t size = 0;
+  if (!png_image_write_to_memory(&image, nullptr, &size, 0, rgb.data(), 0, nullptr))
+    throw RuntimeError(fmt::format("cannot write '{}': {}", file.string(), image.message));
+  std::string bytes(size, '\0');
+  if (!png_image_write_to_memory(&image, bytes.data(), &size, 0, rgb.data(), 0, nullptr))
+    throw RuntimeError(fmt::format("cannot write '{}': {}", file.string(), image.message));
+  bytes.resize(size);
+  AtomicFile out(file);
+  out.write(bytes);
+  out.commit();
 }
 
 }  // namespace
@@ -143,93 +156,68 @@ void writeFilm(const Film& film, const std::filesystem::path& file, const ToneMa
   const int width = film.width(), height = film.height();
   const std::size_t pixelCount = film.pixelCount();
 
-  TemporaryFile temporary(createTemporaryBeside(file));
   if (kind == FileKind::Exr) {
-    // Every AOV as a FLOAT channel: half would round ids and step counts. A film read
-    // without hit points is written without them.
-    std::vector<int> aovs;
-    for (int a = 0; a < kAovCount; ++a)
-      if (film.hasHitPoints || !isOptionalAov(static_cast<Aov>(a))) aovs.push_back(a);
-    const int nchannels = static_cast<int>(aovs.size());
-    OIIO::ImageSpec spec(width, height, nchannels, OIIO::TypeDesc::FLOAT);
-    spec.channelnames.clear();
-    for (int a : aovs) spec.channelnames.emplace_back(kAovNames[a]);
-    spec.alpha_channel = static_cast<int>(Aov::A);
-    spec.attribute("compression", "zip");
-    for (const auto& [key, value] : film.metadata) spec.attribute(key, value);
-    std::vector<float> pixels(pixelCount * nchannels);
-    for (int c = 0; c < nchannels; ++c) {
-      const std::vector<float>& plane = film.plane(static_cast<Aov>(aovs[c]));
-      for (std::size_t k = 0; k < pixelCount; ++k) pixels[k * nchannels + c] = plane[k];
-    }
-    writeImage(temporary.path(), spec, OIIO::TypeDesc::FLOAT, pixels.data());
-  } else {
-    OIIO::ImageSpec spec(width, height, 3, OIIO::TypeDesc::UINT8);
-    spec.attribute("oiio:ColorSpace", "sRGB");
-    if (kind == FileKind::Jpeg) spec.attribute("compression", "jpeg:95");
-    const std::vector<float>& r = film.plane(Aov::R);
-    const std::vector<float>& g = film.plane(Aov::G);
-    const std::vector<float>& b = film.plane(Aov::B);
-    std::vector<std::uint8_t> pixels(pixelCount * 3);
-    for (std::size_t k = 0; k < pixelCount; ++k) {
-      const dvec3 display = toneMap(dvec3(r[k], g[k], b[k]), tone);
-      for (int c = 0; c < 3; ++c) pixels[k * 3 + c] = quantize(display[c]);
-    }
-    writeImage(temporary.path(), spec, OIIO::TypeDesc::UINT8, pixels.data());
+    writeExr(film, file);
+    return;
   }
-
-  // mkstemps creates the file readable by its owner only; give the output the ordinary
-  // permissions a new file gets (0666 less the umask).
-  const mode_t mask = ::umask(0);
-  ::umask(mask);
-  ::chmod(temporary.path().c_str(), 0666 & ~mask);
-
-  std::error_code error;
-  std::filesystem::rename(temporary.path(), file, error);
-  if (error) {
-    throw RuntimeError(fmt::format("cannot move '{}' to '{}': {}", temporary.path().string(), file.string(),
-                                   error.message()));
+  const std::vector<float>& r = film.plane(Aov::R);
+  const std::vector<float>& g = film.plane(Aov::G);
+  const std::vector<float>& b = film.plane(Aov::B);
+  std::vector<std::uint8_t> pixels(pixelCount * 3);
+  for (std::size_t k = 0; k < pixelCount; ++k) {
+    const dvec3 display = toneMap(dvec3(r[k], g[k], b[k]), tone);
+    for (int c = 0; c < 3; ++c) pixels[k * 3 + c] = quantize(display[c]);
   }
-  temporary.release();
+  writeRgb8(width, height, pixels, file);
+}
+
+void writeRgb8(int width, int height, const std::vector<std::uint8_t>& rgb, const std::filesystem::path& file) {
+  const FileKind kind = fileKindOf(file);
+  if (kind == FileKind::Exr)
+    throw InputError(file.string(), 0, "", "an .exr holds a film's AOVs: expected .png or .jpg for an 8-bit image");
+  BENDRAY_CHECK(rgb.size() == static_cast<std::size_t>(width) * static_cast<std::size_t>(std::max(height, 0)) * 3,
+                "writeRgb8: pixel count");
+  if (kind == FileKind::Png)
+    writePngFile(width, height, rgb, file);
+  else
+    imageModule().writeRgb8(width, height, rgb.data(), file);
 }
 
 Film readFilm(const std::filesystem::path& file) {
-  auto in = OIIO::ImageInput::open(file.string());
-  if (!in) {
-    throw InputError(file.string(), 0, "", fmt::format("cannot read image: {}", OIIO::geterror()));
-  }
-  const OIIO::ImageSpec& spec = in->spec();
-  std::array<int, kAovCount> channelOf{};
-  for (int a = 0; a < kAovCount; ++a) {
-    channelOf[a] = spec.channelindex(kAovNames[a]);
-    if (channelOf[a] < 0 && isOptionalAov(static_cast<Aov>(a))) continue;
-    if (channelOf[a] < 0) {
-      throw InputError(file.string(), 0, "",
-                       fmt::format("image has no channel '{}' (a bendray .exr holds {})", kAovNames[a],
-                                   fmt::join(kAovNames, " ")));
+  try {
+    Imf::InputFile in(file.c_str());
+    const Imf::Header& header = in.header();
+    const Imath::Box2i window = header.dataWindow();
+    const int width = window.max.x - window.min.x + 1, height = window.max.y - window.min.y + 1;
+    Film film(width, height);
+    Imf::FrameBuffer frame;
+    for (int a = 0; a < kAovCount; ++a) {
+      if (!header.channels().findChannel(kAovNames[a])) {
+        if (isOptionalAov(static_cast<Aov>(a))) {  // its plane stays 0
+          film.hasHitPoints = false;
+          continue;
+        }
+        throw InputError(file.string(), 0, "",
+                         fmt::format("image has no channel '{}' (a bendray .exr holds {})", kAovNames[a],
+                                     fmt::join(kAovNames, " ")));
+      }
+      // The slice's base is where pixel (0, 0) would be; the data window may start elsewhere.
+      char* origin = reinterpret_cast<char*>(film.plane(static_cast<Aov>(a)).data()) -
+                     (static_cast<std::ptrdiff_t>(window.min.y) * width + window.min.x) * static_cast<std::ptrdiff_t>(sizeof(float));
+      frame.insert(kAovNames[a], Imf::Slice(Imf::FLOAT, origin, sizeof(float), sizeof(float) * width));
     }
-  }
-  const int nchannels = spec.nchannels;
-  std::vector<float> pixels(static_cast<std::size_t>(spec.width) * spec.height * nchannels);
-  if (!in->read_image(0, 0, 0, nchannels, OIIO::TypeDesc::FLOAT, pixels.data())) {
-    throw InputError(file.string(), 0, "", fmt::format("cannot read pixels: {}", in->geterror()));
-  }
-
-  Film film(spec.width, spec.height);
-  const std::size_t pixelCount = film.pixelCount();
-  for (int a = 0; a < kAovCount; ++a) {
-    if (channelOf[a] < 0) {  // an optional channel the file lacks: its plane stays 0
-      film.hasHitPoints = false;
-      continue;
+    in.setFrameBuffer(frame);
+    in.readPixels(window.min.y, window.max.y);
+    for (auto it = header.begin(); it != header.end(); ++it) {
+      const auto* text = dynamic_cast<const Imf::StringAttribute*>(&it.attribute());
+      if (text && !isFormatAttribute(it.name())) film.metadata[it.name()] = text->value();
     }
-    std::vector<float>& plane = film.plane(static_cast<Aov>(a));
-    for (std::size_t k = 0; k < pixelCount; ++k) plane[k] = pixels[k * nchannels + channelOf[a]];
+    return film;
+  } catch (const InputError&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw InputError(file.string(), 0, "", fmt::format("cannot read image: {}", e.what()));
   }
-  for (const OIIO::ParamValue& p : spec.extra_attribs) {
-    const std::string name = p.name().string();
-    if (p.type() == OIIO::TypeDesc::STRING && !isFormatAttribute(name)) film.metadata[name] = p.get_string();
-  }
-  return film;
 }
 
 }  // namespace bendray

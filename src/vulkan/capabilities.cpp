@@ -1,8 +1,8 @@
 #include "vulkan/capabilities.h"
 
 #include "core/error.h"
+#include "image/image_module.h"
 
-#include <OpenImageIO/imageio.h>
 #include <fmt/format.h>
 #include <shared/gpu_scene.h>
 
@@ -18,16 +18,14 @@ void checkVulkanCapabilities(const Scene& scene) {
                                  BR_MAX_MASSES, masses));
   if (scene.background.type != BackgroundKind::Image) return;
   const std::string path = scene.background.path.string();
-  auto in = OIIO::ImageInput::open(path);
-  if (!in)
-    throw InputError(file, 0, "background.path",
-                     fmt::format("'{}': cannot read the image ({})", path, OIIO::geterror()));
-  const OIIO::ImageSpec& spec = in->spec();
-  if (spec.width != 2 * spec.height)
+  int width = 0, height = 0;
+  if (const std::string why = imageModule().readSize(scene.background.path, width, height); !why.empty())
+    throw InputError(file, 0, "background.path", fmt::format("'{}': {}", path, why));
+  if (width != 2 * height)
     throw InputError(file, 0, "background.path",
                      fmt::format("the Vulkan backend draws equirectangular skies only (width = 2 x height); '{}' "
                                  "is {} x {} (a cube map?): render it with --backend cpu",
-                                 path, spec.width, spec.height));
+                                 path, width, height));
 }
 
 }  // namespace bendray

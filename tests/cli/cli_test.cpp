@@ -94,6 +94,10 @@ TEST_F(Cli, BadScenesExitWithStatusTwoNamingFileLineAndKey) {
       {"[spacetime]\nmodel = \"schwarzschild\"\n[[spacetime.masses]]\nmass = 1\n[camera]\nposition = [0, 0, 1.5]\n", 6,
        "camera.position", "horizon"},
       {"[render]\nwidth = 200000\nheight = 200000\n", 2, "render", "GiB"},
+      {"", 1, "", "empty"},
+      {"# a scene to come\n\n", 1, "", "empty"},
+      {"[spacetime]\nmodel = \"kerr\"\n[[spacetime.masses]]\nmass = 1\nspin = 0.9\n[camera]\n"
+       "position = [1.6, 0, 0]\nlook_at = [0, 0, 9]\n", 7, "camera.position", "horizon"},
       {"[[objects]]\ntype = \"sphere\"\nradius = -1\n", 3, "objects.0.radius", "-1"},
       {"[background]\ntype = \"image\"\npath = \"missing.exr\"\n", 3, "background.path", "missing.exr"},
   };
@@ -152,6 +156,112 @@ TEST_F(Cli, RenderWritesEveryAovAndOverridesApply) {
   const fs::path png = dir_ / "frame.png";
   ASSERT_EQ(run("render " + scene.string() + " -o " + png.string() + " --quiet").status, 0);
   EXPECT_TRUE(fs::exists(png));
+}
+
+// --strict: the image is written either way; pixels whose rays did not finish (here out
+// of a 3-step budget) turn the exit status to 1 and are counted on stderr.
+TEST_F(Cli, StrictExitsWithOneOnPixelsThatDidNotFinish) {
+  const fs::path scene = write("good.toml", kGood);
+  const fs::path out = dir_ / "frame.exr";
+  const std::string small = " --width 12 --height 8 --quiet -o " + out.string();
+  const RunResult clean = run("render " + scene.string() + small + " --strict");
+  EXPECT_EQ(clean.status, 0) << clean.output;
+  EXPECT_EQ(clean.output.find("--strict"), std::string::npos) << clean.output;
+  const RunResult loose = run("render " + scene.string() + small + " --set integrator.max_steps=3");
+  EXPECT_EQ(loose.status, 0) << loose.output;
+  fs::remove(out);
+  const RunResult strict = run("render " + scene.string() + small + " --set integrator.max_steps=3 --strict");
+  EXPECT_EQ(strict.status, 1) << strict.output;
+  EXPECT_TRUE(fs::exists(out)) << "the image is written either way";
+  const bendray::Film film = bendray::readFilm(out);
+  int budget = 0;
+  for (int j = 0; j < film.height(); ++j)
+    for (int i = 0; i < film.width(); ++i)
+      budget += static_cast<int>(film.at(bendray::Aov::Fate, i, j)) == static_cast<int>(bendray::Fate::BudgetExhausted);
+  ASSERT_GT(budget, 0);
+  EXPECT_NE(strict.output.find("has " + std::to_string(budget) + " pixels out of step budget, 0 failed"),
+            std::string::npos)
+      << strict.output;
+  const RunResult help = run("render --help");
+  EXPECT_NE(help.output.find("--strict"), std::string::npos) << help.output;
+  EXPECT_NE(help.output.find("Exit status"), std::string::npos) << help.output;
+}
+
+// The image module (src/image/image_module.h): a command that reads no sky image and
+// writes no JPEG never loads OpenImageIO (the dynamic loader lists every library it
+// opens under LD_DEBUG=libs); one that writes a JPEG does.
+TEST_F(Cli, OnlyCommandsWithImagesLoadOpenImageIo) {
+  const fs::path scene = write("good.toml", kGood);
+  // LD_DEBUG's list goes to stderr, read here with stdout.
+  const std::string debug = "env LD_DEBUG=libs " + std::string(BENDRAY_BINARY);
+  const auto viaDebug = [&](const std::string& args) {
+    FILE* p = popen((debug + " " + args + " 2>&1").c_str(), "r");
+    std::string out;
+    char buf[4096];
+    while (p && std::fgets(buf, sizeof buf, p)) out += buf;
+    const int st = p ? pclose(p) : -1;
+    EXPECT_TRUE(WIFEXITED(st) && WEXITSTATUS(st) == 0) << args << "\n" << out.substr(out.size() > 3000 ? out.size() - 3000 : 0);
+    return out.find("libOpenImageIO") != std::string::npos;
+  };
+  EXPECT_FALSE(viaDebug("--help"));
+  EXPECT_FALSE(viaDebug("render --help"));
+  EXPECT_FALSE(viaDebug("trace " + scene.string() + " --ray 0,0,-20,0,0,1 --json"));
+  // Films (EXR, PNG) are written with OpenEXR and libpng; JPEG goes through the module.
+  EXPECT_FALSE(viaDebug("render " + scene.string() + " --width 8 --height 6 --quiet -o " + (dir_ / "f.exr").string()));
+  EXPECT_FALSE(viaDebug("render " + scene.string() + " --width 8 --height 6 --quiet -o " + (dir_ / "f.png").string()));
+  EXPECT_TRUE(viaDebug("render " + scene.string() + " --width 8 --height 6 --quiet -o " + (dir_ / "f.jpg").string()));
+  EXPECT_TRUE(fs::exists(dir_ / "f.exr"));
+  EXPECT_TRUE(fs::exists(dir_ / "f.png"));
+  EXPECT_TRUE(fs::exists(dir_ / "f.jpg"));
+}
+
+// Installed as PREFIX/bin/bendray with the module in PREFIX/lib/bendray/ (or beside the
+// binary), the program finds it; without it, a command that needs it not (an EXR render,
+// --help) still runs, and one that does (a JPEG) fails with status 1 naming where it
+// looked, writing nothing.
+TEST_F(Cli, TheImageModuleIsFoundBesideTheBinaryOrInLib) {
+  const fs::path scene = write("good.toml", kGood);
+  const fs::path build = fs::path(BENDRAY_BINARY).parent_path();
+  const fs::path prefix = dir_ / "prefix";
+  fs::create_directories(prefix / "bin");
+  fs::create_directories(prefix / "lib" / "bendray");
+  fs::copy_file(BENDRAY_BINARY, prefix / "bin" / "bendray");
+  auto renderWith = [&](const fs::path& binary, const fs::path& out) {
+    RunResult r;
+    const std::string cmd = "env -u BENDRAY_IMAGE_MODULE " + binary.string() + " render " + scene.string() +
+                            " --width 8 --height 6 --quiet -o " + out.string() + " 2>&1";
+    FILE* p = popen(cmd.c_str(), "r");
+    char buf[4096];
+    while (p && std::fgets(buf, sizeof buf, p)) r.output += buf;
+    const int st = p ? pclose(p) : -1;
+    r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+    return r;
+  };
+  // Without the module: an EXR needs none, a JPEG does.
+  const RunResult exr = renderWith(prefix / "bin" / "bendray", dir_ / "a.exr");
+  EXPECT_EQ(exr.status, 0) << exr.output;
+  EXPECT_TRUE(fs::exists(dir_ / "a.exr"));
+  const RunResult missing = renderWith(prefix / "bin" / "bendray", dir_ / "a.jpg");
+  EXPECT_EQ(missing.status, 1) << missing.output;
+  EXPECT_NE(missing.output.find("cannot load the image module bendray_image_io.so"), std::string::npos)
+      << missing.output;
+  EXPECT_NE(missing.output.find((prefix / "lib" / "bendray" / "bendray_image_io.so").string()), std::string::npos)
+      << missing.output;
+  EXPECT_FALSE(fs::exists(dir_ / "a.jpg"));
+  FILE* help = popen(((prefix / "bin" / "bendray").string() + " --help >/dev/null 2>&1").c_str(), "r");
+  ASSERT_NE(help, nullptr);
+  const int helpStatus = pclose(help);
+  EXPECT_TRUE(WIFEXITED(helpStatus) && WEXITSTATUS(helpStatus) == 0);
+
+  fs::copy_file(build / "bendray_image_io.so", prefix / "lib" / "bendray" / "bendray_image_io.so");
+  const RunResult inLib = renderWith(prefix / "bin" / "bendray", dir_ / "b.jpg");
+  EXPECT_EQ(inLib.status, 0) << inLib.output;
+  EXPECT_TRUE(fs::exists(dir_ / "b.jpg"));
+  fs::remove(prefix / "lib" / "bendray" / "bendray_image_io.so");
+  fs::copy_file(build / "bendray_image_io.so", prefix / "bin" / "bendray_image_io.so");
+  const RunResult beside = renderWith(prefix / "bin" / "bendray", dir_ / "c.jpg");
+  EXPECT_EQ(beside.status, 0) << beside.output;
+  EXPECT_TRUE(fs::exists(dir_ / "c.jpg"));
 }
 
 TEST_F(Cli, TraceJsonReportsFateInvariantsAndPoints) {
