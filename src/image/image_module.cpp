@@ -4,7 +4,6 @@
 
 #include <fmt/format.h>
 
-#include <atomic>
 #include <cstdlib>
 #include <system_error>
 
@@ -13,8 +12,6 @@
 namespace bendray {
 
 namespace {
-
-std::atomic<bool> loaded{false};
 
 const ImageModule* load() {
   std::vector<std::filesystem::path> candidates;
@@ -44,7 +41,6 @@ const ImageModule* load() {
                                                                    module ? module->abi : 0, kImageModuleAbi));
       continue;
     }
-    loaded = true;
     return module;
   }
   throw RuntimeError(fmt::format("cannot load the image module {} (it reads and writes every image file); "
@@ -58,7 +54,5 @@ const ImageModule& imageModule() {
   static const ImageModule* module = load();
   return *module;
 }
-
-bool imageModuleLoaded() { return loaded; }
 
 }  // namespace bendray

@@ -64,7 +64,4 @@ inline constexpr const char* kImageModuleFile = "bendray_image_io.so";
 // RuntimeError naming every place it looked when it cannot be loaded.
 const ImageModule& imageModule();
 
-// Whether this process has loaded the module (for tests of the start-up).
-bool imageModuleLoaded();
-
 }  // namespace bendray

@@ -78,9 +78,11 @@ TEST(Profile, CpuStepsInsideAndOutsideTheRegionsAddUpAndTheSplitIsMeasured) {
   const auto& t = p["time_split"];
   EXPECT_GE(t["integration_seconds"].get<double>(), 0.0);
   EXPECT_GE(t["intersection_seconds"].get<double>(), 0.0);
-  // other = the render's time less the tracer's: the tracer's share cannot exceed the
-  // whole render (a split that counted a pass twice, or the overhead not removed, would).
-  EXPECT_GE(t["other_seconds"].get<double>(), -1e-9);
+  // The two shares are parts of the pass that measured them: together no more than its
+  // wall time (sampled bounds tests scaled up past the tracer's own time would exceed it). other_seconds compares two runs, the render and the pass,
+  // and carries their noise (docs/analysis.md): on busy cores it went to -0.2 s.
+  EXPECT_LE(t["integration_seconds"].get<double>() + t["intersection_seconds"].get<double>(),
+            t["primary_pass"]["wall_seconds"].get<double>() + 1e-9);
   // The demo has a disk and two spheres: some calls are timed. Its queries are cheap
   // (about 1% of the tracer's time at 160x90), within the timer's noise at this size.
   EXPECT_GT(t["primary_pass"]["timed_queries"].get<long long>(), 0);
