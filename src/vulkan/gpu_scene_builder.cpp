@@ -1,6 +1,7 @@
 #include "vulkan/gpu_scene_builder.h"
 
 #include "core/error.h"
+#include "image/image_module.h"
 #include "image/star_field.h"
 #include "render/influence.h"
 #include "render/render_setup.h"
@@ -9,7 +10,6 @@
 #include "spacetime/orbits.h"
 #include "vulkan/bvh_builder.h"
 
-#include <OpenImageIO/imageio.h>
 #include <fmt/format.h>
 #include <shared/primitives.h>
 
@@ -358,20 +358,14 @@ void GpuSceneBuilder::packBackground() {
     case BackgroundKind::Image: break;
   }
   out_.params.backgroundKind = BR_BACKGROUND_IMAGE;
-  auto in = OIIO::ImageInput::open(b.path.string());
-  if (!in)
-    throw InputError(scene_.file.string(), 0, "background.path",
-                     fmt::format("'{}': cannot read the image ({})", b.path.string(), OIIO::geterror()));
-  const OIIO::ImageSpec spec = in->spec();
-  if (spec.width != 2 * spec.height)
-    throw RuntimeError(fmt::format("the Vulkan backend reads equirectangular skies only (width = 2 x height); '{}' is "
-                                   "{} x {}: use --backend cpu",
-                                   b.path.string(), spec.width, spec.height));
-  const int channels = spec.nchannels;
-  std::vector<float> pixels(static_cast<std::size_t>(spec.width) * spec.height * channels);
-  if (!in->read_image(0, 0, 0, channels, OIIO::TypeDesc::FLOAT, pixels.data()))
-    throw RuntimeError(fmt::format("cannot read the pixels of '{}': {}", b.path.string(), in->geterror()));
-  const bool srgb = !spec.format.is_floating_point();
+  ImagePixels spec;
+  if (const std::string why = imageModule().readPixels(b.path, spec); !why.empty())
+    throw InputError(scene_.file.string(), 0, "background.path", fmt::format("'{}': {}", b.path.string(), why));
+  // checkVulkanCapabilities refused any other shape before the scene was packed.
+  BENDRAY_CHECK(spec.width == 2 * spec.height, "a sky image that is not equirectangular");
+  const int channels = spec.channels;
+  const std::vector<float>& pixels = spec.pixels;
+  const bool srgb = !spec.floatingPoint;
   out_.skyImage.assign(static_cast<std::size_t>(spec.width) * spec.height, vec4(0.0f));
   for (std::size_t k = 0; k < out_.skyImage.size(); ++k)
     for (int c = 0; c < 3; ++c) {

@@ -161,6 +161,33 @@ std::string loopCapWarning(const VulkanStats& stats) {
       stats.loopCapPixels, pixels, stats.device);
 }
 
+GpuFate decodeGpuFate(float raw) {
+  GpuFate out;
+  float value = raw;
+  if (value >= static_cast<float>(BR_FATE_LOOP_CAP) && value < static_cast<float>(BR_FATE_LOOP_CAP + kFateCount)) {
+    out.loopCap = true;
+    value -= static_cast<float>(BR_FATE_LOOP_CAP);
+  }
+  // Comparisons first: a NaN or a huge value must not reach the integer conversion.
+  if (!(value >= 0.0f && value < static_cast<float>(kFateCount)) || value != std::floor(value)) {
+    out.outOfRange = true;
+    out.loopCap = false;
+    out.fate = Fate::NumericalFailure;
+    return out;
+  }
+  out.fate = static_cast<Fate>(static_cast<int>(value));
+  return out;
+}
+
+std::string invalidFateWarning(const VulkanStats& stats) {
+  if (stats.invalidFatePixels <= 0) return "";
+  std::int64_t pixels = 0;
+  for (std::int64_t n : stats.fates) pixels += n;
+  return fmt::format("{} of {} pixels came back from {} with no valid fate (a kernel fault); they are counted as "
+                     "failed (fate 4)",
+                     stats.invalidFatePixels, pixels, stats.device);
+}
+
 // The lanes of a subgroup run in lock-step, so a subgroup integrates as long as its
 // longest ray. Invocations map to subgroups in local-index order (x + BR_LOCAL_SIZE * y
 // within a workgroup); lanes past the image edge count as idle.
@@ -289,6 +316,7 @@ Film VulkanRenderer::render(VulkanStats* stats) {
   film.metadata["bendray:steps"] = std::to_string(st.steps);
   film.metadata["bendray:segment_queries"] = std::to_string(st.queries);
   film.metadata["bendray:loop_cap_pixels"] = std::to_string(st.loopCapPixels);
+  film.metadata["bendray:invalid_fate_pixels"] = std::to_string(st.invalidFatePixels);
   film.metadata["bendray:version"] = BENDRAY_VERSION;
   film.metadata["bendray:pixel_angle"] = fmt::format("{:.17g}", camera_->pixelAngle());
   film.metadata["bendray:camera_position"] = fmt::format("{:.17g},{:.17g},{:.17g}", scene_.camera.position.x,
