@@ -200,3 +200,4 @@ if(CMAKE_CXX_COMPILER_ID MATCHES "Clang" AND BENDRAY_BUILD_FUZZERS)
   target_link_libraries(fuzz_scene_loader PRIVATE glm::glm fmt::fmt assimp::assimp)
 endif()
 
+include(cmake/install.cmake)

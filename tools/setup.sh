@@ -12,6 +12,7 @@ packages=(
   libassimp-dev libtomlplusplus-dev libcli11-dev libfmt-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   python3-matplotlib python3-numpy python3-openimageio
+  slurm-wlm munge
   chromium
 )
 if [ "${BENDRAY_SETUP_EXTRA:-}" != "" ]; then

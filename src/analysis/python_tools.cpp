@@ -12,6 +12,9 @@ std::optional<std::filesystem::path> toolsDirectory() {
   std::error_code error;
   const fs::path exe = fs::read_symlink("/proc/self/exe", error);
   if (error) return std::nullopt;
+  // An installed bendray (cmake --install): PREFIX/bin/bendray, PREFIX/share/bendray/.
+  const fs::path installed = exe.parent_path().parent_path() / "share" / "bendray";
+  if (fs::exists(installed / "plot_sweep.py", error)) return installed;
   fs::path dir = exe.parent_path();
   for (int up = 0; up <= 3 && !dir.empty(); ++up) {
     if (fs::exists(dir / "tools" / "plot_sweep.py", error)) return dir / "tools";

@@ -10,8 +10,9 @@
 
 namespace bendray {
 
-// The tools/ folder: $BENDRAY_TOOLS_DIR, else tools/ beside the executable or up to
-// three folders above it (a build tree inside the source tree), else nullopt.
+// The tools/ folder: $BENDRAY_TOOLS_DIR, else ../share/bendray beside the executable's
+// folder (an installed bendray), else tools/ beside the executable or up to three folders
+// above it (a build tree inside the source tree), else nullopt.
 std::optional<std::filesystem::path> toolsDirectory();
 
 // Runs `python script args...` and returns its exit status; -1 when the interpreter or

@@ -1,5 +1,6 @@
 #include "analysis/sweep.h"
 
+#include "analysis/pieces.h"
 #include "analysis/profile.h"
 #include "analysis/python_tools.h"
 #include "analysis/report.h"
@@ -160,6 +161,133 @@ std::string csvOf(const SweepSpec& spec, const std::vector<SweepRow>& rows) {
     out += "\n";
   }
   return out;
+}
+
+
+// Numbers in a piece file: JSON has no NaN or infinity (PSNR of identical images).
+nlohmann::json jsonNumber(double v) {
+  if (std::isnan(v)) return nullptr;
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  return v;
+}
+double numberOf(const nlohmann::json& j) {
+  if (j.is_null()) return std::numeric_limits<double>::quiet_NaN();
+  if (j.is_string()) return j.get<std::string>() == "inf" ? kInfinity : -kInfinity;
+  return j.get<double>();
+}
+nlohmann::json distributionJson(const Distribution& d) {
+  return {{"count", d.count}, {"mean", jsonNumber(d.mean)}, {"p50", jsonNumber(d.p50)}, {"p95", jsonNumber(d.p95)},
+          {"p99", jsonNumber(d.p99)}, {"max", jsonNumber(d.max)}};
+}
+Distribution distributionFrom(const nlohmann::json& j) {
+  Distribution d;
+  d.count = j.at("count").get<std::int64_t>();
+  d.mean = numberOf(j.at("mean"));
+  d.p50 = numberOf(j.at("p50"));
+  d.p95 = numberOf(j.at("p95"));
+  d.p99 = numberOf(j.at("p99"));
+  d.max = numberOf(j.at("max"));
+  return d;
+}
+
+// What the table, the order fits and the charts read of a row, and back.
+nlohmann::json rowJson(const SweepRow& r) {
+  const CompareResult& m = r.metrics;
+  return {{"rendered", r.rendered},
+          {"note", r.note},
+          {"method", r.method},
+          {"time_median", jsonNumber(r.timeMedian)},
+          {"time_min", jsonNumber(r.timeMin)},
+          {"gpu_ms_median", jsonNumber(r.gpuMsMedian)},
+          {"gpu_ms_min", jsonNumber(r.gpuMsMin)},
+          {"device", r.device},
+          {"steps", r.steps},
+          {"segment_queries", r.segmentQueries},
+          {"loop_cap_pixels", r.loopCapPixels},
+          {"images", {r.testPng, r.diffPng, r.stepsPng, r.referencePng}},
+          {"metrics",
+           {{"test_steps_mean", jsonNumber(m.testStepsMean)},
+            {"fate_mismatches", m.fateMismatches},
+            {"fate_disagreement", jsonNumber(m.fateDisagreement)},
+            {"id_disagreement", jsonNumber(m.idDisagreement)},
+            {"rmse", jsonNumber(m.rmse)},
+            {"psnr", jsonNumber(m.psnr)},
+            {"ssim", jsonNumber(m.ssim)},
+            {"delta_e", distributionJson(m.deltaE)},
+            {"escape_px", distributionJson(m.escapeErrorPixels)},
+            {"hit_measured", m.hitMeasured},
+            {"hit_px", distributionJson(m.hitErrorPixels)},
+            {"constraint_max", jsonNumber(m.testConstraint.max)},
+            {"constraint_p99", jsonNumber(m.testConstraint.p99)},
+            {"constraint_above", m.testConstraint.aboveThreshold}}}};
+}
+SweepRow rowFrom(const nlohmann::json& j, const SweepConfig& config) {
+  SweepRow r;
+  r.config = config;
+  r.rendered = j.at("rendered").get<bool>();
+  r.note = j.at("note").get<std::string>();
+  r.method = j.at("method").get<std::string>();
+  r.timeMedian = numberOf(j.at("time_median"));
+  r.timeMin = numberOf(j.at("time_min"));
+  r.gpuMsMedian = numberOf(j.at("gpu_ms_median"));
+  r.gpuMsMin = numberOf(j.at("gpu_ms_min"));
+  r.device = j.at("device").get<std::string>();
+  r.steps = j.at("steps").get<std::int64_t>();
+  r.segmentQueries = j.at("segment_queries").get<std::int64_t>();
+  r.loopCapPixels = j.at("loop_cap_pixels").get<std::int64_t>();
+  const auto& images = j.at("images");
+  r.testPng = images.at(0).get<std::string>();
+  r.diffPng = images.at(1).get<std::string>();
+  r.stepsPng = images.at(2).get<std::string>();
+  r.referencePng = images.at(3).get<std::string>();
+  const auto& m = j.at("metrics");
+  CompareResult& c = r.metrics;
+  c.testStepsMean = numberOf(m.at("test_steps_mean"));
+  c.fateMismatches = m.at("fate_mismatches").get<std::int64_t>();
+  c.fateDisagreement = numberOf(m.at("fate_disagreement"));
+  c.idDisagreement = numberOf(m.at("id_disagreement"));
+  c.rmse = numberOf(m.at("rmse"));
+  c.psnr = numberOf(m.at("psnr"));
+  c.ssim = numberOf(m.at("ssim"));
+  c.deltaE = distributionFrom(m.at("delta_e"));
+  c.escapeErrorPixels = distributionFrom(m.at("escape_px"));
+  c.hitMeasured = m.at("hit_measured").get<bool>();
+  c.hitErrorPixels = distributionFrom(m.at("hit_px"));
+  c.testConstraint.max = numberOf(m.at("constraint_max"));
+  c.testConstraint.p99 = numberOf(m.at("constraint_p99"));
+  c.testConstraint.aboveThreshold = m.at("constraint_above").get<std::int64_t>();
+  return r;
+}
+
+// results.csv (done), summary.json, the order fits, the charts and report.html.
+void writeSweepOutputs(const SweepSpec& spec, SweepOutcome& outcome, const fs::path& dir, const SweepOptions& options) {
+  writeTextAtomic(outcome.resultsCsv, csvOf(spec, outcome.rows));
+  outcome.orders = fitOrders(outcome.rows, spec.keys);
+  nlohmann::json orders = nlohmann::json::array();
+  for (const OrderFit& f : outcome.orders)
+    orders.push_back({{"key", f.key}, {"series", f.series}, {"points", f.points}, {"order", f.order}});
+  nlohmann::json referenceKeys = nlohmann::json::object();
+  for (const SweepSetting& s : spec.reference) referenceKeys[s.key] = s.display;
+  const nlohmann::json summary = {{"sweep", spec.file.filename().string()},
+                                  {"scene", spec.scene.filename().string()},
+                                  {"runs", spec.runs},
+                                  {"set", spec.sceneOverrides},
+                                  {"reference", referenceKeys},
+                                  {"keys", spec.keys},
+                                  {"error_metric", kSweepErrorColumn},
+                                  {"orders", orders}};
+  writeTextAtomic(dir / "summary.json", summary.dump(2) + "\n");
+  if (!options.quiet)
+    for (const OrderFit& f : outcome.orders)
+      std::fprintf(stderr, "fitted order of the escape error in %s (%s): %.2f over %d points\n", f.key.c_str(),
+                   f.series.c_str(), f.order, f.points);
+
+  if (options.charts) {
+    std::string why;
+    if (runPythonTool("plot_sweep.py", {dir.string()}, &why) != 0)
+      std::fprintf(stderr, "bendray: warning: no sweep charts (%s); results.csv is complete\n", why.c_str());
+    writeReport(dir);
+  }
 }
 
 }  // namespace
@@ -335,12 +463,31 @@ SweepOutcome runSweep(const SweepSpec& spec, const fs::path& dir, const SweepOpt
 
   SweepOutcome outcome;
   outcome.resultsCsv = dir / "results.csv";
+  const bool piece = options.rowLast >= 0;
+  const std::size_t first = piece ? static_cast<std::size_t>(options.rowFirst) : 0;
+  const std::size_t last = piece ? static_cast<std::size_t>(options.rowLast) : spec.configs.size() - 1;
+  if (piece && (options.rowFirst < 0 || last >= spec.configs.size() || first > last))
+    throw InputError("", 0, "--rows",
+                     fmt::format("rows {}..{} are not within the sweep's {} configurations (0..{})", options.rowFirst,
+                                 options.rowLast, spec.configs.size(), spec.configs.size() - 1));
+  const fs::path pieceFile = piece ? sweepPieceFile(dir, options.rowFirst, options.rowLast) : fs::path();
+  if (piece && options.skipComplete && sweepPieceComplete(spec, pieceFile, options.rowFirst, options.rowLast)) {
+    if (!options.quiet) std::fprintf(stderr, "%s: complete, skipped\n", pieceFile.string().c_str());
+    outcome.resultsCsv = pieceFile;
+    return outcome;
+  }
+  // A piece's rows, kept as JSON for bendray merge.
+  nlohmann::json pieceRows = nlohmann::json::array();
+  const auto rowDone = [&](const SweepRow& row) {
+    if (piece) pieceRows.push_back(rowJson(row));
+    else writeTextAtomic(outcome.resultsCsv, csvOf(spec, outcome.rows));
+  };
   std::map<std::string, Film> references;  // cache file name -> film
   RenderOptions renderOptions;
   renderOptions.threads = spec.threads;
   renderOptions.quiet = true;
   const std::size_t total = spec.configs.size();
-  for (std::size_t n = 0; n < total; ++n) {
+  for (std::size_t n = first; n <= last; ++n) {
     if (interruptFlag()) throw RuntimeError("interrupted");
     const SweepConfig& c = spec.configs[n];
     SweepRow row;
@@ -351,7 +498,7 @@ SweepOutcome runSweep(const SweepSpec& spec, const fs::path& dir, const SweepOpt
       row.note = note;
       if (!options.quiet) std::fprintf(stderr, "[%zu/%zu] %s: %s\n", n + 1, total, label.c_str(), row.note.c_str());
       outcome.rows.push_back(row);
-      writeTextAtomic(outcome.resultsCsv, csvOf(spec, outcome.rows));
+      rowDone(outcome.rows.back());
     };
     const Scene scene = loadScene(spec.scene, overridesOf(spec, c));
     // The Vulkan renderer first (without a device the row is skipped before the
@@ -456,35 +603,139 @@ SweepOutcome runSweep(const SweepSpec& spec, const fs::path& dir, const SweepOpt
     row.metrics.deltaEMap.clear();
     row.metrics.escapeErrorMap.clear();
     outcome.rows.push_back(std::move(row));
-    writeTextAtomic(outcome.resultsCsv, csvOf(spec, outcome.rows));
+    rowDone(outcome.rows.back());
+  }
+  if (piece) {
+    const nlohmann::json j = {{"sweep", fs::absolute(spec.file).lexically_normal().string()},
+                              {"sweep_hash", sweepHash(spec)},
+                              {"version", BENDRAY_VERSION},
+                              {"configs", spec.configs.size()},
+                              {"first", options.rowFirst},
+                              {"last", options.rowLast},
+                              {"rows", pieceRows}};
+    writeTextAtomic(pieceFile, j.dump(1) + "\n");
+    outcome.resultsCsv = pieceFile;
+    return outcome;
   }
 
-  outcome.orders = fitOrders(outcome.rows, spec.keys);
-  nlohmann::json orders = nlohmann::json::array();
-  for (const OrderFit& f : outcome.orders)
-    orders.push_back({{"key", f.key}, {"series", f.series}, {"points", f.points}, {"order", f.order}});
-  nlohmann::json referenceKeys = nlohmann::json::object();
-  for (const SweepSetting& s : spec.reference) referenceKeys[s.key] = s.display;
-  const nlohmann::json summary = {{"sweep", spec.file.filename().string()},
-                                  {"scene", spec.scene.filename().string()},
-                                  {"runs", spec.runs},
-                                  {"set", spec.sceneOverrides},
-                                  {"reference", referenceKeys},
-                                  {"keys", spec.keys},
-                                  {"error_metric", kSweepErrorColumn},
-                                  {"orders", orders}};
-  writeTextAtomic(dir / "summary.json", summary.dump(2) + "\n");
-  if (!options.quiet)
-    for (const OrderFit& f : outcome.orders)
-      std::fprintf(stderr, "fitted order of the escape error in %s (%s): %.2f over %d points\n", f.key.c_str(),
-                   f.series.c_str(), f.order, f.points);
+  writeSweepOutputs(spec, outcome, dir, options);
+  return outcome;
+}
 
-  if (options.charts) {
-    std::string why;
-    if (runPythonTool("plot_sweep.py", {dir.string()}, &why) != 0)
-      std::fprintf(stderr, "bendray: warning: no sweep charts (%s); results.csv is complete\n", why.c_str());
-    writeReport(dir);
+}  // namespace bendray
+
+namespace bendray {
+
+std::string sweepHash(const SweepSpec& spec) {
+  const Scene base = loadScene(spec.scene, spec.sceneOverrides);
+  return sceneHash(base, spec.sceneOverrides, readWholeFile(spec.file));
+}
+
+fs::path sweepPieceFile(const fs::path& dir, int first, int last) {
+  return dir / fmt::format("sweep-piece-{:03d}-{:03d}.json", first, last);
+}
+
+bool sweepPieceComplete(const SweepSpec& spec, const fs::path& file, int first, int last) {
+  std::error_code error;
+  if (!fs::is_regular_file(file, error)) return false;
+  try {
+    const nlohmann::json j = nlohmann::json::parse(readWholeFile(file));
+    return j.at("sweep_hash").get<std::string>() == sweepHash(spec) &&
+           j.at("version").get<std::string>() == BENDRAY_VERSION && j.at("first").get<int>() == first &&
+           j.at("last").get<int>() == last && j.at("rows").size() == static_cast<std::size_t>(last - first + 1);
+  } catch (const std::exception&) {
+    return false;
   }
+}
+
+SweepOutcome mergeSweepPieces(const std::vector<fs::path>& pieces, const fs::path& dir, const SweepOptions& options,
+                              const std::function<std::string(int)>& missingNote) {
+  std::vector<fs::path> files;
+  std::vector<std::string> absent;
+  for (const fs::path& p : pieces) {
+    std::error_code error;
+    if (fs::is_directory(p, error)) {
+      std::vector<fs::path> found;
+      for (const auto& e : fs::directory_iterator(p))
+        if (e.path().filename().string().starts_with("sweep-piece-") && e.path().extension() == ".json")
+          found.push_back(e.path());
+      std::sort(found.begin(), found.end());
+      if (found.empty()) absent.push_back(fmt::format("{} (a folder without sweep-piece-*.json)", p.string()));
+      files.insert(files.end(), found.begin(), found.end());
+    } else if (fs::is_regular_file(p, error)) {
+      files.push_back(p);
+    } else {
+      absent.push_back(fmt::format("{} (no such file)", p.string()));
+    }
+  }
+  if (files.empty())
+    throw InputError("", 0, "", fmt::format("no sweep pieces to merge{}{}", absent.empty() ? "" : ": ",
+                                            fmt::join(absent, "; ")));
+  std::vector<nlohmann::json> read;
+  for (const fs::path& f : files) {
+    try {
+      read.push_back(nlohmann::json::parse(readWholeFile(f)));
+      for (const char* key : {"sweep", "sweep_hash", "version", "configs", "first", "last", "rows"})
+        if (!read.back().contains(key)) throw InputError(f.string(), 0, key, "missing: not a sweep piece");
+    } catch (const nlohmann::json::exception& e) {
+      throw InputError(f.string(), 0, "", fmt::format("not a sweep piece: {}", e.what()));
+    }
+  }
+  const fs::path sweepFile = read.front().at("sweep").get<std::string>();
+  const SweepSpec spec = loadSweep(sweepFile);
+  const std::string hash = sweepHash(spec);
+  std::map<int, std::pair<const nlohmann::json*, fs::path>> rows;  // config -> row, its piece's folder
+  for (std::size_t k = 0; k < read.size(); ++k) {
+    const nlohmann::json& j = read[k];
+    if (j.at("version").get<std::string>() != BENDRAY_VERSION)
+      throw InputError(files[k].string(), 0, "version",
+                       fmt::format("comes from another build: bendray {}, this is {}", j.at("version").get<std::string>(),
+                                   BENDRAY_VERSION));
+    if (j.at("sweep_hash").get<std::string>() != hash)
+      throw InputError(files[k].string(), 0, "sweep_hash",
+                       fmt::format("comes from another sweep: hash {}, '{}' and its scene now hash to {}",
+                                   j.at("sweep_hash").get<std::string>(), sweepFile.string(), hash));
+    const int first = j.at("first").get<int>();
+    const nlohmann::json& list = j.at("rows");
+    for (std::size_t r = 0; r < list.size(); ++r)
+      rows.emplace(first + static_cast<int>(r), std::make_pair(&list[r], files[k].parent_path()));
+  }
+  std::vector<std::string> missing;
+  for (int n = 0; n < static_cast<int>(spec.configs.size()); ++n)
+    if (!rows.count(n)) {
+      std::string line = fmt::format("configuration {}", n);
+      if (missingNote) {
+        const std::string note = missingNote(n);
+        if (!note.empty()) line += " (" + note + ")";
+      }
+      missing.push_back(line);
+    }
+  if (!missing.empty())
+    throw InputError("", 0, "",
+                     fmt::format("{} of {} sweep configurations missing, nothing written: {}{}{}", missing.size(),
+                                 spec.configs.size(), fmt::join(missing, "; "), absent.empty() ? "" : "; not found: ",
+                                 fmt::join(absent, ", ")));
+
+  std::error_code error;
+  fs::create_directories(dir / "images", error);
+  if (error) throw RuntimeError(fmt::format("cannot create '{}': {}", (dir / "images").string(), error.message()));
+  SweepOutcome outcome;
+  outcome.resultsCsv = dir / "results.csv";
+  for (const auto& [n, entry] : rows) {
+    SweepRow row = rowFrom(*entry.first, spec.configs[static_cast<std::size_t>(n)]);
+    const fs::path from = entry.second.empty() ? fs::path(".") : entry.second;
+    if (!fs::equivalent(from, dir, error)) {
+      std::vector<std::string> copies = {row.testPng, row.diffPng, row.stepsPng, row.referencePng};
+      // The reference's EXR beside its PNG: the cache a later sweep in `dir` reuses.
+      if (!row.referencePng.empty())
+        copies.push_back(fs::path(row.referencePng).filename().replace_extension(".exr").string());
+      for (const std::string& name : copies)
+        if (!name.empty() && fs::exists(from / name) && !fs::exists(dir / name))
+          writeTextAtomic(dir / name, readWholeFile(from / name));
+    }
+    outcome.rows.push_back(std::move(row));
+  }
+  writeSweepOutputs(spec, outcome, dir, options);
   return outcome;
 }
 

@@ -6,6 +6,7 @@
 #include "analysis/compare.h"
 
 #include <filesystem>
+#include <functional>
 #include <limits>
 #include <string>
 #include <utility>
@@ -71,6 +72,11 @@ struct OrderFit {
 struct SweepOptions {
   bool quiet = false;
   bool charts = true;  // run tools/plot_sweep.py and write report.html
+  // A piece (`sweep --rows a:b`, docs/scale.md): configurations rowFirst..rowLast only
+  // (both included; rowLast -1: not a piece). The piece writes its rows' images and
+  // sweep-piece-A-B.json; `bendray merge` writes the table and charts of all pieces.
+  int rowFirst = 0, rowLast = -1;
+  bool skipComplete = false;  // a piece whose file is complete (same hash, build) is kept
 };
 
 struct SweepOutcome {
@@ -80,6 +86,24 @@ struct SweepOutcome {
 };
 
 SweepOutcome runSweep(const SweepSpec& spec, const std::filesystem::path& dir, const SweepOptions& options);
+
+// The hash of what a sweep renders: the sweep file, its scene and the files the scene
+// reads (analysis/pieces.h), as 16 hex digits.
+std::string sweepHash(const SweepSpec& spec);
+
+// The piece file of rows first..last in `dir`.
+std::filesystem::path sweepPieceFile(const std::filesystem::path& dir, int first, int last);
+// Whether that file holds rows first..last of this sweep and build.
+bool sweepPieceComplete(const SweepSpec& spec, const std::filesystem::path& file, int first, int last);
+
+// Joins the pieces (sweep-piece-*.json files, or folders holding them) into `dir`:
+// results.csv, summary.json, charts and report.html as one `bendray sweep` writes them,
+// with every piece's images copied in. Throws InputError, before writing anything,
+// naming the configurations no piece holds (`missingNote(config)` may add where its
+// task went) and any piece of another sweep or build.
+SweepOutcome mergeSweepPieces(const std::vector<std::filesystem::path>& pieces, const std::filesystem::path& dir,
+                              const SweepOptions& options,
+                              const std::function<std::string(int config)>& missingNote = {});
 
 // The metric the order fits and the charts use: mean escape-direction error, pixels.
 inline constexpr const char* kSweepErrorColumn = "escape_px_mean";

@@ -1,8 +1,12 @@
 // bendray render SCENE [-o OUT.exr|.png] [--backend cpu|vulkan] [--width N] [--height N]
 //                [--set section.key=value ...] [--threads N] [--quiet] [--device N] [--stats]
-//                [--frames N] [--explain]
+//                [--frames N] [--explain] [--tile I/N] [--path FILE [--frames a:b]]
+//                [--skip-complete]
+#include "analysis/pieces.h"
+#include "app/camera_path_file.h"
 #include "app/commands.h"
 #include "core/error.h"
+#include "core/progress.h"
 #include "cpu/cpu_renderer.h"
 #include "image/image_io.h"
 #include "loader/scene_loader.h"
@@ -14,6 +18,8 @@
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
+#include <map>
+#include <optional>
 
 namespace bendray {
 
@@ -28,8 +34,27 @@ struct RenderArgs {
   int device = -1;
   bool stats = false;
   bool explain = false;
-  int frames = 1;
+  std::string frames;  // N repeats (Vulkan), or a:b with --path
+  std::string tile;    // I/N
+  std::string path;    // camera path file
+  bool skipComplete = false;
 } args;
+
+// --frames N without --path: the number of Vulkan repeats.
+int repeatCount() {
+  if (args.frames.empty()) return 1;
+  int n = 0;
+  std::size_t used = 0;
+  try {
+    n = std::stoi(args.frames, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used != args.frames.size() || n < 1)
+    throw InputError("", 0, "--frames",
+                     fmt::format("expected a positive number of repeats, found '{}' (a:b ranges need --path)", args.frames));
+  return n;
+}
 
 // --explain: the auto choice and its reasoning (docs/accuracy.md), and for the CPU
 // backend the cost measured on a grid of probe rays.
@@ -57,7 +82,8 @@ void explain(const Scene& scene, const CpuRenderer* renderer) {
   std::fflush(stdout);
 }
 
-int runVulkan(const Scene& scene, const std::filesystem::path& out) {
+int runVulkan(const Scene& scene, const std::filesystem::path& out,
+              const std::map<std::string, std::string>& metadata, int repeats) {
   VulkanOptions vo;
   vo.device = args.device;
   VulkanRenderer renderer(scene, vo);
@@ -66,12 +92,13 @@ int runVulkan(const Scene& scene, const std::filesystem::path& out) {
   // --frames N: the same resident scene rendered N times; the GPU time reported is the
   // median frame (benchmarks: docs/benchmarks.md), the image is the last frame's.
   std::vector<double> frameMs{stats.gpuMs};
-  for (int k = 1; k < args.frames; ++k) {
+  for (int k = 1; k < repeats; ++k) {
     film = renderer.render(&stats);
     frameMs.push_back(stats.gpuMs);
   }
   std::sort(frameMs.begin(), frameMs.end());
   stats.gpuMs = frameMs[frameMs.size() / 2];
+  for (const auto& [key, value] : metadata) film.metadata[key] = value;
   writeFilm(film, out);
   if (stats.loopCapPixels > 0) std::fprintf(stderr, "bendray: warning: %s\n", loopCapWarning(stats).c_str());
   if (args.stats || !args.quiet) {
@@ -114,40 +141,121 @@ void checkOutputExtension(const std::filesystem::path& out) {
     throw InputError("", 0, "-o", fmt::format("unsupported output '{}': expected .exr, .png or .jpg", out.string()));
 }
 
-int run() {
-  std::vector<std::string> overrides = args.sets;
-  if (args.width > 0) overrides.push_back(fmt::format("render.width={}", args.width));
-  if (args.height > 0) overrides.push_back(fmt::format("render.height={}", args.height));
-  std::filesystem::path out = args.output.empty()
-                                  ? std::filesystem::path(std::filesystem::path(args.scene).stem().string() + ".exr")
-                                  : std::filesystem::path(args.output);
-  checkOutputExtension(out);
-  const Scene scene = loadScene(args.scene, overrides);
-  if (args.backend == "vulkan") {
-    if (args.explain) explain(scene, nullptr);
-    return runVulkan(scene, out);
-  }
-  if (args.frames > 1)
-    throw InputError("", 0, "--frames", "--frames repeats Vulkan frames; the CPU backend renders once (use --backend vulkan)");
+// One CPU render of `scene` (rows [rowBegin, rowEnd) when a tile) written to `out`.
+void runCpu(const Scene& scene, const std::filesystem::path& out, const std::map<std::string, std::string>& metadata,
+            const TileIndex* tile) {
   CpuRenderer renderer(scene);
   if (args.explain) explain(scene, &renderer);
   RenderOptions opt;
   opt.threads = args.threads;
   opt.quiet = args.quiet;
+  RowBand rows{0, scene.render.height};
+  if (tile) {
+    rows = tileRows(tile->index, tile->count, scene.render.height);
+    if (rows.end == rows.begin)
+      throw InputError("", 0, "--tile",
+                       fmt::format("tile {}/{} of a frame {} rows high has no rows (at most {} tiles)", tile->index,
+                                   tile->count, scene.render.height, scene.render.height));
+    opt.rowBegin = rows.begin;
+    opt.rowEnd = rows.end;
+  }
   RenderStats stats;
   Film film = renderer.render(opt, &stats);
+  for (const auto& [key, value] : metadata) film.metadata[key] = value;
+  if (tile) markTile(film, *tile, rows, scene.render.width, scene.render.height);
   writeFilm(film, out);
   if (!args.quiet) {
     std::fprintf(stderr,
-                 "%s: %dx%d, %s, %.2f s, %lld steps, %lld segment queries; fates: escaped %lld, captured %lld, "
+                 "%s: %dx%d%s, %s, %.2f s, %lld steps, %lld segment queries; fates: escaped %lld, captured %lld, "
                  "hit %lld, budget %lld, failed %lld\n",
-                 out.string().c_str(), scene.render.width, scene.render.height, toString(renderer.model()),
-                 stats.seconds, static_cast<long long>(stats.steps), static_cast<long long>(stats.segmentQueries),
-                 static_cast<long long>(stats.fates[0]), static_cast<long long>(stats.fates[1]),
-                 static_cast<long long>(stats.fates[2]), static_cast<long long>(stats.fates[3]),
-                 static_cast<long long>(stats.fates[4]));
+                 out.string().c_str(), scene.render.width, scene.render.height,
+                 tile ? fmt::format(" rows {}..{} (tile {}/{})", rows.begin, rows.end - 1, tile->index, tile->count).c_str()
+                      : "",
+                 toString(renderer.model()), stats.seconds, static_cast<long long>(stats.steps),
+                 static_cast<long long>(stats.segmentQueries), static_cast<long long>(stats.fates[0]),
+                 static_cast<long long>(stats.fates[1]), static_cast<long long>(stats.fates[2]),
+                 static_cast<long long>(stats.fates[3]), static_cast<long long>(stats.fates[4]));
   }
   std::printf("%s\n", out.string().c_str());
+}
+
+bool isExr(const std::filesystem::path& file) {
+  std::string ext = file.extension().string();
+  for (char& ch : ext) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+  return ext == ".exr";
+}
+
+// --path FILE: the frames of a camera path, one file each.
+int runPath(const std::vector<std::string>& overrides) {
+  if (!args.tile.empty()) throw InputError("", 0, "--tile", "--tile renders one frame; it does not combine with --path");
+  const Scene scene = loadScene(args.scene, overrides);
+  const CameraPath path = loadCameraPath(args.path, scene.camera);
+  const int count = path.frameCount();
+  const IndexRange range =
+      args.frames.empty() ? IndexRange{0, count - 1} : parseIndexRange(args.frames, count - 1, "--frames");
+  const std::string pattern =
+      framePattern(args.output.empty() ? std::filesystem::path(args.scene).stem().string() + "-frames" : args.output);
+  checkOutputExtension(frameFile(pattern, 0));
+  const std::string hash = sceneHash(scene, overrides, path.text);
+  for (int f = range.first; f <= range.last; ++f) {
+    if (interruptFlag()) throw RuntimeError("interrupted");
+    const std::filesystem::path file = frameFile(pattern, f);
+    if (!file.parent_path().empty()) {
+      std::error_code error;
+      std::filesystem::create_directories(file.parent_path(), error);
+      if (error) throw RuntimeError(fmt::format("cannot create '{}': {}", file.parent_path().string(), error.message()));
+    }
+    if (args.skipComplete && isExr(file) && pieceComplete(file, hash, "", std::to_string(f))) {
+      if (!args.quiet) std::fprintf(stderr, "%s: complete, skipped\n", file.string().c_str());
+      std::printf("%s\n", file.string().c_str());
+      continue;
+    }
+    Scene frame = scene;
+    frame.camera = path.at(path.frameTime(f));
+    const std::map<std::string, std::string> metadata = {{kSceneHashKey, hash},
+                                                         {kFrameKey, std::to_string(f)},
+                                                         {kFrameTimeKey, fmt::format("{:.17g}", path.frameTime(f))}};
+    if (args.backend == "vulkan") runVulkan(frame, file, metadata, 1);
+    else runCpu(frame, file, metadata, nullptr);
+  }
+  return kExitSuccess;
+}
+
+int run() {
+  std::vector<std::string> overrides = args.sets;
+  if (args.width > 0) overrides.push_back(fmt::format("render.width={}", args.width));
+  if (args.height > 0) overrides.push_back(fmt::format("render.height={}", args.height));
+  if (!args.path.empty()) return runPath(overrides);
+  std::filesystem::path out = args.output.empty()
+                                  ? std::filesystem::path(std::filesystem::path(args.scene).stem().string() + ".exr")
+                                  : std::filesystem::path(args.output);
+  checkOutputExtension(out);
+  std::optional<TileIndex> tile;
+  if (!args.tile.empty()) {
+    tile = parseTile(args.tile, "--tile");
+    if (!isExr(out))
+      throw InputError("", 0, "-o", fmt::format("a tile is written as .exr (it carries its window), not '{}'", out.string()));
+    if (args.backend != "cpu")
+      throw InputError("", 0, "--tile",
+                       "tiles are rendered by the CPU backend (the Vulkan renderer gives a whole frame in milliseconds; "
+                       "split an animation by --frames instead)");
+  }
+  const int repeats = repeatCount();
+  const Scene scene = loadScene(args.scene, overrides);
+  const std::string hash = sceneHash(scene, overrides);
+  if (args.skipComplete && isExr(out) && pieceComplete(out, hash, tile ? args.tile : "")) {
+    if (!args.quiet) std::fprintf(stderr, "%s: complete, skipped\n", out.string().c_str());
+    std::printf("%s\n", out.string().c_str());
+    return kExitSuccess;
+  }
+  const std::map<std::string, std::string> metadata = {{kSceneHashKey, hash}};
+  if (args.backend == "vulkan") {
+    if (args.explain) explain(scene, nullptr);
+    return runVulkan(scene, out, metadata, repeats);
+  }
+  if (repeats > 1)
+    throw InputError("", 0, "--frames", "--frames repeats Vulkan frames; the CPU backend renders once (use --backend vulkan)");
+  runCpu(scene, out, metadata, tile ? &*tile : nullptr);
   return kExitSuccess;
 }
 }  // namespace
@@ -165,8 +273,13 @@ CommandSpec registerRender(CLI::App& app) {
   sub->add_option("--device", args.device, "Vulkan device index (bendray info lists them)")->check(CLI::NonNegativeNumber);
   sub->add_flag("--explain", args.explain, "Print the spacetime.model = \"auto\" choices and their reasoning");
   sub->add_flag("--stats", args.stats, "Print the Vulkan GPU time and counters (even with --quiet)");
-  sub->add_option("--frames", args.frames, "Vulkan: render the frame N times and report the median GPU time")
-      ->check(CLI::PositiveNumber);
+  sub->add_option("--frames", args.frames,
+                  "With --path: frames a:b of the path (both included, from 0); else (Vulkan) render the frame N times "
+                  "and report the median GPU time");
+  sub->add_option("--tile", args.tile, "Render tile I of N row bands (I from 0) into an .exr piece (bendray merge)");
+  sub->add_option("--path", args.path, "Camera path (TOML [[keyframes]]): render its frames, -o DIR or a %04d pattern");
+  sub->add_flag("--skip-complete", args.skipComplete,
+                "Skip an .exr piece (tile, frame, render) that already exists from the same scene and build");
   return {sub, &run};
 }
 

@@ -24,6 +24,8 @@ void registerCommands(CLI::App& app) {
   commands().push_back(registerProfile(app));
   commands().push_back(registerSweep(app));
   commands().push_back(registerReport(app));
+  commands().push_back(registerMerge(app));
+  commands().push_back(registerSlurm(app));
 }
 
 int runSelectedCommand(CLI::App&) {

@@ -25,6 +25,8 @@ CommandSpec registerCompare(CLI::App& app);
 CommandSpec registerProfile(CLI::App& app);
 CommandSpec registerSweep(CLI::App& app);
 CommandSpec registerReport(CLI::App& app);
+CommandSpec registerMerge(CLI::App& app);
+CommandSpec registerSlurm(CLI::App& app);
 
 // Parses "A,B" or "A,B,C,..." numbers for --pixel and --ray; throws InputError naming
 // the option.

@@ -178,7 +178,10 @@ PixelResult CpuRenderer::renderPixel(const TraceResult* primary, Counters& c) co
 }
 
 Film CpuRenderer::render(const RenderOptions& options, RenderStats* stats) {
-  const int w = scene_.render.width, h = scene_.render.height, samples = scene_.render.samples;
+  const int w = scene_.render.width, samples = scene_.render.samples;
+  const int y0Frame = std::clamp(options.rowBegin, 0, scene_.render.height);
+  const int y1Frame = options.rowEnd > 0 ? std::clamp(options.rowEnd, y0Frame, scene_.render.height) : scene_.render.height;
+  const int h = y1Frame - y0Frame;  // the band's rows; film row j is frame row y0Frame + j
   Film film(w, h);
   std::optional<tbb::global_control> limit;
   if (options.threads > 0)
@@ -210,7 +213,7 @@ Film CpuRenderer::render(const RenderOptions& options, RenderStats* stats) {
             for (int j = y0; j < y1; ++j)
               for (int i = x0; i < x1; ++i)
                 for (int s = 0; s < samples; ++s) {
-                  const dvec2 at = samplePosition(i, j, s);
+                  const dvec2 at = samplePosition(i, y0Frame + j, s);
                   starts.push_back(camera_->ray(at.x, at.y));
                 }
             primary.resize(starts.size());

@@ -20,6 +20,9 @@ namespace bendray {
 struct RenderOptions {
   int threads = 0;     // 0: all cores
   bool quiet = false;  // no progress bar
+  // Rows [rowBegin, rowEnd) of the frame only (rowEnd 0: to the last row); the film is
+  // that band, each pixel bit for bit the one a whole-frame render gives.
+  int rowBegin = 0, rowEnd = 0;
 };
 
 struct RenderStats {
