@@ -38,7 +38,7 @@ TEST(Install, TheInstalledBinaryRunsASweepWithChartsAwayFromTheBuildTree) {
   ASSERT_EQ(sweep.status, 0) << sweep.output;
   EXPECT_EQ(sweep.output.find("no sweep charts"), std::string::npos) << sweep.output;
   EXPECT_TRUE(fs::exists(out / "results.csv"));
-  EXPECT_TRUE(fs::exists(out / "error_vs_time.png")) << sweep.output;
+  EXPECT_TRUE(fs::exists(out / "charts" / "error_vs_time.png")) << sweep.output;
   EXPECT_TRUE(fs::exists(out / "report.html"));
   const RunResult version = shell((moved / "bin" / "bendray").string() + " --version");
   EXPECT_NE(version.output.find(BENDRAY_VERSION), std::string::npos) << version.output;
