@@ -55,7 +55,10 @@ std::string shellQuote(const std::string& s) {
 
 std::string commandLine(const std::vector<std::string>& argv) {
   std::string out;
-  for (const std::string& a : argv) out += (out.empty() ? "" : " ") + shellQuote(a);
+  for (const std::string& a : argv) {
+    if (!out.empty()) out += ' ';
+    out += shellQuote(a);
+  }
   return out;
 }
 
@@ -97,7 +100,8 @@ std::string arrayList(const std::vector<int>& ids) {
   for (std::size_t k = 0; k < ids.size();) {
     std::size_t e = k;
     while (e + 1 < ids.size() && ids[e + 1] == ids[e] + 1) ++e;
-    out += (out.empty() ? "" : ",") + (e == k ? std::to_string(ids[k]) : fmt::format("{}-{}", ids[k], ids[e]));
+    if (!out.empty()) out += ',';
+    out += e == k ? std::to_string(ids[k]) : fmt::format("{}-{}", ids[k], ids[e]);
     k = e + 1;
   }
   return out;
@@ -330,7 +334,10 @@ int run() {
     std::replace(mergeArgv.begin(), mergeArgv.end(), std::string("--dependency=afterok:JOB"),
                  "--dependency=afterok:" + submission.arrayJob);
     std::string whats;
-    for (int t : todo) whats += (whats.empty() ? "" : ", ") + job.tasks[static_cast<std::size_t>(t)].what;
+    for (int t : todo) {
+      if (!whats.empty()) whats += ", ";
+      whats += job.tasks[static_cast<std::size_t>(t)].what;
+    }
     std::printf("array job %s: tasks %s (%s)\n", submission.arrayJob.c_str(), arrayList(todo).c_str(), whats.c_str());
   }
   // The manifest names the array job before the merge can run.

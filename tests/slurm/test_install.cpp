@@ -16,6 +16,10 @@ TEST(Install, TheInstalledBinaryRunsASweepWithChartsAwayFromTheBuildTree) {
   const fs::path dir = fs::temp_directory_path() / ("bendray_install_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
+  struct Cleanup {
+    fs::path dir;
+    ~Cleanup() { fs::remove_all(dir); }
+  } cleanup{dir};
   const fs::path prefix = dir / "prefix";
   const RunResult install = shell(std::string(BENDRAY_CMAKE_COMMAND) + " --install " + BENDRAY_BUILD_DIR +
                                   " --prefix " + prefix.string());
@@ -42,5 +46,4 @@ TEST(Install, TheInstalledBinaryRunsASweepWithChartsAwayFromTheBuildTree) {
   EXPECT_TRUE(fs::exists(out / "report.html"));
   const RunResult version = shell((moved / "bin" / "bendray").string() + " --version");
   EXPECT_NE(version.output.find(BENDRAY_VERSION), std::string::npos) << version.output;
-  fs::remove_all(dir);
 }
