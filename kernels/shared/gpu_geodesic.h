@@ -10,6 +10,9 @@
 #ifndef BENDRAY_SHARED_GPU_GEODESIC_H
 #define BENDRAY_SHARED_GPU_GEODESIC_H
 
+#include "shared/dopri5.h"
+#include "shared/mass_rules.h"
+
 // Mass parameters in the kernel's precision, read from the mass buffer where they are
 // used (the same address in every invocation: a broadcast load from cache). Copying them
 // into per-invocation arrays would put those arrays in local memory.
@@ -102,37 +105,24 @@ void rk4Step(inout rvec4 x, inout rvec4 p, rvec4 k1x, rvec4 k1p, real h) {
   p = p + (h / R(6.0)) * (k1p + R(2.0) * k2p + R(2.0) * k3p + k4p);
 }
 
-// Dormand-Prince 5(4) (integrators.h dopri5Step, Hairer, Norsett & Wanner, "Solving
-// ODEs I", sec. II.6): y5 replaces (x, p), k7 = f(y5) and H(y5) come back for the next
-// step (FSAL), (ex, ep) = y5 - y4 is the embedded error estimate.
+// Dormand-Prince 5(4) (integrators.h dopri5Step; shared/dopri5.h, Dormand & Prince 1980,
+// Hairer, Norsett & Wanner, "Solving ODEs I", sec. II.5-6): y5 replaces (x, p), k7 = f(y5)
+// and H(y5) come back for the next step (FSAL), (ex, ep) = y5 - y4 is the embedded error
+// estimate. The stages combine x and p alike, each with the shared functions.
 void dopri5Step(inout rvec4 x, inout rvec4 p, inout rvec4 kx, inout rvec4 kp, real h, out rvec4 ex, out rvec4 ep,
                 out real ham) {
   const rvec4 k1x = kx, k1p = kp;
   rvec4 k2x, k2p, k3x, k3p, k4x, k4p, k5x, k5p, k6x, k6p, k7x, k7p;
-  geodesicRhs(x + h * ((R(1.0) / R(5.0)) * k1x), p + h * ((R(1.0) / R(5.0)) * k1p), k2x, k2p);
-  geodesicRhs(x + h * ((R(3.0) / R(40.0)) * k1x + (R(9.0) / R(40.0)) * k2x), p + h * ((R(3.0) / R(40.0)) * k1p + (R(9.0) / R(40.0)) * k2p),
-              k3x, k3p);
-  geodesicRhs(x + h * ((R(44.0) / R(45.0)) * k1x + (R(-56.0) / R(15.0)) * k2x + (R(32.0) / R(9.0)) * k3x),
-              p + h * ((R(44.0) / R(45.0)) * k1p + (R(-56.0) / R(15.0)) * k2p + (R(32.0) / R(9.0)) * k3p), k4x, k4p);
-  geodesicRhs(x + h * ((R(19372.0) / R(6561.0)) * k1x + (R(-25360.0) / R(2187.0)) * k2x + (R(64448.0) / R(6561.0)) * k3x +
-                       (R(-212.0) / R(729.0)) * k4x),
-              p + h * ((R(19372.0) / R(6561.0)) * k1p + (R(-25360.0) / R(2187.0)) * k2p + (R(64448.0) / R(6561.0)) * k3p +
-                       (R(-212.0) / R(729.0)) * k4p),
-              k5x, k5p);
-  geodesicRhs(x + h * ((R(9017.0) / R(3168.0)) * k1x + (R(-355.0) / R(33.0)) * k2x + (R(46732.0) / R(5247.0)) * k3x +
-                       (R(49.0) / R(176.0)) * k4x + (R(-5103.0) / R(18656.0)) * k5x),
-              p + h * ((R(9017.0) / R(3168.0)) * k1p + (R(-355.0) / R(33.0)) * k2p + (R(46732.0) / R(5247.0)) * k3p +
-                       (R(49.0) / R(176.0)) * k4p + (R(-5103.0) / R(18656.0)) * k5p),
-              k6x, k6p);
-  x = x + h * ((R(35.0) / R(384.0)) * k1x + (R(500.0) / R(1113.0)) * k3x + (R(125.0) / R(192.0)) * k4x + (R(-2187.0) / R(6784.0)) * k5x +
-               (R(11.0) / R(84.0)) * k6x);
-  p = p + h * ((R(35.0) / R(384.0)) * k1p + (R(500.0) / R(1113.0)) * k3p + (R(125.0) / R(192.0)) * k4p + (R(-2187.0) / R(6784.0)) * k5p +
-               (R(11.0) / R(84.0)) * k6p);
+  geodesicRhs(dopri5Stage2(x, h, k1x), dopri5Stage2(p, h, k1p), k2x, k2p);
+  geodesicRhs(dopri5Stage3(x, h, k1x, k2x), dopri5Stage3(p, h, k1p, k2p), k3x, k3p);
+  geodesicRhs(dopri5Stage4(x, h, k1x, k2x, k3x), dopri5Stage4(p, h, k1p, k2p, k3p), k4x, k4p);
+  geodesicRhs(dopri5Stage5(x, h, k1x, k2x, k3x, k4x), dopri5Stage5(p, h, k1p, k2p, k3p, k4p), k5x, k5p);
+  geodesicRhs(dopri5Stage6(x, h, k1x, k2x, k3x, k4x, k5x), dopri5Stage6(p, h, k1p, k2p, k3p, k4p, k5p), k6x, k6p);
+  x = dopri5Solution(x, h, k1x, k3x, k4x, k5x, k6x);
+  p = dopri5Solution(p, h, k1p, k3p, k4p, k5p, k6p);
   geodesicRhsH(x, p, k7x, k7p, ham);
-  ex = h * ((R(71.0) / R(57600.0)) * k1x + (R(-71.0) / R(16695.0)) * k3x + (R(71.0) / R(1920.0)) * k4x +
-            (R(-17253.0) / R(339200.0)) * k5x + (R(22.0) / R(525.0)) * k6x + (R(-1.0) / R(40.0)) * k7x);
-  ep = h * ((R(71.0) / R(57600.0)) * k1p + (R(-71.0) / R(16695.0)) * k3p + (R(71.0) / R(1920.0)) * k4p +
-            (R(-17253.0) / R(339200.0)) * k5p + (R(22.0) / R(525.0)) * k6p + (R(-1.0) / R(40.0)) * k7p);
+  ex = dopri5Error(h, k1x, k3x, k4x, k5x, k6x, k7x);
+  ep = dopri5Error(h, k1p, k3p, k4p, k5p, k6p, k7p);
   kx = k7x;
   kp = k7p;
 }
@@ -144,20 +134,23 @@ real massRadius(int i, rvec3 pos) {
   return kerrSchildRadius(toLocal(i, d), massA(i));
 }
 
+// The outer horizon r+ of mass i: the mass buffer's float in fp32, computed in fp64 as
+// the CPU does (Spacetime::stepScale, horizonRadius) otherwise.
+#ifdef BR_FP32
+real horizonOf(int i) { return masses[i].radii.w; }
+#else
+real horizonOf(int i) { return kerrHorizonRadius(massM(i), massA(i) / massM(i)); }
+#endif
+
 // Spacetime::stepScale: distance to the nearest mass, shrunk near a horizon to 4 (r - r+).
 real stepScale(rvec3 pos) {
   real best = R(1e30);
   for (int i = 0; i < params.massCount; ++i) {
     real d = length(pos - massCenter(i));
     const real capture = real(masses[i].spin.z) + real(masses[i].spin.w);
-    // No horizon shell in the newtonian model (Spacetime::stepScale).
-    if (capture > R(0.0) && params.model != BR_MODEL_NEWTONIAN) {
-      const real rPlus = real(masses[i].radii.w);
-      if (d < R(2.0) * capture) {
-        const real r = massRadius(i, pos);
-        d = min(d, R(4.0) * max(r - rPlus, R(1e-9) * massM(i)));
-      }
-    }
+    // No horizon shell in the newtonian model (Spacetime::stepScale, shared/mass_rules.h).
+    if (capture > R(0.0) && params.model != BR_MODEL_NEWTONIAN && inHorizonShell(d, capture))
+      d = horizonShellScale(d, massRadius(i, pos), horizonOf(i), massM(i));
     best = min(best, d);
   }
   return best;
@@ -172,18 +165,16 @@ int capturedBy(rvec3 pos, rvec3 prev) {
     const real capture = real(masses[i].spin.z) + real(masses[i].spin.w);
     if (capture <= R(0.0)) continue;
     holes += 1;
-    const rvec3 d = pos - massCenter(i);
-    // |x|^2 <= r^2 + a^2 on the Kerr-Schild spheroids: reject only beyond r_c^2 + a^2.
-    if (dot(d, d) > capture * capture + massA(i) * massA(i)) continue;
-    const real r1 = massRadius(i, pos);
-    if (r1 < capture && r1 <= massRadius(i, prev)) return i;
+    // The cheap reject first (shared/mass_rules.h).
+    if (beyondCaptureSpheroid(pos - massCenter(i), capture, massA(i))) continue;
+    if (capturedStep(massRadius(i, pos), massRadius(i, prev), capture)) return i;
   }
   if (holes < 2 || params.model == BR_MODEL_NEWTONIAN) return -1;
   real bound = R(0.0);
   for (int i = 0; i < params.massCount; ++i) {
     const real capture = real(masses[i].spin.z) + real(masses[i].spin.w);
     if (capture > R(0.0))
-      bound += R(2.0) * massM(i) / max(length(pos - massCenter(i)) - abs(massA(i)), R(1e-12) * massM(i));
+      bound += commonHorizonBound(length(pos - massCenter(i)), massM(i), massA(i));
   }
   if (bound < R(1.0)) return -1;
   real sum = R(0.0);

@@ -30,6 +30,12 @@ struct KerrSchildTerm {
   real fLp2;       // f (l.p)^2: H = 1/2 (eta p p - sum fLp2)
 };
 
+// The outer horizon r+ = M + sqrt(M^2 - a^2) of a mass M with spin a/M (a = spin * M).
+BR_INLINE real kerrHorizonRadius(real mass, real spin) {
+  const real a = spin * mass;
+  return mass + sqrt(mass * mass - a * a);
+}
+
 // Boyer-Lindquist / Kerr-Schild radius r of a local point (see the header comment).
 BR_INLINE real kerrSchildRadius(BR_IN(rvec3) x, real a) {
   const real a2 = a * a;
@@ -41,6 +47,17 @@ BR_INLINE real kerrSchildRadius(BR_IN(rvec3) x, real a) {
 BR_INLINE real kerrSchildF(BR_IN(rvec3) x, real mass, real a) {
   const real r = kerrSchildRadius(x, a);
   return R(2.0) * mass * r * r * r / (r * r * r * r + a * a * x.z * x.z);
+}
+
+// The null vector of one mass at a local point x: f (returned through f) and the
+// spatial covariant components l_i in the local frame (l_t = 1), as in the header
+// comment; the metric is g_{mu nu} = eta_{mu nu} + f l_mu l_nu, its inverse
+// eta^{mu nu} - f l^mu l^nu (l^t = -1).
+BR_INLINE rvec3 kerrSchildNullVector(BR_IN(rvec3) x, real mass, real a, BR_OUT(real) f) {
+  const real r = kerrSchildRadius(x, a);
+  const real s = r * r + a * a;
+  f = R(2.0) * mass * r * r * r / (r * r * r * r + a * a * x.z * x.z);
+  return rvec3((r * x.x + a * x.y) / s, (r * x.y - a * x.x) / s, x.z / r);
 }
 
 // Kerr term. x, p: local position (relative to the mass) and covariant spatial momentum;

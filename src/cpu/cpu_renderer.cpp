@@ -4,6 +4,7 @@
 #include "core/progress.h"
 
 #include <fmt/format.h>
+#include <shared/hash.h>
 #include <tbb/blocked_range2d.h>
 #include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
@@ -18,15 +19,10 @@ namespace bendray {
 
 namespace {
 
-// splitmix64 (Steele, Lea & Flood 2014): a stateless hash for deterministic jitter.
-std::uint64_t mix(std::uint64_t x) {
-  x += 0x9E3779B97F4A7C15ull;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-  return x ^ (x >> 31);
-}
-double toUnit(std::uint64_t x) { return static_cast<double>(x >> 11) * 0x1.0p-53; }
-
+// splitmix64 (Steele, Lea & Flood 2014), a stateless hash for deterministic jitter, and
+// its top bits in [0, 1): kernels/shared/hash.h (the GPU's too).
+using shared::splitmix64;
+double toUnit(std::uint64_t x) { return shared::unitFromBits53(x); }
 
 }  // namespace
 
@@ -145,10 +141,10 @@ dvec3 CpuRenderer::shade(const TraceResult& r, int depth, Counters& c) const {
 dvec2 CpuRenderer::samplePosition(int i, int j, int s) const {
   double jx = 0.5, jy = 0.5;
   if (scene_.render.samples > 1) {
-    const std::uint64_t key = mix(scene_.render.seed ^ mix(static_cast<std::uint64_t>(j) * 65536u + i) ^
-                                  (static_cast<std::uint64_t>(s) << 40));
-    jx = toUnit(mix(key));
-    jy = toUnit(mix(key + 1));
+    const std::uint64_t key = splitmix64(scene_.render.seed ^ splitmix64(static_cast<std::uint64_t>(j) * 65536u + i) ^
+                                         (static_cast<std::uint64_t>(s) << 40));
+    jx = toUnit(splitmix64(key));
+    jy = toUnit(splitmix64(key + 1));
   }
   return {i + jx, j + jy};
 }

@@ -126,28 +126,9 @@ RTCBounds toEmbreeBounds(const dvec3& lower, const dvec3& upper) {
   return b;
 }
 
-// Roots of |o + t d - c|^2 = r^2 (d need not be unit), t0 <= t1; false when the line
-// misses. Discriminant in the form of Haines et al. 2019, "Precision Improvements for
-// Ray/Sphere Intersection" (Ray Tracing Gems, ch. 7, eq. 10), and the root pair of
-// Numerical Recipes (3rd ed., eq. 5.6.4-5) that avoids cancellation.
-bool sphereRoots(const dvec3& o, const dvec3& d, const dvec3& c, double r, double& t0, double& t1) {
-  const dvec3 oc = o - c;
-  const double a = glm::dot(d, d);
-  const double b = glm::dot(oc, d);                 // half the linear coefficient
-  const dvec3 chordOffset = oc - (b / a) * d;       // closest point of the line to c
-  const double discriminant = a * (r * r - glm::dot(chordOffset, chordOffset));
-  if (!(discriminant >= 0)) return false;
-  const double q = -(b + std::copysign(std::sqrt(discriminant), b));
-  const double constant = glm::dot(oc, oc) - r * r;
-  if (q == 0) {  // tangent through the closest point with b == 0
-    t0 = t1 = 0;
-    return constant == 0;
-  }
-  t0 = constant / q;
-  t1 = q / a;
-  if (t0 > t1) std::swap(t0, t1);
-  return true;
-}
+// sphereRoots, planeCrossing and sdfDisk: kernels/shared/primitives.h (the GPU's too).
+using shared::planeCrossing;
+using shared::sphereRoots;
 
 struct AnalyticHit {
   double t = 0;
@@ -176,15 +157,6 @@ bool intersectSphere(const EmbreeScene::AnalyticData& s, const dvec3& o, const d
   hit.u = azimuthFraction(s.frame, hit.normal);
   hit.v = std::acos(std::clamp(glm::dot(s.frame.e3, hit.normal), -1.0, 1.0)) / kPi;
   return true;
-}
-
-// t where the line crosses the plane through `point` with unit normal `normal`.
-bool planeCrossing(const dvec3& point, const dvec3& normal, const dvec3& o, const dvec3& d, double tNear,
-                   double tFar, double& t) {
-  const double denominator = glm::dot(normal, d);
-  if (denominator == 0) return false;
-  t = glm::dot(normal, point - o) / denominator;
-  return t > tNear && t <= tFar;
 }
 
 bool intersectPlane(const EmbreeScene::AnalyticData& p, const dvec3& o, const dvec3& d, double tNear,
@@ -216,29 +188,17 @@ bool intersectThinDisk(const EmbreeScene::AnalyticData& disk, const dvec3& o, co
   return true;
 }
 
-// The SDF disk of the seed paper (Marvil 2023, sec. 6): a ball of radius `outer`
-// intersected with the slab |z| <= h between two inward-facing planes, here minus the
-// cylinder rho < inner. In the mass's frame (z along the axis):
-//   f(q) = max(|q| - outer, |z| - h, inner - rho),
-// the standard SDF intersection/subtraction (Quilez, "distance functions"); the max of
-// exact distances is a lower bound of the distance to the solid, which is what sphere
-// tracing needs (Hart 1996, "Sphere tracing", Visual Computer 12(10)).
+// The SDF disk of the seed paper (Marvil 2023, sec. 6; shared/primitives.h sdfDisk) at a
+// point in the mass's frame.
 struct SdfValue {
   double value;
   dvec3 normal;  // local gradient of the active term (outward unit normal)
 };
 
 SdfValue sdfDisk(const EmbreeScene::AnalyticData& disk, const dvec3& local) {
-  const double radius = glm::length(local);
-  SdfValue best{radius - disk.radius, radius > 0 ? local / radius : dvec3(0, 0, 1)};
-  const double slab = std::abs(local.z) - disk.halfThickness;
-  if (slab > best.value) best = {slab, dvec3(0, 0, local.z < 0 ? -1.0 : 1.0)};
-  if (disk.inner > 0) {
-    const double rho = std::hypot(local.x, local.y);
-    const double wall = disk.inner - rho;
-    if (wall > best.value) best = {wall, rho > 0 ? -dvec3(local.x, local.y, 0) / rho : dvec3(1, 0, 0)};
-  }
-  return best;
+  SdfValue v;
+  v.value = shared::sdfDisk(local, disk.radius, disk.inner, disk.halfThickness, v.normal);
+  return v;
 }
 
 bool intersectSdfDisk(const EmbreeScene::AnalyticData& disk, const dvec3& o, const dvec3& d, double tNear,

@@ -1,5 +1,7 @@
 #include "geodesic/dopri5_lanes.h"
 
+#include <shared/dopri5.h>
+
 #include <cmath>
 
 // The test suite compiles this file again for the baseline target alone and for AVX2
@@ -36,7 +38,8 @@ template <class Sum>
 }  // namespace
 
 // Dormand & Prince 1980 coefficients (Hairer, Norsett & Wanner, "Solving ODEs I", 2nd ed.,
-// sec. II.5), exactly as dopri5Stages in integrators.h writes them.
+// sec. II.5) from kernels/shared/dopri5.h, combined exactly as its stage functions
+// (which dopri5Stages in integrators.h calls) combine them.
 BENDRAY_DOPRI5_LANES_TARGETS
 void BENDRAY_DOPRI5_LANES_FUNCTION(const KerrSchildSpacetime& st, const GeodesicLanes& y, const GeodesicLanes& k1,
                                    const LaneScalars& h, Dopri5Lanes& r) {
@@ -45,47 +48,47 @@ void BENDRAY_DOPRI5_LANES_FUNCTION(const KerrSchildSpacetime& st, const Geodesic
   r.k1 = k1;
   // y + (h / 5) k1: the one-ray code scales h first.
   for (int c = 0; c < 8; ++c)
-    for (int l = 0; l < W; ++l) in.v[c][l] = y.v[c][l] + (h.v[l] * (1.0 / 5.0)) * k1.v[c][l];
+    for (int l = 0; l < W; ++l) in.v[c][l] = y.v[c][l] + (h.v[l] * shared::kDp21) * k1.v[c][l];
   kerrSchildDerivativesLanes(st, in, k2, unused);
   stageInput(
-      y, h, [&](int c, int l) { return (3.0 / 40.0) * k1.v[c][l] + (9.0 / 40.0) * k2.v[c][l]; }, in);
+      y, h, [&](int c, int l) { return shared::kDp31 * k1.v[c][l] + shared::kDp32 * k2.v[c][l]; }, in);
   kerrSchildDerivativesLanes(st, in, r.k3, unused);
   stageInput(
       y, h,
       [&](int c, int l) {
-        return (44.0 / 45.0) * k1.v[c][l] + (-56.0 / 15.0) * k2.v[c][l] + (32.0 / 9.0) * r.k3.v[c][l];
+        return shared::kDp41 * k1.v[c][l] + shared::kDp42 * k2.v[c][l] + shared::kDp43 * r.k3.v[c][l];
       },
       in);
   kerrSchildDerivativesLanes(st, in, r.k4, unused);
   stageInput(
       y, h,
       [&](int c, int l) {
-        return (19372.0 / 6561.0) * k1.v[c][l] + (-25360.0 / 2187.0) * k2.v[c][l] +
-               (64448.0 / 6561.0) * r.k3.v[c][l] + (-212.0 / 729.0) * r.k4.v[c][l];
+        return shared::kDp51 * k1.v[c][l] + shared::kDp52 * k2.v[c][l] +
+               shared::kDp53 * r.k3.v[c][l] + shared::kDp54 * r.k4.v[c][l];
       },
       in);
   kerrSchildDerivativesLanes(st, in, r.k5, unused);
   stageInput(
       y, h,
       [&](int c, int l) {
-        return (9017.0 / 3168.0) * k1.v[c][l] + (-355.0 / 33.0) * k2.v[c][l] + (46732.0 / 5247.0) * r.k3.v[c][l] +
-               (49.0 / 176.0) * r.k4.v[c][l] + (-5103.0 / 18656.0) * r.k5.v[c][l];
+        return shared::kDp61 * k1.v[c][l] + shared::kDp62 * k2.v[c][l] + shared::kDp63 * r.k3.v[c][l] +
+               shared::kDp64 * r.k4.v[c][l] + shared::kDp65 * r.k5.v[c][l];
       },
       in);
   kerrSchildDerivativesLanes(st, in, r.k6, unused);
   stageInput(
       y, h,
       [&](int c, int l) {
-        return (35.0 / 384.0) * k1.v[c][l] + (500.0 / 1113.0) * r.k3.v[c][l] + (125.0 / 192.0) * r.k4.v[c][l] +
-               (-2187.0 / 6784.0) * r.k5.v[c][l] + (11.0 / 84.0) * r.k6.v[c][l];
+        return shared::kDpB1 * k1.v[c][l] + shared::kDpB3 * r.k3.v[c][l] + shared::kDpB4 * r.k4.v[c][l] +
+               shared::kDpB5 * r.k5.v[c][l] + shared::kDpB6 * r.k6.v[c][l];
       },
       r.y5);
   kerrSchildDerivativesLanes(st, r.y5, r.k7, r.h5);
   for (int c = 0; c < 8; ++c)
     for (int l = 0; l < W; ++l)
-      r.err.v[c][l] = h.v[l] * ((71.0 / 57600.0) * k1.v[c][l] + (-71.0 / 16695.0) * r.k3.v[c][l] +
-                                (71.0 / 1920.0) * r.k4.v[c][l] + (-17253.0 / 339200.0) * r.k5.v[c][l] +
-                                (22.0 / 525.0) * r.k6.v[c][l] + (-1.0 / 40.0) * r.k7.v[c][l]);
+      r.err.v[c][l] = h.v[l] * (shared::kDpE1 * k1.v[c][l] + shared::kDpE3 * r.k3.v[c][l] +
+                                shared::kDpE4 * r.k4.v[c][l] + shared::kDpE5 * r.k5.v[c][l] +
+                                shared::kDpE6 * r.k6.v[c][l] + shared::kDpE7 * r.k7.v[c][l]);
 }
 
 BENDRAY_DOPRI5_LANES_TARGETS

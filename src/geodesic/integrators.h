@@ -14,6 +14,8 @@
 
 #include "spacetime/spacetime.h"
 
+#include <shared/dopri5.h>
+
 #include <algorithm>
 #include <cmath>
 
@@ -101,39 +103,27 @@ using Dopri5Result = Dopri5Stages<GeodesicState, double>;
 // wait for each other.
 template <class State, class Scalar, class Rhs>
 [[gnu::always_inline]] inline void dopri5Stages(const Rhs& rhs, const State& y, const State& k1, const Scalar& h, Dopri5Stages<State, Scalar>& r) {
+  // The tableau and the stage combinations: kernels/shared/dopri5.h (the GPU's too).
   State k2;
   r.k1 = k1;
-  rhs(y + (h * (1.0 / 5.0)) * k1, k2, static_cast<Scalar*>(nullptr));
-  rhs(y + h * ((3.0 / 40.0) * k1 + (9.0 / 40.0) * k2), r.k3, static_cast<Scalar*>(nullptr));
-  rhs(y + h * ((44.0 / 45.0) * k1 + (-56.0 / 15.0) * k2 + (32.0 / 9.0) * r.k3), r.k4,
-      static_cast<Scalar*>(nullptr));
-  rhs(y + h * ((19372.0 / 6561.0) * k1 + (-25360.0 / 2187.0) * k2 + (64448.0 / 6561.0) * r.k3 +
-               (-212.0 / 729.0) * r.k4),
-      r.k5, static_cast<Scalar*>(nullptr));
-  rhs(y + h * ((9017.0 / 3168.0) * k1 + (-355.0 / 33.0) * k2 + (46732.0 / 5247.0) * r.k3 +
-               (49.0 / 176.0) * r.k4 + (-5103.0 / 18656.0) * r.k5),
-      r.k6, static_cast<Scalar*>(nullptr));
-  r.y5 = y + h * ((35.0 / 384.0) * k1 + (500.0 / 1113.0) * r.k3 + (125.0 / 192.0) * r.k4 +
-                  (-2187.0 / 6784.0) * r.k5 + (11.0 / 84.0) * r.k6);
+  rhs(shared::dopri5Stage2(y, h, k1), k2, static_cast<Scalar*>(nullptr));
+  rhs(shared::dopri5Stage3(y, h, k1, k2), r.k3, static_cast<Scalar*>(nullptr));
+  rhs(shared::dopri5Stage4(y, h, k1, k2, r.k3), r.k4, static_cast<Scalar*>(nullptr));
+  rhs(shared::dopri5Stage5(y, h, k1, k2, r.k3, r.k4), r.k5, static_cast<Scalar*>(nullptr));
+  rhs(shared::dopri5Stage6(y, h, k1, k2, r.k3, r.k4, r.k5), r.k6, static_cast<Scalar*>(nullptr));
+  r.y5 = shared::dopri5Solution(y, h, k1, r.k3, r.k4, r.k5, r.k6);
   rhs(r.y5, r.k7, &r.h5);
-  r.err = h * ((71.0 / 57600.0) * k1 + (-71.0 / 16695.0) * r.k3 + (71.0 / 1920.0) * r.k4 +
-               (-17253.0 / 339200.0) * r.k5 + (22.0 / 525.0) * r.k6 + (-1.0 / 40.0) * r.k7);
+  r.err = shared::dopri5Error(h, k1, r.k3, r.k4, r.k5, r.k6, r.k7);
 }
 
-// dopri5's error norm, the root mean square of err (y5 - y4) with positions relative to
-// tolerance * lengthScale (the local length scale) and momenta to tolerance * |p| (the
-// larger of |p_t| and the spatial |p| of y, the step's start); a non-finite norm is 1e10
-// (a rejection). The lanes' version (dopri5LaneErrorNorms) runs the same operations.
+// dopri5's error norm (shared/dopri5.h dopri5ErrorNorm), the root mean square of err
+// (y5 - y4) with positions relative to tolerance * lengthScale (the local length scale)
+// and momenta to tolerance * |p| (the larger of |p_t| and the spatial |p| of y, the
+// step's start); a non-finite norm is 1e10 (a rejection). The lanes' version
+// (dopri5LaneErrorNorms) runs the same operations.
 inline double dopri5ErrorNorm(const GeodesicState& err, const GeodesicState& y, double tolerance, double lengthScale) {
-  const double sx = tolerance * lengthScale;
-  const double sp = tolerance * std::max(std::abs(y.p.x), glm::length(dvec3(y.p.y, y.p.z, y.p.w)));
-  double e2 = 0;
-  for (int i = 1; i < 4; ++i) {
-    e2 += (err.x[i] / sx) * (err.x[i] / sx);
-    e2 += (err.p[i] / sp) * (err.p[i] / sp);
-  }
-  const double norm = std::sqrt(e2 / 6.0);
-  return std::isfinite(norm) ? norm : 1e10;
+  return shared::dopri5ErrorNorm(dvec3(err.x.y, err.x.z, err.x.w), dvec3(err.p.y, err.p.z, err.p.w), y.p, tolerance,
+                                 lengthScale);
 }
 
 template <class ST>

@@ -4,6 +4,7 @@
 #include "geodesic/dopri5_lanes.h"
 #include "geodesic/tracer_lanes.h"
 
+#include <shared/step_control.h>
 #include <shared/straight_tail.h>
 
 #include <algorithm>
@@ -188,7 +189,7 @@ class GeodesicWalk {
   // dopri5's error norm err rejects the step: a shorter step to attempt.
   bool rejected(double err) {
     if (!(err > 1.0)) return false;
-    h_ *= std::max(0.2, 0.9 / std::sqrt(std::sqrt(std::sqrt(err))));  // ~ err^(-1/8), cautious
+    h_ *= shared::rejectedStepFactor(err);  // ~ err^(-1/8), cautious (shared/step_control.h)
     lastRejected_ = true;
     ++res_.rejectedSteps;
     ++attempt_;
@@ -202,25 +203,23 @@ class GeodesicWalk {
   }
   // The same from logErrorNorm(err) and std::exp(controlExponent(logErr)).
   void control(double logErr, double expOfExponent) {
-    double fac = 0.9 * expOfExponent;
-    fac = std::clamp(fac, 0.2, lastRejected_ ? 1.0 : 10.0);
+    const double fac = shared::acceptedStepFactor(expOfExponent, lastRejected_);
     // Next step proposal, relative to the scale; never longer than the distance to the
     // nearest mass.
-    relativeStep_ = std::min(h_ * fac * speed_ / rNear_, 1.0);
+    relativeStep_ = shared::nextRelativeStep(h_, fac, speed_, rNear_);
     logErrPrev_ = logErr;
     lastRejected_ = false;
   }
 
   // PI step control (Gustafsson; Hairer & Wanner II.4), beta = 0.04:
-  // fac = 0.9 err^-alpha errPrev^beta, with one log and one exp.
-  static constexpr double kBeta = 0.04, kAlpha = 0.2 - 0.75 * kBeta;
+  // fac = 0.9 err^-alpha errPrev^beta, with one log and one exp (shared/step_control.h).
 
  public:
   // The controller's log err and the exponent of fac = 0.9 exp(-alpha log err + beta log
   // errPrev) for an accepted step's error norm err (public so that the lockstep tracer
   // can run every lane's log and exp back to back).
-  static double logErrorNorm(double err) { return std::log(std::max(err, 1e-10)); }
-  double controlExponent(double logErr) const { return -kAlpha * logErr + kBeta * logErrPrev_; }
+  static double logErrorNorm(double err) { return std::log(shared::controlErrorNorm(err)); }
+  double controlExponent(double logErr) const { return shared::controlExponent(logErr, logErrPrev_); }
 
  private:
   // The step's curve (its dense output), copied from the lanes' where they computed it.
@@ -446,7 +445,7 @@ class GeodesicWalk {
   // follow the scale: rays falling inward failed the next step's (smaller) tolerance
   // about every other step, outgoing rays grew their steps late.
   double relativeStep_ = 0;
-  double logErrPrev_ = std::log(1e-4);  // PI controller memory
+  double logErrPrev_ = std::log(shared::kControlFirstErrorNorm);  // PI controller memory
   bool lastRejected_ = false;
   // The step being attempted: its start, speed |dx/dlambda|, length scale, affine step
   // and attempt count.

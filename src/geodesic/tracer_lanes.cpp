@@ -2,6 +2,8 @@
 
 #include "spacetime/orbits.h"
 
+#include <shared/dopri5.h>
+
 #include <bit>
 #include <cmath>
 #include <cstdint>
@@ -73,9 +75,9 @@ template <bool kSpin>
   // alias checks than the compiler makes, and would not vectorize.
   // DenseStep::setDopri5 (Hairer, Norsett & Wanner, "Solving ODEs I", sec. II.6: the dense
   // output of Shampine 1986), its expressions as GeodesicState's operators evaluate them.
-  constexpr double d1 = -12715105075.0 / 11282082432.0, d3 = 87487479700.0 / 32700410799.0,
-                   d4 = -10690763975.0 / 1880347072.0, d5 = 701980252875.0 / 199316789632.0,
-                   d6 = -1453857185.0 / 822651844.0, d7 = 69997945.0 / 29380423.0;
+  // Coefficients from kernels/shared/dopri5.h.
+  constexpr double d1 = shared::kDpD1, d3 = shared::kDpD3, d4 = shared::kDpD4, d5 = shared::kDpD5,
+                   d6 = shared::kDpD6, d7 = shared::kDpD7;
   for (int c = 0; c < 8; ++c)
     for (int l = 0; l < W; ++l) {
       const double c2 = r.y5.v[c][l] + (-1.0) * y0.v[c][l];

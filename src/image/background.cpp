@@ -6,6 +6,8 @@
 #include "image/environment_map.h"
 #include "image/star_field.h"
 
+#include <shared/sky.h>
+
 #include <algorithm>
 #include <cmath>
 
@@ -53,23 +55,9 @@ class CheckerBackground : public Background {
  private:
   static double mix(double a, double b) { return a + b - 2.0 * a * b; }
 
-  // q(x) = floor(x / size) mod 2.
-  double squareWave(double x) const {
-    const double index = std::floor(x / size_);
-    return index - 2.0 * std::floor(index / 2.0);
-  }
-  // ∫0^x q: whole periods of 2·size contribute `size` each, plus the part of the last
-  // period past its first half.
-  double antiderivative(double x) const {
-    const double period = 2.0 * size_;
-    const double periods = std::floor(x / period);
-    return periods * size_ + std::max(0.0, x - periods * period - size_);
-  }
-  // Mean of q over [x - h, x + h]; exact (not rounded) inside one square.
-  double meanSquareWave(double x, double h) const {
-    if (std::floor((x - h) / size_) == std::floor((x + h) / size_)) return squareWave(x);
-    return (antiderivative(x + h) - antiderivative(x - h)) / (2.0 * h);
-  }
+  // The mean of the square wave q(x) = floor(x / size) mod 2 over [x - h, x + h], from
+  // its antiderivative: kernels/shared/sky.h (the GPU's too).
+  double meanSquareWave(double x, double h) const { return shared::meanSquareWave(x, h, size_); }
 
   dvec3 color_, color2_;
   double size_;

@@ -11,6 +11,7 @@
 #include <OpenImageIO/texture.h>
 
 #include <fmt/format.h>
+#include <shared/sky.h>
 
 #include <algorithm>
 #include <cmath>
@@ -18,11 +19,8 @@
 namespace bendray {
 namespace {
 
-// sRGB decoding (IEC 61966-2-1:1999): non-linear value in [0, 1] to linear light.
-float srgbDecode(float encoded) {
-  if (encoded <= 0.04045f) return encoded / 12.92f;
-  return std::pow((encoded + 0.055f) / 1.055f, 2.4f);
-}
+// sRGB decoding (IEC 61966-2-1:1999): kernels/shared/sky.h.
+using shared::srgbDecode;
 
 // Direction of texture coordinates (s, t) of a latlong map (environment_map.h).
 dvec3 latlongDirection(double s, double t) {

@@ -16,8 +16,9 @@ constexpr double kCellWidth = 2.0 / kN;  // in gnomonic face coordinates u, v in
 // gnomonic metric has eigenvalues 1/(1+r²) and 1/(1+r²)², both <= 1), so half the
 // cell's diagonal bounds the angle from its centre to any of its points.
 const double kCellAngularRadius = std::sqrt(2.0) * kCellWidth / 2.0;
-// A kernel exp(-kappa (1 - cos θ)) is cut off where it has fallen to e^-kCutoff.
-constexpr double kCutoff = 10.0;
+// A kernel exp(-kappa (1 - cos θ)) is cut off where it has fallen to e^-kCutoff
+// (kernels/shared/sky.h).
+constexpr double kCutoff = shared::kStarCutoff;
 
 // Cube faces: outward normal and the directions of +u and +v on the face.
 struct Face {

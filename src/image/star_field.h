@@ -15,6 +15,8 @@
 
 #include "image/background.h"
 
+#include <shared/sky.h>
+
 #include <cstdint>
 #include <vector>
 
@@ -37,8 +39,8 @@ class StarField : public Background {
   static constexpr double kFaintestMagnitude = 6.5;
   // Flux of a magnitude-0 star (radiance × steradian, scene units).
   static constexpr double kFluxMagnitudeZero = 1e-4;
-  // Angular width of every star spot (radians): 0.02 degrees.
-  static constexpr double kStarAngularSigma = 0.02 * kPi / 180.0;
+  // Angular width of every star spot (radians): 0.02 degrees (kernels/shared/sky.h).
+  static constexpr double kStarAngularSigma = shared::kStarAngularSigma;
 
   // density: multiplies the mean number of stars; intensity multiplies the radiance.
   explicit StarField(double density, double intensity = 1, std::uint64_t seed = 0x5eedb1ac401eULL);

@@ -4,6 +4,7 @@
 #include "spacetime/orbits.h"
 
 #include <shared/kerr_schild.h>
+#include <shared/mass_rules.h>
 
 #include <glm/gtc/matrix_inverse.hpp>
 
@@ -59,20 +60,18 @@ int Spacetime::capturedBy(const dvec3& x, const dvec3& previous) const {
     const MassTerm& m = masses_[i];
     if (m.captureRadius <= 0) continue;
     ++holes;
-    const dvec3 d = x - m.center;
-    // Cheap reject: |x|^2 = r^2 + a^2 (1 - z^2/r^2) <= r^2 + a^2 on the Kerr-Schild
-    // spheroids, so |x|^2 > r_c^2 + a^2 means r > r_c.
-    if (glm::dot(d, d) > m.captureRadius * m.captureRadius + m.a * m.a) continue;
+    // The rules: kernels/shared/mass_rules.h (the cheap reject first).
+    if (shared::beyondCaptureSpheroid(x - m.center, m.captureRadius, m.a)) continue;
     const int index = static_cast<int>(i);
     const double r = massRadius(index, x);
-    if (r < m.captureRadius && r <= massRadius(index, previous)) return index;
+    if (shared::capturedStep(r, massRadius(index, previous), m.captureRadius)) return index;
   }
   if (holes < 2 || isNewtonian()) return -1;
   // Common horizon: an upper bound of sum f first (r >= |x| - |a|), then the exact sum.
   double bound = 0;
   for (const MassTerm& m : masses_)
     if (m.captureRadius > 0)
-      bound += 2.0 * m.mass / std::max(glm::length(x - m.center) - std::abs(m.a), 1e-12 * m.mass);
+      bound += shared::commonHorizonBound(glm::length(x - m.center), m.mass, m.a);
   if (bound < 1.0) return -1;
   double sum = 0;
   for (const MassTerm& m : masses_)
@@ -101,12 +100,10 @@ double Spacetime::stepScale(const dvec3& x) const {
     // The horizon shell exists only in general relativity: the newtonian capture radius
     // is the 2|M| the shrink would aim at, and steps shrinking toward it would never
     // cross it (each covering a fixed fraction of the remaining gap).
-    if (m.captureRadius > 0 && !isNewtonian()) {
+    // (kernels/shared/mass_rules.h)
+    if (m.captureRadius > 0 && !isNewtonian() && shared::inHorizonShell(d, m.captureRadius)) {
       const double rPlus = horizonRadius(m.mass, m.a / m.mass);
-      if (d < 2.0 * m.captureRadius) {
-        const double r = massRadius(static_cast<int>(i), x);
-        d = std::min(d, 4.0 * std::max(r - rPlus, 1e-9 * m.mass));
-      }
+      d = shared::horizonShellScale(d, massRadius(static_cast<int>(i), x), rPlus, m.mass);
     }
     best = std::min(best, d);
   }
@@ -167,14 +164,10 @@ double KerrSchildSpacetime::hamiltonian(const GeodesicState& s) const {
 }
 
 namespace {
-// f and the covariant null vector l_mu (world components) of one mass at x.
+// f and the covariant null vector l_mu (world components) of one mass at x
+// (kernels/shared/kerr_schild.h kerrSchildNullVector).
 void kerrSchildVector(const MassTerm& m, const dvec3& x, double& f, dvec4& lLower) {
-  const dvec3 xl = m.frame.toLocal(x - m.center);
-  const double a = m.a;
-  const double r = shared::kerrSchildRadius(xl, a);
-  const double s = r * r + a * a;
-  const dvec3 lLocal((r * xl.x + a * xl.y) / s, (r * xl.y - a * xl.x) / s, xl.z / r);
-  f = 2.0 * m.mass * r * r * r / (r * r * r * r + a * a * xl.z * xl.z);
+  const dvec3 lLocal = shared::kerrSchildNullVector(m.frame.toLocal(x - m.center), m.mass, m.a, f);
   lLower = dvec4(1.0, m.frame.toWorld(lLocal));
 }
 }  // namespace

@@ -14,6 +14,7 @@
 #include <OpenImageIO/imageio.h>
 #include <fmt/format.h>
 #include <shared/primitives.h>
+#include <shared/sky.h>
 
 #include <algorithm>
 #include <chrono>
@@ -42,11 +43,8 @@ void split(const dvec4& v, vec4& hi, vec4& lo) {
 }
 vec4 toVec4(const dvec3& v, double w) { return vec4(vec3(v), static_cast<float>(w)); }
 
-// sRGB decoding (IEC 61966-2-1:1999), as environment_map.cpp.
-float srgbDecode(float encoded) {
-  if (encoded <= 0.04045f) return encoded / 12.92f;
-  return std::pow((encoded + 0.055f) / 1.055f, 2.4f);
-}
+// sRGB decoding (IEC 61966-2-1:1999): kernels/shared/sky.h.
+using shared::srgbDecode;
 
 constexpr int kProbeStride = 18;  // probe.comp
 
