@@ -21,7 +21,6 @@
 #include <cmath>
 #include <cstdint>
 
-#include "probe_fp64.spv.h"
 #include "render_fp32.spv.h"
 #include "render_fp32_clock.spv.h"
 #include "render_fp64.spv.h"
@@ -45,8 +44,6 @@ vec4 toVec4(const dvec3& v, double w) { return vec4(vec3(v), static_cast<float>(
 
 // sRGB decoding (IEC 61966-2-1:1999): kernels/shared/sky.h.
 using shared::srgbDecode;
-
-constexpr int kProbeStride = 18;  // probe.comp
 
 // What each binding's buffer holds, for out-of-memory messages (vk::Buffer).
 std::string bufferPurpose(int binding) {
@@ -621,39 +618,6 @@ Film VulkanRenderer::render(VulkanStats* stats) {
                                                          scene_.camera.position.y, scene_.camera.position.z);
   if (stats) *stats = st;
   return film;
-}
-
-std::vector<GeodesicState> VulkanRenderer::probeRk4(const std::vector<GeodesicState>& states,
-                                                   const std::vector<double>& steps) {
-  BENDRAY_CHECK(states.size() == steps.size(), "one step per probe state");
-  if (scene_.vulkan.precision != VulkanPrecision::Fp64)
-    throw RuntimeError("the probe kernel runs in fp64: set vulkan.precision = \"fp64\"");
-  std::vector<double> table(states.size() * kProbeStride, 0.0);
-  for (std::size_t r = 0; r < states.size(); ++r) {
-    for (int k = 0; k < 4; ++k) {
-      table[r * kProbeStride + k] = states[r].x[k];
-      table[r * kProbeStride + 4 + k] = states[r].p[k];
-    }
-    table[r * kProbeStride + 8] = steps[r];
-  }
-  vk::Buffer probe(*context_, table.size() * sizeof(double), "the probe buffer");
-  probe.upload(table.data(), table.size() * sizeof(double));
-  vk::ComputeKernel kernel(*context_, kProbeFp64Spv, sizeof(kProbeFp64Spv),
-                           {BR_BINDING_PARAMS, BR_BINDING_MASSES, BR_BINDING_PROBE},
-                           static_cast<std::uint32_t>(sizeof(GpuPush)));
-  kernel.bind(BR_BINDING_PARAMS, *buffers_[BR_BINDING_PARAMS]);
-  kernel.bind(BR_BINDING_MASSES, *buffers_[BR_BINDING_MASSES]);
-  kernel.bind(BR_BINDING_PROBE, probe);
-  GpuPush push{0, 0, static_cast<int>(states.size()), 1, 0, 0};
-  kernel.dispatch(static_cast<std::uint32_t>((states.size() + 63) / 64), 1, &push);
-  const auto* out = static_cast<const double*>(probe.data());
-  std::vector<GeodesicState> result(states.size());
-  for (std::size_t r = 0; r < states.size(); ++r)
-    for (int k = 0; k < 4; ++k) {
-      result[r].x[k] = out[r * kProbeStride + 10 + k];
-      result[r].p[k] = out[r * kProbeStride + 14 + k];
-    }
-  return result;
 }
 
 }  // namespace bendray

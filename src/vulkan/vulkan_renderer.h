@@ -120,10 +120,13 @@ class VulkanRenderer {
   // device does not report them: vk::ComputeKernel::statistics).
   const std::vector<std::pair<std::string, std::string>>& kernelStatistics() const { return kernel_->statistics(); }
 
-  // One rk4 step of each state with the kernels' physics (probe kernel, fp64 only).
-  std::vector<GeodesicState> probeRk4(const std::vector<GeodesicState>& states, const std::vector<double>& steps);
+  // The scene's buffer at binding BR_BINDING_* (gpu_scene.h), for kernels beside the
+  // render kernel that read the scene (vulkan/kernel_probe.h).
+  vk::Buffer& sceneBuffer(int binding) { return *buffers_.at(binding); }
+  VulkanPrecision precision() const { return scene_.vulkan.precision; }
 
   const vk::Context& context() const { return *context_; }
+  vk::Context& context() { return *context_; }
   const Spacetime& spacetime() const { return *spacetime_; }
   const Camera& camera() const { return *camera_; }
   const std::vector<double>& influenceRadii() const { return radii_; }
