@@ -137,6 +137,16 @@ if(BENDRAY_BUILD_TESTS)
   add_test(NAME Layering.ForbiddenIncludeFailsTheCheck
     COMMAND ${CMAKE_COMMAND} "-DGRAPH=${BENDRAY_GRAPH}" -DSOURCE_DIR=${CMAKE_SOURCE_DIR}/src
             -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR} -P ${CMAKE_SOURCE_DIR}/cmake/test_layering_rejects.cmake)
+  # Every header of kernels/shared/ is included by C++ and by a kernel
+  # (cmake/check_shared_kernels.cmake), and the check refuses a tree where a header has one
+  # side only (tests/kernels/one_sided).
+  add_test(NAME SharedKernels.EveryHeaderIsIncludedByBothSides
+    COMMAND ${CMAKE_COMMAND} -DROOT=${CMAKE_SOURCE_DIR} -P ${CMAKE_SOURCE_DIR}/cmake/check_shared_kernels.cmake)
+  add_test(NAME SharedKernels.AOneSidedHeaderFailsTheCheck
+    COMMAND ${CMAKE_COMMAND} -DROOT=${CMAKE_SOURCE_DIR}/tests/kernels/one_sided
+            -P ${CMAKE_SOURCE_DIR}/cmake/check_shared_kernels.cmake)
+  set_tests_properties(SharedKernels.AOneSidedHeaderFailsTheCheck PROPERTIES PASS_REGULAR_EXPRESSION
+    "cpp_only.h is included by no kernel.*kernel_only.h is included by no C\\+\\+ source.*2 missing side")
 endif()
 
 # --- benchmarks (not part of ctest) -----------------------------------------------------

@@ -4,8 +4,9 @@
 // that a test can hold each to its C++ instantiation (tests/vulkan/probe_test.cpp) on the
 // scene's masses: the right-hand side and the Hamiltonian, a dopri5 step (5th-order
 // result, error estimate, FSAL stage, dense output), the step scale, the capture test,
-// the masses' radii and null vectors, the error norm and the step controller, the
-// analytic primitives, the sky's functions, the hash and the straight tail.
+// the masses' radii and null vectors, the launch state of a ray leaving a point
+// (render/launch.glsl), the error norm and the step controller, the analytic primitives,
+// the sky's functions, the hash and the straight tail.
 //
 // Table layout: shared/probe_layout.h (BR_PROBE_STRIDE doubles a row).
 #extension GL_GOOGLE_include_directive : require
@@ -35,7 +36,8 @@ layout(std430, set = 0, binding = BR_BINDING_PROBE) buffer ProbeBuffer { double 
 
 layout(push_constant) uniform PushConstants { GpuPush tile; };
 
-#include "shared/gpu_geodesic.h"
+#include "geodesic.glsl"
+#include "render/launch.glsl"
 
 int base;
 
@@ -140,6 +142,14 @@ void probeSky() {
   put(BR_PROBE_HASH_OUT + 2, double(unitFromBits24(word)));
 }
 
+void probeLaunch() {
+  rvec4 x, p;
+  const bool launched = launchState(at3(BR_PROBE_LAUNCH_POS), at3(BR_PROBE_LAUNCH_DIR), x, p);
+  put(BR_PROBE_LAUNCH, launched ? 1.0LF : 0.0LF);
+  put4(BR_PROBE_LAUNCH + 1, x);
+  put4(BR_PROBE_LAUNCH + 5, p);
+}
+
 void probeTail() {
   rvec3 toward;
   put(BR_PROBE_TAIL, straightTail(at3(BR_PROBE_O), normalize(at3(BR_PROBE_D)), at(BR_PROBE_TAIL_MASS), at(BR_PROBE_TAIL_NEWTON) != 0.0LF, toward));
@@ -155,4 +165,5 @@ void main() {
   probePrimitives();
   probeSky();
   probeTail();
+  probeLaunch();
 }

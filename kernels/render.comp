@@ -28,14 +28,19 @@
 #endif
 
 #include "shared/compat.h"
+#include "shared/dopri5.h"
 #include "shared/gpu_scene.h"
+#include "shared/hash.h"
 #include "shared/kerr_schild.h"
+#include "shared/mass_rules.h"
 #include "shared/primitives.h"
+#include "shared/sky.h"
+#include "shared/step_control.h"
 #include "shared/straight_tail.h"
 
 #include "render/bindings.glsl"
 
-#include "shared/gpu_geodesic.h"
+#include "geodesic.glsl"
 
 const real kInf = R(1e30);
 const float kPi = 3.14159265358979323846;

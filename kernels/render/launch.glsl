@@ -25,14 +25,10 @@ void cameraRay(int i, int j, real jx, real jy, out rvec4 x, out rvec4 p) {
 }
 
 // g_{mu nu} at x: exact for one Kerr-Schild mass (eta + f l l), the inverse of the
-// superposed g^{mu nu} otherwise (KerrSchildSpacetime::metric).
+// superposed g^{mu nu} otherwise (KerrSchildSpacetime::metric). f and l_mu (world
+// components) of mass i: shared/kerr_schild.h kerrSchildNullVector, as spacetime.cpp.
 void kerrSchildVector(int i, rvec3 pos, out real f, out rvec4 lLower) {
-  const rvec3 xl = toLocal(i, pos - massCenter(i));
-  const real a = massA(i);
-  const real r = kerrSchildRadius(xl, a);
-  const real s = r * r + a * a;
-  const rvec3 lLocal = rvec3((r * xl.x + a * xl.y) / s, (r * xl.y - a * xl.x) / s, xl.z / r);
-  f = R(2.0) * massM(i) * r * r * r / (r * r * r * r + a * a * xl.z * xl.z);
+  const rvec3 lLocal = kerrSchildNullVector(toLocal(i, pos - massCenter(i)), massM(i), massA(i), f);
   lLower = rvec4(R(1.0), toWorld(i, lLocal));
 }
 

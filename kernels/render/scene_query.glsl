@@ -9,59 +9,7 @@ struct Hit {
   rvec3 normal;  // unit, world, as stored (flipped toward the ray by the shader)
 };
 
-// Roots of |o + t d - c|^2 = r^2 (Haines et al. 2019, Ray Tracing Gems ch. 7, eq. 10;
-// the cancellation-free root pair of Numerical Recipes eq. 5.6.4-5).
-bool sphereRoots(rvec3 o, rvec3 d, rvec3 c, real r, out real t0, out real t1) {
-  t0 = R(0.0);
-  t1 = R(0.0);
-  const rvec3 oc = o - c;
-  const real a = dot(d, d);
-  const real b = dot(oc, d);
-  const rvec3 chordOffset = oc - (b / a) * d;
-  const real disc = a * (r * r - dot(chordOffset, chordOffset));
-  if (!(disc >= R(0.0))) return false;
-  const real q = -(b + (b >= R(0.0) ? sqrt(disc) : -sqrt(disc)));
-  const real constant = dot(oc, oc) - r * r;
-  if (q == R(0.0)) return constant == R(0.0);
-  t0 = constant / q;
-  t1 = q / a;
-  if (t0 > t1) {
-    const real tmp = t0;
-    t0 = t1;
-    t1 = tmp;
-  }
-  return true;
-}
-
-bool planeCrossing(rvec3 point, rvec3 normal, rvec3 o, rvec3 d, real tNear, real tFar, out real t) {
-  const real den = dot(normal, d);
-  t = R(0.0);
-  if (den == R(0.0)) return false;
-  t = dot(normal, point - o) / den;
-  return t > tNear && t <= tFar;
-}
-
-// SDF disk (Marvil 2023 sec. 6; embree_scene.cpp sdfDisk): ball of radius `outer` and
-// slab |z| <= h, minus the cylinder rho < inner, in the mass's frame.
-real sdfDisk(rvec3 q, real outer, real inner, real h, out rvec3 normal) {
-  const real radius = length(q);
-  real best = radius - outer;
-  normal = radius > R(0.0) ? q / radius : rvec3(R(0.0), R(0.0), R(1.0));
-  const real slab = abs(q.z) - h;
-  if (slab > best) {
-    best = slab;
-    normal = rvec3(R(0.0), R(0.0), q.z < R(0.0) ? R(-1.0) : R(1.0));
-  }
-  if (inner > R(0.0)) {
-    const real rho = length(q.xy);
-    const real wall = inner - rho;
-    if (wall > best) {
-      best = wall;
-      normal = rho > R(0.0) ? -rvec3(q.x, q.y, R(0.0)) / rho : rvec3(R(1.0), R(0.0), R(0.0));
-    }
-  }
-  return best;
-}
+// sphereRoots, planeCrossing and sdfDisk: shared/primitives.h (embree_scene.cpp calls them too).
 
 bool intersectPrimitive(int k, rvec3 o, rvec3 d, real tNear, real tFar, out real tHit, out rvec3 normal) {
   const GpuPrimitive prim = primitives[k];

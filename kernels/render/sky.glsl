@@ -1,19 +1,8 @@
 // Backgrounds (src/image/background.cpp, environment_map.cpp, star_field.cpp), in float:
 // the colour an escaped ray sees along its asymptotic direction.
 
-float squareWave(float x, float size) {
-  const float index = floor(x / size);
-  return index - 2.0 * floor(index / 2.0);
-}
-float antiderivative(float x, float size) {
-  const float period = 2.0 * size;
-  const float periods = floor(x / period);
-  return periods * size + max(0.0, x - periods * period - size);
-}
-float meanSquareWave(float x, float h, float size) {
-  if (floor((x - h) / size) == floor((x + h) / size)) return squareWave(x, size);
-  return (antiderivative(x + h, size) - antiderivative(x - h, size)) / (2.0 * h);
-}
+// The checker's square wave and its box-filtered mean (meanSquareWave), the star spot's
+// width and cut-off (kStarAngularSigma, kStarCutoff): shared/sky.h, as the CPU's.
 
 vec3 skyTexel(int i, int j) {
   i = ((i % params.skyWidth) + params.skyWidth) % params.skyWidth;
@@ -28,8 +17,6 @@ vec3 skyTexel(int i, int j) {
 const vec3 kFaceNormal[6] = vec3[6](vec3(1, 0, 0), vec3(-1, 0, 0), vec3(0, 1, 0), vec3(0, -1, 0), vec3(0, 0, 1), vec3(0, 0, -1));
 const vec3 kFaceU[6] = vec3[6](vec3(0, 0, -1), vec3(0, 0, 1), vec3(1, 0, 0), vec3(1, 0, 0), vec3(1, 0, 0), vec3(-1, 0, 0));
 const vec3 kFaceV[6] = vec3[6](vec3(0, 1, 0), vec3(0, 1, 0), vec3(0, 0, -1), vec3(0, 0, 1), vec3(0, 1, 0), vec3(0, 1, 0));
-const float kStarAngularSigma = 0.02 * 3.14159265358979323846 / 180.0;  // StarField::kStarAngularSigma
-const float kStarCutoff = 10.0;                                           // star_field.cpp kCutoff
 const int kMaxStarCells = 81;
 
 void starFace(vec3 d, out int face, out float u, out float v) {

@@ -113,7 +113,7 @@ Walk startWalk(rvec4 x, rvec4 p, real maxPath) {
   w.adaptive = w.tolerance > R(0.0) && !w.uniformMode;
   w.segmentTolerance = real(params.control.y);
   w.relativeStep = R(0.0);
-  w.logErrPrev = controlLog(R(1e-4));
+  w.logErrPrev = controlLog(kControlFirstErrorNorm);
   w.lastRejected = false;
   w.hRetry = R(0.0);
   w.attempts = 0;
@@ -206,7 +206,7 @@ bool attemptAllowed(inout Walk w) {
 // on passes that step nowhere.
 bool rejected(inout Walk w, real err) {
   if (!(err > R(1.0))) return false;
-  w.hRetry = w.h * max(R(0.2), R(0.9) / sqrt(sqrt(sqrt(err))));
+  w.hRetry = w.h * rejectedStepFactor(err);  // shared/step_control.h
   w.lastRejected = true;
   ++w.attempts;
   ++w.tr.rejected;
@@ -214,18 +214,18 @@ bool rejected(inout Walk w, real err) {
 }
 
 // The attempt is accepted with error norm err (GeodesicWalk::control): PI control
-// (Gustafsson; Hairer & Wanner II.4), beta = 0.04, as tracer.cpp; the next step's
-// proposal relative to the scale, never past the nearest mass.
+// (Gustafsson; Hairer & Wanner II.4), beta = 0.04, as tracer.cpp (shared/step_control.h);
+// the next step's proposal relative to the scale, never past the nearest mass.
 void control(Walk w, inout Attempt a, real err) {
-  const real beta = R(0.04), alpha = R(0.2) - R(0.75) * beta;
-  const real logErr = controlLog(max(err, R(1e-10)));
-  const real fac = clamp(R(0.9) * controlExp(-alpha * logErr + beta * w.logErrPrev), R(0.2), w.lastRejected ? R(1.0) : R(10.0));
-  a.relativeNext = min(w.h * fac * w.speed / w.scale, R(1.0));
+  const real logErr = controlLog(controlErrorNorm(err));
+  const real fac = acceptedStepFactor(controlExp(controlExponent(logErr, w.logErrPrev)), w.lastRejected);
+  a.relativeNext = nextRelativeStep(w.h, fac, w.speed, w.scale);
   a.logErrNext = logErr;
 }
 
 // dopri5's attempt of the step (GeodesicWalk::tookDopri5), with the CPU tracer's error
-// norm: positions relative to the local length scale, momenta to |p|. False: rejected.
+// norm (shared/dopri5.h): positions relative to the local length scale, momenta to |p|.
+// False: rejected.
 bool tookDopri5(inout Walk w, out Attempt a) {
   a.x = w.x;
   a.p = w.p;
@@ -237,10 +237,7 @@ bool tookDopri5(inout Walk w, out Attempt a) {
   rvec4 ex, ep;
   dopri5Step(a.x, a.p, a.fx, a.fp, w.h, ex, ep, a.ham);
   BR_CLOCK_ADD(gStepCycles, stepStart);
-  const rvec3 qx = ex.yzw / (w.tolerance * w.scale);
-  const rvec3 qp = ep.yzw / (w.tolerance * max(abs(w.p.x), length(w.p.yzw)));
-  real err = sqrt((dot(qx, qx) + dot(qp, qp)) / R(6.0));
-  if (isnan(err) || isinf(err)) err = R(1e10);
+  const real err = dopri5ErrorNorm(ex.yzw, ep.yzw, w.p, w.tolerance, w.scale);
   if (rejected(w, err)) return false;
   control(w, a, err);
   return true;

@@ -1,8 +1,9 @@
 // The probe kernel (kernels/probe.comp) against the C++: every function of
 // kernels/shared/, and the kernels' spacetime built on them (geodesic.glsl), evaluated by
 // the GPU in fp64 for a table of inputs and held to the C++ instantiation at 1e-12
-// relative, on a tilted spin axis, with two masses (one spinning, one not), with the
-// newtonian model, and near the horizon.
+// relative (and the launch state of a ray leaving a point, render/launch.glsl, to the
+// CPU's rayFromPoint), on a tilted spin axis, with two masses (one spinning, one not),
+// with the newtonian model, and near the horizon.
 //
 // "Relative" is to the size of the terms a value is made of: a quantity that comes out
 // of cancellation (the error estimate y5 - y4, the Hamiltonian of a null state) is held
@@ -11,7 +12,7 @@
 #include "core/error.h"
 #include "geodesic/camera.h"
 #include "geodesic/integrators.h"
-#include "scene/scene_loader.h"
+#include "loader/scene_loader.h"
 #include "spacetime/orbits.h"
 #include "vulkan/kernel_probe.h"
 #include "vulkan/vulkan_context.h"
@@ -179,6 +180,8 @@ std::vector<ProbeRow> probeRows(const Spacetime& st, std::vector<GeodesicState>&
     row[BR_PROBE_HASH] = std::bit_cast<double>(std::uint64_t(0x0123456789ABCDEFull) * std::uint64_t(k + 3));
     row[BR_PROBE_TAIL_MASS] = 1.0 + 0.5 * k;
     row[BR_PROBE_TAIL_NEWTON] = k % 2;
+    put(row, BR_PROBE_LAUNCH_POS, launch.position);
+    put(row, BR_PROBE_LAUNCH_DIR, launch.direction);
     rows.push_back(row);
     ++k;
   }
@@ -245,6 +248,12 @@ void checkGeodesic(const Spacetime& st, const GeodesicState& y, const ProbeRow& 
     e.vector<4>("dense output x", g, BR_PROBE_DENSE, mid.x);
     e.vector<4>("dense output p", g, BR_PROBE_DENSE + 4, mid.p);
   });
+
+  // The launch state of the row's ray (y = rayFromPoint of the same position and
+  // direction): the static observer's (or ZAMO's) projection, the kernel's way.
+  e.exact("launched", g[BR_PROBE_LAUNCH], 1);
+  e.vector<4>("launch x", g, BR_PROBE_LAUNCH + 1, y.x);
+  e.vector<4>("launch p", g, BR_PROBE_LAUNCH + 5, y.p);
 
   const dvec3 pos(y.x.y, y.x.z, y.x.w);
   e.relative("step scale", g[BR_PROBE_STEP_SCALE_OUT], st.stepScale(pos));

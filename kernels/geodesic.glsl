@@ -1,14 +1,16 @@
-// GLSL only: the spacetime of the scene as the kernels integrate it: the right-hand side
-// summed over masses (KerrSchildSpacetime::derivatives and NewtonianSpacetime::derivatives
-// in src/spacetime/spacetime.cpp, through the shared kerr_schild.h terms), the
-// Hamiltonian, the rk4 step (src/geodesic/integrators.h rk4Step), the fixed-step length
-// scale (Spacetime::stepScale) and the capture test (Spacetime::capturedBy).
-// The probe test (tests/vulkan) holds this file to the CPU's rk4 step to ~1e-12 in fp64.
+// GLSL only (the render and probe kernels): the spacetime of the scene as the kernels
+// integrate it, over the mass buffer: the right-hand side summed over masses
+// (KerrSchildSpacetime::derivatives and NewtonianSpacetime::derivatives in
+// src/spacetime/spacetime.cpp, through the shared kerr_schild.h terms), the Hamiltonian,
+// the rk4 step (src/geodesic/integrators.h rk4Step) and the dopri5 step (shared/dopri5.h),
+// the fixed-step length scale (Spacetime::stepScale) and the capture test
+// (Spacetime::capturedBy) with the rules of shared/mass_rules.h. The probe test
+// (tests/vulkan/probe_test.cpp) holds this file to the CPU's spacetime at 1e-12 in fp64.
 //
 // Before including: the GpuParams `params` and the GpuMass `masses[]` buffers, and
 // compat.h, kerr_schild.h and gpu_scene.h.
-#ifndef BENDRAY_SHARED_GPU_GEODESIC_H
-#define BENDRAY_SHARED_GPU_GEODESIC_H
+#ifndef BENDRAY_KERNELS_GEODESIC_GLSL
+#define BENDRAY_KERNELS_GEODESIC_GLSL
 
 #include "shared/dopri5.h"
 #include "shared/mass_rules.h"
@@ -193,4 +195,4 @@ int capturedBy(rvec3 pos, rvec3 prev) {
   return sum >= R(1.0) ? nearest : -1;
 }
 
-#endif  // BENDRAY_SHARED_GPU_GEODESIC_H
+#endif  // BENDRAY_KERNELS_GEODESIC_GLSL

@@ -1,0 +1,73 @@
+# The rule of kernels/shared/: every header there is written once for both renderers, so
+# each is included by at least one C++ source of the engine (src/, a .cpp or .h) and by at
+# least one kernel (kernels/, a .comp or a .glsl that a kernel includes), directly or
+# through other shared headers (compat.h through the physics headers). GLSL-only or
+# C++-only code lives elsewhere. Fails, naming the header and the side it lacks, where a
+# header is included by one side only.
+#
+# Usage: cmake -DROOT=<a source tree> -P check_shared_kernels.cmake
+cmake_minimum_required(VERSION 3.25)
+if(NOT ROOT)
+  message(FATAL_ERROR "check_shared_kernels: set -DROOT=<source tree>")
+endif()
+file(GLOB headers RELATIVE ${ROOT}/kernels/shared ${ROOT}/kernels/shared/*.h)
+if(NOT headers)
+  message(FATAL_ERROR "check_shared_kernels: no headers under ${ROOT}/kernels/shared")
+endif()
+file(GLOB_RECURSE cpp_sources ${ROOT}/src/*.cpp ${ROOT}/src/*.h)
+file(GLOB_RECURSE kernel_sources ${ROOT}/kernels/*.comp ${ROOT}/kernels/*.glsl)
+
+# The names of the shared headers a list of files includes ("shared/x.h" or <shared/x.h>).
+function(shared_includes out)
+  set(found "")
+  foreach(f ${ARGN})
+    file(STRINGS ${f} lines REGEX "^[ \t]*#[ \t]*include[ \t]*[<\"]shared/[^>\"]+[>\"]")
+    foreach(line ${lines})
+      string(REGEX REPLACE ".*[<\"]shared/([^>\"]+)[>\"].*" "\\1" name "${line}")
+      list(APPEND found ${name})
+    endforeach()
+  endforeach()
+  set(${out} ${found} PARENT_SCOPE)
+endfunction()
+
+# The closure of a list of shared headers under their own includes.
+function(close_over_shared out)
+  set(seen ${ARGN})
+  set(todo ${ARGN})
+  while(todo)
+    list(POP_FRONT todo h)
+    if(EXISTS ${ROOT}/kernels/shared/${h})
+      shared_includes(more ${ROOT}/kernels/shared/${h})
+      foreach(m ${more})
+        if(NOT "${m}" IN_LIST seen)
+          list(APPEND seen ${m})
+          list(APPEND todo ${m})
+        endif()
+      endforeach()
+    endif()
+  endwhile()
+  set(${out} ${seen} PARENT_SCOPE)
+endfunction()
+
+shared_includes(direct_cpp ${cpp_sources})
+shared_includes(direct_kernel ${kernel_sources})
+close_over_shared(by_cpp ${direct_cpp})
+close_over_shared(by_kernel ${direct_kernel})
+set(failures 0)
+foreach(h ${headers})
+  list(FIND by_cpp ${h} in_cpp)
+  list(FIND by_kernel ${h} in_kernel)
+  if(in_cpp EQUAL -1)
+    message("kernels/shared/${h} is included by no C++ source under src/")
+    math(EXPR failures "${failures} + 1")
+  endif()
+  if(in_kernel EQUAL -1)
+    message("kernels/shared/${h} is included by no kernel under kernels/")
+    math(EXPR failures "${failures} + 1")
+  endif()
+endforeach()
+list(LENGTH headers count)
+if(failures GREATER 0)
+  message(FATAL_ERROR "kernels/shared/: ${failures} missing side(s) among ${count} headers")
+endif()
+message("kernels/shared/: all ${count} headers are included by C++ and by a kernel")

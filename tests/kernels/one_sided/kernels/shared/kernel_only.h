@@ -1,0 +1,2 @@
+// Fixture of the shared-header rule's test: included by a kernel only, which the rule
+// rejects.
