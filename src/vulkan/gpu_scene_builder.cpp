@@ -11,6 +11,7 @@
 #include "vulkan/bvh_builder.h"
 
 #include <fmt/format.h>
+#include <shared/sky.h>
 #include <shared/primitives.h>
 
 #include <algorithm>
@@ -36,11 +37,8 @@ void split(const dvec4& v, vec4& hi, vec4& lo) {
   for (int i = 0; i < 4; ++i) split(v[i], hi[i], lo[i]);
 }
 
-// sRGB decoding (IEC 61966-2-1:1999), as environment_map.cpp.
-float srgbDecode(float encoded) {
-  if (encoded <= 0.04045f) return encoded / 12.92f;
-  return std::pow((encoded + 0.055f) / 1.055f, 2.4f);
-}
+// sRGB decoding (IEC 61966-2-1:1999): kernels/shared/sky.h.
+using shared::srgbDecode;
 
 // The packing of one scene (buildGpuScene).
 class GpuSceneBuilder {
