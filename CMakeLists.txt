@@ -183,6 +183,18 @@ if(BENDRAY_BUILD_TESTS)
             -P ${CMAKE_SOURCE_DIR}/cmake/check_shared_kernels.cmake)
   set_tests_properties(SharedKernels.AOneSidedHeaderFailsTheCheck PROPERTIES PASS_REGULAR_EXPRESSION
     "cpp_only.h is included by no kernel.*kernel_only.h is included by no C\\+\\+ source.*2 missing side")
+  # Every C++ file follows .clang-format (cmake/check_format.cmake), and the check refuses a
+  # file that it would change (tests/format/misformatted.cpp).
+  find_program(BENDRAY_CLANG_FORMAT NAMES clang-format clang-format-14 REQUIRED)
+  add_test(NAME Format.SourcesFollowClangFormat
+    COMMAND ${CMAKE_COMMAND} -DCLANG_FORMAT=${BENDRAY_CLANG_FORMAT} -DSTYLE=${CMAKE_SOURCE_DIR}/.clang-format
+            "-DDIRS=${CMAKE_SOURCE_DIR}/src,${CMAKE_SOURCE_DIR}/tests,${CMAKE_SOURCE_DIR}/kernels/shared"
+            -DEXCLUDE=/tests/format/ -P ${CMAKE_SOURCE_DIR}/cmake/check_format.cmake)
+  add_test(NAME Format.AMisformattedFileFailsTheCheck
+    COMMAND ${CMAKE_COMMAND} -DCLANG_FORMAT=${BENDRAY_CLANG_FORMAT} -DSTYLE=${CMAKE_SOURCE_DIR}/.clang-format
+            -DDIRS=${CMAKE_SOURCE_DIR}/tests/format -P ${CMAKE_SOURCE_DIR}/cmake/check_format.cmake)
+  set_tests_properties(Format.AMisformattedFileFailsTheCheck PROPERTIES PASS_REGULAR_EXPRESSION
+    "misformatted.cpp: not formatted.*1 of 1 files need clang-format")
 endif()
 
 # --- benchmarks (not part of ctest) -----------------------------------------------------

@@ -3,8 +3,8 @@
 
 #include "spacetime/spacetime.h"
 
-#include <cmath>
 #include <algorithm>
+#include <cmath>
 
 namespace bendray::testing {
 
@@ -56,7 +56,8 @@ inline double darwinDeflection(double mass, double b) {
   const double m = (u2 - u1) / (u3 - u1);
   const double phi0 = std::asin(std::sqrt(-u1 / (u2 - u1)));
   const double k = std::sqrt(m);
-  return 2 * std::sqrt(2 / (mass * (u3 - u1))) * (std::comp_ellint_1(k) - std::ellint_1(k, phi0)) - M_PI;
+  return 2 * std::sqrt(2 / (mass * (u3 - u1))) * (std::comp_ellint_1(k) - std::ellint_1(k, phi0)) -
+         M_PI;
 }
 
 }  // namespace bendray::testing

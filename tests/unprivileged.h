@@ -26,7 +26,8 @@ inline constexpr int kCannotDropPrivileges = 99;
 template <class F>
 int runUnprivileged(const std::filesystem::path& dir, F&& body) {
   const bool root = ::geteuid() == 0;
-  if (root && ::chown(dir.c_str(), kUnprivilegedUid, kUnprivilegedGid) != 0) return kCannotDropPrivileges;
+  if (root && ::chown(dir.c_str(), kUnprivilegedUid, kUnprivilegedGid) != 0)
+    return kCannotDropPrivileges;
   const pid_t pid = ::fork();
   if (pid < 0) return -1;
   if (pid == 0) {

@@ -9,7 +9,7 @@ packages=(
   libembree-dev libtbb-dev libglm-dev
   libopenimageio-dev openimageio-tools libopenexr-dev libpng-dev
   libvulkan-dev mesa-vulkan-drivers vulkan-validationlayers vulkan-tools glslang-tools
-  libassimp-dev libtomlplusplus-dev libcli11-dev libfmt-dev nlohmann-json3-dev
+  clang-format libassimp-dev libtomlplusplus-dev libcli11-dev libfmt-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   python3-matplotlib python3-numpy python3-openimageio
   slurm-wlm munge

@@ -99,9 +99,13 @@ inline double hypotReal(double x, double y) { return std::hypot(x, y); }
 
 bool isFiniteReal(real x) { return !(isnan(x) || isinf(x)); }
 #ifdef BR_FP32
-real copySign(real x, real y) { return (floatBitsToUint(y) & 0x80000000u) != 0u ? -abs(x) : abs(x); }
+real copySign(real x, real y) {
+  return (floatBitsToUint(y) & 0x80000000u) != 0u ? -abs(x) : abs(x);
+}
 #else
-real copySign(real x, real y) { return (unpackDouble2x32(y).y & 0x80000000u) != 0u ? -abs(x) : abs(x); }
+real copySign(real x, real y) {
+  return (unpackDouble2x32(y).y & 0x80000000u) != 0u ? -abs(x) : abs(x);
+}
 #endif
 real hypotReal(real x, real y) { return sqrt(x * x + y * y); }
 

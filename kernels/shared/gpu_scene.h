@@ -57,7 +57,8 @@ using mat4 = glm::mat4;
 #define BR_MODE_ADAPTIVE 0
 #define BR_MODE_UNIFORM 1
 
-// Backgrounds (GpuParams::backgroundKind); stars: the CPU star field, uploaded (render.comp starField).
+// Backgrounds (GpuParams::backgroundKind); stars: the CPU star field, uploaded (render.comp
+// starField).
 #define BR_BACKGROUND_COLOR 0
 #define BR_BACKGROUND_CHECKER 1
 #define BR_BACKGROUND_STARS 2
@@ -88,21 +89,21 @@ struct GpuParams {
   mat4 covariantLo;
   mat4 contravariantHi;
   mat4 contravariantLo;
-  vec4 cameraHi;           // (t, x, y, z)
+  vec4 cameraHi;  // (t, x, y, z)
   vec4 cameraLo;
-  float width;             // render.width, render.height (pixels)
+  float width;  // render.width, render.height (pixels)
   float height;
-  float tanHalfFov;        // tan(camera.fov / 2)
-  float aspect;            // width / height
-  vec3 backgroundColor;    // colour (checker: the first colour) times intensity
-  float checkerSize;       // checker: square size (degrees)
-  vec3 checkerColor2;      // checker: the second colour times intensity
-  float skyIntensity;      // stars and image: background.intensity
-  mat4 worldToSky;         // image background: world direction to map direction
-  vec3 worldCenter;        // bounding sphere of regions and finite geometry (uniform mode)
+  float tanHalfFov;      // tan(camera.fov / 2)
+  float aspect;          // width / height
+  vec3 backgroundColor;  // colour (checker: the first colour) times intensity
+  float checkerSize;     // checker: square size (degrees)
+  vec3 checkerColor2;    // checker: the second colour times intensity
+  float skyIntensity;    // stars and image: background.intensity
+  mat4 worldToSky;       // image background: world direction to map direction
+  vec3 worldCenter;      // bounding sphere of regions and finite geometry (uniform mode)
   float worldRadius;
-  vec3 geometryLower;      // box of the finite geometry (0 without)
-  int hasGeometry;         // 1: the scene has geometry (finite or a plane)
+  vec3 geometryLower;  // box of the finite geometry (0 without)
+  int hasGeometry;     // 1: the scene has geometry (finite or a plane)
   vec3 geometryUpper;
   int unboundedGeometry;   // 1: some geometry is unbounded (a plane)
   float step;              // integrator.step: the fixed step's factor on stepScale
@@ -120,32 +121,33 @@ struct GpuParams {
   int materialCount;
   int lightCount;
   int instanceCount;
-  int tlasRoot;            // child reference of the top-level BVH root (GpuBvhNode); instanceCount 0: no meshes
+  int tlasRoot;  // child reference of the top-level BVH root (GpuBvhNode); instanceCount 0: no
+                 // meshes
   int maxSteps;
   int maxBounces;
   int samples;
-  int backgroundKind;      // BR_BACKGROUND_*
-  int skyWidth;            // image: texels; stars: cells per cube face edge
-  int skyHeight;           // image: texels; stars: the star count
-  int seedLo;              // render.seed, low and high 32 bits
+  int backgroundKind;  // BR_BACKGROUND_*
+  int skyWidth;        // image: texels; stars: cells per cube face edge
+  int skyHeight;       // image: texels; stars: the star count
+  int seedLo;          // render.seed, low and high 32 bits
   int seedHi;
-  int nodeChunkShift;      // log2 of the nodes per chunk buffer (BR_CHUNKS)
+  int nodeChunkShift;  // log2 of the nodes per chunk buffer (BR_CHUNKS)
   int triangleChunkShift;
-  int loopProbe;           // 2: the trip count of the kernel's loop-cap probe (render/profiling.glsl)
+  int loopProbe;  // 2: the trip count of the kernel's loop-cap probe (render/profiling.glsl)
   int pad0;
 };
 
 // One mass (spacetime.masses, then gravitating spheres), as MassTerm.
 struct GpuMass {
-  vec3 centerHi;          // centre
-  float massHi;           // M
+  vec3 centerHi;  // centre
+  float massHi;   // M
   vec3 centerLo;
   float massLo;
-  float spinHi;           // a = spin * M
+  float spinHi;  // a = spin * M
   float spinLo;
-  float captureHi;        // capture radius (0: none)
+  float captureHi;  // capture radius (0: none)
   float captureLo;
-  mat4 frameHi;           // columns e1, e2, e3 (e3 = spin axis), unused
+  mat4 frameHi;  // columns e1, e2, e3 (e3 = spin axis), unused
   mat4 frameLo;
   float bodyRadius;       // a gravitating sphere's radius (0: a hole)
   float influenceRadius;  // the influence region's radius (src/vulkan/influence.h)
@@ -225,28 +227,28 @@ struct GpuInstance {
   int blasRoot;        // node index of the mesh's BVH root
   int object;
   int material;
-  int identity;        // 1: no transform
+  int identity;  // 1: no transform
 };
 
 // One pixel's result (film AOVs of sample 0; colour averaged over samples).
 struct GpuPixel {
-  vec3 color;          // rgb, averaged over the samples
+  vec3 color;  // rgb, averaged over the samples
   float alpha;
-  vec3 escape;         // escape direction (escaped), else 0
-  float constraint;    // max |H| / p_t^2 along the ray
-  float fate;          // BR_FATE_* (fate.h), plus BR_FATE_LOOP_CAP where the loop-cap probe ran short
-  float id;            // the object hit, -1 for none
-  float steps;         // the primary steps (all samples)
-  float queries;       // the scene queries (all rays of all samples)
-  vec3 hit;            // world coordinates of the first hit (fate hit), else 0
-  float stepsInside;   // the primary steps (all samples) that start inside an influence region
+  vec3 escape;       // escape direction (escaped), else 0
+  float constraint;  // max |H| / p_t^2 along the ray
+  float fate;        // BR_FATE_* (fate.h), plus BR_FATE_LOOP_CAP where the loop-cap probe ran short
+  float id;          // the object hit, -1 for none
+  float steps;       // the primary steps (all samples)
+  float queries;     // the scene queries (all rays of all samples)
+  vec3 hit;          // world coordinates of the first hit (fate hit), else 0
+  float stepsInside;  // the primary steps (all samples) that start inside an influence region
   // Timed kernel (BR_CLOCK): subgroup clock cycles of the pixel's invocations (one per
   // dispatch of its samples), of their scene queries and of their integration steps;
   // else 0.
   float cycles;
   float queryCycles;
   float stepCycles;
-  float rejected;      // the primary rays' rejected step attempts (all samples)
+  float rejected;  // the primary rays' rejected step attempts (all samples)
 };
 
 // Push constants: the tile of this dispatch.

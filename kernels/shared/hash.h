@@ -12,7 +12,8 @@ BR_NAMESPACE_BEGIN
 // The constants' suffix `ul`: uint64_t in GLSL, unsigned long in C++ (64 bits where the
 // engine builds, checked below).
 #ifdef __cplusplus
-static_assert(sizeof(unsigned long) == sizeof(uint64_t), "the hash's constants need a 64-bit unsigned long");
+static_assert(sizeof(unsigned long) == sizeof(uint64_t),
+              "the hash's constants need a 64-bit unsigned long");
 #endif
 
 BR_INLINE uint64_t splitmix64(uint64_t x) {
@@ -24,7 +25,9 @@ BR_INLINE uint64_t splitmix64(uint64_t x) {
 
 #if defined(__cplusplus) || !defined(BR_FP32)
 // The top 53 bits of x as a double in [0, 1) (2^-53 steps).
-BR_INLINE double unitFromBits53(uint64_t x) { return double(x >> 11) * (R(1.0) / R(9007199254740992.0)); }
+BR_INLINE double unitFromBits53(uint64_t x) {
+  return double(x >> 11) * (R(1.0) / R(9007199254740992.0));
+}
 #endif
 // The top 24 bits as a float in [0, 1) (2^-24 steps): the fp32 kernel's.
 BR_INLINE float unitFromBits24(uint64_t x) { return float(uint(x >> 40)) * (1.0f / 16777216.0f); }

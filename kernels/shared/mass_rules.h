@@ -25,7 +25,9 @@ BR_INLINE bool beyondCaptureSpheroid(BR_IN(rvec3) d, real captureRadius, real a)
 }
 // Captured: a step from radius r0 to r1 that ends inside the capture radius moving
 // inward (or along).
-BR_INLINE bool capturedStep(real r1, real r0, real captureRadius) { return r1 < captureRadius && r1 <= r0; }
+BR_INLINE bool capturedStep(real r1, real r0, real captureRadius) {
+  return r1 < captureRadius && r1 <= r0;
+}
 
 // Several holes: the common horizon where sum f >= 1. An upper bound of one mass's f
 // first, f <= 2M/r and r >= |x| - |a| (dist = |x - centre|); the exact sum only where the

@@ -21,7 +21,8 @@ const int kSdfMaxSteps = 512;
 // misses (t0 = t1 = 0 then). Discriminant in the form of Haines et al. 2019, "Precision
 // Improvements for Ray/Sphere Intersection" (Ray Tracing Gems, ch. 7, eq. 10), and the
 // root pair of Numerical Recipes (3rd ed., eq. 5.6.4-5) that avoids cancellation.
-BR_INLINE bool sphereRoots(BR_IN(rvec3) o, BR_IN(rvec3) d, BR_IN(rvec3) c, real r, BR_OUT(real) t0, BR_OUT(real) t1) {
+BR_INLINE bool sphereRoots(BR_IN(rvec3) o, BR_IN(rvec3) d, BR_IN(rvec3) c, real r, BR_OUT(real) t0,
+                           BR_OUT(real) t1) {
   t0 = R(0.0);
   t1 = R(0.0);
   const rvec3 oc = o - c;
@@ -45,8 +46,8 @@ BR_INLINE bool sphereRoots(BR_IN(rvec3) o, BR_IN(rvec3) d, BR_IN(rvec3) c, real 
 
 // t where the line o + t d crosses the plane through `point` with unit normal `normal`,
 // if tNear < t <= tFar (t = 0 for a line parallel to the plane).
-BR_INLINE bool planeCrossing(BR_IN(rvec3) point, BR_IN(rvec3) normal, BR_IN(rvec3) o, BR_IN(rvec3) d, real tNear,
-                             real tFar, BR_OUT(real) t) {
+BR_INLINE bool planeCrossing(BR_IN(rvec3) point, BR_IN(rvec3) normal, BR_IN(rvec3) o,
+                             BR_IN(rvec3) d, real tNear, real tFar, BR_OUT(real) t) {
   t = R(0.0);
   const real denominator = dot(normal, d);
   if (denominator == R(0.0)) return false;

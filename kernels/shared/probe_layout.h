@@ -30,16 +30,16 @@
 #define BR_PROBE_NORMAL 38      // ... plane normal (3) ...
 #define BR_PROBE_T_NEAR 41      // ... and the interval of the plane crossing
 #define BR_PROBE_T_FAR 42
-#define BR_PROBE_Q 43           // SDF disk: local point (3), outer, inner radius, half thickness
+#define BR_PROBE_Q 43  // SDF disk: local point (3), outer, inner radius, half thickness
 #define BR_PROBE_OUTER 46
 #define BR_PROBE_INNER 47
 #define BR_PROBE_HALF 48
-#define BR_PROBE_WAVE_X 49      // sky: square wave argument, half width, size
+#define BR_PROBE_WAVE_X 49  // sky: square wave argument, half width, size
 #define BR_PROBE_WAVE_H 50
 #define BR_PROBE_WAVE_SIZE 51
-#define BR_PROBE_SRGB 52        // an sRGB-encoded value
-#define BR_PROBE_HASH 53        // a 64-bit word
-#define BR_PROBE_TAIL_MASS 54   // straight tail: mass, newtonian (0, 1); at o relative, along d
+#define BR_PROBE_SRGB 52       // an sRGB-encoded value
+#define BR_PROBE_HASH 53       // a 64-bit word
+#define BR_PROBE_TAIL_MASS 54  // straight tail: mass, newtonian (0, 1); at o relative, along d
 #define BR_PROBE_TAIL_NEWTON 55
 #define BR_PROBE_LAUNCH_POS 56  // launch state: position (3) and direction (3)
 #define BR_PROBE_LAUNCH_DIR 59
@@ -52,20 +52,20 @@
 #define BR_PROBE_ERROR 82
 #define BR_PROBE_K7 90
 #define BR_PROBE_H5 98
-#define BR_PROBE_DENSE 99         // the dense output at theta (8)
+#define BR_PROBE_DENSE 99  // the dense output at theta (8)
 #define BR_PROBE_STEP_SCALE_OUT 107
 #define BR_PROBE_CAPTURED 108     // the capturing mass, -1 for none
 #define BR_PROBE_MASS_RADIUS 109  // of masses 0 and 1 (2)
 #define BR_PROBE_NULL 111         // f, l_i (local frame) of masses 0 and 1 (2 x 4)
 #define BR_PROBE_NORM 119
-#define BR_PROBE_CONTROL 120      // rejected factor, log argument, exponent, accepted factor, next step
-#define BR_PROBE_SPHERE 125       // hit, t0, t1
-#define BR_PROBE_PLANE 128        // hit, t
-#define BR_PROBE_SDF 130          // value, normal (3)
-#define BR_PROBE_SKY 134          // square wave, its integral, its mean, sRGB decoded, star sigma, cut-off
-#define BR_PROBE_HASH_OUT 140     // splitmix64 (bits), 53-bit and 24-bit units
-#define BR_PROBE_TAIL 143         // turn, toward (3)
-#define BR_PROBE_LAUNCH 147       // launched (0, 1), x (4), p (4)
+#define BR_PROBE_CONTROL 120  // rejected factor, log argument, exponent, accepted factor, next step
+#define BR_PROBE_SPHERE 125   // hit, t0, t1
+#define BR_PROBE_PLANE 128    // hit, t
+#define BR_PROBE_SDF 130      // value, normal (3)
+#define BR_PROBE_SKY 134  // square wave, its integral, its mean, sRGB decoded, star sigma, cut-off
+#define BR_PROBE_HASH_OUT 140  // splitmix64 (bits), 53-bit and 24-bit units
+#define BR_PROBE_TAIL 143      // turn, toward (3)
+#define BR_PROBE_LAUNCH 147    // launched (0, 1), x (4), p (4)
 #define BR_PROBE_STRIDE 160
 
 #endif  // BENDRAY_SHARED_PROBE_LAYOUT_H

@@ -30,7 +30,9 @@ BR_INLINE real rejectedStepFactor(real err) { return max(R(0.2), R(0.9) / sqrt(s
 BR_INLINE real controlErrorNorm(real err) { return max(err, kControlErrorFloor); }
 
 // The exponent of fac = 0.9 exp(-alpha log err + beta log errPrev).
-BR_INLINE real controlExponent(real logErr, real logErrPrev) { return -kControlAlpha * logErr + kControlBeta * logErrPrev; }
+BR_INLINE real controlExponent(real logErr, real logErrPrev) {
+  return -kControlAlpha * logErr + kControlBeta * logErrPrev;
+}
 
 // fac from exp(controlExponent(...)), held in [0.2, 10] (in [0.2, 1] after a rejection).
 BR_INLINE real acceptedStepFactor(real expOfExponent, bool lastRejected) {
@@ -39,7 +41,9 @@ BR_INLINE real acceptedStepFactor(real expOfExponent, bool lastRejected) {
 
 // The next step's coordinate length relative to the local length scale: h fac times the
 // speed |dx/dlambda|, over the scale, at most 1.
-BR_INLINE real nextRelativeStep(real h, real fac, real speed, real scale) { return min(h * fac * speed / scale, R(1.0)); }
+BR_INLINE real nextRelativeStep(real h, real fac, real speed, real scale) {
+  return min(h * fac * speed / scale, R(1.0));
+}
 
 BR_NAMESPACE_END
 

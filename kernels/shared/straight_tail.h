@@ -35,7 +35,8 @@ BR_NAMESPACE_BEGIN
 // Remaining turn (radians, >= 0 for an attracting mass) of the ray at rel = x - centre
 // along the unit direction d; `toward` is the unit vector perpendicular to d pointing to
 // the mass (zero for a radial ray, whose turn is zero).
-BR_INLINE real straightTail(BR_IN(rvec3) rel, BR_IN(rvec3) d, real mass, bool newtonian, BR_OUT(rvec3) toward) {
+BR_INLINE real straightTail(BR_IN(rvec3) rel, BR_IN(rvec3) d, real mass, bool newtonian,
+                            BR_OUT(rvec3) toward) {
   const real r = length(rel);
   const rvec3 n = rel / r;
   const real c = dot(n, d);

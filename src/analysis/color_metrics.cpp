@@ -40,7 +40,8 @@ dvec3 srgbToLab(const dvec3& srgb) {
   const double x = 0.4124 * r + 0.3576 * g + 0.1805 * b;
   const double y = 0.2126 * r + 0.7152 * g + 0.0722 * b;
   const double z = 0.0193 * r + 0.1192 * g + 0.9505 * b;
-  constexpr double xn = 0.4124 + 0.3576 + 0.1805, yn = 0.2126 + 0.7152 + 0.0722, zn = 0.0193 + 0.1192 + 0.9505;
+  constexpr double xn = 0.4124 + 0.3576 + 0.1805, yn = 0.2126 + 0.7152 + 0.0722,
+                   zn = 0.0193 + 0.1192 + 0.9505;
   const double fx = labF(x / xn), fy = labF(y / yn), fz = labF(z / zn);
   return {116.0 * fy - 16.0, 500.0 * (fx - fy), 200.0 * (fy - fz)};
 }
@@ -78,8 +79,9 @@ double deltaE2000(const dvec3& lab1, const dvec3& lab2) {
     else if (h1p + h2p < 360.0) hMean = 0.5 * (h1p + h2p + 360.0);
     else hMean = 0.5 * (h1p + h2p - 360.0);
   }
-  const double t = 1.0 - 0.17 * std::cos(radians(hMean - 30.0)) + 0.24 * std::cos(radians(2.0 * hMean)) +
-                   0.32 * std::cos(radians(3.0 * hMean + 6.0)) - 0.20 * std::cos(radians(4.0 * hMean - 63.0));
+  const double t =
+      1.0 - 0.17 * std::cos(radians(hMean - 30.0)) + 0.24 * std::cos(radians(2.0 * hMean)) +
+      0.32 * std::cos(radians(3.0 * hMean + 6.0)) - 0.20 * std::cos(radians(4.0 * hMean - 63.0));
   const double dTheta = 30.0 * std::exp(-std::pow((hMean - 275.0) / 25.0, 2));
   const double cMeanP7 = std::pow(cMeanP, 7);
   const double rc = 2.0 * std::sqrt(cMeanP7 / (cMeanP7 + k25pow7));
@@ -98,7 +100,8 @@ double ssim(const Plane& x, const Plane& y, std::vector<double>* map) {
   constexpr double c1 = (0.01 * 1.0) * (0.01 * 1.0), c2 = (0.03 * 1.0) * (0.03 * 1.0);
   const int w = x.width, h = x.height;
   std::array<double, 2 * kRadius + 1> taps{};
-  for (int k = -kRadius; k <= kRadius; ++k) taps[k + kRadius] = std::exp(-(k * k) / (2.0 * kSigma * kSigma));
+  for (int k = -kRadius; k <= kRadius; ++k)
+    taps[k + kRadius] = std::exp(-(k * k) / (2.0 * kSigma * kSigma));
 
   // Window centres: those where the whole window fits, or all of them along a direction
   // shorter than the window.
@@ -127,8 +130,10 @@ double ssim(const Plane& x, const Plane& y, std::vector<double>* map) {
         }
       mx /= wsum;
       my /= wsum;
-      const double varX = sxx / wsum - mx * mx, varY = syy / wsum - my * my, cov = sxy / wsum - mx * my;
-      const double value = ((2 * mx * my + c1) * (2 * cov + c2)) / ((mx * mx + my * my + c1) * (varX + varY + c2));
+      const double varX = sxx / wsum - mx * mx, varY = syy / wsum - my * my,
+                   cov = sxy / wsum - mx * my;
+      const double value =
+          ((2 * mx * my + c1) * (2 * cov + c2)) / ((mx * mx + my * my + c1) * (varX + varY + c2));
       if (map) (*map)[static_cast<std::size_t>(cj) * w + ci] = value;
       sum += value;
       ++count;

@@ -27,7 +27,8 @@ ConstraintStats constraintStatsOf(const Film& film) {
   const Distribution d = distributionOf(values);
   s.max = d.max;
   s.p99 = d.p99;
-  s.aboveThreshold = std::count_if(values.begin(), values.end(), [](double v) { return v > kConstraintThreshold; });
+  s.aboveThreshold = std::count_if(values.begin(), values.end(),
+                                   [](double v) { return v > kConstraintThreshold; });
   return s;
 }
 
@@ -48,9 +49,11 @@ double parsePositive(const std::string& text) {
 
 // The pixel angle: --pixel-angle, else bendray:pixel_angle of either file, else --fov,
 // else bendray:fov of either file (2 atan(tan(fov/2) / H), the camera's formula).
-void resolvePixelAngle(const Film& ref, const Film& test, const CompareOptions& o, CompareResult& r) {
+void resolvePixelAngle(const Film& ref, const Film& test, const CompareOptions& o,
+                       CompareResult& r) {
   auto fromFov = [&](double fovDegrees) {
-    return 2.0 * std::atan(std::tan(0.5 * fovDegrees * 3.14159265358979323846 / 180.0) / ref.height());
+    return 2.0 *
+           std::atan(std::tan(0.5 * fovDegrees * 3.14159265358979323846 / 180.0) / ref.height());
   };
   auto meta = [](const Film& f, const char* key) {
     auto it = f.metadata.find(key);
@@ -101,7 +104,8 @@ bool resolveCamera(const Film& ref, const Film& test, const CompareOptions& o, C
     r.cameraFrom = "--camera";
     return true;
   }
-  for (const auto& [film, which] : {std::pair<const Film*, const char*>{&ref, "reference"}, {&test, "test"}}) {
+  for (const auto& [film, which] :
+       {std::pair<const Film*, const char*>{&ref, "reference"}, {&test, "test"}}) {
     auto it = film->metadata.find("bendray:camera_position");
     if (it != film->metadata.end() && parsePoint(it->second, r.cameraPosition)) {
       r.cameraFrom = fmt::format("{} metadata bendray:camera_position", which);
@@ -122,12 +126,14 @@ nlohmann::json jsonNumber(double v) {
 }
 
 nlohmann::json toJson(const Distribution& d) {
-  return {{"count", d.count}, {"mean", jsonNumber(d.mean)}, {"p50", jsonNumber(d.p50)},
-          {"p95", jsonNumber(d.p95)}, {"p99", jsonNumber(d.p99)}, {"max", jsonNumber(d.max)}};
+  return {{"count", d.count},         {"mean", jsonNumber(d.mean)}, {"p50", jsonNumber(d.p50)},
+          {"p95", jsonNumber(d.p95)}, {"p99", jsonNumber(d.p99)},   {"max", jsonNumber(d.max)}};
 }
 
 nlohmann::json toJson(const ConstraintStats& c) {
-  return {{"max", jsonNumber(c.max)}, {"p99", jsonNumber(c.p99)}, {"threshold", kConstraintThreshold},
+  return {{"max", jsonNumber(c.max)},
+          {"p99", jsonNumber(c.p99)},
+          {"threshold", kConstraintThreshold},
           {"above_threshold", c.aboveThreshold}};
 }
 
@@ -168,9 +174,10 @@ std::vector<double> displayColors(const Film& film) {
 
 CompareResult compareFilms(const Film& ref, const Film& test, const CompareOptions& options) {
   if (ref.width() != test.width() || ref.height() != test.height()) {
-    throw InputError(options.testName, 0, "",
-                     fmt::format("image is {}x{} but the reference '{}' is {}x{}: compare needs equal sizes",
-                                 test.width(), test.height(), options.referenceName, ref.width(), ref.height()));
+    throw InputError(
+        options.testName, 0, "",
+        fmt::format("image is {}x{} but the reference '{}' is {}x{}: compare needs equal sizes",
+                    test.width(), test.height(), options.referenceName, ref.width(), ref.height()));
   }
   CompareResult r;
   r.width = ref.width();
@@ -206,10 +213,12 @@ CompareResult compareFilms(const Film& ref, const Film& test, const CompareOptio
   for (std::size_t k = 0; k < 3 * n; ++k) squared += (rc[k] - tc[k]) * (rc[k] - tc[k]);
   r.rmse = std::sqrt(squared / static_cast<double>(3 * n));
   r.psnr = r.rmse > 0 ? 20.0 * std::log10(1.0 / r.rmse) : std::numeric_limits<double>::infinity();
-  Plane rl{r.width, r.height, std::vector<double>(n)}, tl{r.width, r.height, std::vector<double>(n)};
+  Plane rl{r.width, r.height, std::vector<double>(n)},
+      tl{r.width, r.height, std::vector<double>(n)};
   r.deltaEMap.resize(n);
   for (std::size_t k = 0; k < n; ++k) {
-    const dvec3 a(rc[k * 3], rc[k * 3 + 1], rc[k * 3 + 2]), b(tc[k * 3], tc[k * 3 + 1], tc[k * 3 + 2]);
+    const dvec3 a(rc[k * 3], rc[k * 3 + 1], rc[k * 3 + 2]),
+        b(tc[k * 3], tc[k * 3 + 1], tc[k * 3 + 2]);
     rl.values[k] = 0.2126 * a.x + 0.7152 * a.y + 0.0722 * a.z;
     tl.values[k] = 0.2126 * b.x + 0.7152 * b.y + 0.0722 * b.z;
     r.deltaEMap[k] = deltaE2000(srgbToLab(a), srgbToLab(b));
@@ -241,7 +250,8 @@ CompareResult compareFilms(const Film& ref, const Film& test, const CompareOptio
   r.hitErrorMap.assign(n, std::numeric_limits<double>::quiet_NaN());
   std::vector<double> hitErrors;
   if (!ref.hasHitPoints || !test.hasHitPoints) {
-    r.hitNote = fmt::format("the {} has no hit.x hit.y hit.z channels", ref.hasHitPoints ? "test" : "reference");
+    r.hitNote = fmt::format("the {} has no hit.x hit.y hit.z channels",
+                            ref.hasHitPoints ? "test" : "reference");
   } else if (!resolveCamera(ref, test, options, r)) {
     r.hitNote = "no camera position (bendray:camera_position metadata): pass --camera X,Y,Z";
   } else {
@@ -253,7 +263,8 @@ CompareResult compareFilms(const Film& ref, const Film& test, const CompareOptio
     const auto& thy = test.plane(Aov::HitY);
     const auto& thz = test.plane(Aov::HitZ);
     for (std::size_t k = 0; k < n; ++k) {
-      if (fateOf(rf[k]) != 2 || fateOf(tf[k]) != 2 || std::lround(rid[k]) != std::lround(tid[k])) continue;
+      if (fateOf(rf[k]) != 2 || fateOf(tf[k]) != 2 || std::lround(rid[k]) != std::lround(tid[k]))
+        continue;
       const dvec3 a = dvec3(rhx[k], rhy[k], rhz[k]) - r.cameraPosition;
       const dvec3 b = dvec3(thx[k], thy[k], thz[k]) - r.cameraPosition;
       if (!(glm::length(a) > 0) || !(glm::length(b) > 0)) continue;
@@ -264,9 +275,10 @@ CompareResult compareFilms(const Film& ref, const Film& test, const CompareOptio
 
   if (!errors.empty() || !hitErrors.empty()) {
     if (!(r.pixelAngle > 0)) {
-      throw InputError(options.referenceName, 0, "--pixel-angle",
-                       "the images carry no bendray:pixel_angle (or bendray:fov) metadata, so escape and hit "
-                       "errors cannot be given in pixels: pass --pixel-angle RAD or --fov DEG");
+      throw InputError(
+          options.referenceName, 0, "--pixel-angle",
+          "the images carry no bendray:pixel_angle (or bendray:fov) metadata, so escape and hit "
+          "errors cannot be given in pixels: pass --pixel-angle RAD or --fov DEG");
     }
     for (std::vector<double>* v : {&errors, &r.escapeErrorMap, &hitErrors, &r.hitErrorMap})
       for (double& e : *v)
@@ -291,35 +303,40 @@ nlohmann::json toJson(const CompareResult& r) {
       {"width", r.width},
       {"height", r.height},
       {"pixels", r.pixels},
-      {"fates", {{"names", names},
-                 {"pairs_reference_by_test", pairs},
-                 {"mismatches", r.fateMismatches},
-                 {"disagreement", r.fateDisagreement}}},
+      {"fates",
+       {{"names", names},
+        {"pairs_reference_by_test", pairs},
+        {"mismatches", r.fateMismatches},
+        {"disagreement", r.fateDisagreement}}},
       {"ids", {{"mismatches", r.idMismatches}, {"disagreement", r.idDisagreement}}},
-      {"color", {{"space", "tone-mapped sRGB, [0, 1]"},
-                 {"rmse", r.rmse},
-                 {"psnr_db", jsonNumber(r.psnr)},
-                 {"ssim", r.ssim},
-                 {"delta_e2000", toJson(r.deltaE)}}},
+      {"color",
+       {{"space", "tone-mapped sRGB, [0, 1]"},
+        {"rmse", r.rmse},
+        {"psnr_db", jsonNumber(r.psnr)},
+        {"ssim", r.ssim},
+        {"delta_e2000", toJson(r.deltaE)}}},
       {"escape_error_pixels", toJson(r.escapeErrorPixels)},
       {"hit_error_pixels", toJson(r.hitErrorPixels)},
-      {"hit_points", {{"measured", r.hitMeasured},
-                      {"note", r.hitNote},
-                      {"camera_position", r.hitMeasured ? nlohmann::json{r.cameraPosition.x, r.cameraPosition.y,
-                                                                           r.cameraPosition.z}
-                                                        : nlohmann::json(nullptr)},
-                      {"camera_from", r.cameraFrom}}},
+      {"hit_points",
+       {{"measured", r.hitMeasured},
+        {"note", r.hitNote},
+        {"camera_position",
+         r.hitMeasured ? nlohmann::json{r.cameraPosition.x, r.cameraPosition.y, r.cameraPosition.z}
+                       : nlohmann::json(nullptr)},
+        {"camera_from", r.cameraFrom}}},
       {"pixel_angle", {{"radians", r.pixelAngle}, {"from", r.pixelAngleFrom}}},
-      {"constraint", {{"reference", toJson(r.referenceConstraint)}, {"test", toJson(r.testConstraint)}}},
+      {"constraint",
+       {{"reference", toJson(r.referenceConstraint)}, {"test", toJson(r.testConstraint)}}},
       {"steps_mean", {{"reference", r.referenceStepsMean}, {"test", r.testStepsMean}}},
   };
 }
 
 std::string summaryText(const CompareResult& r, const CompareOptions& o) {
-  std::string s = fmt::format("compare {} (reference) with {} (test): {}x{}, {} pixels\n", o.referenceName, o.testName,
-                              r.width, r.height, r.pixels);
-  s += fmt::format("fates: {} pixels differ ({:.4f}%); object ids: {} differ ({:.4f}%)\n", r.fateMismatches,
-                   100.0 * r.fateDisagreement, r.idMismatches, 100.0 * r.idDisagreement);
+  std::string s = fmt::format("compare {} (reference) with {} (test): {}x{}, {} pixels\n",
+                              o.referenceName, o.testName, r.width, r.height, r.pixels);
+  s += fmt::format("fates: {} pixels differ ({:.4f}%); object ids: {} differ ({:.4f}%)\n",
+                   r.fateMismatches, 100.0 * r.fateDisagreement, r.idMismatches,
+                   100.0 * r.idDisagreement);
   s += fmt::format("  {:>18}", "ref \\ test");
   for (int f = 0; f < kFateCount; ++f) s += fmt::format(" {:>17}", toString(static_cast<Fate>(f)));
   s += "\n";
@@ -328,16 +345,18 @@ std::string summaryText(const CompareResult& r, const CompareOptions& o) {
     for (int b = 0; b < kFateCount; ++b) s += fmt::format(" {:>17}", r.fatePairs[a][b]);
     s += "\n";
   }
-  s += fmt::format("colour (tone-mapped sRGB): RMSE {}, PSNR {} dB, SSIM {:.6f}\n", formatNumber(r.rmse),
-                   formatNumber(r.psnr), r.ssim);
+  s += fmt::format("colour (tone-mapped sRGB): RMSE {}, PSNR {} dB, SSIM {:.6f}\n",
+                   formatNumber(r.rmse), formatNumber(r.psnr), r.ssim);
   s += fmt::format("  CIEDE2000: mean {}, p50 {}, p99 {}, max {}\n", formatNumber(r.deltaE.mean),
-                   formatNumber(r.deltaE.p50), formatNumber(r.deltaE.p99), formatNumber(r.deltaE.max));
+                   formatNumber(r.deltaE.p50), formatNumber(r.deltaE.p99),
+                   formatNumber(r.deltaE.max));
   const Distribution& e = r.escapeErrorPixels;
   if (e.count > 0) {
-    s += fmt::format("escape direction error over {} pixels escaped in both (pixel angle {:.6g} rad from {}):\n",
-                     e.count, r.pixelAngle, r.pixelAngleFrom);
-    s += fmt::format("  mean {} px, p50 {} px, p99 {} px, max {} px\n", formatNumber(e.mean), formatNumber(e.p50),
-                     formatNumber(e.p99), formatNumber(e.max));
+    s += fmt::format(
+        "escape direction error over {} pixels escaped in both (pixel angle {:.6g} rad from {}):\n",
+        e.count, r.pixelAngle, r.pixelAngleFrom);
+    s += fmt::format("  mean {} px, p50 {} px, p99 {} px, max {} px\n", formatNumber(e.mean),
+                     formatNumber(e.p50), formatNumber(e.p99), formatNumber(e.max));
   } else {
     s += "escape direction error: no pixel escaped in both images\n";
   }
@@ -345,21 +364,24 @@ std::string summaryText(const CompareResult& r, const CompareOptions& o) {
   if (!r.hitMeasured) {
     s += fmt::format("hit point error: not measured ({})\n", r.hitNote);
   } else if (h.count > 0) {
-    s += fmt::format("hit point error over {} pixels that hit the same object in both (angle at the camera "
-                     "({:.6g}, {:.6g}, {:.6g}) from {}):\n",
-                     h.count, r.cameraPosition.x, r.cameraPosition.y, r.cameraPosition.z, r.cameraFrom);
-    s += fmt::format("  mean {} px, p50 {} px, p99 {} px, max {} px\n", formatNumber(h.mean), formatNumber(h.p50),
-                     formatNumber(h.p99), formatNumber(h.max));
+    s += fmt::format(
+        "hit point error over {} pixels that hit the same object in both (angle at the camera "
+        "({:.6g}, {:.6g}, {:.6g}) from {}):\n",
+        h.count, r.cameraPosition.x, r.cameraPosition.y, r.cameraPosition.z, r.cameraFrom);
+    s += fmt::format("  mean {} px, p50 {} px, p99 {} px, max {} px\n", formatNumber(h.mean),
+                     formatNumber(h.p50), formatNumber(h.p99), formatNumber(h.max));
   } else {
     s += "hit point error: no pixel hit the same object in both images\n";
   }
   auto constraint = [](const char* which, const ConstraintStats& c) {
     return fmt::format("constraint |H|/p_t^2 ({}): max {}, p99 {}, {} pixels above {:g}\n", which,
-                       formatNumber(c.max), formatNumber(c.p99), c.aboveThreshold, kConstraintThreshold);
+                       formatNumber(c.max), formatNumber(c.p99), c.aboveThreshold,
+                       kConstraintThreshold);
   };
   s += constraint("reference", r.referenceConstraint);
   s += constraint("test", r.testConstraint);
-  s += fmt::format("steps per pixel: reference {:.1f}, test {:.1f}\n", r.referenceStepsMean, r.testStepsMean);
+  s += fmt::format("steps per pixel: reference {:.1f}, test {:.1f}\n", r.referenceStepsMean,
+                   r.testStepsMean);
   return s;
 }
 
@@ -367,23 +389,27 @@ Rgb8Image compareHeatmap(const CompareResult& r) {
   const std::vector<std::pair<std::string, Rgb8>> legend = {
       {"AGREE", {225, 225, 225}},
       {fmt::format("FATE DIFFERS ({})", r.fateMismatches), {210, 30, 30}},
-      {fmt::format("SAME FATE, ID DIFFERS ({})", std::count(r.disagreement.begin(), r.disagreement.end(), 2)),
+      {fmt::format("SAME FATE, ID DIFFERS ({})",
+                   std::count(r.disagreement.begin(), r.disagreement.end(), 2)),
        {245, 165, 0}},
   };
   Rgb8Image fates = categoryPanel(r.disagreement, r.width, r.height, legend, "FATE / OBJECT ID");
   const double deMax = std::max(1.0, r.deltaE.max);
-  Rgb8Image de = scalarPanel(r.deltaEMap, r.width, r.height, 0.0, deMax, false, "CIEDE2000", "DELTA E");
+  Rgb8Image de =
+      scalarPanel(r.deltaEMap, r.width, r.height, 0.0, deMax, false, "CIEDE2000", "DELTA E");
   const double eMax = r.escapeErrorPixels.max;
-  Rgb8Image esc = eMax > 0 ? scalarPanel(r.escapeErrorMap, r.width, r.height, std::max(eMax * 1e-4, 1e-9), eMax,
-                                         true, "ESCAPE DIRECTION ERROR", "PIXELS")
-                           : scalarPanel(r.escapeErrorMap, r.width, r.height, 0.0, 1.0, false,
-                                         "ESCAPE DIRECTION ERROR", "PIXELS");
+  Rgb8Image esc =
+      eMax > 0 ? scalarPanel(r.escapeErrorMap, r.width, r.height, std::max(eMax * 1e-4, 1e-9), eMax,
+                             true, "ESCAPE DIRECTION ERROR", "PIXELS")
+               : scalarPanel(r.escapeErrorMap, r.width, r.height, 0.0, 1.0, false,
+                             "ESCAPE DIRECTION ERROR", "PIXELS");
   if (!r.hitMeasured) return hstack({fates, de, esc});
   const double hMax = r.hitErrorPixels.max;
-  Rgb8Image hit = hMax > 0 ? scalarPanel(r.hitErrorMap, r.width, r.height, std::max(hMax * 1e-4, 1e-9), hMax, true,
-                                         "HIT POINT ERROR", "PIXELS")
-                           : scalarPanel(r.hitErrorMap, r.width, r.height, 0.0, 1.0, false, "HIT POINT ERROR",
-                                         "PIXELS");
+  Rgb8Image hit = hMax > 0
+                      ? scalarPanel(r.hitErrorMap, r.width, r.height, std::max(hMax * 1e-4, 1e-9),
+                                    hMax, true, "HIT POINT ERROR", "PIXELS")
+                      : scalarPanel(r.hitErrorMap, r.width, r.height, 0.0, 1.0, false,
+                                    "HIT POINT ERROR", "PIXELS");
   return hstack({fates, de, esc, hit});
 }
 

@@ -17,8 +17,8 @@
 namespace bendray {
 
 struct CompareOptions {
-  double pixelAngle = 0;  // radians; > 0 overrides the metadata (--pixel-angle)
-  double fovDegrees = 0;  // > 0: pixel angle from the vertical field of view (--fov)
+  double pixelAngle = 0;   // radians; > 0 overrides the metadata (--pixel-angle)
+  double fovDegrees = 0;   // > 0: pixel angle from the vertical field of view (--fov)
   bool hasCamera = false;  // camera position given (--camera): overrides the metadata
   dvec3 camera{0.0};
   std::string referenceName = "reference", testName = "test";  // file names in messages
@@ -45,14 +45,14 @@ struct CompareResult {
   // fatePairs[r][t]: pixels of reference fate r and test fate t (Fate values).
   std::array<std::array<std::int64_t, kFateCount>, kFateCount> fatePairs{};
   std::int64_t fateMismatches = 0;
-  double fateDisagreement = 0;  // fraction of pixels
+  double fateDisagreement = 0;    // fraction of pixels
   std::int64_t idMismatches = 0;  // pixels whose object id differs (any fate)
   double idDisagreement = 0;
 
   // Colour on display sRGB in [0, 1] (the film's tone-mapped colour, exposure 0).
   double rmse = 0;
-  double psnr = 0;  // dB, peak 1; +infinity for identical images
-  double ssim = 1;  // mean SSIM of the luma Y' = 0.2126 R' + 0.7152 G' + 0.0722 B'
+  double psnr = 0;      // dB, peak 1; +infinity for identical images
+  double ssim = 1;      // mean SSIM of the luma Y' = 0.2126 R' + 0.7152 G' + 0.0722 B'
   Distribution deltaE;  // CIEDE2000 per pixel
 
   // Escape direction: angle between the two escape vectors over pixels escaped in
@@ -66,24 +66,25 @@ struct CompareResult {
   // hit.* channels and a camera position is known (--camera, else the metadata
   // bendray:camera_position of the reference, then of the test).
   bool hitMeasured = false;
-  std::string hitNote;         // why not, when not measured
+  std::string hitNote;  // why not, when not measured
   dvec3 cameraPosition{0.0};
-  std::string cameraFrom;      // "--camera", "reference metadata ...", ...
+  std::string cameraFrom;  // "--camera", "reference metadata ...", ...
   Distribution hitErrorPixels;
 
   ConstraintStats referenceConstraint, testConstraint;
   double referenceStepsMean = 0, testStepsMean = 0;  // steps AOV, per pixel
 
   // Maps for the heatmap (row-major, width x height).
-  std::vector<int> disagreement;        // 0 agree, 1 fate differs, 2 same fate, id differs
+  std::vector<int> disagreement;  // 0 agree, 1 fate differs, 2 same fate, id differs
   std::vector<double> deltaEMap;
-  std::vector<double> escapeErrorMap;   // NaN where not escaped in both
-  std::vector<double> hitErrorMap;      // NaN where not the same object hit in both
+  std::vector<double> escapeErrorMap;  // NaN where not escaped in both
+  std::vector<double> hitErrorMap;     // NaN where not the same object hit in both
 };
 
 // Throws InputError (naming the test file) when the sizes differ, or when escape or hit
 // errors need a pixel angle that neither the metadata nor the options give.
-CompareResult compareFilms(const Film& reference, const Film& test, const CompareOptions& options = {});
+CompareResult compareFilms(const Film& reference, const Film& test,
+                           const CompareOptions& options = {});
 
 nlohmann::json toJson(const CompareResult& r);
 std::string summaryText(const CompareResult& r, const CompareOptions& options);

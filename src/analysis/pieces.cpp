@@ -56,7 +56,8 @@ bool isSummedKey(const std::string& key) {
 
 }  // namespace
 
-std::string sceneHash(const Scene& scene, const std::vector<std::string>& overrides, const std::string& extra) {
+std::string sceneHash(const Scene& scene, const std::vector<std::string>& overrides,
+                      const std::string& extra) {
   std::uint64_t hash = fnv1a64("bendray scene\n");
   if (!scene.file.empty()) hash = fnv1a64(readWholeFile(scene.file), hash);
   for (const std::string& o : overrides) hash = fnv1a64(fmt::format("\n--set {}", o), hash);
@@ -74,8 +75,11 @@ TileIndex parseTile(const std::string& text, const std::string& option) {
   const std::size_t slash = text.find('/');
   TileIndex t;
   if (slash == std::string::npos || !parseInt(text.substr(0, slash), t.index) ||
-      !parseInt(text.substr(slash + 1), t.count) || t.count < 1 || t.index < 0 || t.index >= t.count)
-    throw InputError("", 0, option, fmt::format("expected I/N with 0 <= I < N (tile I of N, from 0), found '{}'", text));
+      !parseInt(text.substr(slash + 1), t.count) || t.count < 1 || t.index < 0 ||
+      t.index >= t.count)
+    throw InputError(
+        "", 0, option,
+        fmt::format("expected I/N with 0 <= I < N (tile I of N, from 0), found '{}'", text));
   return t;
 }
 
@@ -100,19 +104,24 @@ IndexRange parseIndexRange(const std::string& text, int last, const std::string&
     else ok = ok && parseInt(tail, r.last);
   }
   if (!ok || r.first < 0 || r.last < r.first)
-    throw InputError("", 0, option, fmt::format("expected a:b (from a to b, both included, from 0), a: or a; found '{}'", text));
+    throw InputError(
+        "", 0, option,
+        fmt::format("expected a:b (from a to b, both included, from 0), a: or a; found '{}'",
+                    text));
   if (r.last > last)
     throw InputError("", 0, option, fmt::format("'{}' goes past the last one, {}", text, last));
   return r;
 }
 
-void markTile(Film& band, const TileIndex& tile, const RowBand& rows, int frameWidth, int frameHeight) {
+void markTile(Film& band, const TileIndex& tile, const RowBand& rows, int frameWidth,
+              int frameHeight) {
   band.metadata[kTileKey] = fmt::format("{}/{}", tile.index, tile.count);
   band.metadata[kTileWindowKey] = fmt::format("0,{},{},{}", rows.begin, frameWidth, rows.end);
   band.metadata[kFrameSizeKey] = fmt::format("{}x{}", frameWidth, frameHeight);
 }
 
-bool pieceComplete(const fs::path& file, const std::string& hash, const std::string& tile, const std::string& frame) {
+bool pieceComplete(const fs::path& file, const std::string& hash, const std::string& tile,
+                   const std::string& frame) {
   std::error_code error;
   if (!fs::is_regular_file(file, error)) return false;
   Film film;
@@ -129,7 +138,8 @@ bool pieceComplete(const fs::path& file, const std::string& hash, const std::str
          (tile.empty() || get(kTileKey) == tile) && (frame.empty() || get(kFrameKey) == frame);
 }
 
-Film mergeTiles(const std::vector<fs::path>& pieces, const std::function<std::string(int)>& missingNote) {
+Film mergeTiles(const std::vector<fs::path>& pieces,
+                const std::function<std::string(int)>& missingNote) {
   if (pieces.empty()) throw InputError("", 0, "", "no pieces to merge");
   struct Piece {
     fs::path file;
@@ -158,24 +168,26 @@ Film mergeTiles(const std::vector<fs::path>& pieces, const std::function<std::st
   // Every tile must agree with the first on what was rendered.
   const Piece* first = read.empty() ? nullptr : &read.front();
   if (!first)
-    throw InputError("", 0, "", fmt::format("no tile could be read: {}", fmt::join(unreadable, "; ")));
+    throw InputError("", 0, "",
+                     fmt::format("no tile could be read: {}", fmt::join(unreadable, "; ")));
   const auto value = [](const Film& f, const char* key) {
     const auto it = f.metadata.find(key);
     return it == f.metadata.end() ? std::string("(none)") : it->second;
   };
   int width = 0, height = 0;
-  if (std::sscanf(value(first->film, kFrameSizeKey).c_str(), "%dx%d", &width, &height) != 2 || width <= 0 ||
-      height <= 0)
+  if (std::sscanf(value(first->film, kFrameSizeKey).c_str(), "%dx%d", &width, &height) != 2 ||
+      width <= 0 || height <= 0)
     throw InputError(first->file.string(), 0, kFrameSizeKey, "missing or malformed frame size");
   const int count = first->tile.count;
   std::map<int, const Piece*> byIndex;
   for (Piece& p : read) {
     for (const char* key : {"bendray:version", kSceneHashKey, kFrameSizeKey})
       if (value(p.film, key) != value(first->film, key))
-        throw InputError(p.file.string(), 0, key,
-                         fmt::format("comes from another {}: {} is {} here, {} in {}",
-                                     std::string(key) == "bendray:version" ? "build" : "scene or resolution", key,
-                                     value(p.film, key), value(first->film, key), first->file.string()));
+        throw InputError(
+            p.file.string(), 0, key,
+            fmt::format("comes from another {}: {} is {} here, {} in {}",
+                        std::string(key) == "bendray:version" ? "build" : "scene or resolution",
+                        key, value(p.film, key), value(first->film, key), first->file.string()));
     if (p.tile.count != count)
       throw InputError(p.file.string(), 0, kTileKey,
                        fmt::format("is tile {}/{}, but {} is one of {}", p.tile.index, p.tile.count,
@@ -187,15 +199,16 @@ Film mergeTiles(const std::vector<fs::path>& pieces, const std::function<std::st
                                      value(p.film, key.c_str()), v));
     if (byIndex.count(p.tile.index) && byIndex[p.tile.index]->file != p.file)
       throw InputError(p.file.string(), 0, kTileKey,
-                       fmt::format("tile {}/{} is also {}", p.tile.index, count, byIndex[p.tile.index]->file.string()));
+                       fmt::format("tile {}/{} is also {}", p.tile.index, count,
+                                   byIndex[p.tile.index]->file.string()));
     p.rows = tileRows(p.tile.index, count, height);
     const std::vector<int> window = parseWindow(value(p.film, kTileWindowKey));
     if (window != std::vector<int>{0, p.rows.begin, width, p.rows.end} || p.film.width() != width ||
         p.film.height() != p.rows.end - p.rows.begin)
       throw InputError(p.file.string(), 0, kTileWindowKey,
                        fmt::format("window '{}' ({}x{} pixels) is not rows {}..{} of a {}x{} frame",
-                                   value(p.film, kTileWindowKey), p.film.width(), p.film.height(), p.rows.begin,
-                                   p.rows.end, width, height));
+                                   value(p.film, kTileWindowKey), p.film.width(), p.film.height(),
+                                   p.rows.begin, p.rows.end, width, height));
     byIndex[p.tile.index] = &p;
   }
   std::vector<std::string> missing;
@@ -209,8 +222,8 @@ Film mergeTiles(const std::vector<fs::path>& pieces, const std::function<std::st
       missing.push_back(line);
     }
   if (!missing.empty()) {
-    std::string text = fmt::format("{} of {} tiles missing, nothing written: {}", missing.size(), count,
-                                   fmt::join(missing, "; "));
+    std::string text = fmt::format("{} of {} tiles missing, nothing written: {}", missing.size(),
+                                   count, fmt::join(missing, "; "));
     if (!unreadable.empty()) text += fmt::format("; not found: {}", fmt::join(unreadable, ", "));
     throw InputError("", 0, "", text);
   }
@@ -225,20 +238,26 @@ Film mergeTiles(const std::vector<fs::path>& pieces, const std::function<std::st
     frame.hasHitPoints = frame.hasHitPoints && p->film.hasHitPoints;
     for (int a = 0; a < kAovCount; ++a) {
       const std::vector<float>& src = p->film.plane(static_cast<Aov>(a));
-      std::copy(src.begin(), src.end(), frame.plane(static_cast<Aov>(a)).begin() +
-                                            static_cast<std::ptrdiff_t>(p->rows.begin) * width);
+      std::copy(src.begin(), src.end(),
+                frame.plane(static_cast<Aov>(a)).begin() +
+                    static_cast<std::ptrdiff_t>(p->rows.begin) * width);
     }
-    steps += std::stoll(value(p->film, "bendray:steps") == "(none)" ? "0" : value(p->film, "bendray:steps"));
-    queries += std::stoll(value(p->film, "bendray:segment_queries") == "(none)" ? "0"
-                                                                                  : value(p->film, "bendray:segment_queries"));
-    if (value(p->film, "bendray:seconds") != "(none)") seconds += std::stod(value(p->film, "bendray:seconds"));
+    steps += std::stoll(
+        value(p->film, "bendray:steps") == "(none)" ? "0" : value(p->film, "bendray:steps"));
+    queries += std::stoll(value(p->film, "bendray:segment_queries") == "(none)"
+                              ? "0"
+                              : value(p->film, "bendray:segment_queries"));
+    if (value(p->film, "bendray:seconds") != "(none)")
+      seconds += std::stod(value(p->film, "bendray:seconds"));
   }
   for (const auto& [key, v] : first->film.metadata)
     if (!isTileOnlyKey(key)) frame.metadata[key] = v;
-  if (first->film.metadata.count("bendray:steps")) frame.metadata["bendray:steps"] = std::to_string(steps);
+  if (first->film.metadata.count("bendray:steps"))
+    frame.metadata["bendray:steps"] = std::to_string(steps);
   if (first->film.metadata.count("bendray:segment_queries"))
     frame.metadata["bendray:segment_queries"] = std::to_string(queries);
-  if (first->film.metadata.count("bendray:seconds")) frame.metadata["bendray:seconds"] = fmt::format("{:.6f}", seconds);
+  if (first->film.metadata.count("bendray:seconds"))
+    frame.metadata["bendray:seconds"] = fmt::format("{:.6f}", seconds);
   return frame;
 }
 
@@ -256,11 +275,13 @@ std::string framePattern(const std::string& output) {
         ++conversions;
         at = k;
       } else {
-        throw InputError("", 0, "-o", fmt::format("'{}': only %d or %0Nd may name the frame number", output));
+        throw InputError("", 0, "-o",
+                         fmt::format("'{}': only %d or %0Nd may name the frame number", output));
       }
     }
   (void)at;
-  if (conversions > 1) throw InputError("", 0, "-o", fmt::format("'{}' has more than one frame number", output));
+  if (conversions > 1)
+    throw InputError("", 0, "-o", fmt::format("'{}' has more than one frame number", output));
   if (conversions == 1) return output;
   return (fs::path(output) / "frame-%04d.exr").string();
 }

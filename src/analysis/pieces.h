@@ -18,17 +18,18 @@
 namespace bendray {
 
 // EXR metadata of the pieces (besides the renderer's own bendray:* keys).
-inline constexpr const char* kSceneHashKey = "bendray:scene_hash";  // every render
-inline constexpr const char* kTileKey = "bendray:tile";             // "I/N", tiles only
+inline constexpr const char* kSceneHashKey = "bendray:scene_hash";    // every render
+inline constexpr const char* kTileKey = "bendray:tile";               // "I/N", tiles only
 inline constexpr const char* kTileWindowKey = "bendray:tile_window";  // "x0,y0,x1,y1", half-open
 inline constexpr const char* kFrameSizeKey = "bendray:frame_size";    // "WxH" of the whole frame
-inline constexpr const char* kFrameKey = "bendray:frame";           // frame number of a path
-inline constexpr const char* kFrameTimeKey = "bendray:frame_time";  // seconds on the path
+inline constexpr const char* kFrameKey = "bendray:frame";             // frame number of a path
+inline constexpr const char* kFrameTimeKey = "bendray:frame_time";    // seconds on the path
 
 // The hash of a render's inputs, as 16 hex digits: the scene file's bytes, the overrides
 // in the order given, and the bytes of every file the scene reads (meshes, sky image),
 // plus `extra` (a camera path's bytes). The version is not part of it (it has its own key).
-std::string sceneHash(const Scene& scene, const std::vector<std::string>& overrides, const std::string& extra = "");
+std::string sceneHash(const Scene& scene, const std::vector<std::string>& overrides,
+                      const std::string& extra = "");
 
 // "I/N" with 0 <= I < N; InputError naming `option` otherwise.
 struct TileIndex {
@@ -52,13 +53,14 @@ struct IndexRange {
 IndexRange parseIndexRange(const std::string& text, int last, const std::string& option);
 
 // The metadata a tile adds to the film of its band.
-void markTile(Film& band, const TileIndex& tile, const RowBand& rows, int frameWidth, int frameHeight);
+void markTile(Film& band, const TileIndex& tile, const RowBand& rows, int frameWidth,
+              int frameHeight);
 
 // Whether `file` is a complete piece of this render already (an EXR whose scene hash,
 // version and, where given, tile or frame match): a re-run skips it. Files are written
 // whole or not at all, so a file that reads is complete.
-bool pieceComplete(const std::filesystem::path& file, const std::string& hash, const std::string& tile = "",
-                   const std::string& frame = "");
+bool pieceComplete(const std::filesystem::path& file, const std::string& hash,
+                   const std::string& tile = "", const std::string& frame = "");
 
 // Joins row bands into the frame one process renders. The metadata is the single render's:
 // bendray:steps and bendray:segment_queries are the tiles' sums (equal to one render's),

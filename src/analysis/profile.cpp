@@ -30,19 +30,23 @@ std::vector<double> photonOrbitRadii(const CpuRenderer& renderer) {
   std::vector<double> radii;
   for (const MassTerm& m : renderer.spacetime().masses()) {
     const double mass = std::abs(m.mass);
-    const double spin = renderer.model() == ModelKind::Kerr && mass > 0 ? std::clamp(m.a / mass, 0.0, 0.999999) : 0.0;
+    const double spin = renderer.model() == ModelKind::Kerr && mass > 0
+                            ? std::clamp(m.a / mass, 0.0, 0.999999)
+                            : 0.0;
     radii.push_back(photonOrbitRadius(mass, spin, false));
   }
   return radii;
 }
 
 // The pixel's AOVs from `film` (either backend), its geometry from a CPU re-trace.
-SlowPixel diagnose(const CpuRenderer& renderer, const Film& film, const std::vector<double>& rph, int i, int j) {
+SlowPixel diagnose(const CpuRenderer& renderer, const Film& film, const std::vector<double>& rph,
+                   int i, int j) {
   SlowPixel s;
   s.i = i;
   s.j = j;
   s.steps = film.at(Aov::Steps, i, j);
-  s.fate = static_cast<Fate>(std::clamp(static_cast<int>(std::lround(film.at(Aov::Fate, i, j))), 0, kFateCount - 1));
+  s.fate = static_cast<Fate>(
+      std::clamp(static_cast<int>(std::lround(film.at(Aov::Fate, i, j))), 0, kFateCount - 1));
   s.id = static_cast<int>(std::lround(film.at(Aov::Id, i, j)));
   // The renderer's first sample is the pixel centre (samples = 1) or a jittered point;
   // the centre is re-traced either way.
@@ -89,7 +93,8 @@ double clockReadSeconds() {
 void primaryPass(const CpuRenderer& renderer, const RenderOptions& options, ProfileResult& p) {
   const int w = p.film.width(), h = p.film.height();
   std::vector<dvec4> regions;
-  for (std::size_t k = 0; k < p.regions.radii.size(); ++k) regions.emplace_back(p.regions.centers[k], p.regions.radii[k]);
+  for (std::size_t k = 0; k < p.regions.radii.size(); ++k)
+    regions.emplace_back(p.regions.centers[k], p.regions.radii[k]);
   TraceOptions opt = renderer.traceOptions();
   opt.regions = &regions;
   opt.timeQueries = true;
@@ -107,7 +112,8 @@ void primaryPass(const CpuRenderer& renderer, const RenderOptions& options, Prof
   p.regions.outsidePerPixel.assign(static_cast<std::size_t>(w) * h, 0.0f);
   std::optional<tbb::global_control> limit;
   if (options.threads > 0)
-    limit.emplace(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(options.threads));
+    limit.emplace(tbb::global_control::max_allowed_parallelism,
+                  static_cast<std::size_t>(options.threads));
   std::atomic<bool> interrupted{false};
   const auto start = Clock::now();
   tbb::parallel_for(tbb::blocked_range<int>(0, h, 1), [&](const tbb::blocked_range<int>& range) {
@@ -122,9 +128,17 @@ void primaryPass(const CpuRenderer& renderer, const RenderOptions& options, Prof
         const GeodesicState ray = renderer.camera().ray(i + 0.5, j + 0.5);
         const auto t0 = Clock::now();
         const TraceResult r = traceGeodesic(renderer.spacetime(), ray, opt);
-        row += Row{r.stepsInRegions, r.steps, r.timedQueries, r.boundsTests, r.timedBoundsTests, 1,
-                   std::chrono::duration<double>(Clock::now() - t0).count(), r.querySeconds, r.boundsSeconds};
-        p.regions.outsidePerPixel[static_cast<std::size_t>(j) * w + i] = static_cast<float>(r.steps - r.stepsInRegions);
+        row += Row{r.stepsInRegions,
+                   r.steps,
+                   r.timedQueries,
+                   r.boundsTests,
+                   r.timedBoundsTests,
+                   1,
+                   std::chrono::duration<double>(Clock::now() - t0).count(),
+                   r.querySeconds,
+                   r.boundsSeconds};
+        p.regions.outsidePerPixel[static_cast<std::size_t>(j) * w + i] =
+            static_cast<float>(r.steps - r.stepsInRegions);
       }
     }
   });
@@ -147,11 +161,14 @@ void primaryPass(const CpuRenderer& renderer, const RenderOptions& options, Prof
   t.timedQueries = sum.queries;
   t.boundsTests = sum.bounds;
   t.timedBoundsTests = sum.timedBounds;
-  t.queryThreadSeconds = std::max(0.0, sum.querySeconds - static_cast<double>(sum.queries) * cost.insideInterval);
+  t.queryThreadSeconds =
+      std::max(0.0, sum.querySeconds - static_cast<double>(sum.queries) * cost.insideInterval);
   t.boundsThreadSeconds =
-      sum.timedBounds > 0 ? std::max(0.0, sum.boundsSeconds - static_cast<double>(sum.timedBounds) * cost.insideInterval) *
-                                static_cast<double>(sum.bounds) / static_cast<double>(sum.timedBounds)
-                          : 0.0;
+      sum.timedBounds > 0
+          ? std::max(0.0, sum.boundsSeconds -
+                              static_cast<double>(sum.timedBounds) * cost.insideInterval) *
+                static_cast<double>(sum.bounds) / static_cast<double>(sum.timedBounds)
+          : 0.0;
   t.intersectionThreadSeconds = t.queryThreadSeconds + t.boundsThreadSeconds;
   const double tracerOverhead = static_cast<double>(sum.queries + sum.timedBounds) * cost.perCall +
                                 static_cast<double>(sum.rays) * t.clockReadSeconds;
@@ -159,7 +176,8 @@ void primaryPass(const CpuRenderer& renderer, const RenderOptions& options, Prof
   t.tracerThreadSeconds = std::max(t.intersectionThreadSeconds, sum.tracer - tracerOverhead);
   // The pass's wall time without the overhead, shared out as the thread time is.
   const double wall = sum.tracer > 0 ? t.passWallSeconds * t.tracerThreadSeconds / sum.tracer : 0.0;
-  const double fraction = t.tracerThreadSeconds > 0 ? t.intersectionThreadSeconds / t.tracerThreadSeconds : 0.0;
+  const double fraction =
+      t.tracerThreadSeconds > 0 ? t.intersectionThreadSeconds / t.tracerThreadSeconds : 0.0;
   t.intersectionSeconds = wall * fraction;
   t.integrationSeconds = wall - t.intersectionSeconds;
   t.otherSeconds = p.stats.seconds - wall;
@@ -194,7 +212,9 @@ void histogramAndSlowest(ProfileResult& p, const CpuRenderer& renderer) {
   std::iota(order.begin(), order.end(), 0);
   const std::size_t count = std::max<std::size_t>(1, (steps.size() + 99) / 100);
   std::partial_sort(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(count), order.end(),
-                    [&](std::size_t a, std::size_t b) { return steps[a] > steps[b] || (steps[a] == steps[b] && a < b); });
+                    [&](std::size_t a, std::size_t b) {
+                      return steps[a] > steps[b] || (steps[a] == steps[b] && a < b);
+                    });
   const std::vector<double> rph = photonOrbitRadii(renderer);
   const int w = p.film.width();
   for (std::size_t n = 0; n < count; ++n) {
@@ -261,18 +281,20 @@ void profileVulkan(ProfileResult& p, const ProfileOptions& options) {
   r.outside = r.total - r.inside;
   r.outsidePerPixel = p.vulkanStats.pixelStepsOutside;
   if (p.vulkanMode == "adaptive")
-    r.note = "adaptive mode marches only inside the regions (a march ends once a step lands outside every "
-             "region): all steps are inside by construction, and the kernel's count says so";
+    r.note =
+        "adaptive mode marches only inside the regions (a march ends once a step lands outside every "
+        "region): all steps are inside by construction, and the kernel's count says so";
   else
-    r.note = "uniform mode marches everywhere inside the bounding sphere of the regions and the finite geometry; "
-             "the kernel counts the steps that start inside a region";
+    r.note =
+        "uniform mode marches everywhere inside the bounding sphere of the regions and the finite geometry; "
+        "the kernel counts the steps that start inside a region";
 }
 
 }  // namespace
 
 const std::array<const char*, 5>& causeNames() {
-  static const std::array<const char*, 5> names = {"budget", "numerical failure", "photon sphere", "grazing",
-                                                   "long path"};
+  static const std::array<const char*, 5> names = {"budget", "numerical failure", "photon sphere",
+                                                   "grazing", "long path"};
   return names;
 }
 
@@ -287,23 +309,28 @@ ProfileResult profileScene(const Scene& scene, const ProfileOptions& options) {
     histogramAndSlowest(p, cpu);
     return p;
   }
-  if (options.backend != "cpu") throw RuntimeError("profile: unknown backend '" + options.backend + "'");
+  if (options.backend != "cpu")
+    throw RuntimeError("profile: unknown backend '" + options.backend + "'");
   CpuRenderer renderer(scene);
   p.film = renderer.render(options.render, &p.stats);
-  p.regions.radii = sceneInfluenceRadii(renderer.scene(), renderer.spacetime(), renderer.camera().pixelAngle());
+  p.regions.radii =
+      sceneInfluenceRadii(renderer.scene(), renderer.spacetime(), renderer.camera().pixelAngle());
   for (const MassTerm& m : renderer.spacetime().masses()) p.regions.centers.push_back(m.center);
   primaryPass(renderer, options.render, p);
-  p.regions.note = "the CPU integrates everywhere until a ray escapes (tracer.cpp hasEscaped); counted on a second "
-                   "pass over the primary rays through the pixel centres";
+  p.regions.note =
+      "the CPU integrates everywhere until a ray escapes (tracer.cpp hasEscaped); counted on a second "
+      "pass over the primary rays through the pixel centres";
   histogramAndSlowest(p, renderer);
   return p;
 }
 
 nlohmann::json toJson(const ProfileResult& p) {
   nlohmann::json fates;
-  for (int f = 0; f < kFateCount; ++f) fates[toString(static_cast<Fate>(f))] = p.fates[static_cast<std::size_t>(f)];
+  for (int f = 0; f < kFateCount; ++f)
+    fates[toString(static_cast<Fate>(f))] = p.fates[static_cast<std::size_t>(f)];
   nlohmann::json hist{{"edges", p.histogram.edges}};
-  for (int f = 0; f < kFateCount; ++f) hist["counts"][toString(static_cast<Fate>(f))] = p.histogram.counts[f];
+  for (int f = 0; f < kFateCount; ++f)
+    hist["counts"][toString(static_cast<Fate>(f))] = p.histogram.counts[f];
   nlohmann::json slow = nlohmann::json::array();
   for (const SlowPixel& s : p.slowest) {
     slow.push_back({{"pixel", {s.i, s.j}},
@@ -311,8 +338,9 @@ nlohmann::json toJson(const ProfileResult& p) {
                     {"fate", toString(s.fate)},
                     {"id", s.id},
                     {"cause", s.cause},
-                    {"min_r_over_photon_orbit",
-                     std::isfinite(s.minRadiusOverPhotonOrbit) ? nlohmann::json(s.minRadiusOverPhotonOrbit) : nullptr},
+                    {"min_r_over_photon_orbit", std::isfinite(s.minRadiusOverPhotonOrbit)
+                                                    ? nlohmann::json(s.minRadiusOverPhotonOrbit)
+                                                    : nullptr},
                     {"nearest_mass", s.nearestMass},
                     {"hit_cosine", s.hitCosine},
                     {"reason", s.reason}});
@@ -334,67 +362,85 @@ nlohmann::json toJson(const ProfileResult& p) {
   nlohmann::json render, split;
   if (vulkan) {
     const VulkanStats& s = p.vulkanStats;
-    render = {{"seconds", s.seconds},   {"gpu_ms", s.gpuMs},     {"dispatches", s.tiles},
-              {"device", s.device},     {"steps", s.steps},      {"scene_queries", s.queries},
-              {"mode", p.vulkanMode},   {"precision", p.vulkanPrecision},
-              {"dopri5_tolerance", s.tolerance}, {"loop_cap_pixels", s.loopCapPixels},
+    render = {{"seconds", s.seconds},
+              {"gpu_ms", s.gpuMs},
+              {"dispatches", s.tiles},
+              {"device", s.device},
+              {"steps", s.steps},
+              {"scene_queries", s.queries},
+              {"mode", p.vulkanMode},
+              {"precision", p.vulkanPrecision},
+              {"dopri5_tolerance", s.tolerance},
+              {"loop_cap_pixels", s.loopCapPixels},
               {"invalid_fate_pixels", s.invalidFatePixels}};
     regions["primary_queries"] = r.primaryQueries;
     regions["straight_queries"] = r.straightQueries;
     regions["march_queries"] = r.primaryQueries - r.straightQueries;
     regions["secondary_queries"] = r.secondaryQueries;
     const GpuTimeSplit& g = p.gpuTime;
-    const auto ifClocked = [&](double v) { return g.clocked ? nlohmann::json(v) : nlohmann::json(nullptr); };
-    split = {{"method", "GPU timestamps (the sum over dispatches); primary rays alone: a second render without "
-                        "lights and with mirrors made diffuse (when the scene has either). Integration against "
-                        "intersection: a third render with the timed kernel (VK_KHR_shader_clock), each "
-                        "invocation's subgroup clock cycles inside integration steps and inside scene queries, "
-                        "summed over pixels; the fractions apportion gpu_ms (all rays: primary, shadow, mirror)"},
-             {"gpu_ms", g.gpuMs},
-             {"primary_gpu_ms", g.primaryGpuMs},
-             {"shading_and_secondary_gpu_ms", g.gpuMs - g.primaryGpuMs},
-             {"primary_rendered_separately", g.primaryRendered},
-             {"clocked", g.clocked},
-             {"clock_note", g.clockNote},
-             {"clocked_gpu_ms", ifClocked(g.clockedGpuMs)},
-             {"integration_fraction", ifClocked(g.integrationFraction())},
-             {"intersection_fraction", ifClocked(g.intersectionFraction())},
-             {"other_fraction", ifClocked(g.otherFraction())},
-             {"integration_ms", ifClocked(g.gpuMs * g.integrationFraction())},
-             {"intersection_ms", ifClocked(g.gpuMs * g.intersectionFraction())},
-             {"step_lane_occupancy", p.vulkanStats.laneOccupancy},
-             {"subgroup_size", p.vulkanStats.subgroupSize},
-             {"cycles", {{"total", ifClocked(g.cyclesTotal)}, {"queries", ifClocked(g.cyclesQueries)},
-                         {"steps", ifClocked(g.cyclesSteps)}}},
-             {"integration_seconds", ifClocked(g.gpuMs * 1e-3 * g.integrationFraction())},
-             {"intersection_seconds", ifClocked(g.gpuMs * 1e-3 * g.intersectionFraction())}};
+    const auto ifClocked = [&](double v) {
+      return g.clocked ? nlohmann::json(v) : nlohmann::json(nullptr);
+    };
+    split = {
+        {"method",
+         "GPU timestamps (the sum over dispatches); primary rays alone: a second render without "
+         "lights and with mirrors made diffuse (when the scene has either). Integration against "
+         "intersection: a third render with the timed kernel (VK_KHR_shader_clock), each "
+         "invocation's subgroup clock cycles inside integration steps and inside scene queries, "
+         "summed over pixels; the fractions apportion gpu_ms (all rays: primary, shadow, mirror)"},
+        {"gpu_ms", g.gpuMs},
+        {"primary_gpu_ms", g.primaryGpuMs},
+        {"shading_and_secondary_gpu_ms", g.gpuMs - g.primaryGpuMs},
+        {"primary_rendered_separately", g.primaryRendered},
+        {"clocked", g.clocked},
+        {"clock_note", g.clockNote},
+        {"clocked_gpu_ms", ifClocked(g.clockedGpuMs)},
+        {"integration_fraction", ifClocked(g.integrationFraction())},
+        {"intersection_fraction", ifClocked(g.intersectionFraction())},
+        {"other_fraction", ifClocked(g.otherFraction())},
+        {"integration_ms", ifClocked(g.gpuMs * g.integrationFraction())},
+        {"intersection_ms", ifClocked(g.gpuMs * g.intersectionFraction())},
+        {"step_lane_occupancy", p.vulkanStats.laneOccupancy},
+        {"subgroup_size", p.vulkanStats.subgroupSize},
+        {"cycles",
+         {{"total", ifClocked(g.cyclesTotal)},
+          {"queries", ifClocked(g.cyclesQueries)},
+          {"steps", ifClocked(g.cyclesSteps)}}},
+        {"integration_seconds", ifClocked(g.gpuMs * 1e-3 * g.integrationFraction())},
+        {"intersection_seconds", ifClocked(g.gpuMs * 1e-3 * g.intersectionFraction())}};
   } else {
     const RenderStats& s = p.stats;
-    render = {{"seconds", s.seconds}, {"rays", s.rays}, {"primary_rays", s.primaryRays},
-              {"steps", s.steps}, {"segment_queries", s.segmentQueries}};
+    render = {{"seconds", s.seconds},
+              {"rays", s.rays},
+              {"primary_rays", s.primaryRays},
+              {"steps", s.steps},
+              {"segment_queries", s.segmentQueries}};
     const CpuTimeSplit& t = p.cpuTime;
-    split = {{"method", "measured: a second pass traces every pixel's primary ray with the tracer's intersector "
-                        "timers on (TraceOptions::timeQueries: every query, one bounds test in 8, scaled), timer "
-                        "overhead (calibrated) removed; integration = the rest of the tracer's time; other = the "
-                        "render's seconds minus both (shading, shadow and mirror rays)"},
-             {"integration_seconds", t.integrationSeconds},
-             {"intersection_seconds", t.intersectionSeconds},
-             {"other_seconds", t.otherSeconds},
-             {"intersection_fraction", t.tracerThreadSeconds > 0 ? t.intersectionThreadSeconds / t.tracerThreadSeconds : 0.0},
-             {"primary_pass",
-              {{"wall_seconds", t.passWallSeconds},
-               {"tracer_thread_seconds", t.tracerThreadSeconds},
-               {"intersection_thread_seconds", t.intersectionThreadSeconds},
-               {"query_thread_seconds", t.queryThreadSeconds},
-               {"bounds_test_thread_seconds", t.boundsThreadSeconds},
-               {"integration_thread_seconds", t.tracerThreadSeconds - t.intersectionThreadSeconds},
-               {"timed_queries", t.timedQueries},
-               {"bounds_tests", t.boundsTests},
-               {"timed_bounds_tests", t.timedBoundsTests},
-               {"timer_seconds_per_call", t.timerPerCallSeconds},
-               {"timer_seconds_inside_interval", t.timerInsideSeconds},
-               {"clock_read_seconds", t.clockReadSeconds},
-               {"timer_overhead_removed_thread_seconds", t.overheadThreadSeconds}}}};
+    split = {
+        {"method",
+         "measured: a second pass traces every pixel's primary ray with the tracer's intersector "
+         "timers on (TraceOptions::timeQueries: every query, one bounds test in 8, scaled), timer "
+         "overhead (calibrated) removed; integration = the rest of the tracer's time; other = the "
+         "render's seconds minus both (shading, shadow and mirror rays)"},
+        {"integration_seconds", t.integrationSeconds},
+        {"intersection_seconds", t.intersectionSeconds},
+        {"other_seconds", t.otherSeconds},
+        {"intersection_fraction",
+         t.tracerThreadSeconds > 0 ? t.intersectionThreadSeconds / t.tracerThreadSeconds : 0.0},
+        {"primary_pass",
+         {{"wall_seconds", t.passWallSeconds},
+          {"tracer_thread_seconds", t.tracerThreadSeconds},
+          {"intersection_thread_seconds", t.intersectionThreadSeconds},
+          {"query_thread_seconds", t.queryThreadSeconds},
+          {"bounds_test_thread_seconds", t.boundsThreadSeconds},
+          {"integration_thread_seconds", t.tracerThreadSeconds - t.intersectionThreadSeconds},
+          {"timed_queries", t.timedQueries},
+          {"bounds_tests", t.boundsTests},
+          {"timed_bounds_tests", t.timedBoundsTests},
+          {"timer_seconds_per_call", t.timerPerCallSeconds},
+          {"timer_seconds_inside_interval", t.timerInsideSeconds},
+          {"clock_read_seconds", t.clockReadSeconds},
+          {"timer_overhead_removed_thread_seconds", t.overheadThreadSeconds}}}};
   }
   return {
       {"backend", p.backend},
@@ -407,16 +453,23 @@ nlohmann::json toJson(const ProfileResult& p) {
       {"time_split", split},
       {"fates", fates},
       {"steps_per_pixel",
-       {{"mean", p.steps.mean}, {"p50", p.steps.p50}, {"p95", p.steps.p95}, {"p99", p.steps.p99}, {"max", p.steps.max}}},
+       {{"mean", p.steps.mean},
+        {"p50", p.steps.p50},
+        {"p95", p.steps.p95},
+        {"p99", p.steps.p99},
+        {"max", p.steps.max}}},
       {"influence_regions", regions},
       {"steps_histogram", hist},
-      {"slowest_percent", {{"photon_sphere_factor", kPhotonSphereFactor}, {"grazing_cosine", kGrazingCosine},
-                           {"causes", causes}, {"pixels", slow}}},
+      {"slowest_percent",
+       {{"photon_sphere_factor", kPhotonSphereFactor},
+        {"grazing_cosine", kGrazingCosine},
+        {"causes", causes},
+        {"pixels", slow}}},
   };
 }
 
-Rgb8Image stepsPanel(const std::vector<float>& plane, int width, int height, const std::string& title,
-                     const std::string& unit) {
+Rgb8Image stepsPanel(const std::vector<float>& plane, int width, int height,
+                     const std::string& title, const std::string& unit) {
   std::vector<double> v(plane.begin(), plane.end());
   const double top = v.empty() ? 1.0 : *std::max_element(v.begin(), v.end());
   return scalarPanel(v, width, height, 0.0, std::max(top, 1.0), false, title, unit);

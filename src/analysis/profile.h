@@ -37,11 +37,11 @@ struct SlowPixel {
   int nearestMass = -1;                 // the mass reaching that minimum
   double hitCosine = 0;                 // |cos| of the last direction and the normal (hits)
   std::string cause;
-  std::string reason;                   // the tracer's reason (budget, failure)
+  std::string reason;  // the tracer's reason (budget, failure)
 };
 
 struct StepHistogram {
-  std::vector<double> edges;  // bins+1 edges, steps
+  std::vector<double> edges;                                 // bins+1 edges, steps
   std::array<std::vector<std::int64_t>, kFateCount> counts;  // per fate, per bin
 };
 
@@ -69,8 +69,8 @@ struct CpuTimeSplit {
   double boundsThreadSeconds = 0;        // the sampled bounds tests, overhead removed, scaled up
   std::int64_t timedQueries = 0, boundsTests = 0, timedBoundsTests = 0;
   double timerPerCallSeconds = 0, timerInsideSeconds = 0;  // calibrateQueryTimer
-  double clockReadSeconds = 0;           // one steady_clock read, calibrated
-  double overheadThreadSeconds = 0;      // removed from the ray times
+  double clockReadSeconds = 0;                             // one steady_clock read, calibrated
+  double overheadThreadSeconds = 0;                        // removed from the ray times
   // In the render's wall time: primary-ray integration and intersection, and the rest
   // (shading, shadow and mirror rays) = render seconds - the two.
   double integrationSeconds = 0, intersectionSeconds = 0, otherSeconds = 0;
@@ -85,7 +85,8 @@ struct GpuTimeSplit {
   // time goes"): each invocation's subgroup clock cycles, those inside scene queries and
   // those inside integration steps, summed over pixels (all rays of a pixel: primary,
   // shadow, mirror). The fractions apportion gpuMs; the rest is shading, background, loop
-  // control and lanes waiting for the others of their subgroup. clockedGpuMs is the timed render's own GPU time (the clock's overhead).
+  // control and lanes waiting for the others of their subgroup. clockedGpuMs is the timed render's
+  // own GPU time (the clock's overhead).
   bool clocked = false;
   std::string clockNote;  // why not, when not clocked
   double clockedGpuMs = 0;
@@ -93,8 +94,12 @@ struct GpuTimeSplit {
   std::vector<float> pixelCycles;
   // Shares of the invocations' cycles (0 without cycles).
   double integrationFraction() const { return cyclesTotal > 0 ? cyclesSteps / cyclesTotal : 0.0; }
-  double intersectionFraction() const { return cyclesTotal > 0 ? cyclesQueries / cyclesTotal : 0.0; }
-  double otherFraction() const { return cyclesTotal > 0 ? 1.0 - integrationFraction() - intersectionFraction() : 0.0; }
+  double intersectionFraction() const {
+    return cyclesTotal > 0 ? cyclesQueries / cyclesTotal : 0.0;
+  }
+  double otherFraction() const {
+    return cyclesTotal > 0 ? 1.0 - integrationFraction() - intersectionFraction() : 0.0;
+  }
 };
 
 struct ProfileOptions {
@@ -107,8 +112,8 @@ struct ProfileResult {
   std::string backend;
   Scene scene;
   Film film;
-  RenderStats stats;         // cpu
-  VulkanStats vulkanStats;   // vulkan
+  RenderStats stats;        // cpu
+  VulkanStats vulkanStats;  // vulkan
   std::string vulkanMode, vulkanPrecision;
   Distribution steps;  // per pixel
   StepHistogram histogram;
@@ -116,7 +121,7 @@ struct ProfileResult {
   RegionSteps regions;
   CpuTimeSplit cpuTime;
   GpuTimeSplit gpuTime;
-  std::vector<SlowPixel> slowest;  // the slowest 1% (at least one pixel), slowest first
+  std::vector<SlowPixel> slowest;             // the slowest 1% (at least one pixel), slowest first
   std::array<std::int64_t, 5> causeCounts{};  // in the order of causeNames()
 };
 
@@ -128,7 +133,7 @@ nlohmann::json toJson(const ProfileResult& p);
 
 // The steps AOV as a false-colour panel with its colour bar.
 Rgb8Image stepsPanel(const Film& film, const std::string& title);
-Rgb8Image stepsPanel(const std::vector<float>& steps, int width, int height, const std::string& title,
-                     const std::string& unit = "STEPS PER PIXEL");
+Rgb8Image stepsPanel(const std::vector<float>& steps, int width, int height,
+                     const std::string& title, const std::string& unit = "STEPS PER PIXEL");
 
 }  // namespace bendray

@@ -1,8 +1,8 @@
 #include "analysis/python_tools.h"
 
-#include <cstdlib>
 #include <sys/wait.h>
 #include <unistd.h>
+#include <cstdlib>
 
 namespace bendray {
 
@@ -23,7 +23,8 @@ std::optional<std::filesystem::path> toolsDirectory() {
   return std::nullopt;
 }
 
-int runPythonTool(const std::string& script, const std::vector<std::string>& args, std::string* why) {
+int runPythonTool(const std::string& script, const std::vector<std::string>& args,
+                  std::string* why) {
   const char* env = std::getenv("BENDRAY_PYTHON");
   const std::string python = env && *env ? env : "/usr/bin/python3";
   const auto tools = toolsDirectory();
@@ -52,7 +53,8 @@ int runPythonTool(const std::string& script, const std::vector<std::string>& arg
   int status = 0;
   if (waitpid(pid, &status, 0) < 0) return -1;
   const int code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  if (code != 0 && why) *why = python + " " + script + " exited with status " + std::to_string(code);
+  if (code != 0 && why)
+    *why = python + " " + script + " exited with status " + std::to_string(code);
   return code;
 }
 

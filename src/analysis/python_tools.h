@@ -17,6 +17,7 @@ std::optional<std::filesystem::path> toolsDirectory();
 
 // Runs `python script args...` and returns its exit status; -1 when the interpreter or
 // the script is missing. Never throws for a failing script: charts are optional.
-int runPythonTool(const std::string& script, const std::vector<std::string>& args, std::string* why = nullptr);
+int runPythonTool(const std::string& script, const std::vector<std::string>& args,
+                  std::string* why = nullptr);
 
 }  // namespace bendray

@@ -88,12 +88,14 @@ std::pair<int, int> displaySize(int width, int height) {
   int ow = width;
   if (width < 360) ow = width * ((360 + width - 1) / width);
   else if (width > 1024) ow = 1024;
-  const int oh = std::max(1, static_cast<int>(std::lround(static_cast<double>(height) * ow / width)));
+  const int oh =
+      std::max(1, static_cast<int>(std::lround(static_cast<double>(height) * ow / width)));
   return {ow, oh};
 }
 
 // A panel frame: title on top, `body` rows for the field, `footer` rows below.
-Rgb8Image framed(const Rgb8Image& field, const std::string& title, int footer, int footerWidth = 0) {
+Rgb8Image framed(const Rgb8Image& field, const std::string& title, int footer,
+                 int footerWidth = 0) {
   const int titleRows = textHeight(kTextScale) + 2 * kMargin;
   const int w = std::max({field.width, textWidth(title, kTextScale), footerWidth}) + 2 * kMargin;
   Rgb8Image panel(w, titleRows + field.height + footer, kWhite);
@@ -125,8 +127,10 @@ std::string tickLabel(double v) {
 
 }  // namespace
 
-Rgb8Image::Rgb8Image(int w, int h, Rgb8 background) : width(w), height(h), rgb(static_cast<std::size_t>(w) * h * 3) {
-  for (std::size_t k = 0; k < rgb.size(); k += 3) std::copy(background.begin(), background.end(), rgb.begin() + k);
+Rgb8Image::Rgb8Image(int w, int h, Rgb8 background)
+    : width(w), height(h), rgb(static_cast<std::size_t>(w) * h * 3) {
+  for (std::size_t k = 0; k < rgb.size(); k += 3)
+    std::copy(background.begin(), background.end(), rgb.begin() + k);
 }
 
 void Rgb8Image::set(int i, int j, Rgb8 c) {
@@ -150,15 +154,19 @@ void Rgb8Image::blit(const Rgb8Image& src, int x, int y) {
 }
 
 Rgb8 colormap(double t) {
-  static constexpr std::array<std::array<double, 3>, 5> anchors = {{
-      {0.05, 0.03, 0.15}, {0.30, 0.08, 0.50}, {0.75, 0.20, 0.42}, {0.98, 0.55, 0.15}, {0.99, 0.98, 0.75}}};
+  static constexpr std::array<std::array<double, 3>, 5> anchors = {{{0.05, 0.03, 0.15},
+                                                                    {0.30, 0.08, 0.50},
+                                                                    {0.75, 0.20, 0.42},
+                                                                    {0.98, 0.55, 0.15},
+                                                                    {0.99, 0.98, 0.75}}};
   if (!(t >= 0)) t = 0;
   t = std::min(t, 1.0) * (anchors.size() - 1);
   const std::size_t k = std::min<std::size_t>(static_cast<std::size_t>(t), anchors.size() - 2);
   const double f = t - static_cast<double>(k);
   Rgb8 out{};
   for (int c = 0; c < 3; ++c)
-    out[c] = static_cast<std::uint8_t>(std::lround(255.0 * ((1 - f) * anchors[k][c] + f * anchors[k + 1][c])));
+    out[c] = static_cast<std::uint8_t>(
+        std::lround(255.0 * ((1 - f) * anchors[k][c] + f * anchors[k + 1][c])));
   return out;
 }
 
@@ -172,12 +180,14 @@ void drawText(Rgb8Image& img, int x, int y, const std::string& text, int scale, 
     const int x0 = x + static_cast<int>(n) * 6 * scale;
     for (int row = 0; row < 7; ++row)
       for (int col = 0; col < 5; ++col)
-        if (g[row][col] == '#') img.fillRect(x0 + col * scale, y + row * scale, scale, scale, color);
+        if (g[row][col] == '#')
+          img.fillRect(x0 + col * scale, y + row * scale, scale, scale, color);
   }
 }
 
-Rgb8Image scalarPanel(const std::vector<double>& values, int width, int height, double lo, double hi,
-                      bool logScale, const std::string& title, const std::string& units) {
+Rgb8Image scalarPanel(const std::vector<double>& values, int width, int height, double lo,
+                      double hi, bool logScale, const std::string& title,
+                      const std::string& units) {
   if (logScale) {
     lo = std::max(lo, 1e-300);
     hi = std::max(hi, lo * 10);
@@ -185,7 +195,8 @@ Rgb8Image scalarPanel(const std::vector<double>& values, int width, int height, 
     hi = lo + 1;
   }
   auto normalized = [&](double v) {
-    if (logScale) return (std::log10(std::max(v, lo)) - std::log10(lo)) / (std::log10(hi) - std::log10(lo));
+    if (logScale)
+      return (std::log10(std::max(v, lo)) - std::log10(lo)) / (std::log10(hi) - std::log10(lo));
     return (v - lo) / (hi - lo);
   };
   const Rgb8Image field = scaledField(width, height, [&](std::size_t k) {
@@ -201,13 +212,15 @@ Rgb8Image scalarPanel(const std::vector<double>& values, int width, int height, 
   const int y0 = panel.height - footer + kMargin;
   const int barWidth = field.width;
   for (int x = 0; x < barWidth; ++x)
-    panel.fillRect(kMargin + x, y0, 1, barRows, colormap(static_cast<double>(x) / std::max(1, barWidth - 1)));
+    panel.fillRect(kMargin + x, y0, 1, barRows,
+                   colormap(static_cast<double>(x) / std::max(1, barWidth - 1)));
   // Ticks at both ends and in the middle (the geometric middle on a log scale).
   const double mid = logScale ? std::sqrt(lo * hi) : 0.5 * (lo + hi);
   const int ty = y0 + barRows + 4;
   const std::string loText = tickLabel(lo), midText = tickLabel(mid), hiText = tickLabel(hi);
   drawText(panel, kMargin, ty, loText, kTextScale, kInk);
-  drawText(panel, kMargin + (barWidth - textWidth(midText, kTextScale)) / 2, ty, midText, kTextScale, kInk);
+  drawText(panel, kMargin + (barWidth - textWidth(midText, kTextScale)) / 2, ty, midText,
+           kTextScale, kInk);
   drawText(panel, kMargin + barWidth - textWidth(hiText, kTextScale), ty, hiText, kTextScale, kInk);
   drawText(panel, kMargin, ty + th + 4, caption, kTextScale, kInk);
   drawText(panel, kMargin, ty + 2 * (th + 4), noData, kTextScale, kInk);
@@ -215,15 +228,19 @@ Rgb8Image scalarPanel(const std::vector<double>& values, int width, int height, 
 }
 
 Rgb8Image categoryPanel(const std::vector<int>& category, int width, int height,
-                        const std::vector<std::pair<std::string, Rgb8>>& legend, const std::string& title) {
+                        const std::vector<std::pair<std::string, Rgb8>>& legend,
+                        const std::string& title) {
   const Rgb8Image field = scaledField(width, height, [&](std::size_t k) {
     const int c = category[k];
-    return c >= 0 && c < static_cast<int>(legend.size()) ? legend[static_cast<std::size_t>(c)].second : kNoData;
+    return c >= 0 && c < static_cast<int>(legend.size())
+               ? legend[static_cast<std::size_t>(c)].second
+               : kNoData;
   });
   const int th = textHeight(kTextScale), rowHeight = th + 6;
   const int footer = kMargin + static_cast<int>(legend.size()) * rowHeight + kMargin;
   int legendWidth = 0;
-  for (const auto& entry : legend) legendWidth = std::max(legendWidth, th + 8 + textWidth(entry.first, kTextScale));
+  for (const auto& entry : legend)
+    legendWidth = std::max(legendWidth, th + 8 + textWidth(entry.first, kTextScale));
   Rgb8Image panel = framed(field, title, footer, legendWidth);
   int y = panel.height - footer + kMargin;
   for (const auto& [label, color] : legend) {
@@ -235,11 +252,13 @@ Rgb8Image categoryPanel(const std::vector<int>& category, int width, int height,
   return panel;
 }
 
-Rgb8Image colorPanel(const std::vector<double>& srgb, int width, int height, const std::string& title) {
+Rgb8Image colorPanel(const std::vector<double>& srgb, int width, int height,
+                     const std::string& title) {
   const Rgb8Image field = scaledField(width, height, [&](std::size_t k) {
     Rgb8 c{};
     for (int ch = 0; ch < 3; ++ch)
-      c[ch] = static_cast<std::uint8_t>(std::lround(255.0 * std::clamp(srgb[k * 3 + ch], 0.0, 1.0)));
+      c[ch] =
+          static_cast<std::uint8_t>(std::lround(255.0 * std::clamp(srgb[k * 3 + ch], 0.0, 1.0)));
     return c;
   });
   return framed(field, title, kMargin);

@@ -38,15 +38,17 @@ void drawText(Rgb8Image& img, int x, int y, const std::string& text, int scale, 
 // A scalar field as a false-colour panel: title above, the image (nearest-neighbour
 // scaled to a readable size), a horizontal colour bar below with the range and units.
 // NaN values (no data) show grey. logScale maps log10 between lo and hi (both > 0).
-Rgb8Image scalarPanel(const std::vector<double>& values, int width, int height, double lo, double hi,
-                      bool logScale, const std::string& title, const std::string& units);
+Rgb8Image scalarPanel(const std::vector<double>& values, int width, int height, double lo,
+                      double hi, bool logScale, const std::string& title, const std::string& units);
 
 // A categorical field: category[k] indexes `legend` (label, colour); legend below.
 Rgb8Image categoryPanel(const std::vector<int>& category, int width, int height,
-                        const std::vector<std::pair<std::string, Rgb8>>& legend, const std::string& title);
+                        const std::vector<std::pair<std::string, Rgb8>>& legend,
+                        const std::string& title);
 
 // A display-sRGB image (values in [0, 1], 3 per pixel) as a panel with a title.
-Rgb8Image colorPanel(const std::vector<double>& srgb, int width, int height, const std::string& title);
+Rgb8Image colorPanel(const std::vector<double>& srgb, int width, int height,
+                     const std::string& title);
 
 // Panels side by side on a white background, top-aligned.
 Rgb8Image hstack(const std::vector<Rgb8Image>& panels, int gap = 12);

@@ -33,9 +33,12 @@ std::string escapeHtml(const std::string& s) {
 
 // An <img> with the PNG embedded; a visible note when the file is missing.
 std::string image(const fs::path& file, const std::string& caption) {
-  if (!fs::exists(file)) return fmt::format("<p class=\"missing\">missing: {}</p>", escapeHtml(file.filename().string()));
-  return fmt::format("<figure><img alt=\"{0}\" src=\"data:image/png;base64,{1}\"><figcaption>{0}</figcaption></figure>",
-                     escapeHtml(caption), base64Encode(readWholeFile(file)));
+  if (!fs::exists(file))
+    return fmt::format("<p class=\"missing\">missing: {}</p>",
+                       escapeHtml(file.filename().string()));
+  return fmt::format(
+      "<figure><img alt=\"{0}\" src=\"data:image/png;base64,{1}\"><figcaption>{0}</figcaption></figure>",
+      escapeHtml(caption), base64Encode(readWholeFile(file)));
 }
 
 std::vector<fs::path> chartsIn(const fs::path& dir) {
@@ -72,9 +75,10 @@ window.addEventListener('load', function () {
 </script>)";
 
 std::string page(const std::string& title, const std::string& body) {
-  return fmt::format("<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>{0}</title>{1}{2}</head>\n"
-                     "<body>\n<h1>{0}</h1>\n{3}</body></html>\n",
-                     escapeHtml(title), kStyle, kCheckScript, body);
+  return fmt::format(
+      "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>{0}</title>{1}{2}</head>\n"
+      "<body>\n<h1>{0}</h1>\n{3}</body></html>\n",
+      escapeHtml(title), kStyle, kCheckScript, body);
 }
 
 std::string sweepBody(const fs::path& dir) {
@@ -91,17 +95,19 @@ std::string sweepBody(const fs::path& dir) {
   std::string body;
   if (fs::exists(dir / "summary.json")) {
     const nlohmann::json s = nlohmann::json::parse(readWholeFile(dir / "summary.json"));
-    body += fmt::format("<p>Sweep <code>{}</code> of scene <code>{}</code>, {} run(s) per configuration "
-                        "(median wall time of the render). Reference: <code>{}</code>. Error metric of the charts and "
-                        "fits: <code>{}</code> (mean escape-direction error over pixels escaped in both, pixels).</p>\n",
-                        escapeHtml(s.value("sweep", "")), escapeHtml(s.value("scene", "")), s.value("runs", 0),
-                        escapeHtml(s["reference"].dump()), escapeHtml(s.value("error_metric", "")));
+    body += fmt::format(
+        "<p>Sweep <code>{}</code> of scene <code>{}</code>, {} run(s) per configuration "
+        "(median wall time of the render). Reference: <code>{}</code>. Error metric of the charts and "
+        "fits: <code>{}</code> (mean escape-direction error over pixels escaped in both, pixels).</p>\n",
+        escapeHtml(s.value("sweep", "")), escapeHtml(s.value("scene", "")), s.value("runs", 0),
+        escapeHtml(s["reference"].dump()), escapeHtml(s.value("error_metric", "")));
     if (!s["orders"].empty()) {
-      body += "<h2>Fitted orders</h2>\n<table><tr><th>knob</th><th>series</th><th>points</th><th>order</th></tr>\n";
+      body +=
+          "<h2>Fitted orders</h2>\n<table><tr><th>knob</th><th>series</th><th>points</th><th>order</th></tr>\n";
       for (const auto& o : s["orders"])
         body += fmt::format("<tr><td>{}</td><td>{}</td><td>{}</td><td>{:.3f}</td></tr>\n",
-                            escapeHtml(o.value("key", "")), escapeHtml(o.value("series", "")), o.value("points", 0),
-                            o.value("order", 0.0));
+                            escapeHtml(o.value("key", "")), escapeHtml(o.value("series", "")),
+                            o.value("points", 0), o.value("order", 0.0));
       body += "</table>\n";
     }
   }
@@ -117,7 +123,8 @@ std::string sweepBody(const fs::path& dir) {
   body += "</tr>\n";
   for (std::size_t r = 1; r < rows.size(); ++r) {
     body += "<tr>";
-    for (std::size_t k : shown) body += fmt::format("<td>{}</td>", escapeHtml(k < rows[r].size() ? rows[r][k] : ""));
+    for (std::size_t k : shown)
+      body += fmt::format("<td>{}</td>", escapeHtml(k < rows[r].size() ? rows[r][k] : ""));
     body += "</tr>\n";
   }
   body += "</table>\n<h2>Images</h2>\n";
@@ -126,8 +133,10 @@ std::string sweepBody(const fs::path& dir) {
     if (field(row, "test_png").empty()) continue;
     std::string label;
     for (std::size_t k = 1; k < header.size() && header[k] != "time_median_s"; ++k)
-      if (!row[k].empty()) label += fmt::format("{}{}={}", label.empty() ? "" : ", ", header[k], row[k]);
-    body += fmt::format("<h3>config {}: {}</h3>\n<div class=\"row\">", escapeHtml(row[0]), escapeHtml(label));
+      if (!row[k].empty())
+        label += fmt::format("{}{}={}", label.empty() ? "" : ", ", header[k], row[k]);
+    body += fmt::format("<h3>config {}: {}</h3>\n<div class=\"row\">", escapeHtml(row[0]),
+                        escapeHtml(label));
     body += image(dir / field(row, "reference_png"), "reference");
     body += image(dir / field(row, "test_png"), "test");
     body += image(dir / field(row, "diff_png"), "difference");
@@ -140,12 +149,15 @@ std::string sweepBody(const fs::path& dir) {
 // Where the time went, as profile.json's time_split has it (docs/analysis.md).
 std::string timeSplitTable(const nlohmann::json& p) {
   const nlohmann::json& t = p.value("time_split", nlohmann::json::object());
-  const auto number = [&](const char* key) { return t.contains(key) && t[key].is_number() ? t[key].get<double>() : NAN; };
+  const auto number = [&](const char* key) {
+    return t.contains(key) && t[key].is_number() ? t[key].get<double>() : NAN;
+  };
   std::string rows;
-  const auto row = [&](const std::string& what, double value, const std::string& unit, double share) {
+  const auto row = [&](const std::string& what, double value, const std::string& unit,
+                       double share) {
     if (std::isnan(value)) return;
-    rows += fmt::format("<tr><td>{}</td><td>{:.4g} {}</td><td>{}</td></tr>\n", escapeHtml(what), value, unit,
-                        std::isnan(share) ? "" : fmt::format("{:.1f} %", 100 * share));
+    rows += fmt::format("<tr><td>{}</td><td>{:.4g} {}</td><td>{}</td></tr>\n", escapeHtml(what),
+                        value, unit, std::isnan(share) ? "" : fmt::format("{:.1f} %", 100 * share));
   };
   if (p.value("backend", "") == "vulkan") {
     const double gpu = number("gpu_ms");
@@ -153,42 +165,52 @@ std::string timeSplitTable(const nlohmann::json& p) {
     row("primary rays", number("primary_gpu_ms"), "ms", number("primary_gpu_ms") / gpu);
     row("shading, shadow and mirror rays", number("shading_and_secondary_gpu_ms"), "ms",
         number("shading_and_secondary_gpu_ms") / gpu);
-    row("integration (shader clock)", number("integration_ms"), "ms", number("integration_fraction"));
-    row("scene queries (shader clock)", number("intersection_ms"), "ms", number("intersection_fraction"));
-    row("shading, control, idle lanes (shader clock)", gpu * number("other_fraction"), "ms", number("other_fraction"));
+    row("integration (shader clock)", number("integration_ms"), "ms",
+        number("integration_fraction"));
+    row("scene queries (shader clock)", number("intersection_ms"), "ms",
+        number("intersection_fraction"));
+    row("shading, control, idle lanes (shader clock)", gpu * number("other_fraction"), "ms",
+        number("other_fraction"));
     row("step lanes busy", 100 * number("step_lane_occupancy"), "%", NAN);
   } else {
-    const double total = number("integration_seconds") + number("intersection_seconds") + number("other_seconds");
+    const double total =
+        number("integration_seconds") + number("intersection_seconds") + number("other_seconds");
     row("integration", number("integration_seconds"), "s", number("integration_seconds") / total);
-    row("intersection", number("intersection_seconds"), "s", number("intersection_seconds") / total);
-    row("shading, shadow and mirror rays", number("other_seconds"), "s", number("other_seconds") / total);
+    row("intersection", number("intersection_seconds"), "s",
+        number("intersection_seconds") / total);
+    row("shading, shadow and mirror rays", number("other_seconds"), "s",
+        number("other_seconds") / total);
   }
   if (rows.empty()) return "";
-  return "<h2>Time split</h2>\n<table id=\"time-split\"><tr><th>part</th><th>time</th><th>share</th></tr>\n" + rows +
-         "</table>\n";
+  return "<h2>Time split</h2>\n<table id=\"time-split\"><tr><th>part</th><th>time</th><th>share</th></tr>\n" +
+         rows + "</table>\n";
 }
 
 std::string profileBody(const fs::path& dir) {
   const nlohmann::json p = nlohmann::json::parse(readWholeFile(dir / "profile.json"));
   std::string body = fmt::format("<p>Scene <code>{}</code>, {}x{}, {} integrator.</p>\n",
-                                 escapeHtml(p.value("scene", "")), p.value("width", 0), p.value("height", 0),
-                                 escapeHtml(p.value("integrator", "")));
-  body += "<div class=\"row\">" + image(dir / "render.png", "render") + image(dir / "steps_heatmap.png", "steps");
+                                 escapeHtml(p.value("scene", "")), p.value("width", 0),
+                                 p.value("height", 0), escapeHtml(p.value("integrator", "")));
+  body += "<div class=\"row\">" + image(dir / "render.png", "render") +
+          image(dir / "steps_heatmap.png", "steps");
   // Written only where they apply: CPU scenes with masses, Vulkan devices with the shader clock.
   if (fs::exists(dir / "steps_outside_regions.png"))
     body += image(dir / "steps_outside_regions.png", "steps outside influence regions");
-  if (fs::exists(dir / "gpu_cycles_heatmap.png")) body += image(dir / "gpu_cycles_heatmap.png", "GPU clock cycles");
+  if (fs::exists(dir / "gpu_cycles_heatmap.png"))
+    body += image(dir / "gpu_cycles_heatmap.png", "GPU clock cycles");
   body += "</div>\n";
   body += timeSplitTable(p);
   body += "<h2>Charts</h2>\n<div>";
   for (const fs::path& c : chartsIn(dir)) body += image(c, c.stem().string());
-  body += "</div>\n<h2>Slowest pixels</h2>\n<table id=\"results\"><tr><th>pixel</th><th>steps</th><th>fate</th>"
-          "<th>cause</th><th>min r / r_ph</th><th>hit |cos|</th></tr>\n";
+  body +=
+      "</div>\n<h2>Slowest pixels</h2>\n<table id=\"results\"><tr><th>pixel</th><th>steps</th><th>fate</th>"
+      "<th>cause</th><th>min r / r_ph</th><th>hit |cos|</th></tr>\n";
   for (const auto& s : p["slowest_percent"]["pixels"])
-    body += fmt::format("<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{:.3f}</td></tr>\n",
-                        escapeHtml(s["pixel"].dump()), s.value("steps", 0.0), escapeHtml(s.value("fate", "")),
-                        escapeHtml(s.value("cause", "")), escapeHtml(s["min_r_over_photon_orbit"].dump()),
-                        s.value("hit_cosine", 0.0));
+    body += fmt::format(
+        "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{:.3f}</td></tr>\n",
+        escapeHtml(s["pixel"].dump()), s.value("steps", 0.0), escapeHtml(s.value("fate", "")),
+        escapeHtml(s.value("cause", "")), escapeHtml(s["min_r_over_photon_orbit"].dump()),
+        s.value("hit_cosine", 0.0));
   body += "</table>\n<h2>profile.json</h2>\n<pre>";
   nlohmann::json shown = p;
   shown.erase("steps_histogram");
@@ -242,9 +264,14 @@ std::vector<std::vector<std::string>> parseCsv(const std::string& text) {
 
 fs::path writeReport(const fs::path& dir) {
   std::string html;
-  if (fs::exists(dir / "results.csv")) html = page("bendray sweep: " + dir.filename().string(), sweepBody(dir));
-  else if (fs::exists(dir / "profile.json")) html = page("bendray profile: " + dir.filename().string(), profileBody(dir));
-  else throw InputError(dir.string(), 0, "", "neither results.csv (a sweep) nor profile.json (a profile) is in this folder");
+  if (fs::exists(dir / "results.csv"))
+    html = page("bendray sweep: " + dir.filename().string(), sweepBody(dir));
+  else if (fs::exists(dir / "profile.json"))
+    html = page("bendray profile: " + dir.filename().string(), profileBody(dir));
+  else
+    throw InputError(
+        dir.string(), 0, "",
+        "neither results.csv (a sweep) nor profile.json (a profile) is in this folder");
   const fs::path out = dir / "report.html";
   writeFileAtomic(out, html);
   return out;

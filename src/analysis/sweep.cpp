@@ -41,7 +41,8 @@ struct Leaf {
 // table integrator with the key method.
 void flatten(const toml::table& table, const std::string& prefix, std::vector<Leaf>& out) {
   for (const auto& [k, v] : table) {
-    const std::string name = prefix.empty() ? std::string(k.str()) : fmt::format("{}.{}", prefix, k.str());
+    const std::string name =
+        prefix.empty() ? std::string(k.str()) : fmt::format("{}.{}", prefix, k.str());
     if (const toml::table* sub = v.as_table()) flatten(*sub, name, out);
     else out.push_back({name, &v});
   }
@@ -120,24 +121,59 @@ std::string number(double v) {
 std::string csvOf(const SweepSpec& spec, const std::vector<SweepRow>& rows) {
   std::vector<std::string> header = {"config"};
   header.insert(header.end(), spec.keys.begin(), spec.keys.end());
-  for (const char* c : {"method", "time_median_s", "time_min_s", "gpu_ms_median", "gpu_ms_min", "device", "runs", "steps", "segment_queries", "steps_per_pixel",
-                        "steps_max", "pixel_angle", "fate_disagreement", "id_disagreement", "rmse", "psnr_db", "ssim", "delta_e_mean",
-                        "delta_e_p99", "delta_e_max", "escape_pixels", "escape_px_mean", "escape_px_p50",
-                        "escape_px_p99", "escape_px_max", "hit_pixels", "hit_px_mean", "hit_px_p50", "hit_px_p99",
-                        "hit_px_max", "constraint_max", "constraint_p99",
-                        "constraint_above_1e-6", "reference_png", "test_png", "diff_png", "steps_png", "note"})
+  for (const char* c : {"method",
+                        "time_median_s",
+                        "time_min_s",
+                        "gpu_ms_median",
+                        "gpu_ms_min",
+                        "device",
+                        "runs",
+                        "steps",
+                        "segment_queries",
+                        "steps_per_pixel",
+                        "steps_max",
+                        "pixel_angle",
+                        "fate_disagreement",
+                        "id_disagreement",
+                        "rmse",
+                        "psnr_db",
+                        "ssim",
+                        "delta_e_mean",
+                        "delta_e_p99",
+                        "delta_e_max",
+                        "escape_pixels",
+                        "escape_px_mean",
+                        "escape_px_p50",
+                        "escape_px_p99",
+                        "escape_px_max",
+                        "hit_pixels",
+                        "hit_px_mean",
+                        "hit_px_p50",
+                        "hit_px_p99",
+                        "hit_px_max",
+                        "constraint_max",
+                        "constraint_p99",
+                        "constraint_above_1e-6",
+                        "reference_png",
+                        "test_png",
+                        "diff_png",
+                        "steps_png",
+                        "note"})
     header.emplace_back(c);
   std::string out;
-  for (std::size_t k = 0; k < header.size(); ++k) out += fmt::format("{}{}", k ? "," : "", csvField(header[k]));
+  for (std::size_t k = 0; k < header.size(); ++k)
+    out += fmt::format("{}{}", k ? "," : "", csvField(header[k]));
   out += "\n";
   for (std::size_t r = 0; r < rows.size(); ++r) {
     const SweepRow& row = rows[r];
     std::vector<std::string> f = {std::to_string(r)};
-    for (const std::string& key : spec.keys) f.push_back(key == "backend" ? row.config.backend : row.config.get(key));
+    for (const std::string& key : spec.keys)
+      f.push_back(key == "backend" ? row.config.backend : row.config.get(key));
     const CompareResult& m = row.metrics;
     f.push_back(row.method);
     if (row.rendered) {
-      for (double v : {row.timeMedian, row.timeMin, row.gpuMsMedian, row.gpuMsMin}) f.push_back(number(v));
+      for (double v : {row.timeMedian, row.timeMin, row.gpuMsMedian, row.gpuMsMin})
+        f.push_back(number(v));
       f.push_back(row.device);
       f.push_back(std::to_string(spec.runs));
       f.push_back(std::to_string(row.steps));
@@ -154,20 +190,22 @@ std::string csvOf(const SweepSpec& spec, const std::vector<SweepRow>& rows) {
       // Hit points (compare.h): empty where not measured (no hit channels or camera).
       const Distribution& hp = m.hitErrorPixels;
       f.push_back(m.hitMeasured ? std::to_string(hp.count) : "");
-      for (double v : {hp.mean, hp.p50, hp.p99, hp.max}) f.push_back(m.hitMeasured && hp.count ? number(v) : "");
+      for (double v : {hp.mean, hp.p50, hp.p99, hp.max})
+        f.push_back(m.hitMeasured && hp.count ? number(v) : "");
       for (double v : {m.testConstraint.max, m.testConstraint.p99}) f.push_back(number(v));
       f.push_back(std::to_string(m.testConstraint.aboveThreshold));
     } else {
       f.resize(f.size() + 32);
     }
-    for (const std::string* s : {&row.referencePng, &row.testPng, &row.diffPng, &row.stepsPng, &row.note})
+    for (const std::string* s :
+         {&row.referencePng, &row.testPng, &row.diffPng, &row.stepsPng, &row.note})
       f.push_back(*s);
-    for (std::size_t k = 0; k < f.size(); ++k) out += fmt::format("{}{}", k ? "," : "", csvField(f[k]));
+    for (std::size_t k = 0; k < f.size(); ++k)
+      out += fmt::format("{}{}", k ? "," : "", csvField(f[k]));
     out += "\n";
   }
   return out;
 }
-
 
 // Numbers in a piece file: JSON has no NaN or infinity (PSNR of identical images).
 nlohmann::json jsonNumber(double v) {
@@ -181,8 +219,8 @@ double numberOf(const nlohmann::json& j) {
   return j.get<double>();
 }
 nlohmann::json distributionJson(const Distribution& d) {
-  return {{"count", d.count}, {"mean", jsonNumber(d.mean)}, {"p50", jsonNumber(d.p50)}, {"p95", jsonNumber(d.p95)},
-          {"p99", jsonNumber(d.p99)}, {"max", jsonNumber(d.max)}};
+  return {{"count", d.count},         {"mean", jsonNumber(d.mean)}, {"p50", jsonNumber(d.p50)},
+          {"p95", jsonNumber(d.p95)}, {"p99", jsonNumber(d.p99)},   {"max", jsonNumber(d.max)}};
 }
 Distribution distributionFrom(const nlohmann::json& j) {
   Distribution d;
@@ -269,12 +307,14 @@ SweepRow rowFrom(const nlohmann::json& j, const SweepConfig& config) {
 }
 
 // results.csv (done), summary.json, the order fits, the charts and report.html.
-void writeSweepOutputs(const SweepSpec& spec, SweepOutcome& outcome, const fs::path& dir, const SweepOptions& options) {
+void writeSweepOutputs(const SweepSpec& spec, SweepOutcome& outcome, const fs::path& dir,
+                       const SweepOptions& options) {
   writeFileAtomic(outcome.resultsCsv, csvOf(spec, outcome.rows));
   outcome.orders = fitOrders(outcome.rows, spec.keys);
   nlohmann::json orders = nlohmann::json::array();
   for (const OrderFit& f : outcome.orders)
-    orders.push_back({{"key", f.key}, {"series", f.series}, {"points", f.points}, {"order", f.order}});
+    orders.push_back(
+        {{"key", f.key}, {"series", f.series}, {"points", f.points}, {"order", f.order}});
   nlohmann::json referenceKeys = nlohmann::json::object();
   for (const SweepSetting& s : spec.reference) referenceKeys[s.key] = s.display;
   const nlohmann::json summary = {{"sweep", spec.file.filename().string()},
@@ -288,13 +328,14 @@ void writeSweepOutputs(const SweepSpec& spec, SweepOutcome& outcome, const fs::p
   writeFileAtomic(dir / "summary.json", summary.dump(2) + "\n");
   if (!options.quiet)
     for (const OrderFit& f : outcome.orders)
-      std::fprintf(stderr, "fitted order of the escape error in %s (%s): %.2f over %d points\n", f.key.c_str(),
-                   f.series.c_str(), f.order, f.points);
+      std::fprintf(stderr, "fitted order of the escape error in %s (%s): %.2f over %d points\n",
+                   f.key.c_str(), f.series.c_str(), f.order, f.points);
 
   if (options.charts) {
     std::string why;
     if (runPythonTool("plot_sweep.py", {dir.string()}, &why) != 0)
-      std::fprintf(stderr, "bendray: warning: no sweep charts (%s); results.csv is complete\n", why.c_str());
+      std::fprintf(stderr, "bendray: warning: no sweep charts (%s); results.csv is complete\n",
+                   why.c_str());
     writeReport(dir);
   }
 }
@@ -315,20 +356,25 @@ SweepSpec loadSweep(const fs::path& file) {
     root = toml::parse_file(file.string());
   } catch (const toml::parse_error& e) {
     if (!fs::exists(file)) throw InputError(file.string(), 0, "", "cannot read the sweep file");
-    throw InputError(file.string(), static_cast<int>(e.source().begin.line), "", std::string(e.description()));
+    throw InputError(file.string(), static_cast<int>(e.source().begin.line), "",
+                     std::string(e.description()));
   }
   const std::string name = file.string();
   for (const auto& [k, v] : root) {
     const std::string key(k.str());
-    if (key != "scene" && key != "runs" && key != "threads" && key != "set" && key != "reference" && key != "grid")
-      throw InputError(name, lineOf(v), key, "unknown key (expected scene, runs, threads, set, [reference], [[grid]])");
+    if (key != "scene" && key != "runs" && key != "threads" && key != "set" && key != "reference" &&
+        key != "grid")
+      throw InputError(name, lineOf(v), key,
+                       "unknown key (expected scene, runs, threads, set, [reference], [[grid]])");
   }
   const toml::node* sceneNode = root.get("scene");
   if (!sceneNode || !sceneNode->is_string())
-    throw InputError(name, sceneNode ? lineOf(*sceneNode) : 0, "scene", "expected the scene file (a string)");
+    throw InputError(name, sceneNode ? lineOf(*sceneNode) : 0, "scene",
+                     "expected the scene file (a string)");
   spec.scene = file.parent_path() / sceneNode->as_string()->get();
   if (!fs::exists(spec.scene))
-    throw InputError(name, lineOf(*sceneNode), "scene", fmt::format("no such file '{}'", spec.scene.string()));
+    throw InputError(name, lineOf(*sceneNode), "scene",
+                     fmt::format("no such file '{}'", spec.scene.string()));
   auto integer = [&](const char* key, int lo, int fallback) {
     const toml::node* n = root.get(key);
     if (!n) return fallback;
@@ -340,7 +386,9 @@ SweepSpec loadSweep(const fs::path& file) {
   spec.threads = integer("threads", 0, 0);
   if (const toml::node* set = root.get("set")) {
     const toml::array* a = set->as_array();
-    if (!a) throw InputError(name, lineOf(*set), "set", "expected an array of \"section.key=value\" strings");
+    if (!a)
+      throw InputError(name, lineOf(*set), "set",
+                       "expected an array of \"section.key=value\" strings");
     for (const toml::node& e : *a) {
       if (!e.is_string() || e.as_string()->get().find('=') == std::string::npos)
         throw InputError(name, lineOf(e), "set", "expected \"section.key=value\" strings");
@@ -350,11 +398,13 @@ SweepSpec loadSweep(const fs::path& file) {
   std::map<std::string, int> lines;  // key -> line, for messages
   if (const toml::node* ref = root.get("reference")) {
     const toml::table* t = ref->as_table();
-    if (!t) throw InputError(name, lineOf(*ref), "reference", "expected a table of scene overrides");
+    if (!t)
+      throw InputError(name, lineOf(*ref), "reference", "expected a table of scene overrides");
     std::vector<Leaf> leaves;
     flatten(*t, "", leaves);
     for (const Leaf& l : leaves) {
-      if (l.key == "backend") throw InputError(name, lineOf(*l.node), "reference.backend", "the reference is always cpu");
+      if (l.key == "backend")
+        throw InputError(name, lineOf(*l.node), "reference.backend", "the reference is always cpu");
       spec.reference.push_back(settingOf(file, fmt::format("reference.{}", l.key), *l.node));
       spec.reference.back().key = l.key;
       lines[fmt::format("reference.{}", l.key)] = lineOf(*l.node);
@@ -365,9 +415,12 @@ SweepSpec loadSweep(const fs::path& file) {
     if (const toml::table* t = g->as_table()) grids.push_back(t);
     else if (const toml::array* a = g->as_array(); a && a->is_array_of_tables())
       for (const toml::node& e : *a) grids.push_back(e.as_table());
-    else throw InputError(name, lineOf(*g), "grid", "expected [grid] or [[grid]] tables of key = [values]");
+    else
+      throw InputError(name, lineOf(*g), "grid",
+                       "expected [grid] or [[grid]] tables of key = [values]");
   }
-  if (grids.empty()) throw InputError(name, 0, "grid", "missing: a sweep needs at least one [[grid]] table");
+  if (grids.empty())
+    throw InputError(name, 0, "grid", "missing: a sweep needs at least one [[grid]] table");
 
   const Scene base = loadScene(spec.scene, spec.sceneOverrides);
   for (const toml::table* g : grids) {
@@ -377,18 +430,23 @@ SweepSpec loadSweep(const fs::path& file) {
     for (const Leaf& l : leaves) {
       std::vector<SweepSetting> values;
       if (const toml::array* a = l.node->as_array()) {
-        if (a->empty()) throw InputError(name, lineOf(*l.node), fmt::format("grid.{}", l.key), "expected at least one value");
-        for (const toml::node& e : *a) values.push_back(settingOf(file, fmt::format("grid.{}", l.key), e));
+        if (a->empty())
+          throw InputError(name, lineOf(*l.node), fmt::format("grid.{}", l.key),
+                           "expected at least one value");
+        for (const toml::node& e : *a)
+          values.push_back(settingOf(file, fmt::format("grid.{}", l.key), e));
       } else {
         values.push_back(settingOf(file, fmt::format("grid.{}", l.key), *l.node));
       }
       for (SweepSetting& s : values) {
         s.key = l.key;
         if (l.key == "backend" && s.display != "cpu" && s.display != "vulkan")
-          throw InputError(name, lineOf(*l.node), "grid.backend", fmt::format("expected cpu or vulkan, found '{}'", s.display));
+          throw InputError(name, lineOf(*l.node), "grid.backend",
+                           fmt::format("expected cpu or vulkan, found '{}'", s.display));
       }
       lines[l.key] = lineOf(*l.node);
-      if (std::find(spec.keys.begin(), spec.keys.end(), l.key) == spec.keys.end()) spec.keys.push_back(l.key);
+      if (std::find(spec.keys.begin(), spec.keys.end(), l.key) == spec.keys.end())
+        spec.keys.push_back(l.key);
       axes.push_back(std::move(values));
     }
     // The Cartesian product of this table's axes, the last key varying fastest.
@@ -399,7 +457,9 @@ SweepSpec loadSweep(const fs::path& file) {
       // A width alone keeps the scene's aspect ratio.
       if (!c.get("render.width").empty() && c.get("render.height").empty()) {
         const int w = std::stoi(c.get("render.width"));
-        const int h = std::max(1, static_cast<int>(std::lround(static_cast<double>(w) * base.render.height / base.render.width)));
+        const int h =
+            std::max(1, static_cast<int>(std::lround(static_cast<double>(w) * base.render.height /
+                                                     base.render.width)));
         c.settings.push_back({"render.height", std::to_string(h), std::to_string(h)});
       }
       c.backend = c.get("backend").empty() ? "cpu" : c.get("backend");
@@ -431,7 +491,8 @@ SweepSpec loadSweep(const fs::path& file) {
   return spec;
 }
 
-std::vector<OrderFit> fitOrders(const std::vector<SweepRow>& rows, const std::vector<std::string>& keys) {
+std::vector<OrderFit> fitOrders(const std::vector<SweepRow>& rows,
+                                const std::vector<std::string>& keys) {
   std::vector<OrderFit> fits;
   for (const char* knob : {"integrator.step", "integrator.tolerance", "vulkan.uniform_step"}) {
     if (std::find(keys.begin(), keys.end(), knob) == keys.end()) continue;
@@ -442,7 +503,8 @@ std::vector<OrderFit> fitOrders(const std::vector<SweepRow>& rows, const std::ve
       if (!r.rendered || r.loopCapPixels > 0 || value.empty() || !(error > 0)) continue;
       std::string signature;
       for (const SweepSetting& s : r.config.settings)
-        if (s.key != knob) signature += fmt::format("{}{}={}", signature.empty() ? "" : ", ", s.key, s.display);
+        if (s.key != knob)
+          signature += fmt::format("{}{}={}", signature.empty() ? "" : ", ", s.key, s.display);
       series[signature].push_back({std::stod(value), error});
     }
     for (const auto& [signature, points] : series) {
@@ -458,7 +520,8 @@ std::vector<OrderFit> fitOrders(const std::vector<SweepRow>& rows, const std::ve
         sxx += lx * lx;
         sxy += lx * ly;
       }
-      fits.push_back({knob, signature, static_cast<int>(points.size()), (n * sxy - sx * sy) / (n * sxx - sx * sx)});
+      fits.push_back({knob, signature, static_cast<int>(points.size()),
+                      (n * sxy - sx * sy) / (n * sxx - sx * sx)});
     }
   }
   return fits;
@@ -472,8 +535,8 @@ constexpr const char* kReferenceKeyAttribute = "bendray:reference_key";
 // sources, core/build_id.h), the scene text, the effective overrides, and the contents
 // of every file the reference scene reads (meshes, the sky image) and the instance
 // transforms (which a transforms file may hold). `hashes` caches file hashes by path.
-std::string referenceKey(const std::string& sceneBytes, const std::vector<std::string>& overrides, const Scene& scene,
-                         std::map<fs::path, std::uint64_t>& hashes) {
+std::string referenceKey(const std::string& sceneBytes, const std::vector<std::string>& overrides,
+                         const Scene& scene, std::map<fs::path, std::uint64_t>& hashes) {
   // Later overrides of a key win, so the hash is over the effective key -> value map.
   std::map<std::string, std::string> effective;
   for (const std::string& o : overrides) {
@@ -482,7 +545,8 @@ std::string referenceKey(const std::string& sceneBytes, const std::vector<std::s
   }
   std::uint64_t hash = fnv1a64(buildSourceHash());
   hash = fnv1a64(sceneBytes, hash);
-  for (const auto& [key, value] : effective) hash = fnv1a64(fmt::format("\n{}={}", key, value), hash);
+  for (const auto& [key, value] : effective)
+    hash = fnv1a64(fmt::format("\n{}={}", key, value), hash);
   auto addFile = [&](const fs::path& file) {
     auto it = hashes.find(file);
     if (it == hashes.end()) it = hashes.emplace(file, fnv1a64(readWholeFile(file))).first;
@@ -503,20 +567,26 @@ std::string referenceKey(const std::string& sceneBytes, const std::vector<std::s
 SweepOutcome runSweep(const SweepSpec& spec, const fs::path& dir, const SweepOptions& options) {
   std::error_code error;
   fs::create_directories(dir / "images", error);
-  if (error) throw RuntimeError(fmt::format("cannot create '{}': {}", (dir / "images").string(), error.message()));
+  if (error)
+    throw RuntimeError(
+        fmt::format("cannot create '{}': {}", (dir / "images").string(), error.message()));
   const std::string sceneBytes = readWholeFile(spec.scene);
 
   SweepOutcome outcome;
   outcome.resultsCsv = dir / "results.csv";
   const bool piece = options.rowLast >= 0;
   const std::size_t first = piece ? static_cast<std::size_t>(options.rowFirst) : 0;
-  const std::size_t last = piece ? static_cast<std::size_t>(options.rowLast) : spec.configs.size() - 1;
+  const std::size_t last =
+      piece ? static_cast<std::size_t>(options.rowLast) : spec.configs.size() - 1;
   if (piece && (options.rowFirst < 0 || last >= spec.configs.size() || first > last))
     throw InputError("", 0, "--rows",
-                     fmt::format("rows {}..{} are not within the sweep's {} configurations (0..{})", options.rowFirst,
-                                 options.rowLast, spec.configs.size(), spec.configs.size() - 1));
-  const fs::path pieceFile = piece ? sweepPieceFile(dir, options.rowFirst, options.rowLast) : fs::path();
-  if (piece && options.skipComplete && sweepPieceComplete(spec, pieceFile, options.rowFirst, options.rowLast)) {
+                     fmt::format("rows {}..{} are not within the sweep's {} configurations (0..{})",
+                                 options.rowFirst, options.rowLast, spec.configs.size(),
+                                 spec.configs.size() - 1));
+  const fs::path pieceFile =
+      piece ? sweepPieceFile(dir, options.rowFirst, options.rowLast) : fs::path();
+  if (piece && options.skipComplete &&
+      sweepPieceComplete(spec, pieceFile, options.rowFirst, options.rowLast)) {
     if (!options.quiet) std::fprintf(stderr, "%s: complete, skipped\n", pieceFile.string().c_str());
     outcome.resultsCsv = pieceFile;
     return outcome;
@@ -527,7 +597,7 @@ SweepOutcome runSweep(const SweepSpec& spec, const fs::path& dir, const SweepOpt
     if (piece) pieceRows.push_back(rowJson(row));
     else writeFileAtomic(outcome.resultsCsv, csvOf(spec, outcome.rows));
   };
-  std::map<std::string, Film> references;  // cache file name -> film
+  std::map<std::string, Film> references;           // cache file name -> film
   std::map<fs::path, std::uint64_t> contentHashes;  // of the files the references read
   RenderOptions renderOptions;
   renderOptions.threads = spec.threads;
@@ -539,10 +609,12 @@ SweepOutcome runSweep(const SweepSpec& spec, const fs::path& dir, const SweepOpt
     SweepRow row;
     row.config = c;
     std::string label;
-    for (const SweepSetting& s : c.settings) label += fmt::format("{}{}={}", label.empty() ? "" : " ", s.key, s.display);
+    for (const SweepSetting& s : c.settings)
+      label += fmt::format("{}{}={}", label.empty() ? "" : " ", s.key, s.display);
     auto skip = [&](const std::string& note) {
       row.note = note;
-      if (!options.quiet) std::fprintf(stderr, "[%zu/%zu] %s: %s\n", n + 1, total, label.c_str(), row.note.c_str());
+      if (!options.quiet)
+        std::fprintf(stderr, "[%zu/%zu] %s: %s\n", n + 1, total, label.c_str(), row.note.c_str());
       outcome.rows.push_back(row);
       rowDone(outcome.rows.back());
     };
@@ -574,11 +646,13 @@ SweepOutcome runSweep(const SweepSpec& spec, const fs::path& dir, const SweepOpt
         if (stored != film.metadata.end() && stored->second == refKey) {
           references[refName] = std::move(film);
           cached = true;
-          if (!options.quiet) std::fprintf(stderr, "reference %s (cached)\n", refFile.string().c_str());
+          if (!options.quiet)
+            std::fprintf(stderr, "reference %s (cached)\n", refFile.string().c_str());
         }
       }
       if (!cached) {
-        if (!options.quiet) std::fprintf(stderr, "rendering the reference %s\n", refFile.string().c_str());
+        if (!options.quiet)
+          std::fprintf(stderr, "rendering the reference %s\n", refFile.string().c_str());
         CpuRenderer refRenderer(refScene);
         Film film = refRenderer.render(renderOptions);
         film.metadata[kReferenceKeyAttribute] = refKey;
@@ -614,7 +688,8 @@ SweepOutcome runSweep(const SweepSpec& spec, const fs::path& dir, const SweepOpt
       const bool uniform = scene.vulkan.mode == VulkanMode::Uniform;
       const char* precision = scene.vulkan.precision == VulkanPrecision::Fp64 ? "fp64" : "fp32";
       row.method = uniform ? fmt::format("vulkan uniform {}", precision)
-                           : fmt::format("vulkan adaptive {} {}", stats.tolerance > 0 ? "dopri5" : "rk4", precision);
+                           : fmt::format("vulkan adaptive {} {}",
+                                         stats.tolerance > 0 ? "dopri5" : "rk4", precision);
       gpu.reset();
     } else {
       CpuRenderer renderer(scene);
@@ -646,10 +721,14 @@ SweepOutcome runSweep(const SweepSpec& spec, const fs::path& dir, const SweepOpt
     writePng(compareHeatmap(row.metrics), dir / row.diffPng);
     writePng(stepsPanel(film, "STEPS PER PIXEL"), dir / row.stepsPng);
     if (!options.quiet) {
-      const std::string gpuText = std::isnan(row.gpuMsMedian) ? "" : fmt::format(" (GPU {:.3f} ms)", row.gpuMsMedian);
-      std::fprintf(stderr, "[%zu/%zu] %s: %.4f s%s median of %d, %.1f steps/px, escape error mean %.3g px, %lld fates differ\n",
-                   n + 1, total, label.c_str(), row.timeMedian, gpuText.c_str(), spec.runs, row.metrics.testStepsMean,
-                   row.metrics.escapeErrorPixels.mean, static_cast<long long>(row.metrics.fateMismatches));
+      const std::string gpuText =
+          std::isnan(row.gpuMsMedian) ? "" : fmt::format(" (GPU {:.3f} ms)", row.gpuMsMedian);
+      std::fprintf(
+          stderr,
+          "[%zu/%zu] %s: %.4f s%s median of %d, %.1f steps/px, escape error mean %.3g px, %lld fates differ\n",
+          n + 1, total, label.c_str(), row.timeMedian, gpuText.c_str(), spec.runs,
+          row.metrics.testStepsMean, row.metrics.escapeErrorPixels.mean,
+          static_cast<long long>(row.metrics.fateMismatches));
     }
     // Sweep metrics are kept without the maps (only the PNGs need them).
     row.metrics.disagreement.clear();
@@ -694,14 +773,16 @@ bool sweepPieceComplete(const SweepSpec& spec, const fs::path& file, int first, 
   try {
     const nlohmann::json j = nlohmann::json::parse(readWholeFile(file));
     return j.at("sweep_hash").get<std::string>() == sweepHash(spec) &&
-           j.at("version").get<std::string>() == BENDRAY_VERSION && j.at("first").get<int>() == first &&
-           j.at("last").get<int>() == last && j.at("rows").size() == static_cast<std::size_t>(last - first + 1);
+           j.at("version").get<std::string>() == BENDRAY_VERSION &&
+           j.at("first").get<int>() == first && j.at("last").get<int>() == last &&
+           j.at("rows").size() == static_cast<std::size_t>(last - first + 1);
   } catch (const std::exception&) {
     return false;
   }
 }
 
-SweepOutcome mergeSweepPieces(const std::vector<fs::path>& pieces, const fs::path& dir, const SweepOptions& options,
+SweepOutcome mergeSweepPieces(const std::vector<fs::path>& pieces, const fs::path& dir,
+                              const SweepOptions& options,
                               const std::function<std::string(int)>& missingNote) {
   std::vector<fs::path> files;
   std::vector<std::string> absent;
@@ -710,10 +791,12 @@ SweepOutcome mergeSweepPieces(const std::vector<fs::path>& pieces, const fs::pat
     if (fs::is_directory(p, error)) {
       std::vector<fs::path> found;
       for (const auto& e : fs::directory_iterator(p))
-        if (e.path().filename().string().starts_with("sweep-piece-") && e.path().extension() == ".json")
+        if (e.path().filename().string().starts_with("sweep-piece-") &&
+            e.path().extension() == ".json")
           found.push_back(e.path());
       std::sort(found.begin(), found.end());
-      if (found.empty()) absent.push_back(fmt::format("{} (a folder without sweep-piece-*.json)", p.string()));
+      if (found.empty())
+        absent.push_back(fmt::format("{} (a folder without sweep-piece-*.json)", p.string()));
       files.insert(files.end(), found.begin(), found.end());
     } else if (fs::is_regular_file(p, error)) {
       files.push_back(p);
@@ -722,14 +805,16 @@ SweepOutcome mergeSweepPieces(const std::vector<fs::path>& pieces, const fs::pat
     }
   }
   if (files.empty())
-    throw InputError("", 0, "", fmt::format("no sweep pieces to merge{}{}", absent.empty() ? "" : ": ",
-                                            fmt::join(absent, "; ")));
+    throw InputError("", 0, "",
+                     fmt::format("no sweep pieces to merge{}{}", absent.empty() ? "" : ": ",
+                                 fmt::join(absent, "; ")));
   std::vector<nlohmann::json> read;
   for (const fs::path& f : files) {
     try {
       read.push_back(nlohmann::json::parse(readWholeFile(f)));
       for (const char* key : {"sweep", "sweep_hash", "version", "configs", "first", "last", "rows"})
-        if (!read.back().contains(key)) throw InputError(f.string(), 0, key, "missing: not a sweep piece");
+        if (!read.back().contains(key))
+          throw InputError(f.string(), 0, key, "missing: not a sweep piece");
     } catch (const nlohmann::json::exception& e) {
       throw InputError(f.string(), 0, "", fmt::format("not a sweep piece: {}", e.what()));
     }
@@ -737,17 +822,19 @@ SweepOutcome mergeSweepPieces(const std::vector<fs::path>& pieces, const fs::pat
   const fs::path sweepFile = read.front().at("sweep").get<std::string>();
   const SweepSpec spec = loadSweep(sweepFile);
   const std::string hash = sweepHash(spec);
-  std::map<int, std::pair<const nlohmann::json*, fs::path>> rows;  // config -> row, its piece's folder
+  std::map<int, std::pair<const nlohmann::json*, fs::path>>
+      rows;  // config -> row, its piece's folder
   for (std::size_t k = 0; k < read.size(); ++k) {
     const nlohmann::json& j = read[k];
     if (j.at("version").get<std::string>() != BENDRAY_VERSION)
       throw InputError(files[k].string(), 0, "version",
-                       fmt::format("comes from another build: bendray {}, this is {}", j.at("version").get<std::string>(),
-                                   BENDRAY_VERSION));
+                       fmt::format("comes from another build: bendray {}, this is {}",
+                                   j.at("version").get<std::string>(), BENDRAY_VERSION));
     if (j.at("sweep_hash").get<std::string>() != hash)
-      throw InputError(files[k].string(), 0, "sweep_hash",
-                       fmt::format("comes from another sweep: hash {}, '{}' and its scene now hash to {}",
-                                   j.at("sweep_hash").get<std::string>(), sweepFile.string(), hash));
+      throw InputError(
+          files[k].string(), 0, "sweep_hash",
+          fmt::format("comes from another sweep: hash {}, '{}' and its scene now hash to {}",
+                      j.at("sweep_hash").get<std::string>(), sweepFile.string(), hash));
     const int first = j.at("first").get<int>();
     const nlohmann::json& list = j.at("rows");
     for (std::size_t r = 0; r < list.size(); ++r)
@@ -765,13 +852,15 @@ SweepOutcome mergeSweepPieces(const std::vector<fs::path>& pieces, const fs::pat
     }
   if (!missing.empty())
     throw InputError("", 0, "",
-                     fmt::format("{} of {} sweep configurations missing, nothing written: {}{}{}", missing.size(),
-                                 spec.configs.size(), fmt::join(missing, "; "), absent.empty() ? "" : "; not found: ",
-                                 fmt::join(absent, ", ")));
+                     fmt::format("{} of {} sweep configurations missing, nothing written: {}{}{}",
+                                 missing.size(), spec.configs.size(), fmt::join(missing, "; "),
+                                 absent.empty() ? "" : "; not found: ", fmt::join(absent, ", ")));
 
   std::error_code error;
   fs::create_directories(dir / "images", error);
-  if (error) throw RuntimeError(fmt::format("cannot create '{}': {}", (dir / "images").string(), error.message()));
+  if (error)
+    throw RuntimeError(
+        fmt::format("cannot create '{}': {}", (dir / "images").string(), error.message()));
   SweepOutcome outcome;
   outcome.resultsCsv = dir / "results.csv";
   for (const auto& [n, entry] : rows) {

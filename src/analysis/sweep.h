@@ -28,13 +28,13 @@ struct SweepConfig {
 
 struct SweepSpec {
   std::filesystem::path file;
-  std::filesystem::path scene;             // resolved against the sweep file's folder
-  int runs = 3;                            // renders per configuration (median time)
-  int threads = 0;                         // 0: all cores
-  std::vector<std::string> sceneOverrides; // `set = [...]`: applied to every render
-  std::vector<SweepSetting> reference;     // [reference]
-  std::vector<std::string> keys;           // grid keys in first-seen order (table columns)
-  std::vector<SweepConfig> configs;        // the union of each [[grid]] table's product
+  std::filesystem::path scene;              // resolved against the sweep file's folder
+  int runs = 3;                             // renders per configuration (median time)
+  int threads = 0;                          // 0: all cores
+  std::vector<std::string> sceneOverrides;  // `set = [...]`: applied to every render
+  std::vector<SweepSetting> reference;      // [reference]
+  std::vector<std::string> keys;            // grid keys in first-seen order (table columns)
+  std::vector<SweepConfig> configs;         // the union of each [[grid]] table's product
 };
 
 // Reads and checks a sweep file (InputError naming the file, line and key). Every
@@ -45,7 +45,7 @@ struct SweepRow {
   SweepConfig config;
   bool rendered = false;  // false: skipped (backend not available)
   std::string note;
-  std::string method;     // "dopri5", "rk4", ..., "vulkan adaptive rk4 fp32", "vulkan uniform fp64"
+  std::string method;  // "dopri5", "rk4", ..., "vulkan adaptive rk4 fp32", "vulkan uniform fp64"
   // Seconds of CpuRenderer::render or VulkanRenderer::render (no scene or device setup).
   double timeMedian = 0, timeMin = 0;
   // Vulkan: GPU milliseconds from timestamps (NaN for cpu rows), and the device.
@@ -67,8 +67,8 @@ struct SweepRow {
 // Error against a knob, fitted as error ~ knob^order by least squares in log-log over
 // the rows of one series (every other setting equal).
 struct OrderFit {
-  std::string key;         // integrator.step, integrator.tolerance or vulkan.uniform_step
-  std::string series;      // the other settings, "integrator.method=rk4"
+  std::string key;     // integrator.step, integrator.tolerance or vulkan.uniform_step
+  std::string series;  // the other settings, "integrator.method=rk4"
   int points = 0;
   double order = 0;
 };
@@ -89,7 +89,8 @@ struct SweepOutcome {
   std::filesystem::path resultsCsv;
 };
 
-SweepOutcome runSweep(const SweepSpec& spec, const std::filesystem::path& dir, const SweepOptions& options);
+SweepOutcome runSweep(const SweepSpec& spec, const std::filesystem::path& dir,
+                      const SweepOptions& options);
 
 // The hash of what a sweep renders: the sweep file, its scene and the files the scene
 // reads (analysis/pieces.h), as 16 hex digits.
@@ -98,20 +99,22 @@ std::string sweepHash(const SweepSpec& spec);
 // The piece file of rows first..last in `dir`.
 std::filesystem::path sweepPieceFile(const std::filesystem::path& dir, int first, int last);
 // Whether that file holds rows first..last of this sweep and build.
-bool sweepPieceComplete(const SweepSpec& spec, const std::filesystem::path& file, int first, int last);
+bool sweepPieceComplete(const SweepSpec& spec, const std::filesystem::path& file, int first,
+                        int last);
 
 // Joins the pieces (sweep-piece-*.json files, or folders holding them) into `dir`:
 // results.csv, summary.json, charts and report.html as one `bendray sweep` writes them,
 // with every piece's images copied in. Throws InputError, before writing anything,
 // naming the configurations no piece holds (`missingNote(config)` may add where its
 // task went) and any piece of another sweep or build.
-SweepOutcome mergeSweepPieces(const std::vector<std::filesystem::path>& pieces, const std::filesystem::path& dir,
-                              const SweepOptions& options,
+SweepOutcome mergeSweepPieces(const std::vector<std::filesystem::path>& pieces,
+                              const std::filesystem::path& dir, const SweepOptions& options,
                               const std::function<std::string(int config)>& missingNote = {});
 
 // The metric the order fits and the charts use: mean escape-direction error, pixels.
 inline constexpr const char* kSweepErrorColumn = "escape_px_mean";
 
-std::vector<OrderFit> fitOrders(const std::vector<SweepRow>& rows, const std::vector<std::string>& keys);
+std::vector<OrderFit> fitOrders(const std::vector<SweepRow>& rows,
+                                const std::vector<std::string>& keys);
 
 }  // namespace bendray

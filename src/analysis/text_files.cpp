@@ -18,13 +18,15 @@ std::string readWholeFile(const std::filesystem::path& file) {
 }
 
 std::string base64Encode(std::string_view bytes) {
-  static constexpr char kAlphabet[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  static constexpr char kAlphabet[] =
+      "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
   std::string out;
   out.reserve((bytes.size() + 2) / 3 * 4);
   std::size_t k = 0;
   for (; k + 2 < bytes.size(); k += 3) {
     const std::uint32_t v = (static_cast<std::uint8_t>(bytes[k]) << 16) |
-                            (static_cast<std::uint8_t>(bytes[k + 1]) << 8) | static_cast<std::uint8_t>(bytes[k + 2]);
+                            (static_cast<std::uint8_t>(bytes[k + 1]) << 8) |
+                            static_cast<std::uint8_t>(bytes[k + 2]);
     out += kAlphabet[(v >> 18) & 63];
     out += kAlphabet[(v >> 12) & 63];
     out += kAlphabet[(v >> 6) & 63];

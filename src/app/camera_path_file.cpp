@@ -35,11 +35,14 @@ CameraPath loadCameraPath(const std::filesystem::path& file, const CameraSetting
   path.interpolation = top.choice<PathInterpolation>(
       "interpolation", PathInterpolation::CatmullRom,
       {{"catmull-rom", PathInterpolation::CatmullRom}, {"linear", PathInterpolation::Linear}});
-  if (!top.has("keyframes")) top.fail("keyframes", "missing: a camera path needs at least one [[keyframes]] table");
+  if (!top.has("keyframes"))
+    top.fail("keyframes", "missing: a camera path needs at least one [[keyframes]] table");
   for (const TableReader& k : top.tableArray("keyframes")) {
     k.allowOnly({"time", "position", "look_at", "up", "fov"}, "a keyframe");
     for (const char* required : {"time", "position", "look_at"})
-      if (!k.has(required)) doc.failAtLine(k.line(), k.keyName(required), "missing (every keyframe needs time, position and look_at)");
+      if (!k.has(required))
+        doc.failAtLine(k.line(), k.keyName(required),
+                       "missing (every keyframe needs time, position and look_at)");
     CameraKeyframe key;
     key.time = k.number("time", 0);
     key.position = k.vector3("position", {});
@@ -48,7 +51,8 @@ CameraPath loadCameraPath(const std::filesystem::path& file, const CameraSetting
     key.fov = k.number("fov", defaults.fov, Range::open(0, 180));
     if (glm::length(key.lookAt - key.position) == 0)
       k.fail("look_at", "equals position: the camera looks nowhere");
-    if (glm::length(glm::cross(glm::normalize(key.lookAt - key.position), glm::normalize(key.up))) < 1e-9)
+    if (glm::length(glm::cross(glm::normalize(key.lookAt - key.position), glm::normalize(key.up))) <
+        1e-9)
       k.fail("up", "is parallel to the view direction");
     if (!path.keyframes.empty() && !(key.time > path.keyframes.back().time))
       k.fail("time", fmt::format("expected a time after the keyframe before ({} s), found {} s",

@@ -24,7 +24,9 @@ int run() {
   if (!args.heatmap.empty()) {
     std::string ext = std::filesystem::path(args.heatmap).extension().string();
     for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-    if (ext != ".png") throw InputError("", 0, "--heatmap", fmt::format("expected a .png file, found '{}'", args.heatmap));
+    if (ext != ".png")
+      throw InputError("", 0, "--heatmap",
+                       fmt::format("expected a .png file, found '{}'", args.heatmap));
   }
   const Film reference = readFilm(args.reference);
   const Film test = readFilm(args.test);
@@ -53,19 +55,24 @@ int run() {
 }  // namespace
 
 CommandSpec registerCompare(CLI::App& app) {
-  CLI::App* sub =
-      app.add_subcommand("compare", "Compare a test image with a reference (fates, colour, escape directions, hit points)");
+  CLI::App* sub = app.add_subcommand(
+      "compare",
+      "Compare a test image with a reference (fates, colour, escape directions, hit points)");
   sub->add_option("reference", args.reference, "Reference .exr (e.g. the CPU render)")->required();
   sub->add_option("test", args.test, "Test .exr")->required();
   sub->add_flag("--json", args.json, "Print the metrics as JSON");
-  sub->add_option("--heatmap", args.heatmap, "Write disagreement / colour / escape-error maps to this .png");
-  sub->add_option("--pixel-angle", args.pixelAngle,
-                  "Pixel angle in radians for escape errors (default: the bendray:pixel_angle metadata)")
+  sub->add_option("--heatmap", args.heatmap,
+                  "Write disagreement / colour / escape-error maps to this .png");
+  sub->add_option(
+         "--pixel-angle", args.pixelAngle,
+         "Pixel angle in radians for escape errors (default: the bendray:pixel_angle metadata)")
       ->check(CLI::PositiveNumber);
-  sub->add_option("--fov", args.fov, "Vertical field of view in degrees, when the images carry no pixel angle")
+  sub->add_option("--fov", args.fov,
+                  "Vertical field of view in degrees, when the images carry no pixel angle")
       ->check(CLI::Range(0.0, 180.0));
-  sub->add_option("--camera", args.camera,
-                  "Camera position X,Y,Z for hit-point errors (default: the bendray:camera_position metadata)")
+  sub->add_option(
+         "--camera", args.camera,
+         "Camera position X,Y,Z for hit-point errors (default: the bendray:camera_position metadata)")
       ->expected(3)
       ->delimiter(',');
   return {sub, &run};

@@ -46,15 +46,17 @@ int checkFrames(const SlurmJob& job) {
     for (int f = t.first; f <= t.last; ++f) {
       const fs::path file = t.pieces.at(static_cast<std::size_t>(f - t.first));
       std::error_code error;
-      const bool done = lowercaseExtension(file) == ".exr" ? pieceComplete(file, job.hash, "", std::to_string(f))
-                                                           : fs::is_regular_file(file, error);
+      const bool done = lowercaseExtension(file) == ".exr"
+                            ? pieceComplete(file, job.hash, "", std::to_string(f))
+                            : fs::is_regular_file(file, error);
       if (done) ++complete;
-      else missing.push_back(fmt::format("frame {} {} ({})", f, file.string(), job.taskNote(t.index)));
+      else
+        missing.push_back(fmt::format("frame {} {} ({})", f, file.string(), job.taskNote(t.index)));
     }
   if (!missing.empty())
     throw InputError("", 0, "",
-                     fmt::format("{} of {} frames missing: {}", missing.size(), complete + missing.size(),
-                                 fmt::join(missing, "; ")));
+                     fmt::format("{} of {} frames missing: {}", missing.size(),
+                                 complete + missing.size(), fmt::join(missing, "; ")));
   if (!args.quiet) std::fprintf(stderr, "%d frames complete\n", complete);
   std::printf("%s\n", job.output.string().c_str());
   return kExitSuccess;
@@ -69,12 +71,15 @@ int run() {
     job = readSlurmJob(args.manifest);
     kind = job->kind;
     if (job->version != BENDRAY_VERSION)
-      throw InputError(args.manifest, 0, "version",
-                       fmt::format("the job was written by bendray {}, this is {}: run the same bendray slurm command "
-                                   "with this build",
-                                   job->version, BENDRAY_VERSION));
+      throw InputError(
+          args.manifest, 0, "version",
+          fmt::format(
+              "the job was written by bendray {}, this is {}: run the same bendray slurm command "
+              "with this build",
+              job->version, BENDRAY_VERSION));
     if (pieces.empty())
-      for (const SlurmTask& t : job->tasks) pieces.insert(pieces.end(), t.pieces.begin(), t.pieces.end());
+      for (const SlurmTask& t : job->tasks)
+        pieces.insert(pieces.end(), t.pieces.begin(), t.pieces.end());
     if (output.empty()) output = job->output;
   } else {
     if (pieces.empty()) throw InputError("", 0, "PIECE", "no pieces given (or --manifest)");
@@ -97,15 +102,17 @@ int run() {
   }
   const std::string ext = lowercaseExtension(output);
   if (ext != ".exr" && ext != ".png" && ext != ".jpg" && ext != ".jpeg")
-    throw InputError("", 0, "-o", fmt::format("unsupported output '{}': expected .exr, .png or .jpg", output.string()));
+    throw InputError(
+        "", 0, "-o",
+        fmt::format("unsupported output '{}': expected .exr, .png or .jpg", output.string()));
   for (const fs::path& p : pieces)
     if (isSweepPiece(p))
       throw InputError(p.string(), 0, "", "a sweep piece among tiles: merge one kind at a time");
   const Film frame = mergeTiles(pieces, note);
   writeFilm(frame, output);
   if (!args.quiet)
-    std::fprintf(stderr, "%s: %dx%d from %zu tiles\n", output.string().c_str(), frame.width(), frame.height(),
-                 pieces.size());
+    std::fprintf(stderr, "%s: %dx%d from %zu tiles\n", output.string().c_str(), frame.width(),
+                 frame.height(), pieces.size());
   std::printf("%s\n", output.string().c_str());
   return kExitSuccess;
 }
@@ -114,10 +121,14 @@ int run() {
 
 CommandSpec registerMerge(CLI::App& app) {
   CLI::App* sub = app.add_subcommand(
-      "merge", "Join the pieces of a render (tiles) or a sweep (rows) into what one process writes");
-  sub->add_option("pieces", args.pieces, "Tiles (.exr from render --tile), or sweep pieces (folders or sweep-piece-*.json)");
+      "merge",
+      "Join the pieces of a render (tiles) or a sweep (rows) into what one process writes");
+  sub->add_option(
+      "pieces", args.pieces,
+      "Tiles (.exr from render --tile), or sweep pieces (folders or sweep-piece-*.json)");
   sub->add_option("-o,--output", args.output, "The frame (.exr, .png, .jpg) or the sweep folder");
-  sub->add_option("--manifest", args.manifest, "job.json of bendray slurm: its pieces, output and tasks");
+  sub->add_option("--manifest", args.manifest,
+                  "job.json of bendray slurm: its pieces, output and tasks");
   sub->add_flag("--no-charts", args.noCharts, "Sweeps: skip the charts and report.html");
   sub->add_flag("-q,--quiet", args.quiet, "No summary line");
   return {sub, &run};

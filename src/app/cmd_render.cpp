@@ -46,16 +46,17 @@ struct RenderArgs {
 
 // --strict: the image is written either way; its exit status says whether every pixel's
 // ray ended as it should (escaped, captured or hit).
-int strictStatus(const std::filesystem::path& out, const std::array<std::int64_t, kFateCount>& fates,
-                 std::int64_t cutShort) {
+int strictStatus(const std::filesystem::path& out,
+                 const std::array<std::int64_t, kFateCount>& fates, std::int64_t cutShort) {
   const std::int64_t budget = fates[static_cast<int>(Fate::BudgetExhausted)];
   const std::int64_t failed = fates[static_cast<int>(Fate::NumericalFailure)];
   if (!args.strict || budget + failed + cutShort == 0) return kExitSuccess;
-  std::fprintf(stderr,
-               "bendray: error: --strict: %s has %lld pixels out of step budget, %lld failed and %lld cut short "
-               "by the device\n",
-               out.string().c_str(), static_cast<long long>(budget), static_cast<long long>(failed),
-               static_cast<long long>(cutShort));
+  std::fprintf(
+      stderr,
+      "bendray: error: --strict: %s has %lld pixels out of step budget, %lld failed and %lld cut short "
+      "by the device\n",
+      out.string().c_str(), static_cast<long long>(budget), static_cast<long long>(failed),
+      static_cast<long long>(cutShort));
   return kExitRuntimeFailure;
 }
 
@@ -70,8 +71,10 @@ int repeatCount() {
     used = 0;
   }
   if (used != args.frames.size() || n < 1)
-    throw InputError("", 0, "--frames",
-                     fmt::format("expected a positive number of repeats, found '{}' (a:b ranges need --path)", args.frames));
+    throw InputError(
+        "", 0, "--frames",
+        fmt::format("expected a positive number of repeats, found '{}' (a:b ranges need --path)",
+                    args.frames));
   return n;
 }
 
@@ -86,16 +89,18 @@ void explain(const Scene& scene, const CpuRenderer* renderer) {
     int worst = 0, budget = 0;
     for (int r = 0; r < kProbeRows; ++r)
       for (int q = 0; q < kProbeColumns; ++q) {
-        const TraceResult t = renderer->tracePixel((q + 0.5) * w / kProbeColumns, (r + 0.5) * h / kProbeRows, false);
+        const TraceResult t =
+            renderer->tracePixel((q + 0.5) * w / kProbeColumns, (r + 0.5) * h / kProbeRows, false);
         total += t.steps;
         worst = std::max(worst, t.steps);
         if (t.fate == Fate::BudgetExhausted) ++budget;
       }
     const int n = kProbeColumns * kProbeRows;
-    text += fmt::format("probe rays ({}x{} grid): {:.1f} steps per ray (max {}, {} out of budget), ~{:.3g} steps for "
-                        "the {}x{} frame\n",
-                        kProbeColumns, kProbeRows, static_cast<double>(total) / n, worst, budget,
-                        static_cast<double>(total) / n * w * h * scene.render.samples, w, h);
+    text += fmt::format(
+        "probe rays ({}x{} grid): {:.1f} steps per ray (max {}, {} out of budget), ~{:.3g} steps for "
+        "the {}x{} frame\n",
+        kProbeColumns, kProbeRows, static_cast<double>(total) / n, worst, budget,
+        static_cast<double>(total) / n * w * h * scene.render.samples, w, h);
   }
   std::fputs(text.c_str(), stdout);
   std::fflush(stdout);
@@ -119,28 +124,30 @@ int runVulkan(const Scene& scene, const std::filesystem::path& out,
   stats.gpuMs = frameMs[frameMs.size() / 2];
   for (const auto& [key, value] : metadata) film.metadata[key] = value;
   writeFilm(film, out);
-  if (stats.loopCapPixels > 0) std::fprintf(stderr, "bendray: warning: %s\n", loopCapWarning(stats).c_str());
-  if (stats.invalidFatePixels > 0) std::fprintf(stderr, "bendray: warning: %s\n", invalidFateWarning(stats).c_str());
+  if (stats.loopCapPixels > 0)
+    std::fprintf(stderr, "bendray: warning: %s\n", loopCapWarning(stats).c_str());
+  if (stats.invalidFatePixels > 0)
+    std::fprintf(stderr, "bendray: warning: %s\n", invalidFateWarning(stats).c_str());
   if (args.stats || !args.quiet) {
-    std::fprintf(stderr,
-                 "%s: %dx%d, %s, vulkan %s (%s) on %s, GPU %.3f ms in %d dispatches (%.2f s wall), %lld steps (%lld rejected), "
-                 "%lld scene queries, step lanes %.0f%% busy (subgroups of %d); fates: escaped %lld, captured %lld, "
-                 "hit %lld, budget %lld, failed %lld\n",
-                 out.string().c_str(), scene.render.width, scene.render.height, toString(renderer.model()),
-                 scene.vulkan.mode == VulkanMode::Uniform ? "uniform" : "adaptive",
-                 scene.vulkan.mode == VulkanMode::Uniform ? "fixed rk4"
-                 : stats.tolerance > 0 ? fmt::format("dopri5 {:g}", stats.tolerance).c_str()
-                                       : "fixed rk4",
-                 stats.device.c_str(), stats.gpuMs,
-                 stats.tiles, stats.seconds, static_cast<long long>(stats.steps), static_cast<long long>(stats.rejected),
-                 static_cast<long long>(stats.queries),
-                 100 * stats.laneOccupancy, stats.subgroupSize, static_cast<long long>(stats.fates[0]),
-                 static_cast<long long>(stats.fates[1]), static_cast<long long>(stats.fates[2]),
-                 static_cast<long long>(stats.fates[3]),
-                 static_cast<long long>(stats.fates[4]));
+    std::fprintf(
+        stderr,
+        "%s: %dx%d, %s, vulkan %s (%s) on %s, GPU %.3f ms in %d dispatches (%.2f s wall), %lld steps (%lld rejected), "
+        "%lld scene queries, step lanes %.0f%% busy (subgroups of %d); fates: escaped %lld, captured %lld, "
+        "hit %lld, budget %lld, failed %lld\n",
+        out.string().c_str(), scene.render.width, scene.render.height, toString(renderer.model()),
+        scene.vulkan.mode == VulkanMode::Uniform ? "uniform" : "adaptive",
+        scene.vulkan.mode == VulkanMode::Uniform ? "fixed rk4"
+        : stats.tolerance > 0 ? fmt::format("dopri5 {:g}", stats.tolerance).c_str()
+                              : "fixed rk4",
+        stats.device.c_str(), stats.gpuMs, stats.tiles, stats.seconds,
+        static_cast<long long>(stats.steps), static_cast<long long>(stats.rejected),
+        static_cast<long long>(stats.queries), 100 * stats.laneOccupancy, stats.subgroupSize,
+        static_cast<long long>(stats.fates[0]), static_cast<long long>(stats.fates[1]),
+        static_cast<long long>(stats.fates[2]), static_cast<long long>(stats.fates[3]),
+        static_cast<long long>(stats.fates[4]));
     if (frameMs.size() > 1)
-      std::fprintf(stderr, "%zu frames: GPU median %.3f ms, min %.3f ms, max %.3f ms\n", frameMs.size(), stats.gpuMs,
-                   frameMs.front(), frameMs.back());
+      std::fprintf(stderr, "%zu frames: GPU median %.3f ms, min %.3f ms, max %.3f ms\n",
+                   frameMs.size(), stats.gpuMs, frameMs.front(), frameMs.back());
     std::fprintf(stderr, "pixels read back in %.3f ms (%s)\n", stats.readbackMs,
                  stats.readbackStaged ? "copied from device memory" : "mapped");
     if (!renderer.kernelStatistics().empty()) {
@@ -158,12 +165,14 @@ void checkOutputExtension(const std::filesystem::path& out) {
   std::string ext = out.extension().string();
   for (char& ch : ext) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
   if (ext != ".exr" && ext != ".png" && ext != ".jpg" && ext != ".jpeg")
-    throw InputError("", 0, "-o", fmt::format("unsupported output '{}': expected .exr, .png or .jpg", out.string()));
+    throw InputError(
+        "", 0, "-o",
+        fmt::format("unsupported output '{}': expected .exr, .png or .jpg", out.string()));
 }
 
 // One CPU render of `scene` (rows [rowBegin, rowEnd) when a tile) written to `out`.
-int runCpu(const Scene& scene, const std::filesystem::path& out, const std::map<std::string, std::string>& metadata,
-            const TileIndex* tile) {
+int runCpu(const Scene& scene, const std::filesystem::path& out,
+           const std::map<std::string, std::string>& metadata, const TileIndex* tile) {
   CpuRenderer renderer(scene);
   if (args.explain) explain(scene, &renderer);
   RenderOptions opt;
@@ -173,9 +182,10 @@ int runCpu(const Scene& scene, const std::filesystem::path& out, const std::map<
   if (tile) {
     rows = tileRows(tile->index, tile->count, scene.render.height);
     if (rows.end == rows.begin)
-      throw InputError("", 0, "--tile",
-                       fmt::format("tile {}/{} of a frame {} rows high has no rows (at most {} tiles)", tile->index,
-                                   tile->count, scene.render.height, scene.render.height));
+      throw InputError(
+          "", 0, "--tile",
+          fmt::format("tile {}/{} of a frame {} rows high has no rows (at most {} tiles)",
+                      tile->index, tile->count, scene.render.height, scene.render.height));
     opt.rowBegin = rows.begin;
     opt.rowEnd = rows.end;
   }
@@ -185,16 +195,19 @@ int runCpu(const Scene& scene, const std::filesystem::path& out, const std::map<
   if (tile) markTile(film, *tile, rows, scene.render.width, scene.render.height);
   writeFilm(film, out);
   if (!args.quiet) {
-    std::fprintf(stderr,
-                 "%s: %dx%d%s, %s, %.2f s, %lld steps, %lld segment queries; fates: escaped %lld, captured %lld, "
-                 "hit %lld, budget %lld, failed %lld\n",
-                 out.string().c_str(), scene.render.width, scene.render.height,
-                 tile ? fmt::format(" rows {}..{} (tile {}/{})", rows.begin, rows.end - 1, tile->index, tile->count).c_str()
-                      : "",
-                 toString(renderer.model()), stats.seconds, static_cast<long long>(stats.steps),
-                 static_cast<long long>(stats.segmentQueries), static_cast<long long>(stats.fates[0]),
-                 static_cast<long long>(stats.fates[1]), static_cast<long long>(stats.fates[2]),
-                 static_cast<long long>(stats.fates[3]), static_cast<long long>(stats.fates[4]));
+    std::fprintf(
+        stderr,
+        "%s: %dx%d%s, %s, %.2f s, %lld steps, %lld segment queries; fates: escaped %lld, captured %lld, "
+        "hit %lld, budget %lld, failed %lld\n",
+        out.string().c_str(), scene.render.width, scene.render.height,
+        tile ? fmt::format(" rows {}..{} (tile {}/{})", rows.begin, rows.end - 1, tile->index,
+                           tile->count)
+                   .c_str()
+             : "",
+        toString(renderer.model()), stats.seconds, static_cast<long long>(stats.steps),
+        static_cast<long long>(stats.segmentQueries), static_cast<long long>(stats.fates[0]),
+        static_cast<long long>(stats.fates[1]), static_cast<long long>(stats.fates[2]),
+        static_cast<long long>(stats.fates[3]), static_cast<long long>(stats.fates[4]));
   }
   std::printf("%s\n", out.string().c_str());
   return strictStatus(out, stats.fates, 0);
@@ -208,14 +221,17 @@ bool isExr(const std::filesystem::path& file) {
 
 // --path FILE: the frames of a camera path, one file each.
 int runPath(const std::vector<std::string>& overrides) {
-  if (!args.tile.empty()) throw InputError("", 0, "--tile", "--tile renders one frame; it does not combine with --path");
+  if (!args.tile.empty())
+    throw InputError("", 0, "--tile", "--tile renders one frame; it does not combine with --path");
   const Scene scene = loadScene(args.scene, overrides);
   const CameraPath path = loadCameraPath(args.path, scene.camera);
   const int count = path.frameCount();
-  const IndexRange range =
-      args.frames.empty() ? IndexRange{0, count - 1} : parseIndexRange(args.frames, count - 1, "--frames");
-  const std::string pattern =
-      framePattern(args.output.empty() ? std::filesystem::path(args.scene).stem().string() + "-frames" : args.output);
+  const IndexRange range = args.frames.empty()
+                               ? IndexRange{0, count - 1}
+                               : parseIndexRange(args.frames, count - 1, "--frames");
+  const std::string pattern = framePattern(
+      args.output.empty() ? std::filesystem::path(args.scene).stem().string() + "-frames"
+                          : args.output);
   checkOutputExtension(frameFile(pattern, 0));
   const std::string hash = sceneHash(scene, overrides, path.text);
   int worst = kExitSuccess;  // --strict: 1 if any frame has pixels that did not finish
@@ -225,7 +241,9 @@ int runPath(const std::vector<std::string>& overrides) {
     if (!file.parent_path().empty()) {
       std::error_code error;
       std::filesystem::create_directories(file.parent_path(), error);
-      if (error) throw RuntimeError(fmt::format("cannot create '{}': {}", file.parent_path().string(), error.message()));
+      if (error)
+        throw RuntimeError(
+            fmt::format("cannot create '{}': {}", file.parent_path().string(), error.message()));
     }
     if (args.skipComplete && isExr(file) && pieceComplete(file, hash, "", std::to_string(f))) {
       if (!args.quiet) std::fprintf(stderr, "%s: complete, skipped\n", file.string().c_str());
@@ -234,9 +252,10 @@ int runPath(const std::vector<std::string>& overrides) {
     }
     Scene frame = scene;
     frame.camera = path.at(path.frameTime(f));
-    const std::map<std::string, std::string> metadata = {{kSceneHashKey, hash},
-                                                         {kFrameKey, std::to_string(f)},
-                                                         {kFrameTimeKey, fmt::format("{:.17g}", path.frameTime(f))}};
+    const std::map<std::string, std::string> metadata = {
+        {kSceneHashKey, hash},
+        {kFrameKey, std::to_string(f)},
+        {kFrameTimeKey, fmt::format("{:.17g}", path.frameTime(f))}};
     const int status = args.backend == "vulkan" ? runVulkan(frame, file, metadata, 1)
                                                 : runCpu(frame, file, metadata, nullptr);
     worst = std::max(worst, status);
@@ -249,19 +268,23 @@ int run() {
   if (args.width > 0) overrides.push_back(fmt::format("render.width={}", args.width));
   if (args.height > 0) overrides.push_back(fmt::format("render.height={}", args.height));
   if (!args.path.empty()) return runPath(overrides);
-  std::filesystem::path out = args.output.empty()
-                                  ? std::filesystem::path(std::filesystem::path(args.scene).stem().string() + ".exr")
-                                  : std::filesystem::path(args.output);
+  std::filesystem::path out =
+      args.output.empty()
+          ? std::filesystem::path(std::filesystem::path(args.scene).stem().string() + ".exr")
+          : std::filesystem::path(args.output);
   checkOutputExtension(out);
   std::optional<TileIndex> tile;
   if (!args.tile.empty()) {
     tile = parseTile(args.tile, "--tile");
     if (!isExr(out))
-      throw InputError("", 0, "-o", fmt::format("a tile is written as .exr (it carries its window), not '{}'", out.string()));
+      throw InputError(
+          "", 0, "-o",
+          fmt::format("a tile is written as .exr (it carries its window), not '{}'", out.string()));
     if (args.backend != "cpu")
-      throw InputError("", 0, "--tile",
-                       "tiles are rendered by the CPU backend (the Vulkan renderer gives a whole frame in milliseconds; "
-                       "split an animation by --frames instead)");
+      throw InputError(
+          "", 0, "--tile",
+          "tiles are rendered by the CPU backend (the Vulkan renderer gives a whole frame in milliseconds; "
+          "split an animation by --frames instead)");
   }
   const int repeats = repeatCount();
   const Scene scene = loadScene(args.scene, overrides);
@@ -277,7 +300,9 @@ int run() {
     return runVulkan(scene, out, metadata, repeats);
   }
   if (repeats > 1)
-    throw InputError("", 0, "--frames", "--frames repeats Vulkan frames; the CPU backend renders once (use --backend vulkan)");
+    throw InputError(
+        "", 0, "--frames",
+        "--frames repeats Vulkan frames; the CPU backend renders once (use --backend vulkan)");
   return runCpu(scene, out, metadata, tile ? &*tile : nullptr);
 }
 }  // namespace
@@ -285,28 +310,40 @@ int run() {
 CommandSpec registerRender(CLI::App& app) {
   CLI::App* sub = app.add_subcommand("render", "Render a scene to an image");
   sub->add_option("scene", args.scene, "Scene file (TOML)")->required();
-  sub->add_option("-o,--output", args.output, "Output image: .exr (all AOVs) or .png/.jpg (colour)");
-  sub->add_option("--backend", args.backend, "cpu (reference) or vulkan")->check(CLI::IsMember({"cpu", "vulkan"}));
+  sub->add_option("-o,--output", args.output,
+                  "Output image: .exr (all AOVs) or .png/.jpg (colour)");
+  sub->add_option("--backend", args.backend, "cpu (reference) or vulkan")
+      ->check(CLI::IsMember({"cpu", "vulkan"}));
   sub->add_option("--width", args.width, "Override render.width")->check(CLI::PositiveNumber);
   sub->add_option("--height", args.height, "Override render.height")->check(CLI::PositiveNumber);
   sub->add_option("--set", args.sets, "Override a scene key: section.key=value (repeatable)");
-  sub->add_option("--threads", args.threads, "Worker threads (0: all cores)")->check(CLI::NonNegativeNumber);
+  sub->add_option("--threads", args.threads, "Worker threads (0: all cores)")
+      ->check(CLI::NonNegativeNumber);
   sub->add_flag("-q,--quiet", args.quiet, "No progress bar or summary");
-  sub->add_option("--device", args.device, "Vulkan device index (bendray info lists them)")->check(CLI::NonNegativeNumber);
-  sub->add_flag("--explain", args.explain, "Print the spacetime.model = \"auto\" choices and their reasoning");
-  sub->add_flag("--stats", args.stats, "Print the Vulkan GPU time and counters (even with --quiet)");
-  sub->add_option("--frames", args.frames,
-                  "With --path: frames a:b of the path (both included, from 0); else (Vulkan) render the frame N times "
-                  "and report the median GPU time");
-  sub->add_option("--tile", args.tile, "Render tile I of N row bands (I from 0) into an .exr piece (bendray merge)");
-  sub->add_option("--path", args.path, "Camera path (TOML [[keyframes]]): render its frames, -o DIR or a %04d pattern");
-  sub->add_flag("--skip-complete", args.skipComplete,
-                "Skip an .exr piece (tile, frame, render) that already exists from the same scene and build");
-  sub->add_flag("--strict", args.strict,
-                "Exit with status 1 if any pixel ran out of step budget, failed or was cut short by the device "
-                "(the image is still written)");
-  sub->footer("Exit status: 0 written; 1 runtime failure, or with --strict a written image with such pixels; "
-              "2 bad input (scene file, line and key named), nothing written.");
+  sub->add_option("--device", args.device, "Vulkan device index (bendray info lists them)")
+      ->check(CLI::NonNegativeNumber);
+  sub->add_flag("--explain", args.explain,
+                "Print the spacetime.model = \"auto\" choices and their reasoning");
+  sub->add_flag("--stats", args.stats,
+                "Print the Vulkan GPU time and counters (even with --quiet)");
+  sub->add_option(
+      "--frames", args.frames,
+      "With --path: frames a:b of the path (both included, from 0); else (Vulkan) render the frame N times "
+      "and report the median GPU time");
+  sub->add_option("--tile", args.tile,
+                  "Render tile I of N row bands (I from 0) into an .exr piece (bendray merge)");
+  sub->add_option("--path", args.path,
+                  "Camera path (TOML [[keyframes]]): render its frames, -o DIR or a %04d pattern");
+  sub->add_flag(
+      "--skip-complete", args.skipComplete,
+      "Skip an .exr piece (tile, frame, render) that already exists from the same scene and build");
+  sub->add_flag(
+      "--strict", args.strict,
+      "Exit with status 1 if any pixel ran out of step budget, failed or was cut short by the device "
+      "(the image is still written)");
+  sub->footer(
+      "Exit status: 0 written; 1 runtime failure, or with --strict a written image with such pixels; "
+      "2 bad input (scene file, line and key named), nothing written.");
   return {sub, &run};
 }
 

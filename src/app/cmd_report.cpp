@@ -19,8 +19,11 @@ int run() {
 }  // namespace
 
 CommandSpec registerReport(CLI::App& app) {
-  CLI::App* sub = app.add_subcommand("report", "Write a self-contained report.html for a sweep or profile folder");
-  sub->add_option("dir", args.dir, "Folder written by bendray sweep or bendray profile")->required()->check(CLI::ExistingDirectory);
+  CLI::App* sub = app.add_subcommand(
+      "report", "Write a self-contained report.html for a sweep or profile folder");
+  sub->add_option("dir", args.dir, "Folder written by bendray sweep or bendray profile")
+      ->required()
+      ->check(CLI::ExistingDirectory);
   return {sub, &run};
 }
 

@@ -26,7 +26,8 @@ nlohmann::json vec(const dvec3& v) { return nlohmann::json::array({v.x, v.y, v.z
 
 int run() {
   if (args.pixel.empty() == args.ray.empty())
-    throw InputError("", 0, "--pixel/--ray", "give exactly one of --pixel I,J or --ray X,Y,Z,DX,DY,DZ");
+    throw InputError("", 0, "--pixel/--ray",
+                     "give exactly one of --pixel I,J or --ray X,Y,Z,DX,DY,DZ");
   const Scene scene = loadScene(args.scene, args.sets);
   CpuRenderer renderer(scene);
   TraceResult r;
@@ -35,15 +36,16 @@ int run() {
     const std::vector<double> ij = parseNumberList(args.pixel, 2, "--pixel");
     if (ij[0] < 0 || ij[1] < 0 || ij[0] >= scene.render.width || ij[1] >= scene.render.height)
       throw InputError("", 0, "--pixel",
-                       fmt::format("pixel ({}, {}) is outside the {}x{} image", ij[0], ij[1], scene.render.width,
-                                   scene.render.height));
+                       fmt::format("pixel ({}, {}) is outside the {}x{} image", ij[0], ij[1],
+                                   scene.render.width, scene.render.height));
     const double px = std::floor(ij[0]) + 0.5, py = std::floor(ij[1]) + 0.5;
     start = renderer.camera().ray(px, py);
     r = renderer.tracePixel(px, py, args.points);
   } else {
     const std::vector<double> v = parseNumberList(args.ray, 6, "--ray");
     const dvec3 pos(v[0], v[1], v[2]), dir(v[3], v[4], v[5]);
-    if (glm::length(dir) == 0) throw InputError("", 0, "--ray", "the direction (DX,DY,DZ) must not be zero");
+    if (glm::length(dir) == 0)
+      throw InputError("", 0, "--ray", "the direction (DX,DY,DZ) must not be zero");
     try {
       start = rayFromPoint(renderer.spacetime(), pos, dir);
     } catch (const RuntimeError& e) {
@@ -60,9 +62,11 @@ int run() {
   j["segment_queries"] = r.segmentQueries;
   j["model"] = toString(renderer.model());
   j["integrator"] = toString(scene.integrator.method);
-  j["escape_direction"] = r.fate == Fate::Escaped ? vec(r.escapeDirection) : nlohmann::json(nullptr);
+  j["escape_direction"] =
+      r.fate == Fate::Escaped ? vec(r.escapeDirection) : nlohmann::json(nullptr);
   if (r.hasHit) {
-    j["hit"] = {{"object", r.hit.object}, {"point", vec(r.hit.point)}, {"normal", vec(r.hit.normal)}};
+    j["hit"] = {
+        {"object", r.hit.object}, {"point", vec(r.hit.point)}, {"normal", vec(r.hit.normal)}};
     if (r.hit.object >= 0 && r.hit.object < static_cast<int>(scene.objects.size()))
       j["hit"]["name"] = scene.objects[static_cast<std::size_t>(r.hit.object)].name;
   } else {
@@ -74,7 +78,8 @@ int run() {
   j["E"] = photonEnergy(start);
   j["Lz"] = photonAngularMomentum(st, start, st.masses().empty() ? -1 : 0);
   if (st.masses().size() == 1 && st.kind() == ModelKind::Kerr) j["Q"] = carterConstant(st, start);
-  j["final_position"] = r.hasHit ? vec(r.hit.point) : vec(dvec3(r.state.x.y, r.state.x.z, r.state.x.w));
+  j["final_position"] =
+      r.hasHit ? vec(r.hit.point) : vec(dvec3(r.state.x.y, r.state.x.z, r.state.x.w));
   j["path_length"] = r.pathLength;
   if (args.points) {
     nlohmann::json pts = nlohmann::json::array();
@@ -87,14 +92,16 @@ int run() {
   }
   std::printf("fate            %s\n", toString(r.fate));
   if (!r.reason.empty()) std::printf("reason          %s\n", r.reason.c_str());
-  std::printf("model           %s, %s\n", toString(renderer.model()), toString(scene.integrator.method));
-  std::printf("steps           %d accepted, %d rejected, %d segment queries\n", r.steps, r.rejectedSteps,
-              r.segmentQueries);
+  std::printf("model           %s, %s\n", toString(renderer.model()),
+              toString(scene.integrator.method));
+  std::printf("steps           %d accepted, %d rejected, %d segment queries\n", r.steps,
+              r.rejectedSteps, r.segmentQueries);
   if (r.fate == Fate::Escaped)
-    std::printf("escape          (%.9f, %.9f, %.9f)\n", r.escapeDirection.x, r.escapeDirection.y, r.escapeDirection.z);
+    std::printf("escape          (%.9f, %.9f, %.9f)\n", r.escapeDirection.x, r.escapeDirection.y,
+                r.escapeDirection.z);
   if (r.hasHit)
-    std::printf("hit             object %d at (%.6f, %.6f, %.6f)\n", r.hit.object, r.hit.point.x, r.hit.point.y,
-                r.hit.point.z);
+    std::printf("hit             object %d at (%.6f, %.6f, %.6f)\n", r.hit.object, r.hit.point.x,
+                r.hit.point.y, r.hit.point.z);
   if (r.fate == Fate::Captured) std::printf("captured by     mass %d\n", r.capturedBy);
   std::printf("constraint max  %.3e\n", r.constraintMax);
   std::printf("E               %.12g\n", j["E"].get<double>());
@@ -108,10 +115,12 @@ int run() {
 }  // namespace
 
 CommandSpec registerTrace(CLI::App& app) {
-  CLI::App* sub = app.add_subcommand("trace", "Trace one ray and report its fate, steps and invariants");
+  CLI::App* sub =
+      app.add_subcommand("trace", "Trace one ray and report its fate, steps and invariants");
   sub->add_option("scene", args.scene, "Scene file (TOML)")->required();
   sub->add_option("--pixel", args.pixel, "Pixel I,J (column from the left, row from the top)");
-  sub->add_option("--ray", args.ray, "Start X,Y,Z and world direction DX,DY,DZ (static observer's frame)");
+  sub->add_option("--ray", args.ray,
+                  "Start X,Y,Z and world direction DX,DY,DZ (static observer's frame)");
   sub->add_option("--set", args.sets, "Override a scene key: section.key=value (repeatable)");
   sub->add_flag("--json", args.json, "Machine-readable output");
   sub->add_flag("--points", args.points, "Also list the position after every step");

@@ -34,7 +34,8 @@ int runSelectedCommand(CLI::App&) {
   throw InputError("", 0, "", "no command given (try --help)");
 }
 
-std::vector<double> parseNumberList(const std::string& text, std::size_t count, const std::string& option) {
+std::vector<double> parseNumberList(const std::string& text, std::size_t count,
+                                    const std::string& option) {
   std::vector<double> out;
   std::stringstream ss(text);
   std::string item;
@@ -45,11 +46,13 @@ std::vector<double> parseNumberList(const std::string& text, std::size_t count, 
       if (used != item.size() || !std::isfinite(v)) throw std::invalid_argument(item);
       out.push_back(v);
     } catch (const std::exception&) {
-      throw InputError("", 0, option, fmt::format("expected {} comma-separated numbers, found '{}'", count, text));
+      throw InputError("", 0, option,
+                       fmt::format("expected {} comma-separated numbers, found '{}'", count, text));
     }
   }
   if (out.size() != count)
-    throw InputError("", 0, option, fmt::format("expected {} comma-separated numbers, found '{}'", count, text));
+    throw InputError("", 0, option,
+                     fmt::format("expected {} comma-separated numbers, found '{}'", count, text));
   return out;
 }
 

@@ -30,6 +30,7 @@ CommandSpec registerSlurm(CLI::App& app);
 
 // Parses "A,B" or "A,B,C,..." numbers for --pixel and --ray; throws InputError naming
 // the option.
-std::vector<double> parseNumberList(const std::string& text, std::size_t count, const std::string& option);
+std::vector<double> parseNumberList(const std::string& text, std::size_t count,
+                                    const std::string& option);
 
 }  // namespace bendray

@@ -16,7 +16,8 @@ std::string lastLine(const std::string& text) {
   std::size_t end = text.size();
   while (end > 0 && (text[end - 1] == '\n' || text[end - 1] == '\r' || text[end - 1] == ' ')) --end;
   const std::size_t begin = text.rfind('\n', end == 0 ? 0 : end - 1);
-  std::string line = text.substr(begin == std::string::npos ? 0 : begin + 1, end - (begin == std::string::npos ? 0 : begin + 1));
+  std::string line = text.substr(begin == std::string::npos ? 0 : begin + 1,
+                                 end - (begin == std::string::npos ? 0 : begin + 1));
   if (line.size() > 240) line = line.substr(0, 237) + "...";
   return line;
 }
@@ -39,9 +40,11 @@ std::string SlurmJob::taskNote(int index) const {
   const fs::path log = logDir() / (id + ".log");
   std::error_code error;
   if (!fs::is_regular_file(log, error))
-    return fmt::format("Slurm task {} left no log {}: cancelled before it started, or still queued", id, log.string());
+    return fmt::format("Slurm task {} left no log {}: cancelled before it started, or still queued",
+                       id, log.string());
   const std::string tail = lastLine(readWholeFile(log));
-  return fmt::format("Slurm task {} did not finish it; its log {} ends: '{}'", id, log.string(), tail);
+  return fmt::format("Slurm task {} did not finish it; its log {} ends: '{}'", id, log.string(),
+                     tail);
 }
 
 nlohmann::json toJson(const SlurmJob& job) {
@@ -49,13 +52,18 @@ nlohmann::json toJson(const SlurmJob& job) {
   for (const SlurmTask& t : job.tasks) {
     std::vector<std::string> pieces;
     for (const fs::path& p : t.pieces) pieces.push_back(p.string());
-    tasks.push_back({{"index", t.index}, {"what", t.what}, {"first", t.first}, {"last", t.last}, {"pieces", pieces}});
+    tasks.push_back({{"index", t.index},
+                     {"what", t.what},
+                     {"first", t.first},
+                     {"last", t.last},
+                     {"pieces", pieces}});
   }
   nlohmann::json submissions = nlohmann::json::array();
   for (const SlurmSubmission& s : job.submissions)
-    submissions.push_back({{"array_job", s.arrayJob}, {"tasks", s.tasks}, {"merge_job", s.mergeJob}});
-  return {{"kind", job.kind},       {"dir", job.dir.string()},     {"output", job.output.string()},
-          {"hash", job.hash},       {"version", job.version},      {"tasks", tasks},
+    submissions.push_back(
+        {{"array_job", s.arrayJob}, {"tasks", s.tasks}, {"merge_job", s.mergeJob}});
+  return {{"kind", job.kind},          {"dir", job.dir.string()}, {"output", job.output.string()},
+          {"hash", job.hash},          {"version", job.version},  {"tasks", tasks},
           {"submissions", submissions}};
 }
 
@@ -68,7 +76,8 @@ SlurmJob readSlurmJob(const fs::path& manifest) {
     key = "kind";
     job.kind = j.at("kind").get<std::string>();
     if (job.kind != "tiles" && job.kind != "frames" && job.kind != "sweep")
-      throw InputError(manifest.string(), 0, "kind", fmt::format("expected tiles, frames or sweep, found '{}'", job.kind));
+      throw InputError(manifest.string(), 0, "kind",
+                       fmt::format("expected tiles, frames or sweep, found '{}'", job.kind));
     key = "dir";
     job.dir = j.at("dir").get<std::string>();
     key = "output";
@@ -96,7 +105,8 @@ SlurmJob readSlurmJob(const fs::path& manifest) {
       job.submissions.push_back(std::move(sub));
     }
   } catch (const nlohmann::json::exception& e) {
-    throw InputError(manifest.string(), 0, key, fmt::format("not a bendray slurm job file: {}", e.what()));
+    throw InputError(manifest.string(), 0, key,
+                     fmt::format("not a bendray slurm job file: {}", e.what()));
   }
   return job;
 }

@@ -13,10 +13,10 @@
 namespace bendray {
 
 struct SlurmTask {
-  int index = 0;                                // the array task id
-  std::string what;                             // "tile 2/4", "frames 3..5", "configurations 0..1"
-  int first = 0, last = 0;                      // tile index, frames or sweep rows (both included)
-  std::vector<std::filesystem::path> pieces;    // the files it writes
+  int index = 0;                              // the array task id
+  std::string what;                           // "tile 2/4", "frames 3..5", "configurations 0..1"
+  int first = 0, last = 0;                    // tile index, frames or sweep rows (both included)
+  std::vector<std::filesystem::path> pieces;  // the files it writes
 };
 
 struct SlurmSubmission {
@@ -26,10 +26,10 @@ struct SlurmSubmission {
 };
 
 struct SlurmJob {
-  std::string kind;                 // "tiles", "frames" or "sweep"
-  std::filesystem::path dir;        // the job folder
-  std::filesystem::path output;     // merged image, frame pattern, or sweep folder
-  std::string hash;                 // of the scene (and path) or sweep
+  std::string kind;              // "tiles", "frames" or "sweep"
+  std::filesystem::path dir;     // the job folder
+  std::filesystem::path output;  // merged image, frame pattern, or sweep folder
+  std::string hash;              // of the scene (and path) or sweep
   std::string version;
   std::vector<SlurmTask> tasks;
   std::vector<SlurmSubmission> submissions;

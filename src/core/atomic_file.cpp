@@ -32,7 +32,8 @@ AtomicFile::AtomicFile(std::filesystem::path target) : target_(std::move(target)
   const std::string ext = target_.extension().string();
   const std::string name = fmt::format(".{}.tmp.XXXXXX{}", target_.stem().string(), ext);
   const std::string pattern =
-      (target_.parent_path().empty() ? std::filesystem::path(name) : target_.parent_path() / name).string();
+      (target_.parent_path().empty() ? std::filesystem::path(name) : target_.parent_path() / name)
+          .string();
   std::vector<char> buffer(pattern.begin(), pattern.end());
   buffer.push_back('\0');
   fd_ = ::mkostemps(buffer.data(), static_cast<int>(ext.size()), O_CLOEXEC);
@@ -67,8 +68,8 @@ void AtomicFile::write(std::string_view bytes) {
     if (n < 0 && errno == EINTR) continue;
     if (n <= 0) {
       const int error = n < 0 ? errno : EIO;
-      throw RuntimeError(fmt::format("cannot write '{}' ({} of {} bytes written): {}", target_.string(), written,
-                                     bytes.size(), reason(error)));
+      throw RuntimeError(fmt::format("cannot write '{}' ({} of {} bytes written): {}",
+                                     target_.string(), written, bytes.size(), reason(error)));
     }
     written += static_cast<std::size_t>(n);
   }
@@ -79,8 +80,8 @@ void AtomicFile::commit() {
   auto fail = [&](const char* what, int error) {
     const std::string temporary = temporary_.string();
     discard();
-    throw RuntimeError(fmt::format("cannot write '{}': {} '{}': {}", target_.string(), what, temporary,
-                                   reason(error)));
+    throw RuntimeError(fmt::format("cannot write '{}': {} '{}': {}", target_.string(), what,
+                                   temporary, reason(error)));
   };
   // mkstemps creates 0600; an output gets the permissions of an ordinary new file.
   const mode_t mask = ::umask(0);
@@ -103,8 +104,8 @@ void AtomicFile::commit() {
   const int error = errno;
   ::close(dirFd);
   if (synced != 0)
-    throw RuntimeError(fmt::format("wrote '{}' but cannot flush its directory '{}': {}", target_.string(),
-                                   dir.string(), reason(error)));
+    throw RuntimeError(fmt::format("wrote '{}' but cannot flush its directory '{}': {}",
+                                   target_.string(), dir.string(), reason(error)));
 }
 
 void writeFileAtomic(const std::filesystem::path& file, std::string_view bytes) {

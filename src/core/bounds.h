@@ -21,10 +21,13 @@ struct Bounds3 {
 
   bool empty() const { return lower.x > upper.x || lower.y > upper.y || lower.z > upper.z; }
   void extend(const Vec& p) { lower = glm::min(lower, p), upper = glm::max(upper, p); }
-  void extend(const Bounds3& b) { lower = glm::min(lower, b.lower), upper = glm::max(upper, b.upper); }
+  void extend(const Bounds3& b) {
+    lower = glm::min(lower, b.lower), upper = glm::max(upper, b.upper);
+  }
   // Corner c of 8: bit 0 picks upper.x, bit 1 upper.y, bit 2 upper.z.
   Vec corner(int c) const {
-    return Vec((c & 1) ? upper.x : lower.x, (c & 2) ? upper.y : lower.y, (c & 4) ? upper.z : lower.z);
+    return Vec((c & 1) ? upper.x : lower.x, (c & 2) ? upper.y : lower.y,
+               (c & 4) ? upper.z : lower.z);
   }
 };
 

@@ -15,11 +15,8 @@ std::string formatInputError(const std::string& file, int line, const std::strin
 }  // namespace
 
 InputError::InputError(std::string file, int line, std::string key, const std::string& what)
-    : std::runtime_error(formatInputError(file, line, key, what)),
-      file_(std::move(file)),
-      line_(line),
-      key_(std::move(key)),
-      detail_(what) {}
+    : std::runtime_error(formatInputError(file, line, key, what)), file_(std::move(file)),
+      line_(line), key_(std::move(key)), detail_(what) {}
 
 void checkFailed(const char* expr, const char* file, int line, const std::string& msg) {
   std::fprintf(stderr, "bendray: internal check failed: %s (%s:%d): %s\n", expr, file, line,

@@ -43,7 +43,7 @@ inline constexpr int kExitBadInput = 2;
 
 }  // namespace bendray
 
-#define BENDRAY_CHECK(expr, msg)                                              \
-  do {                                                                        \
-    if (!(expr)) ::bendray::checkFailed(#expr, __FILE__, __LINE__, (msg));   \
+#define BENDRAY_CHECK(expr, msg)                                           \
+  do {                                                                     \
+    if (!(expr)) ::bendray::checkFailed(#expr, __FILE__, __LINE__, (msg)); \
   } while (0)

@@ -47,7 +47,9 @@ struct Frame {
     f.e2 = dvec3(b, sign + f.e3.y * f.e3.y * a, -f.e3.y);
     return f;
   }
-  dvec3 toLocal(const dvec3& v) const { return {glm::dot(e1, v), glm::dot(e2, v), glm::dot(e3, v)}; }
+  dvec3 toLocal(const dvec3& v) const {
+    return {glm::dot(e1, v), glm::dot(e2, v), glm::dot(e3, v)};
+  }
   dvec3 toWorld(const dvec3& v) const { return e1 * v.x + e2 * v.y + e3 * v.z; }
 };
 

@@ -10,9 +10,9 @@
 #include <tbb/parallel_for.h>
 
 #include <atomic>
-#include <utility>
 #include <chrono>
 #include <optional>
+#include <utility>
 #include <vector>
 
 namespace bendray {
@@ -29,9 +29,7 @@ double toUnit(std::uint64_t x) { return shared::unitFromBits53(x); }
 CpuRenderer::CpuRenderer(const Scene& scene) : CpuRenderer(makeRenderSetup(scene)) {}
 
 CpuRenderer::CpuRenderer(RenderSetup setup)
-    : scene_(std::move(setup.scene)),
-      model_(setup.model),
-      spacetime_(std::move(setup.spacetime)),
+    : scene_(std::move(setup.scene)), model_(setup.model), spacetime_(std::move(setup.spacetime)),
       camera_(std::move(setup.camera)) {
   if (!scene_.objects.empty()) geometry_ = std::make_unique<EmbreeScene>(scene_);
   background_ = makeBackground(scene_.background, scene_.file);
@@ -40,7 +38,8 @@ CpuRenderer::CpuRenderer(RenderSetup setup)
   traceOptions_.intersector = geometry_.get();
   // Segment tolerance: the scene's, or derived from the pixel footprint.
   const double tol = scene_.integrator.segmentTolerance;
-  traceOptions_.segmentTolerance = tol > 0 ? tol : footprintSegmentTolerance(scene_, *spacetime_, *camera_);
+  traceOptions_.segmentTolerance =
+      tol > 0 ? tol : footprintSegmentTolerance(scene_, *spacetime_, *camera_);
 }
 
 TraceResult CpuRenderer::tracePixel(double px, double py, bool recordPath) const {
@@ -49,7 +48,8 @@ TraceResult CpuRenderer::tracePixel(double px, double py, bool recordPath) const
   return traceGeodesic(*spacetime_, camera_->ray(px, py), opt);
 }
 
-TraceResult CpuRenderer::traceFrom(const dvec3& position, const dvec3& direction, bool recordPath) const {
+TraceResult CpuRenderer::traceFrom(const dvec3& position, const dvec3& direction,
+                                   bool recordPath) const {
   TraceOptions opt = traceOptions_;
   opt.recordPath = recordPath;
   return traceGeodesic(*spacetime_, rayFromPoint(*spacetime_, position, direction), opt);
@@ -125,7 +125,8 @@ dvec3 CpuRenderer::shade(const TraceResult& r, int depth, Counters& c) const {
       const double eps = 1e-6 * std::max(1.0, glm::length(p)) + 1e-9;
       TraceResult next;
       try {
-        next = traceGeodesic(*spacetime_, rayFromPoint(*spacetime_, p + n * eps, refl), traceOptions_);
+        next =
+            traceGeodesic(*spacetime_, rayFromPoint(*spacetime_, p + n * eps, refl), traceOptions_);
       } catch (const RuntimeError&) {
         return dvec3(0.0);
       }
@@ -141,8 +142,9 @@ dvec3 CpuRenderer::shade(const TraceResult& r, int depth, Counters& c) const {
 dvec2 CpuRenderer::samplePosition(int i, int j, int s) const {
   double jx = 0.5, jy = 0.5;
   if (scene_.render.samples > 1) {
-    const std::uint64_t key = splitmix64(scene_.render.seed ^ splitmix64(static_cast<std::uint64_t>(j) * 65536u + i) ^
-                                         (static_cast<std::uint64_t>(s) << 40));
+    const std::uint64_t key =
+        splitmix64(scene_.render.seed ^ splitmix64(static_cast<std::uint64_t>(j) * 65536u + i) ^
+                   (static_cast<std::uint64_t>(s) << 40));
     jx = toUnit(splitmix64(key));
     jy = toUnit(splitmix64(key + 1));
   }
@@ -176,12 +178,14 @@ PixelResult CpuRenderer::renderPixel(const TraceResult* primary, Counters& c) co
 Film CpuRenderer::render(const RenderOptions& options, RenderStats* stats) {
   const int w = scene_.render.width, samples = scene_.render.samples;
   const int y0Frame = std::clamp(options.rowBegin, 0, scene_.render.height);
-  const int y1Frame = options.rowEnd > 0 ? std::clamp(options.rowEnd, y0Frame, scene_.render.height) : scene_.render.height;
+  const int y1Frame = options.rowEnd > 0 ? std::clamp(options.rowEnd, y0Frame, scene_.render.height)
+                                         : scene_.render.height;
   const int h = y1Frame - y0Frame;  // the band's rows; film row j is frame row y0Frame + j
   Film film(w, h);
   std::optional<tbb::global_control> limit;
   if (options.threads > 0)
-    limit.emplace(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(options.threads));
+    limit.emplace(tbb::global_control::max_allowed_parallelism,
+                  static_cast<std::size_t>(options.threads));
   constexpr int kTile = 16;
   const int tilesX = (w + kTile - 1) / kTile, tilesY = (h + kTile - 1) / kTile;
   Progress progress("rendering", static_cast<std::int64_t>(w) * h, options.quiet);
@@ -213,8 +217,8 @@ Film CpuRenderer::render(const RenderOptions& options, RenderStats* stats) {
                   starts.push_back(camera_->ray(at.x, at.y));
                 }
             primary.resize(starts.size());
-            traceGeodesics(*spacetime_, starts.data(), static_cast<int>(starts.size()), traceOptions_,
-                           primary.data());
+            traceGeodesics(*spacetime_, starts.data(), static_cast<int>(starts.size()),
+                           traceOptions_, primary.data());
             std::size_t k = 0;
             for (int j = y0; j < y1; ++j)
               for (int i = x0; i < x1; ++i, k += static_cast<std::size_t>(samples))
@@ -228,7 +232,8 @@ Film CpuRenderer::render(const RenderOptions& options, RenderStats* stats) {
       tbb::simple_partitioner());
   progress.finish();
   if (interrupted || interruptFlag()) throw RuntimeError("interrupted");
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
   RenderStats st;
   st.seconds = seconds;
@@ -237,7 +242,8 @@ Film CpuRenderer::render(const RenderOptions& options, RenderStats* stats) {
   st.steps = steps;
   st.segmentQueries = queries;
   const auto& fates = film.plane(Aov::Fate);
-  for (float f : fates) ++st.fates[static_cast<std::size_t>(std::clamp(static_cast<int>(f), 0, kFateCount - 1))];
+  for (float f : fates)
+    ++st.fates[static_cast<std::size_t>(std::clamp(static_cast<int>(f), 0, kFateCount - 1))];
   film.metadata["bendray:backend"] = "cpu";
   film.metadata["bendray:model"] = toString(model_);
   film.metadata["bendray:integrator"] = toString(scene_.integrator.method);
@@ -248,7 +254,8 @@ Film CpuRenderer::render(const RenderOptions& options, RenderStats* stats) {
   film.metadata["bendray:pixel_angle"] = fmt::format("{:.17g}", camera_->pixelAngle());
   film.metadata["bendray:fov"] = fmt::format("{:.17g}", scene_.camera.fov);
   const dvec3& cam = scene_.camera.position;
-  film.metadata["bendray:camera_position"] = fmt::format("{:.17g},{:.17g},{:.17g}", cam.x, cam.y, cam.z);
+  film.metadata["bendray:camera_position"] =
+      fmt::format("{:.17g},{:.17g},{:.17g}", cam.x, cam.y, cam.z);
   film.metadata["bendray:samples"] = std::to_string(scene_.render.samples);
   if (!scene_.file.empty()) film.metadata["bendray:scene"] = scene_.file.filename().string();
   if (stats) *stats = st;

@@ -28,9 +28,9 @@ struct RenderOptions {
 struct RenderStats {
   double seconds = 0;
   std::int64_t primaryRays = 0;
-  std::int64_t rays = 0;            // primary, shadow and reflected geodesics
-  std::int64_t steps = 0;           // accepted integration steps, all rays
-  std::int64_t segmentQueries = 0;  // Embree queries, all rays
+  std::int64_t rays = 0;                         // primary, shadow and reflected geodesics
+  std::int64_t steps = 0;                        // accepted integration steps, all rays
+  std::int64_t segmentQueries = 0;               // Embree queries, all rays
   std::array<std::int64_t, kFateCount> fates{};  // of the pixels (first sample)
 };
 

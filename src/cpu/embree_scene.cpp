@@ -18,8 +18,8 @@
 
 #include <algorithm>
 #include <array>
-#include <cstddef>
 #include <cmath>
+#include <cstddef>
 #include <limits>
 #include <mutex>
 
@@ -28,11 +28,11 @@ namespace bendray {
 enum class AnalyticKind { Sphere, Plane, ThinDisk, SdfDisk };
 
 struct EmbreeScene::TriangleData {
-  const float* vertices = nullptr;   // Embree's vertex buffer, xyz per vertex
-  const unsigned* indices = nullptr; // Embree's index buffer, 3 per triangle
-  std::vector<vec3> normals;         // per vertex (same space as the vertices), or empty
-  bool mirrored = false;             // world mesh with det(transform) < 0: flip the
-                                     // winding normal so it stays M^-T n (outward)
+  const float* vertices = nullptr;    // Embree's vertex buffer, xyz per vertex
+  const unsigned* indices = nullptr;  // Embree's index buffer, 3 per triangle
+  std::vector<vec3> normals;          // per vertex (same space as the vertices), or empty
+  bool mirrored = false;              // world mesh with det(transform) < 0: flip the
+                                      // winding normal so it stays M^-T n (outward)
 };
 
 struct EmbreeScene::InstanceTransform {
@@ -42,21 +42,21 @@ struct EmbreeScene::InstanceTransform {
 
 struct EmbreeScene::AnalyticData {
   AnalyticKind kind = AnalyticKind::Sphere;
-  dvec3 center{0.0};   // sphere centre, plane point, disk centre (the mass's position)
-  Frame frame;         // plane and disks: e3 is the normal / the mass's axis
-  double radius = 1;   // sphere radius; disks: outer radius
-  double inner = 0;    // disks: inner radius
+  dvec3 center{0.0};         // sphere centre, plane point, disk centre (the mass's position)
+  Frame frame;               // plane and disks: e3 is the normal / the mass's axis
+  double radius = 1;         // sphere radius; disks: outer radius
+  double inner = 0;          // disks: inner radius
   double halfThickness = 0;  // sdf disk
-  RTCBounds bounds{};  // float bounds handed to Embree
+  RTCBounds bounds{};        // float bounds handed to Embree
 };
 
 struct EmbreeScene::NearEntry {
   AnalyticKind kind = AnalyticKind::Sphere;
   bool triangles = false;  // mesh: box test only
   Bounds3d box;
-  dvec3 center{0.0};       // sphere centre, plane point, disk centre
-  dvec3 normal{0.0};       // plane normal, disk axis
-  double radius = 0;       // sphere radius
+  dvec3 center{0.0};         // sphere centre, plane point, disk centre
+  dvec3 normal{0.0};         // plane normal, disk axis
+  double radius = 0;         // sphere radius
   double halfThickness = 0;  // disks (0 for a thin disk)
 };
 
@@ -69,8 +69,8 @@ struct QueryContext {
   RTCIntersectContext embree;
   dvec3 origin{0.0};
   dvec3 dir{0.0};
-  double tMax = 0;      // the segment's exact end
-  double bestT = -1;    // t of the last analytic hit written into the ray (double)
+  double tMax = 0;    // the segment's exact end
+  double bestT = -1;  // t of the last analytic hit written into the ray (double)
 };
 static_assert(offsetof(QueryContext, embree) == 0);
 
@@ -110,7 +110,8 @@ bool boxesOverlap(const dvec3& lo1, const dvec3& hi1, const dvec3& lo2, const dv
 // direction are rounded from the double ray still reaches every callback the double ray
 // needs (float rounding moves the ray by ~6e-8 (|origin| + t)).
 RTCBounds toEmbreeBounds(const dvec3& lower, const dvec3& upper) {
-  const double magnitude = std::max({glm::length(lower), glm::length(upper), glm::length(upper - lower)});
+  const double magnitude =
+      std::max({glm::length(lower), glm::length(upper), glm::length(upper - lower)});
   const double pad = 1e-6 * magnitude;
   const auto down = [](double x) {
     float f = static_cast<float>(x);
@@ -141,17 +142,15 @@ double azimuthFraction(const Frame& frame, const dvec3& offset) {
   return phi < 0 ? phi / (2 * kPi) + 1 : phi / (2 * kPi);
 }
 
-bool intersectSphere(const EmbreeScene::AnalyticData& s, const dvec3& o, const dvec3& d, double tNear,
-                     double tFar, AnalyticHit& hit) {
+bool intersectSphere(const EmbreeScene::AnalyticData& s, const dvec3& o, const dvec3& d,
+                     double tNear, double tFar, AnalyticHit& hit) {
   double t0, t1;
   if (!sphereRoots(o, d, s.center, s.radius, t0, t1)) return false;
   double t;
-  if (t0 > tNear && t0 <= tFar)
-    t = t0;
+  if (t0 > tNear && t0 <= tFar) t = t0;
   else if (t1 > tNear && t1 <= tFar)
     t = t1;  // the origin is inside (or t0 is before tnear): the far side
-  else
-    return false;
+  else return false;
   hit.t = t;
   hit.normal = glm::normalize(o + t * d - s.center);  // outward
   hit.u = azimuthFraction(s.frame, hit.normal);
@@ -159,8 +158,8 @@ bool intersectSphere(const EmbreeScene::AnalyticData& s, const dvec3& o, const d
   return true;
 }
 
-bool intersectPlane(const EmbreeScene::AnalyticData& p, const dvec3& o, const dvec3& d, double tNear,
-                    double tFar, AnalyticHit& hit) {
+bool intersectPlane(const EmbreeScene::AnalyticData& p, const dvec3& o, const dvec3& d,
+                    double tNear, double tFar, AnalyticHit& hit) {
   double t;
   if (!planeCrossing(p.center, p.frame.e3, o, d, tNear, tFar, t)) return false;
   const dvec3 x = o + t * d;
@@ -173,8 +172,8 @@ bool intersectPlane(const EmbreeScene::AnalyticData& p, const dvec3& o, const dv
   return true;
 }
 
-bool intersectThinDisk(const EmbreeScene::AnalyticData& disk, const dvec3& o, const dvec3& d, double tNear,
-                       double tFar, AnalyticHit& hit) {
+bool intersectThinDisk(const EmbreeScene::AnalyticData& disk, const dvec3& o, const dvec3& d,
+                       double tNear, double tFar, AnalyticHit& hit) {
   double t;
   if (!planeCrossing(disk.center, disk.frame.e3, o, d, tNear, tFar, t)) return false;
   dvec3 offset = o + t * d - disk.center;
@@ -201,8 +200,8 @@ SdfValue sdfDisk(const EmbreeScene::AnalyticData& disk, const dvec3& local) {
   return v;
 }
 
-bool intersectSdfDisk(const EmbreeScene::AnalyticData& disk, const dvec3& o, const dvec3& d, double tNear,
-                      double tFar, AnalyticHit& hit) {
+bool intersectSdfDisk(const EmbreeScene::AnalyticData& disk, const dvec3& o, const dvec3& d,
+                      double tNear, double tFar, AnalyticHit& hit) {
   // The ray in the mass's frame; the solid lies inside ball and slab, so march only on
   // the part of the ray inside both (found exactly). That keeps the march short: the
   // slab is thin, and what is left to find by tracing is the surface itself.
@@ -261,8 +260,8 @@ bool intersectSdfDisk(const EmbreeScene::AnalyticData& disk, const dvec3& o, con
   return true;
 }
 
-bool intersectAnalytic(const EmbreeScene::AnalyticData& data, const dvec3& o, const dvec3& d, double tNear,
-                       double tFar, AnalyticHit& hit) {
+bool intersectAnalytic(const EmbreeScene::AnalyticData& data, const dvec3& o, const dvec3& d,
+                       double tNear, double tFar, AnalyticHit& hit) {
   switch (data.kind) {
     case AnalyticKind::Sphere: return intersectSphere(data, o, d, tNear, tFar, hit);
     case AnalyticKind::Plane: return intersectPlane(data, o, d, tNear, tFar, hit);
@@ -279,7 +278,8 @@ dvec3 analyticNormal(const EmbreeScene::AnalyticData& data, const dvec3& point) 
     case AnalyticKind::Plane:
     case AnalyticKind::ThinDisk: return data.frame.e3;
     case AnalyticKind::SdfDisk:
-      return glm::normalize(data.frame.toWorld(sdfDisk(data, data.frame.toLocal(point - data.center)).normal));
+      return glm::normalize(
+          data.frame.toWorld(sdfDisk(data, data.frame.toLocal(point - data.center)).normal));
   }
   return data.frame.e3;
 }
@@ -333,7 +333,8 @@ void analyticIntersect(const RTCIntersectFunctionNArguments* args) {
 // r sqrt(1 - n_i^2) + h |n_i| per axis (the rim's extent plus the slab's).
 dvec3 diskHalfExtent(const dvec3& n, double r, double h) {
   dvec3 e;
-  for (int i = 0; i < 3; ++i) e[i] = r * std::sqrt(std::max(0.0, 1.0 - n[i] * n[i])) + h * std::abs(n[i]);
+  for (int i = 0; i < 3; ++i)
+    e[i] = r * std::sqrt(std::max(0.0, 1.0 - n[i] * n[i])) + h * std::abs(n[i]);
   return e;
 }
 
@@ -355,7 +356,8 @@ double segmentPointDistance(const dvec3& a, const dvec3& b, const dvec3& p) {
 }
 
 // The segment's distance to a plane is at most `margin` (or it crosses it).
-bool nearPlane(const dvec3& a, const dvec3& b, const dvec3& point, const dvec3& normal, double margin) {
+bool nearPlane(const dvec3& a, const dvec3& b, const dvec3& point, const dvec3& normal,
+               double margin) {
   const double da = glm::dot(a - point, normal), db = glm::dot(b - point, normal);
   return (da <= margin && db >= -margin) || (db <= margin && da >= -margin);
 }
@@ -413,13 +415,13 @@ void EmbreeScene::enableFlushToZero() {
   _MM_SET_DENORMALS_ZERO_MODE(_MM_DENORMALS_ZERO_ON);
 }
 
-EmbreeScene::EmbreeScene(const Scene& scene)
-    : deviceError_(std::make_unique<std::string>()) {
+EmbreeScene::EmbreeScene(const Scene& scene) : deviceError_(std::make_unique<std::string>()) {
   enableFlushToZero();  // the building thread traces nothing, but Embree builds on it too
   try {
     device_ = rtcNewDevice(nullptr);
     if (!device_)
-      throw RuntimeError(fmt::format("Embree: cannot create a device ({})", errorName(rtcGetDeviceError(nullptr))));
+      throw RuntimeError(fmt::format("Embree: cannot create a device ({})",
+                                     errorName(rtcGetDeviceError(nullptr))));
     rtcSetDeviceErrorFunction(device_, recordDeviceError, deviceError_.get());
     scene_ = rtcNewScene(device_);
     // Robust: watertight triangle tests, so a chord through a shared edge cannot slip
@@ -478,10 +480,12 @@ namespace {
 RTCGeometry newTriangleGeometry(RTCDevice device, const TriangleMesh& mesh, const dmat4& toSpace,
                                 EmbreeScene::TriangleData& data, Bounds3d& box) {
   RTCGeometry geometry = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
-  auto* vertices = static_cast<float*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
-                                                               3 * sizeof(float), mesh.positions.size()));
-  auto* indices = static_cast<unsigned*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
-                                                                 3 * sizeof(unsigned), mesh.triangles.size()));
+  auto* vertices = static_cast<float*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0,
+                                                               RTC_FORMAT_FLOAT3, 3 * sizeof(float),
+                                                               mesh.positions.size()));
+  auto* indices = static_cast<unsigned*>(
+      rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                              3 * sizeof(unsigned), mesh.triangles.size()));
   if (!vertices || !indices) return geometry;  // the error callback has the reason
   for (std::size_t v = 0; v < mesh.positions.size(); ++v) {
     const dvec3 p = dvec3(toSpace * dvec4(dvec3(mesh.positions[v]), 1.0));
@@ -511,7 +515,8 @@ RTCGeometry newTriangleGeometry(RTCDevice device, const TriangleMesh& mesh, cons
 
 void EmbreeScene::addMesh(int object, const ObjectSpec& spec) {
   // Scenes are validated by the loader (docs/scenes.md); what follows relies on it.
-  BENDRAY_CHECK(std::isfinite(glm::determinant(spec.transform)) && glm::determinant(dmat3(spec.transform)) != 0,
+  BENDRAY_CHECK(std::isfinite(glm::determinant(spec.transform)) &&
+                    glm::determinant(dmat3(spec.transform)) != 0,
                 "a mesh transform the loader would refuse");
   const TriangleMesh mesh = loadObjectMesh(spec);
   auto data = std::make_unique<TriangleData>();
@@ -550,7 +555,8 @@ void EmbreeScene::addInstances(int object, const ObjectSpec& spec) {
   // and nearGeometry tests both.
   const dvec3 objectCenter = 0.5 * (objectBox.lower + objectBox.upper);
   double objectRadius = 0;
-  for (const vec3& p : mesh.positions) objectRadius = std::max(objectRadius, glm::length(dvec3(p) - objectCenter));
+  for (const vec3& p : mesh.positions)
+    objectRadius = std::max(objectRadius, glm::length(dvec3(p) - objectCenter));
   rtcAttachGeometry(child, geometry);
   rtcReleaseGeometry(geometry);
   rtcCommitScene(child);
@@ -569,11 +575,13 @@ void EmbreeScene::addInstances(int object, const ObjectSpec& spec) {
     const unsigned geomID = rtcAttachGeometry(scene_, instance);
     rtcReleaseGeometry(instance);
     if (geometries_.size() <= geomID) geometries_.resize(geomID + 1);
-    geometries_[geomID] = GeometryRef{object, data.get(), nullptr, static_cast<int>(instanceTransforms_.size())};
+    geometries_[geomID] =
+        GeometryRef{object, data.get(), nullptr, static_cast<int>(instanceTransforms_.size())};
     instanceTransforms_.push_back({glm::inverse(m), glm::transpose(glm::inverse(dmat3(m)))});
     Bounds3d box = transformBounds(m, objectBox);
     const dvec3 center = dvec3(m * dvec4(objectCenter, 1.0));
-    const double radius = objectRadius * spectralNormBound(dmat3(m)) * (1 + 1e-6);  // float vertices
+    const double radius =
+        objectRadius * spectralNormBound(dmat3(m)) * (1 + 1e-6);  // float vertices
     box.lower = glm::max(box.lower, center - radius);
     box.upper = glm::min(box.upper, center + radius);
     instanceBoxes_.push_back(box);
@@ -614,9 +622,11 @@ void EmbreeScene::addAnalytic(int object, const ObjectSpec& spec, const Scene& s
       break;
     }
     case ObjectKind::Disk: {
-      BENDRAY_CHECK(spec.around >= 0 && spec.around < static_cast<int>(scene.spacetime.masses.size()),
-                    "a disk around a mass the scene lacks (the loader refuses it)");
-      BENDRAY_CHECK(spec.outer > spec.inner && spec.inner >= 0, "disk radii the loader would refuse");
+      BENDRAY_CHECK(
+          spec.around >= 0 && spec.around < static_cast<int>(scene.spacetime.masses.size()),
+          "a disk around a mass the scene lacks (the loader refuses it)");
+      BENDRAY_CHECK(spec.outer > spec.inner && spec.inner >= 0,
+                    "disk radii the loader would refuse");
       const MassSpec& mass = scene.spacetime.masses[spec.around];
       data->kind = spec.shape == DiskShape::Sdf ? AnalyticKind::SdfDisk : AnalyticKind::ThinDisk;
       data->center = mass.position;
@@ -665,7 +675,8 @@ bool EmbreeScene::intersectSegment(const dvec3& a, const dvec3& b, SegmentHit& h
   return trace(a, (b - a) / length, length, hit);
 }
 
-bool EmbreeScene::intersectRay(const dvec3& origin, const dvec3& dir, double tMax, SegmentHit& hit) const {
+bool EmbreeScene::intersectRay(const dvec3& origin, const dvec3& dir, double tMax,
+                               SegmentHit& hit) const {
   if (!(tMax > 0)) return false;
   return trace(origin, dir, tMax, hit);
 }
@@ -686,14 +697,16 @@ bool EmbreeScene::trace(const dvec3& origin, const dvec3& dir, double tMax, Segm
   rayHit.ray.dir_y = static_cast<float>(dir.y);
   rayHit.ray.dir_z = static_cast<float>(dir.z);
   rayHit.ray.tnear = 0.0f;
-  rayHit.ray.tfar = std::isfinite(tMax) ? static_cast<float>(tMax) : std::numeric_limits<float>::infinity();
+  rayHit.ray.tfar =
+      std::isfinite(tMax) ? static_cast<float>(tMax) : std::numeric_limits<float>::infinity();
   rayHit.ray.mask = ~0u;
   rayHit.hit.geomID = RTC_INVALID_GEOMETRY_ID;
   rayHit.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
   rtcIntersect1(scene_, &query.embree, &rayHit);
   if (rayHit.hit.geomID == RTC_INVALID_GEOMETRY_ID) return false;
 
-  const unsigned top = rayHit.hit.instID[0] != RTC_INVALID_GEOMETRY_ID ? rayHit.hit.instID[0] : rayHit.hit.geomID;
+  const unsigned top =
+      rayHit.hit.instID[0] != RTC_INVALID_GEOMETRY_ID ? rayHit.hit.instID[0] : rayHit.hit.geomID;
   const GeometryRef& ref = geometries_[top];
   hit.object = ref.object;
   hit.primitive = static_cast<int>(rayHit.hit.primID);
@@ -733,8 +746,8 @@ bool EmbreeScene::trace(const dvec3& origin, const dvec3& dir, double tMax, Segm
   const double u = rayHit.hit.u, v = rayHit.hit.v;
   dvec3 normal = mesh.mirrored ? -winding : winding;
   if (!mesh.normals.empty()) {
-    const dvec3 shading = (1 - u - v) * dvec3(mesh.normals[tri[0]]) + u * dvec3(mesh.normals[tri[1]]) +
-                          v * dvec3(mesh.normals[tri[2]]);
+    const dvec3 shading = (1 - u - v) * dvec3(mesh.normals[tri[0]]) +
+                          u * dvec3(mesh.normals[tri[1]]) + v * dvec3(mesh.normals[tri[2]]);
     if (glm::dot(shading, shading) > 1e-12) normal = shading;
   }
   if (ref.instance >= 0) normal = instanceTransforms_[ref.instance].normalToWorld * normal;
@@ -766,16 +779,19 @@ bool EmbreeScene::nearGeometry(const dvec3& a, const dvec3& b, double margin) co
         break;
     }
   }
-  if (!instanceBoundsScene_ || !boxesOverlap(lo, hi, instanceBounds_.lower, instanceBounds_.upper)) return false;
+  if (!instanceBoundsScene_ || !boxesOverlap(lo, hi, instanceBounds_.lower, instanceBounds_.upper))
+    return false;
   InstanceNearQuery query;
   query.a = a, query.b = b, query.lower = lo, query.upper = hi, query.margin = margin;
   query.boxes = &instanceBoxes_;
   query.spheres = &instanceSpheres_;
   const dvec3 middle = 0.5 * (a + b);
   RTCPointQuery point{};
-  point.x = static_cast<float>(middle.x), point.y = static_cast<float>(middle.y), point.z = static_cast<float>(middle.z);
+  point.x = static_cast<float>(middle.x), point.y = static_cast<float>(middle.y),
+  point.z = static_cast<float>(middle.z);
   // Float rounding of the centre is covered by the 1e-6 relative padding.
-  point.radius = static_cast<float>((0.5 * glm::length(b - a) + margin) * (1 + 1e-6) + 1e-6 * glm::length(middle));
+  point.radius = static_cast<float>((0.5 * glm::length(b - a) + margin) * (1 + 1e-6) +
+                                    1e-6 * glm::length(middle));
   RTCPointQueryContext context;
   rtcInitPointQueryContext(&context);
   rtcPointQuery(instanceBoundsScene_, &point, &context, instanceNearCandidate, &query);

@@ -42,7 +42,8 @@ class EmbreeScene final : public SegmentIntersector {
 
   bool intersectSegment(const dvec3& a, const dvec3& b, SegmentHit& hit) const override;
   // tnear is 0: a caller continuing from a surface offsets `origin` itself.
-  bool intersectRay(const dvec3& origin, const dvec3& dir, double tMax, SegmentHit& hit) const override;
+  bool intersectRay(const dvec3& origin, const dvec3& dir, double tMax,
+                    SegmentHit& hit) const override;
   bool nearGeometry(const dvec3& a, const dvec3& b, double margin) const override;
 
   // World bounds of all finite geometry (planes excluded); empty for a scene of planes.
@@ -68,7 +69,7 @@ class EmbreeScene final : public SegmentIntersector {
     int object = -1;
     const TriangleData* triangles = nullptr;  // mesh or instanced mesh
     const AnalyticData* analytic = nullptr;   // user geometry
-    int instance = -1;     // instances: index into instanceTransforms_
+    int instance = -1;                        // instances: index into instanceTransforms_
   };
 
   RTCDevice device_ = nullptr;
@@ -80,11 +81,11 @@ class EmbreeScene final : public SegmentIntersector {
   std::vector<std::unique_ptr<AnalyticData>> analyticData_;
   std::vector<NearEntry> nearEntries_;
   std::vector<InstanceTransform> instanceTransforms_;  // every instance, all objects
-  std::vector<Bounds3d> instanceBoxes_;            // world box of every instance, same order
-  std::vector<dvec4> instanceSpheres_;        // world bounding sphere (centre, radius), same order
-  RTCScene instanceBoundsScene_ = nullptr;    // the instance boxes as user primitives, for
-                                              // nearGeometry's point queries
-  Bounds3d instanceBounds_;                        // union of all instance boxes
+  std::vector<Bounds3d> instanceBoxes_;                // world box of every instance, same order
+  std::vector<dvec4> instanceSpheres_;      // world bounding sphere (centre, radius), same order
+  RTCScene instanceBoundsScene_ = nullptr;  // the instance boxes as user primitives, for
+                                            // nearGeometry's point queries
+  Bounds3d instanceBounds_;                 // union of all instance boxes
   Bounds3d bounds_;
   std::size_t triangleCount_ = 0;
 };

@@ -29,8 +29,8 @@ constexpr int W = kKerrLanes;
 // stage's combination of earlier stages written as the one-ray expression writes it
 // (dopri5Stages: left to right, each coefficient times its stage).
 template <class Sum>
-[[gnu::always_inline]] inline void stageInput(const GeodesicLanes& y, const LaneScalars& h, const Sum& sum,
-                                              GeodesicLanes& out) {
+[[gnu::always_inline]] inline void stageInput(const GeodesicLanes& y, const LaneScalars& h,
+                                              const Sum& sum, GeodesicLanes& out) {
   for (int c = 0; c < 8; ++c)
     for (int l = 0; l < W; ++l) out.v[c][l] = y.v[c][l] + h.v[l] * sum(c, l);
 }
@@ -41,8 +41,8 @@ template <class Sum>
 // sec. II.5) from kernels/shared/dopri5.h, combined exactly as its stage functions
 // (which dopri5Stages in integrators.h calls) combine them.
 BENDRAY_DOPRI5_LANES_TARGETS
-void BENDRAY_DOPRI5_LANES_FUNCTION(const KerrSchildSpacetime& st, const GeodesicLanes& y, const GeodesicLanes& k1,
-                                   const LaneScalars& h, Dopri5Lanes& r) {
+void BENDRAY_DOPRI5_LANES_FUNCTION(const KerrSchildSpacetime& st, const GeodesicLanes& y,
+                                   const GeodesicLanes& k1, const LaneScalars& h, Dopri5Lanes& r) {
   LaneScalars unused;
   GeodesicLanes in, k2;
   r.k1 = k1;
@@ -51,12 +51,14 @@ void BENDRAY_DOPRI5_LANES_FUNCTION(const KerrSchildSpacetime& st, const Geodesic
     for (int l = 0; l < W; ++l) in.v[c][l] = y.v[c][l] + (h.v[l] * shared::kDp21) * k1.v[c][l];
   kerrSchildDerivativesLanes(st, in, k2, unused);
   stageInput(
-      y, h, [&](int c, int l) { return shared::kDp31 * k1.v[c][l] + shared::kDp32 * k2.v[c][l]; }, in);
+      y, h, [&](int c, int l) { return shared::kDp31 * k1.v[c][l] + shared::kDp32 * k2.v[c][l]; },
+      in);
   kerrSchildDerivativesLanes(st, in, r.k3, unused);
   stageInput(
       y, h,
       [&](int c, int l) {
-        return shared::kDp41 * k1.v[c][l] + shared::kDp42 * k2.v[c][l] + shared::kDp43 * r.k3.v[c][l];
+        return shared::kDp41 * k1.v[c][l] + shared::kDp42 * k2.v[c][l] +
+               shared::kDp43 * r.k3.v[c][l];
       },
       in);
   kerrSchildDerivativesLanes(st, in, r.k4, unused);
@@ -71,16 +73,18 @@ void BENDRAY_DOPRI5_LANES_FUNCTION(const KerrSchildSpacetime& st, const Geodesic
   stageInput(
       y, h,
       [&](int c, int l) {
-        return shared::kDp61 * k1.v[c][l] + shared::kDp62 * k2.v[c][l] + shared::kDp63 * r.k3.v[c][l] +
-               shared::kDp64 * r.k4.v[c][l] + shared::kDp65 * r.k5.v[c][l];
+        return shared::kDp61 * k1.v[c][l] + shared::kDp62 * k2.v[c][l] +
+               shared::kDp63 * r.k3.v[c][l] + shared::kDp64 * r.k4.v[c][l] +
+               shared::kDp65 * r.k5.v[c][l];
       },
       in);
   kerrSchildDerivativesLanes(st, in, r.k6, unused);
   stageInput(
       y, h,
       [&](int c, int l) {
-        return shared::kDpB1 * k1.v[c][l] + shared::kDpB3 * r.k3.v[c][l] + shared::kDpB4 * r.k4.v[c][l] +
-               shared::kDpB5 * r.k5.v[c][l] + shared::kDpB6 * r.k6.v[c][l];
+        return shared::kDpB1 * k1.v[c][l] + shared::kDpB3 * r.k3.v[c][l] +
+               shared::kDpB4 * r.k4.v[c][l] + shared::kDpB5 * r.k5.v[c][l] +
+               shared::kDpB6 * r.k6.v[c][l];
       },
       r.y5);
   kerrSchildDerivativesLanes(st, r.y5, r.k7, r.h5);
@@ -99,7 +103,8 @@ void BENDRAY_DOPRI5_LANES_NORMS(const GeodesicLanes& err, const GeodesicLanes& y
     // std::max(|p_t|, glm::length(p)) as dopri5ErrorNorm takes it: (a < b) ? b : a, and
     // the length as glm sums the squares, (x^2 + y^2) + z^2.
     const double pt = std::abs(y.v[4][l]);
-    const double p = std::sqrt(y.v[5][l] * y.v[5][l] + y.v[6][l] * y.v[6][l] + y.v[7][l] * y.v[7][l]);
+    const double p =
+        std::sqrt(y.v[5][l] * y.v[5][l] + y.v[6][l] * y.v[6][l] + y.v[7][l] * y.v[7][l]);
     const double sp = tolerance * (pt < p ? p : pt);
     double e2 = 0;
     for (int i = 1; i < 4; ++i) {

@@ -17,8 +17,8 @@ namespace bendray {
 using Dopri5Lanes = Dopri5Stages<GeodesicLanes, LaneScalars>;
 
 // Lane by lane, dopri5Step(st, y, k1, h) into r. Requires kerrLanesSupported(st).
-void kerrSchildDopri5Lanes(const KerrSchildSpacetime& st, const GeodesicLanes& y, const GeodesicLanes& k1,
-                           const LaneScalars& h, Dopri5Lanes& r);
+void kerrSchildDopri5Lanes(const KerrSchildSpacetime& st, const GeodesicLanes& y,
+                           const GeodesicLanes& k1, const LaneScalars& h, Dopri5Lanes& r);
 
 // Lane by lane, norm = dopri5ErrorNorm(err, y, tolerance, lengthScale) (integrators.h),
 // bit for bit: the rays' error norms side by side, where one ray's would wait on its

@@ -4,7 +4,13 @@
 
 namespace bendray {
 
-enum class Fate : int { Escaped = 0, Captured = 1, Hit = 2, BudgetExhausted = 3, NumericalFailure = 4 };
+enum class Fate : int {
+  Escaped = 0,
+  Captured = 1,
+  Hit = 2,
+  BudgetExhausted = 3,
+  NumericalFailure = 4
+};
 inline constexpr int kFateCount = 5;
 // "escaped", "captured", "hit", "budget_exhausted", "numerical_failure".
 const char* toString(Fate);

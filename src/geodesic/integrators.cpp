@@ -2,8 +2,8 @@
 
 namespace bendray {
 
-void DenseStep::setHermite(const GeodesicState& y0, const GeodesicState& f0, const GeodesicState& y1,
-                           const GeodesicState& f1, double h) {
+void DenseStep::setHermite(const GeodesicState& y0, const GeodesicState& f0,
+                           const GeodesicState& y1, const GeodesicState& f1, double h) {
   dopri_ = false;
   c1_ = y0;
   c2_ = y1;

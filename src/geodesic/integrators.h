@@ -102,7 +102,8 @@ using Dopri5Result = Dopri5Stages<GeodesicState, double>;
 // for bit, and the right-hand sides of rays side by side overlap where one ray's stages
 // wait for each other.
 template <class State, class Scalar, class Rhs>
-[[gnu::always_inline]] inline void dopri5Stages(const Rhs& rhs, const State& y, const State& k1, const Scalar& h, Dopri5Stages<State, Scalar>& r) {
+[[gnu::always_inline]] inline void dopri5Stages(const Rhs& rhs, const State& y, const State& k1,
+                                                const Scalar& h, Dopri5Stages<State, Scalar>& r) {
   // The tableau and the stage combinations: kernels/shared/dopri5.h (the GPU's too).
   State k2;
   r.k1 = k1;
@@ -121,9 +122,10 @@ template <class State, class Scalar, class Rhs>
 // and momenta to tolerance * |p| (the larger of |p_t| and the spatial |p| of y, the
 // step's start); a non-finite norm is 1e10 (a rejection). The lanes' version
 // (dopri5LaneErrorNorms) runs the same operations.
-inline double dopri5ErrorNorm(const GeodesicState& err, const GeodesicState& y, double tolerance, double lengthScale) {
-  return shared::dopri5ErrorNorm(dvec3(err.x.y, err.x.z, err.x.w), dvec3(err.p.y, err.p.z, err.p.w), y.p, tolerance,
-                                 lengthScale);
+inline double dopri5ErrorNorm(const GeodesicState& err, const GeodesicState& y, double tolerance,
+                              double lengthScale) {
+  return shared::dopri5ErrorNorm(dvec3(err.x.y, err.x.z, err.x.w), dvec3(err.p.y, err.p.z, err.p.w),
+                                 y.p, tolerance, lengthScale);
 }
 
 template <class ST>

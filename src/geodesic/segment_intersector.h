@@ -9,11 +9,11 @@
 namespace bendray {
 
 struct SegmentHit {
-  double t = 0;        // distance along the queried segment or ray
-  int object = -1;     // index into Scene::objects
+  double t = 0;     // distance along the queried segment or ray
+  int object = -1;  // index into Scene::objects
   int primitive = -1;
   dvec3 point{0.0};
-  dvec3 normal{0.0};   // geometric or shading normal, unit, world
+  dvec3 normal{0.0};  // geometric or shading normal, unit, world
 };
 
 class SegmentIntersector {
@@ -22,7 +22,8 @@ class SegmentIntersector {
   // First hit on the straight segment a -> b (0 < t <= |b - a|).
   virtual bool intersectSegment(const dvec3& a, const dvec3& b, SegmentHit& hit) const = 0;
   // First hit on the ray origin + t dir (dir unit), 0 < t <= tMax (tMax may be infinite).
-  virtual bool intersectRay(const dvec3& origin, const dvec3& dir, double tMax, SegmentHit& hit) const = 0;
+  virtual bool intersectRay(const dvec3& origin, const dvec3& dir, double tMax,
+                            SegmentHit& hit) const = 0;
   // Conservative: false only if no geometry lies within `margin` of the segment a -> b.
   virtual bool nearGeometry(const dvec3& a, const dvec3& b, double margin) const = 0;
 };

@@ -1,7 +1,7 @@
 #include "geodesic/tracer.h"
 
-#include "geodesic/integrators.h"
 #include "geodesic/dopri5_lanes.h"
+#include "geodesic/integrators.h"
 #include "geodesic/tracer_lanes.h"
 
 #include <shared/step_control.h>
@@ -74,7 +74,8 @@ template <class F>
 }
 
 // Counts a step that starts at x inside one of the spheres (TraceOptions::regions).
-[[gnu::noinline]] void countRegionStep(const std::vector<dvec4>& regions, const dvec3& x, TraceResult& res) {
+[[gnu::noinline]] void countRegionStep(const std::vector<dvec4>& regions, const dvec3& x,
+                                       TraceResult& res) {
   for (const dvec4& region : regions) {
     const dvec3 rel = x - dvec3(region);
     if (glm::dot(rel, rel) < region.w * region.w) {
@@ -117,7 +118,8 @@ class GeodesicWalk {
       return false;
     }
     const dvec3 d0 = end ? end->direction : spatial(f_.x) / speed_;
-    if (st_.masses().empty() || (end ? end->escaped : hasEscaped(st_, x0_, d0, is_.escapeTolerance))) {
+    if (st_.masses().empty() ||
+        (end ? end->escaped : hasEscaped(st_, x0_, d0, is_.escapeTolerance))) {
       res_.state = y_;
       finishStraight(x0_, d0);
       return false;
@@ -219,7 +221,9 @@ class GeodesicWalk {
   // errPrev) for an accepted step's error norm err (public so that the lockstep tracer
   // can run every lane's log and exp back to back).
   static double logErrorNorm(double err) { return std::log(shared::controlErrorNorm(err)); }
-  double controlExponent(double logErr) const { return shared::controlExponent(logErr, logErrPrev_); }
+  double controlExponent(double logErr) const {
+    return shared::controlExponent(logErr, logErrPrev_);
+  }
 
  private:
   // The step's curve (its dense output), copied from the lanes' where they computed it.
@@ -322,7 +326,8 @@ class GeodesicWalk {
     double c = hAbs;
     if (st_.hasMetric()) {
       const dvec3 pSp = spatial(y_.p);
-      res_.constraintMax = std::max(res_.constraintMax, end ? end->relativeConstraint : hAbs / (y_.p.x * y_.p.x));
+      res_.constraintMax =
+          std::max(res_.constraintMax, end ? end->relativeConstraint : hAbs / (y_.p.x * y_.p.x));
       c = end ? end->scaledConstraint : hAbs / std::max(y_.p.x * y_.p.x, glm::dot(pSp, pSp));
     } else {
       res_.constraintMax = std::max(res_.constraintMax, hAbs);
@@ -377,7 +382,8 @@ class GeodesicWalk {
         const bool whole = c.depth == 0 && end;
         const dvec3 pm = whole ? end->midpoint : curve().position(tm);
         const double sag = whole ? end->sagitta : glm::length(pm - 0.5 * (c.pa + c.pb));
-        if (sag > opt_.segmentTolerance && timedBounds([&] { return isect_->nearGeometry(c.pa, c.pb, sag); })) {
+        if (sag > opt_.segmentTolerance &&
+            timedBounds([&] { return isect_->nearGeometry(c.pa, c.pb, sag); })) {
           pending[top++] = {tm, c.tb, pm, c.pb, c.depth + 1};
           pending[top++] = {c.ta, tm, c.pa, pm, c.depth + 1};
           continue;
@@ -398,7 +404,8 @@ class GeodesicWalk {
               const double tm = 0.5 * (ta + tb);
               const dvec3 pm = curve().position(tm);
               const double sag = glm::length(pm - 0.5 * (pa + pb));
-              if (sag < 1e-3 * opt_.segmentTolerance || glm::length(pb - pa) < 1e-12 * rNear_) break;
+              if (sag < 1e-3 * opt_.segmentTolerance || glm::length(pb - pa) < 1e-12 * rNear_)
+                break;
               SegmentHit h2;
               ++res_.segmentQueries;
               if (timed([&] { return isect_->intersectSegment(pa, pm, h2); })) {
@@ -488,8 +495,8 @@ TraceResult traceImpl(const ST& st, const GeodesicState& start, const TraceOptio
 // states stay in the block between steps (an accepted step's end is its lane's next
 // start). A lane whose ray has its fate takes the next ray, so lanes stay busy until the
 // rays run out; lanes left idle at the end compute on a stale state, which nobody reads.
-void traceLanes(const KerrSchildSpacetime& st, const GeodesicState* starts, int count, const TraceOptions& opt,
-                TraceResult* results) {
+void traceLanes(const KerrSchildSpacetime& st, const GeodesicState* starts, int count,
+                const TraceOptions& opt, TraceResult* results) {
   constexpr int W = kKerrLanes;
   std::optional<GeodesicWalk<KerrSchildSpacetime>> lane[W];
   int rayOf[W] = {};
@@ -545,11 +552,13 @@ void traceLanes(const KerrSchildSpacetime& st, const GeodesicState* starts, int 
     for (int l = 0; l < W; ++l)
       if (lane[l] && !(errorNorm.v[l] > 1.0)) logErr[l] = lane[l]->logErrorNorm(errorNorm.v[l]);
     for (int l = 0; l < W; ++l)
-      if (lane[l] && !(errorNorm.v[l] > 1.0)) expOfExponent[l] = std::exp(lane[l]->controlExponent(logErr[l]));
+      if (lane[l] && !(errorNorm.v[l] > 1.0))
+        expOfExponent[l] = std::exp(lane[l]->controlExponent(logErr[l]));
     any = false;
     for (int l = 0; l < W; ++l) {
       if (!lane[l]) continue;
-      if (lane[l]->tookDopri5(r, l, errorNorm.v[l], logErr[l], expOfExponent[l], dense, ends.lane(l))) {
+      if (lane[l]->tookDopri5(r, l, errorNorm.v[l], logErr[l], expOfExponent[l], dense,
+                              ends.lane(l))) {
         moved[l] = !(errorNorm.v[l] > 1.0);
         h.v[l] = lane[l]->step();
         lengthScale.v[l] = lane[l]->lengthScale();
@@ -579,20 +588,22 @@ QueryTimerCost calibrateQueryTimer(int calls) {
     int count = 0;
     const auto t0 = std::chrono::steady_clock::now();
     for (int k = 0; k < calls; ++k) timedCall(empty, seconds, count);
-    const double outer = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double outer =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     best.perCall = std::min(best.perCall, outer / calls);
     best.insideInterval = std::min(best.insideInterval, seconds / calls);
   }
   return best;
 }
 
-TraceResult traceGeodesic(const Spacetime& st, const GeodesicState& start, const TraceOptions& opt) {
+TraceResult traceGeodesic(const Spacetime& st, const GeodesicState& start,
+                          const TraceOptions& opt) {
   if (!finiteStart(start)) return nonFiniteStart();
   return visitSpacetime(st, [&](const auto& concrete) { return traceImpl(concrete, start, opt); });
 }
 
-void traceGeodesics(const Spacetime& st, const GeodesicState* starts, int count, const TraceOptions& opt,
-                    TraceResult* results) {
+void traceGeodesics(const Spacetime& st, const GeodesicState* starts, int count,
+                    const TraceOptions& opt, TraceResult* results) {
   if (opt.integrator.method == IntegratorKind::Dopri5 && kerrLanesSupported(st)) {
     traceLanes(static_cast<const KerrSchildSpacetime&>(st), starts, count, opt, results);
     return;

@@ -34,21 +34,21 @@ struct TraceOptions {
 
 struct TraceResult {
   Fate fate = Fate::NumericalFailure;
-  int steps = 0;            // accepted integration steps
-  int rejectedSteps = 0;    // dopri5 rejections and sagitta retries
-  int segmentQueries = 0;   // intersector queries (chords, refinement, straight finish)
-  double constraintMax = 0; // max |H|/p_t^2 along the ray
-  GeodesicState state;      // at the end (the hit, the last step, or the escape point)
-  dvec3 direction{0.0};     // unit world direction of travel at the end
+  int steps = 0;               // accepted integration steps
+  int rejectedSteps = 0;       // dopri5 rejections and sagitta retries
+  int segmentQueries = 0;      // intersector queries (chords, refinement, straight finish)
+  double constraintMax = 0;    // max |H|/p_t^2 along the ray
+  GeodesicState state;         // at the end (the hit, the last step, or the escape point)
+  dvec3 direction{0.0};        // unit world direction of travel at the end
   dvec3 escapeDirection{0.0};  // asymptotic direction (escaped rays), tail applied
   bool hasHit = false;
   SegmentHit hit;
-  int capturedBy = -1;      // mass index for captured rays
-  double pathLength = 0;    // coordinate length travelled (sum of chords)
-  bool reachedMaxPath = false;  // stopped by maxPathLength
-  std::string reason;       // numerical failure / budget: what happened
+  int capturedBy = -1;              // mass index for captured rays
+  double pathLength = 0;            // coordinate length travelled (sum of chords)
+  bool reachedMaxPath = false;      // stopped by maxPathLength
+  std::string reason;               // numerical failure / budget: what happened
   std::vector<GeodesicState> path;  // with recordPath: the start and every accepted step
-  int stepsInRegions = 0;   // with TraceOptions::regions: steps that started inside one
+  int stepsInRegions = 0;           // with TraceOptions::regions: steps that started inside one
   // With TraceOptions::timeQueries: queries timed and their summed wall time; bounds
   // tests made, those timed (every kBoundsTestSample-th, from the first) and their time.
   int timedQueries = 0;
@@ -66,8 +66,8 @@ TraceResult traceGeodesic(const Spacetime& st, const GeodesicState& start, const
 // time in lockstep lanes, whose dopri5 steps, error norms and step-end tests are computed
 // together (BM_KerrDiskRays: about 3.5x the rays per second of one ray at a time;
 // docs/benchmarks.md).
-void traceGeodesics(const Spacetime& st, const GeodesicState* starts, int count, const TraceOptions& opt,
-                    TraceResult* results);
+void traceGeodesics(const Spacetime& st, const GeodesicState* starts, int count,
+                    const TraceOptions& opt, TraceResult* results);
 
 // What TraceOptions::timeQueries costs, measured on an empty call (the fastest of five
 // batches of `calls`): the time a timed call adds to its caller, and the part of it that
@@ -89,6 +89,7 @@ dvec3 applyTail(const Spacetime& st, const dvec3& position, const dvec3& directi
 // moving away from every mass (within 60 degrees of the outward radial) and the error
 // left after the first-order tail (estimated as tail * 4M/r, the size of the
 // second-order remainder) below `tolerance`.
-bool hasEscaped(const Spacetime& st, const dvec3& position, const dvec3& direction, double tolerance);
+bool hasEscaped(const Spacetime& st, const dvec3& position, const dvec3& direction,
+                double tolerance);
 
 }  // namespace bendray

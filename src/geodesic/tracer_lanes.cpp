@@ -34,13 +34,14 @@ struct Hole {
   double cx, cy, cz;
   double mass, absMass, a;
   double e1x, e1y, e1z, e2x, e2y, e2z, e3x, e3y, e3z;  // Frame (toLocal = dots with e1, e2, e3)
-  double captureRadius, bodyRadius, rPlus;  // rPlus: the outer horizon (holes only)
+  double captureRadius, bodyRadius, rPlus;             // rPlus: the outer horizon (holes only)
 };
 
 // Spacetime::massRadius: the Kerr-Schild radius of the point rel (relative to the
 // centre), shared::kerrSchildRadius of its local coordinates, or |rel| for a = 0.
 template <bool kSpin>
-[[gnu::always_inline]] inline double massRadius(const Hole& m, double x, double y, double z, double length) {
+[[gnu::always_inline]] inline double massRadius(const Hole& m, double x, double y, double z,
+                                                double length) {
   if constexpr (!kSpin) {
     return length;
   } else {
@@ -63,14 +64,18 @@ template <bool kSpin>
 // division could raise a floating-point exception the source would not), and the loop
 // over lanes would not vectorize.
 [[gnu::always_inline]] inline double pick(std::int64_t decision, double a, double b) {
-  const std::uint64_t all = 0 - static_cast<std::uint64_t>(decision);  // every bit of decision (1 or 0)
-  return std::bit_cast<double>((std::bit_cast<std::uint64_t>(a) & all) | (std::bit_cast<std::uint64_t>(b) & ~all));
+  const std::uint64_t all =
+      0 - static_cast<std::uint64_t>(decision);  // every bit of decision (1 or 0)
+  return std::bit_cast<double>((std::bit_cast<std::uint64_t>(a) & all) |
+                               (std::bit_cast<std::uint64_t>(b) & ~all));
 }
 
 template <bool kSpin>
-[[gnu::always_inline]] inline void stepEnd(const Hole& m, const GeodesicLanes& y0, const LaneScalars& h,
-                                           const Dopri5Lanes& r, double escapeTolerance,
-                                           Dopri5DenseLanes& __restrict dense, StepEndLanes& __restrict end) {
+[[gnu::always_inline]] inline void stepEnd(const Hole& m, const GeodesicLanes& y0,
+                                           const LaneScalars& h, const Dopri5Lanes& r,
+                                           double escapeTolerance,
+                                           Dopri5DenseLanes& __restrict dense,
+                                           StepEndLanes& __restrict end) {
   // The outputs alias no input (__restrict): otherwise the loops would need more run-time
   // alias checks than the compiler makes, and would not vectorize.
   // DenseStep::setDopri5 (Hairer, Norsett & Wanner, "Solving ODEs I", sec. II.6: the dense
@@ -110,11 +115,13 @@ template <bool kSpin>
     double mid[3];
     for (int i = 0; i < 3; ++i) {
       const int c = 1 + i;
-      mid[i] = y0.v[c][l] + 0.5 * (dense.c2.v[c][l] +
-                                   0.5 * (dense.c3.v[c][l] + 0.5 * (dense.c4.v[c][l] + 0.5 * dense.c5.v[c][l])));
+      mid[i] = y0.v[c][l] +
+               0.5 * (dense.c2.v[c][l] +
+                      0.5 * (dense.c3.v[c][l] + 0.5 * (dense.c4.v[c][l] + 0.5 * dense.c5.v[c][l])));
       end.midpoint[i].v[l] = mid[i];
     }
-    const double sx = mid[0] - 0.5 * (x0 + x1), sy = mid[1] - 0.5 * (y0y + y1), sz = mid[2] - 0.5 * (z0 + z1);
+    const double sx = mid[0] - 0.5 * (x0 + x1), sy = mid[1] - 0.5 * (y0y + y1),
+                 sz = mid[2] - 0.5 * (z0 + z1);
     end.sagitta.v[l] = std::sqrt(sx * sx + sy * sy + sz * sz);
     // The constraint at y5 (GeodesicWalk::accepted): |H| / p_t^2 and |H| / max(p_t^2, |p|^2).
     const double hAbs = std::abs(r.h5.v[l]);
@@ -131,13 +138,15 @@ template <bool kSpin>
     const double qx = x0 - m.cx, qy = y0y - m.cy, qz = z0 - m.cz;
     const double radius0 = massRadius<kSpin>(m, qx, qy, qz, std::sqrt(qx * qx + qy * qy + qz * qz));
     // Spacetime::capturedBy(x1, x0) of one mass.
-    end.captured[l] = flag(m.captureRadius > 0) & flag(!(dist2 > m.captureRadius * m.captureRadius + m.a * m.a)) &
+    end.captured[l] = flag(m.captureRadius > 0) &
+                      flag(!(dist2 > m.captureRadius * m.captureRadius + m.a * m.a)) &
                       flag(radius1 < m.captureRadius) & flag(radius1 <= radius0);
     // Spacetime::stepScale(x1) of one mass (std::min(a, b) is (b < a) ? b : a, and
     // std::max(a, b) is (a < b) ? b : a), then std::max(scale, 1e-12) as begin() takes it.
     const double gap = radius1 - m.rPlus, floor = 1e-9 * m.mass;
     const double shell = 4.0 * pick(flag(gap < floor), floor, gap);
-    const std::int64_t shrink = flag(m.captureRadius > 0) & flag(dist < 2.0 * m.captureRadius) & flag(shell < dist);
+    const std::int64_t shrink =
+        flag(m.captureRadius > 0) & flag(dist < 2.0 * m.captureRadius) & flag(shell < dist);
     const double d = pick(shrink, shell, dist);
     const double scale = pick(flag(d < kInfinity), d, kInfinity);
     end.lengthScale.v[l] = pick(flag(scale < 1e-12), 1e-12, scale);
@@ -153,15 +162,18 @@ template <bool kSpin>
     // after the first-order tail, shared::straightTail (general relativity), below the
     // tolerance. Both of the tail's branches computed, the taken one kept.
     const std::int64_t outward = flag(!(rx * dx + ry * dy + rz * dz < 0.5 * dist)) &
-                                 flag(!(dist < 10.0 * m.absMass)) & flag(!(dist < 2.0 * m.bodyRadius));
+                                 flag(!(dist < 10.0 * m.absMass)) &
+                                 flag(!(dist < 2.0 * m.bodyRadius));
     const double nx = rx / dist, ny = ry / dist, nz = rz / dist;
     const double cosine = nx * dx + ny * dy + nz * dz;
     const double ux = nx - cosine * dx, uy = ny - cosine * dy, uz = nz - cosine * dz;
     const double s = std::sqrt(ux * ux + uy * uy + uz * uz);
     const double b = dist * s;
-    const double leaving = m.mass * s * s * s * (2.0 + cosine) / (dist * (1.0 + cosine) * (1.0 + cosine));
+    const double leaving =
+        m.mass * s * s * s * (2.0 + cosine) / (dist * (1.0 + cosine) * (1.0 + cosine));
     const double passing = m.mass / b * (1.0 - cosine) * (1.0 - cosine) * (2.0 + cosine);
-    const double tail = pick(flag(!(s > 1e-30)), 0.0, std::abs(pick(flag(cosine >= 0.0), leaving, passing)));
+    const double tail =
+        pick(flag(!(s > 1e-30)), 0.0, std::abs(pick(flag(cosine >= 0.0), leaving, passing)));
     const double residual = 0.0 + tail * 4.0 * m.absMass / dist;
     end.escaped[l] = outward & flag(residual < escapeTolerance);
   }
@@ -170,14 +182,20 @@ template <bool kSpin>
 }  // namespace
 
 BENDRAY_STEP_END_LANES_TARGETS
-void BENDRAY_STEP_END_LANES_FUNCTION(const KerrSchildSpacetime& st, const GeodesicLanes& y0, const LaneScalars& h,
-                                     const Dopri5Lanes& r, double escapeTolerance, Dopri5DenseLanes& dense,
+void BENDRAY_STEP_END_LANES_FUNCTION(const KerrSchildSpacetime& st, const GeodesicLanes& y0,
+                                     const LaneScalars& h, const Dopri5Lanes& r,
+                                     double escapeTolerance, Dopri5DenseLanes& dense,
                                      StepEndLanes& end) {
   const MassTerm& t = st.masses().front();
-  const Hole m{t.center.x,     t.center.y,     t.center.z,     t.mass,         std::abs(t.mass), t.a,
-               t.frame.e1.x,   t.frame.e1.y,   t.frame.e1.z,   t.frame.e2.x,   t.frame.e2.y,     t.frame.e2.z,
-               t.frame.e3.x,   t.frame.e3.y,   t.frame.e3.z,   t.captureRadius, t.bodyRadius,
-               t.captureRadius > 0 ? horizonRadius(t.mass, t.a / t.mass) : 0.0};
+  const Hole m{t.center.x,       t.center.y,
+               t.center.z,       t.mass,
+               std::abs(t.mass), t.a,
+               t.frame.e1.x,     t.frame.e1.y,
+               t.frame.e1.z,     t.frame.e2.x,
+               t.frame.e2.y,     t.frame.e2.z,
+               t.frame.e3.x,     t.frame.e3.y,
+               t.frame.e3.z,     t.captureRadius,
+               t.bodyRadius,     t.captureRadius > 0 ? horizonRadius(t.mass, t.a / t.mass) : 0.0};
   if (t.a == 0) stepEnd<false>(m, y0, h, r, escapeTolerance, dense, end);
   else stepEnd<true>(m, y0, h, r, escapeTolerance, dense, end);
 }

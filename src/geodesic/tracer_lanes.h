@@ -26,14 +26,14 @@ struct Dopri5DenseLanes {
 
 // One lane's step end, as the tracer reads it (StepEndLanes::lane).
 struct StepEnd {
-  bool finite;       // y5 and the coordinate velocity at it are finite
-  dvec3 position;    // x1, the spatial position of y5 (read from the lanes, where a copy
-                     // of a just-stored state would stall the loads on store forwarding)
-  double chord;      // |x1 - x0|, the step's chord
-  dvec3 midpoint;    // the dense position at theta = 1/2
-  double sagitta;    // |midpoint - (x0 + x1) / 2|
+  bool finite;     // y5 and the coordinate velocity at it are finite
+  dvec3 position;  // x1, the spatial position of y5 (read from the lanes, where a copy
+                   // of a just-stored state would stall the loads on store forwarding)
+  double chord;    // |x1 - x0|, the step's chord
+  dvec3 midpoint;  // the dense position at theta = 1/2
+  double sagitta;  // |midpoint - (x0 + x1) / 2|
   double relativeConstraint, scaledConstraint;  // |H| / p_t^2 and |H| / max(p_t^2, |p|^2) at y5
-  bool captured;     // Spacetime::capturedBy(x1, x0) == 0
+  bool captured;                                // Spacetime::capturedBy(x1, x0) == 0
   // Before the next step from y5: the coordinate speed |dx/dlambda| and direction, the
   // escape test (hasEscaped, tracer.h; only meaningful for a finite, positive speed) and
   // max(Spacetime::stepScale(x1), 1e-12).
@@ -45,7 +45,8 @@ struct StepEnd {
 
 // Every lane's StepEnd, side by side.
 struct StepEndLanes {
-  LaneScalars position[3], chord, midpoint[3], sagitta, relativeConstraint, scaledConstraint, speed, direction[3], lengthScale;
+  LaneScalars position[3], chord, midpoint[3], sagitta, relativeConstraint, scaledConstraint, speed,
+      direction[3], lengthScale;
   // 1 or 0 (numbers as wide as the others, so that the lanes' loop stays in vector
   // registers).
   std::int64_t finite[kKerrLanes], captured[kKerrLanes], escaped[kKerrLanes];
@@ -69,8 +70,8 @@ struct StepEndLanes {
 // Lane by lane, the dense output (DenseStep::setDopri5(y0, r, h)) and the step end of the
 // step r from y0 (kerrSchildDopri5Lanes), with hasEscaped's tolerance escapeTolerance.
 // Requires kerrLanesSupported(st).
-void kerrSchildStepEndLanes(const KerrSchildSpacetime& st, const GeodesicLanes& y0, const LaneScalars& h,
-                            const Dopri5Lanes& r, double escapeTolerance, Dopri5DenseLanes& dense,
-                            StepEndLanes& end);
+void kerrSchildStepEndLanes(const KerrSchildSpacetime& st, const GeodesicLanes& y0,
+                            const LaneScalars& h, const Dopri5Lanes& r, double escapeTolerance,
+                            Dopri5DenseLanes& dense, StepEndLanes& end);
 
 }  // namespace bendray

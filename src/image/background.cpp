@@ -48,7 +48,8 @@ class CheckerBackground : public Background {
     const double halfWidth = std::max(footprint, 0.0) * kDegrees;
     const double cosLatitude = std::cos(latitude / kDegrees);
     const double lonHalfWidth = cosLatitude * 180.0 > halfWidth ? halfWidth / cosLatitude : 180.0;
-    const double odd = mix(meanSquareWave(longitude, lonHalfWidth), meanSquareWave(latitude, halfWidth));
+    const double odd =
+        mix(meanSquareWave(longitude, lonHalfWidth), meanSquareWave(latitude, halfWidth));
     return color_ * (1.0 - odd) + color2_ * odd;
   }
 
@@ -74,15 +75,16 @@ std::unique_ptr<Background> makeBackground(const BackgroundSettings& settings,
       if (!(settings.checkerSize > 0)) {
         throw InputError(sceneFile.string(), 0, "background.size", "must be > 0 (degrees)");
       }
-      return std::make_unique<CheckerBackground>(settings.color, settings.color2, settings.checkerSize,
-                                                 settings.intensity);
+      return std::make_unique<CheckerBackground>(settings.color, settings.color2,
+                                                 settings.checkerSize, settings.intensity);
     case BackgroundKind::Stars:
       if (!(settings.starDensity >= 0) || !std::isfinite(settings.starDensity)) {
         throw InputError(sceneFile.string(), 0, "background.density", "must be finite and >= 0");
       }
       return std::make_unique<StarField>(settings.starDensity, settings.intensity);
     case BackgroundKind::Image:
-      return std::make_unique<EnvironmentMap>(settings.path, settings.intensity, settings.rotation, sceneFile);
+      return std::make_unique<EnvironmentMap>(settings.path, settings.intensity, settings.rotation,
+                                              sceneFile);
   }
   BENDRAY_CHECK(false, "unknown background kind");
   return nullptr;

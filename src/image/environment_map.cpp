@@ -7,8 +7,8 @@
 
 namespace bendray {
 
-EnvironmentMap::EnvironmentMap(const std::filesystem::path& image, double intensity, double rotationDegrees,
-                               const std::filesystem::path& sceneFile)
+EnvironmentMap::EnvironmentMap(const std::filesystem::path& image, double intensity,
+                               double rotationDegrees, const std::filesystem::path& sceneFile)
     : lookup_(imageModule().openEnvironment(image, sceneFile)), intensity_(intensity) {
   // The map direction of a world direction: the sky is turned by +rotation about +y,
   // so look up the map at the world direction turned by -rotation. Columns of a GLM

@@ -14,16 +14,32 @@ namespace bendray {
 
 // The AOVs in the order of their EXR channels (docs/conventions.md "EXR channels").
 enum class Aov : int {
-  R, G, B, A, Fate, Id, Steps, EscapeX, EscapeY, EscapeZ, Constraint, HitX, HitY, HitZ, Count
+  R,
+  G,
+  B,
+  A,
+  Fate,
+  Id,
+  Steps,
+  EscapeX,
+  EscapeY,
+  EscapeZ,
+  Constraint,
+  HitX,
+  HitY,
+  HitZ,
+  Count
 };
 inline constexpr int kAovCount = static_cast<int>(Aov::Count);
 // EXR channel names, in Aov order.
 inline constexpr std::array<const char*, kAovCount> kAovNames = {
-    "R", "G", "B", "A", "fate", "id", "steps", "escape.x", "escape.y", "escape.z", "constraint",
-    "hit.x", "hit.y", "hit.z"};
+    "R",        "G",        "B",        "A",          "fate",  "id",    "steps",
+    "escape.x", "escape.y", "escape.z", "constraint", "hit.x", "hit.y", "hit.z"};
 // Channels an EXR may lack (written before they existed): readFilm fills them with 0 and
 // clears Film::hasHitPoints.
-inline constexpr bool isOptionalAov(Aov a) { return a == Aov::HitX || a == Aov::HitY || a == Aov::HitZ; }
+inline constexpr bool isOptionalAov(Aov a) {
+  return a == Aov::HitX || a == Aov::HitY || a == Aov::HitZ;
+}
 
 // What a renderer decided for one pixel (averaged over samples for colour; the AOVs of
 // the central sample otherwise).
@@ -31,11 +47,11 @@ struct PixelResult {
   dvec3 color{0, 0, 0};
   double alpha = 1;
   Fate fate = Fate::Escaped;
-  int id = -1;              // index of the hit object in Scene::objects, -1 for none
-  double steps = 0;         // integration steps spent on the pixel (all samples)
-  dvec3 escape{0, 0, 0};    // asymptotic escape direction (unit), zero unless escaped
-  double constraint = 0;    // max |H| / p_t^2 along the ray
-  dvec3 hit{0, 0, 0};       // world coordinates of the first hit, zero unless fate is Hit
+  int id = -1;            // index of the hit object in Scene::objects, -1 for none
+  double steps = 0;       // integration steps spent on the pixel (all samples)
+  dvec3 escape{0, 0, 0};  // asymptotic escape direction (unit), zero unless escaped
+  double constraint = 0;  // max |H| / p_t^2 along the ray
+  dvec3 hit{0, 0, 0};     // world coordinates of the first hit, zero unless fate is Hit
 };
 
 class Film {

@@ -47,9 +47,10 @@ FileKind fileKindOf(const std::filesystem::path& file) {
   if (ext == ".exr") return FileKind::Exr;
   if (ext == ".png") return FileKind::Png;
   if (ext == ".jpg" || ext == ".jpeg") return FileKind::Jpeg;
-  throw InputError(file.string(), 0, "",
-                   fmt::format("unsupported image extension '{}' (expected .exr, .png, .jpg or .jpeg)",
-                               file.extension().string()));
+  throw InputError(
+      file.string(), 0, "",
+      fmt::format("unsupported image extension '{}' (expected .exr, .png, .jpg or .jpeg)",
+                  file.extension().string()));
 }
 
 // sRGB transfer function (IEC 61966-2-1:1999, eq. for the encoding of linear values):
@@ -83,7 +84,9 @@ bool isFormatAttribute(std::string_view name) {
 // OpenEXR compresses blocks of scanlines on this many threads (its pool is made once).
 void useExrThreads() {
   static std::once_flag once;
-  std::call_once(once, [] { Imf::setGlobalThreadCount(static_cast<int>(std::max(1u, std::thread::hardware_concurrency()))); });
+  std::call_once(once, [] {
+    Imf::setGlobalThreadCount(static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
+  });
 }
 
 // Every AOV as a FLOAT channel (half would round ids and step counts), ZIP-compressed,
@@ -92,7 +95,8 @@ void useExrThreads() {
 void writeExr(const Film& film, const std::filesystem::path& file) {
   const int width = film.width(), height = film.height();
   if (width <= 0 || height <= 0)
-    throw RuntimeError(fmt::format("cannot write '{}': the image is {} x {}", file.string(), width, height));
+    throw RuntimeError(
+        fmt::format("cannot write '{}': the image is {} x {}", file.string(), width, height));
   AtomicFile temporary(file);
   try {
     useExrThreads();
@@ -104,8 +108,10 @@ void writeExr(const Film& film, const std::filesystem::path& file) {
       if (!film.hasHitPoints && isOptionalAov(static_cast<Aov>(a))) continue;
       header.channels().insert(kAovNames[a], Imf::Channel(Imf::FLOAT));
       // OpenEXR reads the planes only; its slices take a non-const base.
-      char* base = reinterpret_cast<char*>(const_cast<float*>(film.plane(static_cast<Aov>(a)).data()));
-      frame.insert(kAovNames[a], Imf::Slice(Imf::FLOAT, base, sizeof(float), sizeof(float) * width));
+      char* base =
+          reinterpret_cast<char*>(const_cast<float*>(film.plane(static_cast<Aov>(a)).data()));
+      frame.insert(kAovNames[a],
+                   Imf::Slice(Imf::FLOAT, base, sizeof(float), sizeof(float) * width));
     }
     Imf::OutputFile out(temporary.temporaryPath().c_str(), header);
     out.setFrameBuffer(frame);
@@ -117,9 +123,11 @@ void writeExr(const Film& film, const std::filesystem::path& file) {
 }
 
 // 8-bit sRGB RGB through libpng's simplified API (which marks the file sRGB).
-void writePngFile(int width, int height, const std::vector<std::uint8_t>& rgb, const std::filesystem::path& file) {
+void writePngFile(int width, int height, const std::vector<std::uint8_t>& rgb,
+                  const std::filesystem::path& file) {
   if (width <= 0 || height <= 0)
-    throw RuntimeError(fmt::format("cannot write '{}': the image is {} x {}", file.string(), width, height));
+    throw RuntimeError(
+        fmt::format("cannot write '{}': the image is {} x {}", file.string(), width, height));
   png_image image{};
   image.version = PNG_IMAGE_VERSION;
   image.width = static_cast<png_uint_32>(width);
@@ -171,16 +179,17 @@ void writeFilm(const Film& film, const std::filesystem::path& file, const ToneMa
   writeRgb8(width, height, pixels, file);
 }
 
-void writeRgb8(int width, int height, const std::vector<std::uint8_t>& rgb, const std::filesystem::path& file) {
+void writeRgb8(int width, int height, const std::vector<std::uint8_t>& rgb,
+               const std::filesystem::path& file) {
   const FileKind kind = fileKindOf(file);
   if (kind == FileKind::Exr)
-    throw InputError(file.string(), 0, "", "an .exr holds a film's AOVs: expected .png or .jpg for an 8-bit image");
-  BENDRAY_CHECK(rgb.size() == static_cast<std::size_t>(width) * static_cast<std::size_t>(std::max(height, 0)) * 3,
+    throw InputError(file.string(), 0, "",
+                     "an .exr holds a film's AOVs: expected .png or .jpg for an 8-bit image");
+  BENDRAY_CHECK(rgb.size() == static_cast<std::size_t>(width) *
+                                  static_cast<std::size_t>(std::max(height, 0)) * 3,
                 "writeRgb8: pixel count");
-  if (kind == FileKind::Png)
-    writePngFile(width, height, rgb, file);
-  else
-    imageModule().writeRgb8(width, height, rgb.data(), file);
+  if (kind == FileKind::Png) writePngFile(width, height, rgb, file);
+  else imageModule().writeRgb8(width, height, rgb.data(), file);
 }
 
 Film readFilm(const std::filesystem::path& file) {
@@ -198,13 +207,15 @@ Film readFilm(const std::filesystem::path& file) {
           continue;
         }
         throw InputError(file.string(), 0, "",
-                         fmt::format("image has no channel '{}' (a bendray .exr holds {})", kAovNames[a],
-                                     fmt::join(kAovNames, " ")));
+                         fmt::format("image has no channel '{}' (a bendray .exr holds {})",
+                                     kAovNames[a], fmt::join(kAovNames, " ")));
       }
       // The slice's base is where pixel (0, 0) would be; the data window may start elsewhere.
       char* origin = reinterpret_cast<char*>(film.plane(static_cast<Aov>(a)).data()) -
-                     (static_cast<std::ptrdiff_t>(window.min.y) * width + window.min.x) * static_cast<std::ptrdiff_t>(sizeof(float));
-      frame.insert(kAovNames[a], Imf::Slice(Imf::FLOAT, origin, sizeof(float), sizeof(float) * width));
+                     (static_cast<std::ptrdiff_t>(window.min.y) * width + window.min.x) *
+                         static_cast<std::ptrdiff_t>(sizeof(float));
+      frame.insert(kAovNames[a],
+                   Imf::Slice(Imf::FLOAT, origin, sizeof(float), sizeof(float) * width));
     }
     in.setFrameBuffer(frame);
     in.readPixels(window.min.y, window.max.y);

@@ -17,12 +17,14 @@ struct ToneMapSettings {
 };
 
 // Throws InputError for an unsupported extension, RuntimeError when writing fails.
-void writeFilm(const Film& film, const std::filesystem::path& file, const ToneMapSettings& tone = {});
+void writeFilm(const Film& film, const std::filesystem::path& file,
+               const ToneMapSettings& tone = {});
 
 // 8-bit sRGB RGB pixels (row-major, width x height x 3) to a .png or .jpg, written
 // completely or not at all. Throws InputError for another extension, RuntimeError when
 // writing fails.
-void writeRgb8(int width, int height, const std::vector<std::uint8_t>& rgb, const std::filesystem::path& file);
+void writeRgb8(int width, int height, const std::vector<std::uint8_t>& rgb,
+               const std::filesystem::path& file);
 
 // Reads an .exr written by writeFilm (channels by name). Missing channels are an
 // InputError naming the file and the channel, except the hit.* channels (optional, for

@@ -41,7 +41,8 @@ class EnvironmentLookup {
 struct ImageModule {
   std::uint32_t abi = 0;  // kImageModuleAbi of the module's build
   // 8-bit sRGB RGB to .jpg (or any format OpenImageIO writes; atomically).
-  void (*writeRgb8)(int width, int height, const std::uint8_t* rgb, const std::filesystem::path& file) = nullptr;
+  void (*writeRgb8)(int width, int height, const std::uint8_t* rgb,
+                    const std::filesystem::path& file) = nullptr;
   // The size of any image OpenImageIO reads, from its header. Returns "" or why the file
   // cannot be opened.
   std::string (*readSize)(const std::filesystem::path& file, int& width, int& height) = nullptr;
@@ -49,8 +50,8 @@ struct ImageModule {
   // RuntimeError when its pixels cannot be read.
   std::string (*readPixels)(const std::filesystem::path& file, ImagePixels& out) = nullptr;
   // A sky for EnvironmentMap; errors name `sceneFile` and background.path.
-  std::unique_ptr<EnvironmentLookup> (*openEnvironment)(const std::filesystem::path& image,
-                                                        const std::filesystem::path& sceneFile) = nullptr;
+  std::unique_ptr<EnvironmentLookup> (*openEnvironment)(
+      const std::filesystem::path& image, const std::filesystem::path& sceneFile) = nullptr;
 };
 
 // Changes whenever ImageModule or a type it passes changes.

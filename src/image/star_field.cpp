@@ -119,7 +119,8 @@ void generateCell(int cell, double density, std::uint64_t seed, std::vector<Star
   const CellIndex c = splitCell(cell);
   const Face& face = kFaces[c.face];
   const double u0 = cellLow(c.i), v0 = cellLow(c.j);
-  const int count = poisson(density * StarField::kStarsPerSteradian * StarField::cellSolidAngle(cell), rng);
+  const int count =
+      poisson(density * StarField::kStarsPerSteradian * StarField::cellSolidAngle(cell), rng);
   // Uniform in solid angle: rejection against the Jacobian's maximum over the cell (at
   // the cell's point nearest the face centre).
   const double jacobianMax =
@@ -143,7 +144,8 @@ void generateCell(int cell, double density, std::uint64_t seed, std::vector<Star
 // Concentration of the von Mises-Fisher kernel of angular width σ: kappa = 1/σ².
 // The star spot and the footprint kernel compose by adding variances.
 double kernelConcentration(double footprint) {
-  const double sigma2 = StarField::kStarAngularSigma * StarField::kStarAngularSigma + footprint * footprint;
+  const double sigma2 =
+      StarField::kStarAngularSigma * StarField::kStarAngularSigma + footprint * footprint;
   return 1.0 / sigma2;
 }
 
@@ -177,7 +179,9 @@ int StarField::cellOf(const dvec3& direction) {
   int face;
   double u, v;
   faceCoordinates(direction, face, u, v);
-  auto index = [](double x) { return std::clamp(static_cast<int>(std::floor((x + 1.0) / kCellWidth)), 0, kN - 1); };
+  auto index = [](double x) {
+    return std::clamp(static_cast<int>(std::floor((x + 1.0) / kCellWidth)), 0, kN - 1);
+  };
   return joinCell(face, index(u), index(v));
 }
 
@@ -192,16 +196,20 @@ double StarField::cellSolidAngle(int cell) {
   // Antiderivative of the gnomonic Jacobian: ∂²/∂u∂v atan(uv / sqrt(1+u²+v²)) =
   // (1+u²+v²)^(-3/2) (check by differentiation), so a rectangle's solid angle is the
   // alternating sum over its corners.
-  auto antiderivative = [](double u, double v) { return std::atan(u * v / std::sqrt(1.0 + u * u + v * v)); };
+  auto antiderivative = [](double u, double v) {
+    return std::atan(u * v / std::sqrt(1.0 + u * u + v * v));
+  };
   const CellIndex c = splitCell(cell);
   const double u0 = cellLow(c.i), u1 = u0 + kCellWidth, v0 = cellLow(c.j), v1 = v0 + kCellWidth;
-  return antiderivative(u1, v1) - antiderivative(u0, v1) - antiderivative(u1, v0) + antiderivative(u0, v0);
+  return antiderivative(u1, v1) - antiderivative(u0, v1) - antiderivative(u1, v0) +
+         antiderivative(u0, v0);
 }
 
 dvec3 StarField::starRadiance(const Star& star, const dvec3& direction, double footprint) {
   const double kappa = kernelConcentration(footprint);
   const dvec3 chord = direction - star.direction;
-  const double oneMinusCos = 0.5 * glm::dot(chord, chord);  // exact for unit vectors, no cancellation
+  const double oneMinusCos =
+      0.5 * glm::dot(chord, chord);  // exact for unit vectors, no cancellation
   const double exponent = kappa * oneMinusCos;
   if (exponent > kCutoff) return dvec3(0);
   // von Mises-Fisher density on the unit sphere (Fisher 1953, "Dispersion on a sphere"):
@@ -227,10 +235,12 @@ dvec3 StarField::radiance(const dvec3& direction, double footprint) const {
     const CellIndex c = splitCell(cell);
     const double u0 = cellLow(c.i), v0 = cellLow(c.j), u1 = u0 + kCellWidth, v1 = v0 + kCellWidth;
     const double edgeDistance = std::min({u - u0, u1 - u, v - v0, v1 - v});
-    const double uMax = std::max(std::abs(u0), std::abs(u1)), vMax = std::max(std::abs(v0), std::abs(v1));
+    const double uMax = std::max(std::abs(u0), std::abs(u1)),
+                 vMax = std::max(std::abs(v0), std::abs(v1));
     if (edgeDistance / (1.0 + uMax * uMax + vMax * vMax) > searchRadius) {
       dvec3 sum(0);
-      for (int s = cellStart_[cell]; s < cellStart_[cell + 1]; ++s) sum += starRadiance(stars_[s], d, footprint);
+      for (int s = cellStart_[cell]; s < cellStart_[cell + 1]; ++s)
+        sum += starRadiance(stars_[s], d, footprint);
       return sum * intensity_;
     }
   }
@@ -259,7 +269,8 @@ dvec3 StarField::radiance(const dvec3& direction, double footprint) const {
     const double angle = 2.0 * std::asin(std::min(1.0, glm::length(chord) / 2.0));
     if (angle > searchRadius + 2.0 * kCellAngularRadius) continue;
     if (angle <= searchRadius + kCellAngularRadius) {
-      for (int s = cellStart_[cell]; s < cellStart_[cell + 1]; ++s) sum += starRadiance(stars_[s], d, footprint);
+      for (int s = cellStart_[cell]; s < cellStart_[cell + 1]; ++s)
+        sum += starRadiance(stars_[s], d, footprint);
     }
     const CellIndex c = splitCell(cell);
     const Face& f = kFaces[c.face];

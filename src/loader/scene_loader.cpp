@@ -93,19 +93,23 @@ class SceneBuilder {
     r.samples = static_cast<int>(t.integer("samples", r.samples, 1, INT_MAX));
     r.accuracy = t.number("accuracy", r.accuracy, Range::positive());
     r.maxBounces = static_cast<int>(t.integer("max_bounces", r.maxBounces, 0, INT_MAX));
-    r.seed = static_cast<std::uint64_t>(t.integer("seed", static_cast<std::int64_t>(r.seed), 0, INT64_MAX));
+    r.seed = static_cast<std::uint64_t>(
+        t.integer("seed", static_cast<std::int64_t>(r.seed), 0, INT64_MAX));
 
-    const std::uint64_t pixels = static_cast<std::uint64_t>(r.width) * static_cast<std::uint64_t>(r.height);
+    const std::uint64_t pixels =
+        static_cast<std::uint64_t>(r.width) * static_cast<std::uint64_t>(r.height);
     if (pixels > kMaxFilmBytes / kFilmBytesPerPixel) {
       // pixels < 2^62, so the byte count may not fit 64 bits: print it from a double then.
       const std::string bytes =
           pixels <= UINT64_MAX / kFilmBytesPerPixel
               ? fmt::format("{}", pixels * kFilmBytesPerPixel)
-              : fmt::format("{:.4g}", static_cast<double>(pixels) * static_cast<double>(kFilmBytesPerPixel));
-      t.fail(t.has("width") ? "width" : "height",
-             fmt::format("a {} x {} film would need {} bytes ({} float planes per pixel), more than "
-                         "the limit of {} bytes (8 GiB); lower render.width or render.height",
-                         r.width, r.height, bytes, kAovCount, kMaxFilmBytes));
+              : fmt::format("{:.4g}",
+                            static_cast<double>(pixels) * static_cast<double>(kFilmBytesPerPixel));
+      t.fail(
+          t.has("width") ? "width" : "height",
+          fmt::format("a {} x {} film would need {} bytes ({} float planes per pixel), more than "
+                      "the limit of {} bytes (8 GiB); lower render.width or render.height",
+                      r.width, r.height, bytes, kAovCount, kMaxFilmBytes));
     }
   }
 
@@ -119,7 +123,8 @@ class SceneBuilder {
     const dvec3 forward = c.lookAt - c.position;
     if (glm::length(forward) == 0.0)
       t.fail(t.has("look_at") ? "look_at" : "position",
-             fmt::format("expected look_at different from position, found both {}", formatVector(c.position)));
+             fmt::format("expected look_at different from position, found both {}",
+                         formatVector(c.position)));
     const double sine = glm::length(glm::cross(glm::normalize(forward), glm::normalize(c.up)));
     if (sine < 1e-9)
       t.fail(t.has("up") ? "up" : "look_at",
@@ -144,9 +149,10 @@ class SceneBuilder {
       spec.mass = m.number("mass", spec.mass);
       if (spec.mass == 0.0) m.fail("mass", "expected a nonzero mass, found 0");
       if (spec.mass < 0.0 && s.model != ModelKind::Newtonian)
-        m.fail("mass", fmt::format("a negative mass (white hole) needs spacetime.model = \"newtonian\"; "
-                                   "found mass {} with model \"{}\"",
-                                   spec.mass, toString(s.model)));
+        m.fail("mass",
+               fmt::format("a negative mass (white hole) needs spacetime.model = \"newtonian\"; "
+                           "found mass {} with model \"{}\"",
+                           spec.mass, toString(s.model)));
       spec.spin = m.number("spin", spec.spin, Range::closedOpen(0, 1));
       spec.axis = glm::normalize(m.vector3("axis", spec.axis, Range::any(), true));
       s.masses.push_back(spec);
@@ -154,8 +160,9 @@ class SceneBuilder {
   }
 
   void readIntegrator(const TableReader& t) {
-    t.allowOnly({"method", "step", "tolerance", "max_steps", "segment_tolerance", "escape_tolerance"},
-                "[integrator]");
+    t.allowOnly(
+        {"method", "step", "tolerance", "max_steps", "segment_tolerance", "escape_tolerance"},
+        "[integrator]");
     IntegratorSettings& i = scene_.integrator;
     i.method = t.choice("method", i.method,
                         {{"euler", IntegratorKind::Euler},
@@ -187,7 +194,8 @@ class SceneBuilder {
     b.intensity = t.number("intensity", b.intensity, Range::nonNegative());
     b.rotation = t.number("rotation", b.rotation);
     if (b.type == BackgroundKind::Image) {
-      if (!t.has("path")) t.fail("path", "missing: background type \"image\" needs a path to an image file");
+      if (!t.has("path"))
+        t.fail("path", "missing: background type \"image\" needs a path to an image file");
       b.path = existingFile(t, "path", "background image");
     } else if (t.has("path")) {
       b.path = resolvePath(t, "path");
@@ -197,7 +205,8 @@ class SceneBuilder {
   void readVulkan(const TableReader& t) {
     t.allowOnly({"mode", "precision", "uniform_step", "device"}, "[vulkan]");
     VulkanSettings& v = scene_.vulkan;
-    v.mode = t.choice("mode", v.mode, {{"adaptive", VulkanMode::Adaptive}, {"uniform", VulkanMode::Uniform}});
+    v.mode = t.choice("mode", v.mode,
+                      {{"adaptive", VulkanMode::Adaptive}, {"uniform", VulkanMode::Uniform}});
     v.precision = t.choice("precision", v.precision,
                            {{"fp32", VulkanPrecision::Fp32}, {"fp64", VulkanPrecision::Fp64}});
     v.uniformStep = t.number("uniform_step", v.uniformStep, Range::positive());
@@ -209,20 +218,22 @@ class SceneBuilder {
     for (const TableReader& t : tables) {
       t.allowOnly({"name", "type", "color", "emission"}, "[[materials]]");
       Material m;
-      if (!t.has("name")) t.fail("name", "missing: every material needs a name (objects refer to it)");
+      if (!t.has("name"))
+        t.fail("name", "missing: every material needs a name (objects refer to it)");
       m.name = t.string("name", "");
       if (m.name.empty()) t.fail("name", "expected a nonempty material name, found \"\"");
       if (const auto it = seen.find(m.name); it != seen.end())
-        t.fail("name", fmt::format("duplicate material name \"{}\": materials.{} has it already", m.name,
-                                   it->second));
+        t.fail("name", fmt::format("duplicate material name \"{}\": materials.{} has it already",
+                                   m.name, it->second));
       seen.emplace(m.name, scene_.materials.size());
       m.type = t.choice("type", m.type,
                         {{"diffuse", MaterialKind::Diffuse},
                          {"mirror", MaterialKind::Mirror},
                          {"emissive", MaterialKind::Emissive}});
       // Albedo and reflectance are fractions; emitted radiance is unbounded.
-      m.color = t.vector3("color", m.color,
-                          m.type == MaterialKind::Emissive ? Range::nonNegative() : Range::closed(0, 1));
+      m.color =
+          t.vector3("color", m.color,
+                    m.type == MaterialKind::Emissive ? Range::nonNegative() : Range::closed(0, 1));
       m.emission = t.number("emission", m.emission, Range::nonNegative());
       scene_.materials.push_back(m);
     }
@@ -250,7 +261,8 @@ class SceneBuilder {
     for (std::size_t i = 0; i < scene_.materials.size(); ++i)
       if (scene_.materials[i].name == *name) return static_cast<int>(i);
     std::string known;
-    for (const Material& m : scene_.materials) known += (known.empty() ? "\"" : ", \"") + m.name + "\"";
+    for (const Material& m : scene_.materials)
+      known += (known.empty() ? "\"" : ", \"") + m.name + "\"";
     t.fail("material", fmt::format("unknown material \"{}\"; the scene defines {}", *name, known));
   }
 
@@ -260,7 +272,9 @@ class SceneBuilder {
       ObjectSpec o;
       o.line = t.line();
       if (!t.has("type"))
-        t.fail("type", "missing: expected type = one of \"mesh\", \"instances\", \"sphere\", \"disk\", \"plane\"");
+        t.fail(
+            "type",
+            "missing: expected type = one of \"mesh\", \"instances\", \"sphere\", \"disk\", \"plane\"");
       o.type = t.choice("type", o.type,
                         {{"mesh", ObjectKind::Mesh},
                          {"instances", ObjectKind::Instances},
@@ -269,19 +283,22 @@ class SceneBuilder {
                          {"plane", ObjectKind::Plane}});
       switch (o.type) {
         case ObjectKind::Mesh:
-          t.allowOnly({"type", "name", "material", "path", "translate", "rotate", "scale", "subdivide"},
-                      "a mesh object");
+          t.allowOnly(
+              {"type", "name", "material", "path", "translate", "rotate", "scale", "subdivide"},
+              "a mesh object");
           break;
         case ObjectKind::Instances:
-          t.allowOnly({"type", "name", "material", "path", "transforms", "transforms_file", "subdivide"},
-                      "an instances object");
+          t.allowOnly(
+              {"type", "name", "material", "path", "transforms", "transforms_file", "subdivide"},
+              "an instances object");
           break;
         case ObjectKind::Sphere:
           t.allowOnly({"type", "name", "material", "center", "radius", "mass"}, "a sphere object");
           break;
         case ObjectKind::Disk:
-          t.allowOnly({"type", "name", "material", "around", "inner", "outer", "shape", "thickness"},
-                      "a disk object");
+          t.allowOnly(
+              {"type", "name", "material", "around", "inner", "outer", "shape", "thickness"},
+              "a disk object");
           break;
         case ObjectKind::Plane:
           t.allowOnly({"type", "name", "material", "point", "normal"}, "a plane object");
@@ -302,7 +319,8 @@ class SceneBuilder {
       scene_.objects.push_back(std::move(o));
     }
     for (std::size_t index = 0; index < tables.size(); ++index)
-      if (scene_.objects[index].type == ObjectKind::Disk) readDisk(tables[index], scene_.objects[index]);
+      if (scene_.objects[index].type == ObjectKind::Disk)
+        readDisk(tables[index], scene_.objects[index]);
   }
 
   void readMesh(const TableReader& t, ObjectSpec& o) const {
@@ -318,9 +336,10 @@ class SceneBuilder {
     const dvec3 scale = t.scalarOrVector3("scale", dvec3(1), Range::positive());
     const dmat4 m = composeTransform(translate, rotate, scale);
     if (!invertible(m))
-      t.fail("scale", fmt::format("the transform is singular in double precision (scale {}); both renderers "
-                                  "need its inverse",
-                                  formatVector(scale)));
+      t.fail("scale",
+             fmt::format("the transform is singular in double precision (scale {}); both renderers "
+                         "need its inverse",
+                         formatVector(scale)));
     return m;
   }
 
@@ -331,11 +350,13 @@ class SceneBuilder {
   }
 
   void readInstances(const TableReader& t, ObjectSpec& o) const {
-    if (!t.has("path")) t.fail("path", "missing: an instances object needs the path of a mesh file");
+    if (!t.has("path"))
+      t.fail("path", "missing: an instances object needs the path of a mesh file");
     o.subdivide = static_cast<int>(t.integer("subdivide", 0, 0, 4));
     o.path = existingFile(t, "path", "mesh file");
     if (!t.has("transforms") && !t.has("transforms_file"))
-      t.fail("transforms", "missing: an instances object needs transforms, transforms_file or both");
+      t.fail("transforms",
+             "missing: an instances object needs transforms, transforms_file or both");
     for (const TableReader& copy : t.tableArray("transforms")) {
       copy.allowOnly({"translate", "rotate", "scale"}, "an instance transform");
       o.instances.push_back(readTransform(copy));
@@ -350,7 +371,8 @@ class SceneBuilder {
   }
 
   // One copy a line: `tx ty tz rx ry rz s` (degrees, uniform scale); `#` starts a comment.
-  static void readTransformsFile(const fs::path& file, const std::string& key, std::vector<dmat4>& out) {
+  static void readTransformsFile(const fs::path& file, const std::string& key,
+                                 std::vector<dmat4>& out) {
     std::ifstream in(file);
     if (!in) throw InputError(file.string(), 0, key, "cannot open the transforms file");
     std::string line;
@@ -369,23 +391,26 @@ class SceneBuilder {
         double v = 0;
         const auto [next, ec] = std::from_chars(p, tokenEnd, v);
         if (ec != std::errc() || next != tokenEnd || !std::isfinite(v))
-          throw InputError(file.string(), lineNumber, key,
-                           fmt::format("expected a finite number, found '{}'", std::string(p, tokenEnd)));
+          throw InputError(
+              file.string(), lineNumber, key,
+              fmt::format("expected a finite number, found '{}'", std::string(p, tokenEnd)));
         fields.push_back(v);
         p = tokenEnd;
       }
       if (fields.empty()) continue;
       if (fields.size() != 7)
-        throw InputError(file.string(), lineNumber, key,
-                         fmt::format("expected 7 numbers 'tx ty tz rx ry rz s', found {}", fields.size()));
+        throw InputError(
+            file.string(), lineNumber, key,
+            fmt::format("expected 7 numbers 'tx ty tz rx ry rz s', found {}", fields.size()));
       if (!(fields[6] > 0))
         throw InputError(file.string(), lineNumber, key,
                          fmt::format("expected a scale s > 0, found {}", fields[6]));
-      out.push_back(composeTransform({fields[0], fields[1], fields[2]}, {fields[3], fields[4], fields[5]},
-                                     dvec3(fields[6])));
+      out.push_back(composeTransform({fields[0], fields[1], fields[2]},
+                                     {fields[3], fields[4], fields[5]}, dvec3(fields[6])));
       if (!invertible(out.back()))
-        throw InputError(file.string(), lineNumber, key,
-                         fmt::format("the transform is singular in double precision (scale {})", fields[6]));
+        throw InputError(
+            file.string(), lineNumber, key,
+            fmt::format("the transform is singular in double precision (scale {})", fields[6]));
     }
   }
 
@@ -396,9 +421,10 @@ class SceneBuilder {
     if (o.mass > 0) {
       // A body smaller than its Schwarzschild radius would be a black hole.
       if (!(o.radius > 2 * o.mass))
-        t.fail("mass", fmt::format("a gravitating sphere needs radius > 2 * mass (its Schwarzschild "
-                                   "radius); found radius {} and mass {}",
-                                   o.radius, o.mass));
+        t.fail("mass",
+               fmt::format("a gravitating sphere needs radius > 2 * mass (its Schwarzschild "
+                           "radius); found radius {} and mass {}",
+                           o.radius, o.mass));
       MassSpec spec;
       spec.position = o.center;
       spec.mass = o.mass;
@@ -411,21 +437,27 @@ class SceneBuilder {
   void readDisk(const TableReader& t, ObjectSpec& o) const {
     const auto& masses = scene_.spacetime.masses;
     if (masses.empty())
-      t.fail("around", "a disk needs a mass to lie around, but the scene has none (spacetime.masses is empty)");
-    o.around = static_cast<int>(t.integer("around", o.around, 0, static_cast<std::int64_t>(masses.size()) - 1));
+      t.fail(
+          "around",
+          "a disk needs a mass to lie around, but the scene has none (spacetime.masses is empty)");
+    o.around = static_cast<int>(
+        t.integer("around", o.around, 0, static_cast<std::int64_t>(masses.size()) - 1));
     const MassSpec& m = masses[static_cast<std::size_t>(o.around)];
     // Default inner edge: the prograde ISCO (Bardeen, Press & Teukolsky 1972), 6M at spin 0;
     // in Kerr at its Cartesian radius sqrt(r_isco^2 + a^2) (disks are annuli in rho).
-    const double defaultInner = usesSpin(scene_.spacetime.model) ? iscoCartesianRadius(std::abs(m.mass), m.spin, true)
-                                                                 : 6.0 * std::abs(m.mass);
+    const double defaultInner = usesSpin(scene_.spacetime.model)
+                                    ? iscoCartesianRadius(std::abs(m.mass), m.spin, true)
+                                    : 6.0 * std::abs(m.mass);
     o.inner = t.number("inner", defaultInner, Range::nonNegative());
     o.outer = t.number("outer", o.outer, Range::positive());
     if (!(o.inner < o.outer)) {
       if (t.has("inner"))
-        t.fail("inner", fmt::format("expected inner < outer, found inner {} and outer {}", o.inner, o.outer));
-      t.fail("outer", fmt::format("expected outer > inner, found outer {} and inner {} (the default, the "
-                                  "prograde ISCO of spacetime.masses.{})",
-                                  o.outer, o.inner, o.around));
+        t.fail("inner", fmt::format("expected inner < outer, found inner {} and outer {}", o.inner,
+                                    o.outer));
+      t.fail("outer",
+             fmt::format("expected outer > inner, found outer {} and inner {} (the default, the "
+                         "prograde ISCO of spacetime.masses.{})",
+                         o.outer, o.inner, o.around));
     }
     o.shape = t.choice("shape", o.shape, {{"thin", DiskShape::Thin}, {"sdf", DiskShape::Sdf}});
     o.thickness = t.number("thickness", o.thickness, Range::positive());
@@ -448,12 +480,15 @@ class SceneBuilder {
         const double spin = usesSpin(s.model) ? m.spin : 0.0;
         const double horizon = horizonRadius(m.mass, spin);
         const double a = spin * m.mass;
-        const dvec3 local = Frame::fromAxis(glm::length(m.axis) > 0 ? m.axis : dvec3(0, 0, 1)).toLocal(p - m.position);
+        const dvec3 local = Frame::fromAxis(glm::length(m.axis) > 0 ? m.axis : dvec3(0, 0, 1))
+                                .toLocal(p - m.position);
         const double r = a == 0 ? glm::length(local) : shared::kerrSchildRadius(local, a);
         if (r <= horizon)
-          camera.fail(key, fmt::format("the camera at {} is inside the horizon of spacetime.masses.{} "
-                                       "(radius r = {:.6g} <= r+ = {:.6g}); no static observer exists there",
-                                       formatVector(p), i, r, horizon));
+          camera.fail(
+              key,
+              fmt::format("the camera at {} is inside the horizon of spacetime.masses.{} "
+                          "(radius r = {:.6g} <= r+ = {:.6g}); no static observer exists there",
+                          formatVector(p), i, r, horizon));
       }
     }
     for (std::size_t i = 0; i < scene_.objects.size(); ++i) {
@@ -461,8 +496,10 @@ class SceneBuilder {
       if (o.type != ObjectKind::Sphere) continue;
       const double distance = glm::length(p - o.center);
       if (distance <= o.radius)
-        camera.fail(key, fmt::format("the camera at {} is inside sphere objects.{} (distance {} <= radius {})",
-                                     formatVector(p), i, distance, o.radius));
+        camera.fail(
+            key,
+            fmt::format("the camera at {} is inside sphere objects.{} (distance {} <= radius {})",
+                        formatVector(p), i, distance, o.radius));
     }
   }
 

@@ -66,7 +66,8 @@ std::string joinPath(const std::vector<std::string>& path, std::size_t count) {
 std::size_t elementIndex(const toml::array& array, const std::string& index, const Override& o,
                          const std::string& arrayKey) {
   if (!isIndex(index))
-    overrideError(o, fmt::format("'{}' is an array: expected an element index, found '{}'", arrayKey, index));
+    overrideError(
+        o, fmt::format("'{}' is an array: expected an element index, found '{}'", arrayKey, index));
   std::size_t i = 0;
   const auto [ptr, ec] = std::from_chars(index.data(), index.data() + index.size(), i);
   if (ec != std::errc() || i >= array.size())
@@ -127,7 +128,8 @@ void TomlDocument::fail(const toml::source_region& region, const std::string& ke
     if (!o) throw InputError(std::string(kOverrideSource), 0, key, message);
     // Name the override's own key when the error is about a table it created.
     const std::string& reported = o->key.size() > key.size() ? o->key : key;
-    throw InputError(std::string(kOverrideSource), 0, reported, message + " (in --set " + o->text + ")");
+    throw InputError(std::string(kOverrideSource), 0, reported,
+                     message + " (in --set " + o->text + ")");
   }
   throw InputError(file_, lineOf(region), key, message);
 }
@@ -150,10 +152,12 @@ std::vector<Override> parseOverrides(const std::vector<std::string>& overrides) 
     std::size_t start = 0;
     while (true) {
       const std::size_t dot = o.key.find('.', start);
-      o.path.push_back(o.key.substr(start, dot == std::string::npos ? std::string::npos : dot - start));
+      o.path.push_back(
+          o.key.substr(start, dot == std::string::npos ? std::string::npos : dot - start));
       if (o.path.back().empty())
-        throw InputError(std::string(kOverrideSource), 0, o.key,
-                         "expected section.key=value with no empty key parts, found '" + text + "'");
+        throw InputError(
+            std::string(kOverrideSource), 0, o.key,
+            "expected section.key=value with no empty key parts, found '" + text + "'");
       if (dot == std::string::npos) break;
       start = dot + 1;
     }
@@ -190,13 +194,14 @@ void applyOverrides(toml::table& root, const std::vector<Override>& overrides) {
     if (auto* table = parent->as_table()) {
       value.visit([&](auto&& v) { table->insert_or_assign(last, std::move(v)); });
     } else if (auto* array = parent->as_array()) {
-      const std::size_t position = elementIndex(*array, last, o, joinPath(o.path, o.path.size() - 1));
+      const std::size_t position =
+          elementIndex(*array, last, o, joinPath(o.path, o.path.size() - 1));
       value.visit([&](auto&& v) {
         array->replace(array->cbegin() + static_cast<std::ptrdiff_t>(position), std::move(v));
       });
     } else {
-      overrideError(o, fmt::format("'{}' is {}, not a table",
-                                   joinPath(o.path, o.path.size() - 1), describeNode(*parent)));
+      overrideError(o, fmt::format("'{}' is {}, not a table", joinPath(o.path, o.path.size() - 1),
+                                   describeNode(*parent)));
     }
   }
 }
@@ -211,7 +216,8 @@ std::string describeNode(const toml::node& node) {
     case toml::node_type::integer: return fmt::format("integer {}", node.as_integer()->get());
     case toml::node_type::floating_point:
       return fmt::format("float {}", node.as_floating_point()->get());
-    case toml::node_type::boolean: return node.as_boolean()->get() ? "boolean true" : "boolean false";
+    case toml::node_type::boolean:
+      return node.as_boolean()->get() ? "boolean true" : "boolean false";
     case toml::node_type::array: {
       const std::size_t n = node.as_array()->size();
       return fmt::format("an array of {} element{}", n, n == 1 ? "" : "s");
@@ -225,18 +231,21 @@ std::string describeNode(const toml::node& node) {
   return "nothing";
 }
 
-TableReader::TableReader(const TomlDocument& doc, const toml::table* table, std::string prefix, int line)
+TableReader::TableReader(const TomlDocument& doc, const toml::table* table, std::string prefix,
+                         int line)
     : doc_(&doc), table_(table), prefix_(std::move(prefix)), line_(line) {}
 
 std::string TableReader::keyName(std::string_view key) const {
   return prefix_.empty() ? std::string(key) : prefix_ + "." + std::string(key);
 }
 
-void TableReader::allowOnly(std::initializer_list<std::string_view> allowed, std::string_view what) const {
+void TableReader::allowOnly(std::initializer_list<std::string_view> allowed,
+                            std::string_view what) const {
   allowOnly(std::vector<std::string_view>(allowed), what);
 }
 
-void TableReader::allowOnly(const std::vector<std::string_view>& allowed, std::string_view what) const {
+void TableReader::allowOnly(const std::vector<std::string_view>& allowed,
+                            std::string_view what) const {
   if (!table_) return;
   for (auto&& [key, value] : *table_) {
     const std::string_view name = key.str();
@@ -267,11 +276,13 @@ void TableReader::fail(std::string_view key, const std::string& message) const {
   doc_->failAtLine(line_, keyName(key), message);
 }
 
-void TableReader::failAt(const toml::node& n, const std::string& fullKey, const std::string& message) const {
+void TableReader::failAt(const toml::node& n, const std::string& fullKey,
+                         const std::string& message) const {
   doc_->fail(n.source(), fullKey, message);
 }
 
-double TableReader::numberFrom(const toml::node& n, const std::string& fullKey, const Range& range) const {
+double TableReader::numberFrom(const toml::node& n, const std::string& fullKey,
+                               const Range& range) const {
   double v = 0;
   if (const auto* i = n.as_integer()) {
     v = static_cast<double>(i->get());
@@ -282,7 +293,8 @@ double TableReader::numberFrom(const toml::node& n, const std::string& fullKey, 
     failAt(n, fullKey, "expected a number, found " + describeNode(n));
   }
   if (!range.contains(v))
-    failAt(n, fullKey, fmt::format("expected a number {}, found {}", range.describe(), formatNumber(v)));
+    failAt(n, fullKey,
+           fmt::format("expected a number {}, found {}", range.describe(), formatNumber(v)));
   return v;
 }
 
@@ -305,8 +317,9 @@ std::int64_t TableReader::integer(std::string_view key, std::int64_t fallback, s
   if (!i) failAt(*n, keyName(key), "expected an integer, found " + describeNode(*n));
   const std::int64_t v = i->get();
   if (v < lo || v > hi) {
-    const std::string range = (hi == INT_MAX || hi == INT64_MAX) ? fmt::format(">= {}", lo)
-                                                                  : fmt::format("in [{}, {}]", lo, hi);
+    const std::string range = (hi == INT_MAX || hi == INT64_MAX)
+                                  ? fmt::format(">= {}", lo)
+                                  : fmt::format("in [{}, {}]", lo, hi);
     failAt(*n, keyName(key), fmt::format("expected an integer {}, found {}", range, v));
   }
   return v;
@@ -337,19 +350,20 @@ dvec3 TableReader::vector3(std::string_view key, const dvec3& fallback, const Ra
     const toml::node& element = *array->get(static_cast<std::size_t>(c));
     if (!element.is_number())
       failAt(element, fullKey,
-             fmt::format("expected an array of 3 numbers, found {} as element {}", describeNode(element), c));
+             fmt::format("expected an array of 3 numbers, found {} as element {}",
+                         describeNode(element), c));
     v[c] = numberFrom(element, fullKey, Range::any());
     if (!range.contains(v[c]))
       failAt(element, fullKey,
              fmt::format("expected components {}, found {} as element {}", range.describe(),
                          formatNumber(v[c]), c));
   }
-  if (nonZero && v == dvec3(0.0))
-    failAt(*n, fullKey, "expected a nonzero vector, found [0, 0, 0]");
+  if (nonZero && v == dvec3(0.0)) failAt(*n, fullKey, "expected a nonzero vector, found [0, 0, 0]");
   return v;
 }
 
-dvec3 TableReader::scalarOrVector3(std::string_view key, const dvec3& fallback, const Range& range) const {
+dvec3 TableReader::scalarOrVector3(std::string_view key, const dvec3& fallback,
+                                   const Range& range) const {
   const toml::node* n = node(key);
   if (!n) return fallback;
   if (n->is_number()) return dvec3(numberFrom(*n, keyName(key), range));
@@ -372,7 +386,8 @@ std::vector<TableReader> TableReader::tableArray(std::string_view key) const {
   const auto* array = n->as_array();
   if (!array)
     failAt(*n, keyName(key),
-           fmt::format("expected an array of tables ([[{}]]), found {}", keyName(key), describeNode(*n)));
+           fmt::format("expected an array of tables ([[{}]]), found {}", keyName(key),
+                       describeNode(*n)));
   for (std::size_t i = 0; i < array->size(); ++i) {
     const toml::node& element = *array->get(i);
     const std::string elementKey = fmt::format("{}.{}", keyName(key), i);

@@ -103,7 +103,8 @@ class TableReader {
 
   // Numbers: an integer is fine where a float is expected; NaN and inf are not.
   double number(std::string_view key, double fallback, const Range& range = Range::any()) const;
-  std::optional<double> optionalNumber(std::string_view key, const Range& range = Range::any()) const;
+  std::optional<double> optionalNumber(std::string_view key,
+                                       const Range& range = Range::any()) const;
   std::int64_t integer(std::string_view key, std::int64_t fallback, std::int64_t lo,
                        std::int64_t hi) const;
   std::string string(std::string_view key, const std::string& fallback) const;

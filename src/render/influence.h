@@ -10,8 +10,8 @@
 namespace bendray {
 
 struct InfluenceInput {
-  double accuracy = 0.25;    // render.accuracy, pixels
-  double pixelAngle = 0;     // radians
+  double accuracy = 0.25;  // render.accuracy, pixels
+  double pixelAngle = 0;   // radians
   // Distance from each mass to the farthest point of finite scene geometry (0: none),
   // and whether the scene has infinite geometry (planes).
   std::vector<double> geometryReach;
@@ -29,15 +29,17 @@ struct InfluenceInput {
 //   hit points: a straight stretch passing the mass at b > R ignores up to 4 |M| / R of
 //   bending before it reaches geometry, so R_hit = 4 |M| / eps, needed only out to the
 //   farthest geometry: R = max(R_esc, min(R_hit, reach)).
-std::vector<double> influenceRadii(const std::vector<MassTerm>& masses, const InfluenceInput& input);
+std::vector<double> influenceRadii(const std::vector<MassTerm>& masses,
+                                   const InfluenceInput& input);
 
 // The input for a scene whose geometry has `bounds`, seen at `pixelAngle`: render.accuracy,
 // and each mass's distance to the farthest corner of the finite geometry's box.
-InfluenceInput influenceInput(const Scene& scene, const std::vector<MassTerm>& masses, double pixelAngle,
-                              const GeometryBounds& bounds);
+InfluenceInput influenceInput(const Scene& scene, const std::vector<MassTerm>& masses,
+                              double pixelAngle, const GeometryBounds& bounds);
 
 // The radii the adaptive renderer uses for `scene` (its geometry's bounds from
 // sceneGeometryBounds, meshes loaded), without a device: `profile` charts them.
-std::vector<double> sceneInfluenceRadii(const Scene& scene, const Spacetime& spacetime, double pixelAngle);
+std::vector<double> sceneInfluenceRadii(const Scene& scene, const Spacetime& spacetime,
+                                        double pixelAngle);
 
 }  // namespace bendray

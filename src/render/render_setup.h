@@ -29,6 +29,7 @@ RenderSetup makeRenderSetup(const Scene& scene);
 // The segment tolerance derived from the pixel footprint when the scene leaves
 // integrator.segment_tolerance at 0: the accuracy target's share of the footprint at the
 // distance of the nearest mass from the camera (or of look_at without masses).
-double footprintSegmentTolerance(const Scene& scene, const Spacetime& spacetime, const Camera& camera);
+double footprintSegmentTolerance(const Scene& scene, const Spacetime& spacetime,
+                                 const Camera& camera);
 
 }  // namespace bendray

@@ -29,7 +29,8 @@ GeometryBounds analyticBounds(const Scene& scene) {
 }
 
 Bounds3f placementBounds(const Bounds3f& objectBox, const dmat4& placement) {
-  const Bounds3d box = transformBounds(placement, Bounds3d(dvec3(objectBox.lower), dvec3(objectBox.upper)));
+  const Bounds3d box =
+      transformBounds(placement, Bounds3d(dvec3(objectBox.lower), dvec3(objectBox.upper)));
   const double pad = 1e-6 * std::max({glm::length(box.lower), glm::length(box.upper), 1.0});
   return Bounds3f(vec3(box.lower - pad), vec3(box.upper + pad));
 }
@@ -46,7 +47,8 @@ GeometryBounds sceneGeometryBounds(const Scene& scene) {
     if (spec.type != ObjectKind::Mesh && spec.type != ObjectKind::Instances) continue;
     const bool plain = spec.type == ObjectKind::Mesh;
     if (!plain && spec.instances.empty()) continue;
-    const Bounds3f objectBox = vertexBounds(loadObjectMesh(spec), plain ? spec.transform : dmat4(1.0));
+    const Bounds3f objectBox =
+        vertexBounds(loadObjectMesh(spec), plain ? spec.transform : dmat4(1.0));
     for (const dmat4& m : plain ? std::vector<dmat4>{dmat4(1.0)} : spec.instances) {
       const Bounds3f box = placementBounds(objectBox, m);
       g.finite.extend(dvec3(box.lower));

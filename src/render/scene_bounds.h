@@ -10,8 +10,8 @@
 namespace bendray {
 
 struct GeometryBounds {
-  Bounds3d finite;     // spheres, disks and every mesh placement; empty without them
-  bool planes = false; // the scene has infinite geometry
+  Bounds3d finite;      // spheres, disks and every mesh placement; empty without them
+  bool planes = false;  // the scene has infinite geometry
   bool any() const { return !finite.empty() || planes; }
 };
 

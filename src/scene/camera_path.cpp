@@ -8,9 +8,11 @@ namespace bendray {
 namespace {
 
 // Cubic Hermite basis on [0, 1] with end tangents scaled by the interval length h.
-dvec3 hermite(const dvec3& p0, const dvec3& m0, const dvec3& p1, const dvec3& m1, double h, double s) {
+dvec3 hermite(const dvec3& p0, const dvec3& m0, const dvec3& p1, const dvec3& m1, double h,
+              double s) {
   const double s2 = s * s, s3 = s2 * s;
-  return (2 * s3 - 3 * s2 + 1) * p0 + (s3 - 2 * s2 + s) * h * m0 + (-2 * s3 + 3 * s2) * p1 + (s3 - s2) * h * m1;
+  return (2 * s3 - 3 * s2 + 1) * p0 + (s3 - 2 * s2 + s) * h * m0 + (-2 * s3 + 3 * s2) * p1 +
+         (s3 - s2) * h * m1;
 }
 
 // Catmull-Rom tangent (a time derivative) at keyframe k of the values `get` picks.
@@ -49,8 +51,10 @@ CameraSettings CameraPath::at(double time) const {
   if (interpolation == PathInterpolation::CatmullRom) {
     const auto pos = [](const CameraKeyframe& k) { return k.position; };
     const auto look = [](const CameraKeyframe& k) { return k.lookAt; };
-    c.position = hermite(a.position, tangent(keyframes, i, pos), b.position, tangent(keyframes, i + 1, pos), h, s);
-    c.lookAt = hermite(a.lookAt, tangent(keyframes, i, look), b.lookAt, tangent(keyframes, i + 1, look), h, s);
+    c.position = hermite(a.position, tangent(keyframes, i, pos), b.position,
+                         tangent(keyframes, i + 1, pos), h, s);
+    c.lookAt = hermite(a.lookAt, tangent(keyframes, i, look), b.lookAt,
+                       tangent(keyframes, i + 1, look), h, s);
   } else {
     c.position = a.position + s * (b.position - a.position);
     c.lookAt = a.lookAt + s * (b.lookAt - a.lookAt);

@@ -7,10 +7,10 @@
 
 #include <unordered_map>
 
-#include <assimp/Importer.hpp>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 #include <fmt/format.h>
+#include <assimp/Importer.hpp>
 
 #include <algorithm>
 #include <cstdint>
@@ -20,7 +20,9 @@ namespace bendray {
 
 namespace {
 
-bool isFinite(const aiVector3D& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
+bool isFinite(const aiVector3D& v) {
+  return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
+}
 
 // Zero area, up to rounding: |e1 x e2| is twice the area; compare it with the squared
 // length of the longest edge so the test does not depend on the mesh's scale.
@@ -41,7 +43,8 @@ TriangleMesh loadMesh(const std::filesystem::path& file) {
 
   Assimp::Importer importer;
   // Lines and points would come back as separate meshes (SortByPType); drop them.
-  importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
+  importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE,
+                              aiPrimitiveType_POINT | aiPrimitiveType_LINE);
   // Validate what the importer built before any post-processing step touches it: a
   // truncated file can leave indices out of range, on which the steps would crash.
   const aiScene* scene = importer.ReadFile(name, aiProcess_ValidateDataStructure);
@@ -49,14 +52,16 @@ TriangleMesh loadMesh(const std::filesystem::path& file) {
     scene = importer.ApplyPostProcessing(aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
                                          aiProcess_PreTransformVertices | aiProcess_SortByPType);
   if (!scene)
-    throw InputError(name, 0, "", fmt::format("cannot read the mesh file: {}", importer.GetErrorString()));
+    throw InputError(name, 0, "",
+                     fmt::format("cannot read the mesh file: {}", importer.GetErrorString()));
 
   // Normals are kept only when every mesh of the file has them, so that the merged mesh
   // has one normal per vertex or none.
   bool haveNormals = scene->mNumMeshes > 0;
   for (unsigned m = 0; m < scene->mNumMeshes; ++m) {
     const aiMesh* mesh = scene->mMeshes[m];
-    if ((mesh->mPrimitiveTypes & aiPrimitiveType_TRIANGLE) && !mesh->HasNormals()) haveNormals = false;
+    if ((mesh->mPrimitiveTypes & aiPrimitiveType_TRIANGLE) && !mesh->HasNormals())
+      haveNormals = false;
   }
 
   // Merge first (every vertex), then keep the valid triangles and only the vertices
@@ -84,7 +89,8 @@ TriangleMesh loadMesh(const std::filesystem::path& file) {
     for (unsigned f = 0; f < mesh->mNumFaces; ++f) {
       const aiFace& face = mesh->mFaces[f];
       if (face.mNumIndices != 3) continue;
-      triangles.emplace_back(base + face.mIndices[0], base + face.mIndices[1], base + face.mIndices[2]);
+      triangles.emplace_back(base + face.mIndices[0], base + face.mIndices[1],
+                             base + face.mIndices[2]);
     }
   }
 
@@ -108,10 +114,11 @@ TriangleMesh loadMesh(const std::filesystem::path& file) {
   }
   if (out.triangles.empty())
     throw InputError(name, 0, "",
-                     triangles.empty() ? "mesh file has no triangles"
-                                       : fmt::format("mesh file has no usable triangles (all {} are "
-                                                     "degenerate or not finite)",
-                                                     triangles.size()));
+                     triangles.empty()
+                         ? "mesh file has no triangles"
+                         : fmt::format("mesh file has no usable triangles (all {} are "
+                                       "degenerate or not finite)",
+                                       triangles.size()));
   return out;
 }
 
@@ -126,7 +133,8 @@ void subdivideMidpoint(TriangleMesh& mesh, int levels) {
     const bool hasNormals = !mesh.normals.empty();
     auto midpoint = [&](std::uint32_t a, std::uint32_t b) {
       const std::uint64_t key = (static_cast<std::uint64_t>(std::min(a, b)) << 32) | std::max(a, b);
-      const auto [it, inserted] = midpoints.try_emplace(key, static_cast<std::uint32_t>(mesh.positions.size()));
+      const auto [it, inserted] =
+          midpoints.try_emplace(key, static_cast<std::uint32_t>(mesh.positions.size()));
       if (inserted) {
         mesh.positions.push_back(0.5f * (mesh.positions[a] + mesh.positions[b]));
         if (hasNormals) {

@@ -10,8 +10,8 @@ namespace bendray {
 
 struct TriangleMesh {
   std::vector<vec3> positions;
-  std::vector<vec3> normals;           // per vertex; empty when the file has none
-  std::vector<glm::uvec3> triangles;   // vertex indices
+  std::vector<vec3> normals;          // per vertex; empty when the file has none
+  std::vector<glm::uvec3> triangles;  // vertex indices
 };
 
 // Loads every mesh of the file into one triangle mesh (node transforms applied).

@@ -14,10 +14,10 @@ namespace bendray {
 struct RenderSettings {
   int width = 640;
   int height = 360;
-  int samples = 1;           // rays per pixel, jittered when > 1
-  double accuracy = 0.25;    // target error of escape directions and hit points, pixels
-  int maxBounces = 4;        // mirror bounces
-  std::uint64_t seed = 0;    // jitter seed (output is deterministic for a given seed)
+  int samples = 1;         // rays per pixel, jittered when > 1
+  double accuracy = 0.25;  // target error of escape directions and hit points, pixels
+  int maxBounces = 4;      // mirror bounces
+  std::uint64_t seed = 0;  // jitter seed (output is deterministic for a given seed)
 };
 
 struct CameraSettings {
@@ -31,10 +31,10 @@ enum class ModelKind { Flat, Newtonian, Schwarzschild, Kerr, Auto };
 
 struct MassSpec {
   dvec3 position{0, 0, 0};
-  double mass = 1;     // geometric units: Schwarzschild radius 2*mass; < 0 only newtonian
-  double spin = 0;     // a/M in [0, 1), kerr only
-  dvec3 axis{0, 1, 0}; // spin axis (unit)
-  int object = -1;     // index into Scene::objects when the mass is a gravitating sphere
+  double mass = 1;        // geometric units: Schwarzschild radius 2*mass; < 0 only newtonian
+  double spin = 0;        // a/M in [0, 1), kerr only
+  dvec3 axis{0, 1, 0};    // spin axis (unit)
+  int object = -1;        // index into Scene::objects when the mass is a gravitating sphere
   double bodyRadius = 0;  // radius of that sphere (0 for a hole)
 };
 
@@ -47,11 +47,11 @@ enum class IntegratorKind { Euler, Rk4, Gl4, Dopri5 };
 
 struct IntegratorSettings {
   IntegratorKind method = IntegratorKind::Dopri5;
-  double step = 0.05;          // fixed-step methods: h = step * distance to nearest mass
-  double tolerance = 1e-8;     // adaptive methods: local error tolerance (relative)
-  int maxSteps = 20000;        // step budget per ray (fate 3 when spent)
-  double segmentTolerance = 0; // max chord-to-curve deviation near geometry, scene units;
-                               // 0 = derived from the pixel footprint
+  double step = 0.05;             // fixed-step methods: h = step * distance to nearest mass
+  double tolerance = 1e-8;        // adaptive methods: local error tolerance (relative)
+  int maxSteps = 20000;           // step budget per ray (fate 3 when spent)
+  double segmentTolerance = 0;    // max chord-to-curve deviation near geometry, scene units;
+                                  // 0 = derived from the pixel footprint
   double escapeTolerance = 1e-7;  // radians of bending left when a ray is called escaped
 };
 
@@ -59,13 +59,13 @@ enum class BackgroundKind { Color, Checker, Stars, Image };
 
 struct BackgroundSettings {
   BackgroundKind type = BackgroundKind::Checker;
-  dvec3 color{0, 0, 0};                 // color: the colour; checker: first colour
-  dvec3 color2{1, 1, 1};                // checker: second colour
-  double checkerSize = 10;              // checker: square size in degrees
-  double starDensity = 1;               // stars: relative density
-  double intensity = 1;                 // multiplies every background
-  std::filesystem::path path;           // image: resolved path
-  double rotation = 0;                  // image: rotation about +y, degrees
+  dvec3 color{0, 0, 0};        // color: the colour; checker: first colour
+  dvec3 color2{1, 1, 1};       // checker: second colour
+  double checkerSize = 10;     // checker: square size in degrees
+  double starDensity = 1;      // stars: relative density
+  double intensity = 1;        // multiplies every background
+  std::filesystem::path path;  // image: resolved path
+  double rotation = 0;         // image: rotation about +y, degrees
 };
 
 enum class MaterialKind { Diffuse, Mirror, Emissive };
@@ -90,27 +90,27 @@ enum class DiskShape { Thin, Sdf };
 
 struct ObjectSpec {
   ObjectKind type = ObjectKind::Sphere;
-  std::string name;      // optional label
-  int material = 0;      // index into Scene::materials
-  int line = 0;          // line of the [[objects]] entry in the scene file
+  std::string name;  // optional label
+  int material = 0;  // index into Scene::materials
+  int line = 0;      // line of the [[objects]] entry in the scene file
 
   // mesh, instances
-  std::filesystem::path path;        // resolved mesh file
-  dmat4 transform{1.0};              // mesh: object-to-world (translate * rotate * scale)
-  std::vector<dmat4> instances;      // instances: one object-to-world matrix per copy
-  int subdivide = 0;                 // mesh, instances: midpoint subdivision levels (x4 each)
+  std::filesystem::path path;    // resolved mesh file
+  dmat4 transform{1.0};          // mesh: object-to-world (translate * rotate * scale)
+  std::vector<dmat4> instances;  // instances: one object-to-world matrix per copy
+  int subdivide = 0;             // mesh, instances: midpoint subdivision levels (x4 each)
 
   // sphere
   dvec3 center{0, 0, 0};
   double radius = 1;
-  double mass = 0;                   // > 0: the sphere gravitates (also in masses)
+  double mass = 0;  // > 0: the sphere gravitates (also in masses)
 
   // disk (annulus in the equatorial plane of spacetime.masses[around])
   int around = 0;
-  double inner = 0;                  // resolved: default is the prograde ISCO
+  double inner = 0;  // resolved: default is the prograde ISCO
   double outer = 20;
   DiskShape shape = DiskShape::Thin;
-  double thickness = 0.1;            // sdf disk: full thickness
+  double thickness = 0.1;  // sdf disk: full thickness
 
   // plane
   dvec3 point{0, 0, 0};

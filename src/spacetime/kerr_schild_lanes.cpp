@@ -22,8 +22,8 @@ constexpr int W = kKerrLanes;
 // KerrSchildSpacetime::derivativesImpl for one mass, lane by lane, the sums started from
 // the same values (p, -p_t, 0) so that every rounding is the one-ray code's.
 template <bool kSpin>
-[[gnu::always_inline]] inline void laneTerms(const MassTerm& mass, const GeodesicLanes& in, GeodesicLanes& out,
-                                             LaneScalars& h) {
+[[gnu::always_inline]] inline void laneTerms(const MassTerm& mass, const GeodesicLanes& in,
+                                             GeodesicLanes& out, LaneScalars& h) {
   // The mass as values, not loads through a pointer the stores might alias, so that the
   // loop over lanes vectorizes.
   const struct {
@@ -68,8 +68,8 @@ template <bool kSpin>
 }  // namespace
 
 BENDRAY_LANES_TARGETS
-void BENDRAY_LANES_FUNCTION(const KerrSchildSpacetime& st, const GeodesicLanes& s, GeodesicLanes& ds,
-                                LaneScalars& hamiltonian) {
+void BENDRAY_LANES_FUNCTION(const KerrSchildSpacetime& st, const GeodesicLanes& s,
+                            GeodesicLanes& ds, LaneScalars& hamiltonian) {
   const MassTerm& m = st.masses().front();
   if (m.a == 0) laneTerms<false>(m, s, ds, hamiltonian);
   else laneTerms<true>(m, s, ds, hamiltonian);

@@ -76,7 +76,7 @@ inline bool kerrLanesSupported(const Spacetime& st) {
 // hamiltonian) of each lane, bit for bit. Requires kerrLanesSupported(st). Compiled for
 // the baseline target and, where the CPU has them, AVX2 and AVX-512 (chosen at run time;
 // without fused multiply-adds, so none is fused that the one-ray code rounds twice).
-void kerrSchildDerivativesLanes(const KerrSchildSpacetime& st, const GeodesicLanes& s, GeodesicLanes& ds,
-                                LaneScalars& hamiltonian);
+void kerrSchildDerivativesLanes(const KerrSchildSpacetime& st, const GeodesicLanes& s,
+                                GeodesicLanes& ds, LaneScalars& hamiltonian);
 
 }  // namespace bendray

@@ -13,7 +13,7 @@
 namespace bendray {
 
 using Dual4 = Dual<4>;
-using DualPoint = std::array<Dual4, 4>;              // (t, x, y, z)
+using DualPoint = std::array<Dual4, 4>;  // (t, x, y, z)
 using DualMatrix = std::array<std::array<Dual4, 4>, 4>;
 
 // g_{mu nu}(x): lower-index metric, symmetric.

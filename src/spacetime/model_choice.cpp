@@ -67,7 +67,8 @@ bool sceneUsesMaterial(const Scene& scene, MaterialKind kind) {
   return false;
 }
 
-void fillIntegrator(const Scene& scene, double eps, const std::vector<MassSpec>& kept, IntegratorChoice& out) {
+void fillIntegrator(const Scene& scene, double eps, const std::vector<MassSpec>& kept,
+                    IntegratorChoice& out) {
   const IntegratorSettings defaults{};
   IntegratorSettings s = scene.integrator;
   if (s.method == defaults.method) {
@@ -76,7 +77,8 @@ void fillIntegrator(const Scene& scene, double eps, const std::vector<MassSpec>&
   }
   if (s.method == IntegratorKind::Dopri5 && s.tolerance == defaults.tolerance) {
     // Invert error = C tol^p for the integration share of eps.
-    const double tol = std::pow(kIntegrationShare * eps / kToleranceErrorScale, 1.0 / kToleranceErrorPower);
+    const double tol =
+        std::pow(kIntegrationShare * eps / kToleranceErrorScale, 1.0 / kToleranceErrorPower);
     s.tolerance = std::clamp(tol, 1e-12, 1e-3);
     out.toleranceChosen = true;
   }
@@ -95,7 +97,8 @@ void fillIntegrator(const Scene& scene, double eps, const std::vector<MassSpec>&
     // camera, a chord's sagitta seen from the camera. (A third of it, tried first, makes
     // the tracer fail, fate 4, on ~1% of the pixels of the Kerr disk scene: docs/accuracy.md.)
     double dist = kInf;
-    for (const MassSpec& m : kept) dist = std::min(dist, glm::length(scene.camera.position - m.position));
+    for (const MassSpec& m : kept)
+      dist = std::min(dist, glm::length(scene.camera.position - m.position));
     if (!std::isfinite(dist)) dist = glm::length(scene.camera.position - scene.camera.lookAt);
     s.segmentTolerance = eps * std::max(dist, 1e-6);
     out.segmentChosen = true;
@@ -106,14 +109,16 @@ void fillIntegrator(const Scene& scene, double eps, const std::vector<MassSpec>&
     // The budget follows the step: chosen with it (a step the scene sets keeps the
     // scene's budget).
     if (out.stepChosen && s.maxSteps == defaults.maxSteps) {
-      s.maxSteps = static_cast<int>(std::clamp(std::ceil(kBudgetSafety * out.worstSteps), 1000.0, 5000000.0));
+      s.maxSteps = static_cast<int>(
+          std::clamp(std::ceil(kBudgetSafety * out.worstSteps), 1000.0, 5000000.0));
       out.budgetChosen = true;
     }
   } else {
     out.worstSteps = kBudgetScale * std::pow(s.tolerance, -kBudgetPower);
     out.expectedErrorRadians = kToleranceErrorScale * std::pow(s.tolerance, kToleranceErrorPower);
     if (s.maxSteps == defaults.maxSteps) {
-      s.maxSteps = static_cast<int>(std::clamp(std::ceil(kBudgetSafety * out.worstSteps), 1000.0, 200000.0));
+      s.maxSteps =
+          static_cast<int>(std::clamp(std::ceil(kBudgetSafety * out.worstSteps), 1000.0, 200000.0));
       out.budgetChosen = true;
     }
   }
@@ -174,7 +179,8 @@ AutoChoice chooseAuto(const Scene& scene) {
   // The view cone, widened by a pixel and by the frame distortion of every mass at the
   // camera (the static observer's radial stretch turns directions by at most M/d).
   double cone = viewConeHalfAngle(scene) + c.pixelAngle;
-  for (const MassSpec& m : masses) cone += 2.0 * std::abs(m.mass) / std::max(glm::length(m.position - cam), 1e-12);
+  for (const MassSpec& m : masses)
+    cone += 2.0 * std::abs(m.mass) / std::max(glm::length(m.position - cam), 1e-12);
 
   for (std::size_t i = 0; i < masses.size(); ++i) {
     const MassSpec& m = masses[i];
@@ -184,11 +190,14 @@ AutoChoice chooseAuto(const Scene& scene) {
     mc.spin = m.spin;
     const dvec3 rel = m.position - cam;
     mc.distance = glm::length(rel);
-    const double alpha = mc.distance > 0 ? std::acos(std::clamp(glm::dot(rel / mc.distance, forward), -1.0, 1.0)) : 0;
+    const double alpha =
+        mc.distance > 0 ? std::acos(std::clamp(glm::dot(rel / mc.distance, forward), -1.0, 1.0))
+                        : 0;
     // Closest approach of a straight ray of the cone: 0 inside it, d sin(alpha - cone)
     // beside it, d (the camera itself) when the mass lies more than 90 degrees off it.
     double b = 0;
-    if (alpha > cone) b = alpha - cone >= 0.5 * kPi ? mc.distance : mc.distance * std::sin(alpha - cone);
+    if (alpha > cone)
+      b = alpha - cone >= 0.5 * kPi ? mc.distance : mc.distance * std::sin(alpha - cone);
     mc.inView = b <= 0 || mirrors;
     if (shadowBall) b = std::min(b, distanceToBall(m.position, *shadowBall));
     if (mirrors) b = 0;
@@ -199,9 +208,9 @@ AutoChoice chooseAuto(const Scene& scene) {
     // series) at the closest approach, plus the camera-frame distortion 2M/d.
     const double M = mc.mass;
     if (b > 0)
-      mc.bending = 4.0 * M / b + 15.0 * kPi / 4.0 * (M / b) * (M / b) + 2.0 * M / std::max(mc.distance, 1e-12);
-    else
-      mc.bending = kPi;  // a ray passes through it: captured or turned by any angle
+      mc.bending = 4.0 * M / b + 15.0 * kPi / 4.0 * (M / b) * (M / b) +
+                   2.0 * M / std::max(mc.distance, 1e-12);
+    else mc.bending = kPi;  // a ray passes through it: captured or turned by any angle
     // Spin: the gravitomagnetic deflection 4 a M / b^2 (a = spin M; Edery & Godin 2006),
     // at b no smaller than 2M (the prograde critical impact parameter at spin 1).
     const double bs = std::max(b, 2.0 * M);
@@ -233,34 +242,42 @@ AutoChoice chooseAuto(const Scene& scene) {
       const double M = c.masses[j].mass;
       const double d = glm::length(masses[j].position - masses[k].position);
       const double bs = std::max(2.0 * d * std::sqrt(kStrongLensFraction), 2.0 * M);
-      c.masses[j].spinEffect = std::max(c.masses[j].spinEffect, 4.0 * masses[j].spin * M * M / (bs * bs));
+      c.masses[j].spinEffect =
+          std::max(c.masses[j].spinEffect, 4.0 * masses[j].spin * M * M / (bs * bs));
     }
 
   // Greedy: the weakest masses are ignored first while their bendings, summed, fit the
   // ignore share; then the weakest spins are zeroed while they fit the spin share.
   std::vector<std::size_t> order(masses.size());
   std::iota(order.begin(), order.end(), 0);
-  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return c.masses[a].bending < c.masses[b].bending; });
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return c.masses[a].bending < c.masses[b].bending;
+  });
   for (std::size_t i : order) {
     MassChoice& mc = c.masses[i];
     mc.action = MassAction::Kerr;
     if (mc.inView) mc.reason = mirrors ? "reachable by mirror bounces" : "in view";
     else if (mc.holdsDisk) mc.reason = "a disk lies around it";
     else if (mc.closestApproach < kNeverIgnoreWithin * mc.mass)
-      mc.reason = fmt::format("rays pass within {:.3g} M (< {} M)", mc.closestApproach / mc.mass, kNeverIgnoreWithin);
+      mc.reason = fmt::format("rays pass within {:.3g} M (< {} M)", mc.closestApproach / mc.mass,
+                              kNeverIgnoreWithin);
     else if (lensFraction[i] > kStrongLensFraction)
-      mc.reason = fmt::format("rays lensed by a mass in view reach it ({:.2g} of the sky)", lensFraction[i]);
+      mc.reason = fmt::format("rays lensed by a mass in view reach it ({:.2g} of the sky)",
+                              lensFraction[i]);
     else if (c.ignoredBending + mc.bending > kIgnoreShare * eps)
-      mc.reason = fmt::format("bending {:.3g} px above the ignore share {:.3g} px", mc.bending / c.pixelAngle,
+      mc.reason = fmt::format("bending {:.3g} px above the ignore share {:.3g} px",
+                              mc.bending / c.pixelAngle,
                               (kIgnoreShare * eps - c.ignoredBending) / c.pixelAngle);
     else {
       mc.action = MassAction::Ignore;
       c.ignoredBending += mc.bending;
-      mc.reason = fmt::format("bending {:.3g} px within the ignore share", mc.bending / c.pixelAngle);
+      mc.reason =
+          fmt::format("bending {:.3g} px within the ignore share", mc.bending / c.pixelAngle);
     }
   }
-  std::sort(order.begin(), order.end(),
-            [&](std::size_t a, std::size_t b) { return c.masses[a].spinEffect < c.masses[b].spinEffect; });
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return c.masses[a].spinEffect < c.masses[b].spinEffect;
+  });
   for (std::size_t i : order) {
     MassChoice& mc = c.masses[i];
     if (mc.action == MassAction::Ignore) continue;
@@ -270,9 +287,11 @@ AutoChoice chooseAuto(const Scene& scene) {
     } else if (c.zeroedSpin + mc.spinEffect <= kSpinShare * eps) {
       mc.action = MassAction::Schwarzschild;
       c.zeroedSpin += mc.spinEffect;
-      mc.reason += fmt::format("; spin effect {:.3g} px within the spin share", mc.spinEffect / c.pixelAngle);
+      mc.reason += fmt::format("; spin effect {:.3g} px within the spin share",
+                               mc.spinEffect / c.pixelAngle);
     } else {
-      mc.reason += fmt::format("; spin effect {:.3g} px above the spin share {:.3g} px", mc.spinEffect / c.pixelAngle,
+      mc.reason += fmt::format("; spin effect {:.3g} px above the spin share {:.3g} px",
+                               mc.spinEffect / c.pixelAngle,
                                (kSpinShare * eps - c.zeroedSpin) / c.pixelAngle);
     }
   }
@@ -318,43 +337,53 @@ ModelKind resolveModel(const Scene& scene) {
 
 std::string explainChoice(const AutoChoice& c) {
   std::string s;
-  s += fmt::format("target: render.accuracy x pixel angle = {:.4g} rad ({:.4g} rad a pixel)\n", c.target, c.pixelAngle);
+  s += fmt::format("target: render.accuracy x pixel angle = {:.4g} rad ({:.4g} rad a pixel)\n",
+                   c.target, c.pixelAngle);
   if (!c.automatic) {
-    s += fmt::format("model: {} (set in the scene: used as given, integrator as given)\n", toString(c.model));
+    s += fmt::format("model: {} (set in the scene: used as given, integrator as given)\n",
+                     toString(c.model));
     return s;
   }
   s += fmt::format("model: auto -> {}\n", toString(c.model));
-  s += fmt::format("shares of the target: ignored masses {:.3g}, zeroed spins {:.3g}, integration {:.3g} (fit / 3)\n",
-                   kIgnoreShare, kSpinShare, kIntegrationShare);
+  s += fmt::format(
+      "shares of the target: ignored masses {:.3g}, zeroed spins {:.3g}, integration {:.3g} (fit / 3)\n",
+      kIgnoreShare, kSpinShare, kIntegrationShare);
   for (const MassChoice& m : c.masses) {
-    s += fmt::format("mass {} (M = {:.4g}, spin {:.3g}, {:.4g} M from the camera): closest ray {}; "
-                     "max bending {:.3g} rad = {:.3g} px; spin effect {:.3g} rad = {:.3g} px -> {} ({})\n",
-                     m.index, m.mass, m.spin, m.distance / m.mass,
-                     m.closestApproach > 0 ? fmt::format("{:.4g} M", m.closestApproach / m.mass) : std::string("0 (in view)"),
-                     m.bending, m.bending / c.pixelAngle, m.spinEffect, m.spinEffect / c.pixelAngle,
-                     toString(m.action), m.reason);
+    s += fmt::format(
+        "mass {} (M = {:.4g}, spin {:.3g}, {:.4g} M from the camera): closest ray {}; "
+        "max bending {:.3g} rad = {:.3g} px; spin effect {:.3g} rad = {:.3g} px -> {} ({})\n",
+        m.index, m.mass, m.spin, m.distance / m.mass,
+        m.closestApproach > 0 ? fmt::format("{:.4g} M", m.closestApproach / m.mass)
+                              : std::string("0 (in view)"),
+        m.bending, m.bending / c.pixelAngle, m.spinEffect, m.spinEffect / c.pixelAngle,
+        toString(m.action), m.reason);
   }
   const IntegratorChoice& ic = c.integrator;
   const auto mark = [](bool chosen) { return chosen ? "auto" : "scene"; };
   const FixedStepFit fit = fixedStepFit(ic.settings.method);
-  const std::string knob = fit.scale > 0
-                               ? fmt::format("step {:.4g} ({})", ic.settings.step, mark(ic.stepChosen))
-                               : fmt::format("tolerance {:.3g} ({})", ic.settings.tolerance, mark(ic.toleranceChosen));
+  const std::string knob =
+      fit.scale > 0
+          ? fmt::format("step {:.4g} ({})", ic.settings.step, mark(ic.stepChosen))
+          : fmt::format("tolerance {:.3g} ({})", ic.settings.tolerance, mark(ic.toleranceChosen));
   s += fmt::format("integrator: {} ({}), {}, segment tolerance {:.3g} ({}), max_steps {} ({})\n",
-                   toString(ic.settings.method), mark(ic.methodChosen), knob, ic.settings.segmentTolerance,
-                   mark(ic.segmentChosen), ic.settings.maxSteps, mark(ic.budgetChosen));
+                   toString(ic.settings.method), mark(ic.methodChosen), knob,
+                   ic.settings.segmentTolerance, mark(ic.segmentChosen), ic.settings.maxSteps,
+                   mark(ic.budgetChosen));
   if (fit.scale > 0)
-    s += fmt::format("step rule: p99 escape and hit error <= {:.3g} step^{:g} rad (measured up to step {:g}): the "
-                     "largest step whose bound meets target / 6{}\n",
-                     fit.scale, fit.power, kMaxFixedStep,
-                     ic.stepClamped ? fmt::format(": below the smallest step {:g}, the target is not met", kMinFixedStep)
-                     : ic.settings.step >= kMaxFixedStep ? fmt::format(", capped at {:g}", kMaxFixedStep)
-                                                         : std::string());
+    s += fmt::format(
+        "step rule: p99 escape and hit error <= {:.3g} step^{:g} rad (measured up to step {:g}): the "
+        "largest step whose bound meets target / 6{}\n",
+        fit.scale, fit.power, kMaxFixedStep,
+        ic.stepClamped
+            ? fmt::format(": below the smallest step {:g}, the target is not met", kMinFixedStep)
+        : ic.settings.step >= kMaxFixedStep ? fmt::format(", capped at {:g}", kMaxFixedStep)
+                                            : std::string());
   if (std::isfinite(ic.expectedErrorRadians))
-    s += fmt::format("expected p99 escape and hit error from integration: {:.3g} rad = {:.3g} px (target {:.3g} px); "
-                     "model error bound {:.3g} px; worst ray ~{:.0f} steps\n",
-                     ic.expectedErrorRadians, ic.expectedErrorRadians / c.pixelAngle, c.target / c.pixelAngle,
-                     (c.ignoredBending + c.zeroedSpin) / c.pixelAngle, ic.worstSteps);
+    s += fmt::format(
+        "expected p99 escape and hit error from integration: {:.3g} rad = {:.3g} px (target {:.3g} px); "
+        "model error bound {:.3g} px; worst ray ~{:.0f} steps\n",
+        ic.expectedErrorRadians, ic.expectedErrorRadians / c.pixelAngle, c.target / c.pixelAngle,
+        (c.ignoredBending + c.zeroedSpin) / c.pixelAngle, ic.worstSteps);
   return s;
 }
 

@@ -25,8 +25,8 @@ enum class MassAction { Ignore, Schwarzschild, Kerr };
 const char* toString(MassAction);
 
 // The shares of eps (docs/accuracy.md "The target and its budget"); they sum to 2/3 of eps.
-inline constexpr double kIgnoreShare = 0.25;       // all ignored masses together
-inline constexpr double kSpinShare = 0.25;         // all zeroed spins together
+inline constexpr double kIgnoreShare = 0.25;            // all ignored masses together
+inline constexpr double kSpinShare = 0.25;              // all zeroed spins together
 inline constexpr double kIntegrationShare = 1.0 / 6.0;  // integration: the fit, safety 3
 // A mass some ray of the frame can pass within this many masses is never ignored.
 inline constexpr double kNeverIgnoreWithin = 100.0;
@@ -53,8 +53,8 @@ struct FixedStepFit {
   double scale = 0, power = 0;
 };
 FixedStepFit fixedStepFit(IntegratorKind method);  // scale 0 for adaptive methods
-inline constexpr double kRk4StepScale = 2.6;    // power 4 (worst: the bunny at r = 4.5 M)
-inline constexpr double kGl4StepScale = 1.4;    // power 4 (worst: the bunny)
+inline constexpr double kRk4StepScale = 2.6;       // power 4 (worst: the bunny at r = 4.5 M)
+inline constexpr double kGl4StepScale = 1.4;       // power 4 (worst: the bunny)
 // Euler's p99 does not fall as step^1 over the measured steps 0.05 ... 0.002 (shadow-edge
 // rays dominate it); the worst constant, at the smallest step, is taken and flagged as an
 // extrapolation. Every usual target then asks for a step below kMinFixedStep.
@@ -66,7 +66,7 @@ inline constexpr double kMinFixedStep = 1e-4;
 inline constexpr double kFixedStepWorstSteps = 92.0;
 
 struct MassChoice {
-  int index = 0;               // into Scene::spacetime.masses
+  int index = 0;  // into Scene::spacetime.masses
   double mass = 0, spin = 0;
   double distance = 0;         // from the camera
   double closestApproach = 0;  // smallest b any ray of the frame can have (0: in view)
@@ -79,19 +79,19 @@ struct MassChoice {
 };
 
 struct IntegratorChoice {
-  IntegratorSettings settings;     // what the CPU renderer will use
+  IntegratorSettings settings;  // what the CPU renderer will use
   bool methodChosen = false, toleranceChosen = false, stepChosen = false, segmentChosen = false,
        budgetChosen = false;
-  bool stepClamped = false;        // the fixed step hit kMinFixedStep or kMaxFixedStep
-  double expectedErrorRadians = 0; // p99 escape and hit error predicted by the fit
-  double worstSteps = 0;           // the fit's worst ray at the chosen tolerance or step
+  bool stepClamped = false;         // the fixed step hit kMinFixedStep or kMaxFixedStep
+  double expectedErrorRadians = 0;  // p99 escape and hit error predicted by the fit
+  double worstSteps = 0;            // the fit's worst ray at the chosen tolerance or step
 };
 
 struct AutoChoice {
   bool automatic = false;  // the scene said auto
   ModelKind model = ModelKind::Flat;
-  double pixelAngle = 0;   // radians (2 atan(tan(fov/2)/height), the camera's)
-  double target = 0;       // eps, radians
+  double pixelAngle = 0;                      // radians (2 atan(tan(fov/2)/height), the camera's)
+  double target = 0;                          // eps, radians
   double ignoredBending = 0, zeroedSpin = 0;  // sums used of the shares, radians
   std::vector<MassChoice> masses;
   IntegratorChoice integrator;

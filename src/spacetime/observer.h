@@ -33,7 +33,8 @@ Tetrad observerTetrad(const Spacetime& st, const dvec3& position, const dvec3& f
 // the observer from local direction n = (right, up, forward) components (unit):
 // k = u - n_i e_i is the arriving photon; p_mu = -g_{mu nu} k^nu is traced.
 // Normalized so the observer measures unit energy.
-GeodesicState backwardRayState(const Spacetime& st, const Tetrad& tetrad, const dvec3& localDirection);
+GeodesicState backwardRayState(const Spacetime& st, const Tetrad& tetrad,
+                               const dvec3& localDirection);
 
 // Energy at infinity E and angular momentum L_z (about the axis of `massIndex`, 0 when
 // there is none) of the PHYSICAL photon whose backward trace is `s`.

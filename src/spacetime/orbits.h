@@ -9,7 +9,9 @@ namespace bendray {
 
 // Outer horizon r+ = M + sqrt(M^2 - a^2); a = spin * M (kernels/shared/kerr_schild.h,
 // the kernels' too).
-inline double horizonRadius(double mass, double spin) { return shared::kerrHorizonRadius(mass, spin); }
+inline double horizonRadius(double mass, double spin) {
+  return shared::kerrHorizonRadius(mass, spin);
+}
 
 // Equatorial circular photon orbit (Bardeen, Press & Teukolsky 1972, eq. 2.18):
 // r = 2M (1 + cos(2/3 arccos(-+a/M))), upper sign prograde.

@@ -11,7 +11,8 @@
 namespace bendray {
 
 namespace {
-const dmat4 kEta = dmat4(dvec4(-1, 0, 0, 0), dvec4(0, 1, 0, 0), dvec4(0, 0, 1, 0), dvec4(0, 0, 0, 1));
+const dmat4 kEta =
+    dmat4(dvec4(-1, 0, 0, 0), dvec4(0, 1, 0, 0), dvec4(0, 0, 1, 0), dvec4(0, 0, 0, 1));
 
 std::vector<MassTerm> makeTerms(ModelKind model, const std::vector<MassSpec>& masses) {
   std::vector<MassTerm> terms;
@@ -155,10 +156,10 @@ double KerrSchildSpacetime::hamiltonian(const GeodesicState& s) const {
   const double pt = s.p.x;
   double h = -pt * pt + glm::dot(p, p);
   for (const MassTerm& m : masses_) {
-    if (m.a == 0)
-      h -= shared::schwarzschildHamiltonianTerm(x - m.center, p, pt, m.mass);
+    if (m.a == 0) h -= shared::schwarzschildHamiltonianTerm(x - m.center, p, pt, m.mass);
     else
-      h -= shared::kerrHamiltonianTerm(m.frame.toLocal(x - m.center), m.frame.toLocal(p), pt, m.mass, m.a);
+      h -= shared::kerrHamiltonianTerm(m.frame.toLocal(x - m.center), m.frame.toLocal(p), pt,
+                                       m.mass, m.a);
   }
   return 0.5 * h;
 }

@@ -30,7 +30,7 @@ inline GeodesicState operator*(double h, const GeodesicState& a) { return {h * a
 struct MassTerm {
   dvec3 center{0.0};
   double mass = 0;
-  double a = 0;          // spin * mass (0 for schwarzschild)
+  double a = 0;  // spin * mass (0 for schwarzschild)
   Frame frame;
   double captureRadius = 0;  // r below which a backward ray is classified captured; 0: none
   double bodyRadius = 0;     // > 0: a gravitating sphere (geometry, never captures)
@@ -126,7 +126,6 @@ class KerrSchildSpacetime final : public Spacetime {
   bool withSpin_;
 };
 
-
 // Right-hand sides inline, so the templated integrators inline them.
 inline void NewtonianSpacetime::derivatives(const GeodesicState& s, GeodesicState& ds) const {
   const dvec3 x(s.x.y, s.x.z, s.x.w);
@@ -173,7 +172,8 @@ inline void KerrSchildSpacetime::derivatives(const GeodesicState& s, GeodesicSta
   derivativesImpl<false>(s, ds, nullptr);
 }
 
-inline void KerrSchildSpacetime::derivatives(const GeodesicState& s, GeodesicState& ds, double& hamiltonian) const {
+inline void KerrSchildSpacetime::derivatives(const GeodesicState& s, GeodesicState& ds,
+                                             double& hamiltonian) const {
   derivativesImpl<true>(s, ds, &hamiltonian);
 }
 

@@ -12,7 +12,8 @@
 namespace bendray::vk {
 
 Buffer::Buffer(Context& context, std::size_t bytes, std::string purpose, Placement placement)
-    : context_(context), purpose_(std::move(purpose)), placement_(placement), size_(std::max<std::size_t>(bytes, 16)) {
+    : context_(context), purpose_(std::move(purpose)), placement_(placement),
+      size_(std::max<std::size_t>(bytes, 16)) {
   try {
     create();
   } catch (...) {
@@ -27,22 +28,26 @@ void Buffer::create() {
   // but drivers may do more (lavapipe renders 320 MiB triangle buffers correctly past its
   // 128 MiB range), so going past them is a warning, and a failed allocation the error.
   if (size_ > context_.maxStorageBufferRange())
-    std::fprintf(stderr, "%s\n",
-                 fmt::format("bendray: warning: Vulkan: {} needs {}, more than {} promises to bind "
-                             "(maxStorageBufferRange {}); results may be wrong (a smaller image or scene, or "
-                             "--backend cpu, avoids it)",
-                             purpose_, formatBytes(size_), context_.info().name,
-                             formatBytes(context_.maxStorageBufferRange()))
-                     .c_str());
+    std::fprintf(
+        stderr, "%s\n",
+        fmt::format(
+            "bendray: warning: Vulkan: {} needs {}, more than {} promises to bind "
+            "(maxStorageBufferRange {}); results may be wrong (a smaller image or scene, or "
+            "--backend cpu, avoids it)",
+            purpose_, formatBytes(size_), context_.info().name,
+            formatBytes(context_.maxStorageBufferRange()))
+            .c_str());
   if (size_ > context_.maxAllocationBytes())
-    std::fprintf(stderr, "%s\n",
-                 fmt::format("bendray: warning: Vulkan: {} needs {}, more than {} promises to allocate at "
-                             "once (maxMemoryAllocationSize {})",
-                             purpose_, formatBytes(size_), context_.info().name,
-                             formatBytes(context_.maxAllocationBytes()))
-                     .c_str());
+    std::fprintf(
+        stderr, "%s\n",
+        fmt::format("bendray: warning: Vulkan: {} needs {}, more than {} promises to allocate at "
+                    "once (maxMemoryAllocationSize {})",
+                    purpose_, formatBytes(size_), context_.info().name,
+                    formatBytes(context_.maxAllocationBytes()))
+            .c_str());
   // The buffer the kernels bind; transfer usage too, so that it can be staged.
-  constexpr VkBufferUsageFlags kTransfer = VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT;
+  constexpr VkBufferUsageFlags kTransfer =
+      VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT;
   buffer_ = makeBuffer(VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | kTransfer);
   VkMemoryRequirements req;
   vkGetBufferMemoryRequirements(context_.device(), buffer_, &req);
@@ -122,17 +127,19 @@ void Buffer::copy(VkBuffer from, VkBuffer to, bool toDevice) {
   before.sType = VK_STRUCTURE_TYPE_MEMORY_BARRIER;
   before.srcAccessMask = toDevice ? VK_ACCESS_HOST_WRITE_BIT : VK_ACCESS_SHADER_WRITE_BIT;
   before.dstAccessMask = VK_ACCESS_TRANSFER_READ_BIT | VK_ACCESS_TRANSFER_WRITE_BIT;
-  vkCmdPipelineBarrier(commands, toDevice ? VK_PIPELINE_STAGE_HOST_BIT : VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
+  vkCmdPipelineBarrier(commands,
+                       toDevice ? VK_PIPELINE_STAGE_HOST_BIT : VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
                        VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 1, &before, 0, nullptr, 0, nullptr);
   VkBufferCopy region{0, 0, size_};
   vkCmdCopyBuffer(commands, from, to, 1, &region);
   VkMemoryBarrier after{};
   after.sType = VK_STRUCTURE_TYPE_MEMORY_BARRIER;
   after.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
-  after.dstAccessMask = toDevice ? VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT : VK_ACCESS_HOST_READ_BIT;
+  after.dstAccessMask =
+      toDevice ? VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT : VK_ACCESS_HOST_READ_BIT;
   vkCmdPipelineBarrier(commands, VK_PIPELINE_STAGE_TRANSFER_BIT,
-                       toDevice ? VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT : VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &after, 0,
-                       nullptr, 0, nullptr);
+                       toDevice ? VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT : VK_PIPELINE_STAGE_HOST_BIT,
+                       0, 1, &after, 0, nullptr, 0, nullptr);
   context_.submitAndWait(std::move(recording));
 }
 
@@ -142,24 +149,28 @@ void Buffer::fail(VkResult result, const char* call, std::uint64_t bytes, int ty
   if (result == VK_ERROR_OUT_OF_DEVICE_MEMORY || result == VK_ERROR_OUT_OF_HOST_MEMORY) {
     std::string heap;
     if (bytes > context_.maxAllocationBytes())
-      heap = fmt::format(", over the device's maxMemoryAllocationSize {}", formatBytes(context_.maxAllocationBytes()));
+      heap = fmt::format(", over the device's maxMemoryAllocationSize {}",
+                         formatBytes(context_.maxAllocationBytes()));
     if (result == VK_ERROR_OUT_OF_DEVICE_MEMORY && type >= 0) {
       const auto t = static_cast<std::uint32_t>(type);
-      heap += fmt::format(", in a {} memory heap of {}", context_.deviceLocal(t) ? "device-local" : "host",
+      heap += fmt::format(", in a {} memory heap of {}",
+                          context_.deviceLocal(t) ? "device-local" : "host",
                           formatBytes(context_.heapBytes(t)));
     }
     const std::string earlier =
         buffers == 0 ? std::string("the first buffer")
-                     : fmt::format("{} {} of {} already allocated", buffers, buffers == 1 ? "buffer" : "buffers",
-                                   formatBytes(before));
-    throw RuntimeError(fmt::format("Vulkan: out of {} memory ({}) allocating {} for {} on {} ({}; {}{}): use a "
-                                   "smaller image or scene, or --backend cpu",
-                                   result == VK_ERROR_OUT_OF_HOST_MEMORY ? "host" : "device", resultName(result),
-                                   formatBytes(bytes), purpose_, context_.info().name, call, earlier, heap));
+                     : fmt::format("{} {} of {} already allocated", buffers,
+                                   buffers == 1 ? "buffer" : "buffers", formatBytes(before));
+    throw RuntimeError(
+        fmt::format("Vulkan: out of {} memory ({}) allocating {} for {} on {} ({}; {}{}): use a "
+                    "smaller image or scene, or --backend cpu",
+                    result == VK_ERROR_OUT_OF_HOST_MEMORY ? "host" : "device", resultName(result),
+                    formatBytes(bytes), purpose_, context_.info().name, call, earlier, heap));
   }
   if (result == VK_ERROR_MEMORY_MAP_FAILED)
-    throw RuntimeError(fmt::format("Vulkan: cannot map {} of {} into host memory (VK_ERROR_MEMORY_MAP_FAILED) on {}",
-                                   formatBytes(bytes), purpose_, context_.info().name));
+    throw RuntimeError(fmt::format(
+        "Vulkan: cannot map {} of {} into host memory (VK_ERROR_MEMORY_MAP_FAILED) on {}",
+        formatBytes(bytes), purpose_, context_.info().name));
   context_.check(result, call);
   throw RuntimeError(fmt::format("Vulkan: {} failed", call));  // unreachable: check throws
 }

@@ -43,15 +43,18 @@ struct BuildState {
 };
 
 void* createNode(RTCThreadLocalAllocator alloc, unsigned int childCount, void* user) {
-  if (childCount > 2) static_cast<BuildState*>(user)->fail("Embree made a node of more than 2 children");
+  if (childCount > 2)
+    static_cast<BuildState*>(user)->fail("Embree made a node of more than 2 children");
   void* memory = rtcThreadLocalAlloc(alloc, sizeof(BuildNode), 16);
   return new (memory) BuildNode();
 }
 
 void setChildren(void* nodePtr, void** children, unsigned int childCount, void* user) {
   auto* node = static_cast<BuildNode*>(nodePtr);
-  if (childCount != 2) static_cast<BuildState*>(user)->fail("Embree gave an inner node other than 2 children");
-  for (unsigned i = 0; i < std::min(childCount, 2u); ++i) node->children[i] = static_cast<BuildNode*>(children[i]);
+  if (childCount != 2)
+    static_cast<BuildState*>(user)->fail("Embree gave an inner node other than 2 children");
+  for (unsigned i = 0; i < std::min(childCount, 2u); ++i)
+    node->children[i] = static_cast<BuildNode*>(children[i]);
 }
 
 void setBounds(void* nodePtr, const RTCBounds** bounds, unsigned int childCount, void*) {
@@ -59,8 +62,10 @@ void setBounds(void* nodePtr, const RTCBounds** bounds, unsigned int childCount,
   for (unsigned i = 0; i < std::min(childCount, 2u); ++i) node->bounds[i] = *bounds[i];
 }
 
-void* createLeaf(RTCThreadLocalAllocator alloc, const RTCBuildPrimitive* prims, size_t count, void* user) {
-  if (count < 1 || count > 4) static_cast<BuildState*>(user)->fail("Embree made a leaf of other than 1 to 4 items");
+void* createLeaf(RTCThreadLocalAllocator alloc, const RTCBuildPrimitive* prims, size_t count,
+                 void* user) {
+  if (count < 1 || count > 4)
+    static_cast<BuildState*>(user)->fail("Embree made a leaf of other than 1 to 4 items");
   void* memory = rtcThreadLocalAlloc(alloc, sizeof(BuildNode), 16);
   auto* node = new (memory) BuildNode();
   node->count = static_cast<int>(std::clamp<size_t>(count, 1, 4));
@@ -81,8 +86,8 @@ gpu::vec3 upperOf(const RTCBounds& b) { return {b.upper_x, b.upper_y, b.upper_z}
 
 }  // namespace
 
-BvhRoot buildBvh(const std::vector<Bounds3f>& boxes, int itemOffset, std::vector<gpu::GpuBvhNode>& nodes,
-                 std::vector<int>& order) {
+BvhRoot buildBvh(const std::vector<Bounds3f>& boxes, int itemOffset,
+                 std::vector<gpu::GpuBvhNode>& nodes, std::vector<int>& order) {
   BENDRAY_CHECK(!boxes.empty(), "BVH over nothing");
   const std::unique_ptr<RTCDeviceTy, DeviceRelease> device(rtcNewDevice(nullptr));
   if (!device) throw RuntimeError("Embree: cannot create a device to build a GPU BVH");
@@ -142,9 +147,11 @@ BvhRoot buildBvh(const std::vector<Bounds3f>& boxes, int itemOffset, std::vector
   std::function<int(const BuildNode*)> flatten = [&](const BuildNode* n) {
     if (n->count > 0) {
       // A leaf reference holds its first item in 28 bits (gpu_scene.h).
-      if (static_cast<std::size_t>(itemOffset) + order.size() + static_cast<std::size_t>(n->count) > kMaxBvhItems)
-        throw RuntimeError(fmt::format("the scene has more BVH items than a GPU leaf reference can address ({})",
-                                       kMaxBvhItems));
+      if (static_cast<std::size_t>(itemOffset) + order.size() + static_cast<std::size_t>(n->count) >
+          kMaxBvhItems)
+        throw RuntimeError(
+            fmt::format("the scene has more BVH items than a GPU leaf reference can address ({})",
+                        kMaxBvhItems));
       const int ref = bvhLeafRef(itemOffset + static_cast<int>(order.size()), n->count);
       for (int i = 0; i < n->count; ++i) order.push_back(static_cast<int>(n->items[i]));
       return ref;

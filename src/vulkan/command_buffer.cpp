@@ -5,7 +5,8 @@
 namespace bendray::vk {
 
 CommandBuffer::CommandBuffer(CommandBuffer&& other) noexcept
-    : device_(other.device_), pool_(other.pool_), handle_(std::exchange(other.handle_, VK_NULL_HANDLE)) {}
+    : device_(other.device_), pool_(other.pool_),
+      handle_(std::exchange(other.handle_, VK_NULL_HANDLE)) {}
 
 CommandBuffer& CommandBuffer::operator=(CommandBuffer&& other) noexcept {
   if (this != &other) {

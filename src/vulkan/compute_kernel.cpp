@@ -37,8 +37,9 @@ void ComputeKernel::release() {
 void ComputeKernel::prepareDescriptorSet(const std::vector<std::uint32_t>& bindings,
                                          const std::vector<std::uint32_t>& imageBindings) {
   std::vector<VkDescriptorSetLayoutBinding> layoutBindings;
-  for (const auto& [list, type] : {std::pair{&bindings, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
-                                   std::pair{&imageBindings, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER}})
+  for (const auto& [list, type] :
+       {std::pair{&bindings, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER},
+        std::pair{&imageBindings, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER}})
     for (std::uint32_t b : *list) {
       VkDescriptorSetLayoutBinding lb{};
       lb.binding = b;
@@ -54,9 +55,11 @@ void ComputeKernel::prepareDescriptorSet(const std::vector<std::uint32_t>& bindi
   BENDRAY_VK_CHECK(vkCreateDescriptorSetLayout(context_.device(), &info, nullptr, &setLayout_));
   std::vector<VkDescriptorPoolSize> sizes;
   if (!bindings.empty())
-    sizes.push_back({VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, static_cast<std::uint32_t>(bindings.size())});
+    sizes.push_back(
+        {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, static_cast<std::uint32_t>(bindings.size())});
   if (!imageBindings.empty())
-    sizes.push_back({VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, static_cast<std::uint32_t>(imageBindings.size())});
+    sizes.push_back({VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER,
+                     static_cast<std::uint32_t>(imageBindings.size())});
   VkDescriptorPoolCreateInfo pool{};
   pool.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO;
   pool.maxSets = 1;
@@ -94,7 +97,8 @@ void ComputeKernel::preparePipeline(const std::uint32_t* spirv, std::size_t spir
   info.stage.pName = "main";
   info.layout = layout_;
   if (context_.kernelStatistics()) info.flags |= VK_PIPELINE_CREATE_CAPTURE_STATISTICS_BIT_KHR;
-  const VkResult r = vkCreateComputePipelines(context_.device(), VK_NULL_HANDLE, 1, &info, nullptr, &pipeline_);
+  const VkResult r =
+      vkCreateComputePipelines(context_.device(), VK_NULL_HANDLE, 1, &info, nullptr, &pipeline_);
   vkDestroyShaderModule(context_.device(), shader, nullptr);
   checkResult(r, "vkCreateComputePipelines", __FILE__, __LINE__);
   if (context_.kernelStatistics()) readStatistics();
@@ -130,10 +134,18 @@ void ComputeKernel::readStatistics() {
       const VkPipelineExecutableStatisticKHR& st = stats[i];
       std::string value;
       switch (st.format) {
-        case VK_PIPELINE_EXECUTABLE_STATISTIC_FORMAT_BOOL32_KHR: value = st.value.b32 ? "yes" : "no"; break;
-        case VK_PIPELINE_EXECUTABLE_STATISTIC_FORMAT_INT64_KHR: value = std::to_string(st.value.i64); break;
-        case VK_PIPELINE_EXECUTABLE_STATISTIC_FORMAT_UINT64_KHR: value = std::to_string(st.value.u64); break;
-        case VK_PIPELINE_EXECUTABLE_STATISTIC_FORMAT_FLOAT64_KHR: value = fmt::format("{:g}", st.value.f64); break;
+        case VK_PIPELINE_EXECUTABLE_STATISTIC_FORMAT_BOOL32_KHR:
+          value = st.value.b32 ? "yes" : "no";
+          break;
+        case VK_PIPELINE_EXECUTABLE_STATISTIC_FORMAT_INT64_KHR:
+          value = std::to_string(st.value.i64);
+          break;
+        case VK_PIPELINE_EXECUTABLE_STATISTIC_FORMAT_UINT64_KHR:
+          value = std::to_string(st.value.u64);
+          break;
+        case VK_PIPELINE_EXECUTABLE_STATISTIC_FORMAT_FLOAT64_KHR:
+          value = fmt::format("{:g}", st.value.f64);
+          break;
         default: continue;
       }
       statistics_.emplace_back(prefix + st.name, value);
@@ -162,7 +174,8 @@ void ComputeKernel::bind(std::uint32_t binding, const Buffer& buffer) {
 }
 
 void ComputeKernel::bind(std::uint32_t binding, const Image& image) {
-  VkDescriptorImageInfo info{image.sampler(), image.view(), VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
+  VkDescriptorImageInfo info{image.sampler(), image.view(),
+                             VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
   VkWriteDescriptorSet write{};
   write.sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET;
   write.dstSet = set_;
@@ -178,8 +191,10 @@ double ComputeKernel::dispatch(std::uint32_t groupsX, std::uint32_t groupsY, con
   const VkCommandBuffer commands = recording.handle();
   vkCmdResetQueryPool(commands, queries_, 0, 2);
   vkCmdBindPipeline(commands, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline_);
-  vkCmdBindDescriptorSets(commands, VK_PIPELINE_BIND_POINT_COMPUTE, layout_, 0, 1, &set_, 0, nullptr);
-  if (pushBytes_) vkCmdPushConstants(commands, layout_, VK_SHADER_STAGE_COMPUTE_BIT, 0, pushBytes_, push);
+  vkCmdBindDescriptorSets(commands, VK_PIPELINE_BIND_POINT_COMPUTE, layout_, 0, 1, &set_, 0,
+                          nullptr);
+  if (pushBytes_)
+    vkCmdPushConstants(commands, layout_, VK_SHADER_STAGE_COMPUTE_BIT, 0, pushBytes_, push);
   // The writes of earlier dispatches (submissions) visible to this one, which may read
   // them (a band's later samples add to the pixels: VulkanRenderer::render). A pipeline
   // barrier's first scope covers every command earlier in submission order.
@@ -187,8 +202,8 @@ double ComputeKernel::dispatch(std::uint32_t groupsX, std::uint32_t groupsY, con
   before.sType = VK_STRUCTURE_TYPE_MEMORY_BARRIER;
   before.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
   before.dstAccessMask = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT;
-  vkCmdPipelineBarrier(commands, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 1,
-                       &before, 0, nullptr, 0, nullptr);
+  vkCmdPipelineBarrier(commands, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
+                       VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 1, &before, 0, nullptr, 0, nullptr);
   vkCmdWriteTimestamp(commands, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, queries_, 0);
   vkCmdDispatch(commands, groupsX, groupsY, 1);
   vkCmdWriteTimestamp(commands, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, queries_, 1);
@@ -197,13 +212,14 @@ double ComputeKernel::dispatch(std::uint32_t groupsX, std::uint32_t groupsY, con
   barrier.sType = VK_STRUCTURE_TYPE_MEMORY_BARRIER;
   barrier.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
   barrier.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
-  vkCmdPipelineBarrier(commands, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &barrier, 0,
-                       nullptr, 0, nullptr);
+  vkCmdPipelineBarrier(commands, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_HOST_BIT,
+                       0, 1, &barrier, 0, nullptr, 0, nullptr);
   context_.submitAndWait(std::move(recording));
   std::uint64_t stamps[2] = {0, 0};
   // The fence has signalled, so WAIT_BIT returns at once (or VK_ERROR_DEVICE_LOST).
   context_.check(vkGetQueryPoolResults(context_.device(), queries_, 0, 2, sizeof(stamps), stamps,
-                                       sizeof(std::uint64_t), VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT),
+                                       sizeof(std::uint64_t),
+                                       VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT),
                  "vkGetQueryPoolResults");
   return static_cast<double>(timestampTicks(stamps[0], stamps[1], context_.timestampValidBits())) *
          context_.timestampPeriod() * 1e-6;

@@ -37,7 +37,8 @@ class ComputeKernel {
 
  private:
   void release();
-  void prepareDescriptorSet(const std::vector<std::uint32_t>& bindings, const std::vector<std::uint32_t>& imageBindings);
+  void prepareDescriptorSet(const std::vector<std::uint32_t>& bindings,
+                            const std::vector<std::uint32_t>& imageBindings);
   void preparePipeline(const std::uint32_t* spirv, std::size_t spirvBytes);
   void prepareTimestamps();
   void readStatistics();

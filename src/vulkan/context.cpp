@@ -42,7 +42,8 @@ VkResult makeInstance(bool validation, VkInstance& instance) {
 
 VKAPI_ATTR VkBool32 VKAPI_CALL debugCallback(VkDebugUtilsMessageSeverityFlagBitsEXT severity,
                                              VkDebugUtilsMessageTypeFlagsEXT,
-                                             const VkDebugUtilsMessengerCallbackDataEXT* data, void* user) {
+                                             const VkDebugUtilsMessengerCallbackDataEXT* data,
+                                             void* user) {
   static_cast<Context*>(user)->report(severity, data && data->pMessage ? data->pMessage : "");
   return VK_FALSE;
 }
@@ -53,7 +54,8 @@ double parseTimeoutSeconds(const char* text) {
   char* end = nullptr;
   const double seconds = text ? std::strtod(text, &end) : 0;
   if (!text || end == text || *end != '\0' || !std::isfinite(seconds) || !(seconds > 0))
-    throw RuntimeError(fmt::format("BENDRAY_VK_TIMEOUT='{}': expected a number of seconds > 0", text ? text : ""));
+    throw RuntimeError(
+        fmt::format("BENDRAY_VK_TIMEOUT='{}': expected a number of seconds > 0", text ? text : ""));
   return seconds;
 }
 
@@ -62,7 +64,8 @@ std::vector<DeviceInfo> listDevices() {
   if (makeInstance(false, instance) != VK_SUCCESS) return {};
   std::vector<DeviceInfo> out;
   const auto devices = physicalDevices(instance);
-  for (std::size_t i = 0; i < devices.size(); ++i) out.push_back(describeDevice(devices[i], static_cast<int>(i)));
+  for (std::size_t i = 0; i < devices.size(); ++i)
+    out.push_back(describeDevice(devices[i], static_cast<int>(i)));
   vkDestroyInstance(instance, nullptr);
   return out;
 }
@@ -75,12 +78,9 @@ Context::Context(const ContextOptions& options) {
     createInstance(options.validation);
     if (options.validation) createDebugMessenger();
     pickPhysicalDevice(options.device, options.needFloat64);
-    if (options.submitTimeoutSeconds > 0)
-      timeoutSeconds_ = options.submitTimeoutSeconds;
-    else if (envTimeout > 0)
-      timeoutSeconds_ = envTimeout;
-    else
-      timeoutSeconds_ = info_.kind == DeviceKind::Cpu ? kCpuSubmitTimeout : kGpuSubmitTimeout;
+    if (options.submitTimeoutSeconds > 0) timeoutSeconds_ = options.submitTimeoutSeconds;
+    else if (envTimeout > 0) timeoutSeconds_ = envTimeout;
+    else timeoutSeconds_ = info_.kind == DeviceKind::Cpu ? kCpuSubmitTimeout : kGpuSubmitTimeout;
     forceStaging_ = options.forceStaging;
     createDevice(options.needFloat64, options.wantClock);
     createCommandPool();
@@ -133,15 +133,19 @@ void Context::createInstance(bool validation) {
     vkEnumerateInstanceLayerProperties(&count, nullptr);
     std::vector<VkLayerProperties> layers(count);
     vkEnumerateInstanceLayerProperties(&count, layers.data());
-    const bool present = std::any_of(layers.begin(), layers.end(),
-                                     [](const VkLayerProperties& l) { return std::strcmp(l.layerName, kValidationLayer) == 0; });
-    if (!present) throw RuntimeError("Vulkan: the validation layer VK_LAYER_KHRONOS_validation is not installed");
+    const bool present = std::any_of(layers.begin(), layers.end(), [](const VkLayerProperties& l) {
+      return std::strcmp(l.layerName, kValidationLayer) == 0;
+    });
+    if (!present)
+      throw RuntimeError(
+          "Vulkan: the validation layer VK_LAYER_KHRONOS_validation is not installed");
   }
   const VkResult r = makeInstance(validation, instance_);
   if (r != VK_SUCCESS)
-    throw RuntimeError(fmt::format("Vulkan: cannot create an instance ({}): no Vulkan loader or driver; "
-                                   "use --backend cpu",
-                                   resultName(r)));
+    throw RuntimeError(
+        fmt::format("Vulkan: cannot create an instance ({}): no Vulkan loader or driver; "
+                    "use --backend cpu",
+                    resultName(r)));
 }
 
 void Context::createDebugMessenger() {
@@ -150,8 +154,10 @@ void Context::createDebugMessenger() {
   if (!create) throw RuntimeError("Vulkan: VK_EXT_debug_utils is not available");
   VkDebugUtilsMessengerCreateInfoEXT info{};
   info.sType = VK_STRUCTURE_TYPE_DEBUG_UTILS_MESSENGER_CREATE_INFO_EXT;
-  info.messageSeverity = VK_DEBUG_UTILS_MESSAGE_SEVERITY_WARNING_BIT_EXT | VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT;
-  info.messageType = VK_DEBUG_UTILS_MESSAGE_TYPE_GENERAL_BIT_EXT | VK_DEBUG_UTILS_MESSAGE_TYPE_VALIDATION_BIT_EXT |
+  info.messageSeverity = VK_DEBUG_UTILS_MESSAGE_SEVERITY_WARNING_BIT_EXT |
+                         VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT;
+  info.messageType = VK_DEBUG_UTILS_MESSAGE_TYPE_GENERAL_BIT_EXT |
+                     VK_DEBUG_UTILS_MESSAGE_TYPE_VALIDATION_BIT_EXT |
                      VK_DEBUG_UTILS_MESSAGE_TYPE_PERFORMANCE_BIT_EXT;
   info.pfnUserCallback = debugCallback;
   info.pUserData = this;
@@ -162,23 +168,27 @@ void Context::pickPhysicalDevice(int requested, bool needFloat64) {
   const auto devices = physicalDevices(instance_);
   if (devices.empty()) throw RuntimeError("Vulkan: no Vulkan device found; use --backend cpu");
   if (requested >= static_cast<int>(devices.size()))
-    throw RuntimeError(fmt::format("Vulkan: there is no device {} (found {}; bendray info lists them)", requested,
-                                   devices.size()));
+    throw RuntimeError(
+        fmt::format("Vulkan: there is no device {} (found {}; bendray info lists them)", requested,
+                    devices.size()));
   int chosen = requested;
   if (chosen < 0) {
     for (std::size_t i = 0; i < devices.size() && chosen < 0; ++i)
       if (describeDevice(devices[i], static_cast<int>(i)).suitable) chosen = static_cast<int>(i);
     if (chosen < 0)
-      throw RuntimeError("Vulkan: no device supports Vulkan 1.2 compute with shaderInt64; use --backend cpu");
+      throw RuntimeError(
+          "Vulkan: no device supports Vulkan 1.2 compute with shaderInt64; use --backend cpu");
   }
   physical_ = devices[static_cast<std::size_t>(chosen)];
   info_ = describeDevice(physical_, chosen);
   if (!info_.suitable)
-    throw RuntimeError(fmt::format("Vulkan: device {} ({}) lacks Vulkan 1.2 compute with shaderInt64; use --backend cpu",
-                                   chosen, info_.name));
+    throw RuntimeError(fmt::format(
+        "Vulkan: device {} ({}) lacks Vulkan 1.2 compute with shaderInt64; use --backend cpu",
+        chosen, info_.name));
   if (needFloat64 && !info_.float64)
-    throw RuntimeError(fmt::format("Vulkan: device {} ({}) has no shaderFloat64; set vulkan.precision = \"fp32\"",
-                                   chosen, info_.name));
+    throw RuntimeError(
+        fmt::format("Vulkan: device {} ({}) has no shaderFloat64; set vulkan.precision = \"fp32\"",
+                    chosen, info_.name));
   VkPhysicalDeviceMaintenance3Properties maintenance3{};
   maintenance3.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_MAINTENANCE_3_PROPERTIES;
   VkPhysicalDeviceSubgroupProperties subgroup{};
@@ -192,7 +202,8 @@ void Context::pickPhysicalDevice(int requested, bool needFloat64) {
   timestampPeriod_ = props2.properties.limits.timestampPeriod;
   maxStorageRange_ = props2.properties.limits.maxStorageBufferRange;
   maxImage2D_ = props2.properties.limits.maxImageDimension2D;
-  if (maintenance3.maxMemoryAllocationSize > 0) maxAllocation_ = maintenance3.maxMemoryAllocationSize;
+  if (maintenance3.maxMemoryAllocationSize > 0)
+    maxAllocation_ = maintenance3.maxMemoryAllocationSize;
   vkGetPhysicalDeviceMemoryProperties(physical_, &memory_);
 }
 
@@ -228,8 +239,9 @@ void Context::createDevice(bool needFloat64, bool wantClock) {
   std::vector<VkExtensionProperties> extensions(n);
   vkEnumerateDeviceExtensionProperties(physical_, nullptr, &n, extensions.data());
   const auto listed = [&](const char* name) {
-    return std::any_of(extensions.begin(), extensions.end(),
-                       [&](const VkExtensionProperties& e) { return std::string(e.extensionName) == name; });
+    return std::any_of(extensions.begin(), extensions.end(), [&](const VkExtensionProperties& e) {
+      return std::string(e.extensionName) == name;
+    });
   };
   std::vector<const char*> enabled;
   void* chain = nullptr;
@@ -290,11 +302,13 @@ std::uint32_t Context::memoryType(std::uint32_t typeBits, VkMemoryPropertyFlags 
   throw RuntimeError("Vulkan: no host-visible coherent memory type");
 }
 
-int Context::findMemoryType(std::uint32_t typeBits, VkMemoryPropertyFlags flags, bool onDeviceHeap) const {
+int Context::findMemoryType(std::uint32_t typeBits, VkMemoryPropertyFlags flags,
+                            bool onDeviceHeap) const {
   int deviceHeap = -1;
   VkDeviceSize largest = 0;
   for (std::uint32_t h = 0; h < memory_.memoryHeapCount; ++h)
-    if ((memory_.memoryHeaps[h].flags & VK_MEMORY_HEAP_DEVICE_LOCAL_BIT) && memory_.memoryHeaps[h].size > largest)
+    if ((memory_.memoryHeaps[h].flags & VK_MEMORY_HEAP_DEVICE_LOCAL_BIT) &&
+        memory_.memoryHeaps[h].size > largest)
       largest = memory_.memoryHeaps[h].size, deviceHeap = static_cast<int>(h);
   for (std::uint32_t i = 0; i < memory_.memoryTypeCount; ++i)
     if ((typeBits & (1u << i)) && (memory_.memoryTypes[i].propertyFlags & flags) == flags &&
@@ -315,21 +329,25 @@ void Context::check(VkResult result, const char* call) {
   if (result == VK_SUCCESS) return;
   if (result == VK_ERROR_DEVICE_LOST) {
     lost_ = true;
-    throw RuntimeError(fmt::format("Vulkan: device lost (VK_ERROR_DEVICE_LOST) in {} at submission {} on {}: the "
-                                   "driver reset the device or the GPU faulted, and the render stopped (run it "
-                                   "again, or use --backend cpu)",
-                                   call, submissions_, info_.name));
+    throw RuntimeError(
+        fmt::format("Vulkan: device lost (VK_ERROR_DEVICE_LOST) in {} at submission {} on {}: the "
+                    "driver reset the device or the GPU faulted, and the render stopped (run it "
+                    "again, or use --backend cpu)",
+                    call, submissions_, info_.name));
   }
   if (result == VK_ERROR_OUT_OF_DEVICE_MEMORY || result == VK_ERROR_OUT_OF_HOST_MEMORY)
-    throw RuntimeError(fmt::format("Vulkan: out of {} memory ({}) in {} on {} ({} buffers of {} allocated)",
-                                   result == VK_ERROR_OUT_OF_HOST_MEMORY ? "host" : "device", resultName(result),
-                                   call, info_.name, allocations_, formatBytes(allocatedBytes_)));
+    throw RuntimeError(
+        fmt::format("Vulkan: out of {} memory ({}) in {} on {} ({} buffers of {} allocated)",
+                    result == VK_ERROR_OUT_OF_HOST_MEMORY ? "host" : "device", resultName(result),
+                    call, info_.name, allocations_, formatBytes(allocatedBytes_)));
   throw RuntimeError(fmt::format("Vulkan: {} failed with {} ({}) on {}", call, resultName(result),
                                  static_cast<int>(result), info_.name));
 }
 
 CommandBuffer Context::beginCommands() {
-  if (lost_) throw RuntimeError(fmt::format("Vulkan: the device {} was lost; no more work can be submitted", info_.name));
+  if (lost_)
+    throw RuntimeError(
+        fmt::format("Vulkan: the device {} was lost; no more work can be submitted", info_.name));
   VkCommandBufferAllocateInfo alloc{};
   alloc.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO;
   alloc.commandPool = commandPool_;
@@ -350,7 +368,9 @@ CommandBuffer Context::beginCommands() {
 // way out frees the command buffer (`commands` goes out of scope), except a hung
 // submission that still runs it.
 void Context::submitAndWait(CommandBuffer commands) {
-  if (lost_) throw RuntimeError(fmt::format("Vulkan: the device {} was lost; no more work can be submitted", info_.name));
+  if (lost_)
+    throw RuntimeError(
+        fmt::format("Vulkan: the device {} was lost; no more work can be submitted", info_.name));
   const VkCommandBuffer handle = commands.handle();
   VkResult r = vkEndCommandBuffer(handle);
   if (r == VK_SUCCESS) r = vkResetFences(device_, 1, &fence_);
@@ -364,7 +384,8 @@ void Context::submitAndWait(CommandBuffer commands) {
   if (r == VK_SUCCESS) r = vkQueueSubmit(queue_, 1, &submit, fence_);
   check(r, "vkQueueSubmit");  // not submitted (or, on a lost device, never to run): freed
   r = injectedFault(Site::Wait);
-  if (r == VK_SUCCESS) r = vkWaitForFences(device_, 1, &fence_, VK_TRUE, toNanoseconds(timeoutSeconds_));
+  if (r == VK_SUCCESS)
+    r = vkWaitForFences(device_, 1, &fence_, VK_TRUE, toNanoseconds(timeoutSeconds_));
   if (r == VK_SUCCESS) return;
   // Failed or timed out: the command buffer may still be pending. Give it a grace period
   // (a lost device answers at once); free it only once it is no longer running.
@@ -377,10 +398,11 @@ void Context::submitAndWait(CommandBuffer commands) {
     abandoned_ = true;
   }
   if (r == VK_TIMEOUT)
-    throw RuntimeError(fmt::format("Vulkan: submission {} on {} did not finish within {} s: the device is treated "
-                                   "as hung (lost) and the render stopped (BENDRAY_VK_TIMEOUT=SECONDS sets the "
-                                   "limit; or use --backend cpu)",
-                                   submissions_, info_.name, timeoutSeconds_));
+    throw RuntimeError(
+        fmt::format("Vulkan: submission {} on {} did not finish within {} s: the device is treated "
+                    "as hung (lost) and the render stopped (BENDRAY_VK_TIMEOUT=SECONDS sets the "
+                    "limit; or use --backend cpu)",
+                    submissions_, info_.name, timeoutSeconds_));
   check(r, "vkWaitForFences");
   throw RuntimeError("Vulkan: vkWaitForFences failed");  // unreachable: check throws
 }

@@ -22,8 +22,10 @@ namespace bendray::vk {
 // Ticks from timestamp `begin` to `end` of a queue whose timestamps have `validBits`
 // significant bits (VkQueueFamilyProperties::timestampValidBits): the bits above are
 // undefined, and the counter wraps modulo 2^validBits.
-inline std::uint64_t timestampTicks(std::uint64_t begin, std::uint64_t end, std::uint32_t validBits) {
-  const std::uint64_t mask = validBits >= 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << validBits) - 1;
+inline std::uint64_t timestampTicks(std::uint64_t begin, std::uint64_t end,
+                                    std::uint32_t validBits) {
+  const std::uint64_t mask =
+      validBits >= 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << validBits) - 1;
   return (end - begin) & mask;
 }
 
@@ -32,7 +34,8 @@ struct ContextOptions {
   bool validation = false;   // VK_LAYER_KHRONOS_validation and a debug messenger
   bool needFloat64 = false;  // enable shaderFloat64 (RuntimeError if absent)
   bool wantClock = false;    // enable VK_KHR_shader_clock's subgroup clock where the device has it
-  bool forceStaging = false; // tests: Upload/Readback buffers go through staging copies even where mappable
+  bool forceStaging =
+      false;  // tests: Upload/Readback buffers go through staging copies even where mappable
   // Longest wait for one submission before the device is declared hung (and treated as
   // lost). 0: BENDRAY_VK_TIMEOUT (seconds) if set, else kGpuSubmitTimeout for a GPU and
   // kCpuSubmitTimeout for a CPU device such as lavapipe (docs/vulkan.md, "Faults").
@@ -49,7 +52,8 @@ double parseTimeoutSeconds(const char* text);
 std::vector<DeviceInfo> listDevices();
 
 // Memory property sets the buffers and images ask Context::findMemoryType for.
-constexpr VkMemoryPropertyFlags kHostVisible = VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT;
+constexpr VkMemoryPropertyFlags kHostVisible =
+    VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT;
 constexpr VkMemoryPropertyFlags kHostCached = kHostVisible | VK_MEMORY_PROPERTY_HOST_CACHED_BIT;
 constexpr VkMemoryPropertyFlags kDeviceLocal = VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT;
 
@@ -66,7 +70,8 @@ class Context {
   double timestampPeriod() const { return timestampPeriod_; }
   // Significant bits of the compute queue's timestamps (timestampTicks).
   std::uint32_t timestampValidBits() const { return timestampValidBits_; }
-  // Invocations per subgroup (SIMD lanes that run in lock-step): 32 on NVIDIA, 8 on lavapipe with 256-bit vectors.
+  // Invocations per subgroup (SIMD lanes that run in lock-step): 32 on NVIDIA, 8 on lavapipe with
+  // 256-bit vectors.
   std::uint32_t subgroupSize() const { return subgroupSize_; }
   // True when the device was created with VK_KHR_shader_clock's shaderSubgroupClock.
   bool shaderClock() const { return shaderClock_; }
@@ -81,7 +86,8 @@ class Context {
   std::uint32_t memoryType(std::uint32_t typeBits, VkMemoryPropertyFlags flags) const;
   // The first memory type in `typeBits` with `flags`, -1 if none; with `onDeviceHeap`, only
   // types in the largest device-local heap (UMA devices, or a BAR that spans the VRAM).
-  int findMemoryType(std::uint32_t typeBits, VkMemoryPropertyFlags flags, bool onDeviceHeap = false) const;
+  int findMemoryType(std::uint32_t typeBits, VkMemoryPropertyFlags flags,
+                     bool onDeviceHeap = false) const;
   // A command buffer begun for one submission; it is freed when it goes out of scope.
   CommandBuffer beginCommands();
   // Submits, waits at most submitTimeout() seconds, frees the command buffer. A lost

@@ -23,10 +23,10 @@ struct DeviceInfo {
   std::string name;
   DeviceKind kind = DeviceKind::Other;
   std::uint32_t apiVersion = 0;
-  bool float64 = false;        // shaderFloat64
-  bool int64 = false;          // shaderInt64
+  bool float64 = false;  // shaderFloat64
+  bool int64 = false;    // shaderInt64
   bool computeQueue = false;
-  bool suitable = false;       // Vulkan 1.2, a compute queue, shaderInt64
+  bool suitable = false;  // Vulkan 1.2, a compute queue, shaderInt64
 };
 
 // What `device` (the loader's device number `index`) offers.

@@ -21,7 +21,8 @@ FaultPlan parseFaultPlan(const char* text) {
     char* end = nullptr;
     const long n = std::strtol(count.c_str(), &end, 10);
     if (count.empty() || *end != '\0' || n < 1 || n > 1'000'000'000)
-      throw RuntimeError(fmt::format("BENDRAY_VK_FAULT='{}': the count after ':' must be an integer >= 1", value));
+      throw RuntimeError(
+          fmt::format("BENDRAY_VK_FAULT='{}': the count after ':' must be an integer >= 1", value));
     plan.nth = static_cast<int>(n);
   }
   if (kind == "oom") plan.kind = FaultKind::OutOfDeviceMemory;
@@ -31,9 +32,10 @@ FaultPlan parseFaultPlan(const char* text) {
   else if (kind == "lost-wait") plan.kind = FaultKind::LostAtWait;
   else if (kind == "hang") plan.kind = FaultKind::Hang;
   else
-    throw RuntimeError(fmt::format("BENDRAY_VK_FAULT='{}': unknown fault (expected oom, oom-host, map, lost, "
-                                   "lost-wait or hang, optionally followed by :N)",
-                                   value));
+    throw RuntimeError(
+        fmt::format("BENDRAY_VK_FAULT='{}': unknown fault (expected oom, oom-host, map, lost, "
+                    "lost-wait or hang, optionally followed by :N)",
+                    value));
   return plan;
 }
 
@@ -42,8 +44,12 @@ VkResult FaultInjector::at(FaultSite site) {
   VkResult result = VK_SUCCESS;
   switch (plan_.kind) {
     case FaultKind::None: return VK_SUCCESS;
-    case FaultKind::OutOfDeviceMemory: where = FaultSite::Allocate, result = VK_ERROR_OUT_OF_DEVICE_MEMORY; break;
-    case FaultKind::OutOfHostMemory: where = FaultSite::Allocate, result = VK_ERROR_OUT_OF_HOST_MEMORY; break;
+    case FaultKind::OutOfDeviceMemory:
+      where = FaultSite::Allocate, result = VK_ERROR_OUT_OF_DEVICE_MEMORY;
+      break;
+    case FaultKind::OutOfHostMemory:
+      where = FaultSite::Allocate, result = VK_ERROR_OUT_OF_HOST_MEMORY;
+      break;
     case FaultKind::MapFailed: where = FaultSite::Map, result = VK_ERROR_MEMORY_MAP_FAILED; break;
     case FaultKind::LostAtSubmit: where = FaultSite::Submit, result = VK_ERROR_DEVICE_LOST; break;
     case FaultKind::LostAtWait: where = FaultSite::Wait, result = VK_ERROR_DEVICE_LOST; break;

@@ -11,8 +11,8 @@
 #include "vulkan/bvh_builder.h"
 
 #include <fmt/format.h>
-#include <shared/sky.h>
 #include <shared/primitives.h>
+#include <shared/sky.h>
 
 #include <algorithm>
 #include <cmath>
@@ -43,7 +43,8 @@ using shared::srgbDecode;
 // The packing of one scene (buildGpuScene).
 class GpuSceneBuilder {
  public:
-  GpuSceneBuilder(const Scene& scene, ModelKind model, const Spacetime& spacetime, const Camera& camera)
+  GpuSceneBuilder(const Scene& scene, ModelKind model, const Spacetime& spacetime,
+                  const Camera& camera)
       : scene_(scene), model_(model), spacetime_(spacetime), camera_(camera) {}
 
   GpuScene build() {
@@ -78,7 +79,8 @@ void GpuSceneBuilder::packScene() {
     Frame frame;
     switch (spec.type) {
       case ObjectKind::Sphere:
-        if (!(spec.radius > 0)) throw InputError(file, spec.line, "objects.radius", "a sphere radius must be > 0");
+        if (!(spec.radius > 0))
+          throw InputError(file, spec.line, "objects.radius", "a sphere radius must be > 0");
         p.kind = BR_PRIM_SPHERE;
         p.center = vec3(spec.center);
         p.radius = static_cast<float>(spec.radius);
@@ -87,7 +89,8 @@ void GpuSceneBuilder::packScene() {
         break;
       case ObjectKind::Plane: {
         const double length = glm::length(spec.normal);
-        if (!(length > 0)) throw InputError(file, spec.line, "objects.normal", "a plane normal must not be zero");
+        if (!(length > 0))
+          throw InputError(file, spec.line, "objects.normal", "a plane normal must not be zero");
         p.kind = BR_PRIM_PLANE;
         frame = Frame::fromAxis(spec.normal / length);
         p.center = vec3(spec.point);
@@ -97,8 +100,8 @@ void GpuSceneBuilder::packScene() {
       case ObjectKind::Disk: {
         if (spec.around < 0 || spec.around >= static_cast<int>(scene_.spacetime.masses.size()))
           throw InputError(file, spec.line, "objects.around",
-                           fmt::format("a disk lies around mass {}, but the scene has {} masses", spec.around,
-                                       scene_.spacetime.masses.size()));
+                           fmt::format("a disk lies around mass {}, but the scene has {} masses",
+                                       spec.around, scene_.spacetime.masses.size()));
         if (!(spec.outer > spec.inner) || spec.inner < 0)
           throw InputError(file, spec.line, "objects.outer", "a disk needs 0 <= inner < outer");
         const MassSpec& mass = scene_.spacetime.masses[static_cast<std::size_t>(spec.around)];
@@ -108,7 +111,8 @@ void GpuSceneBuilder::packScene() {
         p.radius = static_cast<float>(spec.outer);
         if (spec.shape == DiskShape::Sdf) {
           if (!(spec.thickness > 0))
-            throw InputError(file, spec.line, "objects.thickness", "an sdf disk needs a thickness > 0");
+            throw InputError(file, spec.line, "objects.thickness",
+                             "an sdf disk needs a thickness > 0");
         }
         finite.extend(mass.position - spec.outer);
         finite.extend(mass.position + spec.outer);
@@ -131,7 +135,8 @@ void GpuSceneBuilder::packScene() {
   }
 
   // Influence regions.
-  out_.influenceRadii = bendray::influenceRadii(terms, influenceInput(scene_, terms, camera_.pixelAngle(), {finite, planes}));
+  out_.influenceRadii = bendray::influenceRadii(
+      terms, influenceInput(scene_, terms, camera_.pixelAngle(), {finite, planes}));
 
   // Masses.
   Bounds3d world = finite;
@@ -145,8 +150,9 @@ void GpuSceneBuilder::packScene() {
     split(dvec4(m.frame.e1, 0), g.frameHi[0], g.frameLo[0]);
     split(dvec4(m.frame.e2, 0), g.frameHi[1], g.frameLo[1]);
     split(dvec4(m.frame.e3, 0), g.frameHi[2], g.frameLo[2]);
-    const double rPlus = spacetime_.isNewtonian() ? 2.0 * std::abs(m.mass)
-                                                   : (m.captureRadius > 0 ? horizonRadius(m.mass, m.a / m.mass) : 0.0);
+    const double rPlus = spacetime_.isNewtonian()
+                             ? 2.0 * std::abs(m.mass)
+                             : (m.captureRadius > 0 ? horizonRadius(m.mass, m.a / m.mass) : 0.0);
     g.bodyRadius = static_cast<float>(m.bodyRadius);
     g.influenceRadius = static_cast<float>(out_.influenceRadii[i]);
     g.horizonRadius = static_cast<float>(rPlus);
@@ -160,7 +166,9 @@ void GpuSceneBuilder::packScene() {
     GpuMaterial g{};
     g.color = vec3(m.color);
     g.emission = static_cast<float>(m.emission);
-    g.type = m.type == MaterialKind::Diffuse ? BR_MAT_DIFFUSE : m.type == MaterialKind::Mirror ? BR_MAT_MIRROR : BR_MAT_EMISSIVE;
+    g.type = m.type == MaterialKind::Diffuse  ? BR_MAT_DIFFUSE
+             : m.type == MaterialKind::Mirror ? BR_MAT_MIRROR
+                                              : BR_MAT_EMISSIVE;
     out_.materials.push_back(g);
   }
   if (out_.materials.empty()) out_.materials.push_back(GpuMaterial{});
@@ -185,11 +193,13 @@ void GpuSceneBuilder::packScene() {
   out_.params.width = static_cast<float>(scene_.render.width);
   out_.params.height = static_cast<float>(scene_.render.height);
   out_.params.tanHalfFov = static_cast<float>(tanHalf);
-  out_.params.aspect = static_cast<float>(static_cast<double>(scene_.render.width) / scene_.render.height);
+  out_.params.aspect =
+      static_cast<float>(static_cast<double>(scene_.render.width) / scene_.render.height);
   if (world.empty()) world = {dvec3(-1.0), dvec3(1.0)};
   const dvec3 worldCenter = 0.5 * (world.lower + world.upper);
   out_.params.worldCenter = vec3(worldCenter);
-  out_.params.worldRadius = static_cast<float>(0.5 * glm::length(world.upper - world.lower) * 1.0001);
+  out_.params.worldRadius =
+      static_cast<float>(0.5 * glm::length(world.upper - world.lower) * 1.0001);
   out_.params.step = static_cast<float>(scene_.integrator.step);
   out_.params.uniformStep = static_cast<float>(scene_.vulkan.uniformStep);
   out_.params.constraintLimit = 1e-2f;
@@ -202,9 +212,10 @@ void GpuSceneBuilder::packScene() {
   // derived from the pixel footprint: the kernel intersects the chord itself where the CPU
   // refines the hit on the curve, so its chords must stay closer to the curve (with the
   // CPU's value, 0.7 % of the pixels of the 1000-bunny scene changed fate at silhouettes).
-  const double tolerance = scene_.integrator.method == IntegratorKind::Dopri5
-                               ? std::max(scene_.integrator.tolerance, gpuToleranceFloor(scene_.vulkan.precision))
-                               : 0.0;
+  const double tolerance =
+      scene_.integrator.method == IntegratorKind::Dopri5
+          ? std::max(scene_.integrator.tolerance, gpuToleranceFloor(scene_.vulkan.precision))
+          : 0.0;
   double segment = scene_.integrator.segmentTolerance;
   if (segment <= 0) segment = 0.25 * footprintSegmentTolerance(scene_, spacetime_, camera_);
   out_.params.tolerance = static_cast<float>(tolerance);
@@ -226,7 +237,8 @@ void GpuSceneBuilder::packScene() {
   out_.params.loopProbe = 2;
   out_.params.maxBounces = scene_.render.maxBounces;
   out_.params.samples = scene_.render.samples;
-  out_.params.seedLo = static_cast<int>(static_cast<std::uint32_t>(scene_.render.seed & 0xffffffffu));
+  out_.params.seedLo =
+      static_cast<int>(static_cast<std::uint32_t>(scene_.render.seed & 0xffffffffu));
   out_.params.seedHi = static_cast<int>(static_cast<std::uint32_t>(scene_.render.seed >> 32));
   packBackground();
 }
@@ -245,21 +257,26 @@ std::optional<Bounds3f> GpuSceneBuilder::packMeshes() {
     if (spec.type != ObjectKind::Mesh && spec.type != ObjectKind::Instances) continue;
     if (spec.type == ObjectKind::Instances && spec.instances.empty()) continue;
     const bool plain = spec.type == ObjectKind::Mesh;
-    if (plain && (!(std::abs(glm::determinant(dmat3(spec.transform))) > 0) || !std::isfinite(glm::determinant(spec.transform))))
-      throw InputError(file, spec.line, "objects.transform", "the mesh transform is singular or not finite");
+    if (plain && (!(std::abs(glm::determinant(dmat3(spec.transform))) > 0) ||
+                  !std::isfinite(glm::determinant(spec.transform))))
+      throw InputError(file, spec.line, "objects.transform",
+                       "the mesh transform is singular or not finite");
     for (const dmat4& m : spec.instances)
       if (!(std::abs(glm::determinant(dmat3(m))) > 0) || !std::isfinite(glm::determinant(m)))
-        throw InputError(file, spec.line, "objects.instances", "an instance matrix is singular or not finite");
+        throw InputError(file, spec.line, "objects.instances",
+                         "an instance matrix is singular or not finite");
     const TriangleMesh mesh = loadObjectMesh(spec);
     // Plain meshes in world space (the transform baked in, as the CPU does); instanced
     // meshes once, in object space.
     const dmat4 toSpace = plain ? spec.transform : dmat4(1.0);
     const dmat3 normalMatrix = glm::transpose(glm::inverse(dmat3(toSpace)));
     std::vector<vec3> positions(mesh.positions.size());
-    for (std::size_t v = 0; v < positions.size(); ++v) positions[v] = vec3(dvec3(toSpace * dvec4(dvec3(mesh.positions[v]), 1.0)));
+    for (std::size_t v = 0; v < positions.size(); ++v)
+      positions[v] = vec3(dvec3(toSpace * dvec4(dvec3(mesh.positions[v]), 1.0)));
     const bool normals = mesh.normals.size() == mesh.positions.size();
     std::vector<Bounds3f> boxes(mesh.triangles.size());
-    std::vector<GpuTriangle> tris(mesh.triangles.size()), triNormals(normals ? mesh.triangles.size() : 0);
+    std::vector<GpuTriangle> tris(mesh.triangles.size()),
+        triNormals(normals ? mesh.triangles.size() : 0);
     for (std::size_t k = 0; k < mesh.triangles.size(); ++k) {
       const glm::uvec3 tri = mesh.triangles[k];
       const vec3 a = positions[tri.x], b = positions[tri.y], c = positions[tri.z];
@@ -330,7 +347,8 @@ void GpuSceneBuilder::packBackground() {
       out_.params.backgroundColor = vec3(b.color * b.intensity);
       return;
     case BackgroundKind::Checker:
-      if (!(b.checkerSize > 0)) throw InputError(scene_.file.string(), 0, "background.size", "must be > 0 (degrees)");
+      if (!(b.checkerSize > 0))
+        throw InputError(scene_.file.string(), 0, "background.size", "must be > 0 (degrees)");
       out_.params.backgroundKind = BR_BACKGROUND_CHECKER;
       out_.params.backgroundColor = vec3(b.color * b.intensity);
       out_.params.checkerSize = static_cast<float>(b.checkerSize);
@@ -346,7 +364,8 @@ void GpuSceneBuilder::packBackground() {
       out_.params.skyWidth = StarField::kCellsPerFaceEdge;
       out_.params.skyHeight = static_cast<int>(field.stars().size());
       out_.sky.clear();
-      for (int start : field.cellStart()) out_.sky.push_back(vec4(static_cast<float>(start), 0, 0, 0));
+      for (int start : field.cellStart())
+        out_.sky.push_back(vec4(static_cast<float>(start), 0, 0, 0));
       for (const Star& star : field.stars()) {
         out_.sky.push_back(vec4(vec3(star.direction), 0.0f));
         out_.sky.push_back(vec4(vec3(star.tint * star.flux), 0.0f));
@@ -358,7 +377,8 @@ void GpuSceneBuilder::packBackground() {
   out_.params.backgroundKind = BR_BACKGROUND_IMAGE;
   ImagePixels spec;
   if (const std::string why = imageModule().readPixels(b.path, spec); !why.empty())
-    throw InputError(scene_.file.string(), 0, "background.path", fmt::format("'{}': {}", b.path.string(), why));
+    throw InputError(scene_.file.string(), 0, "background.path",
+                     fmt::format("'{}': {}", b.path.string(), why));
   // checkVulkanCapabilities refused any other shape before the scene was packed.
   BENDRAY_CHECK(spec.width == 2 * spec.height, "a sky image that is not equirectangular");
   const int channels = spec.channels;
@@ -382,9 +402,12 @@ void GpuSceneBuilder::packBackground() {
 
 // The tightest dopri5 tolerance each precision can follow (docs/vulkan.md): below it the
 // error estimate and the accumulated position are swamped by rounding.
-double gpuToleranceFloor(VulkanPrecision precision) { return precision == VulkanPrecision::Fp64 ? 1e-12 : 1e-6; }
+double gpuToleranceFloor(VulkanPrecision precision) {
+  return precision == VulkanPrecision::Fp64 ? 1e-12 : 1e-6;
+}
 
-GpuScene buildGpuScene(const Scene& scene, ModelKind model, const Spacetime& spacetime, const Camera& camera) {
+GpuScene buildGpuScene(const Scene& scene, ModelKind model, const Spacetime& spacetime,
+                       const Camera& camera) {
   return GpuSceneBuilder(scene, model, spacetime, camera).build();
 }
 

@@ -27,19 +27,21 @@ struct GpuScene {
   std::vector<gpu::GpuPrimitive> primitives;  // the analytic objects in scene order
   std::vector<gpu::GpuMaterial> materials;    // one default material where the scene has none
   std::vector<gpu::GpuLight> lights;
-  std::vector<gpu::GpuBvhNode> nodes;         // each mesh's BVH in turn, then the top level over instances
-  std::vector<gpu::GpuTriangle> triangles;    // every vertex record, then the normal records
-  std::vector<gpu::GpuInstance> instances;    // in the top-level BVH's leaf order
-  std::vector<gpu::vec4> sky;                 // the star field of a `stars` background, else one texel
-  std::vector<gpu::vec4> skyImage;            // an `image` background's texels (skyWidth x skyHeight), else one
-  std::vector<double> influenceRadii;         // one per mass (src/vulkan/influence.h)
+  std::vector<gpu::GpuBvhNode> nodes;  // each mesh's BVH in turn, then the top level over instances
+  std::vector<gpu::GpuTriangle> triangles;  // every vertex record, then the normal records
+  std::vector<gpu::GpuInstance> instances;  // in the top-level BVH's leaf order
+  std::vector<gpu::vec4> sky;  // the star field of a `stars` background, else one texel
+  std::vector<gpu::vec4>
+      skyImage;  // an `image` background's texels (skyWidth x skyHeight), else one
+  std::vector<double> influenceRadii;  // one per mass (src/vulkan/influence.h)
 };
 
 // Packs `scene` (its auto choices applied) for the kernels, with the spacetime model the
 // renderer resolved, its spacetime and its camera. Throws InputError for an object or a
 // background the kernels cannot take (file, line and key), RuntimeError for a sky image
 // that is not equirectangular or cannot be read.
-GpuScene buildGpuScene(const Scene& scene, ModelKind model, const Spacetime& spacetime, const Camera& camera);
+GpuScene buildGpuScene(const Scene& scene, ModelKind model, const Spacetime& spacetime,
+                       const Camera& camera);
 // The same for the set-up both renderers start from (makeRenderSetup).
 GpuScene buildGpuScene(const RenderSetup& setup);
 

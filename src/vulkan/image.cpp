@@ -9,7 +9,8 @@
 
 namespace bendray::vk {
 
-Image::Image(Context& context, std::uint32_t width, std::uint32_t height, const float* rgba, std::string purpose)
+Image::Image(Context& context, std::uint32_t width, std::uint32_t height, const float* rgba,
+             std::string purpose)
     : context_(context), purpose_(std::move(purpose)), width_(width), height_(height) {
   try {
     create(rgba);
@@ -28,15 +29,17 @@ void Image::release() {
   if (view_) vkDestroyImageView(d, view_, nullptr);
   if (image_) vkDestroyImage(d, image_, nullptr);
   if (memory_) vkFreeMemory(d, memory_, nullptr);
-  sampler_ = VK_NULL_HANDLE, view_ = VK_NULL_HANDLE, image_ = VK_NULL_HANDLE, memory_ = VK_NULL_HANDLE;
+  sampler_ = VK_NULL_HANDLE, view_ = VK_NULL_HANDLE, image_ = VK_NULL_HANDLE,
+  memory_ = VK_NULL_HANDLE;
 }
 
 void Image::create(const float* rgba) {
   const std::uint32_t largest = context_.maxImageDimension2D();
   if (width_ > largest || height_ > largest)
-    throw RuntimeError(fmt::format("Vulkan: {} is {} x {} texels, larger than {} can sample (maxImageDimension2D "
-                                   "{}): use a smaller image, or --backend cpu",
-                                   purpose_, width_, height_, context_.info().name, largest));
+    throw RuntimeError(
+        fmt::format("Vulkan: {} is {} x {} texels, larger than {} can sample (maxImageDimension2D "
+                    "{}): use a smaller image, or --backend cpu",
+                    purpose_, width_, height_, context_.info().name, largest));
   const VkDevice d = context_.device();
   VkImageCreateInfo info{};
   info.sType = VK_STRUCTURE_TYPE_IMAGE_CREATE_INFO;
@@ -62,10 +65,11 @@ void Image::create(const float* rgba) {
   alloc.memoryTypeIndex = static_cast<std::uint32_t>(type);
   const VkResult r = vkAllocateMemory(d, &alloc, nullptr, &memory_);
   if (r == VK_ERROR_OUT_OF_DEVICE_MEMORY || r == VK_ERROR_OUT_OF_HOST_MEMORY)
-    throw RuntimeError(fmt::format("Vulkan: out of {} memory ({}) allocating {} for {} on {}: use a smaller image, "
-                                   "or --backend cpu",
-                                   r == VK_ERROR_OUT_OF_HOST_MEMORY ? "host" : "device", resultName(r),
-                                   formatBytes(req.size), purpose_, context_.info().name));
+    throw RuntimeError(fmt::format(
+        "Vulkan: out of {} memory ({}) allocating {} for {} on {}: use a smaller image, "
+        "or --backend cpu",
+        r == VK_ERROR_OUT_OF_HOST_MEMORY ? "host" : "device", resultName(r), formatBytes(req.size),
+        purpose_, context_.info().name));
   context_.check(r, "vkAllocateMemory");
   context_.check(vkBindImageMemory(d, image_, memory_, 0), "vkBindImageMemory");
 
@@ -85,19 +89,21 @@ void Image::create(const float* rgba) {
   toTransfer.srcQueueFamilyIndex = toTransfer.dstQueueFamilyIndex = VK_QUEUE_FAMILY_IGNORED;
   toTransfer.image = image_;
   toTransfer.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
-  vkCmdPipelineBarrier(commands, VK_PIPELINE_STAGE_HOST_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 0, nullptr, 0,
-                       nullptr, 1, &toTransfer);
+  vkCmdPipelineBarrier(commands, VK_PIPELINE_STAGE_HOST_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 0,
+                       nullptr, 0, nullptr, 1, &toTransfer);
   VkBufferImageCopy region{};
   region.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
   region.imageExtent = {width_, height_, 1};
-  vkCmdCopyBufferToImage(commands, staging.handle(), image_, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &region);
+  vkCmdCopyBufferToImage(commands, staging.handle(), image_, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL,
+                         1, &region);
   VkImageMemoryBarrier toShader = toTransfer;
   toShader.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
   toShader.dstAccessMask = VK_ACCESS_SHADER_READ_BIT;
   toShader.oldLayout = VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL;
   toShader.newLayout = VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL;
-  vkCmdPipelineBarrier(commands, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 0, nullptr,
-                       0, nullptr, 1, &toShader);
+  vkCmdPipelineBarrier(commands, VK_PIPELINE_STAGE_TRANSFER_BIT,
+                       VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 0, nullptr, 0, nullptr, 1,
+                       &toShader);
   context_.submitAndWait(std::move(recording));
 
   VkImageViewCreateInfo view{};
@@ -113,7 +119,8 @@ void Image::create(const float* rgba) {
   sampler.sType = VK_STRUCTURE_TYPE_SAMPLER_CREATE_INFO;
   sampler.magFilter = sampler.minFilter = VK_FILTER_NEAREST;
   sampler.mipmapMode = VK_SAMPLER_MIPMAP_MODE_NEAREST;
-  sampler.addressModeU = sampler.addressModeV = sampler.addressModeW = VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE;
+  sampler.addressModeU = sampler.addressModeV = sampler.addressModeW =
+      VK_SAMPLER_ADDRESS_MODE_CLAMP_TO_EDGE;
   sampler.maxLod = 0.0f;
   context_.check(vkCreateSampler(d, &sampler, nullptr, &sampler_), "vkCreateSampler");
 }

@@ -31,13 +31,14 @@ const char* resultName(VkResult result) {
 
 void checkResult(VkResult result, const char* call, const char* file, int line) {
   if (result == VK_SUCCESS) return;
-  throw RuntimeError(fmt::format("Vulkan: {} failed with {} ({}) at {}:{}", call, resultName(result),
-                                 static_cast<int>(result), file, line));
+  throw RuntimeError(fmt::format("Vulkan: {} failed with {} ({}) at {}:{}", call,
+                                 resultName(result), static_cast<int>(result), file, line));
 }
 
 std::string formatBytes(std::uint64_t bytes) {
   const double b = static_cast<double>(bytes);
-  if (b >= 1024.0 * 1024 * 1024) return fmt::format("{} bytes ({:.1f} GiB)", bytes, b / (1024.0 * 1024 * 1024));
+  if (b >= 1024.0 * 1024 * 1024)
+    return fmt::format("{} bytes ({:.1f} GiB)", bytes, b / (1024.0 * 1024 * 1024));
   if (b >= 1024.0 * 1024) return fmt::format("{} bytes ({:.1f} MiB)", bytes, b / (1024.0 * 1024));
   if (b >= 1024.0) return fmt::format("{} bytes ({:.1f} KiB)", bytes, b / 1024.0);
   return fmt::format("{} bytes", bytes);

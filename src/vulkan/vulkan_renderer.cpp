@@ -23,17 +23,16 @@ using namespace gpu;
 
 namespace {
 
-
 // What each binding's buffer holds, for out-of-memory messages (vk::Buffer).
 std::string bufferPurpose(int binding) {
   if (binding >= BR_BINDING_NODES_1 && binding < BR_BINDING_TRIANGLES_1)
     return fmt::format("the BVH node buffer (chunk {})", binding - BR_BINDING_NODES_1 + 1);
   if (binding >= BR_BINDING_TRIANGLES_1 && binding <= BR_BINDING_COUNT)
     return fmt::format("the triangle buffer (chunk {})", binding - BR_BINDING_TRIANGLES_1 + 1);
-  static const char* const kNames[] = {"the scene parameters", "the mass buffer",     "the primitive buffer",
-                                       "the material buffer",  "the light buffer",    "the BVH node buffer",
-                                       "the triangle buffer",  "the instance buffer", "the star buffer",
-                                       "the pixel buffer"};
+  static const char* const kNames[] = {
+      "the scene parameters", "the mass buffer",     "the primitive buffer", "the material buffer",
+      "the light buffer",     "the BVH node buffer", "the triangle buffer",  "the instance buffer",
+      "the star buffer",      "the pixel buffer"};
   return binding >= 0 && binding <= BR_BINDING_PIXELS ? kNames[binding] : "a storage buffer";
 }
 
@@ -43,11 +42,8 @@ VulkanRenderer::VulkanRenderer(const Scene& scene, const VulkanOptions& options)
     : VulkanRenderer(makeRenderSetup(scene), options) {}
 
 VulkanRenderer::VulkanRenderer(RenderSetup setup, const VulkanOptions& options)
-    : scene_(std::move(setup.scene)),
-      options_(options),
-      model_(setup.model),
-      spacetime_(std::move(setup.spacetime)),
-      camera_(std::move(setup.camera)) {
+    : scene_(std::move(setup.scene)), options_(options), model_(setup.model),
+      spacetime_(std::move(setup.spacetime)), camera_(std::move(setup.camera)) {
   checkVulkanCapabilities(scene_);
   gpu_ = buildGpuScene(scene_, model_, *spacetime_, *camera_);
   vk::ContextOptions co;
@@ -71,7 +67,8 @@ int gpuChunkShift(std::size_t count, std::size_t elementBytes, std::uint64_t lim
   constexpr int kWhole = 30;
   if (count * elementBytes <= limitBytes || count <= 1) return kWhole;
   int shift = 0;
-  while (shift < kWhole && (static_cast<std::uint64_t>(elementBytes) << (shift + 1)) <= limitBytes) ++shift;
+  while (shift < kWhole && (static_cast<std::uint64_t>(elementBytes) << (shift + 1)) <= limitBytes)
+    ++shift;
   while (shift < kWhole && (std::size_t{1} << shift) * BR_CHUNKS < count) ++shift;
   return shift;
 }
@@ -81,7 +78,8 @@ void VulkanRenderer::prepareBuffers() {
   // Scene data in device-local memory (staged where the host cannot map it), the pixels
   // written there and read back (vk::Placement).
   auto make = [&](int binding, const void* data, std::size_t bytes) {
-    const vk::Placement where = binding == BR_BINDING_PIXELS ? vk::Placement::Readback : vk::Placement::Upload;
+    const vk::Placement where =
+        binding == BR_BINDING_PIXELS ? vk::Placement::Readback : vk::Placement::Upload;
     buffers_[static_cast<std::size_t>(binding)] =
         std::make_unique<vk::Buffer>(*context_, bytes, bufferPurpose(binding), where);
     buffers_[static_cast<std::size_t>(binding)]->upload(data, bytes);
@@ -96,7 +94,8 @@ void VulkanRenderer::prepareBuffers() {
   auto makeChunks = [&](int first, int rest, const auto& v, int shift) {
     const std::size_t per = std::size_t{1} << shift;
     int made = 0;
-    for (std::size_t begin = 0; made == 0 || (made < BR_CHUNKS && begin < v.size()); begin += per, ++made) {
+    for (std::size_t begin = 0; made == 0 || (made < BR_CHUNKS && begin < v.size());
+         begin += per, ++made) {
       const std::size_t end = std::min(v.size(), begin + per);
       make(made == 0 ? first : rest + made - 1, v.data() + begin, (end - begin) * sizeof(v[0]));
     }
@@ -107,8 +106,10 @@ void VulkanRenderer::prepareBuffers() {
   make(BR_BINDING_PRIMITIVES, gpu_.primitives.data(), vecBytes(gpu_.primitives));
   make(BR_BINDING_MATERIALS, gpu_.materials.data(), vecBytes(gpu_.materials));
   make(BR_BINDING_LIGHTS, gpu_.lights.data(), vecBytes(gpu_.lights));
-  nodeChunks_ = makeChunks(BR_BINDING_NODES, BR_BINDING_NODES_1, gpu_.nodes, gpu_.params.nodeChunkShift);
-  triangleChunks_ = makeChunks(BR_BINDING_TRIANGLES, BR_BINDING_TRIANGLES_1, gpu_.triangles, gpu_.params.triangleChunkShift);
+  nodeChunks_ =
+      makeChunks(BR_BINDING_NODES, BR_BINDING_NODES_1, gpu_.nodes, gpu_.params.nodeChunkShift);
+  triangleChunks_ = makeChunks(BR_BINDING_TRIANGLES, BR_BINDING_TRIANGLES_1, gpu_.triangles,
+                               gpu_.params.triangleChunkShift);
   // On the device now and not read again: a large mesh's flattened BVH and triangles
   // would otherwise stay in host memory for the renderer's life.
   std::vector<GpuBvhNode>().swap(gpu_.nodes);
@@ -118,7 +119,8 @@ void VulkanRenderer::prepareBuffers() {
   const std::size_t pixels = static_cast<std::size_t>(scene_.render.width) * scene_.render.height;
   make(BR_BINDING_PIXELS, nullptr, pixels * sizeof(GpuPixel));
   const bool imageSky = gpu_.params.backgroundKind == BR_BACKGROUND_IMAGE;
-  skyTexture_ = std::make_unique<vk::Image>(*context_, imageSky ? gpu_.params.skyWidth : 1, imageSky ? gpu_.params.skyHeight : 1,
+  skyTexture_ = std::make_unique<vk::Image>(*context_, imageSky ? gpu_.params.skyWidth : 1,
+                                            imageSky ? gpu_.params.skyHeight : 1,
                                             &gpu_.skyImage[0][0], "the sky image");
   std::vector<vec4>().swap(gpu_.skyImage);  // on the device now: the host copy is not read again
 
@@ -132,17 +134,14 @@ void VulkanRenderer::prepareBuffers() {
                                                   static_cast<std::uint32_t>(sizeof(GpuPush)),
                                                   std::vector<std::uint32_t>{BR_BINDING_SKY_IMAGE});
   };
-  if (fp64 && clocked_)
-    makeKernel(kRenderFp64ClockSpv, sizeof(kRenderFp64ClockSpv));
-  else if (fp64)
-    makeKernel(kRenderFp64Spv, sizeof(kRenderFp64Spv));
-  else if (clocked_)
-    makeKernel(kRenderFp32ClockSpv, sizeof(kRenderFp32ClockSpv));
-  else
-    makeKernel(kRenderFp32Spv, sizeof(kRenderFp32Spv));
+  if (fp64 && clocked_) makeKernel(kRenderFp64ClockSpv, sizeof(kRenderFp64ClockSpv));
+  else if (fp64) makeKernel(kRenderFp64Spv, sizeof(kRenderFp64Spv));
+  else if (clocked_) makeKernel(kRenderFp32ClockSpv, sizeof(kRenderFp32ClockSpv));
+  else makeKernel(kRenderFp32Spv, sizeof(kRenderFp32Spv));
   for (std::uint32_t b : bindings) {
     // An unused chunk binding (only chunks have no buffer of their own) takes chunk 0's.
-    const std::uint32_t chunk0 = b < BR_BINDING_TRIANGLES_1 ? BR_BINDING_NODES : BR_BINDING_TRIANGLES;
+    const std::uint32_t chunk0 =
+        b < BR_BINDING_TRIANGLES_1 ? BR_BINDING_NODES : BR_BINDING_TRIANGLES;
     kernel_->bind(b, buffers_[b] ? *buffers_[b] : *buffers_[chunk0]);
   }
   kernel_->bind(BR_BINDING_SKY_IMAGE, *skyTexture_);
@@ -162,7 +161,8 @@ std::string loopCapWarning(const VulkanStats& stats) {
 GpuFate decodeGpuFate(float raw) {
   GpuFate out;
   float value = raw;
-  if (value >= static_cast<float>(BR_FATE_LOOP_CAP) && value < static_cast<float>(BR_FATE_LOOP_CAP + kFateCount)) {
+  if (value >= static_cast<float>(BR_FATE_LOOP_CAP) &&
+      value < static_cast<float>(BR_FATE_LOOP_CAP + kFateCount)) {
     out.loopCap = true;
     value -= static_cast<float>(BR_FATE_LOOP_CAP);
   }
@@ -181,15 +181,17 @@ std::string invalidFateWarning(const VulkanStats& stats) {
   if (stats.invalidFatePixels <= 0) return "";
   std::int64_t pixels = 0;
   for (std::int64_t n : stats.fates) pixels += n;
-  return fmt::format("{} of {} pixels came back from {} with no valid fate (a kernel fault); they are counted as "
-                     "failed (fate 4)",
-                     stats.invalidFatePixels, pixels, stats.device);
+  return fmt::format(
+      "{} of {} pixels came back from {} with no valid fate (a kernel fault); they are counted as "
+      "failed (fate 4)",
+      stats.invalidFatePixels, pixels, stats.device);
 }
 
 // The lanes of a subgroup run in lock-step, so a subgroup integrates as long as its
 // longest ray. Invocations map to subgroups in local-index order (x + BR_LOCAL_SIZE * y
 // within a workgroup); lanes past the image edge count as idle.
-double laneOccupancy(const Film& film, const std::vector<std::pair<int, int>>& bands, int subgroup) {
+double laneOccupancy(const Film& film, const std::vector<std::pair<int, int>>& bands,
+                     int subgroup) {
   constexpr int L = BR_LOCAL_SIZE * BR_LOCAL_SIZE;
   BENDRAY_CHECK(subgroup > 0, "a subgroup has lanes");
   const int w = film.width();
@@ -219,16 +221,23 @@ Film VulkanRenderer::render(VulkanStats* stats) {
   VulkanStats st;
   st.device = context_->info().name;
   st.tolerance = gpu_.params.tolerance;
-  const auto groups = [](int n) { return static_cast<std::uint32_t>((n + BR_LOCAL_SIZE - 1) / BR_LOCAL_SIZE); };
+  const auto groups = [](int n) {
+    return static_cast<std::uint32_t>((n + BR_LOCAL_SIZE - 1) / BR_LOCAL_SIZE);
+  };
   // Bands are whole rows of workgroups (a multiple of BR_LOCAL_SIZE rows) except the last,
   // so no workgroup straddles a band edge with idle lanes.
-  const auto wholeGroups = [](int r) { return std::max((r + BR_LOCAL_SIZE - 1) / BR_LOCAL_SIZE, 1) * BR_LOCAL_SIZE; };
-  const auto fitting = [&](double msPerRow) {
-    return static_cast<int>(std::clamp(std::floor(options_.dispatchMs / std::max(msPerRow, 1e-6)), 1.0, static_cast<double>(h)));
+  const auto wholeGroups = [](int r) {
+    return std::max((r + BR_LOCAL_SIZE - 1) / BR_LOCAL_SIZE, 1) * BR_LOCAL_SIZE;
   };
-  int rows = msPerRow_ > 0 ? wholeGroups(fitting(msPerRow_)) : wholeGroups((std::max(options_.firstBandPixels, 1) + w - 1) / w);
+  const auto fitting = [&](double msPerRow) {
+    return static_cast<int>(std::clamp(std::floor(options_.dispatchMs / std::max(msPerRow, 1e-6)),
+                                       1.0, static_cast<double>(h)));
+  };
+  int rows = msPerRow_ > 0 ? wholeGroups(fitting(msPerRow_))
+                           : wholeGroups((std::max(options_.firstBandPixels, 1) + w - 1) / w);
   const int samples = scene_.render.samples;
-  const int perDispatch = options_.samplesPerDispatch > 0 ? std::min(options_.samplesPerDispatch, samples)
+  const int perDispatch = options_.samplesPerDispatch > 0
+                              ? std::min(options_.samplesPerDispatch, samples)
                           : context_->info().kind == vk::DeviceKind::Cpu ? 1
                                                                          : samples;
   st.samplesPerDispatch = perDispatch;
@@ -256,7 +265,9 @@ Film VulkanRenderer::render(VulkanStats* stats) {
   msPerRow_ = slowest;
   const auto readStart = std::chrono::steady_clock::now();
   buffers_[BR_BINDING_PIXELS]->download();
-  st.readbackMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - readStart).count();
+  st.readbackMs =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - readStart)
+          .count();
   st.readbackStaged = buffers_[BR_BINDING_PIXELS]->staged();
   const auto* out = static_cast<const GpuPixel*>(buffers_[BR_BINDING_PIXELS]->data());
   Film film(w, h);
@@ -306,8 +317,10 @@ Film VulkanRenderer::render(VulkanStats* stats) {
   film.metadata["bendray:backend"] = "vulkan";
   film.metadata["bendray:device"] = st.device;
   film.metadata["bendray:model"] = toString(model_);
-  film.metadata["bendray:vulkan_mode"] = scene_.vulkan.mode == VulkanMode::Uniform ? "uniform" : "adaptive";
-  film.metadata["bendray:vulkan_precision"] = scene_.vulkan.precision == VulkanPrecision::Fp64 ? "fp64" : "fp32";
+  film.metadata["bendray:vulkan_mode"] =
+      scene_.vulkan.mode == VulkanMode::Uniform ? "uniform" : "adaptive";
+  film.metadata["bendray:vulkan_precision"] =
+      scene_.vulkan.precision == VulkanPrecision::Fp64 ? "fp64" : "fp32";
   film.metadata["bendray:gpu_ms"] = fmt::format("{:.3f}", st.gpuMs);
   film.metadata["bendray:lane_occupancy"] = fmt::format("{:.4f}", st.laneOccupancy);
   film.metadata["bendray:seconds"] = fmt::format("{:.6f}", st.seconds);
@@ -317,8 +330,9 @@ Film VulkanRenderer::render(VulkanStats* stats) {
   film.metadata["bendray:invalid_fate_pixels"] = std::to_string(st.invalidFatePixels);
   film.metadata["bendray:version"] = BENDRAY_VERSION;
   film.metadata["bendray:pixel_angle"] = fmt::format("{:.17g}", camera_->pixelAngle());
-  film.metadata["bendray:camera_position"] = fmt::format("{:.17g},{:.17g},{:.17g}", scene_.camera.position.x,
-                                                         scene_.camera.position.y, scene_.camera.position.z);
+  film.metadata["bendray:camera_position"] =
+      fmt::format("{:.17g},{:.17g},{:.17g}", scene_.camera.position.x, scene_.camera.position.y,
+                  scene_.camera.position.z);
   if (stats) *stats = st;
   return film;
 }

@@ -58,26 +58,28 @@ int gpuChunkShift(std::size_t count, std::size_t elementBytes, std::uint64_t lim
 
 struct VulkanStats {
   std::string device;
-  double gpuMs = 0;          // sum of the tiles' timestamp intervals
-  double seconds = 0;        // wall clock of render()
-  double readbackMs = 0;     // wall clock of copying the pixels to host memory (0 where it maps them)
+  double gpuMs = 0;       // sum of the tiles' timestamp intervals
+  double seconds = 0;     // wall clock of render()
+  double readbackMs = 0;  // wall clock of copying the pixels to host memory (0 where it maps them)
   bool readbackStaged = false;  // the pixels were copied from device-local memory
-  int tiles = 0;             // dispatches (bands of rows, times the sample chunks)
-  int samplesPerDispatch = 1;  // samples each dispatch gave a pixel (the last one may give fewer)
-  double tolerance = 0;      // dopri5 tolerance inside regions, 0: fixed rk4 steps
-  std::int64_t steps = 0;    // primary-ray integration steps
-  std::int64_t stepsInside = 0;  // of which start inside an influence region (all, in adaptive mode)
-  std::int64_t rejected = 0;     // primary rays' step attempts rejected (dopri5 error test, sagitta test)
+  int tiles = 0;                // dispatches (bands of rows, times the sample chunks)
+  int samplesPerDispatch = 1;   // samples each dispatch gave a pixel (the last one may give fewer)
+  double tolerance = 0;         // dopri5 tolerance inside regions, 0: fixed rk4 steps
+  std::int64_t steps = 0;       // primary-ray integration steps
+  std::int64_t stepsInside =
+      0;  // of which start inside an influence region (all, in adaptive mode)
+  std::int64_t rejected =
+      0;  // primary rays' step attempts rejected (dopri5 error test, sagitta test)
   std::vector<float> pixelStepsOutside;  // per pixel, row-major: primary steps outside every region
-  std::int64_t queries = 0;  // scene queries of all rays
+  std::int64_t queries = 0;              // scene queries of all rays
   // Pixels whose invocation the device cut short: lavapipe ends all loops of a group of
   // SIMD lanes after 65535 passes in all (docs/vulkan.md, "Lavapipe's loop cap"). Their
   // rays may end as budget exhausted and their shading may be wrong; 0 on GPUs.
   std::int64_t loopCapPixels = 0;
   // Pixels whose fate from the kernel was out of range (decodeGpuFate); counted as failed.
   std::int64_t invalidFatePixels = 0;
-  int subgroupSize = 1;       // lanes that run in lock-step
-  double laneOccupancy = 1;   // primary steps / (subgroup lanes x the subgroup's most steps)
+  int subgroupSize = 1;      // lanes that run in lock-step
+  double laneOccupancy = 1;  // primary steps / (subgroup lanes x the subgroup's most steps)
   // The timed kernel's subgroup clock cycles, summed over pixels: whole invocations, scene
   // queries, integration steps (dopri5 / rk4 stages and the right-hand side). Zero unless
   // clocked.
@@ -131,7 +133,9 @@ class VulkanRenderer {
   int triangleChunks() const { return triangleChunks_; }
   // The driver compiler's statistics of the render kernel (registers, ...; empty where the
   // device does not report them: vk::ComputeKernel::statistics).
-  const std::vector<std::pair<std::string, std::string>>& kernelStatistics() const { return kernel_->statistics(); }
+  const std::vector<std::pair<std::string, std::string>>& kernelStatistics() const {
+    return kernel_->statistics();
+  }
 
   // The scene's buffer at binding BR_BINDING_* (gpu_scene.h), for kernels beside the
   // render kernel that read the scene (vulkan/kernel_probe.h).

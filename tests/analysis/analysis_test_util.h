@@ -5,13 +5,13 @@
 
 #include <gtest/gtest.h>
 
+#include <sys/wait.h>
+#include <unistd.h>
 #include <atomic>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <string>
-#include <sys/wait.h>
-#include <unistd.h>
 
 namespace bendray::testing {
 
@@ -21,7 +21,8 @@ class TempDir {
   explicit TempDir(const std::string& tag) {
     static std::atomic<int> counter{0};
     path_ = std::filesystem::temp_directory_path() /
-            ("bendray-analysis-" + tag + "-" + std::to_string(getpid()) + "-" + std::to_string(counter++));
+            ("bendray-analysis-" + tag + "-" + std::to_string(getpid()) + "-" +
+             std::to_string(counter++));
     std::filesystem::remove_all(path_);
     std::filesystem::create_directories(path_);
   }

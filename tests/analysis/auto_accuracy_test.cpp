@@ -167,9 +167,10 @@ TEST(AutoAccuracy, WeakFieldGetsACheaperModelThanStrongFieldAndBothMeetTheTarget
   // Flat rays take no integration steps; the strong field takes many.
   EXPECT_LT(weak.stepsPerPixel, 1.0);
   EXPECT_GT(strong.stepsPerPixel, 10.0);
-  std::printf("strong: p99 %.3g px mean %.3g px, %.1f steps/px; weak: p99 %.3g px; distant kerr: p99 %.3g px, "
-              "%.1f steps/px\n", strong.p99, strong.mean, strong.stepsPerPixel, weak.p99, distant.p99,
-              distant.stepsPerPixel);
+  std::printf(
+      "strong: p99 %.3g px mean %.3g px, %.1f steps/px; weak: p99 %.3g px; distant kerr: p99 %.3g px, "
+      "%.1f steps/px\n",
+      strong.p99, strong.mean, strong.stepsPerPixel, weak.p99, distant.p99, distant.stepsPerPixel);
 }
 
 TEST(AutoAccuracy, TighteningTheTargetNeverMakesTheErrorWorse) {
@@ -177,7 +178,8 @@ TEST(AutoAccuracy, TighteningTheTargetNeverMakesTheErrorWorse) {
   double previousP99 = 1e300, previousMean = 1e300, previousSteps = 0;
   for (double accuracy : {1.0, 0.25, 0.05}) {
     const Measured m = measure(kStrong, accuracy, reference);
-    std::printf("accuracy %.3g px: p99 %.3g px, mean %.3g px, %.1f steps/px\n", accuracy, m.p99, m.mean, m.stepsPerPixel);
+    std::printf("accuracy %.3g px: p99 %.3g px, mean %.3g px, %.1f steps/px\n", accuracy, m.p99,
+                m.mean, m.stepsPerPixel);
     EXPECT_LT(m.p99, accuracy);
     EXPECT_LE(m.p99, previousP99);
     EXPECT_LE(m.mean, previousMean);
@@ -195,9 +197,11 @@ TEST(AutoAccuracy, HitPointsNearAMassMeetTheTarget) {
   const Film reference = referenceFilm(kNearGeometry);
   for (double accuracy : {1.0, 0.25}) {
     const Measured m = measure(kNearGeometry, accuracy, reference);
-    std::printf("dopri5, accuracy %.3g px: escape p99 %.3g px; hit points over %lld pixels: p99 %.3g px, mean %.3g px; "
-                "fates differ %.2f%%\n", accuracy, m.p99, static_cast<long long>(m.hits), m.hitP99, m.hitMean,
-                100 * m.fateDisagreement);
+    std::printf(
+        "dopri5, accuracy %.3g px: escape p99 %.3g px; hit points over %lld pixels: p99 %.3g px, mean %.3g px; "
+        "fates differ %.2f%%\n",
+        accuracy, m.p99, static_cast<long long>(m.hits), m.hitP99, m.hitMean,
+        100 * m.fateDisagreement);
     EXPECT_EQ(m.model, ModelKind::Kerr);
     EXPECT_GT(m.hits, 100);  // the disk and the sphere cover a good part of the frame
     EXPECT_LT(m.hitP99, accuracy);
@@ -223,13 +227,18 @@ TEST(AutoAccuracy, FixedStepRuleInvertsTheMeasuredBound) {
       EXPECT_NEAR(c.integrator.expectedErrorRadians, c.target / 6, 1e-9 * c.target);
     }
     EXPECT_EQ(c.integrator.stepClamped, free < kMinFixedStep);
-    EXPECT_EQ(i.maxSteps, std::max(1000, static_cast<int>(std::ceil(kBudgetSafety * kFixedStepWorstSteps / i.step))));
+    EXPECT_EQ(
+        i.maxSteps,
+        std::max(1000, static_cast<int>(std::ceil(kBudgetSafety * kFixedStepWorstSteps / i.step))));
     const std::string text = explainChoice(c);
-    EXPECT_NE(text.find(fmt::format("integrator: rk4 (scene), step {:.4g} (auto)", i.step)), std::string::npos) << text;
+    EXPECT_NE(text.find(fmt::format("integrator: rk4 (scene), step {:.4g} (auto)", i.step)),
+              std::string::npos)
+        << text;
     EXPECT_NE(text.find("step rule: p99 escape and hit error <="), std::string::npos) << text;
   }
   // A step the scene sets is kept, with its budget; so is an explicit model's.
-  const Scene kept = load(kStrong, {"spacetime.model=\"auto\"", "integrator.method=\"rk4\"", "integrator.step=0.2"});
+  const Scene kept = load(
+      kStrong, {"spacetime.model=\"auto\"", "integrator.method=\"rk4\"", "integrator.step=0.2"});
   EXPECT_EQ(applyAutoChoice(kept).integrator.step, 0.2);
   EXPECT_EQ(applyAutoChoice(kept).integrator.maxSteps, 20000);
   EXPECT_NE(explainChoice(chooseAuto(kept)).find("step 0.2 (scene)"), std::string::npos);
@@ -241,10 +250,12 @@ TEST(AutoAccuracy, FixedStepRuleInvertsTheMeasuredBound) {
   EXPECT_LT(fixedStepFit(IntegratorKind::Gl4).scale, fixedStepFit(IntegratorKind::Rk4).scale);
   EXPECT_EQ(fixedStepFit(IntegratorKind::Euler).power, 1);
   EXPECT_EQ(fixedStepFit(IntegratorKind::Dopri5).scale, 0);
-  const AutoChoice euler = chooseAuto(load(kStrong, {"spacetime.model=\"auto\"", "integrator.method=\"euler\""}));
+  const AutoChoice euler =
+      chooseAuto(load(kStrong, {"spacetime.model=\"auto\"", "integrator.method=\"euler\""}));
   EXPECT_TRUE(euler.integrator.stepClamped);
   EXPECT_EQ(euler.integrator.settings.step, kMinFixedStep);
-  EXPECT_NE(explainChoice(euler).find("the target is not met"), std::string::npos) << explainChoice(euler);
+  EXPECT_NE(explainChoice(euler).find("the target is not met"), std::string::npos)
+      << explainChoice(euler);
 }
 
 TEST(AutoAccuracy, Rk4StepMeetsTheTargetAndTighteningNeverMakesItWorse) {
@@ -254,9 +265,11 @@ TEST(AutoAccuracy, Rk4StepMeetsTheTargetAndTighteningNeverMakesItWorse) {
   double previousP99 = 1e300, previousHit = 1e300, previousSteps = 0, previousStep = 1e300;
   for (double accuracy : {0.25, 0.05, 0.01}) {
     const Measured m = measure(kNearGeometry, accuracy, reference, {"integrator.method=\"rk4\""});
-    std::printf("rk4, accuracy %.3g px: step %.4g, escape p99 %.3g px, hit points over %lld pixels: p99 %.3g px; "
-                "fates differ %.2f%%, %.1f steps/px\n", accuracy, m.integrator.step, m.p99,
-                static_cast<long long>(m.hits), m.hitP99, 100 * m.fateDisagreement, m.stepsPerPixel);
+    std::printf(
+        "rk4, accuracy %.3g px: step %.4g, escape p99 %.3g px, hit points over %lld pixels: p99 %.3g px; "
+        "fates differ %.2f%%, %.1f steps/px\n",
+        accuracy, m.integrator.step, m.p99, static_cast<long long>(m.hits), m.hitP99,
+        100 * m.fateDisagreement, m.stepsPerPixel);
     EXPECT_EQ(m.integrator.method, IntegratorKind::Rk4);
     EXPECT_LE(m.integrator.step, previousStep);
     EXPECT_GT(m.hits, 100);

@@ -84,13 +84,16 @@ TEST(Lab, KnownColours) {
   EXPECT_NEAR(srgbToLab(dvec3(0.5, 0.5, 0.5)).x, 53.389, 1e-3);
 }
 
-Plane constantPlane(int w, int h, double v) { return {w, h, std::vector<double>(static_cast<std::size_t>(w) * h, v)}; }
+Plane constantPlane(int w, int h, double v) {
+  return {w, h, std::vector<double>(static_cast<std::size_t>(w) * h, v)};
+}
 
 // a + d * s with s = +-1 on a one-pixel checkerboard.
 Plane checker(int w, int h, double a, double d) {
   Plane p = constantPlane(w, h, a);
   for (int j = 0; j < h; ++j)
-    for (int i = 0; i < w; ++i) p.values[static_cast<std::size_t>(j) * w + i] += ((i + j) % 2 ? -d : d);
+    for (int i = 0; i < w; ++i)
+      p.values[static_cast<std::size_t>(j) * w + i] += ((i + j) % 2 ? -d : d);
   return p;
 }
 
@@ -106,8 +109,8 @@ TEST(Ssim, IdenticalIsOne) {
 TEST(Ssim, ConstantImagesGiveTheLuminanceTerm) {
   // Both flat: sigma = 0 everywhere, SSIM = (2ab + C1) / (a^2 + b^2 + C1) exactly.
   const double a = 0.3, b = 0.5;
-  EXPECT_NEAR(ssim(constantPlane(32, 32, a), constantPlane(32, 32, b)), (2 * a * b + kC1) / (a * a + b * b + kC1),
-              1e-12);
+  EXPECT_NEAR(ssim(constantPlane(32, 32, a), constantPlane(32, 32, b)),
+              (2 * a * b + kC1) / (a * a + b * b + kC1), 1e-12);
 }
 
 TEST(Ssim, ContrastChangesOfACheckerboard) {
@@ -117,7 +120,8 @@ TEST(Ssim, ContrastChangesOfACheckerboard) {
   const double a = 0.5, d = 0.2;
   for (double k : {-1.0, 0.5, 0.25}) {
     const double expected = (2 * k * d * d + kC2) / ((1 + k * k) * d * d + kC2);
-    EXPECT_NEAR(ssim(checker(48, 40, a, d), checker(48, 40, a, k * d)), expected, 1e-6) << "k = " << k;
+    EXPECT_NEAR(ssim(checker(48, 40, a, d), checker(48, 40, a, k * d)), expected, 1e-6)
+        << "k = " << k;
   }
   // Inversion: -0.0791 / 0.0809.
   EXPECT_NEAR(ssim(checker(48, 40, a, d), checker(48, 40, a, -d)), -0.977750, 1e-6);

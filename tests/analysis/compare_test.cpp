@@ -67,15 +67,17 @@ TEST(Compare, OnePixelShiftOfTheEscapeField) {
   // Escape vectors are stored as float: ~1e-7 rad of noise, 1e-5 pixels.
   EXPECT_NEAR(r.escapeErrorPixels.mean, mean, 1e-4);
   EXPECT_NEAR(r.escapeErrorPixels.max, max, 1e-4);
-  EXPECT_NEAR(r.escapeErrorPixels.max, 2 * std::asin(std::cos(0.025) * std::sin(alpha / 2)) / alpha, 1e-4);
+  EXPECT_NEAR(r.escapeErrorPixels.max, 2 * std::asin(std::cos(0.025) * std::sin(alpha / 2)) / alpha,
+              1e-4);
   EXPECT_LT(r.escapeErrorPixels.mean, 0.99);  // rows off the equator shrink it
   EXPECT_GT(r.escapeErrorPixels.mean, 0.98);
   // A pixel angle given on the command line wins over the metadata: twice the angle,
   // half the pixels.
   CompareOptions o;
   o.pixelAngle = 2 * alpha;
-  EXPECT_NEAR(compareFilms(escapeField(w, h, alpha), escapeField(w, h, alpha, 1), o).escapeErrorPixels.max, max / 2,
-              1e-4);
+  EXPECT_NEAR(
+      compareFilms(escapeField(w, h, alpha), escapeField(w, h, alpha, 1), o).escapeErrorPixels.max,
+      max / 2, 1e-4);
 }
 
 TEST(Compare, PixelAngleFromTheFieldOfView) {
@@ -93,7 +95,8 @@ TEST(Compare, PixelAngleFromTheFieldOfView) {
 // A film of hits on object `id`: pixel (i, j) sees the point at distance `depth` from the
 // camera `cam`, at longitude (i + shift) * step and latitude (j - (h - 1) / 2) * 0.05 rad
 // around +z (as escapeField's directions).
-Film hitField(int w, int h, double step, const dvec3& cam, double depth, double shift = 0, int id = 2) {
+Film hitField(int w, int h, double step, const dvec3& cam, double depth, double shift = 0,
+              int id = 2) {
   Film f(w, h);
   for (int j = 0; j < h; ++j)
     for (int i = 0; i < w; ++i) {
@@ -101,12 +104,14 @@ Film hitField(int w, int h, double step, const dvec3& cam, double depth, double 
       p.fate = Fate::Hit;
       p.id = id;
       const double lon = (i + shift) * step, lat = (j - 0.5 * (h - 1)) * 0.05;
-      p.hit = cam + depth * dvec3(std::cos(lat) * std::sin(lon), std::sin(lat), std::cos(lat) * std::cos(lon));
+      p.hit = cam + depth * dvec3(std::cos(lat) * std::sin(lon), std::sin(lat),
+                                  std::cos(lat) * std::cos(lon));
       p.color = dvec3(0.02 * i + 0.01 * j);
       f.set(i, j, p);
     }
   f.metadata["bendray:pixel_angle"] = fmt::format("{:.17g}", step);
-  f.metadata["bendray:camera_position"] = fmt::format("{:.17g},{:.17g},{:.17g}", cam.x, cam.y, cam.z);
+  f.metadata["bendray:camera_position"] =
+      fmt::format("{:.17g},{:.17g},{:.17g}", cam.x, cam.y, cam.z);
   return f;
 }
 
@@ -143,8 +148,10 @@ TEST(Compare, KnownShiftOfTheHitPoints) {
   // Hit points are stored as float: ~1e-7 relative, 1e-5 pixels here.
   EXPECT_NEAR(r.hitErrorPixels.mean, mean, 1e-4);
   EXPECT_NEAR(r.hitErrorPixels.max, max, 1e-4);
-  EXPECT_NEAR(r.hitErrorPixels.max, 2 * std::asin(std::cos(0.025) * std::sin(alpha / 4)) / alpha, 1e-4);
-  EXPECT_NEAR(r.hitErrorPixels.p50, 2 * std::asin(std::cos(0.125) * std::sin(alpha / 4)) / alpha, 1e-4);
+  EXPECT_NEAR(r.hitErrorPixels.max, 2 * std::asin(std::cos(0.025) * std::sin(alpha / 4)) / alpha,
+              1e-4);
+  EXPECT_NEAR(r.hitErrorPixels.p50, 2 * std::asin(std::cos(0.125) * std::sin(alpha / 4)) / alpha,
+              1e-4);
   EXPECT_NEAR(r.hitErrorMap[0], 2 * std::asin(std::cos(0.225) * std::sin(alpha / 4)) / alpha, 1e-4);
 
   // Only pixels that hit the same object count: another object, a miss and a capture
@@ -154,7 +161,8 @@ TEST(Compare, KnownShiftOfTheHitPoints) {
   ref.at(Aov::Fate, 2, 0) = 1;
   r = compareFilms(ref, test);
   EXPECT_EQ(r.hitErrorPixels.count, w * h - 3);
-  EXPECT_TRUE(std::isnan(r.hitErrorMap[0]) && std::isnan(r.hitErrorMap[1]) && std::isnan(r.hitErrorMap[2]));
+  EXPECT_TRUE(std::isnan(r.hitErrorMap[0]) && std::isnan(r.hitErrorMap[1]) &&
+              std::isnan(r.hitErrorMap[2]));
   EXPECT_EQ(r.fateMismatches, 2);
   EXPECT_EQ(r.idMismatches, 1);
 
@@ -176,7 +184,8 @@ TEST(Compare, HitErrorsNeedHitChannelsAndACamera) {
   EXPECT_FALSE(r.hitMeasured);
   EXPECT_NE(r.hitNote.find("--camera"), std::string::npos) << r.hitNote;
   EXPECT_EQ(r.hitErrorPixels.count, 0);
-  test.metadata["bendray:camera_position"] = "0,0,0";  // the test's metadata, when the reference has none
+  test.metadata["bendray:camera_position"] =
+      "0,0,0";  // the test's metadata, when the reference has none
   r = compareFilms(ref, test);
   EXPECT_TRUE(r.hitMeasured);
   EXPECT_EQ(r.cameraFrom, "test metadata bendray:camera_position");
@@ -268,21 +277,22 @@ TEST_F(CompareCli, ShiftedFieldThroughTheCommandLine) {
   writeFilm(escapeField(20, 10, 0.01), dir / "ref.exr");
   writeFilm(escapeField(20, 10, 0.01, 1), dir / "test.exr");
   const auto log = dir / "out.json";
-  ASSERT_EQ(testing::runBendray(fmt::format("compare {} {} --json --heatmap {}", (dir / "ref.exr").string(),
-                                            (dir / "test.exr").string(), (dir / "heat.png").string()),
-                                log),
+  ASSERT_EQ(testing::runBendray(
+                fmt::format("compare {} {} --json --heatmap {}", (dir / "ref.exr").string(),
+                            (dir / "test.exr").string(), (dir / "heat.png").string()),
+                log),
             0)
       << testing::readText(log);
   const nlohmann::json j = nlohmann::json::parse(testing::readText(log));
-  EXPECT_NEAR(j["escape_error_pixels"]["max"].get<double>(), 2 * std::asin(std::cos(0.025) * std::sin(0.005)) / 0.01,
-              1e-4);
+  EXPECT_NEAR(j["escape_error_pixels"]["max"].get<double>(),
+              2 * std::asin(std::cos(0.025) * std::sin(0.005)) / 0.01, 1e-4);
   EXPECT_EQ(j["fates"]["mismatches"].get<int>(), 0);
   // The colours are the same: RMSE 0 and an infinite PSNR, which JSON writes as null.
   EXPECT_EQ(j["color"]["rmse"].get<double>(), 0.0);
   EXPECT_TRUE(j["color"]["psnr_db"].is_null());
   auto heat = OIIO::ImageInput::open((dir / "heat.png").string());
   ASSERT_TRUE(heat);
-  EXPECT_GE(heat->spec().width, 3 * 360);  // three panels, each at least 360 wide
+  EXPECT_GE(heat->spec().width, 3 * 360);                   // three panels, each at least 360 wide
   EXPECT_EQ(j["hit_error_pixels"]["count"].get<int>(), 0);  // nothing hit, and no camera position
   EXPECT_FALSE(j["hit_points"]["measured"].get<bool>());
 }
@@ -293,21 +303,26 @@ TEST_F(CompareCli, HitPointErrorThroughTheCommandLine) {
   Film test = hitField(20, 10, 0.01, cam, 30, 0.5);
   test.metadata.erase("bendray:camera_position");
   writeFilm(test, dir / "test.exr");
-  const std::string files = fmt::format("{} {}", (dir / "ref.exr").string(), (dir / "test.exr").string());
+  const std::string files =
+      fmt::format("{} {}", (dir / "ref.exr").string(), (dir / "test.exr").string());
   const auto log = dir / "out.json";
-  ASSERT_EQ(testing::runBendray(fmt::format("compare {} --json --heatmap {}", files, (dir / "heat.png").string()), log),
-            0)
+  ASSERT_EQ(
+      testing::runBendray(
+          fmt::format("compare {} --json --heatmap {}", files, (dir / "heat.png").string()), log),
+      0)
       << testing::readText(log);
   const nlohmann::json j = nlohmann::json::parse(testing::readText(log));
   const double expected = 2 * std::asin(std::cos(0.025) * std::sin(0.0025)) / 0.01;
   EXPECT_NEAR(j["hit_error_pixels"]["max"].get<double>(), expected, 1e-4);
   EXPECT_EQ(j["hit_error_pixels"]["count"].get<int>(), 200);
-  EXPECT_EQ(j["hit_points"]["camera_from"].get<std::string>(), "reference metadata bendray:camera_position");
+  EXPECT_EQ(j["hit_points"]["camera_from"].get<std::string>(),
+            "reference metadata bendray:camera_position");
   auto heat = OIIO::ImageInput::open((dir / "heat.png").string());
   ASSERT_TRUE(heat);
   EXPECT_GE(heat->spec().width, 4 * 360);  // a fourth panel: the hit-point error
   // The human summary, and --camera from the command line.
-  ASSERT_EQ(testing::runBendray(fmt::format("compare {} --camera 0,2,-1030", files), log), 0) << testing::readText(log);
+  ASSERT_EQ(testing::runBendray(fmt::format("compare {} --camera 0,2,-1030", files), log), 0)
+      << testing::readText(log);
   const std::string text = testing::readText(log);
   EXPECT_NE(text.find("hit point error over 200 pixels"), std::string::npos) << text;
   EXPECT_NE(text.find("from --camera"), std::string::npos) << text;
@@ -326,11 +341,14 @@ TEST_F(CompareCli, FilesWithoutHitChannelsStillCompare) {
   EXPECT_LT(in->spec().channelindex("hit.x"), 0);
   writeFilm(escapeField(8, 4, 0.01, 1), dir / "new.exr");
   const auto log = dir / "log.txt";
-  ASSERT_EQ(testing::runBendray(fmt::format("compare {} {}", (dir / "old.exr").string(), (dir / "new.exr").string()), log),
+  ASSERT_EQ(testing::runBendray(fmt::format("compare {} {}", (dir / "old.exr").string(),
+                                            (dir / "new.exr").string()),
+                                log),
             0)
       << testing::readText(log);
-  EXPECT_NE(testing::readText(log).find("hit point error: not measured (the reference has no hit.x"),
-            std::string::npos)
+  EXPECT_NE(
+      testing::readText(log).find("hit point error: not measured (the reference has no hit.x"),
+      std::string::npos)
       << testing::readText(log);
 }
 
@@ -338,8 +356,10 @@ TEST_F(CompareCli, MismatchedSizesExitTwo) {
   writeFilm(escapeField(20, 10, 0.01), dir / "a.exr");
   writeFilm(escapeField(10, 10, 0.01), dir / "b.exr");
   const auto log = dir / "log.txt";
-  EXPECT_EQ(testing::runBendray(fmt::format("compare {} {}", (dir / "a.exr").string(), (dir / "b.exr").string()), log),
-            2);
+  EXPECT_EQ(
+      testing::runBendray(
+          fmt::format("compare {} {}", (dir / "a.exr").string(), (dir / "b.exr").string()), log),
+      2);
   EXPECT_NE(testing::readText(log).find("10x10"), std::string::npos) << testing::readText(log);
 }
 
@@ -353,7 +373,9 @@ TEST_F(CompareCli, MissingChannelExitsTwo) {
               out->write_image(OIIO::TypeDesc::FLOAT, pixels.data()) && out->close());
   const auto log = dir / "log.txt";
   EXPECT_EQ(
-      testing::runBendray(fmt::format("compare {} {}", (dir / "a.exr").string(), (dir / "rgba.exr").string()), log), 2);
+      testing::runBendray(
+          fmt::format("compare {} {}", (dir / "a.exr").string(), (dir / "rgba.exr").string()), log),
+      2);
   EXPECT_NE(testing::readText(log).find("'fate'"), std::string::npos) << testing::readText(log);
 }
 

@@ -7,8 +7,8 @@
 #include "analysis/text_files.h"
 #include "analysis_test_util.h"
 #include "image/image_io.h"
-#include "render/influence.h"
 #include "loader/scene_loader.h"
+#include "render/influence.h"
 #include "vulkan/context.h"
 #include "vulkan/vulkan_renderer.h"
 
@@ -50,15 +50,16 @@ ExrCounts countExr(const std::filesystem::path& file) {
 
 void expectFatesMatch(const nlohmann::json& p, const ExrCounts& exr) {
   for (int f = 0; f < kFateCount; ++f)
-    EXPECT_EQ(p["fates"][toString(static_cast<Fate>(f))].get<long long>(), exr.fates[static_cast<std::size_t>(f)])
+    EXPECT_EQ(p["fates"][toString(static_cast<Fate>(f))].get<long long>(),
+              exr.fates[static_cast<std::size_t>(f)])
         << toString(static_cast<Fate>(f));
 }
 
 TEST(Profile, CpuStepsInsideAndOutsideTheRegionsAddUpAndTheSplitIsMeasured) {
   TempDir dir("profile-cpu");
   const auto log = dir / "log.txt";
-  ASSERT_EQ(testing::runBendray("profile " + quoted(demoScene()) + " --width 80 --height 48 -q -o " +
-                                    quoted((dir / "p").string()),
+  ASSERT_EQ(testing::runBendray("profile " + quoted(demoScene()) +
+                                    " --width 80 --height 48 -q -o " + quoted((dir / "p").string()),
                                 log),
             0)
       << testing::readText(log);
@@ -70,7 +71,8 @@ TEST(Profile, CpuStepsInsideAndOutsideTheRegionsAddUpAndTheSplitIsMeasured) {
   ASSERT_TRUE(r["measured"].get<bool>());
   ASSERT_EQ(r["radii"].size(), 1u);
   EXPECT_GT(r["radii"][0].get<double>(), 10.0);  // at least 10 M
-  const long long inside = r["steps_inside"].get<long long>(), outside = r["steps_outside"].get<long long>();
+  const long long inside = r["steps_inside"].get<long long>(),
+                  outside = r["steps_outside"].get<long long>();
   EXPECT_GT(inside, 0);
   EXPECT_EQ(inside + outside, r["steps_total"].get<long long>());
   // samples = 1: the second pass traces the renderer's primary rays exactly.
@@ -79,14 +81,16 @@ TEST(Profile, CpuStepsInsideAndOutsideTheRegionsAddUpAndTheSplitIsMeasured) {
   EXPECT_GE(t["integration_seconds"].get<double>(), 0.0);
   EXPECT_GE(t["intersection_seconds"].get<double>(), 0.0);
   // The two shares are parts of the pass that measured them: together no more than its
-  // wall time (sampled bounds tests scaled up past the tracer's own time would exceed it). other_seconds compares two runs, the render and the pass,
-  // and carries their noise (docs/analysis.md): on busy cores it went to -0.2 s.
+  // wall time (sampled bounds tests scaled up past the tracer's own time would exceed it).
+  // other_seconds compares two runs, the render and the pass, and carries their noise
+  // (docs/analysis.md): on busy cores it went to -0.2 s.
   EXPECT_LE(t["integration_seconds"].get<double>() + t["intersection_seconds"].get<double>(),
             t["primary_pass"]["wall_seconds"].get<double>() + 1e-9);
   // The demo has a disk and two spheres: some calls are timed. Its queries are cheap
   // (about 1% of the tracer's time at 160x90), within the timer's noise at this size.
   EXPECT_GT(t["primary_pass"]["timed_queries"].get<long long>(), 0);
-  EXPECT_GT(t["primary_pass"]["bounds_tests"].get<long long>(), t["primary_pass"]["timed_bounds_tests"].get<long long>());
+  EXPECT_GT(t["primary_pass"]["bounds_tests"].get<long long>(),
+            t["primary_pass"]["timed_bounds_tests"].get<long long>());
   EXPECT_GE(t["intersection_fraction"].get<double>(), 0.0);
   EXPECT_LT(t["intersection_fraction"].get<double>(), 0.5);
   EXPECT_TRUE(std::filesystem::exists(dir / "p" / "steps_outside_regions.png"));
@@ -96,12 +100,15 @@ TEST(Profile, CpuStepsInsideAndOutsideTheRegionsAddUpAndTheSplitIsMeasured) {
   // enough (about 35 ms of tracer time) that a thread preempted now and then on a loaded
   // machine adds to both shares in proportion: at 64x48 (0.3 ms) one preemption outside
   // a query took the share to 0.19, at 320x240 under load to 0.14.
-  ASSERT_EQ(testing::runBendray("profile " + quoted(std::string(BENDRAY_SOURCE_DIR) + "/scenes/validation/flat_hits.toml") +
-                                    " --width 640 --height 480 -q -o " + quoted((dir / "flat").string()),
-                                log),
+  ASSERT_EQ(testing::runBendray(
+                "profile " +
+                    quoted(std::string(BENDRAY_SOURCE_DIR) + "/scenes/validation/flat_hits.toml") +
+                    " --width 640 --height 480 -q -o " + quoted((dir / "flat").string()),
+                log),
             0)
       << testing::readText(log);
-  const nlohmann::json flat = nlohmann::json::parse(testing::readText(dir / "flat" / "profile.json"));
+  const nlohmann::json flat =
+      nlohmann::json::parse(testing::readText(dir / "flat" / "profile.json"));
   EXPECT_EQ(flat["time_split"]["primary_pass"]["timed_queries"].get<long long>(), 640 * 480);
   EXPECT_GT(flat["time_split"]["intersection_fraction"].get<double>(), 0.15);  // the demo's: 0.04
   EXPECT_EQ(flat["influence_regions"]["steps_total"].get<long long>(), 0);
@@ -129,7 +136,8 @@ TEST(Profile, TracerCountersAreFreeOfSideEffects) {
     EXPECT_EQ(plain.querySeconds, 0.0);
     EXPECT_LE(counted.stepsInRegions, counted.steps);
     EXPECT_EQ(counted.timedQueries, counted.segmentQueries);
-    EXPECT_EQ(counted.timedBoundsTests, (counted.boundsTests + kBoundsTestSample - 1) / kBoundsTestSample);
+    EXPECT_EQ(counted.timedBoundsTests,
+              (counted.boundsTests + kBoundsTestSample - 1) / kBoundsTestSample);
     inside += counted.stepsInRegions;
     steps += counted.steps;
   }
@@ -140,7 +148,8 @@ TEST(Profile, TracerCountersAreFreeOfSideEffects) {
 
 // A hole with a sphere, a disk, a transformed mesh and two instances (a tetrahedron).
 void writeMeshScene(const TempDir& dir) {
-  testing::writeText(dir / "tet.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 2 4\nf 1 3 4\nf 2 3 4\n");
+  testing::writeText(dir / "tet.obj",
+                     "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 2 4\nf 1 3 4\nf 2 3 4\n");
   testing::writeText(dir / "scene.toml", R"([render]
 width = 32
 height = 18
@@ -192,11 +201,13 @@ TEST(Profile, InfluenceRadiiAreTheVulkanRenderers) {
   for (const std::string& file : {(dir / "scene.toml").string(), demoScene()}) {
     const Scene scene = loadScene(file);
     const CpuRenderer cpu(scene);
-    const std::vector<double> mine = sceneInfluenceRadii(cpu.scene(), cpu.spacetime(), cpu.camera().pixelAngle());
+    const std::vector<double> mine =
+        sceneInfluenceRadii(cpu.scene(), cpu.spacetime(), cpu.camera().pixelAngle());
     const VulkanRenderer gpu(scene);
     const std::vector<double>& theirs = gpu.influenceRadii();
     ASSERT_EQ(mine.size(), theirs.size()) << file;
-    for (std::size_t k = 0; k < mine.size(); ++k) EXPECT_NEAR(mine[k], theirs[k], 1e-9 * theirs[k]) << file;
+    for (std::size_t k = 0; k < mine.size(); ++k)
+      EXPECT_NEAR(mine[k], theirs[k], 1e-9 * theirs[k]) << file;
   }
 }
 
@@ -205,7 +216,8 @@ TEST(Profile, VulkanFatesMatchTheExrAndStepsAddUp) {
   TempDir dir("profile-vk");
   const auto log = dir / "log.txt";
   // The demo scene: a disk, two spheres and a light (shadow rays).
-  ASSERT_EQ(testing::runBendray("profile " + quoted(demoScene()) + " --backend vulkan --width 32 --height 18 -q -o " +
+  ASSERT_EQ(testing::runBendray("profile " + quoted(demoScene()) +
+                                    " --backend vulkan --width 32 --height 18 -q -o " +
                                     quoted((dir / "demo").string()),
                                 log),
             0)
@@ -219,7 +231,8 @@ TEST(Profile, VulkanFatesMatchTheExrAndStepsAddUp) {
   EXPECT_EQ(pixels, 32 * 18);
   const auto& r = p["influence_regions"];
   ASSERT_TRUE(r["measured"].get<bool>());
-  EXPECT_EQ(r["steps_inside"].get<long long>() + r["steps_outside"].get<long long>(), r["steps_total"].get<long long>());
+  EXPECT_EQ(r["steps_inside"].get<long long>() + r["steps_outside"].get<long long>(),
+            r["steps_total"].get<long long>());
   EXPECT_EQ(static_cast<double>(r["steps_total"].get<long long>()), exr.steps);
   EXPECT_EQ(r["steps_total"].get<long long>(), p["render"]["steps"].get<long long>());
   EXPECT_GE(r["straight_queries"].get<long long>(), 0);
@@ -237,7 +250,8 @@ TEST(Profile, VulkanFatesMatchTheExrAndStepsAddUp) {
     EXPECT_GT(intersection, 0.0);
     // Queries and steps are parts of an invocation's cycles: together no more than all.
     EXPECT_GE(split["other_fraction"].get<double>(), -1e-9);
-    EXPECT_NEAR(split["integration_ms"].get<double>(), integration * split["gpu_ms"].get<double>(), 1e-9);
+    EXPECT_NEAR(split["integration_ms"].get<double>(), integration * split["gpu_ms"].get<double>(),
+                1e-9);
     EXPECT_TRUE(std::filesystem::exists(dir / "demo" / "gpu_cycles_heatmap.png"));
   } else {
     EXPECT_TRUE(split["integration_fraction"].is_null());
@@ -246,9 +260,11 @@ TEST(Profile, VulkanFatesMatchTheExrAndStepsAddUp) {
 
   // The Schwarzschild checker: the camera (30 M) is inside the region and nothing is in
   // the way, so every escaping ray makes exactly one straight query, to infinity.
-  ASSERT_EQ(testing::runBendray("profile " + quoted(std::string(BENDRAY_SOURCE_DIR) +
-                                                    "/scenes/validation/schwarzschild_checker.toml") +
-                                    " --backend vulkan --width 24 --height 18 -q -o " + quoted((dir / "bh").string()),
+  ASSERT_EQ(testing::runBendray("profile " +
+                                    quoted(std::string(BENDRAY_SOURCE_DIR) +
+                                           "/scenes/validation/schwarzschild_checker.toml") +
+                                    " --backend vulkan --width 24 --height 18 -q -o " +
+                                    quoted((dir / "bh").string()),
                                 log),
             0)
       << testing::readText(log);
@@ -266,9 +282,10 @@ TEST(Profile, VulkanFatesMatchTheExrAndStepsAddUp) {
 // outside every region; the kernel counts them per pixel. Adaptive mode has none.
 TEST(Profile, VulkanUniformModeCountsTheStepsOutsideTheRegions) {
   REQUIRE_DEVICE();
-  const std::string file = std::string(BENDRAY_SOURCE_DIR) + "/scenes/validation/schwarzschild_checker.toml";
-  const Scene scene =
-      loadScene(file, {"render.width=16", "render.height=12", "vulkan.mode=\"uniform\"", "vulkan.uniform_step=1.0"});
+  const std::string file =
+      std::string(BENDRAY_SOURCE_DIR) + "/scenes/validation/schwarzschild_checker.toml";
+  const Scene scene = loadScene(file, {"render.width=16", "render.height=12",
+                                       "vulkan.mode=\"uniform\"", "vulkan.uniform_step=1.0"});
   ProfileOptions options;
   options.backend = "vulkan";
   const ProfileResult p = profileScene(scene, options);
@@ -283,7 +300,8 @@ TEST(Profile, VulkanUniformModeCountsTheStepsOutsideTheRegions) {
   EXPECT_EQ(j["influence_regions"]["steps_outside"].get<long long>(), p.regions.outside);
   EXPECT_EQ(j["render"]["mode"], "uniform");
 
-  const ProfileResult a = profileScene(loadScene(file, {"render.width=16", "render.height=12"}), options);
+  const ProfileResult a =
+      profileScene(loadScene(file, {"render.width=16", "render.height=12"}), options);
   ASSERT_TRUE(a.regions.measured);
   EXPECT_GT(a.regions.total, 0);
   EXPECT_EQ(a.regions.outside, 0);
@@ -291,18 +309,21 @@ TEST(Profile, VulkanUniformModeCountsTheStepsOutsideTheRegions) {
 }
 
 TEST(Sweep, TheVulkanExampleLoads) {
-  const SweepSpec spec = loadSweep(std::string(BENDRAY_SOURCE_DIR) + "/scenes/sweeps/vulkan_adaptive_uniform.toml");
+  const SweepSpec spec =
+      loadSweep(std::string(BENDRAY_SOURCE_DIR) + "/scenes/sweeps/vulkan_adaptive_uniform.toml");
   ASSERT_EQ(spec.configs.size(), 14u);
   EXPECT_EQ(spec.configs[0].backend, "cpu");
-  for (std::size_t k = 1; k < spec.configs.size(); ++k) EXPECT_EQ(spec.configs[k].backend, "vulkan") << k;
+  for (std::size_t k = 1; k < spec.configs.size(); ++k)
+    EXPECT_EQ(spec.configs[k].backend, "vulkan") << k;
   EXPECT_EQ(spec.configs.back().get("vulkan.precision"), "fp64");
 }
 
 TEST(Sweep, VulkanRowsWithoutADeviceAreSkippedWithTheReason) {
   TempDir dir("sweep-vk-skip");
   testing::writeText(dir / "scene.toml", testing::schwarzschildScene(8, 6));
-  testing::writeText(dir / "sweep.toml", "scene = \"scene.toml\"\nruns = 1\n[[grid]]\nbackend = \"vulkan\"\n"
-                                         "vulkan.device = 999\n");
+  testing::writeText(dir / "sweep.toml",
+                     "scene = \"scene.toml\"\nruns = 1\n[[grid]]\nbackend = \"vulkan\"\n"
+                     "vulkan.device = 999\n");
   const SweepOutcome out = testing::quietSweep(loadSweep(dir / "sweep.toml"), dir / "out");
   ASSERT_EQ(out.rows.size(), 1u);
   EXPECT_FALSE(out.rows[0].rendered);
@@ -314,7 +335,8 @@ TEST(Sweep, VulkanRowsWithoutADeviceAreSkippedWithTheReason) {
   EXPECT_TRUE(csv[1][col["time_median_s"]].empty());
   EXPECT_EQ(csv[1][col["note"]], out.rows[0].note);
   // Skipped before its reference: nothing was rendered.
-  for (const auto& e : std::filesystem::directory_iterator(dir / "out")) EXPECT_NE(e.path().extension(), ".exr");
+  for (const auto& e : std::filesystem::directory_iterator(dir / "out"))
+    EXPECT_NE(e.path().extension(), ".exr");
 }
 
 // A Vulkan row whose pixels the device cut short (lavapipe's loop cap, docs/vulkan.md)
@@ -322,20 +344,21 @@ TEST(Sweep, VulkanRowsWithoutADeviceAreSkippedWithTheReason) {
 TEST(Sweep, VulkanRowCutShortByTheDeviceSaysSoInItsNote) {
   REQUIRE_DEVICE();
   TempDir dir("sweep-cap");
-  testing::writeText(dir / "sweep.toml", "scene = \"" + std::string(BENDRAY_SOURCE_DIR) +
-                                             "/scenes/validation/schwarzschild_checker.toml\"\n"
-                                             "runs = 1\n"
-                                             "set = [\"render.width=32\", \"render.height=24\"]\n"
-                                             "[reference]\nintegrator.tolerance = 1e-8\n"
-                                             "[[grid]]\nbackend = \"vulkan\"\nvulkan.mode = \"uniform\"\n"
-                                             "vulkan.uniform_step = [0.1, 0.25]\n");
+  testing::writeText(dir / "sweep.toml",
+                     "scene = \"" + std::string(BENDRAY_SOURCE_DIR) +
+                         "/scenes/validation/schwarzschild_checker.toml\"\n"
+                         "runs = 1\n"
+                         "set = [\"render.width=32\", \"render.height=24\"]\n"
+                         "[reference]\nintegrator.tolerance = 1e-8\n"
+                         "[[grid]]\nbackend = \"vulkan\"\nvulkan.mode = \"uniform\"\n"
+                         "vulkan.uniform_step = [0.1, 0.25]\n");
   const SweepOutcome out = testing::quietSweep(loadSweep(dir / "sweep.toml"), dir / "out");
   ASSERT_EQ(out.rows.size(), 2u);
   ASSERT_TRUE(out.rows[0].rendered) << out.rows[0].note;
   // Whether the device cut the fine row short is what it detected, not its name.
   const bool cut = out.rows[0].loopCapPixels > 0;
-  EXPECT_EQ(out.rows[0].note.find(std::to_string(out.rows[0].loopCapPixels) + " of 768 pixels were cut short by") !=
-                std::string::npos,
+  EXPECT_EQ(out.rows[0].note.find(std::to_string(out.rows[0].loopCapPixels) +
+                                  " of 768 pixels were cut short by") != std::string::npos,
             cut)
       << out.rows[0].note;
   if (!cut) {  // then the rays finished: their fates are the reference's
@@ -392,7 +415,8 @@ vulkan.precision = "fp32"
     EXPECT_FALSE(out.rows[k].device.empty());
   }
   // The same rk4 step inside the region: the GPU is as accurate as the CPU, to float.
-  EXPECT_LT(out.rows[1].metrics.escapeErrorPixels.mean, 3 * out.rows[0].metrics.escapeErrorPixels.mean + 1e-3);
+  EXPECT_LT(out.rows[1].metrics.escapeErrorPixels.mean,
+            3 * out.rows[0].metrics.escapeErrorPixels.mean + 1e-3);
   // Uniform mode: halving the step lowers the error and doubles the steps.
   EXPECT_LT(out.rows[3].metrics.escapeErrorPixels.mean, out.rows[2].metrics.escapeErrorPixels.mean);
   EXPECT_GT(out.rows[3].steps, out.rows[2].steps * 3 / 2);
@@ -401,7 +425,8 @@ vulkan.precision = "fp32"
   ASSERT_EQ(csv.size(), 5u);
   std::map<std::string, std::size_t> col;
   for (std::size_t k = 0; k < csv[0].size(); ++k) col[csv[0][k]] = k;
-  for (const char* name : {"method", "gpu_ms_median", "gpu_ms_min", "device", "vulkan.mode", "vulkan.uniform_step"})
+  for (const char* name :
+       {"method", "gpu_ms_median", "gpu_ms_min", "device", "vulkan.mode", "vulkan.uniform_step"})
     ASSERT_TRUE(col.count(name)) << name;
   EXPECT_TRUE(csv[1][col["gpu_ms_median"]].empty());
   for (std::size_t r = 2; r < csv.size(); ++r) {

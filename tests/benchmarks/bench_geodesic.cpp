@@ -5,8 +5,8 @@
 #include "geodesic/integrators.h"
 #include "geodesic/tracer.h"
 #include "loader/scene_loader.h"
-#include "spacetime/metric_spacetime.h"
 #include "spacetime/kerr_schild_lanes.h"
+#include "spacetime/metric_spacetime.h"
 #include "spacetime/observer.h"
 
 #include <benchmark/benchmark.h>
@@ -34,8 +34,8 @@ std::unique_ptr<Spacetime> makeBench(int which) {
     case 1: return std::make_unique<KerrSchildSpacetime>(oneHole(0), false);
     case 2: return std::make_unique<KerrSchildSpacetime>(oneHole(0.9), true);
     default:
-      return std::make_unique<MetricSpacetime>(kerrSchildMetricFunction(oneHole(0.9), true), ModelKind::Kerr,
-                                               oneHole(0.9));
+      return std::make_unique<MetricSpacetime>(kerrSchildMetricFunction(oneHole(0.9), true),
+                                               ModelKind::Kerr, oneHole(0.9));
   }
 }
 const char* kNames[] = {"newtonian", "schwarzschild", "kerr", "kerr_autodiff"};
@@ -46,7 +46,8 @@ std::vector<GeodesicState> fan(const Spacetime& st) {
   std::vector<GeodesicState> rays;
   for (int j = 0; j < 8; ++j)
     for (int i = 0; i < 8; ++i)
-      rays.push_back(backwardRayState(st, cam, glm::normalize(dvec3(-0.3 + 0.6 * i / 7, -0.2 + 0.4 * j / 7, 1.0))));
+      rays.push_back(backwardRayState(
+          st, cam, glm::normalize(dvec3(-0.3 + 0.6 * i / 7, -0.2 + 0.4 * j / 7, 1.0))));
   return rays;
 }
 
@@ -71,7 +72,8 @@ void BM_Trace(benchmark::State& state) {
 }
 BENCHMARK(BM_Trace)
     ->ArgsProduct({{static_cast<int>(IntegratorKind::Euler), static_cast<int>(IntegratorKind::Rk4),
-                    static_cast<int>(IntegratorKind::Gl4), static_cast<int>(IntegratorKind::Dopri5)},
+                    static_cast<int>(IntegratorKind::Gl4),
+                    static_cast<int>(IntegratorKind::Dopri5)},
                    {0, 1, 2, 3}})
     ->Unit(benchmark::kMillisecond);
 
@@ -85,7 +87,8 @@ void BM_RightHandSide(benchmark::State& state) {
       benchmark::DoNotOptimize(d);
     }
   }
-  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()) * static_cast<std::int64_t>(rays.size()));
+  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()) *
+                          static_cast<std::int64_t>(rays.size()));
   state.SetLabel(kNames[state.range(0)]);
 }
 BENCHMARK(BM_RightHandSide)->DenseRange(0, 3);
@@ -139,8 +142,10 @@ BENCHMARK(BM_KerrRightHandSideLanes);
 // 1: all of them through traceGeodesics (lockstep lanes, as the renderer traces a tile).
 void BM_KerrDiskRays(benchmark::State& state) {
   const char* root = std::getenv("BENDRAY_SOURCE_DIR");  // run from the source root, or set it
-  const std::filesystem::path file = std::filesystem::path(root ? root : ".") / "scenes/bench/kerr_disk.toml";
-  const CpuRenderer renderer(loadScene(file, {"integrator.tolerance=1e-6", "render.accuracy=0.001"}));
+  const std::filesystem::path file =
+      std::filesystem::path(root ? root : ".") / "scenes/bench/kerr_disk.toml";
+  const CpuRenderer renderer(
+      loadScene(file, {"integrator.tolerance=1e-6", "render.accuracy=0.001"}));
   EmbreeScene::enableFlushToZero();
   std::vector<GeodesicState> rays;
   for (int j = 4; j < 512; j += 8)
@@ -150,8 +155,8 @@ void BM_KerrDiskRays(benchmark::State& state) {
   std::vector<TraceResult> results(rays.size());
   for (auto _ : state) {
     if (lanes) {
-      traceGeodesics(renderer.spacetime(), rays.data(), static_cast<int>(rays.size()), renderer.traceOptions(),
-                     results.data());
+      traceGeodesics(renderer.spacetime(), rays.data(), static_cast<int>(rays.size()),
+                     renderer.traceOptions(), results.data());
     } else {
       for (std::size_t k = 0; k < rays.size(); ++k)
         results[k] = traceGeodesic(renderer.spacetime(), rays[k], renderer.traceOptions());
@@ -163,7 +168,8 @@ void BM_KerrDiskRays(benchmark::State& state) {
     }
     benchmark::DoNotOptimize(results.data());
   }
-  const double perRay = 1.0 / (static_cast<double>(state.iterations()) * static_cast<double>(rays.size()));
+  const double perRay =
+      1.0 / (static_cast<double>(state.iterations()) * static_cast<double>(rays.size()));
   state.counters["steps_per_ray"] = static_cast<double>(steps) * perRay;
   state.counters["attempts_per_ray"] = static_cast<double>(steps + rejected) * perRay;
   state.counters["queries_per_ray"] = static_cast<double>(queries) * perRay;

@@ -32,8 +32,8 @@
 // Run from the source root (or set BENDRAY_SOURCE_DIR); docs/benchmarks.md has the command.
 #include "cpu/cpu_renderer.h"
 #include "cpu/embree_scene.h"
-#include "scene/mesh.h"
 #include "loader/scene_loader.h"
+#include "scene/mesh.h"
 
 #include <benchmark/benchmark.h>
 #include <embree3/rtcore.h>
@@ -76,13 +76,15 @@ class Recorder final : public SegmentIntersector {
     if (length > 0) out_->push_back({a, (b - a) / length, length, true, step_, sub_++, r});
     return r;
   }
-  bool intersectRay(const dvec3& origin, const dvec3& dir, double tMax, SegmentHit& hit) const override {
+  bool intersectRay(const dvec3& origin, const dvec3& dir, double tMax,
+                    SegmentHit& hit) const override {
     const bool r = inner_.intersectRay(origin, dir, tMax, hit);
     out_->push_back({origin, dir, tMax, false, step_, sub_++, r});
     return r;
   }
   bool nearGeometry(const dvec3& a, const dvec3& b, double margin) const override {
-    if (margin == 0.0) ++step_, sub_ = 0;  // the per-step chord test (sagitta tests have margin > 0)
+    if (margin == 0.0)
+      ++step_, sub_ = 0;  // the per-step chord test (sagitta tests have margin > 0)
     return inner_.nearGeometry(a, b, margin);
   }
 
@@ -177,10 +179,12 @@ void buildLocalScene(Fixture& fx, const Scene& scene) {
     if (spec.type == ObjectKind::Mesh) {
       const TriangleMesh mesh = loadObjectMesh(spec);
       RTCGeometry g = rtcNewGeometry(fx.device, RTC_GEOMETRY_TYPE_TRIANGLE);
-      auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
-                                                            3 * sizeof(float), mesh.positions.size()));
-      auto* t = static_cast<unsigned*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
-                                                               3 * sizeof(unsigned), mesh.triangles.size()));
+      auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0,
+                                                            RTC_FORMAT_FLOAT3, 3 * sizeof(float),
+                                                            mesh.positions.size()));
+      auto* t = static_cast<unsigned*>(
+          rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                  3 * sizeof(unsigned), mesh.triangles.size()));
       for (std::size_t i = 0; i < mesh.positions.size(); ++i) {
         const dvec3 p = dvec3(spec.transform * dvec4(dvec3(mesh.positions[i]), 1.0));
         for (int c = 0; c < 3; ++c) v[3 * i + c] = static_cast<float>(p[c]);
@@ -213,7 +217,8 @@ void buildLocalScene(Fixture& fx, const Scene& scene) {
     }
   }
   rtcCommitScene(fx.scene);
-  if (rtcGetDeviceError(fx.device) != RTC_ERROR_NONE) fx.error = "Embree failed to build the benchmark scene";
+  if (rtcGetDeviceError(fx.device) != RTC_ERROR_NONE)
+    fx.error = "Embree failed to build the benchmark scene";
 }
 
 Fixture& fixture(int which) {
@@ -245,7 +250,8 @@ Fixture& fixture(int which) {
       for (int lane = 0; lane < kBlock * kBlock; ++lane) {
         recorder.start(&fx.rays[static_cast<std::size_t>(b * kBlock * kBlock + lane)]);
         traceGeodesic(fx.renderer->spacetime(),
-                      fx.renderer->camera().ray(bx + lane % kBlock + 0.5, by + lane / kBlock + 0.5), opt);
+                      fx.renderer->camera().ray(bx + lane % kBlock + 0.5, by + lane / kBlock + 0.5),
+                      opt);
       }
     });
     for (int b = 0; b < fx.blocks; ++b)
@@ -310,7 +316,8 @@ std::vector<Group> makeGroups(const Fixture& fx, int width, int mode) {
   for (std::size_t r = 0; r < fx.rays.size(); ++r) {
     const int lane = fx.laneOf[r], x = lane % kBlock, y = lane / kBlock;
     const int sub = (y / rows) * (kBlock / cols) + x / cols;
-    members[static_cast<std::size_t>(fx.blockOf[r] * perBlock + sub)].push_back(static_cast<int>(r));
+    members[static_cast<std::size_t>(fx.blockOf[r] * perBlock + sub)].push_back(
+        static_cast<int>(r));
   }
   for (const std::vector<int>& m : members) {
     std::map<std::pair<int, int>, Group> byKey;
@@ -349,7 +356,8 @@ Batches layout(const Fixture& fx, int width, int mode) {
     for (std::size_t i = 0; i < g.size(); ++i)
       if (g[i].ray >= 0) {
         m |= std::uint64_t{1} << i;
-        b.chords.push_back(fx.rays[static_cast<std::size_t>(g[i].ray)][static_cast<std::size_t>(g[i].chord)]);
+        b.chords.push_back(
+            fx.rays[static_cast<std::size_t>(g[i].ray)][static_cast<std::size_t>(g[i].chord)]);
         b.from.push_back(g[i]);
       }
     b.mask.push_back(m);
@@ -372,7 +380,8 @@ Batches rayOrder(const Fixture& fx) {
 const char* kModeNames[] = {"lockstep", "compact", "along the ray"};
 
 float farOf(const Chord& c) {
-  return std::isfinite(c.tMax) ? static_cast<float>(c.tMax) : std::numeric_limits<float>::infinity();
+  return std::isfinite(c.tMax) ? static_cast<float>(c.tMax)
+                               : std::numeric_limits<float>::infinity();
 }
 
 void toRay(const Chord& c, RTCRayHit& rh) {
@@ -404,7 +413,8 @@ bool single(RTCScene scene, const Chord& c) {
 // One packet call of width W on group g; with `hits`, each valid lane's answer in order.
 template <int W>
 void packet(RTCScene scene, const Batches& b, std::size_t g, std::vector<char>* hits) {
-  using RH = std::conditional_t<W == 4, RTCRayHit4, std::conditional_t<W == 8, RTCRayHit8, RTCRayHit16>>;
+  using RH =
+      std::conditional_t<W == 4, RTCRayHit4, std::conditional_t<W == 8, RTCRayHit8, RTCRayHit16>>;
   alignas(64) int valid[W];
   alignas(64) RH p;
   const std::uint64_t m = b.mask[g];
@@ -439,15 +449,18 @@ void packet(RTCScene scene, const Batches& b, std::size_t g, std::vector<char>* 
   benchmark::DoNotOptimize(p.hit.geomID[0]);
 }
 
-void stream(RTCScene scene, const Batches& b, std::size_t g, bool coherent, std::vector<RTCRayHit>& buffer,
-            std::vector<char>* hits) {
-  const std::size_t begin = b.first[g], end = g + 1 < b.first.size() ? b.first[g + 1] : b.chords.size();
+void stream(RTCScene scene, const Batches& b, std::size_t g, bool coherent,
+            std::vector<RTCRayHit>& buffer, std::vector<char>* hits) {
+  const std::size_t begin = b.first[g],
+                    end = g + 1 < b.first.size() ? b.first[g + 1] : b.chords.size();
   buffer.resize(end - begin);
   for (std::size_t k = begin; k < end; ++k) toRay(b.chords[k], buffer[k - begin]);
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
-  ctx.flags = coherent ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
-  rtcIntersect1M(scene, &ctx, buffer.data(), static_cast<unsigned>(buffer.size()), sizeof(RTCRayHit));
+  ctx.flags =
+      coherent ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+  rtcIntersect1M(scene, &ctx, buffer.data(), static_cast<unsigned>(buffer.size()),
+                 sizeof(RTCRayHit));
   if (hits)
     for (const RTCRayHit& rh : buffer) hits->push_back(rh.hit.geomID != RTC_INVALID_GEOMETRY_ID);
   benchmark::DoNotOptimize(buffer.data());
@@ -458,7 +471,8 @@ long mismatches(const Fixture& fx, const Batches& b, const std::vector<char>& hi
   long bad = hits.size() == b.from.size() ? 0 : static_cast<long>(b.from.size());
   for (std::size_t k = 0; k < std::min(hits.size(), b.from.size()); ++k) {
     const Lane& l = b.from[k];
-    bad += (hits[k] != 0) != fx.rays[static_cast<std::size_t>(l.ray)][static_cast<std::size_t>(l.chord)].hit;
+    bad += (hits[k] != 0) !=
+           fx.rays[static_cast<std::size_t>(l.ray)][static_cast<std::size_t>(l.chord)].hit;
   }
   return bad;
 }
@@ -475,7 +489,8 @@ bool ready(benchmark::State& state, const Fixture& fx) {
 }
 
 void finish(benchmark::State& state, const Fixture& fx, const std::string& label, long bad) {
-  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()) * static_cast<std::int64_t>(fx.queries));
+  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()) *
+                          static_cast<std::int64_t>(fx.queries));
   state.counters["mismatches"] = static_cast<double>(bad);
   state.counters["chords"] = static_cast<double>(fx.queries);
   state.counters["refinements"] = static_cast<double>(fx.refinements);
@@ -491,8 +506,9 @@ void BM_Chords_Production(benchmark::State& state) {
   for (auto _ : state)
     for (const Chord& c : b.chords) {
       SegmentHit hit;
-      benchmark::DoNotOptimize(c.segment ? isect.intersectSegment(c.origin, c.origin + c.tMax * c.dir, hit)
-                                         : isect.intersectRay(c.origin, c.dir, c.tMax, hit));
+      benchmark::DoNotOptimize(
+          c.segment ? isect.intersectSegment(c.origin, c.origin + c.tMax * c.dir, hit)
+                    : isect.intersectRay(c.origin, c.dir, c.tMax, hit));
     }
   finish(state, fx, "EmbreeScene ray by ray", 0);
 }
@@ -515,7 +531,8 @@ void BM_Chords_SingleGrouped(benchmark::State& state) {
   const Batches b = layout(fx, 16, mode);
   for (auto _ : state)
     for (const Chord& c : b.chords) benchmark::DoNotOptimize(single(fx.scene, c));
-  finish(state, fx, std::string("rtcIntersect1 in the order of 16-lane packets, ") + kModeNames[mode], 0);
+  finish(state, fx,
+         std::string("rtcIntersect1 in the order of 16-lane packets, ") + kModeNames[mode], 0);
 }
 
 template <int W>
@@ -529,8 +546,11 @@ void BM_Chords_Packet(benchmark::State& state) {
   for (auto _ : state)
     for (std::size_t g = 0; g < b.mask.size(); ++g) packet<W>(fx.scene, b, g, nullptr);
   const bool native = W == 4 ? fx.native4 : W == 8 ? fx.native8 : fx.native16;
-  state.counters["occupancy"] = static_cast<double>(fx.queries) / static_cast<double>(b.mask.size() * W);
-  finish(state, fx, "rtcIntersect" + std::to_string(W) + (native ? " (native) " : " (emulated) ") + kModeNames[mode],
+  state.counters["occupancy"] =
+      static_cast<double>(fx.queries) / static_cast<double>(b.mask.size() * W);
+  finish(state, fx,
+         "rtcIntersect" + std::to_string(W) + (native ? " (native) " : " (emulated) ") +
+             kModeNames[mode],
          mismatches(fx, b, hits));
 }
 
@@ -545,10 +565,12 @@ void BM_Chords_Stream(benchmark::State& state) {
   std::vector<char> hits;
   for (std::size_t g = 0; g < b.mask.size(); ++g) stream(fx.scene, b, g, coherent, buffer, &hits);
   for (auto _ : state)
-    for (std::size_t g = 0; g < b.mask.size(); ++g) stream(fx.scene, b, g, coherent, buffer, nullptr);
+    for (std::size_t g = 0; g < b.mask.size(); ++g)
+      stream(fx.scene, b, g, coherent, buffer, nullptr);
   state.counters["per_call"] = static_cast<double>(fx.queries) / static_cast<double>(b.mask.size());
   finish(state, fx,
-         std::string("rtcIntersect1M ") + kModeNames[mode] + (coherent ? ", coherent" : ", incoherent") +
+         std::string("rtcIntersect1M ") + kModeNames[mode] +
+             (coherent ? ", coherent" : ", incoherent") +
              (fx.streams ? "" : " (no stream support)"),
          mismatches(fx, b, hits));
 }
@@ -556,9 +578,17 @@ void BM_Chords_Stream(benchmark::State& state) {
 BENCHMARK(BM_Chords_Production)->DenseRange(0, 1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Chords_Single)->DenseRange(0, 1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Chords_SingleGrouped)->ArgsProduct({{0, 1}, {0, 1}})->Unit(benchmark::kMillisecond);
-BENCHMARK_TEMPLATE(BM_Chords_Packet, 4)->ArgsProduct({{0, 1}, {0, 1, 2}})->Unit(benchmark::kMillisecond);
-BENCHMARK_TEMPLATE(BM_Chords_Packet, 8)->ArgsProduct({{0, 1}, {0, 1, 2}})->Unit(benchmark::kMillisecond);
-BENCHMARK_TEMPLATE(BM_Chords_Packet, 16)->ArgsProduct({{0, 1}, {0, 1, 2}})->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_Chords_Stream)->ArgsProduct({{0, 1}, {0, 1, 2}, {0, 1}})->Unit(benchmark::kMillisecond);
+BENCHMARK_TEMPLATE(BM_Chords_Packet, 4)
+    ->ArgsProduct({{0, 1}, {0, 1, 2}})
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_TEMPLATE(BM_Chords_Packet, 8)
+    ->ArgsProduct({{0, 1}, {0, 1, 2}})
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_TEMPLATE(BM_Chords_Packet, 16)
+    ->ArgsProduct({{0, 1}, {0, 1, 2}})
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Chords_Stream)
+    ->ArgsProduct({{0, 1}, {0, 1, 2}, {0, 1}})
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace

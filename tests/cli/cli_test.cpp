@@ -40,8 +40,9 @@ RunResult run(const std::string& args) {
 class Cli : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("bendray_cli_" + std::to_string(::getpid()) + "_" +
-                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    dir_ = fs::temp_directory_path() /
+           ("bendray_cli_" + std::to_string(::getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(dir_);
     fs::create_directories(dir_);
   }
@@ -81,25 +82,34 @@ radius = 1
 }  // namespace
 
 TEST_F(Cli, BadScenesExitWithStatusTwoNamingFileLineAndKey) {
-  struct Case { const char* text; int line; const char* key; const char* fragment; };
+  struct Case {
+    const char* text;
+    int line;
+    const char* key;
+    const char* fragment;
+  };
   const Case cases[] = {
       {"[render]\nwidth = 10\nfoo = 1\n", 3, "render.foo", "unknown key"},
       {"[camera]\nfov = \"wide\"\n", 2, "camera.fov", "string"},
       {"[camera]\nfov = 180\n", 2, "camera.fov", "180"},
-      {"[spacetime]\nmodel = \"kerr\"\n[[spacetime.masses]]\nmass = 1\nspin = 1.0\n", 5, "spacetime.masses.0.spin", "spin"},
+      {"[spacetime]\nmodel = \"kerr\"\n[[spacetime.masses]]\nmass = 1\nspin = 1.0\n", 5,
+       "spacetime.masses.0.spin", "spin"},
       {"[camera]\nposition = [0, 0, 5]\nlook_at = [0, 0, 5]\n", 3, "camera.look_at", "position"},
       {"[render]\nwidth = -4\n", 2, "render.width", "-4"},
-      {"[[objects]]\ntype = \"mesh\"\npath = \"nowhere.obj\"\n", 3, "objects.0.path", "nowhere.obj"},
+      {"[[objects]]\ntype = \"mesh\"\npath = \"nowhere.obj\"\n", 3, "objects.0.path",
+       "nowhere.obj"},
       {"[render\nwidth = 3\n", 1, "", "syntax"},
-      {"[spacetime]\nmodel = \"schwarzschild\"\n[[spacetime.masses]]\nmass = 1\n[camera]\nposition = [0, 0, 1.5]\n", 6,
-       "camera.position", "horizon"},
+      {"[spacetime]\nmodel = \"schwarzschild\"\n[[spacetime.masses]]\nmass = 1\n[camera]\nposition = [0, 0, 1.5]\n",
+       6, "camera.position", "horizon"},
       {"[render]\nwidth = 200000\nheight = 200000\n", 2, "render", "GiB"},
       {"", 1, "", "empty"},
       {"# a scene to come\n\n", 1, "", "empty"},
       {"[spacetime]\nmodel = \"kerr\"\n[[spacetime.masses]]\nmass = 1\nspin = 0.9\n[camera]\n"
-       "position = [1.6, 0, 0]\nlook_at = [0, 0, 9]\n", 7, "camera.position", "horizon"},
+       "position = [1.6, 0, 0]\nlook_at = [0, 0, 9]\n",
+       7, "camera.position", "horizon"},
       {"[[objects]]\ntype = \"sphere\"\nradius = -1\n", 3, "objects.0.radius", "-1"},
-      {"[background]\ntype = \"image\"\npath = \"missing.exr\"\n", 3, "background.path", "missing.exr"},
+      {"[background]\ntype = \"image\"\npath = \"missing.exr\"\n", 3, "background.path",
+       "missing.exr"},
   };
   int k = 0;
   for (const Case& c : cases) {
@@ -107,12 +117,15 @@ TEST_F(Cli, BadScenesExitWithStatusTwoNamingFileLineAndKey) {
     const fs::path out = dir_ / "out.exr";
     const RunResult r = run("render " + scene.string() + " -o " + out.string() + " --quiet");
     EXPECT_EQ(r.status, 2) << c.text << "\n" << r.output;
-    EXPECT_NE(r.output.find(scene.filename().string() + ":" + std::to_string(c.line)), std::string::npos)
+    EXPECT_NE(r.output.find(scene.filename().string() + ":" + std::to_string(c.line)),
+              std::string::npos)
         << "expected line " << c.line << " in: " << r.output;
     if (*c.key) {
-      EXPECT_NE(r.output.find(c.key), std::string::npos) << "expected key " << c.key << " in: " << r.output;
+      EXPECT_NE(r.output.find(c.key), std::string::npos)
+          << "expected key " << c.key << " in: " << r.output;
     }
-    EXPECT_NE(r.output.find(c.fragment), std::string::npos) << "expected '" << c.fragment << "' in: " << r.output;
+    EXPECT_NE(r.output.find(c.fragment), std::string::npos)
+        << "expected '" << c.fragment << "' in: " << r.output;
     EXPECT_FALSE(fs::exists(out));
   }
   EXPECT_EQ(fileCount(), 0) << "no output or temporary file left behind";
@@ -122,13 +135,17 @@ TEST_F(Cli, BadCommandLinesExitWithStatusTwo) {
   const fs::path scene = write("good.toml", kGood);
   EXPECT_EQ(run("render " + scene.string() + " -o " + (dir_ / "x.bmp").string()).status, 2);
   EXPECT_EQ(run("render " + (dir_ / "absent.toml").string()).status, 2);
-  EXPECT_EQ(run("render " + scene.string() + " --set camera.fov=500 -o " + (dir_ / "x.exr").string()).status, 2);
+  EXPECT_EQ(
+      run("render " + scene.string() + " --set camera.fov=500 -o " + (dir_ / "x.exr").string())
+          .status,
+      2);
   EXPECT_EQ(run("render " + scene.string() + " --set nosuch.key=1").status, 2);
   EXPECT_EQ(run("trace " + scene.string() + " --pixel 1").status, 2);
   EXPECT_EQ(run("trace " + scene.string() + " --pixel 99,1").status, 2);
   EXPECT_EQ(run("trace " + scene.string()).status, 2);
   EXPECT_EQ(run("frobnicate").status, 2);
-  const RunResult frames = run("render " + scene.string() + " --frames 3 -o " + (dir_ / "x.exr").string());
+  const RunResult frames =
+      run("render " + scene.string() + " --frames 3 -o " + (dir_ / "x.exr").string());
   EXPECT_EQ(frames.status, 2);
   EXPECT_NE(frames.output.find("--frames"), std::string::npos) << frames.output;
   EXPECT_EQ(run("render " + scene.string() + " --backend vulkan --frames 0").status, 2);
@@ -138,7 +155,8 @@ TEST_F(Cli, BadCommandLinesExitWithStatusTwo) {
 TEST_F(Cli, RenderWritesEveryAovAndOverridesApply) {
   const fs::path scene = write("good.toml", kGood);
   const fs::path out = dir_ / "frame.exr";
-  const RunResult r = run("render " + scene.string() + " -o " + out.string() + " --width 20 --height 10 --quiet");
+  const RunResult r =
+      run("render " + scene.string() + " -o " + out.string() + " --width 20 --height 10 --quiet");
   ASSERT_EQ(r.status, 0) << r.output;
   const bendray::Film film = bendray::readFilm(out);
   EXPECT_EQ(film.width(), 20);
@@ -170,17 +188,20 @@ TEST_F(Cli, StrictExitsWithOneOnPixelsThatDidNotFinish) {
   const RunResult loose = run("render " + scene.string() + small + " --set integrator.max_steps=3");
   EXPECT_EQ(loose.status, 0) << loose.output;
   fs::remove(out);
-  const RunResult strict = run("render " + scene.string() + small + " --set integrator.max_steps=3 --strict");
+  const RunResult strict =
+      run("render " + scene.string() + small + " --set integrator.max_steps=3 --strict");
   EXPECT_EQ(strict.status, 1) << strict.output;
   EXPECT_TRUE(fs::exists(out)) << "the image is written either way";
   const bendray::Film film = bendray::readFilm(out);
   int budget = 0;
   for (int j = 0; j < film.height(); ++j)
     for (int i = 0; i < film.width(); ++i)
-      budget += static_cast<int>(film.at(bendray::Aov::Fate, i, j)) == static_cast<int>(bendray::Fate::BudgetExhausted);
+      budget += static_cast<int>(film.at(bendray::Aov::Fate, i, j)) ==
+                static_cast<int>(bendray::Fate::BudgetExhausted);
   ASSERT_GT(budget, 0);
-  EXPECT_NE(strict.output.find("has " + std::to_string(budget) + " pixels out of step budget, 0 failed"),
-            std::string::npos)
+  EXPECT_NE(
+      strict.output.find("has " + std::to_string(budget) + " pixels out of step budget, 0 failed"),
+      std::string::npos)
       << strict.output;
   const RunResult help = run("render --help");
   EXPECT_NE(help.output.find("--strict"), std::string::npos) << help.output;
@@ -200,16 +221,21 @@ TEST_F(Cli, OnlyCommandsWithImagesLoadOpenImageIo) {
     char buf[4096];
     while (p && std::fgets(buf, sizeof buf, p)) out += buf;
     const int st = p ? pclose(p) : -1;
-    EXPECT_TRUE(WIFEXITED(st) && WEXITSTATUS(st) == 0) << args << "\n" << out.substr(out.size() > 3000 ? out.size() - 3000 : 0);
+    EXPECT_TRUE(WIFEXITED(st) && WEXITSTATUS(st) == 0)
+        << args << "\n"
+        << out.substr(out.size() > 3000 ? out.size() - 3000 : 0);
     return out.find("libOpenImageIO") != std::string::npos;
   };
   EXPECT_FALSE(viaDebug("--help"));
   EXPECT_FALSE(viaDebug("render --help"));
   EXPECT_FALSE(viaDebug("trace " + scene.string() + " --ray 0,0,-20,0,0,1 --json"));
   // Films (EXR, PNG) are written with OpenEXR and libpng; JPEG goes through the module.
-  EXPECT_FALSE(viaDebug("render " + scene.string() + " --width 8 --height 6 --quiet -o " + (dir_ / "f.exr").string()));
-  EXPECT_FALSE(viaDebug("render " + scene.string() + " --width 8 --height 6 --quiet -o " + (dir_ / "f.png").string()));
-  EXPECT_TRUE(viaDebug("render " + scene.string() + " --width 8 --height 6 --quiet -o " + (dir_ / "f.jpg").string()));
+  EXPECT_FALSE(viaDebug("render " + scene.string() + " --width 8 --height 6 --quiet -o " +
+                        (dir_ / "f.exr").string()));
+  EXPECT_FALSE(viaDebug("render " + scene.string() + " --width 8 --height 6 --quiet -o " +
+                        (dir_ / "f.png").string()));
+  EXPECT_TRUE(viaDebug("render " + scene.string() + " --width 8 --height 6 --quiet -o " +
+                       (dir_ / "f.jpg").string()));
   EXPECT_TRUE(fs::exists(dir_ / "f.exr"));
   EXPECT_TRUE(fs::exists(dir_ / "f.png"));
   EXPECT_TRUE(fs::exists(dir_ / "f.jpg"));
@@ -228,8 +254,9 @@ TEST_F(Cli, TheImageModuleIsFoundBesideTheBinaryOrInLib) {
   fs::copy_file(BENDRAY_BINARY, prefix / "bin" / "bendray");
   auto renderWith = [&](const fs::path& binary, const fs::path& out) {
     RunResult r;
-    const std::string cmd = "env -u BENDRAY_IMAGE_MODULE " + binary.string() + " render " + scene.string() +
-                            " --width 8 --height 6 --quiet -o " + out.string() + " 2>&1";
+    const std::string cmd = "env -u BENDRAY_IMAGE_MODULE " + binary.string() + " render " +
+                            scene.string() + " --width 8 --height 6 --quiet -o " + out.string() +
+                            " 2>&1";
     FILE* p = popen(cmd.c_str(), "r");
     char buf[4096];
     while (p && std::fgets(buf, sizeof buf, p)) r.output += buf;
@@ -243,12 +270,15 @@ TEST_F(Cli, TheImageModuleIsFoundBesideTheBinaryOrInLib) {
   EXPECT_TRUE(fs::exists(dir_ / "a.exr"));
   const RunResult missing = renderWith(prefix / "bin" / "bendray", dir_ / "a.jpg");
   EXPECT_EQ(missing.status, 1) << missing.output;
-  EXPECT_NE(missing.output.find("cannot load the image module bendray_image_io.so"), std::string::npos)
+  EXPECT_NE(missing.output.find("cannot load the image module bendray_image_io.so"),
+            std::string::npos)
       << missing.output;
-  EXPECT_NE(missing.output.find((prefix / "lib" / "bendray" / "bendray_image_io.so").string()), std::string::npos)
+  EXPECT_NE(missing.output.find((prefix / "lib" / "bendray" / "bendray_image_io.so").string()),
+            std::string::npos)
       << missing.output;
   EXPECT_FALSE(fs::exists(dir_ / "a.jpg"));
-  FILE* help = popen(((prefix / "bin" / "bendray").string() + " --help >/dev/null 2>&1").c_str(), "r");
+  FILE* help =
+      popen(((prefix / "bin" / "bendray").string() + " --help >/dev/null 2>&1").c_str(), "r");
   ASSERT_NE(help, nullptr);
   const int helpStatus = pclose(help);
   EXPECT_TRUE(WIFEXITED(helpStatus) && WEXITSTATUS(helpStatus) == 0);
@@ -281,7 +311,8 @@ TEST_F(Cli, TraceJsonReportsFateInvariantsAndPoints) {
   const auto jb = nlohmann::json::parse(b.output);
   EXPECT_EQ(jb["fate"], "escaped");
   const auto esc = jb["escape_direction"];
-  EXPECT_NEAR(esc[0].get<double>() * esc[0].get<double>() + esc[1].get<double>() * esc[1].get<double>() +
+  EXPECT_NEAR(esc[0].get<double>() * esc[0].get<double>() +
+                  esc[1].get<double>() * esc[1].get<double>() +
                   esc[2].get<double>() * esc[2].get<double>(),
               1.0, 1e-12);
   EXPECT_LT(esc[1].get<double>(), 0.0) << "bent toward the hole below";
@@ -304,8 +335,8 @@ TEST_F(Cli, InterruptStopsARenderAndLeavesTheOldOutputUntouched) {
   ASSERT_GE(pid, 0);
   if (pid == 0) {
     const std::string outArg = out.string(), sceneArg = scene.string();
-    execl(BENDRAY_BINARY, BENDRAY_BINARY, "render", sceneArg.c_str(), "-o", outArg.c_str(), "--width", "4000",
-          "--height", "3000", "--quiet", static_cast<char*>(nullptr));
+    execl(BENDRAY_BINARY, BENDRAY_BINARY, "render", sceneArg.c_str(), "-o", outArg.c_str(),
+          "--width", "4000", "--height", "3000", "--quiet", static_cast<char*>(nullptr));
     _exit(127);
   }
   std::this_thread::sleep_for(std::chrono::milliseconds(3000));
@@ -313,7 +344,8 @@ TEST_F(Cli, InterruptStopsARenderAndLeavesTheOldOutputUntouched) {
   kill(pid, SIGTERM);
   int status = 0;
   waitpid(pid, &status, 0);
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 #if defined(__SANITIZE_ADDRESS__)
   // Under ASan the stop takes about 1.5 s on an idle machine and went past 5 s on busy
   // shared cores (docs/stability.md).

@@ -35,9 +35,10 @@ std::size_t utf8Length(unsigned char lead) {
 char32_t decodeUtf8(const std::string& s, std::size_t i, std::size_t n) {
   const auto byte = [&](std::size_t k) { return static_cast<unsigned char>(s[i + k]); };
   if (n == 2) return (char32_t(byte(0) & 0x1F) << 6) | (byte(1) & 0x3F);
-  if (n == 3) return (char32_t(byte(0) & 0x0F) << 12) | (char32_t(byte(1) & 0x3F) << 6) | (byte(2) & 0x3F);
-  return (char32_t(byte(0) & 0x07) << 18) | (char32_t(byte(1) & 0x3F) << 12) | (char32_t(byte(2) & 0x3F) << 6) |
-         (byte(3) & 0x3F);
+  if (n == 3)
+    return (char32_t(byte(0) & 0x0F) << 12) | (char32_t(byte(1) & 0x3F) << 6) | (byte(2) & 0x3F);
+  return (char32_t(byte(0) & 0x07) << 18) | (char32_t(byte(1) & 0x3F) << 12) |
+         (char32_t(byte(2) & 0x3F) << 6) | (byte(3) & 0x3F);
 }
 
 // Whether GitHub keeps a non-ASCII code point in an anchor (letters, marks and numbers),
@@ -119,9 +120,11 @@ MarkdownFile parseMarkdown(const std::string& text) {
       md.sections.push_back({headingText(m[1]), anchor});
       md.anchors.insert(anchor);
     }
-    for (auto it = std::sregex_iterator(line.begin(), line.end(), label); it != std::sregex_iterator(); ++it)
+    for (auto it = std::sregex_iterator(line.begin(), line.end(), label);
+         it != std::sregex_iterator(); ++it)
       md.labels.insert((*it)[1]);
-    for (auto it = std::sregex_iterator(line.begin(), line.end(), explicitAnchor); it != std::sregex_iterator(); ++it)
+    for (auto it = std::sregex_iterator(line.begin(), line.end(), explicitAnchor);
+         it != std::sregex_iterator(); ++it)
       md.anchors.insert((*it)[1]);
   }
   return md;
@@ -168,7 +171,8 @@ std::vector<fs::path> repositoryFiles(const fs::path& root) {
       return files;
     }
   }
-  for (auto it = fs::recursive_directory_iterator(root); it != fs::recursive_directory_iterator(); ++it) {
+  for (auto it = fs::recursive_directory_iterator(root); it != fs::recursive_directory_iterator();
+       ++it) {
     const std::string name = it->path().filename().string();
     if (it->is_directory() && (name == ".git" || name.rfind("build", 0) == 0 || it->is_symlink())) {
       it.disable_recursion_pending();
@@ -189,7 +193,8 @@ std::vector<std::string> mentions(const std::string& file, const std::string& te
   std::string line;
   for (int number = 1; std::getline(in, line); ++number)
     for (const std::string& name : names)
-      if (line.find(name) != std::string::npos) found.push_back(file + ":" + std::to_string(number) + ": " + name);
+      if (line.find(name) != std::string::npos)
+        found.push_back(file + ":" + std::to_string(number) + ": " + name);
   return found;
 }
 
@@ -211,7 +216,8 @@ std::vector<std::string> brokenLinks(const fs::path& root, const fs::path& doc) 
     }
     if (fenced) continue;
     const std::string prose = std::regex_replace(line, code, "");
-    for (auto it = std::sregex_iterator(prose.begin(), prose.end(), link); it != std::sregex_iterator(); ++it) {
+    for (auto it = std::sregex_iterator(prose.begin(), prose.end(), link);
+         it != std::sregex_iterator(); ++it) {
       const std::string target = (*it)[1];
       if (target.find("://") != std::string::npos || target.rfind("mailto:", 0) == 0) continue;
       const auto hash = target.find('#');
@@ -234,7 +240,8 @@ std::vector<std::string> brokenLinks(const fs::path& root, const fs::path& doc) 
 // References in any text to docs/<name>.md that point nowhere: a missing file, or a
 // section `docs/<name>.md "<Section>"` (also with a comma or a closing backtick before the
 // quote) that the file does not have.
-std::vector<std::string> brokenReferences(const fs::path& root, const std::string& file, const std::string& text) {
+std::vector<std::string> brokenReferences(const fs::path& root, const std::string& file,
+                                          const std::string& text) {
   std::vector<std::string> broken;
   const std::regex reference(R"re(docs/([A-Za-z0-9_-]+)\.md(`?,? \\?"([^"\\]+)\\?")?)re");
   std::istringstream in(text);
@@ -242,7 +249,8 @@ std::vector<std::string> brokenReferences(const fs::path& root, const std::strin
   std::map<std::string, MarkdownFile> parsed;
   for (int number = 1; std::getline(in, line); ++number) {
     if (line.find("docs/") == std::string::npos) continue;
-    for (auto it = std::sregex_iterator(line.begin(), line.end(), reference); it != std::sregex_iterator(); ++it) {
+    for (auto it = std::sregex_iterator(line.begin(), line.end(), reference);
+         it != std::sregex_iterator(); ++it) {
       const std::string doc = "docs/" + (*it)[1].str() + ".md";
       const std::string where = file + ":" + std::to_string(number) + ": " + (*it)[0].str();
       if (!fs::exists(root / doc)) {
@@ -251,7 +259,8 @@ std::vector<std::string> brokenReferences(const fs::path& root, const std::strin
       }
       if (!(*it)[3].matched) continue;
       if (!parsed.count(doc)) parsed[doc] = parseMarkdown(readFile(root / doc));
-      if (!namesSection(parsed[doc], (*it)[3].str())) broken.push_back(where + " (no such section)");
+      if (!namesSection(parsed[doc], (*it)[3].str()))
+        broken.push_back(where + " (no such section)");
     }
   }
   return broken;
@@ -268,7 +277,8 @@ bool isText(const std::string& content) { return content.find('\0') == std::stri
 const fs::path kRoot = BENDRAY_SOURCE_DIR;
 
 // The founding specification's file names, spelled so that this file does not name them.
-const std::vector<std::string> kOutsideDocuments = {std::string("DESIGN") + ".md", std::string("PHYSICS") + ".md"};
+const std::vector<std::string> kOutsideDocuments = {std::string("DESIGN") + ".md",
+                                                    std::string("PHYSICS") + ".md"};
 
 // --- the checker itself ------------------------------------------------------------------
 
@@ -282,22 +292,26 @@ TEST(DocsChecker, AnchorsAreGitHubs) {
   EXPECT_EQ(githubSlug("Equirectangular (latitude–longitude): width = 2 × height"),
             "equirectangular-latitudelongitude-width--2--height");
   EXPECT_EQ(githubSlug("`type = \"mesh\"`"), "type--mesh");
-  const MarkdownFile md = parseMarkdown("# A\n## Twice\n```\n# not a heading\n```\n## Twice\n**Memory.** text\n");
+  const MarkdownFile md =
+      parseMarkdown("# A\n## Twice\n```\n# not a heading\n```\n## Twice\n**Memory.** text\n");
   EXPECT_EQ(md.anchors, (std::set<std::string>{"a", "twice", "twice-1"}));
   EXPECT_TRUE(namesSection(md, "Memory"));
   EXPECT_FALSE(namesSection(md, "not a heading"));
 }
 
 TEST(DocsChecker, FindsBrokenLinksReferencesAndOutsideDocuments) {
-  const fs::path dir = fs::temp_directory_path() / ("bendray_docs_checker_" + std::to_string(::getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("bendray_docs_checker_" + std::to_string(::getpid()));
   fs::remove_all(dir);
-  writeFile(dir / "docs/a.md",
-            "# A\n## The step relation (measured)\n"
-            "[ok](b.md#second-part) [ok](#a) [ok](b.md) [ok](https://example.org/x.md#y) `[code](c.md)`\n"
-            "[bad](b.md#missing) [bad](c.md) [bad](#nowhere)\n```\n[code](d.md)\n```\n");
+  writeFile(
+      dir / "docs/a.md",
+      "# A\n## The step relation (measured)\n"
+      "[ok](b.md#second-part) [ok](#a) [ok](b.md) [ok](https://example.org/x.md#y) `[code](c.md)`\n"
+      "[bad](b.md#missing) [bad](c.md) [bad](#nowhere)\n```\n[code](d.md)\n```\n");
   writeFile(dir / "docs/b.md", "# B\n## Second part\n");
   EXPECT_EQ(brokenLinks(dir, "docs/a.md"),
-            (std::vector<std::string>{"docs/a.md:4: b.md#missing (no such heading)", "docs/a.md:4: c.md (no such file)",
+            (std::vector<std::string>{"docs/a.md:4: b.md#missing (no such heading)",
+                                      "docs/a.md:4: c.md (no such file)",
                                       "docs/a.md:4: #nowhere (no such heading)"}));
   const std::string code =
       "// see docs/a.md \"The step relation\" and docs/b.md, \"Second part\"\n"
@@ -305,8 +319,9 @@ TEST(DocsChecker, FindsBrokenLinksReferencesAndOutsideDocuments) {
   EXPECT_EQ(brokenReferences(dir, "x.cpp", code),
             (std::vector<std::string>{"x.cpp:2: docs/a.md \"Error budget\" (no such section)",
                                       "x.cpp:2: docs/c.md (no such file)"}));
-  EXPECT_EQ(mentions("y.h", "one\n// the spec's " + kOutsideDocuments[1] + " says\n", kOutsideDocuments),
-            (std::vector<std::string>{"y.h:2: " + kOutsideDocuments[1]}));
+  EXPECT_EQ(
+      mentions("y.h", "one\n// the spec's " + kOutsideDocuments[1] + " says\n", kOutsideDocuments),
+      (std::vector<std::string>{"y.h:2: " + kOutsideDocuments[1]}));
   fs::remove_all(dir);
 }
 
@@ -320,7 +335,8 @@ TEST(RepositoryDocs, NoFileNamesADocumentOutsideTheRepository) {
     if (!fs::is_regular_file(fs::symlink_status(kRoot / f))) continue;
     const std::string content = readFile(kRoot / f);
     if (!isText(content)) continue;
-    for (const std::string& m : mentions(f.string(), content, kOutsideDocuments)) found.push_back(m);
+    for (const std::string& m : mentions(f.string(), content, kOutsideDocuments))
+      found.push_back(m);
   }
   EXPECT_TRUE(found.empty()) << "point these at the repository's own docs (docs/conventions.md, "
                                 "docs/physics.md):\n"
@@ -337,7 +353,8 @@ TEST(RepositoryDocs, LinksBetweenDocsReachAFileAndHeading) {
   for (const fs::path& d : docs) {
     for (const std::string& b : brokenLinks(kRoot, d)) broken.push_back(b);
     const std::string text = readFile(kRoot / d);
-    for (std::size_t at = text.find("]("); at != std::string::npos; at = text.find("](", at + 2)) ++links;
+    for (std::size_t at = text.find("]("); at != std::string::npos; at = text.find("](", at + 2))
+      ++links;
   }
   EXPECT_GT(links, 20);  // the check has links to check
   EXPECT_TRUE(broken.empty()) << joined(broken);
@@ -348,10 +365,12 @@ TEST(RepositoryDocs, SectionReferencesNameAnExistingSection) {
   int references = 0;
   for (const fs::path& f : repositoryFiles(kRoot)) {
     // This file's own examples point at the checker's scratch docs.
-    if (f == "tests/cli/docs_test.cpp" || !fs::is_regular_file(fs::symlink_status(kRoot / f))) continue;
+    if (f == "tests/cli/docs_test.cpp" || !fs::is_regular_file(fs::symlink_status(kRoot / f)))
+      continue;
     const std::string content = readFile(kRoot / f);
     if (!isText(content) || content.find("docs/") == std::string::npos) continue;
-    references += content.find(".md \"") != std::string::npos || content.find(".md, \"") != std::string::npos;
+    references +=
+        content.find(".md \"") != std::string::npos || content.find(".md, \"") != std::string::npos;
     for (const std::string& b : brokenReferences(kRoot, f.string(), content)) broken.push_back(b);
   }
   EXPECT_GT(references, 10);  // files with section references were found and read

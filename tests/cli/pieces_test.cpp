@@ -70,8 +70,9 @@ void expectSameFilm(const Film& a, const Film& b, const std::string& what) {
 class Pieces : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("bendray_pieces_" + std::to_string(::getpid()) + "_" +
-                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    dir_ = fs::temp_directory_path() /
+           ("bendray_pieces_" + std::to_string(::getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(dir_);
     fs::create_directories(dir_);
   }
@@ -88,13 +89,14 @@ class Pieces : public ::testing::Test {
 // Three uneven row bands (25 rows), rendered at different thread counts.
 TEST_F(Pieces, MergedTilesEqualTheSingleRenderInEveryChannelAndThePngByteForByte) {
   const std::string size = " --width 40 --height 25 --quiet";
-  ASSERT_EQ(run("render " + demo() + size + " --threads 2 -o " + (dir_ / "one.exr").string()).status, 0);
+  ASSERT_EQ(
+      run("render " + demo() + size + " --threads 2 -o " + (dir_ / "one.exr").string()).status, 0);
   ASSERT_EQ(run("render " + demo() + size + " -o " + (dir_ / "one.png").string()).status, 0);
   std::string pieces;
   for (int k = 0; k < 3; ++k) {
     const fs::path piece = dir_ / ("tile" + std::to_string(k) + ".exr");
-    const RunResult r = run("render " + demo() + size + " --threads " + std::to_string(k + 1) + " --tile " +
-                            std::to_string(k) + "/3 -o " + piece.string());
+    const RunResult r = run("render " + demo() + size + " --threads " + std::to_string(k + 1) +
+                            " --tile " + std::to_string(k) + "/3 -o " + piece.string());
     ASSERT_EQ(r.status, 0) << r.output;
     const Film band = bendray::readFilm(piece);
     const bendray::RowBand rows = bendray::tileRows(k, 3, 25);
@@ -107,8 +109,9 @@ TEST_F(Pieces, MergedTilesEqualTheSingleRenderInEveryChannelAndThePngByteForByte
     pieces += " " + piece.string();
   }
   // Given in any order.
-  const RunResult merged = run("merge -o " + (dir_ / "merged.exr").string() + " " + (dir_ / "tile2.exr").string() +
-                               " " + (dir_ / "tile0.exr").string() + " " + (dir_ / "tile1.exr").string());
+  const RunResult merged =
+      run("merge -o " + (dir_ / "merged.exr").string() + " " + (dir_ / "tile2.exr").string() + " " +
+          (dir_ / "tile0.exr").string() + " " + (dir_ / "tile1.exr").string());
   ASSERT_EQ(merged.status, 0) << merged.output;
   ASSERT_EQ(run("merge -q -o " + (dir_ / "merged.png").string() + pieces).status, 0);
   const Film one = bendray::readFilm(dir_ / "one.exr");
@@ -126,7 +129,8 @@ TEST_F(Pieces, MergeRefusesMissingTilesAndPiecesOfAnotherSceneOrBuildWritingNoth
                   .status,
               0);
   const fs::path out = dir_ / "out.exr";
-  RunResult r = run("merge -o " + out.string() + " " + (dir_ / "t0.exr").string() + " " + (dir_ / "t2.exr").string());
+  RunResult r = run("merge -o " + out.string() + " " + (dir_ / "t0.exr").string() + " " +
+                    (dir_ / "t2.exr").string());
   EXPECT_EQ(r.status, 2) << r.output;
   EXPECT_NE(r.output.find("2 of 4 tiles missing"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("tile 1/4"), std::string::npos) << r.output;
@@ -134,19 +138,26 @@ TEST_F(Pieces, MergeRefusesMissingTilesAndPiecesOfAnotherSceneOrBuildWritingNoth
   EXPECT_FALSE(fs::exists(out));
 
   // Tile 1 of another scene (another override), tile 3 of another build.
-  ASSERT_EQ(run("render " + demo() + size + " --set camera.fov=41 --tile 1/4 -o " + (dir_ / "t1.exr").string()).status, 0);
-  ASSERT_EQ(run("render " + demo() + size + " --tile 3/4 -o " + (dir_ / "t3.exr").string()).status, 0);
-  r = run("merge -o " + out.string() + " " + (dir_ / "t0.exr").string() + " " + (dir_ / "t1.exr").string() + " " +
-          (dir_ / "t2.exr").string() + " " + (dir_ / "t3.exr").string());
+  ASSERT_EQ(run("render " + demo() + size + " --set camera.fov=41 --tile 1/4 -o " +
+                (dir_ / "t1.exr").string())
+                .status,
+            0);
+  ASSERT_EQ(run("render " + demo() + size + " --tile 3/4 -o " + (dir_ / "t3.exr").string()).status,
+            0);
+  r = run("merge -o " + out.string() + " " + (dir_ / "t0.exr").string() + " " +
+          (dir_ / "t1.exr").string() + " " + (dir_ / "t2.exr").string() + " " +
+          (dir_ / "t3.exr").string());
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.output.find("t1.exr"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("another scene"), std::string::npos) << r.output;
-  ASSERT_EQ(run("render " + demo() + size + " --tile 1/4 -o " + (dir_ / "t1.exr").string()).status, 0);
+  ASSERT_EQ(run("render " + demo() + size + " --tile 1/4 -o " + (dir_ / "t1.exr").string()).status,
+            0);
   Film other = bendray::readFilm(dir_ / "t3.exr");
   other.metadata["bendray:version"] = "0.0.1";
   bendray::writeFilm(other, dir_ / "t3.exr");
-  r = run("merge -o " + out.string() + " " + (dir_ / "t0.exr").string() + " " + (dir_ / "t1.exr").string() + " " +
-          (dir_ / "t2.exr").string() + " " + (dir_ / "t3.exr").string());
+  r = run("merge -o " + out.string() + " " + (dir_ / "t0.exr").string() + " " +
+          (dir_ / "t1.exr").string() + " " + (dir_ / "t2.exr").string() + " " +
+          (dir_ / "t3.exr").string());
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.output.find("t3.exr"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("another build"), std::string::npos) << r.output;
@@ -162,25 +173,35 @@ TEST_F(Pieces, MergeRefusesMissingTilesAndPiecesOfAnotherSceneOrBuildWritingNoth
 TEST_F(Pieces, BadTilesExitWithStatusTwoAndCompletePiecesAreSkipped) {
   const std::string size = " --width 24 --height 12 --quiet";
   for (const char* bad : {"4/4", "-1/4", "1", "a/b", "0/0"}) {
-    const RunResult r = run("render " + demo() + size + " --tile " + bad + " -o " + (dir_ / "t.exr").string());
+    const RunResult r =
+        run("render " + demo() + size + " --tile " + bad + " -o " + (dir_ / "t.exr").string());
     EXPECT_EQ(r.status, 2) << bad;
     EXPECT_NE(r.output.find("--tile"), std::string::npos) << r.output;
   }
-  EXPECT_EQ(run("render " + demo() + size + " --tile 0/2 -o " + (dir_ / "t.png").string()).status, 2);
-  EXPECT_EQ(run("render " + demo() + size + " --tile 0/2 --backend vulkan -o " + (dir_ / "t.exr").string()).status, 2);
-  EXPECT_EQ(run("render " + demo() + size + " --tile 0/13 -o " + (dir_ / "t.exr").string()).status, 2);
+  EXPECT_EQ(run("render " + demo() + size + " --tile 0/2 -o " + (dir_ / "t.png").string()).status,
+            2);
+  EXPECT_EQ(run("render " + demo() + size + " --tile 0/2 --backend vulkan -o " +
+                (dir_ / "t.exr").string())
+                .status,
+            2);
+  EXPECT_EQ(run("render " + demo() + size + " --tile 0/13 -o " + (dir_ / "t.exr").string()).status,
+            2);
   EXPECT_FALSE(fs::exists(dir_ / "t.exr"));
 
   const fs::path piece = dir_ / "t.exr";
   ASSERT_EQ(run("render " + demo() + size + " --tile 1/2 -o " + piece.string()).status, 0);
   const auto written = fs::last_write_time(piece);
-  const RunResult again = run("render " + demo() + " --width 24 --height 12 --tile 1/2 --skip-complete -o " + piece.string());
+  const RunResult again =
+      run("render " + demo() + " --width 24 --height 12 --tile 1/2 --skip-complete -o " +
+          piece.string());
   EXPECT_EQ(again.status, 0);
   EXPECT_NE(again.output.find("complete, skipped"), std::string::npos) << again.output;
   EXPECT_EQ(fs::last_write_time(piece), written);
   // Another scene (an override) is not complete: rendered again.
-  const RunResult other = run("render " + demo() + " --width 24 --height 12 --set render.seed=5 --tile 1/2 --skip-complete -o " +
-                              piece.string());
+  const RunResult other =
+      run("render " + demo() +
+          " --width 24 --height 12 --set render.seed=5 --tile 1/2 --skip-complete -o " +
+          piece.string());
   EXPECT_EQ(other.status, 0);
   EXPECT_EQ(other.output.find("complete, skipped"), std::string::npos) << other.output;
 }
@@ -226,39 +247,53 @@ look_at = [0, 0, 0]
 fov = 50
 )");
   const std::string size = " --width 24 --height 14 --quiet";
-  const RunResult r = run("render " + demo() + size + " --path " + path.string() + " -o " + (dir_ / "frames").string());
+  const RunResult r = run("render " + demo() + size + " --path " + path.string() + " -o " +
+                          (dir_ / "frames").string());
   ASSERT_EQ(r.status, 0) << r.output;
-  for (int f = 0; f < 3; ++f) EXPECT_TRUE(fs::exists(dir_ / "frames" / ("frame-000" + std::to_string(f) + ".exr")));
+  for (int f = 0; f < 3; ++f)
+    EXPECT_TRUE(fs::exists(dir_ / "frames" / ("frame-000" + std::to_string(f) + ".exr")));
   EXPECT_FALSE(fs::exists(dir_ / "frames" / "frame-0003.exr"));
-  ASSERT_EQ(run("render " + demo() + size + " --set camera.position=[2,3,-30] --set camera.fov=45 -o " +
-                (dir_ / "mid.exr").string())
-                .status,
-            0);
+  ASSERT_EQ(
+      run("render " + demo() + size + " --set camera.position=[2,3,-30] --set camera.fov=45 -o " +
+          (dir_ / "mid.exr").string())
+          .status,
+      0);
   const Film frame = bendray::readFilm(dir_ / "frames" / "frame-0001.exr");
   const Film mid = bendray::readFilm(dir_ / "mid.exr");
   EXPECT_EQ(frame.metadata.at("bendray:frame"), "1");
-  EXPECT_EQ(frame.metadata.at("bendray:camera_position"), mid.metadata.at("bendray:camera_position"));
+  EXPECT_EQ(frame.metadata.at("bendray:camera_position"),
+            mid.metadata.at("bendray:camera_position"));
   for (int c = 0; c < bendray::kAovCount; ++c)
-    EXPECT_EQ(frame.plane(static_cast<Aov>(c)), mid.plane(static_cast<Aov>(c))) << bendray::kAovNames[c];
+    EXPECT_EQ(frame.plane(static_cast<Aov>(c)), mid.plane(static_cast<Aov>(c)))
+        << bendray::kAovNames[c];
 
   // --frames 1:2 into a pattern, and a re-run skips them.
   const std::string pattern = (dir_ / "p" / "f%03d.exr").string();
-  ASSERT_EQ(run("render " + demo() + size + " --path " + path.string() + " --frames 1:2 -o " + pattern).status, 0);
+  ASSERT_EQ(
+      run("render " + demo() + size + " --path " + path.string() + " --frames 1:2 -o " + pattern)
+          .status,
+      0);
   EXPECT_FALSE(fs::exists(dir_ / "p" / "f000.exr"));
   EXPECT_TRUE(fs::exists(dir_ / "p" / "f001.exr"));
   EXPECT_TRUE(fs::exists(dir_ / "p" / "f002.exr"));
-  const RunResult again =
-      run("render " + demo() + " --width 24 --height 14 --path " + path.string() + " --frames 1: --skip-complete -o " + pattern);
+  const RunResult again = run("render " + demo() + " --width 24 --height 14 --path " +
+                              path.string() + " --frames 1: --skip-complete -o " + pattern);
   EXPECT_EQ(again.status, 0);
   EXPECT_NE(again.output.find("f002.exr: complete, skipped"), std::string::npos) << again.output;
-  EXPECT_EQ(run("render " + demo() + size + " --path " + path.string() + " --frames 2:3 -o " + pattern).status, 2);
+  EXPECT_EQ(
+      run("render " + demo() + size + " --path " + path.string() + " --frames 2:3 -o " + pattern)
+          .status,
+      2);
 }
 
 TEST_F(Pieces, VulkanRendersTheFramesOfAPath) {
-  const fs::path path = write("path.toml", "fps = 1\n[[keyframes]]\ntime = 0\nposition = [0, 3, -30]\nlook_at = [0, 0, 0]\n"
-                                           "[[keyframes]]\ntime = 1\nposition = [3, 3, -30]\nlook_at = [0, 0, 0]\n");
-  const RunResult r = run("render " + demo() + " --width 32 --height 18 --quiet --backend vulkan --path " +
-                          path.string() + " -o " + (dir_ / "v%02d.exr").string());
+  const fs::path path =
+      write("path.toml",
+            "fps = 1\n[[keyframes]]\ntime = 0\nposition = [0, 3, -30]\nlook_at = [0, 0, 0]\n"
+            "[[keyframes]]\ntime = 1\nposition = [3, 3, -30]\nlook_at = [0, 0, 0]\n");
+  const RunResult r =
+      run("render " + demo() + " --width 32 --height 18 --quiet --backend vulkan --path " +
+          path.string() + " -o " + (dir_ / "v%02d.exr").string());
   ASSERT_EQ(r.status, 0) << r.output;
   const Film f0 = bendray::readFilm(dir_ / "v00.exr");
   const Film f1 = bendray::readFilm(dir_ / "v01.exr");
@@ -279,17 +314,22 @@ TEST_F(Pieces, BadPathFilesNameFileLineAndKey) {
        "position = [1, 3, -30]\nlook_at = [0, 0, 0]\n",
        6, "keyframes.1.time"},
       {"fps = 0\n[[keyframes]]\ntime = 0\nposition = [0, 3, -30]\nlook_at = [0, 0, 0]\n", 1, "fps"},
-      {"[[keyframes]]\ntime = 0\nposition = [0, 3]\nlook_at = [0, 0, 0]\n", 3, "keyframes.0.position"},
-      {"[[keyframes]]\ntime = 0\nposition = [0, 3, -30]\nlook_at = [0, 0, 0]\nfov = 200\n", 5, "keyframes.0.fov"},
-      {"speed = 3\n[[keyframes]]\ntime = 0\nposition = [0, 3, -30]\nlook_at = [0, 0, 0]\n", 1, "speed"},
+      {"[[keyframes]]\ntime = 0\nposition = [0, 3]\nlook_at = [0, 0, 0]\n", 3,
+       "keyframes.0.position"},
+      {"[[keyframes]]\ntime = 0\nposition = [0, 3, -30]\nlook_at = [0, 0, 0]\nfov = 200\n", 5,
+       "keyframes.0.fov"},
+      {"speed = 3\n[[keyframes]]\ntime = 0\nposition = [0, 3, -30]\nlook_at = [0, 0, 0]\n", 1,
+       "speed"},
   };
   int k = 0;
   for (const Case& c : cases) {
     const fs::path path = write("bad" + std::to_string(k++) + ".toml", c.text);
-    const RunResult r = run("render " + demo() + " --width 8 --height 4 --quiet --path " + path.string() + " -o " +
-                            (dir_ / "out").string());
+    const RunResult r = run("render " + demo() + " --width 8 --height 4 --quiet --path " +
+                            path.string() + " -o " + (dir_ / "out").string());
     EXPECT_EQ(r.status, 2) << c.text << r.output;
-    EXPECT_NE(r.output.find(path.filename().string() + ":" + std::to_string(c.line)), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find(path.filename().string() + ":" + std::to_string(c.line)),
+              std::string::npos)
+        << r.output;
     EXPECT_NE(r.output.find(c.key), std::string::npos) << r.output;
   }
   EXPECT_FALSE(fs::exists(dir_ / "out" / "frame-0000.exr"));
@@ -306,8 +346,13 @@ integrator.tolerance = 1e-10
 integrator.method = "rk4"
 integrator.step = [0.2, 0.1, 0.05]
 )");
-  ASSERT_EQ(run("sweep " + sweep.string() + " -o " + (dir_ / "whole").string() + " --quiet --no-charts").status, 0);
-  ASSERT_EQ(run("sweep " + sweep.string() + " -o " + (dir_ / "a").string() + " --quiet --rows 0:1").status, 0);
+  ASSERT_EQ(
+      run("sweep " + sweep.string() + " -o " + (dir_ / "whole").string() + " --quiet --no-charts")
+          .status,
+      0);
+  ASSERT_EQ(run("sweep " + sweep.string() + " -o " + (dir_ / "a").string() + " --quiet --rows 0:1")
+                .status,
+            0);
   EXPECT_TRUE(fs::exists(dir_ / "a" / "sweep-piece-000-001.json"));
   EXPECT_FALSE(fs::exists(dir_ / "a" / "results.csv"));
   const fs::path out = dir_ / "merged";
@@ -315,11 +360,14 @@ integrator.step = [0.2, 0.1, 0.05]
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.output.find("configuration 2"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(out / "results.csv"));
-  ASSERT_EQ(run("sweep " + sweep.string() + " -o " + (dir_ / "b").string() + " --quiet --rows 2").status, 0);
-  const RunResult skipped =
-      run("sweep " + sweep.string() + " -o " + (dir_ / "b").string() + " --rows 2: --skip-complete");
+  ASSERT_EQ(
+      run("sweep " + sweep.string() + " -o " + (dir_ / "b").string() + " --quiet --rows 2").status,
+      0);
+  const RunResult skipped = run("sweep " + sweep.string() + " -o " + (dir_ / "b").string() +
+                                " --rows 2: --skip-complete");
   EXPECT_NE(skipped.output.find("complete, skipped"), std::string::npos) << skipped.output;
-  EXPECT_EQ(run("sweep " + sweep.string() + " -o " + (dir_ / "b").string() + " --rows 3").status, 2);
+  EXPECT_EQ(run("sweep " + sweep.string() + " -o " + (dir_ / "b").string() + " --rows 3").status,
+            2);
   r = run("merge --no-charts -o " + out.string() + " " + (dir_ / "a").string() + " " +
           (dir_ / "b" / "sweep-piece-002-002.json").string());
   ASSERT_EQ(r.status, 0) << r.output;
@@ -350,14 +398,16 @@ integrator.step = [0.2, 0.1, 0.05]
     }
   }
   EXPECT_TRUE(fs::exists(out / "summary.json"));
-  EXPECT_EQ(bytesOf(out / "images" / "config-002-test.png"), bytesOf(dir_ / "whole" / "images" / "config-002-test.png"));
+  EXPECT_EQ(bytesOf(out / "images" / "config-002-test.png"),
+            bytesOf(dir_ / "whole" / "images" / "config-002-test.png"));
   EXPECT_EQ(bytesOf(out / "summary.json"), bytesOf(dir_ / "whole" / "summary.json"));
 }
 
 TEST_F(Pieces, SlurmDryRunWritesTheArrayAndMergeScripts) {
   const fs::path out = dir_ / "big.exr";
-  RunResult r = run("slurm render " + demo() + " --width 32 --height 16 --tiles 4 -o " + out.string() +
-                    " --cpus-per-task 8 --partition cpu --time 10:00 --sbatch=--account=lab --dry-run");
+  RunResult r =
+      run("slurm render " + demo() + " --width 32 --height 16 --tiles 4 -o " + out.string() +
+          " --cpus-per-task 8 --partition cpu --time 10:00 --sbatch=--account=lab --dry-run");
   ASSERT_EQ(r.status, 0) << r.output;
   const fs::path job = dir_ / "big.slurm";
   const std::string array = bytesOf(job / "array.sh");
@@ -366,7 +416,8 @@ TEST_F(Pieces, SlurmDryRunWritesTheArrayAndMergeScripts) {
   EXPECT_NE(array.find("SLURM_CPUS_PER_TASK"), std::string::npos) << array;
   EXPECT_NE(array.find("--tile \"$task/4\""), std::string::npos) << array;
   EXPECT_NE(array.find("--skip-complete"), std::string::npos) << array;
-  EXPECT_NE(r.output.find("sbatch --parsable --array=0-3 --account=lab"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("sbatch --parsable --array=0-3 --account=lab"), std::string::npos)
+      << r.output;
   EXPECT_NE(r.output.find("--dependency=afterok:"), std::string::npos) << r.output;
   EXPECT_NE(bytesOf(job / "merge.sh").find("merge --manifest"), std::string::npos);
   const nlohmann::json manifest = nlohmann::json::parse(bytesOf(job / "job.json"));
@@ -374,21 +425,26 @@ TEST_F(Pieces, SlurmDryRunWritesTheArrayAndMergeScripts) {
   EXPECT_EQ(manifest.at("tasks").size(), 4u);
 
   // Tile 2 already complete: only the others are submitted.
-  ASSERT_EQ(run("render " + demo() + " --width 32 --height 16 --tile 2/4 -q -o " + (job / "pieces" / "tile-2-of-4.exr").string())
+  ASSERT_EQ(run("render " + demo() + " --width 32 --height 16 --tile 2/4 -q -o " +
+                (job / "pieces" / "tile-2-of-4.exr").string())
                 .status,
             0);
-  r = run("slurm render " + demo() + " --width 32 --height 16 --tiles 4 -o " + out.string() + " --dry-run");
+  r = run("slurm render " + demo() + " --width 32 --height 16 --tiles 4 -o " + out.string() +
+          " --dry-run");
   EXPECT_NE(r.output.find("--array=0-1,3 "), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("1 complete, 3 to run"), std::string::npos) << r.output;
   // The merge names the tasks of the missing tiles.
   r = run("merge --manifest " + (job / "job.json").string());
   EXPECT_EQ(r.status, 2);
-  EXPECT_NE(r.output.find("tile 0/4 (Slurm task 0 was never submitted)"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("tile 0/4 (Slurm task 0 was never submitted)"), std::string::npos)
+      << r.output;
   EXPECT_FALSE(fs::exists(out));
 
   // A GPU animation: frames with the Vulkan backend, two a task.
-  const fs::path path = write("path.toml", "fps = 4\n[[keyframes]]\ntime = 0\nposition = [0, 3, -30]\nlook_at = [0, 0, 0]\n"
-                                           "[[keyframes]]\ntime = 1\nposition = [3, 3, -30]\nlook_at = [0, 0, 0]\n");
+  const fs::path path =
+      write("path.toml",
+            "fps = 4\n[[keyframes]]\ntime = 0\nposition = [0, 3, -30]\nlook_at = [0, 0, 0]\n"
+            "[[keyframes]]\ntime = 1\nposition = [3, 3, -30]\nlook_at = [0, 0, 0]\n");
   r = run("slurm render " + demo() + " --path " + path.string() + " --per-task 2 --gres gpu:1 -o " +
           (dir_ / "anim").string() + " --dry-run");
   ASSERT_EQ(r.status, 0) << r.output;
@@ -396,9 +452,13 @@ TEST_F(Pieces, SlurmDryRunWritesTheArrayAndMergeScripts) {
   EXPECT_NE(frames.find("#SBATCH --gres=gpu:1"), std::string::npos) << frames;
   EXPECT_NE(frames.find("--backend vulkan"), std::string::npos) << frames;
   EXPECT_NE(frames.find("--frames \"$first:$last\""), std::string::npos) << frames;
-  EXPECT_NE(r.output.find("--array=0-2 "), std::string::npos) << r.output;  // frames 0..4, two a task
+  EXPECT_NE(r.output.find("--array=0-2 "), std::string::npos)
+      << r.output;  // frames 0..4, two a task
 
-  EXPECT_EQ(run("slurm render " + demo() + " --tiles 4 --backend vulkan -o " + out.string() + " --dry-run").status, 2);
+  EXPECT_EQ(run("slurm render " + demo() + " --tiles 4 --backend vulkan -o " + out.string() +
+                " --dry-run")
+                .status,
+            2);
   EXPECT_EQ(run("slurm render " + demo() + " -o " + out.string() + " --dry-run").status, 2);
 }
 

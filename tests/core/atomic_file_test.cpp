@@ -30,7 +30,8 @@ class AtomicFileTest : public ::testing::Test {
   void SetUp() override {
     std::random_device seed;
     dir_ = fs::temp_directory_path() /
-           ("bendray-atomic-" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + "-" +
+           ("bendray-atomic-" +
+            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + "-" +
             std::to_string(seed()));
     fs::create_directories(dir_);
   }
@@ -41,7 +42,8 @@ class AtomicFileTest : public ::testing::Test {
   }
   std::vector<std::string> entries() const {
     std::vector<std::string> names;
-    for (const auto& e : fs::directory_iterator(dir_)) names.push_back(e.path().filename().string());
+    for (const auto& e : fs::directory_iterator(dir_))
+      names.push_back(e.path().filename().string());
     std::sort(names.begin(), names.end());
     return names;
   }
@@ -77,7 +79,8 @@ TEST_F(AtomicFileTest, TheTemporaryIsBesideTheTargetAndKeepsItsExtension) {
   AtomicFile out(dir_ / "frame.exr");
   EXPECT_EQ(out.temporaryPath().parent_path(), dir_);
   EXPECT_EQ(out.temporaryPath().extension(), ".exr");
-  EXPECT_EQ(out.temporaryPath().filename().string().rfind(".frame.tmp.", 0), 0u) << out.temporaryPath();
+  EXPECT_EQ(out.temporaryPath().filename().string().rfind(".frame.tmp.", 0), 0u)
+      << out.temporaryPath();
   EXPECT_TRUE(fs::exists(out.temporaryPath()));
 }
 
@@ -135,7 +138,8 @@ TEST_F(AtomicFileTest, AMissingDirectoryIsNamed) {
     writeFileAtomic(dir_ / "absent" / "out.json", "{}");
     ADD_FAILURE() << "no error";
   } catch (const RuntimeError& e) {
-    EXPECT_NE(std::string(e.what()).find((dir_ / "absent").string()), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find((dir_ / "absent").string()), std::string::npos)
+        << e.what();
   }
   EXPECT_TRUE(entries().empty());
 }
@@ -157,9 +161,11 @@ TEST_F(AtomicFileTest, AReadOnlyDirectoryRefusesTheWrite) {
     if (entries() != std::vector<std::string>{"profile.json"}) return 12;
     return bytes(dir_ / "profile.json") == "{}" ? 0 : 13;
   });
-  EXPECT_NE(status, test::kCannotDropPrivileges) << "could not run the test as an unprivileged user";
-  EXPECT_EQ(status, 0) << "10: the writable directory refused, 11: the read-only one took the file, "
-                          "12: something was left, 13: the old file changed";
+  EXPECT_NE(status, test::kCannotDropPrivileges)
+      << "could not run the test as an unprivileged user";
+  EXPECT_EQ(status, 0)
+      << "10: the writable directory refused, 11: the read-only one took the file, "
+         "12: something was left, 13: the old file changed";
 }
 
 }  // namespace

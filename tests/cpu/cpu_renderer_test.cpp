@@ -1,10 +1,10 @@
 // CPU reference renderer tests: the Schwarzschild shadow, AOV consistency, determinism,
 // segment refinement near a hole, flat-space hits.
 #include "cpu/cpu_renderer.h"
-#include "scene/mesh.h"
 #include "loader/scene_loader.h"
-#include "spacetime/kerr_schild_lanes.h"
 #include "physics_helpers.h"
+#include "scene/mesh.h"
+#include "spacetime/kerr_schild_lanes.h"
 
 #include <gtest/gtest.h>
 
@@ -71,7 +71,8 @@ TEST(CpuRenderer, SchwarzschildShadowRadiusSeenByAStaticObserver) {
   opt.quiet = true;
   const Film film = renderer.render(opt);
   std::int64_t captured = 0;
-  for (float f : film.plane(Aov::Fate)) captured += static_cast<int>(f) == static_cast<int>(Fate::Captured);
+  for (float f : film.plane(Aov::Fate))
+    captured += static_cast<int>(f) == static_cast<int>(Fate::Captured);
   // Synge 1966: sin(alpha) = 3 sqrt(3) M sqrt(1 - 2M/r0) / r0. A cone of half-angle alpha
   // images to a circle of radius tan(alpha) * f pixels, f = (H/2) / tan(fov/2).
   const double alpha = std::asin(3.0 * std::sqrt(3.0) * std::sqrt(1.0 - 2.0 / r0) / r0);
@@ -84,7 +85,10 @@ TEST(CpuRenderer, SchwarzschildShadowRadiusSeenByAStaticObserver) {
   const int j = n / 2;
   int firstCaptured = -1;
   for (int i = 0; i < n; ++i)
-    if (static_cast<int>(film.at(Aov::Fate, i, j)) == 1) { firstCaptured = i; break; }
+    if (static_cast<int>(film.at(Aov::Fate, i, j)) == 1) {
+      firstCaptured = i;
+      break;
+    }
   ASSERT_GE(firstCaptured, 0);
   const double edge = 0.5 * n - (firstCaptured - 0.0);  // pixel boundary left of it
   EXPECT_NEAR(edge, std::tan(alpha) * f, 1.0);
@@ -150,7 +154,8 @@ TEST(CpuRenderer, HitRefinementBoundsTheErrorOfChordsNearAHole) {
     std::vector<dvec3> pts;
     for (int j = 0; j < 12; ++j)
       for (int i = 0; i < 12; ++i) {
-        const TraceResult res = traceGeodesic(r.spacetime(), r.camera().ray((i + 0.5) * 8 / 12.0, (j + 0.5) * 8 / 12.0), opt);
+        const TraceResult res = traceGeodesic(
+            r.spacetime(), r.camera().ray((i + 0.5) * 8 / 12.0, (j + 0.5) * 8 / 12.0), opt);
         pts.push_back(res.fate == Fate::Hit ? res.hit.point : dvec3(kInfinity));
       }
     return pts;
@@ -172,7 +177,8 @@ TEST(CpuRenderer, HitRefinementBoundsTheErrorOfChordsNearAHole) {
     errRefined = std::max(errRefined, glm::length(refined[k] - ref[k]));
   }
   ASSERT_GT(n, 40);
-  std::printf("max hit error: chords %.3g, refined %.3g (tolerance %.3g, %d hits)\n", errCoarse, errRefined, tol, n);
+  std::printf("max hit error: chords %.3g, refined %.3g (tolerance %.3g, %d hits)\n", errCoarse,
+              errRefined, tol, n);
   EXPECT_LT(errRefined, 2 * tol) << "refined hits are bounded by the segment tolerance";
   EXPECT_GT(errCoarse, 5 * errRefined) << "chord hits without refinement are much worse";
 }
@@ -193,7 +199,8 @@ TEST(CpuRenderer, FlatSpaceHitsAnAnalyticSphereExactly) {
     ASSERT_EQ(res.fate, Fate::Hit);
     // Exact ray-sphere intersection along the pixel's direction.
     const dvec3 n = r.camera().localDirection(px, 8.0);
-    const dvec3 d = glm::normalize(n.x * dvec3(-1, 0, 0) + n.y * dvec3(0, 1, 0) + n.z * dvec3(0, 0, 1));
+    const dvec3 d =
+        glm::normalize(n.x * dvec3(-1, 0, 0) + n.y * dvec3(0, 1, 0) + n.z * dvec3(0, 0, 1));
     const dvec3 oc = -sphere.center;
     const double b = glm::dot(oc, d), c = glm::dot(oc, oc) - 4.0;
     const double t = -b - std::sqrt(b * b - c);
@@ -209,22 +216,25 @@ TEST(CpuRenderer, TessellatedAndAnalyticSpheresGiveTheSameImageWithinTessellatio
   const double radius = 2.0;
   TriangleMesh ico;
   const double t = (1.0 + std::sqrt(5.0)) / 2.0;
-  for (const dvec3 v : {dvec3(-1, t, 0), dvec3(1, t, 0), dvec3(-1, -t, 0), dvec3(1, -t, 0), dvec3(0, -1, t),
-                        dvec3(0, 1, t), dvec3(0, -1, -t), dvec3(0, 1, -t), dvec3(t, 0, -1), dvec3(t, 0, 1),
-                        dvec3(-t, 0, -1), dvec3(-t, 0, 1)})
+  for (const dvec3 v : {dvec3(-1, t, 0), dvec3(1, t, 0), dvec3(-1, -t, 0), dvec3(1, -t, 0),
+                        dvec3(0, -1, t), dvec3(0, 1, t), dvec3(0, -1, -t), dvec3(0, 1, -t),
+                        dvec3(t, 0, -1), dvec3(t, 0, 1), dvec3(-t, 0, -1), dvec3(-t, 0, 1)})
     ico.positions.push_back(vec3(glm::normalize(v)));
-  const unsigned faces[20][3] = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
-                                 {11, 10, 2}, {10, 7, 6}, {7, 1, 8},   {3, 9, 4},  {3, 4, 2},   {3, 2, 6}, {3, 6, 8},
-                                 {3, 8, 9},  {4, 9, 5},  {2, 4, 11},  {6, 2, 10}, {8, 6, 7},   {9, 8, 1}};
+  const unsigned faces[20][3] = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11},
+                                 {1, 5, 9},  {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
+                                 {3, 9, 4},  {3, 4, 2},  {3, 2, 6},   {3, 6, 8},  {3, 8, 9},
+                                 {4, 9, 5},  {2, 4, 11}, {6, 2, 10},  {8, 6, 7},  {9, 8, 1}};
   for (const auto& f : faces) ico.triangles.emplace_back(f[0], f[1], f[2]);
   subdivideMidpoint(ico, 4);
   for (vec3& p : ico.positions) p = glm::normalize(p);
-  const std::filesystem::path obj = std::filesystem::temp_directory_path() / "bendray_icosphere.obj";
+  const std::filesystem::path obj =
+      std::filesystem::temp_directory_path() / "bendray_icosphere.obj";
   {
     std::FILE* out = std::fopen(obj.c_str(), "w");
     ASSERT_NE(out, nullptr);
     for (const vec3& p : ico.positions) std::fprintf(out, "v %.9g %.9g %.9g\n", p.x, p.y, p.z);
-    for (const auto& f : ico.triangles) std::fprintf(out, "f %u %u %u\n", f.x + 1, f.y + 1, f.z + 1);
+    for (const auto& f : ico.triangles)
+      std::fprintf(out, "f %u %u %u\n", f.x + 1, f.y + 1, f.z + 1);
     std::fclose(out);
   }
   // Face angular circumradius: the largest vertex-to-centroid angle.
@@ -273,7 +283,8 @@ TEST(CpuRenderer, TessellatedAndAnalyticSpheresGiveTheSameImageWithinTessellatio
     const double rPx = std::sqrt(hits / kPi);
     const double band = 2 * kPi * rPx * (depth * pixelsPerUnit + 1.0);
     EXPECT_GT(hits, 500);
-    std::printf("%s: %d of %d hit pixels differ (band %.0f)\n", toString(model), differ, hits, band);
+    std::printf("%s: %d of %d hit pixels differ (band %.0f)\n", toString(model), differ, hits,
+                band);
     EXPECT_LT(differ, band) << toString(model) << ": " << differ << " pixels differ, band " << band;
   }
   std::filesystem::remove(obj);
@@ -281,11 +292,12 @@ TEST(CpuRenderer, TessellatedAndAnalyticSpheresGiveTheSameImageWithinTessellatio
 
 TEST(CpuRenderer, TightSegmentToleranceNearADiskNeverUnderflows) {
   // A sagitta retry must shrink the step just tried, not dopri5's (grown) next proposal:
-  // with segment_tolerance 0.0065 around a Kerr disk that bug failed 58 of 5184 pixels at 96x54 (17 of 1296 here)
-  // with "step size underflow".
-  const Scene s = loadScene(std::filesystem::path(BENDRAY_SOURCE_DIR) / "scenes/validation/kerr_disk.toml",
-                            {"render.width=48", "render.height=27", "spacetime.model=kerr",
-                             "integrator.tolerance=2.5e-7", "integrator.segment_tolerance=0.0065"});
+  // with segment_tolerance 0.0065 around a Kerr disk that bug failed 58 of 5184 pixels at 96x54 (17
+  // of 1296 here) with "step size underflow".
+  const Scene s =
+      loadScene(std::filesystem::path(BENDRAY_SOURCE_DIR) / "scenes/validation/kerr_disk.toml",
+                {"render.width=48", "render.height=27", "spacetime.model=kerr",
+                 "integrator.tolerance=2.5e-7", "integrator.segment_tolerance=0.0065"});
   CpuRenderer r(s);
   RenderOptions opt;
   opt.quiet = true;
@@ -301,8 +313,10 @@ TEST(CpuRenderer, ChordsNearTheDiskCutTheCurveInsteadOfShorteningSteps) {
   // are those of the same ray without geometry (bit for bit: the same states), whatever the
   // segment tolerance; tightening the tolerance 1000x costs queries, not steps; and the
   // hit points of the Kerr disk stay close to a tight reference's.
-  const std::filesystem::path file = std::filesystem::path(BENDRAY_SOURCE_DIR) / "scenes/bench/kerr_disk.toml";
-  const std::vector<std::string> common = {"render.width=32", "render.height=32", "integrator.tolerance=1e-6"};
+  const std::filesystem::path file =
+      std::filesystem::path(BENDRAY_SOURCE_DIR) / "scenes/bench/kerr_disk.toml";
+  const std::vector<std::string> common = {"render.width=32", "render.height=32",
+                                           "integrator.tolerance=1e-6"};
   auto with = [&](std::vector<std::string> extra) {
     std::vector<std::string> o = common;
     o.insert(o.end(), extra.begin(), extra.end());
@@ -336,9 +350,11 @@ TEST(CpuRenderer, ChordsNearTheDiskCutTheCurveInsteadOfShorteningSteps) {
       // Up to the hit, every accepted state is the geometry-free ray's.
       ASSERT_LE(a.steps, free.steps);
       for (int k = 0; k < a.steps; ++k)
-        ASSERT_EQ(std::memcmp(&a.path[k], &free.path[k], sizeof(GeodesicState)), 0) << i << "," << j << " step " << k;
+        ASSERT_EQ(std::memcmp(&a.path[k], &free.path[k], sizeof(GeodesicState)), 0)
+            << i << "," << j << " step " << k;
       ASSERT_EQ(b.fate, Fate::Hit) << i << "," << j;
-      ASSERT_EQ(a.steps, b.steps) << "the segment tolerance changed the integration at " << i << "," << j;
+      ASSERT_EQ(a.steps, b.steps) << "the segment tolerance changed the integration at " << i << ","
+                                  << j;
       stepsTight += a.steps;
       stepsLoose += b.steps;
       queriesTight += a.segmentQueries;
@@ -349,8 +365,9 @@ TEST(CpuRenderer, ChordsNearTheDiskCutTheCurveInsteadOfShorteningSteps) {
   EXPECT_GT(missesChecked, 500);
   EXPECT_EQ(stepsTight, stepsLoose);
   EXPECT_GT(queriesTight, queriesLoose);
-  std::printf("hits %d: hit-point error at segment tolerance %g: %.3g (max); queries %ld vs %ld at %g\n", hits,
-              tight, worst, queriesTight, queriesLoose, loose);
+  std::printf(
+      "hits %d: hit-point error at segment tolerance %g: %.3g (max); queries %ld vs %ld at %g\n",
+      hits, tight, worst, queriesTight, queriesLoose, loose);
   // What remains is the integration error of dopri5 at 1e-6 accumulated from the camera at
   // r = 100 (measured 1.4e-4 M at most; the chords' share is below 1e-5 M).
   EXPECT_LT(worst, 3e-4);
@@ -366,10 +383,11 @@ int expectLanesEqualOneRay(const CpuRenderer& renderer) {
   const Scene& s = renderer.scene();
   std::vector<GeodesicState> starts;
   for (int j = 0; j < s.render.height; ++j)
-    for (int i = 0; i < s.render.width; ++i) starts.push_back(renderer.camera().ray(i + 0.5, j + 0.5));
+    for (int i = 0; i < s.render.width; ++i)
+      starts.push_back(renderer.camera().ray(i + 0.5, j + 0.5));
   std::vector<TraceResult> lanes(starts.size());
-  traceGeodesics(renderer.spacetime(), starts.data(), static_cast<int>(starts.size()), renderer.traceOptions(),
-                 lanes.data());
+  traceGeodesics(renderer.spacetime(), starts.data(), static_cast<int>(starts.size()),
+                 renderer.traceOptions(), lanes.data());
   CpuRenderer copy(s);
   RenderOptions opt;
   opt.quiet = true;
@@ -388,16 +406,19 @@ int expectLanesEqualOneRay(const CpuRenderer& renderer) {
     EXPECT_TRUE(same(lane.hit.point, one.hit.point)) << i << "," << j;
     EXPECT_TRUE(same(lane.escapeDirection, one.escapeDirection)) << i << "," << j;
     EXPECT_TRUE(same(lane.constraintMax, one.constraintMax)) << i << "," << j;
-    EXPECT_EQ(static_cast<int>(film.at(Aov::Fate, i, j)), static_cast<int>(one.fate)) << i << "," << j;
+    EXPECT_EQ(static_cast<int>(film.at(Aov::Fate, i, j)), static_cast<int>(one.fate))
+        << i << "," << j;
     EXPECT_EQ(film.at(Aov::Steps, i, j), static_cast<float>(one.steps)) << i << "," << j;
     if (one.fate == Fate::Hit) {
       EXPECT_EQ(film.at(Aov::HitX, i, j), static_cast<float>(one.hit.point.x)) << i << "," << j;
       ++hits;
     }
     if (one.fate == Fate::Escaped) {
-      EXPECT_EQ(film.at(Aov::EscapeX, i, j), static_cast<float>(one.escapeDirection.x)) << i << "," << j;
+      EXPECT_EQ(film.at(Aov::EscapeX, i, j), static_cast<float>(one.escapeDirection.x))
+          << i << "," << j;
     }
-    EXPECT_EQ(film.at(Aov::Constraint, i, j), static_cast<float>(one.constraintMax)) << i << "," << j;
+    EXPECT_EQ(film.at(Aov::Constraint, i, j), static_cast<float>(one.constraintMax))
+        << i << "," << j;
   }
   return hits;
 }
@@ -406,9 +427,10 @@ int expectLanesEqualOneRay(const CpuRenderer& renderer) {
 
 TEST(CpuRenderer, LockstepLanesGiveTheOneRayImageBitForBit) {
   // The Gyoto comparison's frame (bench/kerr_disk at its settings), at 40 x 40.
-  const std::filesystem::path file = std::filesystem::path(BENDRAY_SOURCE_DIR) / "scenes/bench/kerr_disk.toml";
-  const CpuRenderer disk(loadScene(file, {"render.width=40", "render.height=40", "integrator.tolerance=1e-6",
-                                          "render.accuracy=0.001"}));
+  const std::filesystem::path file =
+      std::filesystem::path(BENDRAY_SOURCE_DIR) / "scenes/bench/kerr_disk.toml";
+  const CpuRenderer disk(loadScene(file, {"render.width=40", "render.height=40",
+                                          "integrator.tolerance=1e-6", "render.accuracy=0.001"}));
   ASSERT_TRUE(kerrLanesSupported(disk.spacetime()));
   EXPECT_GT(expectLanesEqualOneRay(disk), 200);
   // Geometry close to the hole (a disk from 2.4 M, a sphere, a plane 3 M below), where

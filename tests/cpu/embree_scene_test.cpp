@@ -53,13 +53,14 @@ struct Icosphere {
 Icosphere makeIcosphere(int levels) {
   const double g = (1 + std::sqrt(5.0)) / 2;
   Icosphere s;
-  for (const dvec3& v : {dvec3(-1, g, 0), dvec3(1, g, 0), dvec3(-1, -g, 0), dvec3(1, -g, 0), dvec3(0, -1, g),
-                         dvec3(0, 1, g), dvec3(0, -1, -g), dvec3(0, 1, -g), dvec3(g, 0, -1), dvec3(g, 0, 1),
-                         dvec3(-g, 0, -1), dvec3(-g, 0, 1)})
+  for (const dvec3& v : {dvec3(-1, g, 0), dvec3(1, g, 0), dvec3(-1, -g, 0), dvec3(1, -g, 0),
+                         dvec3(0, -1, g), dvec3(0, 1, g), dvec3(0, -1, -g), dvec3(0, 1, -g),
+                         dvec3(g, 0, -1), dvec3(g, 0, 1), dvec3(-g, 0, -1), dvec3(-g, 0, 1)})
     s.vertices.push_back(glm::normalize(v));
-  s.triangles = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
-                 {11, 10, 2}, {10, 7, 6}, {7, 1, 8},   {3, 9, 4},  {3, 4, 2},   {3, 2, 6}, {3, 6, 8},
-                 {3, 8, 9},  {4, 9, 5},  {2, 4, 11},  {6, 2, 10}, {8, 6, 7},   {9, 8, 1}};
+  s.triangles = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11},
+                 {1, 5, 9},  {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
+                 {3, 9, 4},  {3, 4, 2},  {3, 2, 6},   {3, 6, 8},  {3, 8, 9},
+                 {4, 9, 5},  {2, 4, 11}, {6, 2, 10},  {8, 6, 7},  {9, 8, 1}};
   for (int level = 0; level < levels; ++level) {
     std::map<std::pair<unsigned, unsigned>, unsigned> midpoints;
     const auto midpoint = [&](unsigned a, unsigned b) {
@@ -98,7 +99,9 @@ double maxEdgeAngle(const Icosphere& s) {
   double worst = 0;
   for (const glm::uvec3& t : s.triangles)
     for (int e = 0; e < 3; ++e)
-      worst = std::max(worst, std::acos(std::clamp(glm::dot(s.vertices[t[e]], s.vertices[t[(e + 1) % 3]]), -1.0, 1.0)));
+      worst = std::max(
+          worst,
+          std::acos(std::clamp(glm::dot(s.vertices[t[e]], s.vertices[t[(e + 1) % 3]]), -1.0, 1.0)));
   return worst;
 }
 
@@ -193,7 +196,8 @@ TEST_F(EmbreeSceneTest, SphereAndPlaneHitAtAnalyticPoints) {
   // The plane y = -5, from above and from below: the normal as stored (+y) both times.
   for (int i = 0; i < 100; ++i) {
     const dvec3 p(20 * uniform(rng) - 10 + 40, -5, 20 * uniform(rng) - 10);
-    const dvec3 w = glm::normalize(dvec3(uniform(rng) - 0.5, i % 2 ? 1.0 : -1.0, uniform(rng) - 0.5));
+    const dvec3 w =
+        glm::normalize(dvec3(uniform(rng) - 0.5, i % 2 ? 1.0 : -1.0, uniform(rng) - 0.5));
     const double distance = 0.5 + 20 * uniform(rng);
     const dvec3 origin = p + distance * w;
     SegmentHit hit;
@@ -264,13 +268,14 @@ TEST_F(EmbreeSceneTest, ThinDiskHitsInsideTheAnnulusOnly) {
   for (int i = 0; i < 300; ++i) {
     const double phi = 2 * kPi * uniform(rng);
     const dvec3 radial = frame.toWorld(dvec3(std::cos(phi), std::sin(phi), 0));
-    const double rho = i % 3 == 0 ? inner * uniform(rng) * 0.999                   // in the hole
-                       : i % 3 == 1 ? inner + (outer - inner) * uniform(rng)      // on the disk
-                                    : outer * (1.001 + uniform(rng));              // beyond it
+    const double rho = i % 3 == 0   ? inner * uniform(rng) * 0.999            // in the hole
+                       : i % 3 == 1 ? inner + (outer - inner) * uniform(rng)  // on the disk
+                                    : outer * (1.001 + uniform(rng));         // beyond it
     const dvec3 p = mass.position + rho * radial;
     // From either side, at least 10 degrees off the plane.
     dvec3 w = randomUnit(rng);
-    if (std::abs(glm::dot(w, mass.axis)) < 0.2) w = glm::normalize(w + (i % 2 ? 0.5 : -0.5) * mass.axis);
+    if (std::abs(glm::dot(w, mass.axis)) < 0.2)
+      w = glm::normalize(w + (i % 2 ? 0.5 : -0.5) * mass.axis);
     const double distance = 5 + 10 * uniform(rng);
     const dvec3 origin = p + distance * w;
     SegmentHit hit;
@@ -306,9 +311,11 @@ TEST_F(EmbreeSceneTest, SdfDiskAgreesWithThinDiskWithinItsThickness) {
   for (int i = 0; i < 300; ++i) {
     const double phi = 2 * kPi * uniform(rng);
     const double rho = inner + 0.5 + (outer - inner - 1.5) * uniform(rng);
-    const dvec3 p = mass.position + frame.toWorld(dvec3(rho * std::cos(phi), rho * std::sin(phi), 0));
+    const dvec3 p =
+        mass.position + frame.toWorld(dvec3(rho * std::cos(phi), rho * std::sin(phi), 0));
     dvec3 w = randomUnit(rng);
-    if (std::abs(glm::dot(w, mass.axis)) < 0.5) w = glm::normalize(w + (i % 2 ? 1.0 : -1.0) * mass.axis);
+    if (std::abs(glm::dot(w, mass.axis)) < 0.5)
+      w = glm::normalize(w + (i % 2 ? 1.0 : -1.0) * mass.axis);
     const double distance = 4 + 4 * uniform(rng);
     const dvec3 origin = p + distance * w;
     SegmentHit hitThin, hitSdf;
@@ -386,7 +393,7 @@ TEST_F(EmbreeSceneTest, TessellatedSphereWithinTessellationErrorOfAnalyticSphere
     EXPECT_EQ(flatHit.object, 0);
     const double gap = smoothHit.t - exact.t;
     worstGap = std::max(worstGap, gap);
-    EXPECT_GE(gap, -1e-6);             // the polyhedron is inscribed
+    EXPECT_GE(gap, -1e-6);  // the polyhedron is inscribed
     EXPECT_LE(gap, depth + 1e-6);
     EXPECT_NEAR(flatHit.t, smoothHit.t, 1e-9);
     // Shading normals interpolate the sphere's normals: within a face's angular size;
@@ -452,9 +459,10 @@ TEST_F(EmbreeSceneTest, ThousandInstancesShareOneMesh) {
   // One copy of the mesh is at least its indices and vertices in float; 1000 copies
   // (without BVHs) would be 1000 times that.
   const double oneCopy = 20480.0 * 12 + 10242.0 * 12;
-  std::printf("[ memory ] 20480-triangle mesh: 1 instance RSS +%.1f MiB, 1000 instances +%.1f MiB "
-              "(1000 copies >= %.0f MiB)\n",
-              singleGrowth / (1 << 20), growth / (1 << 20), 1000 * oneCopy / (1 << 20));
+  std::printf(
+      "[ memory ] 20480-triangle mesh: 1 instance RSS +%.1f MiB, 1000 instances +%.1f MiB "
+      "(1000 copies >= %.0f MiB)\n",
+      singleGrowth / (1 << 20), growth / (1 << 20), 1000 * oneCopy / (1 << 20));
   RecordProperty("instances_rss_growth_bytes", std::to_string(static_cast<long long>(growth)));
 #if defined(__SANITIZE_ADDRESS__)
   // ASan's redzones, shadow memory and free-list quarantine make RSS no measure of the

@@ -28,8 +28,8 @@ namespace {
 dvec3 xyz(const dvec4& v) { return {v.y, v.z, v.w}; }
 
 struct Scattering {
-  double b = 0;          // exact impact parameter L/E of the traced state
-  double deflection = 0; // measured, radians (mod 2 pi folded near the expected value)
+  double b = 0;           // exact impact parameter L/E of the traced state
+  double deflection = 0;  // measured, radians (mod 2 pi folded near the expected value)
   TraceResult result;
 };
 
@@ -106,8 +106,8 @@ TEST(Deflection, StrongFieldMatchesDarwinsExactValue) {
     const double exact = darwinDeflection(1.0, s.b);
     const double measured = foldNear(s.deflection, exact);
     EXPECT_NEAR(measured / exact, 1.0, 1e-7) << "b = " << s.b << " exact " << exact;
-    std::printf("b = %.6f M: deflection %.12f, exact %.12f, relative error %.2e, %d steps\n", s.b, measured,
-                exact, measured / exact - 1.0, s.result.steps);
+    std::printf("b = %.6f M: deflection %.12f, exact %.12f, relative error %.2e, %d steps\n", s.b,
+                measured, exact, measured / exact - 1.0, s.result.steps);
   }
   // The reference itself: Darwin's formula against the weak-field series.
   const double mb = 1e-3;
@@ -120,7 +120,8 @@ namespace {
 
 // Fixed uniform affine steps over [0, lambda]: the pure order of each method.
 template <class ST>
-GeodesicState integrateUniform(const ST& st, GeodesicState y, IntegratorKind method, double lambda, int n) {
+GeodesicState integrateUniform(const ST& st, GeodesicState y, IntegratorKind method, double lambda,
+                               int n) {
   const double h = lambda / n;
   for (int i = 0; i < n; ++i) {
     const GeodesicState f = evalRhs(st, y);
@@ -149,7 +150,10 @@ double fitOrder(const std::vector<double>& hs, const std::vector<double>& errs) 
   const double n = static_cast<double>(hs.size());
   for (std::size_t i = 0; i < hs.size(); ++i) {
     const double lx = std::log(hs[i]), ly = std::log(errs[i]);
-    sx += lx; sy += ly; sxx += lx * lx; sxy += lx * ly;
+    sx += lx;
+    sy += ly;
+    sxx += lx * lx;
+    sxy += lx * ly;
   }
   return (n * sxy - sx * sy) / (n * sxx - sx * sx);
 }
@@ -165,9 +169,15 @@ TEST(Integrators, ConvergenceOrdersOnASchwarzschildScatteringOrbit) {
   // dopri5 is fifth order; on this orbit its principal error terms nearly cancel and the
   // measured slope over the usable range (2.7e-4 down to 1e-11, above round-off) is ~6,
   // so the band is [4.8, 6.8]: a fourth-order slip would fail it.
-  struct Case { IntegratorKind m; int n0; double expected; double tol; };
-  for (const Case c : {Case{IntegratorKind::Euler, 20000, 1.0, 0.1}, Case{IntegratorKind::Rk4, 200, 4.0, 0.3},
-                       Case{IntegratorKind::Gl4, 200, 4.0, 0.3}, Case{IntegratorKind::Dopri5, 25, 5.8, 1.0}}) {
+  struct Case {
+    IntegratorKind m;
+    int n0;
+    double expected;
+    double tol;
+  };
+  for (const Case c :
+       {Case{IntegratorKind::Euler, 20000, 1.0, 0.1}, Case{IntegratorKind::Rk4, 200, 4.0, 0.3},
+        Case{IntegratorKind::Gl4, 200, 4.0, 0.3}, Case{IntegratorKind::Dopri5, 25, 5.8, 1.0}}) {
     std::vector<double> hs, errs;
     for (int k = 0; k < 4; ++k) {
       const int n = c.n0 << k;
@@ -175,8 +185,10 @@ TEST(Integrators, ConvergenceOrdersOnASchwarzschildScatteringOrbit) {
       errs.push_back(stateError(integrateUniform(st, y0, c.m, lambda, n), ref));
     }
     const double order = fitOrder(hs, errs);
-    EXPECT_NEAR(order, c.expected, c.tol) << toString(c.m) << " errors " << errs[0] << " .. " << errs[3];
-    std::printf("%s: measured order %.2f (errors %.2e .. %.2e)\n", toString(c.m), order, errs[0], errs[3]);
+    EXPECT_NEAR(order, c.expected, c.tol)
+        << toString(c.m) << " errors " << errs[0] << " .. " << errs[3];
+    std::printf("%s: measured order %.2f (errors %.2e .. %.2e)\n", toString(c.m), order, errs[0],
+                errs[3]);
   }
 }
 
@@ -221,13 +233,14 @@ GeodesicState kerrCircularPhoton(double mass, double spin, bool prograde) {
 
 namespace bendray {
 // dopri5_lanes_baseline.cpp: the same source built for the baseline target alone.
-void kerrSchildDopri5LanesBaseline(const KerrSchildSpacetime& st, const GeodesicLanes& y, const GeodesicLanes& k1,
-                                   const LaneScalars& h, Dopri5Lanes& r);
-void dopri5LaneErrorNormsBaseline(const GeodesicLanes& err, const GeodesicLanes& y, double tolerance,
-                                  const LaneScalars& lengthScale, LaneScalars& norm);
+void kerrSchildDopri5LanesBaseline(const KerrSchildSpacetime& st, const GeodesicLanes& y,
+                                   const GeodesicLanes& k1, const LaneScalars& h, Dopri5Lanes& r);
+void dopri5LaneErrorNormsBaseline(const GeodesicLanes& err, const GeodesicLanes& y,
+                                  double tolerance, const LaneScalars& lengthScale,
+                                  LaneScalars& norm);
 // dopri5_lanes_avx2.cpp: the same source built for AVX2 alone.
-void kerrSchildDopri5LanesAvx2(const KerrSchildSpacetime& st, const GeodesicLanes& y, const GeodesicLanes& k1,
-                               const LaneScalars& h, Dopri5Lanes& r);
+void kerrSchildDopri5LanesAvx2(const KerrSchildSpacetime& st, const GeodesicLanes& y,
+                               const GeodesicLanes& k1, const LaneScalars& h, Dopri5Lanes& r);
 void dopri5LaneErrorNormsAvx2(const GeodesicLanes& err, const GeodesicLanes& y, double tolerance,
                               const LaneScalars& lengthScale, LaneScalars& norm);
 }  // namespace bendray
@@ -240,23 +253,27 @@ TEST(Integrators, Dopri5StepOverLanesEqualsTheOneRayStepBitForBit) {
   // errors are large), a = 0.9 on a tilted axis and a = 0; the clone the dispatcher picks
   // here (AVX-512 or AVX2 where the CPU has them), the AVX2 build (where the CPU has AVX2)
   // and the baseline build.
-  using Step = void (*)(const KerrSchildSpacetime&, const GeodesicLanes&, const GeodesicLanes&, const LaneScalars&,
-                        Dopri5Lanes&);
-  using Norms = void (*)(const GeodesicLanes&, const GeodesicLanes&, double, const LaneScalars&, LaneScalars&);
+  using Step = void (*)(const KerrSchildSpacetime&, const GeodesicLanes&, const GeodesicLanes&,
+                        const LaneScalars&, Dopri5Lanes&);
+  using Norms = void (*)(const GeodesicLanes&, const GeodesicLanes&, double, const LaneScalars&,
+                         LaneScalars&);
   struct Build {
     Step step;
     Norms norms;
     const char* name;
   };
-  std::vector<Build> builds = {{&kerrSchildDopri5Lanes, &dopri5LaneErrorNorms, "dispatched clone"},
-                               {&kerrSchildDopri5LanesBaseline, &dopri5LaneErrorNormsBaseline, "baseline build"}};
-  if (__builtin_cpu_supports("avx2")) builds.push_back({&kerrSchildDopri5LanesAvx2, &dopri5LaneErrorNormsAvx2, "AVX2 build"});
+  std::vector<Build> builds = {
+      {&kerrSchildDopri5Lanes, &dopri5LaneErrorNorms, "dispatched clone"},
+      {&kerrSchildDopri5LanesBaseline, &dopri5LaneErrorNormsBaseline, "baseline build"}};
+  if (__builtin_cpu_supports("avx2"))
+    builds.push_back({&kerrSchildDopri5LanesAvx2, &dopri5LaneErrorNormsAvx2, "AVX2 build"});
   for (const auto& [lanesStep, lanesNorms, build] : builds) {
     SCOPED_TRACE(build);
     std::mt19937 rng(5);
     std::uniform_real_distribution<double> unit(-1.0, 1.0), radius(2.2, 40.0), logStep(-3.0, 0.5);
     for (const double spin : {0.9, 0.0}) {
-      const KerrSchildSpacetime st({holeAtOrigin(1.0, spin, glm::normalize(dvec3(0.1, 1, 0.2)))}, spin > 0);
+      const KerrSchildSpacetime st({holeAtOrigin(1.0, spin, glm::normalize(dvec3(0.1, 1, 0.2)))},
+                                   spin > 0);
       for (int k = 0; k < 50; ++k) {
         GeodesicLanes y, f;
         LaneScalars h;
@@ -273,18 +290,23 @@ TEST(Integrators, Dopri5StepOverLanesEqualsTheOneRayStepBitForBit) {
         Dopri5Lanes r;
         lanesStep(st, y, f, h, r);
         LaneScalars lengthScale, norm;
-        for (int l = 0; l < kKerrLanes; ++l) lengthScale.v[l] = glm::length(xyz(one[l].x)) * (0.5 + 0.1 * l);
+        for (int l = 0; l < kKerrLanes; ++l)
+          lengthScale.v[l] = glm::length(xyz(one[l].x)) * (0.5 + 0.1 * l);
         lanesNorms(r.err, y, 1e-8, lengthScale, norm);
         for (int l = 0; l < kKerrLanes; ++l) {
           const Dopri5Result want = dopri5Step(st, one[l], evalRhs(st, one[l]), h.v[l]);
-          ASSERT_EQ(norm.v[l], dopri5ErrorNorm(want.err, one[l], 1e-8, lengthScale.v[l])) << "lane " << l;
+          ASSERT_EQ(norm.v[l], dopri5ErrorNorm(want.err, one[l], 1e-8, lengthScale.v[l]))
+              << "lane " << l;
           const GeodesicState got[] = {r.y5.lane(l), r.err.lane(l), r.k1.lane(l), r.k3.lane(l),
-                                       r.k4.lane(l), r.k5.lane(l), r.k6.lane(l), r.k7.lane(l)};
-          const GeodesicState expected[] = {want.y5, want.err, want.k1, want.k3, want.k4, want.k5, want.k6, want.k7};
+                                       r.k4.lane(l), r.k5.lane(l),  r.k6.lane(l), r.k7.lane(l)};
+          const GeodesicState expected[] = {want.y5, want.err, want.k1, want.k3,
+                                            want.k4, want.k5,  want.k6, want.k7};
           for (int s = 0; s < 8; ++s)
             for (int i = 0; i < 4; ++i) {
-              ASSERT_EQ(got[s].x[i], expected[s].x[i]) << "state " << s << " lane " << l << " case " << k;
-              ASSERT_EQ(got[s].p[i], expected[s].p[i]) << "state " << s << " lane " << l << " case " << k;
+              ASSERT_EQ(got[s].x[i], expected[s].x[i])
+                  << "state " << s << " lane " << l << " case " << k;
+              ASSERT_EQ(got[s].p[i], expected[s].p[i])
+                  << "state " << s << " lane " << l << " case " << k;
             }
           ASSERT_EQ(r.h5.v[l], want.h5) << "lane " << l << " case " << k;
         }
@@ -295,13 +317,14 @@ TEST(Integrators, Dopri5StepOverLanesEqualsTheOneRayStepBitForBit) {
 
 namespace bendray {
 // tracer_lanes_baseline.cpp: the same source built for the baseline target alone.
-void kerrSchildStepEndLanesBaseline(const KerrSchildSpacetime& st, const GeodesicLanes& y0, const LaneScalars& h,
-                                    const Dopri5Lanes& r, double escapeTolerance, Dopri5DenseLanes& dense,
+void kerrSchildStepEndLanesBaseline(const KerrSchildSpacetime& st, const GeodesicLanes& y0,
+                                    const LaneScalars& h, const Dopri5Lanes& r,
+                                    double escapeTolerance, Dopri5DenseLanes& dense,
                                     StepEndLanes& end);
 // tracer_lanes_avx2.cpp: the same source built for AVX2 alone.
-void kerrSchildStepEndLanesAvx2(const KerrSchildSpacetime& st, const GeodesicLanes& y0, const LaneScalars& h,
-                                const Dopri5Lanes& r, double escapeTolerance, Dopri5DenseLanes& dense,
-                                StepEndLanes& end);
+void kerrSchildStepEndLanesAvx2(const KerrSchildSpacetime& st, const GeodesicLanes& y0,
+                                const LaneScalars& h, const Dopri5Lanes& r, double escapeTolerance,
+                                Dopri5DenseLanes& dense, StepEndLanes& end);
 }  // namespace bendray
 
 TEST(Integrators, StepEndTestsOverLanesEqualTheOneRayTracersBitForBit) {
@@ -315,13 +338,18 @@ TEST(Integrators, StepEndTestsOverLanesEqualTheOneRayTracersBitForBit) {
   // the origin at a = 0.9 on a tilted axis and at a = 0, and a gravitating body; the clone
   // the dispatcher picks here (AVX-512 or AVX2 where the CPU has them), the AVX2 build
   // (where the CPU has AVX2) and the baseline build.
-  using StepEndFunction = void (*)(const KerrSchildSpacetime&, const GeodesicLanes&, const LaneScalars&, const Dopri5Lanes&,
-                           double, Dopri5DenseLanes&, StepEndLanes&);
-  std::vector<std::pair<StepEndFunction, const char*>> builds = {{&kerrSchildStepEndLanes, "dispatched clone"},
-                                                                 {&kerrSchildStepEndLanesBaseline, "baseline build"}};
-  if (__builtin_cpu_supports("avx2")) builds.emplace_back(&kerrSchildStepEndLanesAvx2, "AVX2 build");
+  using StepEndFunction =
+      void (*)(const KerrSchildSpacetime&, const GeodesicLanes&, const LaneScalars&,
+               const Dopri5Lanes&, double, Dopri5DenseLanes&, StepEndLanes&);
+  std::vector<std::pair<StepEndFunction, const char*>> builds = {
+      {&kerrSchildStepEndLanes, "dispatched clone"},
+      {&kerrSchildStepEndLanesBaseline, "baseline build"}};
+  if (__builtin_cpu_supports("avx2"))
+    builds.emplace_back(&kerrSchildStepEndLanesAvx2, "AVX2 build");
   const auto same = [](double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; };
-  const auto sameVec = [&](const dvec3& a, const dvec3& b) { return same(a.x, b.x) && same(a.y, b.y) && same(a.z, b.z); };
+  const auto sameVec = [&](const dvec3& a, const dvec3& b) {
+    return same(a.x, b.x) && same(a.y, b.y) && same(a.z, b.z);
+  };
   MassSpec hole;
   hole.position = dvec3(3.0, -2.0, 0.5);
   hole.mass = 1.7;  // not 1, so that a product with the mass reordered rounds differently
@@ -359,19 +387,22 @@ TEST(Integrators, StepEndTestsOverLanesEqualTheOneRayTracersBitForBit) {
           Dopri5Lanes r;
           for (int l = 0; l < kKerrLanes; ++l) {
             const int kind = (k + l) % 4;  // 0, 1: near the horizon; 2: in between; 3: far out
-            const double r0 = kind < 2 ? 1.0 + 2.0 * positive(rng) : kind == 2 ? 3.0 + 40.0 * positive(rng)
-                                                                         : std::pow(10.0, 1.5 + 3.5 * positive(rng));
+            const double r0 = kind < 2    ? 1.0 + 2.0 * positive(rng)
+                              : kind == 2 ? 3.0 + 40.0 * positive(rng)
+                                          : std::pow(10.0, 1.5 + 3.5 * positive(rng));
             const dvec3 radial = direction();
             GeodesicState start = state(), end = state(), rate = state();
             start.x = dvec4(unit(rng), term.center + r0 * term.mass * radial);
             // Inward near the horizon (kind 0), else anywhere; far out nearly radially.
             const double length = r0 * term.mass * std::pow(10.0, -3.0 + 3.0 * positive(rng));
             const dvec3 move = kind == 0 ? glm::normalize(-radial + 0.5 * direction())
-                                         : kind == 3 ? glm::normalize(radial + 0.02 * positive(rng) * direction())
-                                                     : direction();
+                               : kind == 3
+                                   ? glm::normalize(radial + 0.02 * positive(rng) * direction())
+                                   : direction();
             end.x = dvec4(unit(rng), xyz(start.x) + length * move);
             end.p.x = -std::pow(10.0, unit(rng));
-            rate.x = dvec4(unit(rng), (0.5 + positive(rng)) * (kind == 3 && k % 3 == 0 ? move : direction()));
+            rate.x = dvec4(unit(rng),
+                           (0.5 + positive(rng)) * (kind == 3 && k % 3 == 0 ? move : direction()));
             if (k % 29 == 0 && l == 1) rate.x = dvec4(rate.x.x, 0.0, 0.0, 0.0);  // zero velocity
             if (k % 31 == 0 && l == 2) end.p.z = std::nan("");
             if (k % 37 == 0 && l == 3) rate.x.w = kInfinity;
@@ -382,22 +413,26 @@ TEST(Integrators, StepEndTestsOverLanesEqualTheOneRayTracersBitForBit) {
             r.y5.setLane(l, end);
             r.k7.setLane(l, rate);
             r.h5.v[l] = 1e-9 * unit(rng);
-            for (GeodesicLanes* stage : {&r.k1, &r.k3, &r.k4, &r.k5, &r.k6, &r.err}) stage->setLane(l, state());
+            for (GeodesicLanes* stage : {&r.k1, &r.k3, &r.k4, &r.k5, &r.k6, &r.err})
+              stage->setLane(l, state());
           }
           constexpr double kTolerance = 1e-7;
           Dopri5DenseLanes dense;
           StepEndLanes ends;
           lanesStepEnd(st, y0, h, r, kTolerance, dense, ends);
           for (int l = 0; l < kKerrLanes; ++l) {
-            SCOPED_TRACE(::testing::Message() << "spin " << spin << " body " << isBody << " case " << k << " lane " << l);
+            SCOPED_TRACE(::testing::Message() << "spin " << spin << " body " << isBody << " case "
+                                              << k << " lane " << l);
             const GeodesicState start = y0.lane(l);
-            const Dopri5Result one{r.y5.lane(l), r.err.lane(l), r.k1.lane(l), r.k3.lane(l), r.k4.lane(l),
-                                   r.k5.lane(l), r.k6.lane(l), r.k7.lane(l), r.h5.v[l]};
+            const Dopri5Result one{r.y5.lane(l), r.err.lane(l), r.k1.lane(l),
+                                   r.k3.lane(l), r.k4.lane(l),  r.k5.lane(l),
+                                   r.k6.lane(l), r.k7.lane(l),  r.h5.v[l]};
             const StepEnd got = ends.lane(l);
             // The curve: DenseStep from the lanes' coefficients against setDopri5's.
             DenseStep want, fromLanes;
             want.setDopri5(start, one, h.v[l]);
-            fromLanes.setDopri5(start, dense.c2.lane(l), dense.c3.lane(l), dense.c4.lane(l), dense.c5.lane(l));
+            fromLanes.setDopri5(start, dense.c2.lane(l), dense.c3.lane(l), dense.c4.lane(l),
+                                dense.c5.lane(l));
             for (const double theta : {0.0, 0.125, 0.5, 0.7, 1.0}) {
               const GeodesicState a = want.state(theta), b = fromLanes.state(theta);
               for (int i = 0; i < 4; ++i) {
@@ -417,7 +452,8 @@ TEST(Integrators, StepEndTestsOverLanesEqualTheOneRayTracersBitForBit) {
             const double hAbs = std::abs(one.h5);
             const dvec3 p(one.y5.p.y, one.y5.p.z, one.y5.p.w);
             ASSERT_TRUE(same(got.relativeConstraint, hAbs / (one.y5.p.x * one.y5.p.x)));
-            ASSERT_TRUE(same(got.scaledConstraint, hAbs / std::max(one.y5.p.x * one.y5.p.x, glm::dot(p, p))));
+            ASSERT_TRUE(same(got.scaledConstraint,
+                             hAbs / std::max(one.y5.p.x * one.y5.p.x, glm::dot(p, p))));
             if (!finite) continue;  // the tracer reads nothing else of a non-finite step
             ASSERT_EQ(got.captured, st.capturedBy(x1, x0) == 0);
             captured += got.captured;
@@ -435,9 +471,11 @@ TEST(Integrators, StepEndTestsOverLanesEqualTheOneRayTracersBitForBit) {
             const double dist = glm::length(rel);
             dvec3 toward;
             const double residual =
-                0.0 + std::abs(shared::straightTail(rel, d, term.mass, false, toward)) * 4.0 * std::abs(term.mass) / dist;
-            if (l == k % kKerrLanes && !(glm::dot(rel, d) < 0.5 * dist) && !(dist < 10.0 * std::abs(term.mass)) &&
-                !(dist < 2.0 * term.bodyRadius) && residual > 0 && std::isfinite(residual)) {
+                0.0 + std::abs(shared::straightTail(rel, d, term.mass, false, toward)) * 4.0 *
+                          std::abs(term.mass) / dist;
+            if (l == k % kKerrLanes && !(glm::dot(rel, d) < 0.5 * dist) &&
+                !(dist < 10.0 * std::abs(term.mass)) && !(dist < 2.0 * term.bodyRadius) &&
+                residual > 0 && std::isfinite(residual)) {
               const double above = std::nextafter(residual, kInfinity);
               ASSERT_FALSE(hasEscaped(st, x1, d, residual));
               ASSERT_TRUE(hasEscaped(st, x1, d, above));
@@ -449,8 +487,10 @@ TEST(Integrators, StepEndTestsOverLanesEqualTheOneRayTracersBitForBit) {
               ++pinned;
             }
             // Moving outward far out, yet more bending to come than the tolerance.
-            stayed += !got.escaped && glm::dot(x1 - term.center, v) > 0.6 * glm::length(x1 - term.center) * got.speed &&
-                      glm::length(x1 - term.center) > 20.0;
+            stayed +=
+                !got.escaped &&
+                glm::dot(x1 - term.center, v) > 0.6 * glm::length(x1 - term.center) * got.speed &&
+                glm::length(x1 - term.center) > 20.0;
           }
         }
       }
@@ -466,7 +506,10 @@ TEST(Integrators, StepEndTestsOverLanesEqualTheOneRayTracersBitForBit) {
 }
 
 TEST(PhotonOrbits, CircularOrbitsStayCircularForOneOrbit) {
-  struct Case { double spin; bool prograde; };
+  struct Case {
+    double spin;
+    bool prograde;
+  };
   for (const Case c : {Case{0.0, true}, Case{0.9, true}, Case{0.9, false}, Case{0.5, true}}) {
     std::vector<MassSpec> masses = {holeAtOrigin(1.0, c.spin)};
     KerrSchildSpacetime st(masses, true);
@@ -490,8 +533,8 @@ TEST(PhotonOrbits, CircularOrbitsStayCircularForOneOrbit) {
     }
     EXPECT_GE(std::abs(phi), 2 * M_PI) << "spin " << c.spin;
     EXPECT_LT(maxDev, 1e-6) << "spin " << c.spin << " prograde " << c.prograde;
-    std::printf("photon orbit a = %.1f %s: r = %.6f M, max |r - r_ph| over one orbit %.2e M\n", c.spin,
-                c.prograde ? "prograde" : "retrograde", r0, maxDev);
+    std::printf("photon orbit a = %.1f %s: r = %.6f M, max |r - r_ph| over one orbit %.2e M\n",
+                c.spin, c.prograde ? "prograde" : "retrograde", r0, maxDev);
     EXPECT_EQ(phi > 0, c.prograde) << "prograde photons circle counter-clockwise about +z";
   }
 }
@@ -504,7 +547,11 @@ TEST(PhotonOrbits, InstabilityGrowsAtTheLyapunovRate) {
   s.x.y *= 1.0 + 1e-9;
   {
     // Re-solve the tangential p_y for H = 0 (quadratic); take the root nearest the old one.
-    auto h = [&](double py) { GeodesicState t = s; t.p.z = py; return st.hamiltonian(t); };
+    auto h = [&](double py) {
+      GeodesicState t = s;
+      t.p.z = py;
+      return st.hamiltonian(t);
+    };
     const double p0 = s.p.z;
     const double c = h(p0), hp = h(p0 + 1), hm = h(p0 - 1);
     const double qa = 0.5 * (hp + hm) - c, qb = 0.5 * (hp - hm);
@@ -529,12 +576,16 @@ TEST(PhotonOrbits, InstabilityGrowsAtTheLyapunovRate) {
   double st_ = 0, sl = 0, stt = 0, stl = 0;
   const double n = static_cast<double>(ts.size());
   for (std::size_t i = 0; i < ts.size(); ++i) {
-    st_ += ts[i]; sl += logs[i]; stt += ts[i] * ts[i]; stl += ts[i] * logs[i];
+    st_ += ts[i];
+    sl += logs[i];
+    stt += ts[i] * ts[i];
+    stl += ts[i] * logs[i];
   }
   const double rate = (n * stl - st_ * sl) / (n * stt - st_ * st_);
   const double expected = 1.0 / (3.0 * std::sqrt(3.0));  // Cardoso et al. 2009
   EXPECT_NEAR(rate / expected, 1.0, 0.02);
-  std::printf("Lyapunov exponent: measured %.6f, analytic %.6f (ratio %.4f)\n", rate, expected, rate / expected);
+  std::printf("Lyapunov exponent: measured %.6f, analytic %.6f (ratio %.4f)\n", rate, expected,
+              rate / expected);
 }
 
 TEST(Conservation, CarterConstantAndConstraintAlongStronglyBentKerrRays) {
@@ -590,7 +641,8 @@ TEST(Limits, OneMassFarAwayEqualsFlat) {
 TEST(Fates, CapturedRayAndBudget) {
   std::vector<MassSpec> masses = {holeAtOrigin(1.0, 0.999)};
   KerrSchildSpacetime st(masses, true);
-  for (IntegratorKind m : {IntegratorKind::Euler, IntegratorKind::Rk4, IntegratorKind::Gl4, IntegratorKind::Dopri5}) {
+  for (IntegratorKind m :
+       {IntegratorKind::Euler, IntegratorKind::Rk4, IntegratorKind::Gl4, IntegratorKind::Dopri5}) {
     TraceOptions opt;
     opt.integrator.method = m;
     opt.integrator.step = 0.02;
@@ -614,7 +666,8 @@ TEST(Fates, CaptureOffTheAxisOfFastSpinningHoles) {
     for (double ux = -0.06; ux <= 0.06; ux += 0.02) {
       TraceOptions opt;
       opt.integrator.maxSteps = 6000;
-      const TraceResult r = traceGeodesic(st, backwardRayState(st, cam, glm::normalize(dvec3(ux, 0.0, 1.0))), opt);
+      const TraceResult r =
+          traceGeodesic(st, backwardRayState(st, cam, glm::normalize(dvec3(ux, 0.0, 1.0))), opt);
       ASSERT_NE(r.fate, Fate::BudgetExhausted) << "spin " << spin << " ux " << ux;
       ASSERT_NE(r.fate, Fate::NumericalFailure) << r.reason;
       captured += r.fate == Fate::Captured;
@@ -634,7 +687,8 @@ TEST(Tail, FirstOrderTailMatchesTheIntegratedRemainingBending) {
   KerrSchildSpacetime st(masses, false);
   NewtonianSpacetime nst(masses);
   for (double c : {0.95, 0.8, 0.5, 0.0, -0.5}) {
-    for (const Spacetime* s : {static_cast<const Spacetime*>(&st), static_cast<const Spacetime*>(&nst)}) {
+    for (const Spacetime* s :
+         {static_cast<const Spacetime*>(&st), static_cast<const Spacetime*>(&nst)}) {
       const dvec3 x(50.0, 0.0, 0.0);
       const dvec3 d(c, std::sqrt(1 - c * c), 0.0);
       const GeodesicState y0 = nullState(*s, x, d);
@@ -650,11 +704,12 @@ TEST(Tail, FirstOrderTailMatchesTheIntegratedRemainingBending) {
       const double predicted = remainingBending(*s, x, v0);
       const double b = 50.0 * std::sqrt(1 - c * c);
       std::printf("%s c = %5.2f: turned %.6e, first-order tail %.6e (ratio %.4f, M/b = %.3f)\n",
-                  s->isNewtonian() ? "newtonian" : "gr", c, turned, predicted, turned / predicted, 1.0 / b);
+                  s->isNewtonian() ? "newtonian" : "gr", c, turned, predicted, turned / predicted,
+                  1.0 / b);
       // Second order adds about (15 pi / 16)(M/b) relative (the weak-field series).
       EXPECT_NEAR(turned / predicted, 1.0, 3.5 / b + 1e-3)
-          << (s->isNewtonian() ? "newtonian" : "gr") << " c = " << c << " turned " << turned << " predicted "
-          << predicted;
+          << (s->isNewtonian() ? "newtonian" : "gr") << " c = " << c << " turned " << turned
+          << " predicted " << predicted;
     }
   }
 }
@@ -665,11 +720,14 @@ TEST(Fates, ACameraBetweenHorizonAndCaptureThresholdSeesOutward) {
   std::vector<MassSpec> masses = {holeAtOrigin(1.0)};
   KerrSchildSpacetime st(masses, false);
   TraceOptions opt;
-  const TraceResult out = traceGeodesic(st, rayFromPoint(st, dvec3(0, 0, -2.2), dvec3(0, 0, -1)), opt);
+  const TraceResult out =
+      traceGeodesic(st, rayFromPoint(st, dvec3(0, 0, -2.2), dvec3(0, 0, -1)), opt);
   EXPECT_EQ(out.fate, Fate::Escaped) << out.reason;
-  const TraceResult in = traceGeodesic(st, rayFromPoint(st, dvec3(0, 0, -2.2), dvec3(0, 0, 1)), opt);
+  const TraceResult in =
+      traceGeodesic(st, rayFromPoint(st, dvec3(0, 0, -2.2), dvec3(0, 0, 1)), opt);
   EXPECT_EQ(in.fate, Fate::Captured);
-  const TraceResult side = traceGeodesic(st, rayFromPoint(st, dvec3(0, 0, -2.2), dvec3(1, 0, 0)), opt);
+  const TraceResult side =
+      traceGeodesic(st, rayFromPoint(st, dvec3(0, 0, -2.2), dvec3(1, 0, 0)), opt);
   EXPECT_EQ(side.fate, Fate::Captured) << "tangential at r < 3M falls in";
 }
 
@@ -697,7 +755,8 @@ TEST(Fates, NewtonianCaptureIsReachedWithFixedSteps) {
   // it forever (each step a fraction of the gap) and end on the step budget instead.
   std::vector<MassSpec> masses = {holeAtOrigin(1.0)};
   NewtonianSpacetime st(masses);
-  for (IntegratorKind m : {IntegratorKind::Euler, IntegratorKind::Rk4, IntegratorKind::Gl4, IntegratorKind::Dopri5}) {
+  for (IntegratorKind m :
+       {IntegratorKind::Euler, IntegratorKind::Rk4, IntegratorKind::Gl4, IntegratorKind::Dopri5}) {
     TraceOptions opt;
     opt.integrator.method = m;
     opt.integrator.maxSteps = 2000;

@@ -47,14 +47,14 @@ TEST(CheckerBackground, SquareCentresHaveExactColours) {
   const auto bg = makeBackground(checkerSettings(), "scene.toml");
   const dvec3 red(1, 0, 0), blue(0, 0, 1);
   const double footprint = 1e-4;
-  EXPECT_EQ(bg->radiance(lonLat(5, 5), footprint), red);       // square (0, 0)
-  EXPECT_EQ(bg->radiance(lonLat(15, 5), footprint), blue);     // (1, 0)
-  EXPECT_EQ(bg->radiance(lonLat(-5, 5), footprint), blue);     // (-1, 0)
-  EXPECT_EQ(bg->radiance(lonLat(5, -5), footprint), blue);     // (0, -1)
-  EXPECT_EQ(bg->radiance(lonLat(-5, -5), footprint), red);     // (-1, -1)
-  EXPECT_EQ(bg->radiance(lonLat(175, 85), footprint), blue);   // (17, 8)
+  EXPECT_EQ(bg->radiance(lonLat(5, 5), footprint), red);        // square (0, 0)
+  EXPECT_EQ(bg->radiance(lonLat(15, 5), footprint), blue);      // (1, 0)
+  EXPECT_EQ(bg->radiance(lonLat(-5, 5), footprint), blue);      // (-1, 0)
+  EXPECT_EQ(bg->radiance(lonLat(5, -5), footprint), blue);      // (0, -1)
+  EXPECT_EQ(bg->radiance(lonLat(-5, -5), footprint), red);      // (-1, -1)
+  EXPECT_EQ(bg->radiance(lonLat(175, 85), footprint), blue);    // (17, 8)
   EXPECT_EQ(bg->radiance(lonLat(-175, -85), footprint), blue);  // (-18, -9)
-  EXPECT_EQ(bg->radiance({0, 0, 1}, 0), red);                  // +z: the corner at (0, 0)
+  EXPECT_EQ(bg->radiance({0, 0, 1}, 0), red);                   // +z: the corner at (0, 0)
   // Squares are exact: 0.01 degrees on either side of an edge.
   EXPECT_EQ(bg->radiance(lonLat(9.99, 5), 1e-6), red);
   EXPECT_EQ(bg->radiance(lonLat(10.01, 5), 1e-6), blue);
@@ -88,7 +88,8 @@ TEST(CheckerBackground, FilterMatchesASupersampledBox) {
       sum += bg->radiance(lonLat(l, t), 0);
     }
   }
-  expectNear(bg->radiance(lonLat(lon, lat), half * kDegree), sum / double(kSamples * kSamples), 2e-3);
+  expectNear(bg->radiance(lonLat(lon, lat), half * kDegree), sum / double(kSamples * kSamples),
+             2e-3);
 }
 
 TEST(CheckerBackground, IntensityMultiplies) {

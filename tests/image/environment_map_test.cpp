@@ -24,7 +24,8 @@ constexpr int kWidth = 64, kHeight = 32;
 dvec3 texelDirection(int i, int j, int width, int height) {
   const double longitude = 2 * kPi * (0.5 - (i + 0.5) / width);
   const double latitude = kPi * (0.5 - (j + 0.5) / height);
-  return {std::sin(longitude) * std::cos(latitude), std::sin(latitude), std::cos(longitude) * std::cos(latitude)};
+  return {std::sin(longitude) * std::cos(latitude), std::sin(latitude),
+          std::cos(longitude) * std::cos(latitude)};
 }
 
 void writeRgb(const std::filesystem::path& file, int width, int height, OIIO::TypeDesc type,
@@ -33,14 +34,15 @@ void writeRgb(const std::filesystem::path& file, int width, int height, OIIO::Ty
   for (int j = 0; j < height; ++j) {
     for (int i = 0; i < width; ++i) {
       const dvec3 c = colour(i, j);
-      for (int k = 0; k < 3; ++k) pixels[(static_cast<std::size_t>(j) * width + i) * 3 + k] = static_cast<float>(c[k]);
+      for (int k = 0; k < 3; ++k)
+        pixels[(static_cast<std::size_t>(j) * width + i) * 3 + k] = static_cast<float>(c[k]);
     }
   }
   auto out = OIIO::ImageOutput::create(file.string());
   ASSERT_TRUE(out);
   const OIIO::ImageSpec spec(width, height, 3, type);
-  ASSERT_TRUE(out->open(file.string(), spec) && out->write_image(OIIO::TypeDesc::FLOAT, pixels.data()) &&
-              out->close())
+  ASSERT_TRUE(out->open(file.string(), spec) &&
+              out->write_image(OIIO::TypeDesc::FLOAT, pixels.data()) && out->close())
       << out->geterror();
 }
 
@@ -66,7 +68,8 @@ TEST(EnvironmentMap, AxesLandOnTheDocumentedTexels) {
   const dvec3 axes[] = {{0, 0, 1}, {0, 0, -1}, {1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}};
   for (const dvec3& axis : axes) {
     const dvec3 seen = sky.radiance(axis, 0);
-    EXPECT_GT(glm::dot(glm::normalize(seen), axis), 0.998) << axis.x << " " << axis.y << " " << axis.z;
+    EXPECT_GT(glm::dot(glm::normalize(seen), axis), 0.998)
+        << axis.x << " " << axis.y << " " << axis.z;
   }
   // A lookup exactly at a texel centre returns that texel.
   for (const auto& [i, j] : {std::pair{16, 8}, {32, 16}, {47, 3}, {5, 30}, {63, 12}}) {
@@ -143,8 +146,9 @@ TEST(EnvironmentMap, CubeMapFacesAndOrientation) {
   const EnvironmentMap sky(file, 1.0, 0.0, "scene.toml");
   // Texels holding their own directions: every lookup sees (about) its own direction,
   // the same sky a latlong map of the same directions gives.
-  const dvec3 probes[] = {{0, 0, 1}, {0, 0, -1}, {1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0},
-                          {0.5, 0.5, 1}, {-0.7, 0.2, 0.1}, {0.3, -0.9, -0.4}, {1, 1, 1}};
+  const dvec3 probes[] = {{0, 0, 1},         {0, 0, -1}, {1, 0, 0},     {-1, 0, 0},
+                          {0, 1, 0},         {0, -1, 0}, {0.5, 0.5, 1}, {-0.7, 0.2, 0.1},
+                          {0.3, -0.9, -0.4}, {1, 1, 1}};
   for (const dvec3& p : probes) {
     const dvec3 d = glm::normalize(p);
     const dvec3 seen = sky.radiance(d, 0);
@@ -198,7 +202,8 @@ TEST(EnvironmentMap, ConcurrentLookupsAgreeWithSerialOnes) {
   std::vector<std::thread> threads;
   for (int t = 0; t < 4; ++t) {
     threads.emplace_back([&, t] {
-      for (int k = t; k < kLookups; k += 4) parallel[k] = sky.radiance(direction(k), 1e-3 * (k % 7));
+      for (int k = t; k < kLookups; k += 4)
+        parallel[k] = sky.radiance(direction(k), 1e-3 * (k % 7));
     });
   }
   for (auto& th : threads) th.join();
@@ -206,8 +211,10 @@ TEST(EnvironmentMap, ConcurrentLookupsAgreeWithSerialOnes) {
 }
 
 TEST(EnvironmentMap, BundledSkiesLoad) {
-  const std::filesystem::path skies = std::filesystem::path(BENDRAY_SOURCE_DIR) / "assets" / "skies";
-  if (!std::filesystem::is_directory(skies)) GTEST_SKIP() << "no assets/skies (run tools/fetch_assets.sh)";
+  const std::filesystem::path skies =
+      std::filesystem::path(BENDRAY_SOURCE_DIR) / "assets" / "skies";
+  if (!std::filesystem::is_directory(skies))
+    GTEST_SKIP() << "no assets/skies (run tools/fetch_assets.sh)";
   int loaded = 0;
   for (const auto& entry : std::filesystem::directory_iterator(skies)) {
     if (entry.path().extension() != ".exr") continue;
@@ -222,7 +229,8 @@ TEST(EnvironmentMap, BundledSkiesLoad) {
     const int width = in->spec().width, height = in->spec().height, channels = in->spec().nchannels;
     std::vector<float> pixels(static_cast<std::size_t>(width) * height * channels);
     ASSERT_TRUE(in->read_image(0, 0, 0, channels, OIIO::TypeDesc::FLOAT, pixels.data()));
-    for (const auto& [i, j] : {std::pair{width / 2, height / 2}, {width / 4, height / 3}, {7, 5}, {width - 3, 400}}) {
+    for (const auto& [i, j] :
+         {std::pair{width / 2, height / 2}, {width / 4, height / 3}, {7, 5}, {width - 3, 400}}) {
       const float* p = &pixels[(static_cast<std::size_t>(j) * width + i) * channels];
       const dvec3 texel(p[0], p[1], p[2]);
       const dvec3 seen = sky.radiance(texelDirection(i, j, width, height), 0);

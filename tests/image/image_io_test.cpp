@@ -8,11 +8,11 @@
 #include <OpenImageIO/imageio.h>
 #include <gtest/gtest.h>
 
+#include <unistd.h>
 #include <cmath>
 #include <fstream>
 #include <iterator>
 #include <limits>
-#include <unistd.h>
 
 namespace bendray {
 namespace {
@@ -92,7 +92,8 @@ TEST(ImageIo, ReadingAnExrWithoutAChannelNamesFileAndChannel) {
   spec.channelnames = {"R", "G", "B", "A"};
   const float pixels[16] = {};
   auto out = OIIO::ImageOutput::create(file.string());
-  ASSERT_TRUE(out->open(file.string(), spec) && out->write_image(OIIO::TypeDesc::FLOAT, pixels) && out->close());
+  ASSERT_TRUE(out->open(file.string(), spec) && out->write_image(OIIO::TypeDesc::FLOAT, pixels) &&
+              out->close());
   try {
     readFilm(file);
     FAIL() << "expected InputError";
@@ -129,7 +130,8 @@ TEST(ImageIo, PngHoldsToneMappedColour) {
     for (int i = 0; i < 4; ++i) {
       const dvec3 expected = toneMap(film.get(i, j).color, tone);
       for (int c = 0; c < 3; ++c) {
-        EXPECT_NEAR(pixels[(j * 4 + i) * 3 + c], expected[c], 0.5 / 255 + 1e-6) << i << "," << j << " c" << c;
+        EXPECT_NEAR(pixels[(j * 4 + i) * 3 + c], expected[c], 0.5 / 255 + 1e-6)
+            << i << "," << j << " c" << c;
       }
     }
   }
@@ -179,7 +181,8 @@ TEST(ImageIo, WritingIntoAReadOnlyDirectoryThrowsAndLeavesNoTemporary) {
       }
     }
     const std::string exr = fileBytes(dir / "film.exr"), png = fileBytes(dir / "film.png");
-    std::filesystem::permissions(dir.path(), std::filesystem::perms::owner_read | std::filesystem::perms::owner_exec);
+    std::filesystem::permissions(
+        dir.path(), std::filesystem::perms::owner_read | std::filesystem::perms::owner_exec);
     for (const std::string name : {"film.exr", "film.png", "new.exr"}) {
       try {
         writeFilm(makeFilm(), dir / name);
@@ -192,7 +195,8 @@ TEST(ImageIo, WritingIntoAReadOnlyDirectoryThrowsAndLeavesNoTemporary) {
     return 0;
   });
   std::filesystem::permissions(dir.path(), std::filesystem::perms::owner_all);
-  EXPECT_NE(status, test::kCannotDropPrivileges) << "could not run the test as an unprivileged user";
+  EXPECT_NE(status, test::kCannotDropPrivileges)
+      << "could not run the test as an unprivileged user";
   EXPECT_NE(status, 10) << "writing into a writable directory failed";
   EXPECT_NE(status, 11) << "writing into a read-only directory did not throw";
   EXPECT_NE(status, 12) << "a temporary or a new file was left in the read-only directory";

@@ -71,7 +71,8 @@ TEST(StarField, MagnitudesFollowTheEuclideanCountLaw) {
   for (double m : {3.5, 4.5, 5.5}) {
     int brighter = 0;
     for (const Star& s : field.stars()) brighter += s.magnitude < m;
-    EXPECT_NEAR(brighter / static_cast<double>(field.stars().size()), cumulative(m) / total, 0.01) << m;
+    EXPECT_NEAR(brighter / static_cast<double>(field.stars().size()), cumulative(m) / total, 0.01)
+        << m;
   }
   for (const Star& s : field.stars()) {
     ASSERT_GE(s.magnitude, StarField::kBrightestMagnitude);
@@ -98,7 +99,8 @@ TEST(StarField, OneSpotIntegratesToItsFlux) {
   star.tint = {1, 1, 1};
   const Frame frame = Frame::fromAxis(star.direction);
   for (double footprint : {0.0, 1e-3, 1e-2}) {
-    const double sigma = std::sqrt(StarField::kStarAngularSigma * StarField::kStarAngularSigma + footprint * footprint);
+    const double sigma = std::sqrt(StarField::kStarAngularSigma * StarField::kStarAngularSigma +
+                                   footprint * footprint);
     const double half = 6 * sigma;
     constexpr int kN = 200;
     const double h = 2 * half / kN;
@@ -115,7 +117,8 @@ TEST(StarField, OneSpotIntegratesToItsFlux) {
   }
   // A fixed angular size: the spot's half-maximum radius does not depend on anything else.
   const dvec3 atSigma = glm::normalize(star.direction + StarField::kStarAngularSigma * frame.e1);
-  EXPECT_NEAR(StarField::starRadiance(star, atSigma, 0).x / StarField::starRadiance(star, star.direction, 0).x,
+  EXPECT_NEAR(StarField::starRadiance(star, atSigma, 0).x /
+                  StarField::starRadiance(star, star.direction, 0).x,
               std::exp(-0.5), 1e-4);
 }
 
@@ -128,7 +131,8 @@ TEST(StarField, LookupFindsEveryStarInReach) {
   int checked = 0;
   for (int k = 0; k < 120; ++k) {
     // Near a random star, and near cube edges and corners where cells change faces.
-    dvec3 d = field.stars()[pick(rng)].direction + 1e-3 * dvec3(normal(rng), normal(rng), normal(rng));
+    dvec3 d =
+        field.stars()[pick(rng)].direction + 1e-3 * dvec3(normal(rng), normal(rng), normal(rng));
     if (k % 3 == 1) d = dvec3(1, 1, 0.2 * normal(rng));
     if (k % 3 == 2) d = dvec3(1, -1, 1) + 0.02 * dvec3(normal(rng), normal(rng), normal(rng));
     d = glm::normalize(d);
@@ -146,7 +150,9 @@ TEST(StarField, ConcurrentLookupsAgreeWithSerialOnes) {
   const StarField field(2.0);
   constexpr int kCount = 4000;
   const int stars = static_cast<int>(field.stars().size());
-  auto direction = [&](int k) { return glm::normalize(field.stars()[k % stars].direction + dvec3(1e-4 * (k % 5))); };
+  auto direction = [&](int k) {
+    return glm::normalize(field.stars()[k % stars].direction + dvec3(1e-4 * (k % 5)));
+  };
   auto footprint = [](int k) { return 1e-4 * (k % 11); };
   std::vector<dvec3> serial(kCount), parallel(kCount);
   for (int k = 0; k < kCount; ++k) serial[k] = field.radiance(direction(k), footprint(k));
@@ -193,9 +199,11 @@ double patchFlux(const Background& sky, const dvec3& centre, int n) {
 
 TEST(StarField, FluxOfAPatchIsTheSameAtAnyResolution) {
   const StarField field(3.0);
-  for (const dvec3& centre : {glm::normalize(dvec3(0.3, 0.2, 1)), glm::normalize(dvec3(-1, 0.9, -0.8))}) {
+  for (const dvec3& centre :
+       {glm::normalize(dvec3(0.3, 0.2, 1)), glm::normalize(dvec3(-1, 0.9, -0.8))}) {
     const double coarse = patchFlux(field, centre, 48);  // pixels of 0.5 degrees
-    const double fine = patchFlux(field, centre, 480);   // pixels of 0.05 degrees: footprints 10x apart
+    const double fine =
+        patchFlux(field, centre, 480);  // pixels of 0.05 degrees: footprints 10x apart
     // What the stars carry, weighted by the window at their centres.
     double stars = 0;
     for (const Star& s : field.stars()) stars += s.flux * window(s.direction, centre);

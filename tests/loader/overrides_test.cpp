@@ -72,7 +72,8 @@ TEST(Overrides, IndexedArrayOfTablesElement) {
 }
 
 TEST(Overrides, VectorComponent) {
-  const Scene s = parseScene("[camera]\nposition = [1, 2, -30]\n", "scene.toml", {"camera.position.1=5"});
+  const Scene s =
+      parseScene("[camera]\nposition = [1, 2, -30]\n", "scene.toml", {"camera.position.1=5"});
   EXPECT_EQ(s.camera.position, dvec3(1, 5, -30));
 }
 
@@ -108,7 +109,8 @@ TEST(Overrides, ThenValidation) {
   EXPECT_EQ(fov.file(), "--set");
   EXPECT_EQ(fov.line(), 0);
   EXPECT_EQ(fov.key(), "camera.fov");
-  EXPECT_NE(fov.detail().find("expected a number in (0, 180), found 200"), std::string::npos) << fov.what();
+  EXPECT_NE(fov.detail().find("expected a number in (0, 180), found 200"), std::string::npos)
+      << fov.what();
 
   // A bare word where a number belongs.
   const InputError word = expectInputError([] { withOverrides({"objects.0.radius=big"}); });
@@ -121,7 +123,8 @@ TEST(Overrides, ThenValidation) {
   EXPECT_EQ(device.key(), "vulkan.device");
 
   // Cross-key checks see overridden values too: the camera moved into the hole.
-  const InputError horizon = expectInputError([] { withOverrides({"camera.position=[0, 0, -1]"}); });
+  const InputError horizon =
+      expectInputError([] { withOverrides({"camera.position=[0, 0, -1]"}); });
   EXPECT_EQ(horizon.file(), "--set");
   EXPECT_EQ(horizon.key(), "camera.position");
   EXPECT_NE(horizon.detail().find("inside the horizon"), std::string::npos) << horizon.what();
@@ -145,7 +148,8 @@ TEST(Overrides, IndexOutOfRange) {
   const InputError e = expectInputError([] { withOverrides({"objects.5.radius=1"}); });
   EXPECT_EQ(e.file(), "--set");
   EXPECT_EQ(e.key(), "objects.5.radius");
-  EXPECT_NE(e.detail().find("index 5 out of range: 'objects' has 2 elements"), std::string::npos) << e.what();
+  EXPECT_NE(e.detail().find("index 5 out of range: 'objects' has 2 elements"), std::string::npos)
+      << e.what();
   const InputError none = expectInputError([] { withOverrides({"lights.0.position=[0, 1, 0]"}); });
   EXPECT_NE(none.detail().find("no array 'lights'"), std::string::npos) << none.what();
 }
@@ -154,12 +158,14 @@ TEST(Overrides, Malformed) {
   const InputError noEquals = expectInputError([] { withOverrides({"camera.fov"}); });
   EXPECT_EQ(noEquals.file(), "--set");
   EXPECT_EQ(noEquals.key(), "camera.fov");
-  EXPECT_NE(noEquals.detail().find("expected section.key=value"), std::string::npos) << noEquals.what();
+  EXPECT_NE(noEquals.detail().find("expected section.key=value"), std::string::npos)
+      << noEquals.what();
   const InputError emptyPart = expectInputError([] { withOverrides({"camera..fov=3"}); });
   EXPECT_NE(emptyPart.detail().find("no empty key parts"), std::string::npos) << emptyPart.what();
   const InputError intoValue = expectInputError([] { withOverrides({"render.width.x=3"}); });
   EXPECT_EQ(intoValue.key(), "render.width.x");
-  EXPECT_NE(intoValue.detail().find("'render.width' is integer 640, not a table"), std::string::npos)
+  EXPECT_NE(intoValue.detail().find("'render.width' is integer 640, not a table"),
+            std::string::npos)
       << intoValue.what();
   const InputError badIndex = expectInputError([] { withOverrides({"objects.first.radius=3"}); });
   EXPECT_NE(badIndex.detail().find("expected an element index, found 'first'"), std::string::npos)

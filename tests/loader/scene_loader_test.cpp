@@ -310,7 +310,8 @@ outer = 40
 
 TEST(SceneLoader, CameraHorizonUsesSpinOnlyInKerr) {
   // r+ = 2 at spin 0; r+ = 1 + sqrt(1 - 0.81) = 1.436 at spin 0.9.
-  const std::string hole = "[[spacetime.masses]]\nmass = 1\nspin = 0.9\n[camera]\nposition = [0, 0, -1.8]\n";
+  const std::string hole =
+      "[[spacetime.masses]]\nmass = 1\nspin = 0.9\n[camera]\nposition = [0, 0, -1.8]\n";
   EXPECT_NO_THROW(parseScene("[spacetime]\nmodel = \"kerr\"\n" + hole, "k.toml"));
   EXPECT_NO_THROW(parseScene("[spacetime]\nmodel = \"flat\"\n" + hole, "f.toml"));
   const InputError e = expectInputError([&] { parseScene(hole, "s.toml"); });
@@ -326,7 +327,8 @@ TEST(SceneLoader, NegativeMassOnlyWithNewtonian) {
 }
 
 TEST(SceneLoader, ObjectsWithoutMaterialsUseTheDefault) {
-  const Scene s = parseScene("[[objects]]\ntype = \"sphere\"\n[[objects]]\ntype = \"plane\"\n", "m.toml");
+  const Scene s =
+      parseScene("[[objects]]\ntype = \"sphere\"\n[[objects]]\ntype = \"plane\"\n", "m.toml");
   ASSERT_EQ(s.materials.size(), 1u);
   EXPECT_EQ(s.objects[0].material, 0);
   EXPECT_EQ(s.objects[1].material, 0);
@@ -337,7 +339,8 @@ TEST(SceneLoader, ObjectsWithoutMaterialsUseTheDefault) {
 TEST(SceneLoader, LoadSceneReadsFilesAndResolvesPathsAgainstTheirFolder) {
   TempDir dir;
   dir.write("sub/bunny.ply", "anything");
-  const auto file = dir.write("sub/scene.toml", "[[objects]]\ntype = \"mesh\"\npath = \"bunny.ply\"\n");
+  const auto file =
+      dir.write("sub/scene.toml", "[[objects]]\ntype = \"mesh\"\npath = \"bunny.ply\"\n");
   const Scene s = loadScene(file);
   EXPECT_EQ(s.objects[0].path, dir.path() / "sub/bunny.ply");
   EXPECT_EQ(s.file, file);
@@ -351,7 +354,8 @@ TEST(SceneLoader, TransformsFileErrorsNameThatFileAndLine) {
   TempDir dir;
   dir.write("m.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
   dir.write("t.txt", "# copies\n0 0 0 0 0 0 1\n1 2 3 4 5 6\n");
-  const std::string text = "[[objects]]\ntype = \"instances\"\npath = \"m.obj\"\ntransforms_file = \"t.txt\"\n";
+  const std::string text =
+      "[[objects]]\ntype = \"instances\"\npath = \"m.obj\"\ntransforms_file = \"t.txt\"\n";
   const InputError e = expectInputError([&] { parseScene(text, dir.path() / "s.toml"); });
   EXPECT_EQ(e.file(), (dir.path() / "t.txt").string());
   EXPECT_EQ(e.line(), 3);
@@ -394,21 +398,24 @@ const BadScene kBadScenes[] = {
     {"UnknownRenderKey", "[render]\nwidht = 3\n", 2, "render.widht", "unknown key in [render]"},
     {"SectionNotATable", "render = 3\n", 1, "render", "expected a table, found integer 3"},
     {"WidthZero", "[render]\nwidth = 0\n", 2, "render.width", "expected an integer >= 1, found 0"},
-    {"HeightFloat", "[render]\nheight = 2.5\n", 2, "render.height", "expected an integer, found float 2.5"},
+    {"HeightFloat", "[render]\nheight = 2.5\n", 2, "render.height",
+     "expected an integer, found float 2.5"},
     {"SamplesZero", "[render]\n\nsamples = 0\n", 3, "render.samples", ">= 1, found 0"},
     {"AccuracyString", "[render]\naccuracy = \"high\"\n", 2, "render.accuracy",
      "expected a number, found string \"high\""},
     {"SeedNegative", "[render]\nseed = -1\n", 2, "render.seed", ">= 0, found -1"},
     {"FilmTooLarge", "[render]\nwidth = 100000\nheight = 100000\n", 2, "render.width",
      "would need 560000000000 bytes"},
-    {"FovTooWide", "[camera]\nfov = 180\n", 2, "camera.fov", "expected a number in (0, 180), found 180"},
-    {"FovNan", "[camera]\nfov = nan\n", 2, "camera.fov", "expected a finite number, found float nan"},
+    {"FovTooWide", "[camera]\nfov = 180\n", 2, "camera.fov",
+     "expected a number in (0, 180), found 180"},
+    {"FovNan", "[camera]\nfov = nan\n", 2, "camera.fov",
+     "expected a finite number, found float nan"},
     {"PositionTwoComponents", "[camera]\nposition = [1, 2]\n", 2, "camera.position",
      "expected an array of 3 numbers, found an array of 2 elements"},
     {"PositionInfinite", "[camera]\nposition = [1,\n inf, 2]\n", 3, "camera.position", "finite"},
     {"UpZero", "[camera]\nup = [0, 0, 0]\n", 2, "camera.up", "nonzero vector"},
-    {"LookAtIsPosition", "[camera]\nposition = [1, 2, 3]\nlook_at = [1, 2, 3]\n", 3, "camera.look_at",
-     "different from position"},
+    {"LookAtIsPosition", "[camera]\nposition = [1, 2, 3]\nlook_at = [1, 2, 3]\n", 3,
+     "camera.look_at", "different from position"},
     {"UpAlongForward", "[camera]\nposition = [0, 0, -10]\nlook_at = [0, 0, 0]\nup = [0, 0, 2]\n", 4,
      "camera.up", "not parallel"},
     {"CameraInHorizon", "[camera]\nposition = [0, 0, -1.5]\n[[spacetime.masses]]\nmass = 1\n", 2,
@@ -433,87 +440,108 @@ const BadScene kBadScenes[] = {
     {"SpinOne", "[spacetime]\nmodel = \"kerr\"\n[[spacetime.masses]]\nspin = 1.0\n", 4,
      "spacetime.masses.0.spin", "in [0, 1), found 1"},
     {"MassZero", "[[spacetime.masses]]\nmass = 0\n", 2, "spacetime.masses.0.mass", "nonzero mass"},
-    {"NegativeMassNotNewtonian", "[[spacetime.masses]]\nposition = [0, 0, 9]\n\n[[spacetime.masses]]\nmass = -1\n",
-     5, "spacetime.masses.1.mass", "needs spacetime.model = \"newtonian\""},
-    {"AxisZero", "[[spacetime.masses]]\naxis = [0, 0, 0]\n", 2, "spacetime.masses.0.axis", "nonzero"},
-    {"MassUnknownKey", "[[spacetime.masses]]\nspn = 0.5\n", 2, "spacetime.masses.0.spn", "did you mean 'spin'"},
-    {"MassesNotTables", "[spacetime]\nmasses = 3\n", 2, "spacetime.masses", "expected an array of tables"},
-    {"MethodUnknown", "[integrator]\nmethod = \"rk45\"\n", 2, "integrator.method", "found string \"rk45\""},
+    {"NegativeMassNotNewtonian",
+     "[[spacetime.masses]]\nposition = [0, 0, 9]\n\n[[spacetime.masses]]\nmass = -1\n", 5,
+     "spacetime.masses.1.mass", "needs spacetime.model = \"newtonian\""},
+    {"AxisZero", "[[spacetime.masses]]\naxis = [0, 0, 0]\n", 2, "spacetime.masses.0.axis",
+     "nonzero"},
+    {"MassUnknownKey", "[[spacetime.masses]]\nspn = 0.5\n", 2, "spacetime.masses.0.spn",
+     "did you mean 'spin'"},
+    {"MassesNotTables", "[spacetime]\nmasses = 3\n", 2, "spacetime.masses",
+     "expected an array of tables"},
+    {"MethodUnknown", "[integrator]\nmethod = \"rk45\"\n", 2, "integrator.method",
+     "found string \"rk45\""},
     {"StepZero", "[integrator]\nstep = 0\n", 2, "integrator.step", "in (0, 1], found 0"},
     {"StepAboveOne", "[integrator]\nstep = 1.5\n", 2, "integrator.step", "in (0, 1], found 1.5"},
-    {"ToleranceOne", "[integrator]\ntolerance = 1\n", 2, "integrator.tolerance", "in (0, 1), found 1"},
+    {"ToleranceOne", "[integrator]\ntolerance = 1\n", 2, "integrator.tolerance",
+     "in (0, 1), found 1"},
     {"MaxStepsZero", "[integrator]\nmax_steps = 0\n", 2, "integrator.max_steps", ">= 1, found 0"},
-    {"EscapeToleranceNegative", "[integrator]\nescape_tolerance = -1e-7\n", 2, "integrator.escape_tolerance",
-     "in (0, 1)"},
-    {"BackgroundTypeUnknown", "[background]\ntype = \"sky\"\n", 2, "background.type", "\"checker\""},
-    {"BackgroundImageWithoutPath", "[background]\ntype = \"image\"\n", 1, "background.path", "needs a path"},
-    {"BackgroundImageMissing", "[background]\ntype = \"image\"\npath = \"nope.exr\"\n", 3, "background.path",
-     "background image not found"},
+    {"EscapeToleranceNegative", "[integrator]\nescape_tolerance = -1e-7\n", 2,
+     "integrator.escape_tolerance", "in (0, 1)"},
+    {"BackgroundTypeUnknown", "[background]\ntype = \"sky\"\n", 2, "background.type",
+     "\"checker\""},
+    {"BackgroundImageWithoutPath", "[background]\ntype = \"image\"\n", 1, "background.path",
+     "needs a path"},
+    {"BackgroundImageMissing", "[background]\ntype = \"image\"\npath = \"nope.exr\"\n", 3,
+     "background.path", "background image not found"},
     {"CheckerSizeNegative", "[background]\nsize = -10\n", 2, "background.size", "in (0, 180]"},
     {"BackgroundColorNegative", "[background]\ncolor = [0, -1, 0]\n", 2, "background.color",
      "expected components >= 0, found -1 as element 1"},
     {"VulkanPrecision", "[vulkan]\nprecision = \"fp16\"\n", 2, "vulkan.precision", "\"fp64\""},
     {"VulkanDevice", "[vulkan]\ndevice = -2\n", 2, "vulkan.device", "found -2"},
-    {"MaterialWithoutName", "[[materials]]\ntype = \"mirror\"\n", 1, "materials.0.name", "needs a name"},
-    {"MaterialDuplicate", "[[materials]]\nname = \"a\"\n[[materials]]\nname = \"a\"\n", 4, "materials.1.name",
-     "duplicate material name \"a\""},
-    {"DiffuseAlbedoAboveOne", "[[materials]]\nname = \"a\"\ncolor = [1.5, 0, 0]\n", 3, "materials.0.color",
-     "in [0, 1]"},
-    {"MaterialTypeUnknown", "[[materials]]\nname = \"a\"\ntype = \"glass\"\n", 3, "materials.0.type", "\"mirror\""},
-    {"LightIntensityNegative", "[[lights]]\nintensity = -5\n", 2, "lights.0.intensity", ">= 0, found -5"},
+    {"MaterialWithoutName", "[[materials]]\ntype = \"mirror\"\n", 1, "materials.0.name",
+     "needs a name"},
+    {"MaterialDuplicate", "[[materials]]\nname = \"a\"\n[[materials]]\nname = \"a\"\n", 4,
+     "materials.1.name", "duplicate material name \"a\""},
+    {"DiffuseAlbedoAboveOne", "[[materials]]\nname = \"a\"\ncolor = [1.5, 0, 0]\n", 3,
+     "materials.0.color", "in [0, 1]"},
+    {"MaterialTypeUnknown", "[[materials]]\nname = \"a\"\ntype = \"glass\"\n", 3,
+     "materials.0.type", "\"mirror\""},
+    {"LightIntensityNegative", "[[lights]]\nintensity = -5\n", 2, "lights.0.intensity",
+     ">= 0, found -5"},
     {"LightTypeUnknown", "[[lights]]\ntype = \"spot\"\n", 2, "lights.0.type", "\"point\""},
-    {"LightUnknownKey", "[[lights]]\ncolor = [1, 1, 1]\n", 2, "lights.0.color", "unknown key in [[lights]]"},
-    {"ObjectsNotAnArray", "objects = 3\n", 1, "objects", "expected an array of tables ([[objects]])"},
+    {"LightUnknownKey", "[[lights]]\ncolor = [1, 1, 1]\n", 2, "lights.0.color",
+     "unknown key in [[lights]]"},
+    {"ObjectsNotAnArray", "objects = 3\n", 1, "objects",
+     "expected an array of tables ([[objects]])"},
     {"ObjectWithoutType", "[[objects]]\nradius = 2\n", 1, "objects.0.type", "missing"},
     {"ObjectTypeNotString", "[[objects]]\ntype = 3\n", 2, "objects.0.type", "found integer 3"},
     {"ObjectTypeUnknown", "[[objects]]\ntype = \"cube\"\n", 2, "objects.0.type", "\"sphere\""},
-    {"SphereHasNoNormal", "[[objects]]\ntype = \"sphere\"\nnormal = [0, 1, 0]\n", 3, "objects.0.normal",
-     "unknown key in a sphere object"},
-    {"UnknownMaterial", "[[materials]]\nname = \"white\"\n[[objects]]\ntype = \"plane\"\nmaterial = \"red\"\n", 5,
+    {"SphereHasNoNormal", "[[objects]]\ntype = \"sphere\"\nnormal = [0, 1, 0]\n", 3,
+     "objects.0.normal", "unknown key in a sphere object"},
+    {"UnknownMaterial",
+     "[[materials]]\nname = \"white\"\n[[objects]]\ntype = \"plane\"\nmaterial = \"red\"\n", 5,
      "objects.0.material", "unknown material \"red\"; the scene defines \"white\""},
     {"SphereRadiusNegative", "[[objects]]\ntype = \"sphere\"\nradius = -1\n", 3, "objects.0.radius",
      "> 0, found -1"},
-    {"SphereTooCompact", "[[objects]]\ntype = \"sphere\"\ncenter = [0, 0, 10]\nradius = 1\nmass = 0.5\n", 5,
+    {"SphereTooCompact",
+     "[[objects]]\ntype = \"sphere\"\ncenter = [0, 0, 10]\nradius = 1\nmass = 0.5\n", 5,
      "objects.0.mass", "radius > 2 * mass"},
     {"SphereMassNegative", "[[objects]]\ntype = \"sphere\"\ncenter = [0, 0, 10]\nmass = -0.1\n", 4,
      "objects.0.mass", ">= 0"},
     {"DiskWithoutMasses", "[[objects]]\ntype = \"disk\"\n", 1, "objects.0.around", "has none"},
     {"DiskAroundOutOfRange", "[[spacetime.masses]]\n[[objects]]\ntype = \"disk\"\naround = 1\n", 4,
      "objects.0.around", "in [0, 0], found 1"},
-    {"DiskInnerAboveOuter", "[[spacetime.masses]]\n[[objects]]\ntype = \"disk\"\ninner = 8\nouter = 7\n", 4,
+    {"DiskInnerAboveOuter",
+     "[[spacetime.masses]]\n[[objects]]\ntype = \"disk\"\ninner = 8\nouter = 7\n", 4,
      "objects.0.inner", "inner < outer"},
     {"DiskInnerNegative", "[[spacetime.masses]]\n[[objects]]\ntype = \"disk\"\ninner = -1\n", 4,
      "objects.0.inner", ">= 0, found -1"},
     {"DiskOuterInsideIsco", "[[spacetime.masses]]\n[[objects]]\ntype = \"disk\"\nouter = 5\n", 4,
      "objects.0.outer", "prograde ISCO"},
-    {"DiskShapeUnknown", "[[spacetime.masses]]\n[[objects]]\ntype = \"disk\"\nshape = \"thick\"\n", 4,
-     "objects.0.shape", "\"sdf\""},
+    {"DiskShapeUnknown", "[[spacetime.masses]]\n[[objects]]\ntype = \"disk\"\nshape = \"thick\"\n",
+     4, "objects.0.shape", "\"sdf\""},
     {"DiskThicknessZero", "[[spacetime.masses]]\n[[objects]]\ntype = \"disk\"\nthickness = 0\n", 4,
      "objects.0.thickness", "> 0"},
-    {"PlaneNormalZero", "[[objects]]\ntype = \"plane\"\nnormal = [0, 0, 0]\n", 3, "objects.0.normal", "nonzero"},
+    {"PlaneNormalZero", "[[objects]]\ntype = \"plane\"\nnormal = [0, 0, 0]\n", 3,
+     "objects.0.normal", "nonzero"},
     {"MeshWithoutPath", "[[objects]]\ntype = \"mesh\"\n", 1, "objects.0.path", "needs the path"},
     {"MeshFileMissing", "[[objects]]\ntype = \"mesh\"\npath = \"nope.obj\"\n", 3, "objects.0.path",
      "mesh file not found"},
-    {"MeshPathEmpty", "[[objects]]\ntype = \"mesh\"\npath = \"\"\n", 3, "objects.0.path", "empty string"},
-    {"MeshScaleZero", "[[objects]]\ntype = \"mesh\"\npath = \"tri.obj\"\nscale = 0\n", 4, "objects.0.scale",
-     "> 0, found 0"},
-    {"MeshScaleVectorNegative", "[[objects]]\ntype = \"mesh\"\npath = \"tri.obj\"\nscale = [1, -1, 1]\n", 4,
-     "objects.0.scale", "> 0"},
+    {"MeshPathEmpty", "[[objects]]\ntype = \"mesh\"\npath = \"\"\n", 3, "objects.0.path",
+     "empty string"},
+    {"MeshScaleZero", "[[objects]]\ntype = \"mesh\"\npath = \"tri.obj\"\nscale = 0\n", 4,
+     "objects.0.scale", "> 0, found 0"},
+    {"MeshScaleVectorNegative",
+     "[[objects]]\ntype = \"mesh\"\npath = \"tri.obj\"\nscale = [1, -1, 1]\n", 4, "objects.0.scale",
+     "> 0"},
     {"MeshScaleUnderflows", "[[objects]]\ntype = \"mesh\"\npath = \"tri.obj\"\nscale = 1e-120\n", 4,
      "objects.0.scale", "singular in double precision"},
     {"InstanceScaleUnderflows",
-     "[[objects]]\ntype = \"instances\"\npath = \"tri.obj\"\ntransforms = [{ scale = [1, 1e-200, 1e-200] }]\n", 4,
-     "objects.0.transforms.0.scale", "singular in double precision"},
+     "[[objects]]\ntype = \"instances\"\npath = \"tri.obj\"\ntransforms = [{ scale = [1, 1e-200, 1e-200] }]\n",
+     4, "objects.0.transforms.0.scale", "singular in double precision"},
     {"MeshRotateString", "[[objects]]\ntype = \"mesh\"\npath = \"tri.obj\"\nrotate = \"x\"\n", 4,
      "objects.0.rotate", "expected an array of 3 numbers, found string \"x\""},
     {"InstancesWithoutTransforms", "[[objects]]\ntype = \"instances\"\npath = \"tri.obj\"\n", 1,
      "objects.0.transforms", "needs transforms"},
     {"InstancesTransformUnknownKey",
-     "[[objects]]\ntype = \"instances\"\npath = \"tri.obj\"\ntransforms = [{ translat = [1, 0, 0] }]\n", 4,
-     "objects.0.transforms.0.translat", "did you mean 'translate'"},
-    {"InstancesFileMissing", "[[objects]]\ntype = \"instances\"\npath = \"tri.obj\"\ntransforms_file = \"t.txt\"\n",
-     4, "objects.0.transforms_file", "transforms file not found"},
-    {"SecondObjectLine", "[[objects]]\ntype = \"plane\"\n\n[[objects]]\ntype = \"sphere\"\ncenter = [0, 0, 9]\nradius = \"big\"\n",
+     "[[objects]]\ntype = \"instances\"\npath = \"tri.obj\"\ntransforms = [{ translat = [1, 0, 0] }]\n",
+     4, "objects.0.transforms.0.translat", "did you mean 'translate'"},
+    {"InstancesFileMissing",
+     "[[objects]]\ntype = \"instances\"\npath = \"tri.obj\"\ntransforms_file = \"t.txt\"\n", 4,
+     "objects.0.transforms_file", "transforms file not found"},
+    {"SecondObjectLine",
+     "[[objects]]\ntype = \"plane\"\n\n[[objects]]\ntype = \"sphere\"\ncenter = [0, 0, 9]\nradius = \"big\"\n",
      7, "objects.1.radius", "expected a number, found string \"big\""},
 };
 
@@ -541,13 +569,16 @@ TEST_P(BadSceneTest, NamesFileLineKeyAndProblem) {
   EXPECT_NE(e.detail().find(bad.message), std::string::npos)
       << "message \"" << e.detail() << "\" lacks \"" << bad.message << "\"";
   // The formatted message leads with the place, so a user can jump to it.
-  EXPECT_EQ(std::string(e.what()).rfind(file.string() + (bad.line > 0 ? ":" + std::to_string(bad.line) : ""), 0),
+  EXPECT_EQ(std::string(e.what()).rfind(
+                file.string() + (bad.line > 0 ? ":" + std::to_string(bad.line) : ""), 0),
             0u)
       << e.what();
 }
 
 INSTANTIATE_TEST_SUITE_P(Scenes, BadSceneTest, ::testing::ValuesIn(kBadScenes),
-                         [](const ::testing::TestParamInfo<BadScene>& param) { return std::string(param.param.name); });
+                         [](const ::testing::TestParamInfo<BadScene>& param) {
+                           return std::string(param.param.name);
+                         });
 
 TEST(BadScenes, AtLeastThirty) { EXPECT_GE(std::size(kBadScenes), 30u); }
 

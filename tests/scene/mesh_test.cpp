@@ -204,10 +204,11 @@ TEST(Mesh, StlBinaryDropsNanTriangle) {
 
 TEST(Mesh, Off) {
   TempDir dir;
-  const TriangleMesh mesh = loadMesh(dir.write("cube.off",
-                                               "OFF\n8 6 0\n"
-                                               "0 0 0\n1 0 0\n1 1 0\n0 1 0\n0 0 1\n1 0 1\n1 1 1\n0 1 1\n"
-                                               "4 0 3 2 1\n4 4 5 6 7\n4 0 1 5 4\n4 3 7 6 2\n4 0 4 7 3\n4 1 2 6 5\n"));
+  const TriangleMesh mesh =
+      loadMesh(dir.write("cube.off",
+                         "OFF\n8 6 0\n"
+                         "0 0 0\n1 0 0\n1 1 0\n0 1 0\n0 0 1\n1 0 1\n1 1 1\n0 1 1\n"
+                         "4 0 3 2 1\n4 4 5 6 7\n4 0 1 5 4\n4 3 7 6 2\n4 0 4 7 3\n4 1 2 6 5\n"));
   EXPECT_EQ(mesh.triangles.size(), 12u);
   EXPECT_TRUE(mesh.normals.empty());
   expectBounds(mesh, vec3(0), vec3(1));
@@ -295,7 +296,8 @@ TEST(Mesh, CorruptFile) {
   const InputError e = expectInputError([&] { loadMesh(truncated); });
   EXPECT_EQ(e.file(), truncated.string());
 
-  const auto garbage = dir.write("garbage.glb", std::string("\x01\x02\x03 not a mesh at all \xff\xfe"));
+  const auto garbage =
+      dir.write("garbage.glb", std::string("\x01\x02\x03 not a mesh at all \xff\xfe"));
   const InputError g = expectInputError([&] { loadMesh(garbage); });
   EXPECT_EQ(g.file(), garbage.string());
   EXPECT_NE(g.detail().find("cannot read"), std::string::npos) << g.what();

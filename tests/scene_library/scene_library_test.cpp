@@ -6,6 +6,8 @@
 
 #include <OpenImageIO/imageio.h>
 
+#include <sys/wait.h>
+#include <unistd.h>
 #include <array>
 #include <cmath>
 #include <cstdio>
@@ -15,8 +17,6 @@
 #include <regex>
 #include <sstream>
 #include <string>
-#include <sys/wait.h>
-#include <unistd.h>
 #include <vector>
 
 namespace fs = std::filesystem;
@@ -28,7 +28,7 @@ const std::string kBinary = BENDRAY_BINARY;
 
 struct RunResult {
   int exitCode = -1;
-  std::string output; // stdout and stderr together
+  std::string output;  // stdout and stderr together
 };
 
 std::string quote(const std::string& s) {
@@ -60,7 +60,7 @@ RunResult run(const std::string& args) {
 struct Exr {
   int width = 0, height = 0;
   std::vector<std::string> names;
-  std::vector<float> data; // width * height * names.size()
+  std::vector<float> data;  // width * height * names.size()
   std::optional<int> channel(const std::string& name) const {
     for (size_t c = 0; c < names.size(); ++c) {
       if (names[c] == name) return static_cast<int>(c);
@@ -79,12 +79,14 @@ std::optional<Exr> readExr(const fs::path& path) {
   e.height = spec.height;
   e.names = spec.channelnames;
   e.data.resize(size_t(e.width) * e.height * e.names.size());
-  if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, e.data.data())) return std::nullopt;
+  if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, e.data.data()))
+    return std::nullopt;
   return e;
 }
 
 fs::path scratchDir() {
-  const fs::path dir = fs::temp_directory_path() / ("bendray_scene_library_" + std::to_string(getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("bendray_scene_library_" + std::to_string(getpid()));
   fs::create_directories(dir);
   return dir;
 }
@@ -115,13 +117,16 @@ std::vector<std::string> missingFiles(const fs::path& scene) {
     if (!std::regex_search(line, m, key)) continue;
     fs::path p = m[2].str();
     if (p.is_relative()) p = scene.parent_path() / p;
-    if (!fs::exists(p)) missing.push_back(fs::relative(p.lexically_normal(), kSourceDir).generic_string());
+    if (!fs::exists(p))
+      missing.push_back(fs::relative(p.lexically_normal(), kSourceDir).generic_string());
   }
   return missing;
 }
 
 // The failure demonstrations (paper figures 8 and 9, crude twins): fate 4 is their point.
-bool isFailureDemonstration(const std::string& rel) { return rel.find("_crude") != std::string::npos; }
+bool isFailureDemonstration(const std::string& rel) {
+  return rel.find("_crude") != std::string::npos;
+}
 
 std::string testName(const testing::TestParamInfo<std::string>& info) {
   std::string s = info.param;
@@ -174,7 +179,8 @@ void renderTiny(const std::string& rel, const std::string& backend) {
   const FateCount f = countFates(*exr);
   EXPECT_EQ(f.total, 24 * 16);
   if (!isFailureDemonstration(rel)) {
-    EXPECT_EQ(f.failed, 0) << rel << " (" << backend << "): " << f.failed << " numerical-failure pixels";
+    EXPECT_EQ(f.failed, 0) << rel << " (" << backend << "): " << f.failed
+                           << " numerical-failure pixels";
   }
   fs::remove(out);
 }
@@ -237,7 +243,8 @@ TEST(SceneLibrary, InstanceSceneHasAThousandCopies) {
 std::optional<Exr> renderValidation(const std::string& name, const std::string& extra = "") {
   const fs::path scene = kSourceDir / "scenes/validation" / (name + ".toml");
   const fs::path out = scratchDir() / (name + ".exr");
-  const RunResult r = run("render " + quote(scene.string()) + " --quiet -o " + quote(out.string()) + " " + extra);
+  const RunResult r =
+      run("render " + quote(scene.string()) + " --quiet -o " + quote(out.string()) + " " + extra);
   EXPECT_EQ(r.exitCode, 0) << r.output;
   auto e = readExr(out);
   fs::remove(out);
@@ -262,7 +269,7 @@ TEST(ValidationScenes, SchwarzschildShadowAtTwentyM) {
     }
   const double r0 = 20.0, M = 1.0;
   const double alpha = std::asin(3.0 * std::sqrt(3.0) * M * std::sqrt(1.0 - 2.0 * M / r0) / r0);
-  const double expected = std::tan(alpha) / std::tan(deg(20.0)) * 128.0; // 89.44 px
+  const double expected = std::tan(alpha) / std::tan(deg(20.0)) * 128.0;  // 89.44 px
   const double measured = std::sqrt(captured / kPi);
   EXPECT_NEAR(expected, 89.44, 0.01);
   EXPECT_NEAR(measured, expected, 0.5) << captured << " captured pixels";
@@ -286,13 +293,14 @@ TEST(ValidationScenes, WeakFieldEinsteinRing) {
   ASSERT_GT(sumW, 0.0) << "no pixel sees the source";
   const double measured = sumWr / sumW;
   const double M = 1, DL = 5000, DLS = 5000, DS = 10000;
-  const double thetaE = std::sqrt(4 * M * DLS / (DL * DS)); // 0.02 rad
+  const double thetaE = std::sqrt(4 * M * DLS / (DL * DS));  // 0.02 rad
   const double pxPerTan = 128.0 / std::tan(deg(3.0));
-  const double expected = std::tan(thetaE) * pxPerTan; // 48.9 px
+  const double expected = std::tan(thetaE) * pxPerTan;  // 48.9 px
   EXPECT_GE(expected, 10.0);
   // The weak-field formula to 3%; with the next order of the deflection,
   // 4M/b + 15 pi M^2 / (4 b^2), solved for the ring (beta = 0), to 1%.
-  EXPECT_NEAR(measured, expected, 0.03 * expected) << "ring pixels r in [" << rMin << ", " << rMax << "]";
+  EXPECT_NEAR(measured, expected, 0.03 * expected)
+      << "ring pixels r in [" << rMin << ", " << rMax << "]";
   double theta = thetaE;
   for (int k = 0; k < 50; ++k) {
     const double b = DL * theta;
@@ -314,8 +322,8 @@ TEST(ValidationScenes, KerrShadowFlattenedOnTheLeft) {
   const double rPro = 2 * (1 + std::cos(2.0 / 3.0 * std::acos(-a)));
   const double rRetro = 2 * (1 + std::cos(2.0 / 3.0 * std::acos(a)));
   const double pxPerTan = 128.0 / std::tan(deg(1.0));
-  const double leftExpected = std::tan(xi(rPro) / r0) * pxPerTan;     // 41.7 px
-  const double rightExpected = std::tan(-xi(rRetro) / r0) * pxPerTan; // 100.2 px
+  const double leftExpected = std::tan(xi(rPro) / r0) * pxPerTan;      // 41.7 px
+  const double rightExpected = std::tan(-xi(rRetro) / r0) * pxPerTan;  // 100.2 px
   for (int j : {127, 128}) {
     int left = 0, right = 0;
     for (int i = 0; i < 128; ++i) left += std::lround(e->at(fate, i, j)) == 1;
@@ -331,7 +339,9 @@ std::optional<std::array<double, 3>> jsonVector(const std::string& json, const s
                                                 const std::string& after = "") {
   size_t from = after.empty() ? 0 : json.find("\"" + after + "\"");
   if (from == std::string::npos) return std::nullopt;
-  const std::regex re("\"" + key + "\"\\s*:\\s*\\[\\s*([-+0-9.eE]+)\\s*,\\s*([-+0-9.eE]+)\\s*,\\s*([-+0-9.eE]+)\\s*\\]");
+  const std::regex re(
+      "\"" + key +
+      "\"\\s*:\\s*\\[\\s*([-+0-9.eE]+)\\s*,\\s*([-+0-9.eE]+)\\s*,\\s*([-+0-9.eE]+)\\s*\\]");
   std::smatch m;
   const std::string tail = json.substr(from);
   if (!std::regex_search(tail, m, re)) return std::nullopt;
@@ -369,14 +379,16 @@ TEST(ValidationScenes, FlatSpaceHitPositions) {
   };
   EXPECT_NEAR(cases[1].expected[2], 5.27735, 1e-4);
   for (const auto& c : cases) {
-    const RunResult r = run("trace " + quote(scene.string()) + " --pixel " + std::to_string(c.i) + "," +
-                            std::to_string(c.j) + " --json");
+    const RunResult r = run("trace " + quote(scene.string()) + " --pixel " + std::to_string(c.i) +
+                            "," + std::to_string(c.j) + " --json");
     ASSERT_EQ(r.exitCode, 0) << r.output;
     const auto p = jsonVector(r.output, "point", "hit");
-    ASSERT_TRUE(p.has_value()) << "no hit.point for pixel " << c.i << "," << c.j << ":\n" << r.output;
+    ASSERT_TRUE(p.has_value()) << "no hit.point for pixel " << c.i << "," << c.j << ":\n"
+                               << r.output;
     for (int k = 0; k < 3; ++k)
-      EXPECT_NEAR((*p)[k], c.expected[k], 1e-6) << "pixel " << c.i << "," << c.j << " component " << k;
+      EXPECT_NEAR((*p)[k], c.expected[k], 1e-6)
+          << "pixel " << c.i << "," << c.j << " component " << k;
   }
 }
 
-} // namespace
+}  // namespace

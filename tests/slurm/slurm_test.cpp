@@ -30,25 +30,32 @@ class Slurm : public ::testing::Test {
     cluster_ = fs::temp_directory_path() / ("bendray_slurm_" + std::to_string(::getpid()));
     fs::remove_all(cluster_);
     fs::create_directories(cluster_);
-    const RunResult r = shell("bash " + std::string(BENDRAY_SOURCE_DIR) + "/tests/slurm/cluster.sh start " + cluster_.string());
+    const RunResult r = shell("bash " + std::string(BENDRAY_SOURCE_DIR) +
+                              "/tests/slurm/cluster.sh start " + cluster_.string());
     started_ = r.status == 0;
     startLog_ = r.output;
     ::setenv("SLURM_CONF", (cluster_ / "slurm.conf").c_str(), 1);
-    const std::string path = std::string(std::getenv("PATH") ? std::getenv("PATH") : "/usr/bin:/bin") + ":/usr/sbin:/sbin";
+    const std::string path =
+        std::string(std::getenv("PATH") ? std::getenv("PATH") : "/usr/bin:/bin") +
+        ":/usr/sbin:/sbin";
     ::setenv("PATH", path.c_str(), 1);
   }
   static void TearDownTestSuite() {
-    shell("bash " + std::string(BENDRAY_SOURCE_DIR) + "/tests/slurm/cluster.sh stop " + cluster_.string());
+    shell("bash " + std::string(BENDRAY_SOURCE_DIR) + "/tests/slurm/cluster.sh stop " +
+          cluster_.string());
     fs::remove_all(cluster_);
   }
   void SetUp() override {
-    ASSERT_TRUE(started_) << "the Slurm cluster did not start (tools/setup.sh installs slurm-wlm and munge):\n"
-                          << startLog_;
+    ASSERT_TRUE(started_)
+        << "the Slurm cluster did not start (tools/setup.sh installs slurm-wlm and munge):\n"
+        << startLog_;
     dir_ = cluster_ / ::testing::UnitTest::GetInstance()->current_test_info()->name();
     fs::create_directories(dir_);
   }
 
-  static std::string bendray(const std::string& args) { return std::string(BENDRAY_BINARY) + " " + args; }
+  static std::string bendray(const std::string& args) {
+    return std::string(BENDRAY_BINARY) + " " + args;
+  }
   static std::string demo() { return std::string(BENDRAY_SOURCE_DIR) + "/scenes/demo.toml"; }
 
   // The last submission of a job folder: its array and merge job ids.
@@ -67,7 +74,8 @@ class Slurm : public ::testing::Test {
       std::this_thread::sleep_for(std::chrono::milliseconds(250));
     }
     const RunResult q = shell("squeue -a -j " + jobs);
-    const RunResult logs = shell("bash " + std::string(BENDRAY_SOURCE_DIR) + "/tests/slurm/cluster.sh logs " + cluster_.string());
+    const RunResult logs = shell("bash " + std::string(BENDRAY_SOURCE_DIR) +
+                                 "/tests/slurm/cluster.sh logs " + cluster_.string());
     FAIL() << "jobs " << jobs << " still queued after 90 s:\n" << q.output << logs.output;
   }
 
@@ -95,26 +103,32 @@ class Slurm : public ::testing::Test {
 
 TEST_F(Slurm, FourTilesAndThreeFramesMergeIntoTheSingleProcessRendersBitForBit) {
   const std::string size = " --width 48 --height 26";
-  ASSERT_EQ(shell(bendray("render " + demo() + size + " -q -o " + (dir_ / "one.exr").string())).status, 0);
+  ASSERT_EQ(
+      shell(bendray("render " + demo() + size + " -q -o " + (dir_ / "one.exr").string())).status,
+      0);
   const fs::path path = dir_ / "path.toml";
-  std::ofstream(path) << "fps = 2\n[[keyframes]]\ntime = 0\nposition = [0, 3, -30]\nlook_at = [0, 0, 0]\n"
-                         "[[keyframes]]\ntime = 0.5\nposition = [2, 4, -28]\nlook_at = [0, 0, 0]\n"
-                         "[[keyframes]]\ntime = 1\nposition = [3, 3, -26]\nlook_at = [1, 0, 0]\n";
-  ASSERT_EQ(shell(bendray("render " + demo() + size + " -q --path " + path.string() + " -o " + (dir_ / "single").string()))
+  std::ofstream(path)
+      << "fps = 2\n[[keyframes]]\ntime = 0\nposition = [0, 3, -30]\nlook_at = [0, 0, 0]\n"
+         "[[keyframes]]\ntime = 0.5\nposition = [2, 4, -28]\nlook_at = [0, 0, 0]\n"
+         "[[keyframes]]\ntime = 1\nposition = [3, 3, -26]\nlook_at = [1, 0, 0]\n";
+  ASSERT_EQ(shell(bendray("render " + demo() + size + " -q --path " + path.string() + " -o " +
+                          (dir_ / "single").string()))
                 .status,
             0);
 
-  const RunResult tiles = shell(bendray("slurm render " + demo() + size + " --tiles 4 --cpus-per-task 1 -o " +
-                                        (dir_ / "merged.exr").string()));
+  const RunResult tiles =
+      shell(bendray("slurm render " + demo() + size + " --tiles 4 --cpus-per-task 1 -o " +
+                    (dir_ / "merged.exr").string()));
   ASSERT_EQ(tiles.status, 0) << tiles.output;
-  const RunResult frames = shell(bendray("slurm render " + demo() + size + " --path " + path.string() + " -o " +
-                                         (dir_ / "frames").string()));
+  const RunResult frames = shell(bendray("slurm render " + demo() + size + " --path " +
+                                         path.string() + " -o " + (dir_ / "frames").string()));
   ASSERT_EQ(frames.status, 0) << frames.output;
   const auto [tileArray, tileMerge] = lastSubmission(dir_ / "merged.slurm");
   const auto [frameArray, frameMerge] = lastSubmission(dir_ / "frames" / "slurm");
   waitFor(tileArray + "," + tileMerge + "," + frameArray + "," + frameMerge);
 
-  ASSERT_TRUE(fs::exists(dir_ / "merged.exr")) << bytesOf(dir_ / "merged.slurm" / "logs" / ("merge-" + tileMerge + ".log"));
+  ASSERT_TRUE(fs::exists(dir_ / "merged.exr"))
+      << bytesOf(dir_ / "merged.slurm" / "logs" / ("merge-" + tileMerge + ".log"));
   expectSameFilm(dir_ / "one.exr", dir_ / "merged.exr");
   for (int f = 0; f < 3; ++f) {
     const std::string name = "frame-000" + std::to_string(f) + ".exr";
@@ -122,18 +136,23 @@ TEST_F(Slurm, FourTilesAndThreeFramesMergeIntoTheSingleProcessRendersBitForBit) 
     expectSameFilm(dir_ / "single" / name, dir_ / "frames" / name);
   }
   EXPECT_FALSE(fs::exists(dir_ / "frames" / "frame-0003.exr"));
-  const std::string frameLog = bytesOf(dir_ / "frames" / "slurm" / "logs" / ("merge-" + frameMerge + ".log"));
+  const std::string frameLog =
+      bytesOf(dir_ / "frames" / "slurm" / "logs" / ("merge-" + frameMerge + ".log"));
   EXPECT_NE(frameLog.find("3 frames complete"), std::string::npos) << frameLog;
   // Each task got the threads Slurm gave it.
-  EXPECT_NE(bytesOf(dir_ / "merged.slurm" / "array.sh").find("--threads \"$threads\""), std::string::npos);
+  EXPECT_NE(bytesOf(dir_ / "merged.slurm" / "array.sh").find("--threads \"$threads\""),
+            std::string::npos);
 }
 
 TEST_F(Slurm, AKilledTaskIsNamedByTheMergeAndRunningTheCommandAgainCompletesIt) {
   const std::string size = " --width 40 --height 20";
-  ASSERT_EQ(shell(bendray("render " + demo() + size + " -q -o " + (dir_ / "one.exr").string())).status, 0);
+  ASSERT_EQ(
+      shell(bendray("render " + demo() + size + " -q -o " + (dir_ / "one.exr").string())).status,
+      0);
   const fs::path out = dir_ / "k.exr";
   // Held at submission so that task 2 is killed before it can run.
-  const std::string submit = bendray("slurm render " + demo() + size + " --tiles 4 -o " + out.string() + " --sbatch=--hold");
+  const std::string submit = bendray("slurm render " + demo() + size + " --tiles 4 -o " +
+                                     out.string() + " --sbatch=--hold");
   const RunResult first = shell(submit);
   ASSERT_EQ(first.status, 0) << first.output;
   const auto [array, merge] = lastSubmission(dir_ / "k.slurm");
@@ -141,10 +160,12 @@ TEST_F(Slurm, AKilledTaskIsNamedByTheMergeAndRunningTheCommandAgainCompletesIt) 
   ASSERT_EQ(shell("scontrol release " + array + " && scontrol release " + merge).status, 0);
   waitFor(array + "," + merge);
   EXPECT_FALSE(fs::exists(out)) << "the merge ran although a task was killed";
-  const RunResult named = shell(bendray("merge --manifest " + (dir_ / "k.slurm" / "job.json").string()));
+  const RunResult named =
+      shell(bendray("merge --manifest " + (dir_ / "k.slurm" / "job.json").string()));
   EXPECT_EQ(named.status, 2);
   EXPECT_NE(named.output.find("1 of 4 tiles missing"), std::string::npos) << named.output;
-  EXPECT_NE(named.output.find("tile 2/4 (Slurm task " + array + "_2"), std::string::npos) << named.output;
+  EXPECT_NE(named.output.find("tile 2/4 (Slurm task " + array + "_2"), std::string::npos)
+      << named.output;
   EXPECT_FALSE(fs::exists(out));
 
   const RunResult again = shell(submit);

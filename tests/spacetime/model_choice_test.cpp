@@ -1,8 +1,8 @@
 // spacetime.model = "auto": the per-mass decisions and the integrator settings they imply
 // (src/spacetime/model_choice.h, docs/accuracy.md). Rendering checks are in
 // tests/analysis/auto_accuracy_test.cpp.
-#include "loader/scene_loader.h"
 #include "spacetime/model_choice.h"
+#include "loader/scene_loader.h"
 
 #include <gtest/gtest.h>
 
@@ -13,9 +13,9 @@
 namespace bendray {
 namespace {
 
-
 // Camera at the origin looking along +z, 64x36, fov 40; `masses` and `extra` appended.
-Scene sceneWith(const std::string& model, const std::string& masses, const std::string& extra = "") {
+Scene sceneWith(const std::string& model, const std::string& masses,
+                const std::string& extra = "") {
   const std::string text = R"(
 [render]
 width = 64
@@ -26,7 +26,8 @@ look_at = [0, 0, 1]
 up = [0, 1, 0]
 fov = 40
 [spacetime]
-model = ")" + model + "\"\n" + masses + extra;
+model = ")" + model + "\"\n" +
+                           masses + extra;
   return parseScene(text, "auto_test.toml");
 }
 
@@ -121,7 +122,8 @@ TEST(ModelChoice, DistantKerrHoleLosesItsSpinAVisibleOneKeepsIt) {
 }
 
 TEST(ModelChoice, DroppingAMassKeepsDiskLinksAndNeverDropsADisksMass) {
-  const std::string masses = mass("[-30000, 0, 0]", 1e-3) + mass("[0, 0, 40000]", 1e-3) + mass("[30000, 0, 0]", 1);
+  const std::string masses =
+      mass("[-30000, 0, 0]", 1e-3) + mass("[0, 0, 40000]", 1e-3) + mass("[30000, 0, 0]", 1);
   const std::string extra = R"(
 [[materials]]
 name = "hot"
@@ -171,8 +173,9 @@ TEST(ModelChoice, IntegratorDefaultsAreFilledFromTheTargetExplicitValuesWin) {
     const IntegratorSettings& i = c.integrator.settings;
     EXPECT_TRUE(c.integrator.toleranceChosen);
     EXPECT_EQ(i.method, IntegratorKind::Dopri5);
-    const double expected = std::pow(kIntegrationShare * accuracy * pixelAngle() / kToleranceErrorScale,
-                                     1 / kToleranceErrorPower);
+    const double expected =
+        std::pow(kIntegrationShare * accuracy * pixelAngle() / kToleranceErrorScale,
+                 1 / kToleranceErrorPower);
     EXPECT_NEAR(i.tolerance, expected, 1e-12 * expected);
     EXPECT_LT(i.tolerance, previous);
     previous = i.tolerance;
@@ -181,15 +184,18 @@ TEST(ModelChoice, IntegratorDefaultsAreFilledFromTheTargetExplicitValuesWin) {
     // Segment tolerance: the target's footprint at the hole's distance, 30.
     EXPECT_NEAR(i.segmentTolerance, c.target * 30, 1e-12);
     // Budget: four times the worst ray's fitted steps, at least 1000.
-    EXPECT_EQ(i.maxSteps, std::max(1000, static_cast<int>(std::ceil(kBudgetSafety * kBudgetScale *
-                                                                     std::pow(i.tolerance, -kBudgetPower)))));
+    EXPECT_EQ(i.maxSteps,
+              std::max(1000, static_cast<int>(std::ceil(kBudgetSafety * kBudgetScale *
+                                                        std::pow(i.tolerance, -kBudgetPower)))));
   }
   // Values the scene sets (other than the built-in defaults) are kept.
-  Scene explicitSettings = sceneWith("auto", mass("[0, 0, 30]", 1), "[integrator]\ntolerance = 1e-9\nmax_steps = 5000\n");
+  Scene explicitSettings = sceneWith("auto", mass("[0, 0, 30]", 1),
+                                     "[integrator]\ntolerance = 1e-9\nmax_steps = 5000\n");
   const IntegratorSettings i = applyAutoChoice(explicitSettings).integrator;
   EXPECT_EQ(i.tolerance, 1e-9);
   EXPECT_EQ(i.maxSteps, 5000);
-  Scene rk4 = sceneWith("auto", mass("[0, 0, 30]", 1), "[integrator]\nmethod = \"rk4\"\nstep = 0.1\n");
+  Scene rk4 =
+      sceneWith("auto", mass("[0, 0, 30]", 1), "[integrator]\nmethod = \"rk4\"\nstep = 0.1\n");
   const IntegratorSettings j = applyAutoChoice(rk4).integrator;
   EXPECT_EQ(j.method, IntegratorKind::Rk4);
   EXPECT_EQ(j.step, 0.1);
@@ -200,7 +206,8 @@ TEST(ModelChoice, IntegratorDefaultsAreFilledFromTheTargetExplicitValuesWin) {
 
 TEST(ModelChoice, ExplainNamesEveryDecision) {
   const std::string text = explainChoice(
-      chooseAuto(sceneWith("auto", mass("[0, 0, 30]", 1, 0.9) + mass("[2000, 0, 0]", 1, 0.9) + mass("[0, 30000, 0]", 1e-3))));
+      chooseAuto(sceneWith("auto", mass("[0, 0, 30]", 1, 0.9) + mass("[2000, 0, 0]", 1, 0.9) +
+                                       mass("[0, 30000, 0]", 1e-3))));
   EXPECT_NE(text.find("model: auto -> kerr"), std::string::npos) << text;
   EXPECT_NE(text.find("-> kerr (in view"), std::string::npos) << text;
   EXPECT_NE(text.find("-> schwarzschild ("), std::string::npos) << text;

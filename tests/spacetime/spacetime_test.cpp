@@ -1,10 +1,10 @@
 // Spacetime tests: analytic vs automatic derivatives, limits, tetrads.
+#include "core/error.h"
 #include "physics_helpers.h"
 #include "spacetime/kerr_schild_lanes.h"
 #include "spacetime/metric_spacetime.h"
 #include "spacetime/observer.h"
 #include "spacetime/orbits.h"
-#include "core/error.h"
 
 #include <gtest/gtest.h>
 
@@ -76,13 +76,16 @@ TEST(Spacetime, KerrRightHandSideMatchesAutomaticDifferentiationCloseToTheHole) 
     const Frame frame = Frame::fromAxis(masses[0].axis);
     const double rPlus = 1.0 + std::sqrt(1.0 - spin * spin);
     for (int k = 0; k < 300; ++k) {
-      // Boyer-Lindquist-like r in (r+ + 0.05, 3), polar angle near the plane, the axis, or anywhere.
+      // Boyer-Lindquist-like r in (r+ + 0.05, 3), polar angle near the plane, the axis, or
+      // anywhere.
       const double r = rPlus + 0.05 + (3.0 - rPlus - 0.05) * unit(rng);
-      const double cosTheta = k % 3 == 0 ? 1e-3 * u(rng) : k % 3 == 1 ? std::copysign(1 - 1e-3 * unit(rng), u(rng)) : u(rng);
+      const double cosTheta = k % 3 == 0   ? 1e-3 * u(rng)
+                              : k % 3 == 1 ? std::copysign(1 - 1e-3 * unit(rng), u(rng))
+                                           : u(rng);
       const double sinTheta = std::sqrt(1 - cosTheta * cosTheta), phi = 3.2 * u(rng);
       const double a = spin;
-      const dvec3 local(std::sqrt(r * r + a * a) * sinTheta * std::cos(phi), std::sqrt(r * r + a * a) * sinTheta * std::sin(phi),
-                        r * cosTheta);
+      const dvec3 local(std::sqrt(r * r + a * a) * sinTheta * std::cos(phi),
+                        std::sqrt(r * r + a * a) * sinTheta * std::sin(phi), r * cosTheta);
       GeodesicState s;
       s.x = dvec4(u(rng), frame.toWorld(local));
       s.p = dvec4(-1.0 + 0.2 * u(rng), 3 * u(rng), 3 * u(rng), 3 * u(rng));
@@ -100,7 +103,8 @@ TEST(Spacetime, KerrSchildHamiltonianFromTheRightHandSideEqualsTheHamiltonian) {
   // (KerrSchildSpacetime::derivatives with the Hamiltonian): the same derivatives bit for
   // bit, and H equal to hamiltonian() to rounding, for one hole and two.
   std::mt19937 rng(5);
-  std::vector<MassSpec> two = {holeAtOrigin(1.0, 0.9, glm::normalize(dvec3(0.1, 1, 0.2))), holeAtOrigin(0.5, 0.0)};
+  std::vector<MassSpec> two = {holeAtOrigin(1.0, 0.9, glm::normalize(dvec3(0.1, 1, 0.2))),
+                               holeAtOrigin(0.5, 0.0)};
   two[1].position = dvec3(8, -3, 1);
   for (const std::vector<MassSpec>& masses : {std::vector<MassSpec>{two[0]}, two}) {
     for (bool withSpin : {true, false}) {
@@ -123,11 +127,11 @@ TEST(Spacetime, KerrSchildHamiltonianFromTheRightHandSideEqualsTheHamiltonian) {
 
 namespace bendray {
 // kerr_lanes_baseline.cpp: the same source built for the baseline target alone.
-void kerrSchildDerivativesLanesBaseline(const KerrSchildSpacetime& st, const GeodesicLanes& s, GeodesicLanes& ds,
-                                        LaneScalars& hamiltonian);
+void kerrSchildDerivativesLanesBaseline(const KerrSchildSpacetime& st, const GeodesicLanes& s,
+                                        GeodesicLanes& ds, LaneScalars& hamiltonian);
 // kerr_lanes_avx2.cpp: the same source built for AVX2 alone.
-void kerrSchildDerivativesLanesAvx2(const KerrSchildSpacetime& st, const GeodesicLanes& s, GeodesicLanes& ds,
-                                    LaneScalars& hamiltonian);
+void kerrSchildDerivativesLanesAvx2(const KerrSchildSpacetime& st, const GeodesicLanes& s,
+                                    GeodesicLanes& ds, LaneScalars& hamiltonian);
 }  // namespace bendray
 
 TEST(Spacetime, KerrRightHandSideOverLanesEqualsTheOneRayRightHandSideBitForBit) {
@@ -138,15 +142,19 @@ TEST(Spacetime, KerrRightHandSideOverLanesEqualsTheOneRayRightHandSideBitForBit)
   // neighbours (the same ray in every lane). The clone the dispatcher picks here (AVX-512
   // or AVX2 where the CPU has them), the AVX2 build (where the CPU has AVX2) and the
   // baseline build are checked.
-  using Lanes = void (*)(const KerrSchildSpacetime&, const GeodesicLanes&, GeodesicLanes&, LaneScalars&);
-  std::vector<std::pair<Lanes, const char*>> builds = {{&kerrSchildDerivativesLanes, "dispatched clone"},
-                                                       {&kerrSchildDerivativesLanesBaseline, "baseline build"}};
-  if (__builtin_cpu_supports("avx2")) builds.emplace_back(&kerrSchildDerivativesLanesAvx2, "AVX2 build");
+  using Lanes =
+      void (*)(const KerrSchildSpacetime&, const GeodesicLanes&, GeodesicLanes&, LaneScalars&);
+  std::vector<std::pair<Lanes, const char*>> builds = {
+      {&kerrSchildDerivativesLanes, "dispatched clone"},
+      {&kerrSchildDerivativesLanesBaseline, "baseline build"}};
+  if (__builtin_cpu_supports("avx2"))
+    builds.emplace_back(&kerrSchildDerivativesLanesAvx2, "AVX2 build");
   for (const auto& [lanesRhs, build] : builds) {
     SCOPED_TRACE(build);
     std::mt19937 rng(17);
     for (const double spin : {0.9, 0.999, 0.0}) {
-      const std::vector<MassSpec> hole = {holeAtOrigin(1.0, spin, glm::normalize(dvec3(0.1, 1, 0.2)))};
+      const std::vector<MassSpec> hole = {
+          holeAtOrigin(1.0, spin, glm::normalize(dvec3(0.1, 1, 0.2)))};
       const KerrSchildSpacetime st(hole, spin > 0);
       ASSERT_TRUE(kerrLanesSupported(st));
       const double rPlus = 1.0 + std::sqrt(1.0 - spin * spin);
@@ -168,8 +176,10 @@ TEST(Spacetime, KerrRightHandSideOverLanesEqualsTheOneRayRightHandSideBitForBit)
           double hOne = 0;
           st.derivatives(one[l], d, hOne);
           const GeodesicState lane = out.lane(l);
-          ASSERT_EQ(std::memcmp(&lane, &d, sizeof d), 0) << "spin " << spin << " sample " << k << " lane " << l;
-          ASSERT_EQ(std::memcmp(&h.v[l], &hOne, sizeof hOne), 0) << "spin " << spin << " sample " << k << " lane " << l;
+          ASSERT_EQ(std::memcmp(&lane, &d, sizeof d), 0)
+              << "spin " << spin << " sample " << k << " lane " << l;
+          ASSERT_EQ(std::memcmp(&h.v[l], &hOne, sizeof hOne), 0)
+              << "spin " << spin << " sample " << k << " lane " << l;
           const GeodesicState first = out.lane(0), copy = sameOut.lane(l);
           ASSERT_EQ(std::memcmp(&first, &copy, sizeof d), 0) << "lane " << l;
         }
@@ -230,7 +240,8 @@ TEST(Spacetime, IscoCartesianRadiusLiesOnTheIsco) {
     const double mass = 1.5;
     KerrSchildSpacetime st({holeAtOrigin(mass, spin, dvec3(0, 1, 0))}, true);
     const double rho = iscoCartesianRadius(mass, spin, true);
-    for (const dvec3 p : {dvec3(rho, 0, 0), dvec3(0, 0, rho), rho * glm::normalize(dvec3(1, 0, -1))})
+    for (const dvec3 p :
+         {dvec3(rho, 0, 0), dvec3(0, 0, rho), rho * glm::normalize(dvec3(1, 0, -1))})
       EXPECT_NEAR(st.massRadius(0, p), iscoRadius(mass, spin, true), 1e-12) << spin;
     if (spin > 0) {
       EXPECT_GT(rho, iscoRadius(mass, spin, true) + 1e-3) << spin;
@@ -242,7 +253,8 @@ TEST(Observer, StaticTetradIsOrthonormal) {
   for (double spin : {0.0, 0.9}) {
     std::vector<MassSpec> masses = {holeAtOrigin(1.0, spin, dvec3(0, 1, 0))};
     KerrSchildSpacetime st(masses, true);
-    const Tetrad t = observerTetrad(st, dvec3(1.0, 2.0, -7.0), dvec3(-0.1, -0.2, 1.0), dvec3(0, 1, 0));
+    const Tetrad t =
+        observerTetrad(st, dvec3(1.0, 2.0, -7.0), dvec3(-0.1, -0.2, 1.0), dvec3(0, 1, 0));
     EXPECT_EQ(t.kind, ObserverKind::Static);
     const dvec4 e[4] = {t.u, t.right, t.up, t.forward};
     for (int a = 0; a < 4; ++a)
@@ -264,7 +276,8 @@ TEST(Observer, ZamoInsideErgoregionAndErrorInsideHorizon) {
   EXPECT_EQ(t.kind, ObserverKind::Zamo);
   const GeodesicState s = backwardRayState(st, t, dvec3(0, 0, 1));
   EXPECT_LT(st.relativeConstraint(s), 1e-12);
-  EXPECT_THROW(observerTetrad(st, dvec3(1.2, 0.0, 0.0), dvec3(-1, 0, 0), dvec3(0, 0, 1)), RuntimeError);
+  EXPECT_THROW(observerTetrad(st, dvec3(1.2, 0.0, 0.0), dvec3(-1, 0, 0), dvec3(0, 0, 1)),
+               RuntimeError);
 }
 
 TEST(Observer, RayMomentumIsNullWithUnitLocalEnergy) {

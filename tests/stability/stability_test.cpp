@@ -168,8 +168,9 @@ struct Regime {
   const char* toml;
 };
 const Regime kRegimes[] = {
-    {"photon_sphere", kSchwarzschild15}, {"newtonian", kNewtonian},     {"kerr_pole_on", kKerrPoleOn},
-    {"kerr_edge_on", kKerrEdgeOn},       {"near_horizon", kNearHorizon}, {"ergoregion_zamo", kErgoregion},
+    {"photon_sphere", kSchwarzschild15}, {"newtonian", kNewtonian},
+    {"kerr_pole_on", kKerrPoleOn},       {"kerr_edge_on", kKerrEdgeOn},
+    {"near_horizon", kNearHorizon},      {"ergoregion_zamo", kErgoregion},
     {"close_masses", kCloseMasses},      {"skim_geometry", kSkimGeometry},
 };
 
@@ -190,7 +191,9 @@ Film renderText(const std::string& toml, const std::vector<std::string>& overrid
   return renderer.render(opt, stats);
 }
 
-int fateAt(const Film& f, int i, int j) { return static_cast<int>(std::lround(f.at(Aov::Fate, i, j))); }
+int fateAt(const Film& f, int i, int j) {
+  return static_cast<int>(std::lround(f.at(Aov::Fate, i, j)));
+}
 
 // Every AOV finite and every fate one of 0-4, with id -1 exactly when nothing was hit.
 void expectWellFormed(const Film& f, const std::string& what) {
@@ -200,7 +203,8 @@ void expectWellFormed(const Film& f, const std::string& what) {
   for (int j = 0; j < f.height(); ++j)
     for (int i = 0; i < f.width(); ++i) {
       const int fate = fateAt(f, i, j);
-      badFate += fate < 0 || fate >= kFateCount || f.at(Aov::Fate, i, j) != static_cast<float>(fate);
+      badFate +=
+          fate < 0 || fate >= kFateCount || f.at(Aov::Fate, i, j) != static_cast<float>(fate);
       badId += (fate == 2) != (f.at(Aov::Id, i, j) >= 0);
     }
   EXPECT_EQ(nonFinite, 0) << what << ": non-finite AOV values";
@@ -226,7 +230,8 @@ TEST(Budgets, TinyStepBudgetFinishesFastWithAFateForEveryPixel) {
       const auto t0 = std::chrono::steady_clock::now();
       RenderStats stats;
       const Film f = renderText(r.toml, overrides, 16, 9, &stats);
-      const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      const double seconds =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       const std::string what = std::string(r.name) + " " + method;
       expectWellFormed(f, what);
       EXPECT_LT(seconds, 2.0) << what;
@@ -261,7 +266,8 @@ TEST(NoNaN, EveryRegimeAndMethodGivesFiniteAovs) {
 // its first step (|H|/max(p_t^2,|p|^2) > 1e-2), so every pixel is fate 4 (magenta), never
 // a plausible but wrong colour. Measured: all pixels.
 TEST(FailureRegimes, HugeFixedStepsNearThePhotonSphereAreNumericalFailures) {
-  const Film f = renderText(kSchwarzschild15, {"integrator.method=rk4", "integrator.step=1"}, 15, 9);
+  const Film f =
+      renderText(kSchwarzschild15, {"integrator.method=rk4", "integrator.step=1"}, 15, 9);
   int failures = 0;
   for (float v : f.plane(Aov::Fate)) failures += static_cast<int>(v) == 4;
   EXPECT_EQ(failures, 15 * 9);
@@ -273,9 +279,11 @@ TEST(FailureRegimes, HugeFixedStepsNearThePhotonSphereAreNumericalFailures) {
 TEST(FailureRegimes, WrongFatesOfLargeFixedStepsAreFlagged) {
   const int w = 31, h = 17;
   for (const Regime& r : kRegimes) {
-    const Film ref = renderText(r.toml, {"integrator.tolerance=1e-11", "integrator.max_steps=200000"}, w, h);
+    const Film ref =
+        renderText(r.toml, {"integrator.tolerance=1e-11", "integrator.max_steps=200000"}, w, h);
     for (const char* method : {"euler", "rk4", "gl4"}) {
-      const Film f = renderText(r.toml, {std::string("integrator.method=") + method, "integrator.step=0.5"}, w, h);
+      const Film f = renderText(
+          r.toml, {std::string("integrator.method=") + method, "integrator.step=0.5"}, w, h);
       int differs = 0, flagged = 0;
       for (int j = 0; j < h; ++j)
         for (int i = 0; i < w; ++i) {
@@ -302,10 +310,8 @@ TEST(KerrAxis, RaysAlongAndNearTheAxisAreCapturedOrEscapeCleanly) {
     // captured ray grows with |p|^2 near the horizon, docs/physics.md, so it is not
     // checked here: measured 2.3e-4 dopri5, 1.0 gl4, 12.9 rk4.)
     const int centre = fateAt(f, n / 2, n / 2);
-    if (std::string(method) == "euler")
-      EXPECT_TRUE(centre == 1 || centre == 4) << centre;
-    else
-      EXPECT_EQ(centre, 1) << method << ": the on-axis ray falls into the hole";
+    if (std::string(method) == "euler") EXPECT_TRUE(centre == 1 || centre == 4) << centre;
+    else EXPECT_EQ(centre, 1) << method << ": the on-axis ray falls into the hole";
   }
   const Film f = renderText(kKerrPoleOn, {}, n, n);
   float worst = 0;
@@ -324,7 +330,8 @@ TEST(KerrAxis, RaysAlongAndNearTheAxisAreCapturedOrEscapeCleanly) {
 // finite end state, and the inward one captured.
 TEST(KerrAxis, ExactlyOnAxisRaysStayFinite) {
   Scene scene = parseScene(kKerrPoleOn, "stability.toml", withSize({}, 8, 8));
-  for (IntegratorKind m : {IntegratorKind::Euler, IntegratorKind::Rk4, IntegratorKind::Gl4, IntegratorKind::Dopri5}) {
+  for (IntegratorKind m :
+       {IntegratorKind::Euler, IntegratorKind::Rk4, IntegratorKind::Gl4, IntegratorKind::Dopri5}) {
     scene.integrator.method = m;
     CpuRenderer renderer(scene);
     const TraceResult in = renderer.traceFrom(dvec3(0, 20, 0), dvec3(0, -1, 0), false);
@@ -333,8 +340,7 @@ TEST(KerrAxis, ExactlyOnAxisRaysStayFinite) {
     // wrong escape.
     if (m == IntegratorKind::Euler)
       EXPECT_TRUE(in.fate == Fate::Captured || in.fate == Fate::NumericalFailure) << in.reason;
-    else
-      EXPECT_EQ(static_cast<int>(in.fate), 1) << static_cast<int>(m) << " " << in.reason;
+    else EXPECT_EQ(static_cast<int>(in.fate), 1) << static_cast<int>(m) << " " << in.reason;
     EXPECT_EQ(static_cast<int>(out.fate), 0) << static_cast<int>(m) << " " << out.reason;
     for (const TraceResult* t : {&in, &out}) {
       for (int k = 0; k < 4; ++k) {
@@ -352,7 +358,8 @@ TEST(KerrAxis, ExactlyOnAxisRaysStayFinite) {
 // never runs out of budget, and keeps the constraint below 1e-6 outside captured pixels.
 TEST(SafeDefaults, Dopri5IsHealthyInEveryRegime) {
   for (const Regime& r : kRegimes) {
-    const Film f = renderText(r.toml, {"integrator.method=dopri5", "integrator.tolerance=1e-8"}, 31, 17);
+    const Film f =
+        renderText(r.toml, {"integrator.method=dopri5", "integrator.tolerance=1e-8"}, 31, 17);
     expectWellFormed(f, r.name);
     int bad = 0;
     float worst = 0;
@@ -375,8 +382,8 @@ TEST(SafeDefaults, Dopri5IsHealthyOnTheShippedScenes) {
     if (e.path().extension() == ".toml") files.push_back(e.path());
   ASSERT_GE(files.size(), 3u);
   for (const fs::path& file : files) {
-    const Scene scene = loadScene(file, {"render.width=48", "render.height=27", "integrator.method=dopri5",
-                                         "integrator.tolerance=1e-8"});
+    const Scene scene = loadScene(file, {"render.width=48", "render.height=27",
+                                         "integrator.method=dopri5", "integrator.tolerance=1e-8"});
     CpuRenderer renderer(scene);
     RenderOptions opt;
     opt.quiet = true;

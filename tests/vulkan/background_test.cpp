@@ -1,8 +1,8 @@
 // The GPU's backgrounds (star field, equirectangular sky) against the CPU's.
+#include "../scene/scene_test_util.h"
 #include "loader/scene_loader.h"
 #include "vulkan/vulkan_renderer.h"
 #include "vulkan_test_util.h"
-#include "../scene/scene_test_util.h"
 
 #include <OpenImageIO/imageio.h>
 #include <gtest/gtest.h>
@@ -97,8 +97,8 @@ TEST(GpuBackground, ImageSkyMatchesTheCpu) {
         worst = std::max(worst, std::abs(a.color[k] - b.color[k]) / a.color[k]);
       }
     }
-  std::printf("image sky: %d escaped pixels, relative radiance difference mean %.2e, worst %.2e\n", escaped,
-              sumDiff / sumRef, worst);
+  std::printf("image sky: %d escaped pixels, relative radiance difference mean %.2e, worst %.2e\n",
+              escaped, sumDiff / sumRef, worst);
   ASSERT_GT(escaped, reference.width() * reference.height() / 2);
   EXPECT_LE(sumDiff / sumRef, 1e-3);  // 1.4e-5 on lavapipe
   EXPECT_LE(worst, 0.02);             // 1.6e-3

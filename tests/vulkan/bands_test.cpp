@@ -16,7 +16,8 @@ using test::validated;
 // no band can reach, is one dispatch; the image is the same bit for bit.
 TEST(GpuBands, LaterFramesStartFromTheLastFramesTiming) {
   REQUIRE_DEVICE();
-  const Scene scene = loadScene(scenePath("kerr_disk.toml"), {"render.width=40", "render.height=48"});
+  const Scene scene =
+      loadScene(scenePath("kerr_disk.toml"), {"render.width=40", "render.height=48"});
   VulkanOptions o = validated();
   o.firstBandPixels = 1;  // one row, rounded up to a workgroup's 8
   o.bandGrowth = 2;
@@ -29,7 +30,8 @@ TEST(GpuBands, LaterFramesStartFromTheLastFramesTiming) {
   EXPECT_EQ(first.steps, second.steps);
   for (int j = 0; j < a.height(); ++j)
     for (int i = 0; i < a.width(); ++i)
-      for (Aov aov : {Aov::Fate, Aov::Id, Aov::Steps, Aov::R, Aov::G, Aov::B, Aov::EscapeX, Aov::HitX})
+      for (Aov aov :
+           {Aov::Fate, Aov::Id, Aov::Steps, Aov::R, Aov::G, Aov::B, Aov::EscapeX, Aov::HitX})
         ASSERT_EQ(a.at(aov, i, j), b.at(aov, i, j)) << i << "," << j;
   EXPECT_EQ(second.validationErrors + second.validationWarnings, 0);
 }

@@ -2,9 +2,9 @@
 // no device is needed, so these run everywhere.
 #include "vulkan/capabilities.h"
 
+#include "../scene/scene_test_util.h"
 #include "core/error.h"
 #include "loader/scene_loader.h"
-#include "../scene/scene_test_util.h"
 
 #include <OpenImageIO/imageio.h>
 #include <fmt/format.h>
@@ -27,7 +27,8 @@ using test::TempDir;
 std::string holes(int count) {
   std::string text = "[spacetime]\nmodel = \"schwarzschild\"\n";
   for (int i = 0; i < count; ++i)
-    text += fmt::format("[[spacetime.masses]]\nposition = [{}, 0, 0]\nmass = 1\n", 40 * (i - count / 2));
+    text += fmt::format("[[spacetime.masses]]\nposition = [{}, 0, 0]\nmass = 1\n",
+                        40 * (i - count / 2));
   return text + "[camera]\nposition = [0, 300, -300]\nlook_at = [0, 0, 0]\n";
 }
 
@@ -36,8 +37,8 @@ void writeSky(const std::filesystem::path& file, int width, int height) {
   auto out = OIIO::ImageOutput::create(file.string());
   ASSERT_TRUE(out);
   const OIIO::ImageSpec spec(width, height, 3, OIIO::TypeDesc::FLOAT);
-  ASSERT_TRUE(out->open(file.string(), spec) && out->write_image(OIIO::TypeDesc::FLOAT, pixels.data()) &&
-              out->close())
+  ASSERT_TRUE(out->open(file.string(), spec) &&
+              out->write_image(OIIO::TypeDesc::FLOAT, pixels.data()) && out->close())
       << out->geterror();
 }
 
@@ -59,9 +60,11 @@ TEST(VulkanCapabilities, CubeMapSkyIsRefusedAnEquirectangularOneIsNot) {
   writeSky(dir.path() / "strip.exr", 8, 48);  // a vertical-strip cube map (faces of 8 x 8)
   writeSky(dir.path() / "latlong.exr", 16, 8);
   const std::string sky = "[background]\ntype = \"image\"\npath = \"{}\"\n";
-  const Scene latlong = parseScene(fmt::format(fmt::runtime(sky), "latlong.exr"), dir.path() / "a.toml");
+  const Scene latlong =
+      parseScene(fmt::format(fmt::runtime(sky), "latlong.exr"), dir.path() / "a.toml");
   EXPECT_NO_THROW(checkVulkanCapabilities(latlong));
-  const Scene strip = parseScene(fmt::format(fmt::runtime(sky), "strip.exr"), dir.path() / "b.toml");
+  const Scene strip =
+      parseScene(fmt::format(fmt::runtime(sky), "strip.exr"), dir.path() / "b.toml");
   const InputError e = expectInputError([&] { checkVulkanCapabilities(strip); });
   EXPECT_EQ(e.file(), (dir.path() / "b.toml").string());
   EXPECT_EQ(e.key(), "background.path");
@@ -75,8 +78,9 @@ TEST(VulkanCapabilities, RenderExitsWithStatusTwoAndWritesNothing) {
   TempDir dir;
   const auto scene = dir.write("nine.toml", holes(9));
   const auto image = dir.path() / "out.exr";
-  const std::string cmd = fmt::format("{} render {} --backend vulkan -q --width 8 --height 8 -o {} 2>&1",
-                                      BENDRAY_BINARY, scene.string(), image.string());
+  const std::string cmd =
+      fmt::format("{} render {} --backend vulkan -q --width 8 --height 8 -o {} 2>&1",
+                  BENDRAY_BINARY, scene.string(), image.string());
   FILE* p = popen(cmd.c_str(), "r");
   ASSERT_TRUE(p);
   std::string output;

@@ -3,8 +3,8 @@
 #include "vulkan/vulkan_renderer.h"
 #include "vulkan_test_util.h"
 
-#include <glm/gtc/matrix_transform.hpp>
 #include <gtest/gtest.h>
+#include <glm/gtc/matrix_transform.hpp>
 
 #include <string>
 
@@ -27,19 +27,22 @@ TEST(GpuChunks, ShiftFitsTheLimitAndAtMostFourChunks) {
 // several buffers: the image is the one of the unsplit upload, bit for bit.
 TEST(GpuChunks, SplitBuffersRenderTheSameImage) {
   REQUIRE_DEVICE();
-  Scene scene = loadScene(scenePath("schwarzschild_checker.toml"), {"render.width=48", "render.height=36"});
+  Scene scene =
+      loadScene(scenePath("schwarzschild_checker.toml"), {"render.width=48", "render.height=36"});
   ObjectSpec mesh;
   mesh.type = ObjectKind::Instances;
   mesh.path = std::string(BENDRAY_SOURCE_DIR) + "/tests/fuzz/data/tri.obj";
   mesh.subdivide = 4;  // 2 x 256 triangles
-  mesh.instances = {glm::translate(dmat4(1.0), dvec3(4, -2, 0)) * glm::scale(dmat4(1.0), dvec3(5.0)),
-                    glm::translate(dmat4(1.0), dvec3(-9, -1, 3)) * glm::scale(dmat4(1.0), dvec3(4.0))};
+  mesh.instances = {
+      glm::translate(dmat4(1.0), dvec3(4, -2, 0)) * glm::scale(dmat4(1.0), dvec3(5.0)),
+      glm::translate(dmat4(1.0), dvec3(-9, -1, 3)) * glm::scale(dmat4(1.0), dvec3(4.0))};
   scene.objects.push_back(mesh);
   VulkanRenderer whole(scene, validated());
   EXPECT_EQ(whole.nodeChunks(), 1);
   EXPECT_EQ(whole.triangleChunks(), 1);
   VulkanOptions small = validated();
-  small.chunkBytes = 4096;  // 64 nodes, 85 -> 64 triangle records per chunk, grown to fit four chunks
+  small.chunkBytes =
+      4096;  // 64 nodes, 85 -> 64 triangle records per chunk, grown to fit four chunks
   VulkanRenderer split(scene, small);
   EXPECT_GT(split.nodeChunks(), 1);
   EXPECT_GT(split.triangleChunks(), 1);

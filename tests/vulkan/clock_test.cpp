@@ -16,7 +16,8 @@ using test::validated;
 // the steps and queries together never take more than the whole invocation.
 TEST(GpuClock, SplitsCyclesWithoutChangingTheImage) {
   REQUIRE_DEVICE();
-  const Scene scene = loadScene(scenePath("kerr_disk.toml"), {"render.width=40", "render.height=24"});
+  const Scene scene =
+      loadScene(scenePath("kerr_disk.toml"), {"render.width=40", "render.height=24"});
   VulkanOptions timed = validated();
   timed.clock = true;
   VulkanRenderer clocked(scene, timed);

@@ -1,8 +1,8 @@
 // The device (vk::Context): kernel statistics, and clear errors without a driver or
 // for a device that does not exist.
+#include "vulkan/context.h"
 #include "core/error.h"
 #include "loader/scene_loader.h"
-#include "vulkan/context.h"
 #include "vulkan/vulkan_renderer.h"
 #include "vulkan_test_util.h"
 
@@ -22,7 +22,8 @@ using test::validated;
 // lavapipe does not, so there the list is empty).
 TEST(Device, KernelStatisticsWhereTheDriverReportsThem) {
   REQUIRE_DEVICE();
-  const Scene scene = loadScene(scenePath("kerr_disk.toml"), {"render.width=16", "render.height=8"});
+  const Scene scene =
+      loadScene(scenePath("kerr_disk.toml"), {"render.width=16", "render.height=8"});
   VulkanRenderer gpu(scene, validated());
   const auto& statistics = gpu.kernelStatistics();
   EXPECT_EQ(statistics.empty(), !gpu.context().kernelStatistics());

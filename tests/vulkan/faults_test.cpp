@@ -64,8 +64,9 @@ std::string validationScene() {
 class VulkanFaults : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("bendray_vkfault_" + std::to_string(::getpid()) + "_" +
-                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    dir_ = fs::temp_directory_path() /
+           ("bendray_vkfault_" + std::to_string(::getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(dir_);
     fs::create_directories(dir_);
   }
@@ -73,8 +74,8 @@ class VulkanFaults : public ::testing::Test {
 
   // bendray render (the validation scene, small) --backend vulkan -o DIR/out.exr.
   RunResult render(const std::string& env, const std::string& extra = "--width 16 --height 12") {
-    return runBendray(env, "render " + validationScene() + " --backend vulkan --quiet -o " + out().string() + " " +
-                               extra);
+    return runBendray(env, "render " + validationScene() + " --backend vulkan --quiet -o " +
+                               out().string() + " " + extra);
   }
   fs::path out() const { return dir_ / "out.exr"; }
   int fileCount() const {
@@ -91,7 +92,8 @@ class VulkanFaults : public ::testing::Test {
 // Exit 1, the message, prompt, nothing written.
 void expectCleanFailure(const RunResult& r, const std::string& text, int filesLeft, int files) {
   EXPECT_EQ(r.status, 1) << r.output;
-  EXPECT_NE(r.output.find(text), std::string::npos) << "expected '" << text << "' in:\n" << r.output;
+  EXPECT_NE(r.output.find(text), std::string::npos) << "expected '" << text << "' in:\n"
+                                                    << r.output;
   EXPECT_LT(r.seconds, 300.0) << r.output;  // no hang (generous: lavapipe, sanitizers, busy cores)
   EXPECT_EQ(files, filesLeft) << "an output or temporary file was left behind";
 }
@@ -105,7 +107,8 @@ TEST_F(VulkanFaults, NoDriverExitsOneSuggestingTheCpuBackend) {
   expectCleanFailure(r, "use --backend cpu", 0, fileCount());
   EXPECT_NE(r.output.find("Vulkan"), std::string::npos) << r.output;
   // bendray info still succeeds and says so.
-  const RunResult info = runBendray("VK_ICD_FILENAMES=" + none + " VK_DRIVER_FILES=" + none, "info");
+  const RunResult info =
+      runBendray("VK_ICD_FILENAMES=" + none + " VK_DRIVER_FILES=" + none, "info");
   EXPECT_EQ(info.status, 0) << info.output;
   EXPECT_NE(info.output.find("no device"), std::string::npos) << info.output;
 }
@@ -145,7 +148,8 @@ TEST(VulkanFaultPlan, Parses) {
 TEST_F(VulkanFaults, OutOfDeviceMemorySaysHowMuchAndForWhat) {
   REQUIRE_ANY_DEVICE();
   const RunResult r = render("BENDRAY_VK_FAULT=oom");
-  expectCleanFailure(r, "out of device memory (VK_ERROR_OUT_OF_DEVICE_MEMORY) allocating", 0, fileCount());
+  expectCleanFailure(r, "out of device memory (VK_ERROR_OUT_OF_DEVICE_MEMORY) allocating", 0,
+                     fileCount());
   EXPECT_NE(r.output.find(" bytes"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("for the scene parameters"), std::string::npos) << r.output;
   // The heap of the memory type the allocation failed in: the scene parameters go to
@@ -156,7 +160,8 @@ TEST_F(VulkanFaults, OutOfDeviceMemorySaysHowMuchAndForWhat) {
 TEST_F(VulkanFaults, OutOfHostMemory) {
   REQUIRE_ANY_DEVICE();
   const RunResult r = render("BENDRAY_VK_FAULT=oom-host:2");
-  expectCleanFailure(r, "out of host memory (VK_ERROR_OUT_OF_HOST_MEMORY) allocating", 0, fileCount());
+  expectCleanFailure(r, "out of host memory (VK_ERROR_OUT_OF_HOST_MEMORY) allocating", 0,
+                     fileCount());
   EXPECT_NE(r.output.find("1 buffer of"), std::string::npos) << r.output;
 }
 
@@ -197,13 +202,15 @@ TEST_F(VulkanFaults, DeviceLostAfterABufferPastTheDeviceRangeWarned) {
   // An image whose pixel buffer just exceeds maxStorageBufferRange: a warning, and the
   // render goes on (until the first submission is lost, so that it stays short).
   const std::uint64_t pixels = range / sizeof(gpu::GpuPixel) + 1;
-  if (pixels > 64ull * 1024 * 1024) GTEST_SKIP() << "maxStorageBufferRange " << range << " needs a huge image";
+  if (pixels > 64ull * 1024 * 1024)
+    GTEST_SKIP() << "maxStorageBufferRange " << range << " needs a huge image";
   const std::uint64_t w = 4096, hgt = (pixels + w - 1) / w;
-  const RunResult r = render("BENDRAY_VK_FAULT=lost", "--width " + std::to_string(w) + " --height " +
-                                                          std::to_string(hgt) + " --set spacetime.model=flat");
+  const RunResult r =
+      render("BENDRAY_VK_FAULT=lost", "--width " + std::to_string(w) + " --height " +
+                                          std::to_string(hgt) + " --set spacetime.model=flat");
   expectCleanFailure(r, "device lost (VK_ERROR_DEVICE_LOST) in vkQueueSubmit", 0, fileCount());
-  EXPECT_NE(r.output.find("warning: Vulkan: the pixel buffer needs " + std::to_string(w * hgt * sizeof(gpu::GpuPixel)) +
-                          " bytes"),
+  EXPECT_NE(r.output.find("warning: Vulkan: the pixel buffer needs " +
+                          std::to_string(w * hgt * sizeof(gpu::GpuPixel)) + " bytes"),
             std::string::npos)
       << r.output;
   EXPECT_NE(r.output.find("maxStorageBufferRange"), std::string::npos) << r.output;
@@ -214,13 +221,15 @@ TEST_F(VulkanFaults, DeviceLostAfterABufferPastTheDeviceRangeWarned) {
 TEST_F(VulkanFaults, DeviceLostAtSubmit) {
   REQUIRE_ANY_DEVICE();
   const RunResult r = render("BENDRAY_VK_FAULT=lost");
-  expectCleanFailure(r, "device lost (VK_ERROR_DEVICE_LOST) in vkQueueSubmit at submission 1", 0, fileCount());
+  expectCleanFailure(r, "device lost (VK_ERROR_DEVICE_LOST) in vkQueueSubmit at submission 1", 0,
+                     fileCount());
 }
 
 TEST_F(VulkanFaults, DeviceLostWhileWaiting) {
   REQUIRE_ANY_DEVICE();
   const RunResult r = render("BENDRAY_VK_FAULT=lost-wait");
-  expectCleanFailure(r, "device lost (VK_ERROR_DEVICE_LOST) in vkWaitForFences at submission 1", 0, fileCount());
+  expectCleanFailure(r, "device lost (VK_ERROR_DEVICE_LOST) in vkWaitForFences at submission 1", 0,
+                     fileCount());
 }
 
 TEST_F(VulkanFaults, DeviceLostOnTheSecondTileKeepsAnExistingOutput) {
@@ -230,7 +239,8 @@ TEST_F(VulkanFaults, DeviceLostOnTheSecondTileKeepsAnExistingOutput) {
   // output that existed before stays exactly as it was.
   const std::string before = "not an image, and must stay so";
   std::ofstream(out()) << before;
-  const RunResult r = render("BENDRAY_VK_FAULT=lost:2", "--width 300 --height 240 --set spacetime.model=flat");
+  const RunResult r =
+      render("BENDRAY_VK_FAULT=lost:2", "--width 300 --height 240 --set spacetime.model=flat");
   expectCleanFailure(r, "at submission 2", 1, fileCount());
   std::ifstream in(out());
   std::stringstream text;
@@ -259,7 +269,9 @@ TEST_F(VulkanFaults, RealTimeoutIsBounded) {
 // warning names the count even under --quiet (lavapipe's loop cap; docs/vulkan.md).
 TEST_F(VulkanFaults, LoopCapIsAWarningEvenWhenQuiet) {
   REQUIRE_ANY_DEVICE();
-  const RunResult r = render("", "--width 32 --height 24 --device 0 --set vulkan.mode=uniform --set vulkan.uniform_step=0.1");
+  const RunResult r = render(
+      "",
+      "--width 32 --height 24 --device 0 --set vulkan.mode=uniform --set vulkan.uniform_step=0.1");
   EXPECT_EQ(r.status, 0) << r.output;
   ASSERT_TRUE(fs::exists(out())) << r.output;
   // Whether this device cuts these rays short is what the renderer detected (the EXR's
@@ -267,16 +279,21 @@ TEST_F(VulkanFaults, LoopCapIsAWarningEvenWhenQuiet) {
   const long long cut = std::stoll(readFilm(out()).metadata.at("bendray:loop_cap_pixels"));
   EXPECT_EQ(r.output.find("bendray: warning: ") != std::string::npos, cut > 0) << r.output;
   if (cut > 0) {
-    EXPECT_NE(r.output.find(std::to_string(cut) + " of 768 pixels were cut short by"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find(std::to_string(cut) + " of 768 pixels were cut short by"),
+              std::string::npos)
+        << r.output;
   }
   // --strict: the same image, and exit status 1 exactly when pixels were cut short.
   fs::remove(out());
-  const RunResult strict =
-      render("", "--width 32 --height 24 --device 0 --set vulkan.mode=uniform --set vulkan.uniform_step=0.1 --strict");
+  const RunResult strict = render(
+      "",
+      "--width 32 --height 24 --device 0 --set vulkan.mode=uniform --set vulkan.uniform_step=0.1 --strict");
   EXPECT_EQ(strict.status, cut > 0 ? 1 : 0) << strict.output;
   EXPECT_TRUE(fs::exists(out())) << strict.output;
   if (cut > 0) {
-    EXPECT_NE(strict.output.find(std::to_string(cut) + " cut short by the device"), std::string::npos) << strict.output;
+    EXPECT_NE(strict.output.find(std::to_string(cut) + " cut short by the device"),
+              std::string::npos)
+        << strict.output;
   }
 }
 

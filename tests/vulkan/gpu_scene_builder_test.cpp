@@ -1,17 +1,17 @@
 // The GPU scene builder (src/vulkan/gpu_scene_builder.h) on the host alone: what it packs
 // for the kernels, member by member, with no Vulkan device.
+#include "vulkan/gpu_scene_builder.h"
 #include "loader/scene_loader.h"
 #include "render/influence.h"
 #include "render/render_setup.h"
 #include "spacetime/orbits.h"
 #include "vulkan/bvh_builder.h"
-#include "vulkan/gpu_scene_builder.h"
 
 #include <shared/gpu_scene.h>
 #include <shared/primitives.h>
 
-#include <glm/gtc/matrix_transform.hpp>
 #include <gtest/gtest.h>
+#include <glm/gtc/matrix_transform.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -138,7 +138,8 @@ TEST(GpuSceneBuilder, MassesHoldCentreSpinCaptureAndHorizonInNamedMembers) {
   const dvec3 axis = glm::normalize(dvec3(0.3, 1, 0.2));
   for (int k = 0; k < 3; ++k) EXPECT_NEAR(hiLo(m.frameHi[2][k], m.frameLo[2][k]), axis[k], 1e-15);
   // The influence radius is the render layer's, the one the profile reports.
-  const std::vector<double> radii = sceneInfluenceRadii(setup.scene, *setup.spacetime, setup.camera->pixelAngle());
+  const std::vector<double> radii =
+      sceneInfluenceRadii(setup.scene, *setup.spacetime, setup.camera->pixelAngle());
   ASSERT_EQ(g.influenceRadii.size(), 1u);
   EXPECT_EQ(g.influenceRadii[0], radii[0]);
   EXPECT_EQ(m.influenceRadius, static_cast<float>(radii[0]));
@@ -211,7 +212,8 @@ TEST(GpuSceneBuilder, FrameParametersHaveTheirNames) {
   EXPECT_EQ(p.checkerSize, 12.0f);
   EXPECT_EQ(p.skyIntensity, 2.0f);
   // The camera's position, hi and lo, and the world sphere around regions and geometry.
-  for (int k = 0; k < 3; ++k) expectHiLo(p.cameraHi[k + 1], p.cameraLo[k + 1], dvec3(0.1, 2.3, -30.7)[k], "camera");
+  for (int k = 0; k < 3; ++k)
+    expectHiLo(p.cameraHi[k + 1], p.cameraLo[k + 1], dvec3(0.1, 2.3, -30.7)[k], "camera");
   EXPECT_GT(p.worldRadius, 15.0f);
   // Materials and lights.
   ASSERT_EQ(g.materials.size(), 2u);
@@ -255,7 +257,8 @@ TEST(GpuSceneBuilder, MeshesAreInstancesOverOneBvhEach) {
   placed.path = triangleMesh();
   placed.subdivide = 2;  // 2 x 16 triangles
   placed.material = 1;
-  placed.instances = {glm::translate(dmat4(1.0), dvec3(4, -2, 0)), glm::translate(dmat4(1.0), dvec3(-9, -1, 3)),
+  placed.instances = {glm::translate(dmat4(1.0), dvec3(4, -2, 0)),
+                      glm::translate(dmat4(1.0), dvec3(-9, -1, 3)),
                       glm::scale(dmat4(1.0), dvec3(2.0))};
   scene.objects.push_back(placed);
   const GpuScene g = buildGpuScene(makeRenderSetup(scene));
@@ -288,7 +291,8 @@ TEST(GpuSceneBuilder, MeshesAreInstancesOverOneBvhEach) {
   std::vector<int> triangleSeen(g.triangles.size(), 0), instanceSeen(g.instances.size(), 0);
   std::vector<int> roots;
   for (const gpu::GpuInstance& inst : g.instances)
-    if (std::find(roots.begin(), roots.end(), inst.blasRoot) == roots.end()) roots.push_back(inst.blasRoot);
+    if (std::find(roots.begin(), roots.end(), inst.blasRoot) == roots.end())
+      roots.push_back(inst.blasRoot);
   EXPECT_EQ(roots.size(), 2u);
   for (int root : roots) countLeafItems(g.nodes, root, triangleSeen);
   for (int seen : triangleSeen) EXPECT_EQ(seen, 1);

@@ -12,8 +12,8 @@
 namespace bendray {
 namespace {
 
-using test::Comparison;
 using test::compare;
+using test::Comparison;
 using test::scenePath;
 using test::validated;
 
@@ -44,14 +44,16 @@ TEST_P(GpuVsCpu, AdaptiveMatchesTheReferenceAndUniformIsNoBetter) {
   VulkanRenderer uniform(uniformScene, validated());
   const Film u = uniform.render();
   const Comparison cu = compare(reference, u, pixelAngle);
-  EXPECT_GE(cu.fateOrIdMismatch + cu.meanEscapeError / 100.0, ca.fateOrIdMismatch + ca.meanEscapeError / 100.0 - 1e-9)
-      << "uniform " << cu.fateOrIdMismatch << " / " << cu.meanEscapeError << ", adaptive " << ca.fateOrIdMismatch
-      << " / " << ca.meanEscapeError;
+  EXPECT_GE(cu.fateOrIdMismatch + cu.meanEscapeError / 100.0,
+            ca.fateOrIdMismatch + ca.meanEscapeError / 100.0 - 1e-9)
+      << "uniform " << cu.fateOrIdMismatch << " / " << cu.meanEscapeError << ", adaptive "
+      << ca.fateOrIdMismatch << " / " << ca.meanEscapeError;
   EXPECT_EQ(uniform.context().validationErrors(), 0);
   EXPECT_EQ(uniform.context().validationWarnings(), 0);
-  std::printf("%s: adaptive mismatch %.4f, escape error %.4f px, GPU %.2f ms; uniform mismatch %.4f, %.4f px\n",
-              GetParam(), ca.fateOrIdMismatch, ca.meanEscapeError, stats.gpuMs, cu.fateOrIdMismatch,
-              cu.meanEscapeError);
+  std::printf(
+      "%s: adaptive mismatch %.4f, escape error %.4f px, GPU %.2f ms; uniform mismatch %.4f, %.4f px\n",
+      GetParam(), ca.fateOrIdMismatch, ca.meanEscapeError, stats.gpuMs, cu.fateOrIdMismatch,
+      cu.meanEscapeError);
 }
 
 INSTANTIATE_TEST_SUITE_P(ValidationScenes, GpuVsCpu,

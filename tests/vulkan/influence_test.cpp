@@ -1,7 +1,7 @@
 // The straight tail beyond the influence radius, and the radius itself (influence.h).
+#include "render/influence.h"
 #include "geodesic/camera.h"
 #include "geodesic/tracer.h"
-#include "render/influence.h"
 #include "spacetime/spacetime.h"
 
 #include <shared/straight_tail.h>

@@ -30,7 +30,8 @@ TEST(LaneOccupancy, CountsTheLongestRayOfEverySubgroup) {
   // Bands of 2 and 6 rows: subgroups that hold rows past their band's end run with
   // those lanes idle (16 of 32 in four of the six busy subgroups).
   const std::vector<std::pair<int, int>> twoBands{{0, 2}, {2, 6}};
-  EXPECT_NEAR(laneOccupancy(film, twoBands, 32), (4 * 160.0 + 350 + 320) / (4 * 320.0 + 1280 + 320), 1e-12);
+  EXPECT_NEAR(laneOccupancy(film, twoBands, 32), (4 * 160.0 + 350 + 320) / (4 * 320.0 + 1280 + 320),
+              1e-12);
   Film narrow(12, 8);
   for (int j = 0; j < 8; ++j)
     for (int i = 0; i < 12; ++i) narrow.at(Aov::Steps, i, j) = 10;
@@ -40,7 +41,8 @@ TEST(LaneOccupancy, CountsTheLongestRayOfEverySubgroup) {
 
 TEST(LaneOccupancy, RenderReportsTheOccupancyOfItsFilm) {
   REQUIRE_DEVICE();
-  const Scene scene = loadScene(scenePath("kerr_disk.toml"), {"render.width=40", "render.height=24"});
+  const Scene scene =
+      loadScene(scenePath("kerr_disk.toml"), {"render.width=40", "render.height=24"});
   VulkanRenderer gpu(scene, validated());
   VulkanStats stats;
   const Film film = gpu.render(&stats);

@@ -22,7 +22,8 @@ using test::validated;
 TEST(LoopCap, PixelsCutShortByTheDeviceAreCountedAndReported) {
   REQUIRE_DEVICE();
   const auto render = [](std::vector<std::string> overrides) {
-    overrides.insert(overrides.end(), {"render.width=32", "render.height=24", "integrator.max_steps=100000"});
+    overrides.insert(overrides.end(),
+                     {"render.width=32", "render.height=24", "integrator.max_steps=100000"});
     VulkanRenderer gpu(loadScene(scenePath("schwarzschild_checker.toml"), overrides), validated());
     VulkanStats stats;
     const Film film = gpu.render(&stats);
@@ -46,8 +47,10 @@ TEST(LoopCap, PixelsCutShortByTheDeviceAreCountedAndReported) {
     EXPECT_GE(fine.loopCapPixels, fine.fates[kBudget]);
     // The count is of whole groups of lanes that share the counter (a subgroup: 8 on a
     // 256-bit CPU, docs/vulkan.md); a count per sample or per dispatch would not be.
-    EXPECT_EQ(fine.loopCapPixels % fine.subgroupSize, 0) << fine.loopCapPixels << " of subgroups of " << fine.subgroupSize;
-    EXPECT_NE(loopCapWarning(fine).find(fmt::format("{} of 768 pixels were cut short by {}", fine.loopCapPixels, fine.device)),
+    EXPECT_EQ(fine.loopCapPixels % fine.subgroupSize, 0)
+        << fine.loopCapPixels << " of subgroups of " << fine.subgroupSize;
+    EXPECT_NE(loopCapWarning(fine).find(fmt::format("{} of 768 pixels were cut short by {}",
+                                                    fine.loopCapPixels, fine.device)),
               std::string::npos)
         << loopCapWarning(fine);
   } else {

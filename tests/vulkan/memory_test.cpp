@@ -16,7 +16,8 @@ using test::validated;
 // the copies and their barriers.
 TEST(GpuMemory, StagedBuffersRenderTheSameImage) {
   REQUIRE_DEVICE();
-  const Scene scene = loadScene(scenePath("kerr_disk.toml"), {"render.width=40", "render.height=24"});
+  const Scene scene =
+      loadScene(scenePath("kerr_disk.toml"), {"render.width=40", "render.height=24"});
   VulkanRenderer mapped(scene, validated());
   VulkanOptions staged = validated();
   staged.forceStaging = true;

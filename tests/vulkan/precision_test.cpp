@@ -8,8 +8,8 @@
 namespace bendray {
 namespace {
 
-using test::Comparison;
 using test::compare;
+using test::Comparison;
 using test::scenePath;
 using test::validated;
 

@@ -14,8 +14,8 @@
 #include "geodesic/integrators.h"
 #include "loader/scene_loader.h"
 #include "spacetime/orbits.h"
-#include "vulkan/kernel_probe.h"
 #include "vulkan/context.h"
+#include "vulkan/kernel_probe.h"
 #include "vulkan/vulkan_renderer.h"
 
 #include <shared/dopri5.h>
@@ -71,16 +71,19 @@ std::vector<ProbeSetup> setups() {
       {"kerr, tilted axis", ModelKind::Kerr, {mass(dvec3(0.5, -0.25, 1.0), 1.0, 0.9, tilted)}},
       {"kerr and schwarzschild, two masses",
        ModelKind::Kerr,
-       {mass(dvec3(0, 0, 0), 1.0, 0.6, tilted), mass(dvec3(7.0, 2.0, -1.0), 0.5, 0.0, dvec3(0, 1, 0))}},
+       {mass(dvec3(0, 0, 0), 1.0, 0.6, tilted),
+        mass(dvec3(7.0, 2.0, -1.0), 0.5, 0.0, dvec3(0, 1, 0))}},
       {"schwarzschild", ModelKind::Schwarzschild, {mass(dvec3(0, 0, 0), 1.0, 0.0, dvec3(0, 1, 0))}},
       {"newtonian, two masses",
        ModelKind::Newtonian,
-       {mass(dvec3(0, 0, 0), 1.0, 0.0, dvec3(0, 1, 0)), mass(dvec3(-6.0, 1.0, 3.0), 0.7, 0.0, dvec3(0, 1, 0))}},
+       {mass(dvec3(0, 0, 0), 1.0, 0.0, dvec3(0, 1, 0)),
+        mass(dvec3(-6.0, 1.0, 3.0), 0.7, 0.0, dvec3(0, 1, 0))}},
   };
 }
 
 std::unique_ptr<VulkanRenderer> rendererFor(const ProbeSetup& setup) {
-  Scene scene = loadScene(std::string(BENDRAY_SOURCE_DIR) + "/scenes/validation/schwarzschild_checker.toml");
+  Scene scene =
+      loadScene(std::string(BENDRAY_SOURCE_DIR) + "/scenes/validation/schwarzschild_checker.toml");
   scene.render.width = 8;
   scene.render.height = 8;
   scene.vulkan.precision = VulkanPrecision::Fp64;
@@ -123,9 +126,10 @@ std::vector<Launch> launches(const Spacetime& st) {
     const double r = 1.02 * rPlus, z = 0.4 * r;
     const double rho = std::sqrt((r * r + m.a * m.a) * (1 - z * z / (r * r)));
     const dvec3 local(rho * std::cos(0.7), rho * std::sin(0.7), z);
-    out.push_back({m.center + f.toWorld(local), f.toWorld(dvec3(0.1, 0.9, -0.3))});   // skimming
-    out.push_back({m.center + f.toWorld(local), f.toWorld(-local)});                    // falling in
-    out.push_back({m.center + f.toWorld(0.995 * local), f.toWorld(dvec3(0.2, 0.1, 1.0))});  // inside the capture radius
+    out.push_back({m.center + f.toWorld(local), f.toWorld(dvec3(0.1, 0.9, -0.3))});  // skimming
+    out.push_back({m.center + f.toWorld(local), f.toWorld(-local)});                 // falling in
+    out.push_back({m.center + f.toWorld(0.995 * local),
+                   f.toWorld(dvec3(0.2, 0.1, 1.0))});  // inside the capture radius
   }
   return out;
 }
@@ -167,8 +171,8 @@ std::vector<ProbeRow> probeRows(const Spacetime& st, std::vector<GeodesicState>&
     put(row, BR_PROBE_NORMAL, glm::normalize(dvec3(0.9, 0.2 * k, -0.3)));
     row[BR_PROBE_T_NEAR] = 1e-6;
     row[BR_PROBE_T_FAR] = k == 3 ? 5.0 : 1e30;
-    const dvec3 q[] = {{3.0, 1.0, 0.05}, {0.5, -0.2, 0.01}, {0.0, 0.0, 0.3}, {-2.0, 6.0, -0.02},
-                       {8.0, -1.0, 0.001}, {0.3, 0.4, 0.0}, {1.0, 1.0, 1.0}};
+    const dvec3 q[] = {{3.0, 1.0, 0.05},   {0.5, -0.2, 0.01}, {0.0, 0.0, 0.3}, {-2.0, 6.0, -0.02},
+                       {8.0, -1.0, 0.001}, {0.3, 0.4, 0.0},   {1.0, 1.0, 1.0}};
     put(row, BR_PROBE_Q, q[k % 7]);
     row[BR_PROBE_OUTER] = 6.0;
     row[BR_PROBE_INNER] = k == 2 ? 0.0 : 1.2;
@@ -177,7 +181,8 @@ std::vector<ProbeRow> probeRows(const Spacetime& st, std::vector<GeodesicState>&
     row[BR_PROBE_WAVE_H] = 0.6 + 3.1 * k;
     row[BR_PROBE_WAVE_SIZE] = 10.0;
     row[BR_PROBE_SRGB] = 0.01 + 0.16 * k;
-    row[BR_PROBE_HASH] = std::bit_cast<double>(std::uint64_t(0x0123456789ABCDEFull) * std::uint64_t(k + 3));
+    row[BR_PROBE_HASH] =
+        std::bit_cast<double>(std::uint64_t(0x0123456789ABCDEFull) * std::uint64_t(k + 3));
     row[BR_PROBE_TAIL_MASS] = 1.0 + 0.5 * k;
     row[BR_PROBE_TAIL_NEWTON] = k % 2;
     put(row, BR_PROBE_LAUNCH_POS, launch.position);
@@ -194,7 +199,8 @@ class Expect {
   // |gpu - cpu| <= 1e-12 scale.
   void near(const char* what, double gpu, double cpu, double scale) {
     EXPECT_LE(std::abs(gpu - cpu), kTolerance * scale)
-        << where_ << ": " << what << " gpu " << fmt::format("{:.17g}", gpu) << " cpu " << fmt::format("{:.17g}", cpu);
+        << where_ << ": " << what << " gpu " << fmt::format("{:.17g}", gpu) << " cpu "
+        << fmt::format("{:.17g}", cpu);
   }
   void relative(const char* what, double gpu, double cpu) { near(what, gpu, cpu, std::abs(cpu)); }
   template <int N, class V>
@@ -219,7 +225,8 @@ double largest(const GeodesicState& s) {
 // The geodesic outputs of one row against the C++ spacetime.
 void checkGeodesic(const Spacetime& st, const GeodesicState& y, const ProbeRow& g, Expect& e) {
   const double h = g[BR_PROBE_H];
-  const double pScale = std::max(y.p.x * y.p.x, glm::dot(dvec3(y.p.y, y.p.z, y.p.w), dvec3(y.p.y, y.p.z, y.p.w)));
+  const double pScale =
+      std::max(y.p.x * y.p.x, glm::dot(dvec3(y.p.y, y.p.z, y.p.w), dvec3(y.p.y, y.p.z, y.p.w)));
   visitSpacetime(st, [&](const auto& s) {
     double ham = 0;
     const GeodesicState f = evalRhs(s, y, ham);
@@ -232,14 +239,15 @@ void checkGeodesic(const Spacetime& st, const GeodesicState& y, const ProbeRow& 
     e.vector<4>("dopri5 y5 x", g, BR_PROBE_Y5, r.y5.x);
     e.vector<4>("dopri5 y5 p", g, BR_PROBE_Y5 + 4, r.y5.p);
     // The error estimate cancels terms of size |h| max|k|.
-    const double terms =
-        std::abs(h) * std::max({largest(r.k1), largest(r.k3), largest(r.k4), largest(r.k5), largest(r.k6), largest(r.k7)});
+    const double terms = std::abs(h) * std::max({largest(r.k1), largest(r.k3), largest(r.k4),
+                                                 largest(r.k5), largest(r.k6), largest(r.k7)});
     e.vector<4>("dopri5 error x", g, BR_PROBE_ERROR, r.err.x, terms);
     e.vector<4>("dopri5 error p", g, BR_PROBE_ERROR + 4, r.err.p, terms);
     e.vector<4>("dopri5 k7 x", g, BR_PROBE_K7, r.k7.x);
     e.vector<4>("dopri5 k7 p", g, BR_PROBE_K7 + 4, r.k7.p);
-    const double p5Scale = std::max(r.y5.p.x * r.y5.p.x, glm::dot(dvec3(r.y5.p.y, r.y5.p.z, r.y5.p.w),
-                                                                  dvec3(r.y5.p.y, r.y5.p.z, r.y5.p.w)));
+    const double p5Scale = std::max(
+        r.y5.p.x * r.y5.p.x,
+        glm::dot(dvec3(r.y5.p.y, r.y5.p.z, r.y5.p.w), dvec3(r.y5.p.y, r.y5.p.z, r.y5.p.w)));
     e.near("dopri5 H(y5)", g[BR_PROBE_H5], r.h5, p5Scale);
 
     DenseStep dense;
@@ -273,7 +281,8 @@ void checkGeodesic(const Spacetime& st, const GeodesicState& y, const ProbeRow& 
 void checkFormulas(const ProbeRow& g, Expect& e) {
   const dvec4 p0(g[BR_PROBE_P], g[BR_PROBE_P + 1], g[BR_PROBE_P + 2], g[BR_PROBE_P + 3]);
   e.relative("error norm", g[BR_PROBE_NORM],
-             shared::dopri5ErrorNorm(get3(g, BR_PROBE_EX), get3(g, BR_PROBE_EP), p0, g[BR_PROBE_TOL], g[BR_PROBE_SCALE]));
+             shared::dopri5ErrorNorm(get3(g, BR_PROBE_EX), get3(g, BR_PROBE_EP), p0,
+                                     g[BR_PROBE_TOL], g[BR_PROBE_SCALE]));
 
   const double err = g[BR_PROBE_ERR];
   const double fac = shared::acceptedStepFactor(g[BR_PROBE_EXP], g[BR_PROBE_REJECTED] != 0);
@@ -282,8 +291,9 @@ void checkFormulas(const ProbeRow& g, Expect& e) {
   e.relative("controller exponent", g[BR_PROBE_CONTROL + 2],
              shared::controlExponent(g[BR_PROBE_LOG_ERR], g[BR_PROBE_LOG_PREV]));
   e.relative("accepted step factor", g[BR_PROBE_CONTROL + 3], fac);
-  e.relative("next relative step", g[BR_PROBE_CONTROL + 4],
-             shared::nextRelativeStep(g[BR_PROBE_H], fac, g[BR_PROBE_SPEED], g[BR_PROBE_STEP_SCALE]));
+  e.relative(
+      "next relative step", g[BR_PROBE_CONTROL + 4],
+      shared::nextRelativeStep(g[BR_PROBE_H], fac, g[BR_PROBE_SPEED], g[BR_PROBE_STEP_SCALE]));
 
   const dvec3 o = get3(g, BR_PROBE_O), d = get3(g, BR_PROBE_D), c = get3(g, BR_PROBE_C);
   double t0 = 0, t1 = 0, t = 0;
@@ -292,20 +302,23 @@ void checkFormulas(const ProbeRow& g, Expect& e) {
   const double tScale = std::max({std::abs(t0), std::abs(t1), glm::length(o - c)});
   e.near("sphere t0", g[BR_PROBE_SPHERE + 1], t0, tScale);
   e.near("sphere t1", g[BR_PROBE_SPHERE + 2], t1, tScale);
-  const bool plane =
-      shared::planeCrossing(c, get3(g, BR_PROBE_NORMAL), o, d, g[BR_PROBE_T_NEAR], g[BR_PROBE_T_FAR], t);
+  const bool plane = shared::planeCrossing(c, get3(g, BR_PROBE_NORMAL), o, d, g[BR_PROBE_T_NEAR],
+                                           g[BR_PROBE_T_FAR], t);
   e.exact("plane hit", g[BR_PROBE_PLANE], plane ? 1 : 0);
   e.relative("plane t", g[BR_PROBE_PLANE + 1], t);
   dvec3 normal;
   const dvec3 q = get3(g, BR_PROBE_Q);
-  const double sdf = shared::sdfDisk(q, g[BR_PROBE_OUTER], g[BR_PROBE_INNER], g[BR_PROBE_HALF], normal);
+  const double sdf =
+      shared::sdfDisk(q, g[BR_PROBE_OUTER], g[BR_PROBE_INNER], g[BR_PROBE_HALF], normal);
   // The SDF's terms are lengths of the size of q and the radii.
-  e.near("sdf disk", g[BR_PROBE_SDF], sdf, std::max({std::abs(sdf), glm::length(q), g[BR_PROBE_OUTER]}));
+  e.near("sdf disk", g[BR_PROBE_SDF], sdf,
+         std::max({std::abs(sdf), glm::length(q), g[BR_PROBE_OUTER]}));
   e.vector<3>("sdf disk normal", g, BR_PROBE_SDF + 1, normal);
 
   const double x = g[BR_PROBE_WAVE_X], h = g[BR_PROBE_WAVE_H], size = g[BR_PROBE_WAVE_SIZE];
   e.exact("square wave", g[BR_PROBE_SKY], shared::squareWave(x, size));
-  e.near("square wave integral", g[BR_PROBE_SKY + 1], shared::squareWaveIntegral(x, size), std::abs(x) + size);
+  e.near("square wave integral", g[BR_PROBE_SKY + 1], shared::squareWaveIntegral(x, size),
+         std::abs(x) + size);
   e.near("mean square wave", g[BR_PROBE_SKY + 2], shared::meanSquareWave(x, h, size), 1.0);
   // sRGB decoding is float on both sides; GLSL's pow is not correctly rounded (the
   // Vulkan spec allows a few ulp), so this one is held to 2^-20 relative.
@@ -315,12 +328,14 @@ void checkFormulas(const ProbeRow& g, Expect& e) {
   e.relative("star cut-off", g[BR_PROBE_SKY + 5], shared::kStarCutoff);
 
   const auto word = std::bit_cast<std::uint64_t>(g[BR_PROBE_HASH]);
-  EXPECT_EQ(std::bit_cast<std::uint64_t>(g[BR_PROBE_HASH_OUT]), shared::splitmix64(word)) << "splitmix64";
+  EXPECT_EQ(std::bit_cast<std::uint64_t>(g[BR_PROBE_HASH_OUT]), shared::splitmix64(word))
+      << "splitmix64";
   e.exact("53-bit unit", g[BR_PROBE_HASH_OUT + 1], shared::unitFromBits53(word));
   e.exact("24-bit unit", g[BR_PROBE_HASH_OUT + 2], shared::unitFromBits24(word));
 
   dvec3 toward;
-  const double turn = shared::straightTail(o, glm::normalize(d), g[BR_PROBE_TAIL_MASS], g[BR_PROBE_TAIL_NEWTON] != 0, toward);
+  const double turn = shared::straightTail(o, glm::normalize(d), g[BR_PROBE_TAIL_MASS],
+                                           g[BR_PROBE_TAIL_NEWTON] != 0, toward);
   e.relative("straight tail", g[BR_PROBE_TAIL], turn);
   e.vector<3>("straight tail direction", g, BR_PROBE_TAIL + 1, toward);
 }
@@ -338,7 +353,9 @@ TEST(KernelProbe, EverySharedFunctionMatchesTheCpuInFp64) {
     for (std::size_t k = 0; k < rows.size(); ++k) {
       Expect e(fmt::format("{}, row {}", setup.name, k));
       // The inputs come back as they went.
-      for (int c = 0; c < BR_PROBE_INPUTS; ++c) ASSERT_EQ(std::bit_cast<std::uint64_t>(gpu[k][c]), std::bit_cast<std::uint64_t>(rows[k][c]));
+      for (int c = 0; c < BR_PROBE_INPUTS; ++c)
+        ASSERT_EQ(std::bit_cast<std::uint64_t>(gpu[k][c]),
+                  std::bit_cast<std::uint64_t>(rows[k][c]));
       checkGeodesic(st, states[k], gpu[k], e);
       checkFormulas(gpu[k], e);
       captured += gpu[k][BR_PROBE_CAPTURED] >= 0;
@@ -354,7 +371,8 @@ TEST(KernelProbe, EverySharedFunctionMatchesTheCpuInFp64) {
 
 TEST(KernelProbe, RejectsFp32) {
   REQUIRE_DEVICE();
-  Scene scene = loadScene(std::string(BENDRAY_SOURCE_DIR) + "/scenes/validation/schwarzschild_checker.toml");
+  Scene scene =
+      loadScene(std::string(BENDRAY_SOURCE_DIR) + "/scenes/validation/schwarzschild_checker.toml");
   scene.render.width = 8;
   scene.render.height = 8;
   scene.vulkan.precision = VulkanPrecision::Fp32;

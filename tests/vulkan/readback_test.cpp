@@ -32,8 +32,9 @@ TEST(GpuFates, OutOfRangeValuesAreReportedNotClamped) {
     EXPECT_TRUE(cut.loopCap);
     EXPECT_FALSE(cut.outOfRange);
   }
-  for (float bad : {-1.0f, 5.0f, 7.0f, 15.0f, 21.0f, 40.0f, 2.5f, 1e30f, -1e30f, std::numeric_limits<float>::quiet_NaN(),
-                    std::numeric_limits<float>::infinity()}) {
+  for (float bad :
+       {-1.0f, 5.0f, 7.0f, 15.0f, 21.0f, 40.0f, 2.5f, 1e30f, -1e30f,
+        std::numeric_limits<float>::quiet_NaN(), std::numeric_limits<float>::infinity()}) {
     const GpuFate d = decodeGpuFate(bad);
     EXPECT_TRUE(d.outOfRange) << bad;
     EXPECT_FALSE(d.loopCap) << bad;
@@ -44,7 +45,9 @@ TEST(GpuFates, OutOfRangeValuesAreReportedNotClamped) {
   stats.fates = {10, 0, 0, 0, 2};
   EXPECT_EQ(invalidFateWarning(stats), "");
   stats.invalidFatePixels = 2;
-  EXPECT_EQ(invalidFateWarning(stats).rfind("2 of 12 pixels came back from a device with no valid fate", 0), 0u)
+  EXPECT_EQ(invalidFateWarning(stats).rfind(
+                "2 of 12 pixels came back from a device with no valid fate", 0),
+            0u)
       << invalidFateWarning(stats);
 }
 
@@ -86,7 +89,8 @@ TEST(GpuBvh, ItemsPastTheLeafReferenceRangeThrowAndLeakNothing) {
     buildBvh(boxes, static_cast<int>(kMaxBvhItems) - 10, nodes, order);
     ADD_FAILURE() << "no error";
   } catch (const RuntimeError& e) {
-    EXPECT_NE(std::string(e.what()).find("more BVH items than a GPU leaf reference can address"), std::string::npos)
+    EXPECT_NE(std::string(e.what()).find("more BVH items than a GPU leaf reference can address"),
+              std::string::npos)
         << e.what();
   }
 }

@@ -1,13 +1,13 @@
 // The GPU's shading against the CPU's: point lights through shadow geodesics, mirrors,
 // and interpolated mesh normals.
+#include "../scene/scene_test_util.h"
 #include "loader/scene_loader.h"
 #include "vulkan/vulkan_renderer.h"
 #include "vulkan_test_util.h"
-#include "../scene/scene_test_util.h"
 
 #include <fmt/format.h>
-#include <glm/gtc/matrix_transform.hpp>
 #include <gtest/gtest.h>
+#include <glm/gtc/matrix_transform.hpp>
 
 #include <cmath>
 #include <cstdio>
@@ -28,7 +28,8 @@ using test::validated;
 // once left 3 % of the pixels of the furnished-room scene off by more than 10 %).
 TEST(GpuShading, LightsShadowsAndMirrorsMatchTheCpu) {
   REQUIRE_DEVICE();
-  Scene scene = loadScene(std::string(BENDRAY_SOURCE_DIR) + "/scenes/paper/fig3_cornell_hole_gr.toml");
+  Scene scene =
+      loadScene(std::string(BENDRAY_SOURCE_DIR) + "/scenes/paper/fig3_cornell_hole_gr.toml");
   scene.render.width = 96;
   scene.render.height = 54;
   const Film reference = cpuReference(scene);
@@ -73,9 +74,9 @@ std::string sphereObj(bool normals) {
     for (int j = 0; j < kSegments; ++j) {
       const int a = index(i, j), b = index(i + 1, j), c = index(i + 1, j + 1), d = index(i, j + 1);
       if (normals)
-        obj += fmt::format("f {0}//{0} {1}//{1} {2}//{2}\nf {0}//{0} {2}//{2} {3}//{3}\n", a, b, c, d);
-      else
-        obj += fmt::format("f {} {} {}\nf {} {} {}\n", a, b, c, a, c, d);
+        obj +=
+            fmt::format("f {0}//{0} {1}//{1} {2}//{2}\nf {0}//{0} {2}//{2} {3}//{3}\n", a, b, c, d);
+      else obj += fmt::format("f {} {} {}\nf {} {} {}\n", a, b, c, a, c, d);
     }
   return obj;
 }
@@ -83,20 +84,24 @@ std::string sphereObj(bool normals) {
 TEST(GpuShading, SmoothMeshNormalsMatchTheCpu) {
   REQUIRE_DEVICE();
   test::TempDir dir;
-  const auto smooth = dir.write("smooth.obj", sphereObj(true)), flat = dir.write("flat.obj", sphereObj(false));
+  const auto smooth = dir.write("smooth.obj", sphereObj(true)),
+             flat = dir.write("flat.obj", sphereObj(false));
   const auto sceneWith = [&](const std::filesystem::path& mesh) {
-    Scene scene = loadScene(scenePath("schwarzschild_checker.toml"), {"render.width=64", "render.height=48"});
+    Scene scene =
+        loadScene(scenePath("schwarzschild_checker.toml"), {"render.width=64", "render.height=48"});
     scene.lights.push_back(Light{LightKind::Point, dvec3(-20, 20, -30), dvec3(900)});
     ObjectSpec plain;
     plain.type = ObjectKind::Mesh;
     plain.path = mesh;
-    plain.transform = glm::translate(dmat4(1.0), dvec3(-5.5, 1, 0)) * glm::scale(dmat4(1.0), dvec3(3.0));
+    plain.transform =
+        glm::translate(dmat4(1.0), dvec3(-5.5, 1, 0)) * glm::scale(dmat4(1.0), dvec3(3.0));
     scene.objects.push_back(plain);
     ObjectSpec placed;
     placed.type = ObjectKind::Instances;
     placed.path = mesh;
     placed.instances = {glm::translate(dmat4(1.0), dvec3(5.5, -1, 0)) *
-                        glm::rotate(dmat4(1.0), 0.7, dvec3(0, 0, 1)) * glm::scale(dmat4(1.0), dvec3(3.0, 2.0, 3.0))};
+                        glm::rotate(dmat4(1.0), 0.7, dvec3(0, 0, 1)) *
+                        glm::scale(dmat4(1.0), dvec3(3.0, 2.0, 3.0))};
     scene.objects.push_back(placed);
     return scene;
   };
@@ -109,7 +114,8 @@ TEST(GpuShading, SmoothMeshNormalsMatchTheCpu) {
   for (int j = 0; j < reference.height(); ++j)
     for (int i = 0; i < reference.width(); ++i) {
       const PixelResult a = reference.get(i, j), b = test.get(i, j), c = faceted.get(i, j);
-      if (a.fate != Fate::Hit || a.id < 0 || a.fate != b.fate || a.id != b.id || c.fate != a.fate) continue;
+      if (a.fate != Fate::Hit || a.id < 0 || a.fate != b.fate || a.id != b.id || c.fate != a.fate)
+        continue;
       const double ya = colorSum(a);
       if (ya < 0.05) continue;  // in shadow or facing away: nothing to compare
       ++lit;
@@ -120,8 +126,9 @@ TEST(GpuShading, SmoothMeshNormalsMatchTheCpu) {
     }
   error /= std::max(lit, 1);
   flatError /= std::max(lit, 1);
-  std::printf("smooth normals: %d lit mesh pixels, mean colour difference %.4f, %d off by > 10 %% (flat shading: %.4f, %d)\n",
-              lit, error, off, flatError, facetedOff);
+  std::printf(
+      "smooth normals: %d lit mesh pixels, mean colour difference %.4f, %d off by > 10 %% (flat shading: %.4f, %d)\n",
+      lit, error, off, flatError, facetedOff);
   ASSERT_GT(lit, 150);
   EXPECT_LT(error, 0.02);
   EXPECT_LE(off, lit / 50);

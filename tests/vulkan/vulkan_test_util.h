@@ -27,8 +27,9 @@ inline bool haveDevice() {
   return false;
 }
 
-#define REQUIRE_DEVICE() \
-  if (!::bendray::test::haveDevice()) GTEST_SKIP() << "no Vulkan 1.2 device with shaderFloat64 and shaderInt64"
+#define REQUIRE_DEVICE()              \
+  if (!::bendray::test::haveDevice()) \
+  GTEST_SKIP() << "no Vulkan 1.2 device with shaderFloat64 and shaderInt64"
 
 // Options with the validation layer on (its errors and warnings are counted).
 inline VulkanOptions validated() {
@@ -52,7 +53,8 @@ inline Comparison compare(const Film& cpu, const Film& gpu, double pixelAngle) {
       const PixelResult a = cpu.get(i, j), b = gpu.get(i, j);
       if (a.fate != b.fate || a.id != b.id) ++mismatch;
       if (a.fate == Fate::Escaped && b.fate == Fate::Escaped) {
-        const double cosAngle = std::clamp(glm::dot(glm::normalize(a.escape), glm::normalize(b.escape)), -1.0, 1.0);
+        const double cosAngle =
+            std::clamp(glm::dot(glm::normalize(a.escape), glm::normalize(b.escape)), -1.0, 1.0);
         sum += std::acos(cosAngle) / pixelAngle;
         ++c.escapedBoth;
       }

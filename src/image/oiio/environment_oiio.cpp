@@ -25,7 +25,8 @@ using shared::srgbDecode;
 dvec3 latlongDirection(double s, double t) {
   const double longitude = 2.0 * kPi * (0.5 - s);
   const double latitude = kPi * (0.5 - t);
-  return {std::sin(longitude) * std::cos(latitude), std::sin(latitude), std::cos(longitude) * std::cos(latitude)};
+  return {std::sin(longitude) * std::cos(latitude), std::sin(latitude),
+          std::cos(longitude) * std::cos(latitude)};
 }
 
 // RGB pixels of a vertical-strip cube map in OpenEXR's layout (ImfEnvmap.h, CubeMap):
@@ -78,7 +79,8 @@ class CubeMap {
 };
 
 // Resamples a cube map into a 4F × 2F latlong map, 3 × 3 supersamples a texel.
-std::vector<float> cubeToLatlong(const std::vector<float>& cubeRgb, int faceSize, int& width, int& height) {
+std::vector<float> cubeToLatlong(const std::vector<float>& cubeRgb, int faceSize, int& width,
+                                 int& height) {
   const CubeMap cube(cubeRgb, faceSize);
   width = 4 * faceSize;
   height = 2 * faceSize;
@@ -89,7 +91,8 @@ std::vector<float> cubeToLatlong(const std::vector<float>& cubeRgb, int faceSize
       dvec3 sum(0);
       for (int sj = 0; sj < kSuper; ++sj) {
         for (int si = 0; si < kSuper; ++si) {
-          const double s = (i + (si + 0.5) / kSuper) / width, t = (j + (sj + 0.5) / kSuper) / height;
+          const double s = (i + (si + 0.5) / kSuper) / width,
+                       t = (j + (sj + 0.5) / kSuper) / height;
           sum += cube.sample(latlongDirection(s, t));
         }
       }
@@ -118,9 +121,11 @@ class OiioEnvironment final : public EnvironmentLookup {
   void* memoryReaderPointer_ = nullptr;
 };
 
-OiioEnvironment::OiioEnvironment(const std::filesystem::path& image, const std::filesystem::path& sceneFile) {
+OiioEnvironment::OiioEnvironment(const std::filesystem::path& image,
+                                 const std::filesystem::path& sceneFile) {
   auto inputError = [&](const std::string& what) {
-    return InputError(sceneFile.string(), 0, "background.path", fmt::format("'{}': {}", image.string(), what));
+    return InputError(sceneFile.string(), 0, "background.path",
+                      fmt::format("'{}': {}", image.string(), what));
   };
   auto in = OIIO::ImageInput::open(image.string());
   if (!in) throw inputError(fmt::format("cannot read the image ({})", OIIO::geterror()));
@@ -128,9 +133,10 @@ OiioEnvironment::OiioEnvironment(const std::filesystem::path& image, const std::
   const bool latlong = spec.width == 2 * spec.height;
   const bool cube = spec.height == 6 * spec.width;
   if (!latlong && !cube) {
-    throw inputError(fmt::format("expected an equirectangular map (width = 2 x height) or a vertical-strip cube "
-                                 "map (height = 6 x width), found {} x {}",
-                                 spec.width, spec.height));
+    throw inputError(
+        fmt::format("expected an equirectangular map (width = 2 x height) or a vertical-strip cube "
+                    "map (height = 6 x width), found {} x {}",
+                    spec.width, spec.height));
   }
   const bool srgbEncoded = !spec.format.is_floating_point();
 
@@ -158,11 +164,13 @@ OiioEnvironment::OiioEnvironment(const std::filesystem::path& image, const std::
     BENDRAY_CHECK(out != nullptr, "OpenImageIO has no EXR writer");
     out->set_ioproxy(&writer);
     const OIIO::ImageSpec memorySpec(width, height, 3, OIIO::TypeDesc::FLOAT);
-    if (!(out->open("memory.exr", memorySpec) && out->write_image(OIIO::TypeDesc::FLOAT, rgb.data()) &&
-          out->close())) {
-      throw RuntimeError(fmt::format("cannot prepare the sky '{}': {}", image.string(), out->geterror()));
+    if (!(out->open("memory.exr", memorySpec) &&
+          out->write_image(OIIO::TypeDesc::FLOAT, rgb.data()) && out->close())) {
+      throw RuntimeError(
+          fmt::format("cannot prepare the sky '{}': {}", image.string(), out->geterror()));
     }
-    memoryReader_ = std::make_unique<OIIO::Filesystem::IOMemReader>(memoryImage_.data(), memoryImage_.size());
+    memoryReader_ =
+        std::make_unique<OIIO::Filesystem::IOMemReader>(memoryImage_.data(), memoryImage_.size());
     memoryReaderPointer_ = memoryReader_.get();
     // A name no file has, unique to this map; .exr picks the reader.
     textureName = fmt::format("bendray-sky-{}.exr", static_cast<const void*>(this));
@@ -185,15 +193,16 @@ OiioEnvironment::OiioEnvironment(const std::filesystem::path& image, const std::
     }
     auto* handle = textures_->get_texture_handle(OIIO::ustring(textureName));
     OIIO::ImageSpec check;
-    if (!handle || !textures_->good(handle) || !textures_->get_imagespec(handle, nullptr, 0, check)) {
-      throw inputError(fmt::format("cannot read the image as a texture ({})", textures_->geterror()));
+    if (!handle || !textures_->good(handle) ||
+        !textures_->get_imagespec(handle, nullptr, 0, check)) {
+      throw inputError(
+          fmt::format("cannot read the image as a texture ({})", textures_->geterror()));
     }
     handle_ = handle;
   } catch (...) {
     OIIO::TextureSystem::destroy(textures_);
     throw;
   }
-
 }
 
 OiioEnvironment::~OiioEnvironment() {
@@ -214,7 +223,8 @@ dvec3 OiioEnvironment::radiance(const dvec3& d, double footprint) const {
   // would blur even unfiltered lookups).
   options.interpmode = OIIO::TextureOpt::InterpBilinear;
   float result[3] = {0, 0, 0};
-  const bool ok = textures_->environment(handle_, nullptr, options, v3(d), v3(dx), v3(dy), 3, result);
+  const bool ok =
+      textures_->environment(handle_, nullptr, options, v3(d), v3(dx), v3(dy), 3, result);
   if (!ok) throw RuntimeError(fmt::format("environment lookup failed: {}", textures_->geterror()));
   return dvec3(result[0], result[1], result[2]);
 }

@@ -23,13 +23,14 @@ namespace {
 
 // Writes `pixels` (interleaved, spec.nchannels floats per pixel) to `file` with the format
 // its extension names. Throws RuntimeError with OpenImageIO's message on failure.
-void writeImage(const std::filesystem::path& file, const OIIO::ImageSpec& spec, OIIO::TypeDesc pixelType,
-                const void* pixels) {
+void writeImage(const std::filesystem::path& file, const OIIO::ImageSpec& spec,
+                OIIO::TypeDesc pixelType, const void* pixels) {
   auto out = OIIO::ImageOutput::create(file.string());
   if (!out) {
     throw RuntimeError(fmt::format("cannot write '{}': {}", file.string(), OIIO::geterror()));
   }
-  const bool ok = out->open(file.string(), spec) && out->write_image(pixelType, pixels) && out->close();
+  const bool ok =
+      out->open(file.string(), spec) && out->write_image(pixelType, pixels) && out->close();
   if (!ok) {
     const std::string message = out->geterror();
     throw RuntimeError(fmt::format("cannot write '{}': {}", file.string(), message));
@@ -38,7 +39,8 @@ void writeImage(const std::filesystem::path& file, const OIIO::ImageSpec& spec, 
 
 void writeRgb8(int width, int height, const std::uint8_t* rgb, const std::filesystem::path& file) {
   std::string ext = file.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   AtomicFile temporary(file);
   OIIO::ImageSpec spec(width, height, 3, OIIO::TypeDesc::UINT8);
   spec.attribute("oiio:ColorSpace", "sRGB");
@@ -65,7 +67,8 @@ std::string readPixels(const std::filesystem::path& file, ImagePixels& out) {
   out.floatingPoint = spec.format.is_floating_point();
   out.pixels.assign(static_cast<std::size_t>(spec.width) * spec.height * spec.nchannels, 0.0f);
   if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, out.pixels.data()))
-    throw RuntimeError(fmt::format("cannot read the pixels of '{}': {}", file.string(), in->geterror()));
+    throw RuntimeError(
+        fmt::format("cannot read the pixels of '{}': {}", file.string(), in->geterror()));
   return "";
 }
 
@@ -82,6 +85,7 @@ const ImageModule kModule = [] {
 }  // namespace
 }  // namespace bendray
 
-extern "C" __attribute__((visibility("default"))) const bendray::ImageModule* bendray_image_module() {
+extern "C" __attribute__((visibility("default"))) const bendray::ImageModule*
+bendray_image_module() {
   return &bendray::kModule;
 }
