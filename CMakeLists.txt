@@ -92,6 +92,14 @@ bendray_add_module(loader DEPENDS image LIBS tomlplusplus::tomlplusplus)
 bendray_add_module(cpu DEPENDS render LIBS embree TBB::tbb)
 # The Vulkan module's kernels are compiled below (bendray_kernels).
 bendray_add_module(vulkan DEPENDS render LIBS embree Vulkan::Vulkan)
+# GCC 12's SLP vectorizer folds the hi/lo split of gpu_scene_builder.cpp (lo = float(x -
+# double(float(x)))) to lo = 0 at -O3 once the packing loop is vectorized, halving the
+# precision of every mass frame (caught by GpuSceneBuilder.MassesHoldCentre... and
+# KernelProbe.*); the packing runs once a scene, so the file is built without it.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  set_source_files_properties(src/vulkan/gpu_scene_builder.cpp PROPERTIES COMPILE_OPTIONS
+    -fno-tree-slp-vectorize)
+endif()
 bendray_add_module(analysis DEPENDS loader cpu vulkan LIBS nlohmann_json::nlohmann_json TBB::tbb)
 # The graph as declared above, the layering check's input (app, the top, may include all).
 list(APPEND BENDRAY_LAYERS "app:analysis")

@@ -83,7 +83,7 @@ bool launchState(rvec3 pos, rvec3 dir, out rvec4 x, out rvec4 p) {
   }
   for (int i = 0; i < params.massCount; ++i) {
     if (real(masses[i].captureHi) <= R(0.0)) continue;
-    if (massRadius(i, pos) <= real(masses[i].horizonRadius)) return false;
+    if (massRadius(i, pos) <= horizonOf(i)) return false;
   }
   const rmat4 g = metricAt(pos);
   rvec4 u;

@@ -26,6 +26,7 @@ using namespace gpu;
 namespace {
 
 // x = hi + lo (gpu_scene.h).
+// (CMakeLists.txt builds this file without GCC's SLP vectorizer, which folds lo to 0.)
 void split(double x, float& hi, float& lo) {
   hi = static_cast<float>(x);
   lo = static_cast<float>(x - static_cast<double>(hi));
@@ -67,10 +68,8 @@ class GpuSceneBuilder {
 void GpuSceneBuilder::packScene() {
   const auto& terms = spacetime_.masses();
 
-  // Analytic primitives (EmbreeScene::addAnalytic semantics and checks).
-  const std::string file = scene_.file.string();
-  Bounds3d finite;
-  bool planes = false;
+  // Analytic primitives (EmbreeScene::addAnalytic semantics). The loader has refused every
+  // object the renderers cannot draw; what it guarantees is only asserted here.
   for (std::size_t o = 0; o < scene_.objects.size(); ++o) {
     const ObjectSpec& spec = scene_.objects[o];
     GpuPrimitive p{};
@@ -79,43 +78,32 @@ void GpuSceneBuilder::packScene() {
     Frame frame;
     switch (spec.type) {
       case ObjectKind::Sphere:
-        if (!(spec.radius > 0))
-          throw InputError(file, spec.line, "objects.radius", "a sphere radius must be > 0");
+        BENDRAY_CHECK(spec.radius > 0, "a sphere radius the loader would refuse");
         p.kind = BR_PRIM_SPHERE;
         p.center = vec3(spec.center);
         p.radius = static_cast<float>(spec.radius);
-        finite.extend(spec.center - spec.radius);
-        finite.extend(spec.center + spec.radius);
         break;
       case ObjectKind::Plane: {
         const double length = glm::length(spec.normal);
-        if (!(length > 0))
-          throw InputError(file, spec.line, "objects.normal", "a plane normal must not be zero");
+        BENDRAY_CHECK(length > 0, "a plane normal the loader would refuse");
         p.kind = BR_PRIM_PLANE;
         frame = Frame::fromAxis(spec.normal / length);
         p.center = vec3(spec.point);
-        planes = true;
         break;
       }
       case ObjectKind::Disk: {
-        if (spec.around < 0 || spec.around >= static_cast<int>(scene_.spacetime.masses.size()))
-          throw InputError(file, spec.line, "objects.around",
-                           fmt::format("a disk lies around mass {}, but the scene has {} masses",
-                                       spec.around, scene_.spacetime.masses.size()));
-        if (!(spec.outer > spec.inner) || spec.inner < 0)
-          throw InputError(file, spec.line, "objects.outer", "a disk needs 0 <= inner < outer");
+        BENDRAY_CHECK(
+            spec.around >= 0 && spec.around < static_cast<int>(scene_.spacetime.masses.size()),
+            "a disk around a mass the loader would refuse");
+        BENDRAY_CHECK(spec.outer > spec.inner && spec.inner >= 0,
+                      "disk radii the loader would refuse");
         const MassSpec& mass = scene_.spacetime.masses[static_cast<std::size_t>(spec.around)];
         frame = Frame::fromAxis(mass.axis);
         p.kind = spec.shape == DiskShape::Sdf ? BR_PRIM_SDF_DISK : BR_PRIM_THIN_DISK;
         p.center = vec3(mass.position);
         p.radius = static_cast<float>(spec.outer);
-        if (spec.shape == DiskShape::Sdf) {
-          if (!(spec.thickness > 0))
-            throw InputError(file, spec.line, "objects.thickness",
-                             "an sdf disk needs a thickness > 0");
-        }
-        finite.extend(mass.position - spec.outer);
-        finite.extend(mass.position + spec.outer);
+        if (spec.shape == DiskShape::Sdf)
+          BENDRAY_CHECK(spec.thickness > 0, "an sdf disk thickness the loader would refuse");
         break;
       }
       case ObjectKind::Mesh:
@@ -129,14 +117,18 @@ void GpuSceneBuilder::packScene() {
     p.e2 = vec3(frame.e2);
     out_.primitives.push_back(p);
   }
+  // The geometry's box: the analytic objects' (render/scene_bounds.h, as the CPU and the
+  // profile have it) and the mesh placements'.
+  GeometryBounds geometry = analyticBounds(scene_);
   if (const std::optional<Bounds3f> meshes = packMeshes()) {
-    finite.extend(dvec3(meshes->lower));
-    finite.extend(dvec3(meshes->upper));
+    geometry.finite.extend(dvec3(meshes->lower));
+    geometry.finite.extend(dvec3(meshes->upper));
   }
+  const Bounds3d& finite = geometry.finite;
 
   // Influence regions.
-  out_.influenceRadii = bendray::influenceRadii(
-      terms, influenceInput(scene_, terms, camera_.pixelAngle(), {finite, planes}));
+  out_.influenceRadii =
+      bendray::influenceRadii(terms, influenceInput(scene_, terms, camera_.pixelAngle(), geometry));
 
   // Masses.
   Bounds3d world = finite;
@@ -220,8 +212,8 @@ void GpuSceneBuilder::packScene() {
   if (segment <= 0) segment = 0.25 * footprintSegmentTolerance(scene_, spacetime_, camera_);
   out_.params.tolerance = static_cast<float>(tolerance);
   out_.params.segmentTolerance = static_cast<float>(segment);
-  out_.params.hasGeometry = !finite.empty() || planes ? 1 : 0;
-  out_.params.unboundedGeometry = planes ? 1 : 0;
+  out_.params.hasGeometry = !finite.empty() || geometry.planes ? 1 : 0;
+  out_.params.unboundedGeometry = geometry.planes ? 1 : 0;
   out_.params.geometryLower = finite.empty() ? vec3(0.0f) : vec3(finite.lower);
   out_.params.geometryUpper = finite.empty() ? vec3(0.0f) : vec3(finite.upper);
   out_.params.model = model_ == ModelKind::Flat        ? BR_MODEL_FLAT
@@ -251,20 +243,18 @@ std::optional<Bounds3f> GpuSceneBuilder::packMeshes() {
     Bounds3f box;
   };
   std::vector<Placement> placements;
-  const std::string file = scene_.file.string();
   for (std::size_t o = 0; o < scene_.objects.size(); ++o) {
     const ObjectSpec& spec = scene_.objects[o];
     if (spec.type != ObjectKind::Mesh && spec.type != ObjectKind::Instances) continue;
     if (spec.type == ObjectKind::Instances && spec.instances.empty()) continue;
     const bool plain = spec.type == ObjectKind::Mesh;
-    if (plain && (!(std::abs(glm::determinant(dmat3(spec.transform))) > 0) ||
-                  !std::isfinite(glm::determinant(spec.transform))))
-      throw InputError(file, spec.line, "objects.transform",
-                       "the mesh transform is singular or not finite");
+    if (plain)
+      BENDRAY_CHECK(std::isfinite(glm::determinant(spec.transform)) &&
+                        glm::determinant(dmat3(spec.transform)) != 0,
+                    "a mesh transform the loader would refuse");
     for (const dmat4& m : spec.instances)
-      if (!(std::abs(glm::determinant(dmat3(m))) > 0) || !std::isfinite(glm::determinant(m)))
-        throw InputError(file, spec.line, "objects.instances",
-                         "an instance matrix is singular or not finite");
+      BENDRAY_CHECK(std::isfinite(glm::determinant(m)) && glm::determinant(dmat3(m)) != 0,
+                    "an instance matrix the loader would refuse");
     const TriangleMesh mesh = loadObjectMesh(spec);
     // Plain meshes in world space (the transform baked in, as the CPU does); instanced
     // meshes once, in object space.
@@ -347,8 +337,7 @@ void GpuSceneBuilder::packBackground() {
       out_.params.backgroundColor = vec3(b.color * b.intensity);
       return;
     case BackgroundKind::Checker:
-      if (!(b.checkerSize > 0))
-        throw InputError(scene_.file.string(), 0, "background.size", "must be > 0 (degrees)");
+      BENDRAY_CHECK(b.checkerSize > 0, "a checker size the loader would refuse");
       out_.params.backgroundKind = BR_BACKGROUND_CHECKER;
       out_.params.backgroundColor = vec3(b.color * b.intensity);
       out_.params.checkerSize = static_cast<float>(b.checkerSize);
@@ -357,8 +346,8 @@ void GpuSceneBuilder::packBackground() {
     case BackgroundKind::Stars: {
       // The CPU's star field (star_field.h), uploaded: kCellCount + 1 cell starts, then
       // two texels per star (direction; tint x flux). The kernel sums the same kernels.
-      if (!(b.starDensity >= 0) || !std::isfinite(b.starDensity))
-        throw InputError(scene_.file.string(), 0, "background.density", "must be finite and >= 0");
+      BENDRAY_CHECK(b.starDensity >= 0 && std::isfinite(b.starDensity),
+                    "a star density the loader would refuse");
       const StarField field(b.starDensity, 1.0);
       out_.params.backgroundKind = BR_BACKGROUND_STARS;
       out_.params.skyWidth = StarField::kCellsPerFaceEdge;
