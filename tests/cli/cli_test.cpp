@@ -1,12 +1,12 @@
 // Command-line tests: exit statuses, messages naming file/line/key, outputs written
 // completely or not at all, trace JSON, interrupts.
+#include "common/process.h"
 #include "image/image_io.h"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
 #include <signal.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -20,22 +20,9 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct RunResult {
-  int status = -1;
-  std::string output;  // stdout and stderr together
-};
+using bendray::testing::RunResult;
 
-RunResult run(const std::string& args) {
-  const std::string cmd = std::string(BENDRAY_BINARY) + " " + args + " 2>&1";
-  RunResult r;
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return r;
-  char buf[4096];
-  while (std::fgets(buf, sizeof buf, p)) r.output += buf;
-  const int st = pclose(p);
-  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  return r;
-}
+RunResult run(const std::string& args) { return bendray::testing::runBendray(args); }
 
 class Cli : public ::testing::Test {
  protected:

@@ -2,13 +2,13 @@
 // process renders, bit for bit in every channel and byte for byte as PNG; camera paths
 // and their frames; sweep rows merged into the sweep's table; `bendray slurm --dry-run`.
 #include "analysis/pieces.h"
+#include "common/process.h"
 #include "image/image_io.h"
 #include "scene/camera_path.h"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cstdio>
@@ -25,29 +25,11 @@ using bendray::Film;
 
 namespace {
 
-struct RunResult {
-  int status = -1;
-  std::string output;
-};
+using bendray::testing::RunResult;
 
-RunResult run(const std::string& args) {
-  const std::string cmd = std::string(BENDRAY_BINARY) + " " + args + " 2>&1";
-  RunResult r;
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return r;
-  char buf[4096];
-  while (std::fgets(buf, sizeof buf, p)) r.output += buf;
-  const int st = pclose(p);
-  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  return r;
-}
+RunResult run(const std::string& args) { return bendray::testing::runBendray(args); }
 
-std::string bytesOf(const fs::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using bendray::testing::bytesOf;
 
 // Every channel bit for bit, and the metadata but bendray:seconds.
 void expectSameFilm(const Film& a, const Film& b, const std::string& what) {

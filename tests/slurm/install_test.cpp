@@ -2,7 +2,7 @@
 // bendray, moved away from where it was installed and run with nothing pointing at the
 // source or build tree, finds its chart scripts in PREFIX/share/bendray and writes a
 // sweep's charts.
-#include "slurm/slurm_test_util.h"
+#include "common/process.h"
 
 #include <gtest/gtest.h>
 

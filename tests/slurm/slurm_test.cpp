@@ -4,8 +4,8 @@
 // frames equal the single-process renders bit for bit; a killed task is named by the
 // merge and a re-run of the same command completes it. Where the cluster cannot start,
 // the tests fail with the daemons' logs.
+#include "common/process.h"
 #include "image/image_io.h"
-#include "slurm/slurm_test_util.h"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>

@@ -1,4 +1,5 @@
-// Running commands for the cluster and install tests.
+// Running a command for a test: its exit status and its output (stdout and stderr together),
+// and a file's bytes. Shared by every test that runs the bendray binary or a tool.
 #pragma once
 
 #include <sys/wait.h>
@@ -33,5 +34,12 @@ inline std::string bytesOf(const std::filesystem::path& file) {
   s << in.rdbuf();
   return s.str();
 }
+
+// `bendray ARGS`, the binary under test (BENDRAY_BINARY, defined by the test target).
+#ifdef BENDRAY_BINARY
+inline RunResult runBendray(const std::string& args) {
+  return shell(std::string(BENDRAY_BINARY) + " " + args);
+}
+#endif
 
 }  // namespace bendray::testing
