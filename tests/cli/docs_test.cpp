@@ -276,9 +276,10 @@ bool isText(const std::string& content) { return content.find('\0') == std::stri
 
 const fs::path kRoot = BENDRAY_SOURCE_DIR;
 
-// The founding specification's file names, spelled so that this file does not name them.
-const std::vector<std::string> kOutsideDocuments = {std::string("DESIGN") + ".md",
-                                                    std::string("PHYSICS") + ".md"};
+// The founding specification's file names and the folder beside the repository that holds
+// them, spelled so that this file does not name them.
+const std::vector<std::string> kOutsideDocuments = {
+    std::string("DESIGN") + ".md", std::string("PHYSICS") + ".md", std::string("../") + "shared/"};
 
 // --- the checker itself ------------------------------------------------------------------
 
