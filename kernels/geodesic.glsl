@@ -169,7 +169,8 @@ int capturedBy(rvec3 pos, rvec3 prev) {
     holes += 1;
     // The cheap reject first (shared/mass_rules.h).
     if (beyondCaptureSpheroid(pos - massCenter(i), capture, massA(i))) continue;
-    if (capturedStep(massRadius(i, pos), massRadius(i, prev), capture)) return i;
+    const real r1 = massRadius(i, pos);
+    if (insideCaptureRadius(r1, capture) && capturedStep(r1, massRadius(i, prev), capture)) return i;
   }
   if (holes < 2 || params.model == BR_MODEL_NEWTONIAN) return -1;
   real bound = R(0.0);

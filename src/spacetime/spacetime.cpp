@@ -65,7 +65,9 @@ int Spacetime::capturedBy(const dvec3& x, const dvec3& previous) const {
     if (shared::beyondCaptureSpheroid(x - m.center, m.captureRadius, m.a)) continue;
     const int index = static_cast<int>(i);
     const double r = massRadius(index, x);
-    if (shared::capturedStep(r, massRadius(index, previous), m.captureRadius)) return index;
+    if (shared::insideCaptureRadius(r, m.captureRadius) &&
+        shared::capturedStep(r, massRadius(index, previous), m.captureRadius))
+      return index;
   }
   if (holes < 2 || isNewtonian()) return -1;
   // Common horizon: an upper bound of sum f first (r >= |x| - |a|), then the exact sum.
