@@ -6,7 +6,8 @@
 // result, error estimate, FSAL stage, dense output), the step scale, the capture test,
 // the masses' radii and null vectors, the launch state of a ray leaving a point
 // (render/launch.glsl), the error norm and the step controller, the analytic primitives,
-// the sky's functions, the hash and the straight tail.
+// the sky's functions, the hash, the straight tail and the light from matter (emission.h,
+// cie.h).
 //
 // Table layout: shared/probe_layout.h (BR_PROBE_STRIDE doubles a row).
 #extension GL_GOOGLE_include_directive : require
@@ -16,8 +17,10 @@
 // held to 1e-12 like the rest.
 #define BR_SKY_FP64
 
+#include "shared/cie.h"
 #include "shared/compat.h"
 #include "shared/dopri5.h"
+#include "shared/emission.h"
 #include "shared/gpu_scene.h"
 #include "shared/hash.h"
 #include "shared/kerr_schild.h"
@@ -156,6 +159,23 @@ void probeTail() {
   put3(BR_PROBE_TAIL + 1, toward);
 }
 
+void probeEmission() {
+  const rvec3 x = at3(BR_PROBE_EMIT_X);
+  const rvec4 p = at4(BR_PROBE_EMIT_P);
+  const real mass = at(BR_PROBE_EMIT_MASS), a = at(BR_PROBE_EMIT_A), orbit = at(BR_PROBE_EMIT_ORBIT);
+  const real omega = keplerianOmega(kerrSchildRadius(x, a), mass, a, orbit);
+  put(BR_PROBE_EMISSION, omega);
+  put(BR_PROBE_EMISSION + 1, circularOrbitUt(x, mass, a, omega));
+  const real disk = diskMatterMomentumDot(x, p.x, p.yzw, mass, a, orbit);
+  put(BR_PROBE_EMISSION + 2, disk);
+  put(BR_PROBE_EMISSION + 3, staticMomentumDot(p.x, at(BR_PROBE_EMIT_GTT)));
+  put(BR_PROBE_EMISSION + 4, redshiftFactor(R(1.0), p.x, disk, p.x));
+  put(BR_PROBE_FLUX, double(pageThorneFlux(float(at(BR_PROBE_EMIT_R)), float(at(BR_PROBE_EMIT_R0)), float(mass), float(at(BR_PROBE_EMIT_SPIN)))));
+  const float kelvin = float(at(BR_PROBE_EMIT_KELVIN)), reference = float(at(BR_PROBE_EMIT_REF));
+  put3(BR_PROBE_COLOR, rvec3(blackbodyColor(kelvin, reference)));
+  put3(BR_PROBE_COLOR + 3, rvec3(blackbodyXyz(kelvin)));
+}
+
 void main() {
   const int row = int(gl_GlobalInvocationID.x);
   if (row >= tile.tileWidth) return;
@@ -166,4 +186,5 @@ void main() {
   probeSky();
   probeTail();
   probeLaunch();
+  probeEmission();
 }

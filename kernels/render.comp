@@ -27,8 +27,10 @@
 #extension GL_ARB_shader_clock : require
 #endif
 
+#include "shared/cie.h"
 #include "shared/compat.h"
 #include "shared/dopri5.h"
+#include "shared/emission.h"
 #include "shared/fate.h"
 #include "shared/gpu_scene.h"
 #include "shared/hash.h"

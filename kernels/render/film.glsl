@@ -33,6 +33,10 @@ PixelSamples openPixel(int i, int j) {
     f.px.steps = 0.0;
     f.px.queries = 0.0;
     f.px.hit = vec3(0.0);
+    f.px.redshift = 0.0;
+    f.px.diskRadius = 0.0;
+    f.px.pad0 = 0.0;
+    f.px.pad1 = 0.0;
     f.px.stepsInside = 0.0;
     f.px.cycles = 0.0;
     f.px.queryCycles = 0.0;
@@ -59,6 +63,8 @@ void addSample(inout PixelSamples f, int s, vec3 color, Trace tr) {
     f.px.escape = tr.fate == BR_FATE_ESCAPED ? vec3(tr.escape) : vec3(0.0);
     f.px.constraint = float(tr.constraint);
     f.px.hit = tr.fate == BR_FATE_HIT ? vec3(tr.point) : vec3(0.0);
+    f.px.redshift = float(tr.redshift);
+    f.px.diskRadius = float(tr.diskRadius);
   }
 }
 

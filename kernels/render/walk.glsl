@@ -18,6 +18,12 @@ struct Trace {
   rvec3 direction;  // unit, of travel at the end
   rvec3 escape;     // asymptotic direction (escaped)
   real constraint;  // max |H| / p_t^2
+  rvec4 p;          // covariant momentum at the end (at a hit: on the step's Hermite curve)
+  rvec3 curvePoint;  // at a hit: the curve's point where p was taken (point: the chord's)
+  // Set by shading for the camera ray (film.glsl): the redshift g of what it met and the
+  // disk radius there (shading.glsl).
+  real redshift;
+  real diskRadius;
 };
 
 void finishHit(inout Trace tr, Hit h, rvec3 o, rvec3 d) {
@@ -97,6 +103,10 @@ Walk startWalk(rvec4 x, rvec4 p, real maxPath) {
   w.tr.direction = rvec3(R(0.0), R(0.0), R(1.0));
   w.tr.escape = rvec3(R(0.0));
   w.tr.constraint = R(0.0);
+  w.tr.p = p;
+  w.tr.curvePoint = x.yzw;
+  w.tr.redshift = R(0.0);
+  w.tr.diskRadius = R(0.0);
   w.metric = params.model != BR_MODEL_NEWTONIAN;
   if (w.metric && p.x != R(0.0)) w.tr.constraint = abs(hamiltonian(x, p)) / (p.x * p.x);
   if (params.model == BR_MODEL_NEWTONIAN) w.tr.constraint = abs(hamiltonian(x, p));
@@ -286,7 +296,7 @@ int cutStep(inout Walk w, Attempt a) {
 // Geometry along the accepted step w.x0 -> x1 (GeodesicWalk::intersectStep): its chords
 // (one, or its Hermite pieces from the end velocities v0 and h f(x1)), one query each, in
 // order; the path length grows by them. True: a hit (the ray's fate).
-bool intersectStep(inout Walk w, rvec3 v0, rvec3 x1, int pieces) {
+bool intersectStep(inout Walk w, rvec3 v0, rvec3 x1, int pieces, rvec4 p0, rvec4 dp0) {
   const rvec3 v1 = w.h * w.fx.yzw;
   rvec3 a = w.x0;
   real chord = R(0.0);
@@ -301,6 +311,14 @@ bool intersectStep(inout Walk w, rvec3 v0, rvec3 x1, int pieces) {
       const rvec3 dc = (b - a) / len;
       if (intersectScene(a, dc, len, hit) && w.path + chord + hit.t <= w.maxPath) {
         finishHit(w.tr, hit, a, dc);
+        // The momentum at the hit: the step's cubic Hermite curve of p at the chord's
+        // fraction (GeodesicWalk::intersectStep reads the dense output there).
+        const real u = (real(k - 1) + clamp(hit.t / len, R(0.0), R(1.0))) / real(pieces);
+        const real u2 = u * u, u3 = u2 * u;
+        w.tr.p = (R(2.0) * u3 - R(3.0) * u2 + R(1.0)) * p0 + (u3 - R(2.0) * u2 + u) * dp0 +
+                 (R(3.0) * u2 - R(2.0) * u3) * w.p + (u3 - u2) * (w.h * w.fp);
+        w.tr.curvePoint = (R(2.0) * u3 - R(3.0) * u2 + R(1.0)) * w.x0 + (u3 - R(2.0) * u2 + u) * v0 +
+                          (R(3.0) * u2 - R(2.0) * u3) * x1 + (u3 - u2) * v1;
         return true;
       }
     }
@@ -316,6 +334,7 @@ bool intersectStep(inout Walk w, rvec3 v0, rvec3 x1, int pieces) {
 // False: the ray has its fate.
 bool accepted(inout Walk w, Attempt a, int pieces) {
   const rvec3 v0 = w.h * w.fx.yzw;  // the step's start velocity, for the Hermite pieces
+  const rvec4 p0 = w.p, dp0 = w.h * w.fp;  // and its momentum, for the momentum at a hit
   w.hRetry = R(0.0);
   w.attempts = 0;
   if (w.adaptive) {
@@ -335,7 +354,7 @@ bool accepted(inout Walk w, Attempt a, int pieces) {
     w.tr.fate = BR_FATE_NUMERICAL_FAILURE;
     return false;
   }
-  if (intersectStep(w, v0, x1, pieces)) return false;
+  if (intersectStep(w, v0, x1, pieces, p0, dp0)) return false;
   if (w.path >= w.maxPath) {
     w.tr.fate = BR_FATE_ESCAPED;
     w.tr.direction = normalize(w.fx.yzw);
@@ -365,16 +384,26 @@ bool accepted(inout Walk w, Attempt a, int pieces) {
 // Traces one ray from (x, p) to its fate. maxPath: stop as escaped after this coordinate
 // path length (shadow rays toward a light). Every pass of the loop is one step or one
 // attempt of one (lavapipe's loop cap counts passes: main's probe).
+// The trace of a walk with its fate: the momentum at the end is the walk's, but for a hit
+// on a step's curve (intersectStep set it).
+Trace finished(Walk w) {
+  if (w.tr.fate != BR_FATE_HIT || !w.marching) {
+    w.tr.p = w.p;
+    w.tr.curvePoint = w.tr.point;  // a straight stretch: p is constant along it
+  }
+  return w.tr;
+}
+
 Trace traceRay(rvec4 x, rvec4 p, real maxPath) {
   Walk w = startWalk(x, p, maxPath);
   for (int guard = 0; guard < 1000000; ++guard) {
-    if (!begin(w)) return w.tr;
+    if (!begin(w)) return finished(w);
     if (!w.marching) {
-      if (!straightStretch(w)) return w.tr;
+      if (!straightStretch(w)) return finished(w);
       continue;
     }
     if (leavesWorld(w)) continue;
-    if (!attemptAllowed(w)) return w.tr;
+    if (!attemptAllowed(w)) return finished(w);
     Attempt a;
     if (w.adaptive) {
       if (!tookDopri5(w, a)) continue;  // rejected: attempted again, shorter
@@ -383,8 +412,8 @@ Trace traceRay(rvec4 x, rvec4 p, real maxPath) {
     }
     const int pieces = cutStep(w, a);
     if (pieces == 0) continue;  // too far from its chord near geometry: attempted again, shorter
-    if (!accepted(w, a, pieces)) return w.tr;
+    if (!accepted(w, a, pieces)) return finished(w);
   }
   w.tr.fate = BR_FATE_BUDGET_EXHAUSTED;
-  return w.tr;
+  return finished(w);
 }

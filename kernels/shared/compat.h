@@ -13,6 +13,10 @@
 // The sky's functions use `sreal` / `svec3` and `SR(x)`: double in C++, float in the
 // kernels (which shade in float), double where a kernel defines BR_SKY_FP64 (the probe).
 //
+// The emission's functions (emission.h, cie.h: logarithms, cosines, exponentials, which
+// GLSL has in float only) use `freal` / `fvec3` and `FR(x)`: double in C++, float in
+// every kernel. A constant table is BR_TABLE_BEGIN(type, name, size) values... BR_TABLE_END.
+//
 // Primitives whose two languages differ: isFiniteReal, copySign (the sign bit of y),
 // hypotReal (std::hypot in C++; the plain root of the sum of squares in GLSL, which has
 // no hypot).
@@ -33,6 +37,8 @@ using rvec3 = glm::dvec3;
 using rvec4 = glm::dvec4;
 using sreal = double;
 using svec3 = glm::dvec3;
+using freal = double;
+using fvec3 = glm::dvec3;
 using std::uint64_t;
 using uint = std::uint32_t;
 using glm::cross;
@@ -40,8 +46,12 @@ using glm::dot;
 using glm::length;
 using glm::normalize;
 using std::abs;
+using std::acos;
 using std::clamp;
+using std::cos;
+using std::exp;
 using std::floor;
+using std::log;
 using std::max;
 using std::min;
 using std::pow;
@@ -50,6 +60,7 @@ using std::sqrt;
 // code that includes these headers) and a real(...) conversion in GLSL.
 constexpr double R(double x) { return x; }
 constexpr double SR(double x) { return x; }
+constexpr double FR(double x) { return x; }
 inline bool isFiniteReal(double x) { return std::isfinite(x); }
 inline double copySign(double x, double y) { return std::copysign(x, y); }
 inline double hypotReal(double x, double y) { return std::hypot(x, y); }
@@ -63,6 +74,10 @@ inline double hypotReal(double x, double y) { return std::hypot(x, y); }
 #define BR_INLINE inline
 #define BR_CONST constexpr
 #define BR_STATE_TEMPLATE template <class BrState, class BrScalar = double>
+#define BR_TABLE_BEGIN(type, name, size) constexpr type name[size] = {
+#define BR_TABLE_END \
+  }                  \
+  ;
 
 #else  // GLSL
 
@@ -86,6 +101,9 @@ inline double hypotReal(double x, double y) { return std::hypot(x, y); }
 #define svec3 vec3
 #define SR(x) float(x)
 #endif
+#define freal float
+#define fvec3 vec3
+#define FR(x) float(x)
 #define BR_NAMESPACE_BEGIN
 #define BR_NAMESPACE_END
 #define BR_IN(T) T
@@ -96,6 +114,8 @@ inline double hypotReal(double x, double y) { return std::hypot(x, y); }
 #define BR_STATE_TEMPLATE
 #define BrState rvec4
 #define BrScalar real
+#define BR_TABLE_BEGIN(type, name, size) const type name[size] = type[size](
+#define BR_TABLE_END );
 
 bool isFiniteReal(real x) { return !(isnan(x) || isinf(x)); }
 #ifdef BR_FP32

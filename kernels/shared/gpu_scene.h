@@ -74,6 +74,8 @@ using mat4 = glm::mat4;
 #define BR_MAT_DIFFUSE 0
 #define BR_MAT_MIRROR 1
 #define BR_MAT_EMISSIVE 2
+#define BR_MAT_PAGE_THORNE 3
+#define BR_MAT_BLACKBODY 4
 
 #define BR_MAX_MASSES 8
 #define BR_BVH_STACK 64
@@ -167,17 +169,25 @@ struct GpuPrimitive {
   int kind;             // BR_PRIM_*
   int object;           // index into Scene::objects
   int material;
-  int pad0;
-  int pad1;
+  // Disk matter (emission.h): the mass it orbits (-1: a static emitter, without a
+  // metric), the orbit's sense (+1 prograde, -1 retrograde), the Boyer-Lindquist radius of
+  // the zero-torque inner edge, the peak Page-Thorne flux over the disk, the mass M and
+  // the signed spin orbit * a / M of the flux.
+  int diskMass;
+  float orbit;
+  float diskInner;
+  float fluxPeak;
+  float diskM;
+  float diskSpin;
 };
 
 struct GpuMaterial {
-  vec3 color;      // rgb
-  float emission;  // emission factor (emissive)
-  int type;        // BR_MAT_*
+  vec3 color;             // rgb
+  float emission;         // emission factor (emissive, page_thorne, blackbody)
+  int type;               // BR_MAT_*
+  float temperature;      // blackbody sphere or mesh: kelvin
+  float peakTemperature;  // blackbody disk: the maximum of T(r), kelvin
   int pad0;
-  int pad1;
-  int pad2;
 };
 
 struct GpuLight {
@@ -248,7 +258,11 @@ struct GpuPixel {
   float cycles;
   float queryCycles;
   float stepCycles;
-  float rejected;  // the primary rays' rejected step attempts (all samples)
+  float rejected;    // the primary rays' rejected step attempts (all samples)
+  float redshift;    // g = nu_obs / nu_em at what sample 0 met (0: captured)
+  float diskRadius;  // the Boyer-Lindquist radius of the disk point it met, else 0
+  float pad0;
+  float pad1;
 };
 
 // Push constants: the tile of this dispatch.

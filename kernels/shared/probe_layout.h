@@ -66,6 +66,22 @@
 #define BR_PROBE_HASH_OUT 140  // splitmix64 (bits), 53-bit and 24-bit units
 #define BR_PROBE_TAIL 143      // turn, toward (3)
 #define BR_PROBE_LAUNCH 147    // launched (0, 1), x (4), p (4)
-#define BR_PROBE_STRIDE 160
+
+// Light from matter (emission.h, cie.h): its inputs, then what the kernel writes.
+#define BR_PROBE_EMIT_X 160     // a local disk point (3) ...
+#define BR_PROBE_EMIT_P 163     // ... a covariant momentum (p_t, p_i) (4) ...
+#define BR_PROBE_EMIT_MASS 167  // ... the mass M, a, the orbit's sense (+-1) ...
+#define BR_PROBE_EMIT_A 168
+#define BR_PROBE_EMIT_ORBIT 169
+#define BR_PROBE_EMIT_R 170  // ... a radius, the inner edge and the signed spin of the flux
+#define BR_PROBE_EMIT_R0 171
+#define BR_PROBE_EMIT_SPIN 172
+#define BR_PROBE_EMIT_KELVIN 173  // ... a temperature and the reference one ...
+#define BR_PROBE_EMIT_REF 174
+#define BR_PROBE_EMIT_GTT 175  // ... and a g_tt < 0
+#define BR_PROBE_EMISSION 176  // Omega, u^t, p.u with the disk matter and the static observer, g
+#define BR_PROBE_FLUX 181      // the Page-Thorne flux (float)
+#define BR_PROBE_COLOR 182     // blackbody colour (3) and XYZ (3) (float)
+#define BR_PROBE_STRIDE 192
 
 #endif  // BENDRAY_SHARED_PROBE_LAYOUT_H

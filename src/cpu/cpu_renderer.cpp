@@ -4,6 +4,8 @@
 #include "core/progress.h"
 
 #include <fmt/format.h>
+#include <shared/cie.h>
+#include <shared/emission.h>
 #include <shared/hash.h>
 #include <tbb/blocked_range2d.h>
 #include <tbb/global_control.h>
@@ -40,6 +42,30 @@ CpuRenderer::CpuRenderer(RenderSetup setup)
   const double tol = scene_.integrator.segmentTolerance;
   traceOptions_.segmentTolerance =
       tol > 0 ? tol : footprintSegmentTolerance(scene_, *spacetime_, *camera_);
+
+  // Disk matter: on circular orbits of the Kerr-Schild mass it surrounds; its inner edge
+  // (the ISCO by default) is where the Page-Thorne torque vanishes.
+  disks_.resize(scene_.objects.size());
+  for (std::size_t k = 0; k < scene_.objects.size(); ++k)
+    if (scene_.objects[k].type == ObjectKind::Disk) disks_[k] = diskMatter(scene_, *spacetime_, k);
+}
+
+double CpuRenderer::emitterMomentumDot(const TraceResult& r, double* diskRadius) const {
+  const dvec4& p = r.state.p;
+  const auto object = static_cast<std::size_t>(r.hit.object);
+  if (scene_.objects.at(object).type == ObjectKind::Disk) {
+    const DiskMatter& d = disks_[object];
+    // The curve's point at the hit, where p was taken (the chord's, r.hit.point, lies
+    // within the segment tolerance of it: a p_phi of that offset times |p|).
+    const dvec3 x = d.frame.toLocal(dvec3(r.state.x[1], r.state.x[2], r.state.x[3]) - d.center);
+    *diskRadius = shared::kerrSchildRadius(x, d.a);
+    if (d.massIndex >= 0)
+      return shared::diskMatterMomentumDot(x, p[0], d.frame.toLocal(dvec3(p[1], p[2], p[3])),
+                                           d.mass, d.a, d.orbit);
+  }
+  if (!spacetime_->hasMetric()) return 1.0;  // newtonian: no 4-momentum; shade takes g = 1
+  const double gtt = spacetime_->metric(dvec4(r.state.x[0], r.hit.point))[0][0];
+  return gtt < 0 ? shared::staticMomentumDot(p[0], gtt) : 0.0;
 }
 
 TraceResult CpuRenderer::tracePixel(double px, double py, bool recordPath) const {
@@ -89,9 +115,15 @@ bool CpuRenderer::lightVisible(const dvec3& point, const dvec3& normal, const Li
   return r.fate == Fate::Escaped;
 }
 
-dvec3 CpuRenderer::shade(const TraceResult& r, int depth, Counters& c) const {
+dvec3 CpuRenderer::shade(const TraceResult& r, int depth, Counters& c, double observerRatio,
+                         Seen* seen) const {
+  const double pt = r.state.p[0];
   switch (r.fate) {
     case Fate::Escaped:
+      // The sky's light is emitted by static observers at infinity: p.u_em = p_t.
+      if (seen)
+        seen->redshift =
+            spacetime_->hasMetric() ? shared::redshiftFactor(observerRatio, 1.0, pt, pt) : 1.0;
       return background_->radiance(r.escapeDirection, 0.5 * camera_->pixelAngle());
     case Fate::Captured: return dvec3(0.0);
     case Fate::BudgetExhausted: return kBudgetExhaustedColor;
@@ -103,8 +135,38 @@ dvec3 CpuRenderer::shade(const TraceResult& r, int depth, Counters& c) const {
   dvec3 n = r.hit.normal;
   if (glm::dot(n, r.direction) > 0) n = -n;  // face the incoming ray
   const dvec3 p = r.hit.point;
+  // The redshift of what the ray met, once per hit: g = (p.u_obs) / (p.u_em).
+  double g = 0, diskRadius = 0;
+  const bool emitter = mat.type == MaterialKind::PageThorne || mat.type == MaterialKind::Blackbody;
+  if (seen || emitter) {
+    const double emitterDot = emitterMomentumDot(r, &diskRadius);
+    g = !spacetime_->hasMetric() ? 1.0
+        : emitterDot != 0        ? shared::redshiftFactor(observerRatio, 1.0, emitterDot, pt)
+                                 : 0.0;
+    if (seen) *seen = Seen{g, obj.type == ObjectKind::Disk ? diskRadius : 0.0};
+  }
   switch (mat.type) {
     case MaterialKind::Emissive: return mat.color * mat.emission;
+    case MaterialKind::PageThorne: {
+      // Bolometric: I = F / pi in the matter's frame, I / nu^4 invariant, so g^4 F / pi.
+      const DiskMatter& d = disks_[static_cast<std::size_t>(r.hit.object)];
+      const double flux = shared::pageThorneFlux(diskRadius, d.innerRadius, d.mass, d.fluxSpin());
+      const double g2 = g * g;
+      return mat.color * (mat.emission * g2 * g2 * flux / kPi);
+    }
+    case MaterialKind::Blackbody: {
+      // A Planck spectrum at T seen through g is a Planck spectrum at g T (I_nu / nu^3
+      // invariant); on a disk T = T_peak (F / F_max)^(1/4).
+      double kelvin = mat.temperature, reference = mat.temperature;
+      if (obj.type == ObjectKind::Disk) {
+        const DiskMatter& d = disks_[static_cast<std::size_t>(r.hit.object)];
+        const double flux = shared::pageThorneFlux(diskRadius, d.innerRadius, d.mass, d.fluxSpin());
+        reference = mat.peakTemperature;
+        kelvin = d.fluxPeak > 0 ? reference * std::sqrt(std::sqrt(flux / d.fluxPeak)) : 0.0;
+      }
+      if (!(g * kelvin > 0)) return dvec3(0.0);
+      return mat.color * mat.emission * shared::blackbodyColor(g * kelvin, reference);
+    }
     case MaterialKind::Diffuse: {
       dvec3 sum(0.0);
       for (const Light& light : scene_.lights) {
@@ -124,16 +186,18 @@ dvec3 CpuRenderer::shade(const TraceResult& r, int depth, Counters& c) const {
       const dvec3 refl = d - 2.0 * glm::dot(d, n) * n;
       const double eps = 1e-6 * std::max(1.0, glm::length(p)) + 1e-9;
       TraceResult next;
+      GeodesicState reflected;
       try {
-        next =
-            traceGeodesic(*spacetime_, rayFromPoint(*spacetime_, p + n * eps, refl), traceOptions_);
+        reflected = rayFromPoint(*spacetime_, p + n * eps, refl);
+        next = traceGeodesic(*spacetime_, reflected, traceOptions_);
       } catch (const RuntimeError&) {
         return dvec3(0.0);
       }
       ++c.rays;
       c.steps += next.steps;
       c.queries += next.segmentQueries;
-      return mat.color * shade(next, depth + 1, c);
+      // The reflected ray starts at unit energy for the static observer at the mirror.
+      return mat.color * shade(next, depth + 1, c, 1.0 / reflected.p[0]);
     }
   }
   return dvec3(0.0);
@@ -151,7 +215,8 @@ dvec2 CpuRenderer::samplePosition(int i, int j, int s) const {
   return {i + jx, j + jy};
 }
 
-PixelResult CpuRenderer::renderPixel(const TraceResult* primary, Counters& c) const {
+PixelResult CpuRenderer::renderPixel(const GeodesicState* starts, const TraceResult* primary,
+                                     Counters& c) const {
   const int samples = scene_.render.samples;
   PixelResult out;
   dvec3 color(0.0);
@@ -160,9 +225,15 @@ PixelResult CpuRenderer::renderPixel(const TraceResult* primary, Counters& c) co
     ++c.rays;
     c.steps += r.steps;
     c.queries += r.segmentQueries;
-    color += shade(r, 0, c);
+    // p.u_obs / p_t at the camera, u_obs the camera's 4-velocity (its tetrad's timelike
+    // leg; p.u_obs = 1 by backwardRayState's normalisation, computed for any observer).
+    const double observerRatio = glm::dot(starts[s].p, camera_->tetrad().u) / starts[s].p[0];
+    Seen seen;
+    color += shade(r, 0, c, observerRatio, s == 0 ? &seen : nullptr);
     out.steps += r.steps;
     if (s == 0) {
+      out.redshift = seen.redshift;
+      out.diskRadius = seen.diskRadius;
       out.fate = r.fate;
       out.id = r.fate == Fate::Hit ? r.hit.object : -1;
       out.escape = r.fate == Fate::Escaped ? r.escapeDirection : dvec3(0.0);
@@ -222,7 +293,7 @@ Film CpuRenderer::render(const RenderOptions& options, RenderStats* stats) {
             std::size_t k = 0;
             for (int j = y0; j < y1; ++j)
               for (int i = x0; i < x1; ++i, k += static_cast<std::size_t>(samples))
-                film.set(i, j, renderPixel(&primary[k], c));
+                film.set(i, j, renderPixel(&starts[k], &primary[k], c));
             progress.advance(static_cast<std::int64_t>(x1 - x0) * (y1 - y0));
           }
         rays += c.rays;

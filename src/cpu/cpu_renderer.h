@@ -8,12 +8,14 @@
 #include "geodesic/tracer.h"
 #include "image/background.h"
 #include "image/film.h"
+#include "render/disk_matter.h"
 #include "render/render_setup.h"
 #include "scene/scene.h"
 
 #include <array>
 #include <cstdint>
 #include <memory>
+#include <vector>
 
 namespace bendray {
 
@@ -61,14 +63,27 @@ class CpuRenderer {
   struct Counters {
     std::int64_t rays = 0, steps = 0, queries = 0;
   };
-  dvec3 shade(const TraceResult& r, int depth, Counters& c) const;
+  // What a camera ray's first trace met, for the redshift and disk.r channels.
+  struct Seen {
+    double redshift = 0, diskRadius = 0;
+  };
+  // The radiance along a traced ray; `seen` (the camera ray's first trace only) gets the
+  // redshift of what it met. observerRatio: (p.u_obs) / p_t of the ray's momentum where it
+  // started, u_obs the 4-velocity of the observer it was launched for (the camera's, or
+  // the static observer's at a mirror).
+  dvec3 shade(const TraceResult& r, int depth, Counters& c, double observerRatio,
+              Seen* seen = nullptr) const;
+  // p.u_em of the ray's momentum at the hit with the emitter there: disk matter on its
+  // circular orbit, anything else static. 0 where no static observer exists (g_tt >= 0).
+  double emitterMomentumDot(const TraceResult& r, double* diskRadius) const;
   bool lightVisible(const dvec3& point, const dvec3& normal, const Light& light, Counters& c) const;
   // Where sample s of pixel (i, j) looks, in pixel coordinates: the centre, or jittered
   // deterministically with samples > 1.
   dvec2 samplePosition(int i, int j, int s) const;
   // A pixel from its samples' primary rays, traced (primary[s] for sample s): shading,
   // the mean colour, the AOVs of the first sample.
-  PixelResult renderPixel(const TraceResult* primary, Counters& c) const;
+  PixelResult renderPixel(const GeodesicState* starts, const TraceResult* primary,
+                          Counters& c) const;
 
   Scene scene_;
   ModelKind model_;
@@ -77,6 +92,7 @@ class CpuRenderer {
   std::unique_ptr<Background> background_;
   std::unique_ptr<Camera> camera_;
   TraceOptions traceOptions_;
+  std::vector<DiskMatter> disks_;  // per object (used for disks only)
 };
 
 }  // namespace bendray

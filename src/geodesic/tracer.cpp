@@ -270,6 +270,7 @@ class GeodesicWalk {
         res_.fate = Fate::Hit;
         res_.hasHit = true;
         res_.hit = hit;
+        res_.state.x = dvec4(res_.state.x.x, hit.point);  // the state at the hit: p is constant
         return;
       }
     }

@@ -29,6 +29,8 @@ void Film::set(int i, int j, const PixelResult& p) {
   put(Aov::HitX, p.hit.x);
   put(Aov::HitY, p.hit.y);
   put(Aov::HitZ, p.hit.z);
+  put(Aov::Redshift, p.redshift);
+  put(Aov::DiskRadius, p.diskRadius);
 }
 
 PixelResult Film::get(int i, int j) const {
@@ -43,6 +45,8 @@ PixelResult Film::get(int i, int j) const {
   p.escape = {v(Aov::EscapeX), v(Aov::EscapeY), v(Aov::EscapeZ)};
   p.constraint = v(Aov::Constraint);
   p.hit = {v(Aov::HitX), v(Aov::HitY), v(Aov::HitZ)};
+  p.redshift = v(Aov::Redshift);
+  p.diskRadius = v(Aov::DiskRadius);
   return p;
 }
 

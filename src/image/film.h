@@ -28,18 +28,22 @@ enum class Aov : int {
   HitX,
   HitY,
   HitZ,
+  Redshift,
+  DiskRadius,
   Count
 };
 inline constexpr int kAovCount = static_cast<int>(Aov::Count);
 // EXR channel names, in Aov order.
 inline constexpr std::array<const char*, kAovCount> kAovNames = {
-    "R",        "G",        "B",        "A",          "fate",  "id",    "steps",
-    "escape.x", "escape.y", "escape.z", "constraint", "hit.x", "hit.y", "hit.z"};
+    "R",        "G",        "B",          "A",     "fate",  "id",    "steps",    "escape.x",
+    "escape.y", "escape.z", "constraint", "hit.x", "hit.y", "hit.z", "redshift", "disk.r"};
 // Channels an EXR may lack (written before they existed): readFilm fills them with 0 and
 // clears Film::hasHitPoints.
 inline constexpr bool isOptionalAov(Aov a) {
   return a == Aov::HitX || a == Aov::HitY || a == Aov::HitZ;
 }
+// Channels added later still (redshift, disk.r): readFilm fills an absent one with 0.
+inline constexpr bool isLaterAov(Aov a) { return a == Aov::Redshift || a == Aov::DiskRadius; }
 
 // What a renderer decided for one pixel (averaged over samples for colour; the AOVs of
 // the central sample otherwise).
@@ -52,6 +56,8 @@ struct PixelResult {
   dvec3 escape{0, 0, 0};  // asymptotic escape direction (unit), zero unless escaped
   double constraint = 0;  // max |H| / p_t^2 along the ray
   dvec3 hit{0, 0, 0};     // world coordinates of the first hit, zero unless fate is Hit
+  double redshift = 0;    // g = nu_obs / nu_em at what the ray met; 0 when captured
+  double diskRadius = 0;  // Boyer-Lindquist radius of the disk point it met, else 0
 };
 
 class Film {

@@ -206,6 +206,7 @@ Film readFilm(const std::filesystem::path& file) {
           film.hasHitPoints = false;
           continue;
         }
+        if (isLaterAov(static_cast<Aov>(a))) continue;  // its plane stays 0
         throw InputError(file.string(), 0, "",
                          fmt::format("image has no channel '{}' (a bendray .exr holds {})",
                                      kAovNames[a], fmt::join(kAovNames, " ")));

@@ -216,7 +216,8 @@ class SceneBuilder {
   void readMaterials(const std::vector<TableReader>& tables) {
     std::map<std::string, std::size_t> seen;
     for (const TableReader& t : tables) {
-      t.allowOnly({"name", "type", "color", "emission"}, "[[materials]]");
+      t.allowOnly({"name", "type", "color", "emission", "temperature", "peak_temperature"},
+                  "[[materials]]");
       Material m;
       if (!t.has("name"))
         t.fail("name", "missing: every material needs a name (objects refer to it)");
@@ -229,12 +230,28 @@ class SceneBuilder {
       m.type = t.choice("type", m.type,
                         {{"diffuse", MaterialKind::Diffuse},
                          {"mirror", MaterialKind::Mirror},
-                         {"emissive", MaterialKind::Emissive}});
+                         {"emissive", MaterialKind::Emissive},
+                         {"page_thorne", MaterialKind::PageThorne},
+                         {"blackbody", MaterialKind::Blackbody}});
+      const bool emits = m.type == MaterialKind::Emissive || m.type == MaterialKind::PageThorne ||
+                         m.type == MaterialKind::Blackbody;
+      // Page-Thorne and blackbody light is white unless tinted.
+      if (m.type == MaterialKind::PageThorne || m.type == MaterialKind::Blackbody)
+        m.color = dvec3(1.0);
       // Albedo and reflectance are fractions; emitted radiance is unbounded.
-      m.color =
-          t.vector3("color", m.color,
-                    m.type == MaterialKind::Emissive ? Range::nonNegative() : Range::closed(0, 1));
+      m.color = t.vector3("color", m.color, emits ? Range::nonNegative() : Range::closed(0, 1));
       m.emission = t.number("emission", m.emission, Range::nonNegative());
+      for (const char* key : {"temperature", "peak_temperature"})
+        if (t.has(key) && m.type != MaterialKind::Blackbody)
+          t.fail(key, "only a blackbody material has a temperature (type = \"blackbody\")");
+      if (m.type == MaterialKind::Blackbody) {
+        if (!t.has("temperature") && !t.has("peak_temperature"))
+          t.fail("type",
+                 "a blackbody material needs temperature (kelvin, for a sphere or mesh) or "
+                 "peak_temperature (kelvin, the maximum of a disk's profile)");
+        m.temperature = t.number("temperature", 0, Range::positive());
+        m.peakTemperature = t.number("peak_temperature", 0, Range::positive());
+      }
       scene_.materials.push_back(m);
     }
     if (scene_.materials.empty()) {
@@ -296,9 +313,9 @@ class SceneBuilder {
           t.allowOnly({"type", "name", "material", "center", "radius", "mass"}, "a sphere object");
           break;
         case ObjectKind::Disk:
-          t.allowOnly(
-              {"type", "name", "material", "around", "inner", "outer", "shape", "thickness"},
-              "a disk object");
+          t.allowOnly({"type", "name", "material", "around", "inner", "outer", "shape", "thickness",
+                       "orbit"},
+                      "a disk object");
           break;
         case ObjectKind::Plane:
           t.allowOnly({"type", "name", "material", "point", "normal"}, "a plane object");
@@ -316,11 +333,27 @@ class SceneBuilder {
           o.normal = glm::normalize(t.vector3("normal", o.normal, Range::any(), true));
           break;
       }
+      if (o.type != ObjectKind::Disk) checkEmitterMaterial(t, o);
       scene_.objects.push_back(std::move(o));
     }
     for (std::size_t index = 0; index < tables.size(); ++index)
       if (scene_.objects[index].type == ObjectKind::Disk)
         readDisk(tables[index], scene_.objects[index]);
+  }
+
+  // Page-Thorne emission belongs to a disk; a blackbody sphere, mesh or plane has one
+  // temperature.
+  void checkEmitterMaterial(const TableReader& t, const ObjectSpec& o) const {
+    const Material& mat = scene_.materials[static_cast<std::size_t>(o.material)];
+    if (mat.type == MaterialKind::PageThorne)
+      t.fail("material",
+             fmt::format("material \"{}\" is page_thorne, the emission of a disk; this object "
+                         "is not a disk",
+                         mat.name));
+    if (mat.type == MaterialKind::Blackbody && mat.temperature <= 0)
+      t.fail("material", fmt::format("material \"{}\" is a blackbody without temperature, "
+                                     "which an object other than a disk needs",
+                                     mat.name));
   }
 
   void readMesh(const TableReader& t, ObjectSpec& o) const {
@@ -443,10 +476,12 @@ class SceneBuilder {
     o.around = static_cast<int>(
         t.integer("around", o.around, 0, static_cast<std::int64_t>(masses.size()) - 1));
     const MassSpec& m = masses[static_cast<std::size_t>(o.around)];
-    // Default inner edge: the prograde ISCO (Bardeen, Press & Teukolsky 1972), 6M at spin 0;
-    // in Kerr at its Cartesian radius sqrt(r_isco^2 + a^2) (disks are annuli in rho).
+    o.prograde = t.choice("orbit", true, {{"prograde", true}, {"retrograde", false}});
+    // Default inner edge: the ISCO of the disk's orbits (Bardeen, Press & Teukolsky 1972),
+    // 6M at spin 0; in Kerr at its Cartesian radius sqrt(r_isco^2 + a^2) (disks are annuli
+    // in rho).
     const double defaultInner = usesSpin(scene_.spacetime.model)
-                                    ? iscoCartesianRadius(std::abs(m.mass), m.spin, true)
+                                    ? iscoCartesianRadius(std::abs(m.mass), m.spin, o.prograde)
                                     : 6.0 * std::abs(m.mass);
     o.inner = t.number("inner", defaultInner, Range::nonNegative());
     o.outer = t.number("outer", o.outer, Range::positive());
@@ -456,11 +491,21 @@ class SceneBuilder {
                                     o.outer));
       t.fail("outer",
              fmt::format("expected outer > inner, found outer {} and inner {} (the default, the "
-                         "prograde ISCO of spacetime.masses.{})",
-                         o.outer, o.inner, o.around));
+                         "{} ISCO of spacetime.masses.{})",
+                         o.outer, o.inner, o.prograde ? "prograde" : "retrograde", o.around));
     }
     o.shape = t.choice("shape", o.shape, {{"thin", DiskShape::Thin}, {"sdf", DiskShape::Sdf}});
     o.thickness = t.number("thickness", o.thickness, Range::positive());
+    const Material& mat = scene_.materials[static_cast<std::size_t>(o.material)];
+    if (mat.type == MaterialKind::Blackbody && mat.peakTemperature <= 0)
+      t.fail("material", fmt::format("material \"{}\" is a blackbody without peak_temperature, "
+                                     "which a disk's temperature profile needs",
+                                     mat.name));
+    if ((mat.type == MaterialKind::PageThorne || mat.type == MaterialKind::Blackbody) &&
+        m.mass <= 0)
+      t.fail("material", fmt::format("material \"{}\" needs a disk around a positive mass "
+                                     "(spacetime.masses.{} has mass {})",
+                                     mat.name, o.around, m.mass));
   }
 
   // The camera is carried by a static observer: none exists inside a horizon, and a

@@ -68,13 +68,18 @@ struct BackgroundSettings {
   double rotation = 0;         // image: rotation about +y, degrees
 };
 
-enum class MaterialKind { Diffuse, Mirror, Emissive };
+// Emissive: a flat colour. PageThorne: the bolometric Page-Thorne flux of the disk it is
+// on, seen through the redshift as g^4 F / pi. Blackbody: the CIE colour of a Planck
+// spectrum at g T (docs/physics.md "Light from matter").
+enum class MaterialKind { Diffuse, Mirror, Emissive, PageThorne, Blackbody };
 
 struct Material {
   std::string name;
   MaterialKind type = MaterialKind::Diffuse;
-  dvec3 color{0.8, 0.8, 0.8};  // albedo, mirror reflectance, or emitted radiance
-  double emission = 1;         // emissive: multiplies color
+  dvec3 color{0.8, 0.8, 0.8};  // albedo, mirror reflectance, emitted radiance or tint
+  double emission = 1;         // emissive, page_thorne, blackbody: multiplies the radiance
+  double temperature = 0;      // blackbody on a sphere or mesh: kelvin (> 0 when set)
+  double peakTemperature = 0;  // blackbody on a disk: the maximum of T(r), kelvin
 };
 
 enum class LightKind { Point };
@@ -111,6 +116,7 @@ struct ObjectSpec {
   double outer = 20;
   DiskShape shape = DiskShape::Thin;
   double thickness = 0.1;  // sdf disk: full thickness
+  bool prograde = true;    // disk matter orbits along the spin of `around` (else against)
 
   // plane
   dvec3 point{0, 0, 0};

@@ -1,8 +1,10 @@
 // Closed-form orbit radii of a Kerr hole (geometric units, radii in the same unit as M).
 #pragma once
 
+#include <shared/emission.h>
 #include <shared/kerr_schild.h>
 
+#include <algorithm>
 #include <cmath>
 
 namespace bendray {
@@ -37,6 +39,27 @@ inline double iscoRadius(double mass, double spin, bool prograde = true) {
 inline double iscoCartesianRadius(double mass, double spin, bool prograde = true) {
   const double r = iscoRadius(mass, spin, prograde), a = spin * mass;
   return std::sqrt(r * r + a * a);
+}
+
+// The Boyer-Lindquist radius of an equatorial point at Cartesian (Kerr-Schild) radius rho:
+// r = sqrt(rho^2 - a^2), the inverse of iscoCartesianRadius's relation (0 inside rho = a).
+inline double equatorialRadius(double rho, double a) {
+  return std::sqrt(std::max(0.0, rho * rho - a * a));
+}
+
+// The largest Page-Thorne flux (kernels/shared/emission.h pageThorneFlux) of a disk from
+// Boyer-Lindquist r0 to rOuter, by golden-section search: F rises from 0 at r0 to one
+// maximum and falls as r^-3 (Page & Thorne 1974). spin = orbit * a / M.
+inline double pageThorneFluxPeak(double r0, double rOuter, double mass, double spin) {
+  const double phi = 0.5 * (std::sqrt(5.0) - 1.0);
+  double lo = r0, hi = rOuter;
+  for (int i = 0; i < 200 && hi - lo > 1e-12 * hi; ++i) {
+    const double m1 = hi - phi * (hi - lo), m2 = lo + phi * (hi - lo);
+    if (shared::pageThorneFlux(m1, r0, mass, spin) < shared::pageThorneFlux(m2, r0, mass, spin))
+      lo = m1;
+    else hi = m2;
+  }
+  return shared::pageThorneFlux(0.5 * (lo + hi), r0, mass, spin);
 }
 
 }  // namespace bendray

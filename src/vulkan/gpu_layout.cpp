@@ -98,16 +98,20 @@ static_assert(offsetof(GpuPrimitive, e2) == 48);
 static_assert(offsetof(GpuPrimitive, kind) == 60);
 static_assert(offsetof(GpuPrimitive, object) == 64);
 static_assert(offsetof(GpuPrimitive, material) == 68);
-static_assert(offsetof(GpuPrimitive, pad0) == 72);
-static_assert(offsetof(GpuPrimitive, pad1) == 76);
-static_assert(sizeof(GpuPrimitive) == 80);
+static_assert(offsetof(GpuPrimitive, diskMass) == 72);
+static_assert(offsetof(GpuPrimitive, orbit) == 76);
+static_assert(offsetof(GpuPrimitive, diskInner) == 80);
+static_assert(offsetof(GpuPrimitive, fluxPeak) == 84);
+static_assert(offsetof(GpuPrimitive, diskM) == 88);
+static_assert(offsetof(GpuPrimitive, diskSpin) == 92);
+static_assert(sizeof(GpuPrimitive) == 96);
 
 static_assert(offsetof(GpuMaterial, color) == 0);
 static_assert(offsetof(GpuMaterial, emission) == 12);
 static_assert(offsetof(GpuMaterial, type) == 16);
-static_assert(offsetof(GpuMaterial, pad0) == 20);
-static_assert(offsetof(GpuMaterial, pad1) == 24);
-static_assert(offsetof(GpuMaterial, pad2) == 28);
+static_assert(offsetof(GpuMaterial, temperature) == 20);
+static_assert(offsetof(GpuMaterial, peakTemperature) == 24);
+static_assert(offsetof(GpuMaterial, pad0) == 28);
 static_assert(sizeof(GpuMaterial) == 32);
 
 static_assert(offsetof(GpuLight, position) == 0);
@@ -156,7 +160,9 @@ static_assert(offsetof(GpuPixel, cycles) == 64);
 static_assert(offsetof(GpuPixel, queryCycles) == 68);
 static_assert(offsetof(GpuPixel, stepCycles) == 72);
 static_assert(offsetof(GpuPixel, rejected) == 76);
-static_assert(sizeof(GpuPixel) == 80);
+static_assert(offsetof(GpuPixel, redshift) == 80);
+static_assert(offsetof(GpuPixel, diskRadius) == 84);
+static_assert(sizeof(GpuPixel) == 96);
 
 static_assert(sizeof(GpuPush) == 24);
 

@@ -3,6 +3,7 @@
 #include "core/error.h"
 #include "image/image_module.h"
 #include "image/star_field.h"
+#include "render/disk_matter.h"
 #include "render/influence.h"
 #include "render/render_setup.h"
 #include "render/scene_bounds.h"
@@ -75,6 +76,7 @@ void GpuSceneBuilder::packScene() {
     GpuPrimitive p{};
     p.object = static_cast<int>(o);
     p.material = spec.material;
+    p.diskMass = -1;
     Frame frame;
     switch (spec.type) {
       case ObjectKind::Sphere:
@@ -104,6 +106,13 @@ void GpuSceneBuilder::packScene() {
         p.radius = static_cast<float>(spec.outer);
         if (spec.shape == DiskShape::Sdf)
           BENDRAY_CHECK(spec.thickness > 0, "an sdf disk thickness the loader would refuse");
+        const DiskMatter matter = diskMatter(scene_, spacetime_, o);
+        p.diskMass = matter.massIndex;
+        p.orbit = static_cast<float>(matter.orbit);
+        p.diskInner = static_cast<float>(matter.innerRadius);
+        p.fluxPeak = static_cast<float>(matter.fluxPeak);
+        p.diskM = static_cast<float>(matter.mass);
+        p.diskSpin = static_cast<float>(matter.fluxSpin());
         break;
       }
       case ObjectKind::Mesh:
@@ -158,9 +167,13 @@ void GpuSceneBuilder::packScene() {
     GpuMaterial g{};
     g.color = vec3(m.color);
     g.emission = static_cast<float>(m.emission);
-    g.type = m.type == MaterialKind::Diffuse  ? BR_MAT_DIFFUSE
-             : m.type == MaterialKind::Mirror ? BR_MAT_MIRROR
-                                              : BR_MAT_EMISSIVE;
+    g.type = m.type == MaterialKind::Diffuse      ? BR_MAT_DIFFUSE
+             : m.type == MaterialKind::Mirror     ? BR_MAT_MIRROR
+             : m.type == MaterialKind::PageThorne ? BR_MAT_PAGE_THORNE
+             : m.type == MaterialKind::Blackbody  ? BR_MAT_BLACKBODY
+                                                  : BR_MAT_EMISSIVE;
+    g.temperature = static_cast<float>(m.temperature);
+    g.peakTemperature = static_cast<float>(m.peakTemperature);
     out_.materials.push_back(g);
   }
   if (out_.materials.empty()) out_.materials.push_back(GpuMaterial{});

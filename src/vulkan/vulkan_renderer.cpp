@@ -294,6 +294,8 @@ Film VulkanRenderer::render(VulkanStats* stats) {
       p.escape = dvec3(g.escape);
       p.constraint = g.constraint;
       p.hit = dvec3(g.hit);
+      p.redshift = g.redshift;
+      p.diskRadius = g.diskRadius;
       film.set(i, j, p);
       ++st.fates[static_cast<std::size_t>(fate)];
       st.steps += static_cast<std::int64_t>(g.steps);

@@ -405,7 +405,7 @@ const BadScene kBadScenes[] = {
      "expected a number, found string \"high\""},
     {"SeedNegative", "[render]\nseed = -1\n", 2, "render.seed", ">= 0, found -1"},
     {"FilmTooLarge", "[render]\nwidth = 100000\nheight = 100000\n", 2, "render.width",
-     "would need 560000000000 bytes"},
+     "would need 640000000000 bytes"},
     {"FovTooWide", "[camera]\nfov = 180\n", 2, "camera.fov",
      "expected a number in (0, 180), found 180"},
     {"FovNan", "[camera]\nfov = nan\n", 2, "camera.fov",
@@ -627,6 +627,76 @@ TEST(SceneDocs, CompleteExampleParses) {
   ASSERT_EQ(s.objects.size(), 2u);
   EXPECT_EQ(s.objects[0].inner, 6);
   EXPECT_EQ(s.materials[0].name, "hot");
+}
+
+TEST(SceneLoader, EmittersOfMatterReadTheirKeys) {
+  const Scene s = parseScene(R"([spacetime]
+model = "kerr"
+[[spacetime.masses]]
+mass = 1
+spin = 0.9
+[[materials]]
+name = "pt"
+type = "page_thorne"
+emission = 3
+[[materials]]
+name = "bb"
+type = "blackbody"
+peak_temperature = 6000
+temperature = 4000
+[[objects]]
+type = "disk"
+material = "pt"
+orbit = "retrograde"
+[[objects]]
+type = "sphere"
+center = [0, 0, 30]
+material = "bb"
+)",
+                             "m.toml");
+  EXPECT_EQ(s.materials[0].type, MaterialKind::PageThorne);
+  EXPECT_EQ(s.materials[0].color, dvec3(1.0));  // white unless tinted
+  EXPECT_EQ(s.materials[0].emission, 3.0);
+  EXPECT_EQ(s.materials[1].type, MaterialKind::Blackbody);
+  EXPECT_EQ(s.materials[1].peakTemperature, 6000.0);
+  EXPECT_EQ(s.materials[1].temperature, 4000.0);
+  EXPECT_FALSE(s.objects[0].prograde);
+  // A retrograde disk starts at the retrograde ISCO (8.717 M at a = 0.9).
+  EXPECT_NEAR(s.objects[0].inner, std::sqrt(8.7173 * 8.7173 + 0.81), 1e-3);
+}
+
+TEST(SceneLoader, EmittersOfMatterOnTheWrongObjectsAreErrorsWithTheirLine) {
+  const std::string hole = "[[spacetime.masses]]\nmass = 1\n";
+  const auto error = [&](const std::string& text) {
+    return expectInputError([&] { parseScene(hole + text, "e.toml"); });
+  };
+  // Page-Thorne emission belongs to a disk.
+  InputError e = error(
+      "[[materials]]\nname = \"pt\"\ntype = \"page_thorne\"\n[[objects]]\ntype = \"sphere\"\n"
+      "center = [0, 0, 20]\nmaterial = \"pt\"\n");
+  EXPECT_EQ(e.key(), "objects.0.material");
+  EXPECT_EQ(e.line(), 9);
+  // A blackbody sphere needs temperature; a blackbody disk peak_temperature.
+  e = error(
+      "[[materials]]\nname = \"bb\"\ntype = \"blackbody\"\npeak_temperature = 5000\n"
+      "[[objects]]\ntype = \"sphere\"\ncenter = [0, 0, 20]\nmaterial = \"bb\"\n");
+  EXPECT_EQ(e.key(), "objects.0.material");
+  e = error(
+      "[[materials]]\nname = \"bb\"\ntype = \"blackbody\"\ntemperature = 5000\n"
+      "[[objects]]\ntype = \"disk\"\nmaterial = \"bb\"\n");
+  EXPECT_EQ(e.key(), "objects.0.material");
+  // A blackbody needs a temperature at all; only a blackbody has one; kelvin are > 0.
+  e = error("[[materials]]\nname = \"bb\"\ntype = \"blackbody\"\n");
+  EXPECT_EQ(e.key(), "materials.0.type");
+  EXPECT_EQ(e.line(), 5);
+  e = error("[[materials]]\nname = \"e\"\ntype = \"emissive\"\ntemperature = 3000\n");
+  EXPECT_EQ(e.key(), "materials.0.temperature");
+  EXPECT_EQ(e.line(), 6);
+  e = error("[[materials]]\nname = \"bb\"\ntype = \"blackbody\"\ntemperature = -3\n");
+  EXPECT_EQ(e.key(), "materials.0.temperature");
+  e = error("[[objects]]\ntype = \"disk\"\norbit = \"sideways\"\n");
+  EXPECT_EQ(e.key(), "objects.0.orbit");
+  EXPECT_EQ(e.line(), 5);
 }
 
 }  // namespace

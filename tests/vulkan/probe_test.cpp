@@ -3,7 +3,8 @@
 // the GPU in fp64 for a table of inputs and held to the C++ instantiation at 1e-12
 // relative (and the launch state of a ray leaving a point, render/launch.glsl, to the
 // CPU's rayFromPoint), on a tilted spin axis, with two masses (one spinning, one not),
-// with the newtonian model, and near the horizon.
+// with the newtonian model, and near the horizon. The light from matter's flux and
+// colour, float in the kernels, are held to float's precision.
 //
 // "Relative" is to the size of the terms a value is made of: a quantity that comes out
 // of cancellation (the error estimate y5 - y4, the Hamiltonian of a null state) is held
@@ -18,7 +19,9 @@
 #include "vulkan/kernel_probe.h"
 #include "vulkan/vulkan_renderer.h"
 
+#include <shared/cie.h>
 #include <shared/dopri5.h>
+#include <shared/emission.h>
 #include <shared/hash.h>
 #include <shared/kerr_schild.h>
 #include <shared/mass_rules.h>
@@ -187,6 +190,22 @@ std::vector<ProbeRow> probeRows(const Spacetime& st, std::vector<GeodesicState>&
     row[BR_PROBE_TAIL_NEWTON] = k % 2;
     put(row, BR_PROBE_LAUNCH_POS, launch.position);
     put(row, BR_PROBE_LAUNCH_DIR, launch.direction);
+    // Light from matter: an equatorial disk point at Boyer-Lindquist r (x + i y = (r - i a)
+    // e^{i phi}) of a Kerr hole of spin 0.9 or 0, prograde and retrograde.
+    const double a = k % 3 == 2 ? 0.0 : 0.9, r = 4.0 + 3.0 * k, phi = 0.4 + 1.1 * k;
+    put(row, BR_PROBE_EMIT_X,
+        dvec3(r * std::cos(phi) + a * std::sin(phi), r * std::sin(phi) - a * std::cos(phi), 0.0));
+    put(row, BR_PROBE_EMIT_P, dvec4(-1.0, 0.3 - 0.2 * k, -0.7 + 0.1 * k, 0.5));
+    row[BR_PROBE_EMIT_MASS] = 1.0;
+    row[BR_PROBE_EMIT_A] = a;
+    row[BR_PROBE_EMIT_ORBIT] = k % 2 ? -1.0 : 1.0;
+    const double r0 = iscoRadius(1.0, a, k % 2 == 0);
+    row[BR_PROBE_EMIT_R0] = r0;
+    row[BR_PROBE_EMIT_R] = r0 * (1.3 + 0.7 * k);
+    row[BR_PROBE_EMIT_SPIN] = (k % 2 ? -1.0 : 1.0) * a;
+    row[BR_PROBE_EMIT_KELVIN] = 1500.0 + 2500.0 * k;
+    row[BR_PROBE_EMIT_REF] = 6000.0;
+    row[BR_PROBE_EMIT_GTT] = -1.0 + 2.0 / r;
     rows.push_back(row);
     ++k;
   }
@@ -340,6 +359,37 @@ void checkFormulas(const ProbeRow& g, Expect& e) {
   e.vector<3>("straight tail direction", g, BR_PROBE_TAIL + 1, toward);
 }
 
+// Light from matter (emission.h, cie.h).
+void checkEmission(const ProbeRow& g, Expect& e) {
+  const dvec3 x = get3(g, BR_PROBE_EMIT_X);
+  const dvec4 p(g[BR_PROBE_EMIT_P], g[BR_PROBE_EMIT_P + 1], g[BR_PROBE_EMIT_P + 2],
+                g[BR_PROBE_EMIT_P + 3]);
+  const double mass = g[BR_PROBE_EMIT_MASS], a = g[BR_PROBE_EMIT_A], orbit = g[BR_PROBE_EMIT_ORBIT];
+  const double omega = shared::keplerianOmega(shared::kerrSchildRadius(x, a), mass, a, orbit);
+  const double disk = shared::diskMatterMomentumDot(x, p.x, dvec3(p.y, p.z, p.w), mass, a, orbit);
+  e.relative("Keplerian omega", g[BR_PROBE_EMISSION], omega);
+  e.relative("circular orbit u^t", g[BR_PROBE_EMISSION + 1],
+             shared::circularOrbitUt(x, mass, a, omega));
+  // p.u sums p_t u^t and p_phi u^phi: held to the size of those terms.
+  e.near("disk matter p.u", g[BR_PROBE_EMISSION + 2], disk,
+         shared::circularOrbitUt(x, mass, a, omega) * (1 + std::abs(omega) * glm::length(x)));
+  e.relative("static p.u", g[BR_PROBE_EMISSION + 3],
+             shared::staticMomentumDot(p.x, g[BR_PROBE_EMIT_GTT]));
+  e.relative("redshift", g[BR_PROBE_EMISSION + 4], shared::redshiftFactor(1.0, p.x, disk, p.x));
+  // The flux and the colour are float in the kernels (GLSL has log, cos and exp in float
+  // only): held to float's precision through a few transcendental functions.
+  const double flux =
+      shared::pageThorneFlux(g[BR_PROBE_EMIT_R], g[BR_PROBE_EMIT_R0], mass, g[BR_PROBE_EMIT_SPIN]);
+  EXPECT_NEAR(g[BR_PROBE_FLUX], flux, 3e-5 * flux) << "Page-Thorne flux";
+  const dvec3 color = shared::blackbodyColor(g[BR_PROBE_EMIT_KELVIN], g[BR_PROBE_EMIT_REF]);
+  const dvec3 xyz = shared::blackbodyXyz(g[BR_PROBE_EMIT_KELVIN]);
+  for (int c = 0; c < 3; ++c) {
+    const double colorScale = std::max({std::abs(color.x), std::abs(color.y), std::abs(color.z)});
+    EXPECT_NEAR(g[BR_PROBE_COLOR + c], color[c], 3e-5 * colorScale) << "blackbody colour " << c;
+    EXPECT_NEAR(g[BR_PROBE_COLOR + 3 + c], xyz[c], 3e-5 * xyz.y) << "blackbody XYZ " << c;
+  }
+}
+
 TEST(KernelProbe, EverySharedFunctionMatchesTheCpuInFp64) {
   REQUIRE_DEVICE();
   for (const ProbeSetup& setup : setups()) {
@@ -358,6 +408,7 @@ TEST(KernelProbe, EverySharedFunctionMatchesTheCpuInFp64) {
                   std::bit_cast<std::uint64_t>(rows[k][c]));
       checkGeodesic(st, states[k], gpu[k], e);
       checkFormulas(gpu[k], e);
+      checkEmission(gpu[k], e);
       captured += gpu[k][BR_PROBE_CAPTURED] >= 0;
     }
     // The near-horizon rows reach the capture test's inside: both of its answers are

@@ -1,0 +1,83 @@
+// Light from matter on the Vulkan backend against the CPU reference on the emission
+// scenes (scenes/emission/, the paper's disk figures with physical emission): the
+// redshift channel per pixel where both hit the same object (p99 relative <= 1e-4), the
+// disk radius, and the colour (mean relative difference <= 0.5 %).
+#include "cpu/cpu_renderer.h"
+#include "loader/scene_loader.h"
+#include "vulkan/vulkan_renderer.h"
+#include "vulkan_test_util.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+namespace bendray {
+namespace {
+
+using test::validated;
+
+struct EmissionGpuVsCpu : ::testing::TestWithParam<const char*> {};
+
+TEST_P(EmissionGpuVsCpu, RedshiftAndColourMatchTheReference) {
+  REQUIRE_DEVICE();
+  Scene scene = loadScene(std::string(BENDRAY_SOURCE_DIR) + "/scenes/" + GetParam());
+  scene.render.width = 96;
+  scene.render.height = 54;
+  CpuRenderer cpu(scene);
+  RenderOptions ro;
+  ro.quiet = true;
+  const Film reference = cpu.render(ro);
+  VulkanRenderer gpu(scene, validated());
+  const Film test = gpu.render();
+  ASSERT_EQ(test.width(), reference.width());
+
+  std::vector<double> redshift;
+  double colourDiff = 0, colourSum = 0, worstRadius = 0;
+  int same = 0, disk = 0;
+  for (int j = 0; j < reference.height(); ++j)
+    for (int i = 0; i < reference.width(); ++i) {
+      if (reference.at(Aov::Fate, i, j) != test.at(Aov::Fate, i, j) ||
+          reference.at(Aov::Id, i, j) != test.at(Aov::Id, i, j))
+        continue;
+      ++same;
+      const double g = reference.at(Aov::Redshift, i, j);
+      if (g > 0) redshift.push_back(std::abs(test.at(Aov::Redshift, i, j) / g - 1.0));
+      const double r = reference.at(Aov::DiskRadius, i, j);
+      if (r > 0) {
+        ++disk;
+        worstRadius = std::max(worstRadius, std::abs(test.at(Aov::DiskRadius, i, j) / r - 1.0));
+      }
+      for (const Aov c : {Aov::R, Aov::G, Aov::B}) {
+        colourDiff += std::abs(test.at(c, i, j) - reference.at(c, i, j));
+        colourSum += std::abs(reference.at(c, i, j));
+      }
+    }
+  const int pixels = reference.width() * reference.height();
+  EXPECT_GE(same, 0.99 * pixels) << GetParam();
+  EXPECT_GT(disk, 200) << GetParam();
+  ASSERT_FALSE(redshift.empty());
+  std::sort(redshift.begin(), redshift.end());
+  const double p99 =
+      redshift[static_cast<std::size_t>(0.99 * static_cast<double>(redshift.size() - 1))];
+  EXPECT_LE(p99, 1e-4) << GetParam();
+  EXPECT_LE(worstRadius, 1e-3) << GetParam();
+  const double colour = colourDiff / std::max(colourSum, 1e-30);
+  EXPECT_LE(colour, 0.005) << GetParam();
+  EXPECT_EQ(gpu.context().validationErrors(), 0);
+  std::printf("%s: redshift p99 %.3g, median %.3g; disk radius worst %.3g; colour %.4f %%\n",
+              GetParam(), p99, redshift[redshift.size() / 2], worstRadius, 100 * colour);
+}
+
+INSTANTIATE_TEST_SUITE_P(EmissionScenes, EmissionGpuVsCpu,
+                         ::testing::Values("emission/luminet_disk.toml",
+                                           "emission/interstellar_kerr.toml",
+                                           "paper/fig2_disk_gr_page_thorne.toml",
+                                           "paper/fig8_schwarzschild_reference_blackbody.toml",
+                                           "bench/kerr_disk_page_thorne.toml"));
+
+}  // namespace
+}  // namespace bendray
