@@ -1,7 +1,7 @@
 // Light from matter on the Vulkan backend against the CPU reference on the emission
 // scenes (scenes/emission/, the paper's disk figures with physical emission): the
-// redshift channel per pixel where both hit the same object (p99 relative <= 1e-4), the
-// disk radius, and the colour (mean relative difference <= 0.5 %).
+// redshift channel per pixel where both met the same thing (p99 relative <= 1e-4), the
+// disk radius (p99 relative <= 1e-4), and the colour (mean relative difference <= 0.5 %).
 #include "cpu/cpu_renderer.h"
 #include "loader/scene_loader.h"
 #include "vulkan/vulkan_renderer.h"
@@ -35,8 +35,8 @@ TEST_P(EmissionGpuVsCpu, RedshiftAndColourMatchTheReference) {
   const Film test = gpu.render();
   ASSERT_EQ(test.width(), reference.width());
 
-  std::vector<double> redshift;
-  double colourDiff = 0, colourSum = 0, worstRadius = 0;
+  std::vector<double> redshift, radius;
+  double colourDiff = 0, colourSum = 0;
   int same = 0, disk = 0;
   for (int j = 0; j < reference.height(); ++j)
     for (int i = 0; i < reference.width(); ++i) {
@@ -49,7 +49,7 @@ TEST_P(EmissionGpuVsCpu, RedshiftAndColourMatchTheReference) {
       const double r = reference.at(Aov::DiskRadius, i, j);
       if (r > 0) {
         ++disk;
-        worstRadius = std::max(worstRadius, std::abs(test.at(Aov::DiskRadius, i, j) / r - 1.0));
+        radius.push_back(std::abs(test.at(Aov::DiskRadius, i, j) / r - 1.0));
       }
       for (const Aov c : {Aov::R, Aov::G, Aov::B}) {
         colourDiff += std::abs(test.at(c, i, j) - reference.at(c, i, j));
@@ -60,16 +60,18 @@ TEST_P(EmissionGpuVsCpu, RedshiftAndColourMatchTheReference) {
   EXPECT_GE(same, 0.99 * pixels) << GetParam();
   EXPECT_GT(disk, 200) << GetParam();
   ASSERT_FALSE(redshift.empty());
-  std::sort(redshift.begin(), redshift.end());
-  const double p99 =
-      redshift[static_cast<std::size_t>(0.99 * static_cast<double>(redshift.size() - 1))];
-  EXPECT_LE(p99, 1e-4) << GetParam();
-  EXPECT_LE(worstRadius, 1e-3) << GetParam();
+  const auto p99 = [](std::vector<double>& v) {
+    std::sort(v.begin(), v.end());
+    return v[static_cast<std::size_t>(0.99 * static_cast<double>(v.size() - 1))];
+  };
+  const double redshiftP99 = p99(redshift), radiusP99 = p99(radius);
+  EXPECT_LE(redshiftP99, 1e-4) << GetParam();
+  EXPECT_LE(radiusP99, 1e-4) << GetParam();
   const double colour = colourDiff / std::max(colourSum, 1e-30);
   EXPECT_LE(colour, 0.005) << GetParam();
   EXPECT_EQ(gpu.context().validationErrors(), 0);
-  std::printf("%s: redshift p99 %.3g, median %.3g; disk radius worst %.3g; colour %.4f %%\n",
-              GetParam(), p99, redshift[redshift.size() / 2], worstRadius, 100 * colour);
+  std::printf("%s: redshift p99 %.3g, median %.3g; disk radius p99 %.3g; colour %.4f %%\n",
+              GetParam(), redshiftP99, redshift[redshift.size() / 2], radiusP99, 100 * colour);
 }
 
 INSTANTIATE_TEST_SUITE_P(EmissionScenes, EmissionGpuVsCpu,
