@@ -11,6 +11,7 @@
 //
 // Table layout: shared/probe_layout.h (BR_PROBE_STRIDE doubles a row).
 #extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_control_flow_attributes : require
 #extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
 
 // The sky's functions in double here (the render kernel's are float), so that they are

@@ -20,6 +20,7 @@
 // rays), sampling (the jitter), film (the pixel's record). main, at the end, is the list
 // of stages each sample of a pixel goes through.
 #extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_control_flow_attributes : require
 #extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
 #ifdef BR_CLOCK
 // The timed variant (docs/vulkan.md, "Where the time goes"): subgroup clock cycles of the

@@ -109,15 +109,25 @@ FR(0.001368), FR(0.000039), FR(0.006450),      // 380 nm
 
 // CIE XYZ of a Planck spectrum at temperature T: the sum of B_lambda(T) times the
 // colour-matching functions over the table (CIE 015:2004, section 7.1), up to the
-// constant factor of planckShape.
-BR_INLINE fvec3 blackbodyXyz(freal kelvin) {
+// constant factor of planckShape. `referenceY` receives the luminance Y of a Planck
+// spectrum at `referenceKelvin`, summed in the same loop (the kernels keep the loop
+// rolled: one copy of its body, not 81).
+BR_INLINE fvec3 blackbodyXyz(freal kelvin, freal referenceKelvin, BR_OUT(freal) referenceY) {
   fvec3 xyz = fvec3(FR(0.0));
+  freal y = FR(0.0);
+  BR_DONT_UNROLL
   for (int i = 0; i < kCieSamples; ++i) {
     const freal lambdaUm = (kCieFirstNm + kCieStepNm * freal(i)) * FR(1e-3);
-    const freal b = planckShape(lambdaUm, kelvin);
-    xyz += b * fvec3(kCie1931[3 * i], kCie1931[3 * i + 1], kCie1931[3 * i + 2]);
+    const fvec3 cmf = fvec3(kCie1931[3 * i], kCie1931[3 * i + 1], kCie1931[3 * i + 2]);
+    xyz += planckShape(lambdaUm, kelvin) * cmf;
+    y += planckShape(lambdaUm, referenceKelvin) * cmf.y;
   }
+  referenceY = y * kCieStepNm;
   return xyz * kCieStepNm;
+}
+BR_INLINE fvec3 blackbodyXyz(freal kelvin) {
+  freal y = FR(0.0);
+  return blackbodyXyz(kelvin, kelvin, y);
 }
 
 // CIE XYZ to linear sRGB / Rec. 709 primaries, D65 white (IEC 61966-2-1:1999, eq. 8).
@@ -130,8 +140,9 @@ BR_INLINE fvec3 xyzToLinearSrgb(BR_IN(fvec3) c) {
 // The linear sRGB colour of a blackbody at `kelvin`, relative to the luminance Y of a
 // blackbody at `referenceKelvin` (so a blackbody at its reference temperature has Y = 1).
 BR_INLINE fvec3 blackbodyColor(freal kelvin, freal referenceKelvin) {
-  const fvec3 xyz = blackbodyXyz(kelvin);
-  return xyzToLinearSrgb(xyz / blackbodyXyz(referenceKelvin).y);
+  freal referenceY = FR(0.0);
+  const fvec3 xyz = blackbodyXyz(kelvin, referenceKelvin, referenceY);
+  return xyzToLinearSrgb(xyz / referenceY);
 }
 
 BR_NAMESPACE_END

@@ -20,6 +20,9 @@
 // Primitives whose two languages differ: isFiniteReal, copySign (the sign bit of y),
 // hypotReal (std::hypot in C++; the plain root of the sum of squares in GLSL, which has
 // no hypot).
+//
+// BR_DONT_UNROLL before a loop keeps it rolled in the kernels ([[dont_unroll]] of
+// GL_EXT_control_flow_attributes, which every kernel enables); nothing in C++.
 #ifndef BENDRAY_SHARED_COMPAT_H
 #define BENDRAY_SHARED_COMPAT_H
 
@@ -74,6 +77,7 @@ inline double hypotReal(double x, double y) { return std::hypot(x, y); }
 #define BR_INLINE inline
 #define BR_CONST constexpr
 #define BR_STATE_TEMPLATE template <class BrState, class BrScalar = double>
+#define BR_DONT_UNROLL
 #define BR_TABLE_BEGIN(type, name, size) constexpr type name[size] = {
 #define BR_TABLE_END \
   }                  \
@@ -116,6 +120,7 @@ inline double hypotReal(double x, double y) { return std::hypot(x, y); }
 #define BrScalar real
 #define BR_TABLE_BEGIN(type, name, size) const type name[size] = type[size](
 #define BR_TABLE_END );
+#define BR_DONT_UNROLL [[dont_unroll]]
 
 bool isFiniteReal(real x) { return !(isnan(x) || isinf(x)); }
 #ifdef BR_FP32
