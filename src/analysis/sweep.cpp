@@ -12,6 +12,7 @@
 #include "cpu/cpu_renderer.h"
 #include "image/image_io.h"
 #include "loader/scene_loader.h"
+#include "vulkan/context.h"
 #include "vulkan/vulkan_renderer.h"
 
 #include <fmt/format.h>
@@ -619,14 +620,16 @@ SweepOutcome runSweep(const SweepSpec& spec, const fs::path& dir, const SweepOpt
       rowDone(outcome.rows.back());
     };
     const Scene scene = loadScene(spec.scene, overridesOf(spec, c));
-    // The Vulkan renderer first (without a device the row is skipped before the
-    // reference is rendered).
+    // The Vulkan renderer first: where no Vulkan device exists at all (bendray info lists
+    // none) the row is skipped before the reference is rendered; any other Vulkan error
+    // (an unsuitable device, device lost, out of memory) ends the sweep with exit 1.
     std::unique_ptr<VulkanRenderer> gpu;
     if (c.backend == "vulkan") {
       try {
         gpu = std::make_unique<VulkanRenderer>(scene);
       } catch (const RuntimeError& e) {
-        skip(fmt::format("skipped: {}", e.what()));
+        if (!vk::listDevices().empty()) throw;
+        skip(fmt::format("skipped: no Vulkan device ({})", e.what()));
         continue;
       }
     }

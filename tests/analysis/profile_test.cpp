@@ -6,6 +6,7 @@
 #include "analysis/sweep.h"
 #include "analysis/text_files.h"
 #include "analysis_test_util.h"
+#include "core/error.h"
 #include "image/image_io.h"
 #include "loader/scene_loader.h"
 #include "render/influence.h"
@@ -15,6 +16,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <map>
 #include <numeric>
 
@@ -24,14 +26,11 @@ namespace {
 using testing::quoted;
 using testing::TempDir;
 
-bool haveDevice() {
-  for (const vk::DeviceInfo& d : vk::listDevices())
-    if (d.suitable) return true;
-  return false;
-}
+// Whether any Vulkan device exists (what bendray info lists): the only reason to skip.
+bool haveDevice() { return !vk::listDevices().empty(); }
 
 #define REQUIRE_DEVICE() \
-  if (!haveDevice()) GTEST_SKIP() << "no Vulkan 1.2 device with shaderInt64"
+  if (!haveDevice()) GTEST_SKIP() << "bendray info lists no Vulkan device"
 
 std::string demoScene() { return std::string(BENDRAY_SOURCE_DIR) + "/scenes/demo.toml"; }
 
@@ -318,16 +317,30 @@ TEST(Sweep, TheVulkanExampleLoads) {
   EXPECT_EQ(spec.configs.back().get("vulkan.precision"), "fp64");
 }
 
-TEST(Sweep, VulkanRowsWithoutADeviceAreSkippedWithTheReason) {
+// A Vulkan row is skipped only where no Vulkan device exists at all; with one, a row the
+// backend cannot render (here a device index past the list) ends the sweep with a
+// RuntimeError (exit 1) instead of a quiet "skipped". The loader is pointed at no driver
+// (VK_DRIVER_FILES, VK_ICD_FILENAMES) to see the first case on a machine with a device.
+TEST(Sweep, VulkanRowsAreSkippedOnlyWithoutAnyDevice) {
   TempDir dir("sweep-vk-skip");
   testing::writeText(dir / "scene.toml", testing::schwarzschildScene(8, 6));
   testing::writeText(dir / "sweep.toml",
                      "scene = \"scene.toml\"\nruns = 1\n[[grid]]\nbackend = \"vulkan\"\n"
                      "vulkan.device = 999\n");
+  if (haveDevice()) {
+    EXPECT_THROW(testing::quietSweep(loadSweep(dir / "sweep.toml"), dir / "out-device"),
+                 RuntimeError);
+  }
+  const std::string noDriver = (dir / "no-driver.json").string();
+  setenv("VK_DRIVER_FILES", noDriver.c_str(), 1);
+  setenv("VK_ICD_FILENAMES", noDriver.c_str(), 1);
+  ASSERT_FALSE(haveDevice()) << "the loader still finds a driver";
   const SweepOutcome out = testing::quietSweep(loadSweep(dir / "sweep.toml"), dir / "out");
+  unsetenv("VK_DRIVER_FILES");
+  unsetenv("VK_ICD_FILENAMES");
   ASSERT_EQ(out.rows.size(), 1u);
   EXPECT_FALSE(out.rows[0].rendered);
-  EXPECT_EQ(out.rows[0].note.rfind("skipped: ", 0), 0u) << out.rows[0].note;
+  EXPECT_EQ(out.rows[0].note.rfind("skipped: no Vulkan device", 0), 0u) << out.rows[0].note;
   const auto csv = parseCsv(readWholeFile(out.resultsCsv));
   ASSERT_EQ(csv.size(), 2u);
   std::map<std::string, std::size_t> col;

@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <optional>
 #include <regex>
 #include <sstream>
@@ -152,6 +153,16 @@ FateCount countFates(const Exr& e) {
   return f;
 }
 
+// The scenes the Vulkan backend does not render, each with the exit status and the
+// message it must give (docs/vulkan.md, "What the backend draws"). Every other scene must
+// render on any Vulkan device: a device lost, memory exhausted or any other Vulkan error
+// fails the test.
+struct Refusal {
+  int exitCode;
+  const char* message;
+};
+const std::map<std::string, Refusal> kVulkanRefusals = {};
+
 void renderTiny(const std::string& rel, const std::string& backend) {
   const fs::path scene = kSourceDir / "scenes" / rel;
   const auto missing = missingFiles(scene);
@@ -168,8 +179,17 @@ void renderTiny(const std::string& rel, const std::string& backend) {
   fs::remove(out);
   const RunResult r = run("render " + quote(scene.string()) + " --backend " + backend +
                           " --width 24 --height 16 --quiet -o " + quote(out.string()));
-  if (backend == "vulkan" && r.exitCode == 1 && r.output.find("Vulkan") != std::string::npos)
-    GTEST_SKIP() << "no Vulkan backend here: " << r.output;
+  if (backend == "vulkan") {
+    const auto refused = kVulkanRefusals.find(rel);
+    if (refused != kVulkanRefusals.end()) {
+      // A scene the backend refuses is refused as documented, and for that reason alone.
+      EXPECT_EQ(r.exitCode, refused->second.exitCode) << rel << ":\n" << r.output;
+      EXPECT_NE(r.output.find(refused->second.message), std::string::npos) << rel << ":\n"
+                                                                           << r.output;
+      EXPECT_FALSE(fs::exists(out)) << rel << ": an image was written";
+      return;
+    }
+  }
   ASSERT_EQ(r.exitCode, 0) << rel << ":\n" << r.output;
   ASSERT_TRUE(fs::exists(out)) << rel << ": no image written";
   const auto exr = readExr(out);

@@ -45,8 +45,8 @@ TEST(GpuBackground, StarsMatchTheCpu) {
     }
   std::printf("stars: %d lit pixels, relative radiance difference %.2e\n", lit, sumDiff / sumRef);
   ASSERT_GT(sumRef, 0.0);
-  EXPECT_GT(lit, 20);  // many pixels see a star
-  EXPECT_LE(sumDiff / sumRef, 0.05) << "relative radiance difference";
+  EXPECT_GT(lit, 20);                                                     // many pixels see a star
+  EXPECT_LE(sumDiff / sumRef, 1.6e-3) << "relative radiance difference";  // 4.1e-4 on lavapipe
   EXPECT_EQ(gpu.context().validationErrors() + gpu.context().validationWarnings(), 0);
 }
 
@@ -100,8 +100,8 @@ TEST(GpuBackground, ImageSkyMatchesTheCpu) {
   std::printf("image sky: %d escaped pixels, relative radiance difference mean %.2e, worst %.2e\n",
               escaped, sumDiff / sumRef, worst);
   ASSERT_GT(escaped, reference.width() * reference.height() / 2);
-  EXPECT_LE(sumDiff / sumRef, 1e-3);  // 1.4e-5 on lavapipe
-  EXPECT_LE(worst, 0.02);             // 1.6e-3
+  EXPECT_LE(sumDiff / sumRef, 5e-5);  // 1.4e-5 on lavapipe
+  EXPECT_LE(worst, 6e-3);             // 1.6e-3
   EXPECT_EQ(gpu.context().validationErrors() + gpu.context().validationWarnings(), 0);
 }
 

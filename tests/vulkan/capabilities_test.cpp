@@ -5,6 +5,7 @@
 #include "../scene/scene_test_util.h"
 #include "core/error.h"
 #include "loader/scene_loader.h"
+#include "vulkan_test_util.h"
 
 #include <OpenImageIO/imageio.h>
 #include <fmt/format.h>
@@ -80,7 +81,7 @@ TEST(VulkanCapabilities, RenderExitsWithStatusTwoAndWritesNothing) {
   const auto image = dir.path() / "out.exr";
   const std::string cmd =
       fmt::format("{} render {} --backend vulkan -q --width 8 --height 8 -o {} 2>&1",
-                  BENDRAY_BINARY, scene.string(), image.string());
+                  test::bendrayBinary(), scene.string(), image.string());
   FILE* p = popen(cmd.c_str(), "r");
   ASSERT_TRUE(p);
   std::string output;

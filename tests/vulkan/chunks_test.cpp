@@ -31,7 +31,7 @@ TEST(GpuChunks, SplitBuffersRenderTheSameImage) {
       loadScene(scenePath("schwarzschild_checker.toml"), {"render.width=48", "render.height=36"});
   ObjectSpec mesh;
   mesh.type = ObjectKind::Instances;
-  mesh.path = std::string(BENDRAY_SOURCE_DIR) + "/tests/fuzz/data/tri.obj";
+  mesh.path = test::sourceDir() + "/tests/fuzz/data/tri.obj";
   mesh.subdivide = 4;  // 2 x 256 triangles
   mesh.instances = {
       glm::translate(dmat4(1.0), dvec3(4, -2, 0)) * glm::scale(dmat4(1.0), dvec3(5.0)),

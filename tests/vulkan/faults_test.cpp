@@ -6,6 +6,7 @@
 #include "core/error.h"
 #include "image/image_io.h"
 #include "vulkan/context.h"
+#include "vulkan_test_util.h"
 
 #include <shared/gpu_scene.h>
 
@@ -27,15 +28,6 @@ namespace fs = std::filesystem;
 namespace bendray {
 namespace {
 
-bool haveDevice() {
-  for (const vk::DeviceInfo& d : vk::listDevices())
-    if (d.suitable) return true;
-  return false;
-}
-
-#define REQUIRE_ANY_DEVICE() \
-  if (!haveDevice()) GTEST_SKIP() << "no Vulkan 1.2 device with shaderInt64"
-
 struct RunResult {
   int status = -1;
   std::string output;  // stdout and stderr together
@@ -44,7 +36,7 @@ struct RunResult {
 
 // Runs `env ENV bendray ARGS` through the shell.
 RunResult runBendray(const std::string& env, const std::string& args) {
-  const std::string cmd = "env " + env + " " + std::string(BENDRAY_BINARY) + " " + args + " 2>&1";
+  const std::string cmd = "env " + env + " " + test::bendrayBinary() + " " + args + " 2>&1";
   RunResult r;
   const auto start = std::chrono::steady_clock::now();
   FILE* p = popen(cmd.c_str(), "r");
@@ -58,7 +50,7 @@ RunResult runBendray(const std::string& env, const std::string& args) {
 }
 
 std::string validationScene() {
-  return std::string(BENDRAY_SOURCE_DIR) + "/scenes/validation/schwarzschild_checker.toml";
+  return test::sourceDir() + "/scenes/validation/schwarzschild_checker.toml";
 }
 
 class VulkanFaults : public ::testing::Test {
@@ -146,7 +138,7 @@ TEST(VulkanFaultPlan, Parses) {
 // --- out of memory -------------------------------------------------------------------------
 
 TEST_F(VulkanFaults, OutOfDeviceMemorySaysHowMuchAndForWhat) {
-  REQUIRE_ANY_DEVICE();
+  REQUIRE_DEVICE();
   const RunResult r = render("BENDRAY_VK_FAULT=oom");
   expectCleanFailure(r, "out of device memory (VK_ERROR_OUT_OF_DEVICE_MEMORY) allocating", 0,
                      fileCount());
@@ -158,7 +150,7 @@ TEST_F(VulkanFaults, OutOfDeviceMemorySaysHowMuchAndForWhat) {
 }
 
 TEST_F(VulkanFaults, OutOfHostMemory) {
-  REQUIRE_ANY_DEVICE();
+  REQUIRE_DEVICE();
   const RunResult r = render("BENDRAY_VK_FAULT=oom-host:2");
   expectCleanFailure(r, "out of host memory (VK_ERROR_OUT_OF_HOST_MEMORY) allocating", 0,
                      fileCount());
@@ -166,7 +158,7 @@ TEST_F(VulkanFaults, OutOfHostMemory) {
 }
 
 TEST_F(VulkanFaults, OutOfMemoryForThePixelBufferNamesItsSize) {
-  REQUIRE_ANY_DEVICE();
+  REQUIRE_DEVICE();
   // The allocation that fails moves along the renderer's buffers until it is the pixels'.
   const int w = 40, h = 30;
   const std::string bytes = std::to_string(w * h * sizeof(gpu::GpuPixel)) + " bytes";
@@ -185,14 +177,14 @@ TEST_F(VulkanFaults, OutOfMemoryForThePixelBufferNamesItsSize) {
 }
 
 TEST_F(VulkanFaults, MapFailure) {
-  REQUIRE_ANY_DEVICE();
+  REQUIRE_DEVICE();
   const RunResult r = render("BENDRAY_VK_FAULT=map");
   expectCleanFailure(r, "cannot map", 0, fileCount());
   EXPECT_NE(r.output.find("VK_ERROR_MEMORY_MAP_FAILED"), std::string::npos) << r.output;
 }
 
 TEST_F(VulkanFaults, DeviceLostAfterABufferPastTheDeviceRangeWarned) {
-  REQUIRE_ANY_DEVICE();
+  REQUIRE_DEVICE();
   std::uint64_t range = 0;
   {
     vk::ContextOptions o;
@@ -219,21 +211,21 @@ TEST_F(VulkanFaults, DeviceLostAfterABufferPastTheDeviceRangeWarned) {
 // --- device lost, hangs --------------------------------------------------------------------
 
 TEST_F(VulkanFaults, DeviceLostAtSubmit) {
-  REQUIRE_ANY_DEVICE();
+  REQUIRE_DEVICE();
   const RunResult r = render("BENDRAY_VK_FAULT=lost");
   expectCleanFailure(r, "device lost (VK_ERROR_DEVICE_LOST) in vkQueueSubmit at submission 1", 0,
                      fileCount());
 }
 
 TEST_F(VulkanFaults, DeviceLostWhileWaiting) {
-  REQUIRE_ANY_DEVICE();
+  REQUIRE_DEVICE();
   const RunResult r = render("BENDRAY_VK_FAULT=lost-wait");
   expectCleanFailure(r, "device lost (VK_ERROR_DEVICE_LOST) in vkWaitForFences at submission 1", 0,
                      fileCount());
 }
 
 TEST_F(VulkanFaults, DeviceLostOnTheSecondTileKeepsAnExistingOutput) {
-  REQUIRE_ANY_DEVICE();
+  REQUIRE_DEVICE();
   // 300 x 240 pixels take two submissions (a first band of about 65536 pixels, 224 rows
   // in whole workgroups, and the rest; flat, so they are cheap); the second is lost. An
   // output that existed before stays exactly as it was.
@@ -249,7 +241,7 @@ TEST_F(VulkanFaults, DeviceLostOnTheSecondTileKeepsAnExistingOutput) {
 }
 
 TEST_F(VulkanFaults, HungSubmissionIsReportedAsLostWithinTheTimeout) {
-  REQUIRE_ANY_DEVICE();
+  REQUIRE_DEVICE();
   const RunResult r = render("BENDRAY_VK_FAULT=hang");
   expectCleanFailure(r, "did not finish within", 0, fileCount());
   EXPECT_NE(r.output.find("treated as hung (lost)"), std::string::npos) << r.output;
@@ -257,7 +249,7 @@ TEST_F(VulkanFaults, HungSubmissionIsReportedAsLostWithinTheTimeout) {
 }
 
 TEST_F(VulkanFaults, RealTimeoutIsBounded) {
-  REQUIRE_ANY_DEVICE();
+  REQUIRE_DEVICE();
   // A 1 ns limit: the first tile of a real render cannot finish in time, so the real fence
   // wait times out (if a device ever finishes first, there is nothing to check).
   const RunResult r = render("BENDRAY_VK_TIMEOUT=1e-9", "--width 128 --height 96");
@@ -268,7 +260,7 @@ TEST_F(VulkanFaults, RealTimeoutIsBounded) {
 // A device limit that cuts rays short is no fault: the image is written (exit 0), and the
 // warning names the count even under --quiet (lavapipe's loop cap; docs/vulkan.md).
 TEST_F(VulkanFaults, LoopCapIsAWarningEvenWhenQuiet) {
-  REQUIRE_ANY_DEVICE();
+  REQUIRE_DEVICE();
   const RunResult r = render(
       "",
       "--width 32 --height 24 --device 0 --set vulkan.mode=uniform --set vulkan.uniform_step=0.1");

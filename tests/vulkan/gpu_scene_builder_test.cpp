@@ -6,6 +6,7 @@
 #include "render/render_setup.h"
 #include "spacetime/orbits.h"
 #include "vulkan/bvh_builder.h"
+#include "vulkan_test_util.h"
 
 #include <shared/gpu_scene.h>
 #include <shared/primitives.h>
@@ -102,7 +103,7 @@ thickness = 0.4
 material = "hot"
 )";
 
-std::string triangleMesh() { return std::string(BENDRAY_SOURCE_DIR) + "/tests/fuzz/data/tri.obj"; }
+std::string triangleMesh() { return test::sourceDir() + "/tests/fuzz/data/tri.obj"; }
 
 // The double a hi/lo float pair stands for (gpu_scene.h).
 double hiLo(float hi, float lo) { return static_cast<double>(hi) + static_cast<double>(lo); }

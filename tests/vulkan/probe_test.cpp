@@ -17,6 +17,7 @@
 #include "vulkan/context.h"
 #include "vulkan/kernel_probe.h"
 #include "vulkan/vulkan_renderer.h"
+#include "vulkan_test_util.h"
 
 #include <shared/dopri5.h>
 #include <shared/hash.h>
@@ -39,15 +40,6 @@ namespace bendray {
 namespace {
 
 constexpr double kTolerance = 1e-12;
-
-bool haveDevice() {
-  for (const vk::DeviceInfo& d : vk::listDevices())
-    if (d.suitable && d.float64) return true;
-  return false;
-}
-
-#define REQUIRE_DEVICE() \
-  if (!haveDevice()) GTEST_SKIP() << "no Vulkan 1.2 device with shaderFloat64 and shaderInt64"
 
 // A spacetime to probe: the model and the masses.
 struct ProbeSetup {
@@ -82,8 +74,7 @@ std::vector<ProbeSetup> setups() {
 }
 
 std::unique_ptr<VulkanRenderer> rendererFor(const ProbeSetup& setup) {
-  Scene scene =
-      loadScene(std::string(BENDRAY_SOURCE_DIR) + "/scenes/validation/schwarzschild_checker.toml");
+  Scene scene = loadScene(test::sourceDir() + "/scenes/validation/schwarzschild_checker.toml");
   scene.render.width = 8;
   scene.render.height = 8;
   scene.vulkan.precision = VulkanPrecision::Fp64;
@@ -371,8 +362,7 @@ TEST(KernelProbe, EverySharedFunctionMatchesTheCpuInFp64) {
 
 TEST(KernelProbe, RejectsFp32) {
   REQUIRE_DEVICE();
-  Scene scene =
-      loadScene(std::string(BENDRAY_SOURCE_DIR) + "/scenes/validation/schwarzschild_checker.toml");
+  Scene scene = loadScene(test::sourceDir() + "/scenes/validation/schwarzschild_checker.toml");
   scene.render.width = 8;
   scene.render.height = 8;
   scene.vulkan.precision = VulkanPrecision::Fp32;

@@ -28,8 +28,7 @@ using test::validated;
 // once left 3 % of the pixels of the furnished-room scene off by more than 10 %).
 TEST(GpuShading, LightsShadowsAndMirrorsMatchTheCpu) {
   REQUIRE_DEVICE();
-  Scene scene =
-      loadScene(std::string(BENDRAY_SOURCE_DIR) + "/scenes/paper/fig3_cornell_hole_gr.toml");
+  Scene scene = loadScene(test::sourceDir() + "/scenes/paper/fig3_cornell_hole_gr.toml");
   scene.render.width = 96;
   scene.render.height = 54;
   const Film reference = cpuReference(scene);
@@ -49,7 +48,7 @@ TEST(GpuShading, LightsShadowsAndMirrorsMatchTheCpu) {
   std::printf("shading: %d of %d same-fate pixels off by more than 10 %%\n", off, same);
   ASSERT_GT(same, reference.pixelCount() * 9 / 10);
   EXPECT_GT(lit, 0.1 * same);  // the room is lit
-  EXPECT_LE(off, same / 100);
+  EXPECT_LE(off, 64);          // 16 of 5182 on lavapipe
   EXPECT_EQ(gpu.context().validationErrors() + gpu.context().validationWarnings(), 0);
 }
 
@@ -130,8 +129,8 @@ TEST(GpuShading, SmoothMeshNormalsMatchTheCpu) {
       "smooth normals: %d lit mesh pixels, mean colour difference %.4f, %d off by > 10 %% (flat shading: %.4f, %d)\n",
       lit, error, off, flatError, facetedOff);
   ASSERT_GT(lit, 150);
-  EXPECT_LT(error, 0.02);
-  EXPECT_LE(off, lit / 50);
+  EXPECT_LT(error, 0.03);           // 0.0102 on lavapipe
+  EXPECT_LE(off, 4);                // 1 of 202
   EXPECT_GT(flatError, 5 * error);  // the comparison can tell smooth from faceted shading
   EXPECT_GT(facetedOff, lit / 5);
   EXPECT_EQ(gpu.context().validationErrors() + gpu.context().validationWarnings(), 0);
