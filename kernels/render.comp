@@ -16,9 +16,10 @@
 // before it): bindings (descriptor set, push constants), profiling (counters, clocks, the
 // loop-cap probe), scene_query (primitives, BVH, intersectScene), launch (camera rays,
 // rays that leave a surface, relaunch), regions (influence regions, straight tails), walk
-// (traceRay: one ray to its fate), sky (backgrounds), shading (radiance: mirrors, shadow
-// rays), sampling (the jitter), film (the pixel's record). main, at the end, is the list
-// of stages each sample of a pixel goes through.
+// (walkPass: one ray, pass by pass, to its fate), sky (backgrounds), shading (radiance:
+// mirrors, shadow rays), sampling (the jitter), film (the pixel's record), ray_state (a
+// suspended ray's state, the live lists). main, at the end, is the list of stages each
+// sample of a pixel goes through.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
 #ifdef BR_CLOCK
@@ -56,25 +57,61 @@ const float kPi = 3.14159265358979323846;
 #include "render/sampling.glsl"
 #include "render/film.glsl"
 
+#include "render/ray_state.glsl"
+
+// Sample s of pixel (i, j) started: its jitter, its camera ray, its path and the walk of
+// that ray.
+void startSample(int i, int j, int s, out Path path, out Walk w) {
+  real jx, jy;
+  sampleJitter(i, j, s, jx, jy);
+  rvec4 x, p;
+  cameraRay(i, j, jx, jy, x, p);
+  path = startPath();
+  w = startWalk(x, p, path.maxPath);
+}
+
 // One pixel's samples of this dispatch (pbrt-v4's wavefront render loop, one pixel at a
-// time): each sample's jitter, its camera ray, the radiance along it (the walk of every
-// ray it takes, with sky and shading) and its record on the film; then the loop-cap
-// probe and the pixel written.
+// time), from its first sample or from where its ray was suspended: each sample's jitter
+// and camera ray, the walk of every ray its path takes (shadow rays, mirrors), its
+// radiance and its record on the film. After tile.passBudget passes of walks the ray is
+// suspended (ray_state.glsl) and a later dispatch of the live rays resumes it; then the
+// loop-cap probe, and the pixel written.
 void main() {
-  const int i = tile.tileX + int(gl_GlobalInvocationID.x);
-  const int j = tile.tileY + int(gl_GlobalInvocationID.y);
-  if (!pixelInFrame(i, j)) return;
+  int i, j;
+  uint k;
+  if (!rayOfDispatch(i, j, k)) return;
   startCounters();
-  PixelSamples film = openPixel(i, j);
-  for (int s = tile.sampleBegin; s < tile.sampleEnd; ++s) {
-    real jx, jy;
-    sampleJitter(i, j, s, jx, jy);
-    rvec4 x, p;
-    cameraRay(i, j, jx, jy, x, p);
-    Trace tr;
-    const vec3 color = radiance(x, p, tr);
-    addSample(film, s, color, tr);
+  PixelSamples film;
+  Path path;
+  Walk w;
+  int s = tile.sampleBegin;
+  bool cut = false;
+  if (tile.resume != 0) {
+    film.index = j * int(params.width) + i;
+    loadRay(k, w, path, film, s, cut);
+  } else {
+    film = openPixel(i, j);
+    if (s < tile.sampleEnd) startSample(i, j, s, path, w);
   }
-  probeLoopCap(film.px);
+  bool done = s >= tile.sampleEnd;
+  for (int pass = 0; !done && (tile.passBudget <= 0 || pass < tile.passBudget); ++pass) {
+    if (walkPass(w)) continue;
+    if (path.ray == 0) addTrace(film, s, w.tr);
+    rvec4 x, p;
+    if (radiance(path, w.tr, x, p)) {
+      w = startWalk(x, p, path.maxPath);
+      continue;
+    }
+    addColor(film, path.color);
+    ++s;
+    if (s < tile.sampleEnd) startSample(i, j, s, path, w);
+    else done = true;
+  }
+  cut = cut || loopCapRanOut();
+  if (!done) {
+    suspendRay(k, w, path, film, s, cut);
+    return;
+  }
+  if (cut) loopCapFlag(film.px);
   closePixel(film);
 }

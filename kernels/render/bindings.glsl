@@ -23,3 +23,10 @@ layout(set = 0, binding = BR_BINDING_SKY_IMAGE) uniform sampler2D skyImage;
 layout(std430, set = 0, binding = BR_BINDING_PIXELS) buffer PixelBuffer { GpuPixel pixels[]; };
 
 layout(push_constant) uniform PushConstants { GpuPush tile; };
+// Suspended rays (gpu_scene.h, BR_RAY_REALS; render/ray_state.glsl).
+layout(std430, set = 0, binding = BR_BINDING_RAY_REALS) buffer RayRealBuffer { real rayReals[]; };
+layout(std430, set = 0, binding = BR_BINDING_RAY_WORDS) buffer RayWordBuffer { uint rayWords[]; };
+layout(std430, set = 0, binding = BR_BINDING_LIVE) buffer LiveBuffer {
+  GpuLiveHeader liveHeader;
+  uint live[];
+};

@@ -1,7 +1,9 @@
 // The pixel's film record (src/image/film.h): the AOVs of sample 0 and the colour averaged
 // over the samples (GpuPixel). A frame's samples may come in several dispatches
 // (VulkanOptions::samplesPerDispatch): the first starts the pixel, each later one adds
-// its samples' share of the colour and its counts to what the ones before wrote.
+// its samples' share of the colour and its counts to what the ones before wrote. A
+// pixel whose ray is suspended (render.comp) keeps its record here and its sums in the
+// ray-state buffer until it resumes.
 
 // One dispatch's samples of one pixel.
 struct PixelSamples {
@@ -47,9 +49,8 @@ PixelSamples openPixel(int i, int j) {
   return f;
 }
 
-// Sample s's colour and its camera ray's trace tr (the AOVs, where s is sample 0).
-void addSample(inout PixelSamples f, int s, vec3 color, Trace tr) {
-  f.color += color;
+// The trace tr of sample s's camera ray (the AOVs, where s is sample 0; its counts).
+void addTrace(inout PixelSamples f, int s, Trace tr) {
   f.px.steps += float(tr.steps);
   f.stepsInside += float(tr.stepsInside);
   f.rejected += float(tr.rejected);
@@ -60,6 +61,16 @@ void addSample(inout PixelSamples f, int s, vec3 color, Trace tr) {
     f.px.constraint = float(tr.constraint);
     f.px.hit = tr.fate == BR_FATE_HIT ? vec3(tr.point) : vec3(0.0);
   }
+}
+
+// A sample's colour.
+void addColor(inout PixelSamples f, vec3 color) { f.color += color; }
+
+// The pixel as far as it got, written while its ray is suspended: the record with this
+// dispatch's counters (the samples' sums go to the ray-state buffer: ray_state.glsl).
+void suspendPixel(inout PixelSamples f) {
+  addCounters(f.px);
+  pixels[f.index] = f.px;
 }
 
 // The pixel written with this dispatch's samples and the invocation's counters.

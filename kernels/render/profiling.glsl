@@ -1,7 +1,8 @@
 // The kernel's counters: the scene queries of an invocation and, in the timed variant
 // (BR_CLOCK), the subgroup clock cycles of the invocation, of its scene queries and of
 // its integration steps (docs/vulkan.md, "Where the time goes"; BR_CLOCK_START and
-// BR_CLOCK_ADD cost nothing in the untimed variants); and the loop-cap probe.
+// BR_CLOCK_ADD cost nothing in the untimed variants); and the loop-cap probe. The counters
+// and clocks are of one dispatch: each adds its own to the pixel.
 
 int gQueries;
 #ifdef BR_CLOCK
@@ -36,14 +37,19 @@ void addCounters(inout GpuPixel px) {
 // The loop-cap probe. llvmpipe (lavapipe) bounds every shader invocation's loops: one
 // counter per invocation's group of SIMD lanes, set to LP_MAX_TGSI_LOOP_ITERATIONS
 // (65535) and decremented at every pass round any loop, ends all its loops once it runs
-// out (Mesa, gallivm/lp_bld_ir_common.c, lp_exec_endloop). A ray cut short that way
-// falls out of traceRay's loop as budget exhausted, whatever integrator.max_steps, and
-// every later loop of the group (shadow rays, BVH traversals) stops after one pass. A
-// loop of params.loopProbe (2, unknown to the compiler) passes that runs fewer tells
-// that this happened to the group this pixel ran in; the host counts and reports these
-// pixels. Elsewhere the probe always runs its two passes. Run after the pixel's samples.
-void probeLoopCap(inout GpuPixel px) {
+// out (Mesa, gallivm/lp_bld_ir_common.c, lp_exec_endloop). A dispatch bounds the passes
+// of its walks (GpuPush::passBudget, the rays resume in the next) so that this never
+// happens; the probe tells whether it did: a loop of params.loopProbe (2, unknown to the
+// compiler) passes that runs fewer says that this invocation's group ran out, and the
+// pixel is flagged (loopCapFlag), which the host counts and reports. Elsewhere the probe
+// always runs its two passes. Run at the end of every dispatch of the pixel.
+bool loopCapRanOut() {
   int probePasses = 0;
   for (int q = 0; q < params.loopProbe; ++q) ++probePasses;
-  if (probePasses < params.loopProbe && px.fate < float(BR_FATE_LOOP_CAP)) px.fate += float(BR_FATE_LOOP_CAP);
+  return probePasses < params.loopProbe;
+}
+
+// The pixel flagged as cut short by the device.
+void loopCapFlag(inout GpuPixel px) {
+  if (px.fate < float(BR_FATE_LOOP_CAP)) px.fate += float(BR_FATE_LOOP_CAP);
 }

@@ -58,65 +58,110 @@ ShadowRay nextShadowRay(int k, rvec3 point, rvec3 n, vec3 albedo, vec3 throughpu
   return s;
 }
 
-// Radiance along the camera ray (x, p) (cpu_renderer.cpp shade): the traced path with
-// mirrors followed up to render.max_bounces and, at a diffuse hit, one shadow geodesic
-// per light. Every ray goes through the one traceRay call below, so the kernel holds one
-// copy of the tracer. `first`: the camera ray's trace (the pixel's fate and AOVs).
-vec3 radiance(rvec4 x, rvec4 p, out Trace first) {
-  vec3 throughput = vec3(1.0);
-  vec3 sum = vec3(0.0);
-  real maxPath = kInf;
-  int depth = 0;
-  int light = -1;  // >= 0: the ray in flight is the shadow ray toward this light
-  vec3 contribution = vec3(0.0);
-  rvec3 surfacePoint = rvec3(R(0.0)), surfaceNormal = rvec3(R(0.0));
-  vec3 albedo = vec3(0.0);
-  for (int ray = 0;; ++ray) {
-    const Trace tr = traceRay(x, p, maxPath);
-    if (ray == 0) first = tr;
-    if (light >= 0) {
-      if (tr.fate == BR_FATE_ESCAPED) sum += contribution;
-      const ShadowRay next = nextShadowRay(light + 1, surfacePoint, surfaceNormal, albedo, throughput);
-      sum += next.straight;
-      if (next.light < 0) return sum;
-      x = next.x;
-      p = next.p;
-      maxPath = next.dist;
-      light = next.light;
-      contribution = next.contribution;
-      continue;
+// A camera ray's path (cpu_renderer.cpp shade), one traced ray at a time: mirrors
+// followed up to render.max_bounces and, at a diffuse hit, one shadow geodesic per light.
+// Its state between two rays, which the ray-state buffer keeps while a ray is suspended
+// (ray_state.glsl).
+struct Path {
+  vec3 throughput;
+  vec3 sum;
+  real maxPath;  // of the ray in flight
+  int depth;
+  int light;  // >= 0: the ray in flight is the shadow ray toward this light
+  int ray;    // rays traced so far (0: the camera ray is in flight)
+  vec3 contribution;
+  rvec3 surfacePoint, surfaceNormal;
+  vec3 albedo;
+  vec3 color;  // the radiance, once radiance returns false
+};
+
+// The path of a camera ray, before its first ray is traced.
+Path startPath() {
+  Path path;
+  path.throughput = vec3(1.0);
+  path.sum = vec3(0.0);
+  path.maxPath = kInf;
+  path.depth = 0;
+  path.light = -1;
+  path.ray = 0;
+  path.contribution = vec3(0.0);
+  path.surfacePoint = rvec3(R(0.0));
+  path.surfaceNormal = rvec3(R(0.0));
+  path.albedo = vec3(0.0);
+  path.color = vec3(0.0);
+  return path;
+}
+
+// Radiance along the path (cpu_renderer.cpp shade), given the trace tr of the ray it
+// traced last: true with the next ray (x, p) to trace (path.maxPath its length), false
+// with the radiance in path.color. Every ray goes through one walk (render.comp), so the
+// kernel holds one copy of the tracer.
+bool radiance(inout Path path, Trace tr, out rvec4 x, out rvec4 p) {
+  ++path.ray;
+  x = rvec4(R(0.0));
+  p = rvec4(R(0.0));
+  if (path.light >= 0) {
+    if (tr.fate == BR_FATE_ESCAPED) path.sum += path.contribution;
+    const ShadowRay next = nextShadowRay(path.light + 1, path.surfacePoint, path.surfaceNormal, path.albedo, path.throughput);
+    path.sum += next.straight;
+    if (next.light < 0) {
+      path.color = path.sum;
+      return false;
     }
-    if (tr.fate == BR_FATE_ESCAPED) return throughput * background(tr.escape);
-    if (tr.fate == BR_FATE_CAPTURED) return vec3(0.0);
-    if (tr.fate == BR_FATE_BUDGET_EXHAUSTED) return throughput * vec3(0.0, 1.0, 1.0);
-    if (tr.fate == BR_FATE_NUMERICAL_FAILURE) return throughput * vec3(1.0, 0.0, 1.0);
-    const GpuMaterial mat = materials[tr.material];
-    rvec3 n = tr.normal;
-    if (dot(n, tr.direction) > R(0.0)) n = -n;
-    const rvec3 point = tr.point;
-    if (mat.type == BR_MAT_EMISSIVE) return throughput * mat.color * mat.emission;
-    if (mat.type == BR_MAT_DIFFUSE) {
-      surfacePoint = point;
-      surfaceNormal = n;
-      albedo = mat.color;
-      const ShadowRay next = nextShadowRay(0, point, n, albedo, throughput);
-      sum += next.straight;
-      if (next.light < 0) return sum;
-      x = next.x;
-      p = next.p;
-      maxPath = next.dist;
-      light = next.light;
-      contribution = next.contribution;
-      continue;
-    }
-    // Mirror.
-    if (depth >= params.maxBounces) return vec3(0.0);
-    ++depth;
-    const rvec3 d = tr.direction;
-    const rvec3 refl = d - R(2.0) * dot(d, n) * n;
-    if (!launchState(point + n * surfaceOffset(point), refl, x, p)) return vec3(0.0);
-    throughput *= mat.color;
-    maxPath = kInf;
+    x = next.x;
+    p = next.p;
+    path.maxPath = next.dist;
+    path.light = next.light;
+    path.contribution = next.contribution;
+    return true;
   }
-  return sum;
+  const vec3 throughput = path.throughput;
+  path.color = vec3(0.0);
+  if (tr.fate == BR_FATE_ESCAPED) {
+    path.color = throughput * background(tr.escape);
+    return false;
+  }
+  if (tr.fate == BR_FATE_CAPTURED) return false;
+  if (tr.fate == BR_FATE_BUDGET_EXHAUSTED) {
+    path.color = throughput * vec3(0.0, 1.0, 1.0);
+    return false;
+  }
+  if (tr.fate == BR_FATE_NUMERICAL_FAILURE) {
+    path.color = throughput * vec3(1.0, 0.0, 1.0);
+    return false;
+  }
+  const GpuMaterial mat = materials[tr.material];
+  rvec3 n = tr.normal;
+  if (dot(n, tr.direction) > R(0.0)) n = -n;
+  const rvec3 point = tr.point;
+  if (mat.type == BR_MAT_EMISSIVE) {
+    path.color = throughput * mat.color * mat.emission;
+    return false;
+  }
+  if (mat.type == BR_MAT_DIFFUSE) {
+    path.surfacePoint = point;
+    path.surfaceNormal = n;
+    path.albedo = mat.color;
+    const ShadowRay next = nextShadowRay(0, point, n, path.albedo, throughput);
+    path.sum += next.straight;
+    if (next.light < 0) {
+      path.color = path.sum;
+      return false;
+    }
+    x = next.x;
+    p = next.p;
+    path.maxPath = next.dist;
+    path.light = next.light;
+    path.contribution = next.contribution;
+    return true;
+  }
+  // Mirror.
+  if (path.depth >= params.maxBounces) return false;
+  ++path.depth;
+  const rvec3 d = tr.direction;
+  const rvec3 refl = d - R(2.0) * dot(d, n) * n;
+  if (!launchState(point + n * surfaceOffset(point), refl, x, p)) return false;
+  path.throughput *= mat.color;
+  path.maxPath = kInf;
+  return true;
 }

@@ -1,7 +1,8 @@
 // The walk of one ray to its fate, as src/geodesic/tracer.cpp's GeodesicWalk: straight
 // stretches between influence regions (one scene query each) and integration steps
-// inside them (every chord one scene query). traceRay is a short loop over one Walk, the
-// ray's state; each of its steps is a function named as the GeodesicWalk member that does
+// inside them (every chord one scene query). walkPass is one pass over one Walk, the
+// ray's state, which main repeats (and suspends between dispatches: ray_state.glsl);
+// each of its steps is a function named as the GeodesicWalk member that does
 // the same on the CPU (begin, attemptAllowed, tookDopri5 with rejected and control,
 // takeFixedStep, accepted with intersectStep) or, where the CPU has none, by what it does
 // (straightStretch, leavesWorld, cutStep).
@@ -69,6 +70,7 @@ struct Walk {
   bool lastRejected;
   real hRetry;   // > 0: the length of the next attempt after a rejection
   int attempts;  // rejections of the step being attempted
+  int passes;    // passes of the walk so far (walkPass: a step, an attempt or a stretch)
   // The step being attempted: its start, speed |dx/dlambda| and direction there, its
   // length scale and its affine length.
   rvec3 x0, d0;
@@ -83,9 +85,22 @@ struct Attempt {
   real relativeNext, logErrNext;
 };
 
+// The walk's settings, read once from the parameters (again where a walk resumes: the
+// ray-state buffer holds only what changes along the ray: ray_state.glsl).
+void walkSettings(inout Walk w) {
+  w.metric = params.model != BR_MODEL_NEWTONIAN;
+  w.uniformMode = params.mode == BR_MODE_UNIFORM;
+  w.worldCenter = rvec3(params.worldCenter);
+  w.worldRadius = real(params.worldRadius);
+  w.tolerance = real(params.tolerance);
+  w.adaptive = w.tolerance > R(0.0) && !w.uniformMode;
+  w.segmentTolerance = real(params.segmentTolerance);
+}
+
 // The walk of a ray from (x, p) that has taken no step yet.
 Walk startWalk(rvec4 x, rvec4 p, real maxPath) {
   Walk w;
+  walkSettings(w);
   w.tr.fate = BR_FATE_NUMERICAL_FAILURE;
   w.tr.object = -1;
   w.tr.material = 0;
@@ -97,26 +112,20 @@ Walk startWalk(rvec4 x, rvec4 p, real maxPath) {
   w.tr.direction = rvec3(R(0.0), R(0.0), R(1.0));
   w.tr.escape = rvec3(R(0.0));
   w.tr.constraint = R(0.0);
-  w.metric = params.model != BR_MODEL_NEWTONIAN;
   if (w.metric && p.x != R(0.0)) w.tr.constraint = abs(hamiltonian(x, p)) / (p.x * p.x);
   if (params.model == BR_MODEL_NEWTONIAN) w.tr.constraint = abs(hamiltonian(x, p));
-  w.uniformMode = params.mode == BR_MODE_UNIFORM;
-  w.worldCenter = rvec3(params.worldCenter);
-  w.worldRadius = real(params.worldRadius);
   w.path = R(0.0);
   w.maxPath = maxPath;
   w.marching = params.massCount > 0 && (w.uniformMode || insideRegion(x.yzw) >= 0);
   w.x = x;
   w.p = p;
   geodesicRhs(x, p, w.fx, w.fp);
-  w.tolerance = real(params.tolerance);
-  w.adaptive = w.tolerance > R(0.0) && !w.uniformMode;
-  w.segmentTolerance = real(params.segmentTolerance);
   w.relativeStep = R(0.0);
   w.logErrPrev = controlLog(kControlFirstErrorNorm);
   w.lastRejected = false;
   w.hRetry = R(0.0);
   w.attempts = 0;
+  w.passes = 0;
   return w;
 }
 
@@ -201,9 +210,8 @@ bool attemptAllowed(inout Walk w) {
 }
 
 // dopri5's error norm err rejects the attempt (GeodesicWalk::rejected): a shorter one next.
-// A rejected attempt goes round traceRay's loop again with hRetry rather than through a
-// nested retry loop, which would spend lavapipe's loop cap (the probe at the end of main)
-// on passes that step nowhere.
+// A rejected attempt is a pass of its own (walkPass) with hRetry rather than a nested
+// retry loop, so a dispatch's pass budget counts every attempt.
 bool rejected(inout Walk w, real err) {
   if (!(err > R(1.0))) return false;
   w.hRetry = w.h * rejectedStepFactor(err);  // shared/step_control.h
@@ -362,29 +370,29 @@ bool accepted(inout Walk w, Attempt a, int pieces) {
   return true;
 }
 
-// Traces one ray from (x, p) to its fate. maxPath: stop as escaped after this coordinate
-// path length (shadow rays toward a light). Every pass of the loop is one step or one
-// attempt of one (lavapipe's loop cap counts passes: main's probe).
-Trace traceRay(rvec4 x, rvec4 p, real maxPath) {
-  Walk w = startWalk(x, p, maxPath);
-  for (int guard = 0; guard < 1000000; ++guard) {
-    if (!begin(w)) return w.tr;
-    if (!w.marching) {
-      if (!straightStretch(w)) return w.tr;
-      continue;
-    }
-    if (leavesWorld(w)) continue;
-    if (!attemptAllowed(w)) return w.tr;
-    Attempt a;
-    if (w.adaptive) {
-      if (!tookDopri5(w, a)) continue;  // rejected: attempted again, shorter
-    } else {
-      takeFixedStep(w, a);
-    }
-    const int pieces = cutStep(w, a);
-    if (pieces == 0) continue;  // too far from its chord near geometry: attempted again, shorter
-    if (!accepted(w, a, pieces)) return w.tr;
+// The most passes of one walk: every pass steps, attempts a step or goes straight, and a
+// step's attempts end at 60 (attemptAllowed), so only a fault would reach it.
+const int kMaxPasses = 1000000;
+
+// One pass of the walk: one step, one attempt of one or one straight stretch. False: the
+// ray has its fate. A walk stops between two passes and resumes in a later dispatch from
+// its saved state (ray_state.glsl's saveRay and loadRay) as if it had not stopped.
+bool walkPass(inout Walk w) {
+  if (++w.passes > kMaxPasses) {
+    w.tr.fate = BR_FATE_BUDGET_EXHAUSTED;
+    return false;
   }
-  w.tr.fate = BR_FATE_BUDGET_EXHAUSTED;
-  return w.tr;
+  if (!begin(w)) return false;
+  if (!w.marching) return straightStretch(w);
+  if (leavesWorld(w)) return true;
+  if (!attemptAllowed(w)) return false;
+  Attempt a;
+  if (w.adaptive) {
+    if (!tookDopri5(w, a)) return true;  // rejected: attempted again, shorter
+  } else {
+    takeFixedStep(w, a);
+  }
+  const int pieces = cutStep(w, a);
+  if (pieces == 0) return true;  // too far from its chord near geometry: attempted again, shorter
+  return accepted(w, a, pieces);
 }

@@ -17,7 +17,10 @@
 
 #ifdef __cplusplus
 #include <glm/glm.hpp>
+
+#include <cstdint>
 namespace bendray::gpu {
+using uint = std::uint32_t;
 using vec3 = glm::vec3;
 using vec4 = glm::vec4;
 using mat4 = glm::mat4;
@@ -47,6 +50,16 @@ using mat4 = glm::mat4;
 // The equirectangular sky of an `image` background: a sampled image (combined image
 // sampler), not a storage buffer; a 1 x 1 texel for the other backgrounds.
 #define BR_BINDING_SKY_IMAGE (BR_BINDING_COUNT + 1)
+// The ray-state buffers (render.comp, render/ray_state.glsl): a suspended ray's state, one
+// column per field (structure of arrays: field f of the ray in slot k at
+// f * GpuPush::rayCapacity + k), BR_RAY_REALS fields of the kernel's real (float in the
+// fp32 kernel, double in fp64) and BR_RAY_WORDS 32-bit fields (ints, floats, flags); and
+// the live lists (GpuLiveHeader, then two lists of rayCapacity slots each).
+#define BR_BINDING_RAY_REALS (BR_BINDING_SKY_IMAGE + 1)
+#define BR_BINDING_RAY_WORDS (BR_BINDING_SKY_IMAGE + 2)
+#define BR_BINDING_LIVE (BR_BINDING_SKY_IMAGE + 3)
+#define BR_RAY_REALS 41
+#define BR_RAY_WORDS 32
 
 // Spacetime models (GpuParams::model).
 #define BR_MODEL_FLAT 0
@@ -261,6 +274,23 @@ struct GpuPush {
   // at sample 0 adds to the pixels the dispatches before it wrote (render.comp).
   int sampleBegin;
   int sampleEnd;
+  // Resumable rays (docs/vulkan.md, "Rays that resume"): a dispatch advances each of its
+  // rays by at most passBudget passes of the walk (0: no bound) and saves the state of
+  // those still going in their slot of the ray-state buffers (the pixel's index in the
+  // tile, row-major), their slots appended to live list 1 - liveIn. resume = 0: one
+  // invocation per pixel of the tile, from its first sample; resume = 1: one per slot of
+  // live list liveIn (liveCount[liveIn] of them), from its saved state.
+  int passBudget;
+  int resume;
+  int liveIn;
+  int rayCapacity;  // slots per ray-state column and per live list
+};
+
+// The head of the live-list buffer: how many slots each of the two lists holds (the
+// kernel appends with atomicAdd; the host zeroes the list a dispatch writes).
+struct GpuLiveHeader {
+  uint liveCount[2];
+  uint reserved[2];
 };
 
 #ifdef __cplusplus

@@ -64,6 +64,13 @@ void Buffer::create() {
     staging = context_.findMemoryType(typeBits, kHostCached);
     if (staging < 0) staging = host;
   }
+  if (placement_ == Placement::Device) {
+    device = context_.findMemoryType(typeBits, kDeviceLocal);
+    if (device < 0) device = host;
+    if (device < 0) throw RuntimeError("Vulkan: no memory type for " + purpose_);
+    bindMemory(buffer_, static_cast<std::uint32_t>(device), memory_, false);
+    return;  // the kernels write it before they read it
+  }
   if (context_.forceStaging()) direct = -1;
   if (placement_ == Placement::Host || direct >= 0 || device < 0 || staging < 0) {
     // One mapped buffer: host memory, or device memory the host sees directly.

@@ -19,8 +19,9 @@ namespace bendray::vk {
 // or a BAR over the whole VRAM), else filled through a host-visible staging buffer and a
 // copy. Readback: written by the kernels, read by the host: device-local, mapped directly
 // where that memory is also host-cached, else copied into a host-cached staging buffer by
-// download().
-enum class Placement { Host, Upload, Readback };
+// download(). Device: written and read by the kernels alone (a suspended ray's state):
+// device-local memory, never mapped (host memory where the device has none).
+enum class Placement { Host, Upload, Readback, Device };
 
 class Buffer {
  public:

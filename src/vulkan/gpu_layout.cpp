@@ -158,6 +158,9 @@ static_assert(offsetof(GpuPixel, stepCycles) == 72);
 static_assert(offsetof(GpuPixel, rejected) == 76);
 static_assert(sizeof(GpuPixel) == 80);
 
-static_assert(sizeof(GpuPush) == 24);
+static_assert(sizeof(GpuPush) == 40);
+static_assert(offsetof(GpuPush, passBudget) == 24);
+static_assert(offsetof(GpuPush, rayCapacity) == 36);
+static_assert(sizeof(GpuLiveHeader) == 16);
 
 }  // namespace bendray::gpu

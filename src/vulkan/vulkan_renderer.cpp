@@ -11,6 +11,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 
 #include "render_fp32.spv.h"
 #include "render_fp32_clock.spv.h"
@@ -25,6 +26,9 @@ namespace {
 
 // What each binding's buffer holds, for out-of-memory messages (vk::Buffer).
 std::string bufferPurpose(int binding) {
+  if (binding == BR_BINDING_RAY_REALS) return "the ray-state buffer (reals)";
+  if (binding == BR_BINDING_RAY_WORDS) return "the ray-state buffer (words)";
+  if (binding == BR_BINDING_LIVE) return "the live-ray lists";
   if (binding >= BR_BINDING_NODES_1 && binding < BR_BINDING_TRIANGLES_1)
     return fmt::format("the BVH node buffer (chunk {})", binding - BR_BINDING_NODES_1 + 1);
   if (binding >= BR_BINDING_TRIANGLES_1 && binding <= BR_BINDING_COUNT)
@@ -73,8 +77,20 @@ int gpuChunkShift(std::size_t count, std::size_t elementBytes, std::uint64_t lim
   return shift;
 }
 
+// BENDRAY_VK_PASSES: a whole number of walk passes per dispatch, 0 for no bound.
+int passBudgetFromEnvironment() {
+  const char* text = std::getenv("BENDRAY_VK_PASSES");
+  if (!text || !*text) return -1;
+  char* end = nullptr;
+  const long value = std::strtol(text, &end, 10);
+  if (*end != '\0' || value < 0 || value > 1000000000)
+    throw InputError("", 0, "BENDRAY_VK_PASSES",
+                     fmt::format("'{}' is not a whole number of passes (0: no bound)", text));
+  return static_cast<int>(value);
+}
+
 void VulkanRenderer::prepareBuffers() {
-  buffers_.resize(BR_BINDING_COUNT + 1);
+  buffers_.resize(BR_BINDING_LIVE + 1);
   // Scene data in device-local memory (staged where the host cannot map it), the pixels
   // written there and read back (vk::Placement).
   auto make = [&](int binding, const void* data, std::size_t bytes) {
@@ -118,6 +134,40 @@ void VulkanRenderer::prepareBuffers() {
   make(BR_BINDING_SKY, gpu_.sky.data(), vecBytes(gpu_.sky));
   const std::size_t pixels = static_cast<std::size_t>(scene_.render.width) * scene_.render.height;
   make(BR_BINDING_PIXELS, nullptr, pixels * sizeof(GpuPixel));
+  // The ray-state slots: one per pixel of the largest band, as many as the buffers' limit
+  // holds (a real column of each field: BR_RAY_REALS of them), whole rows of workgroups.
+  const bool fp64State = scene_.vulkan.precision == VulkanPrecision::Fp64;
+  const std::size_t realBytes = fp64State ? sizeof(double) : sizeof(float);
+  const int w = scene_.render.width;
+  std::size_t slots = std::min<std::size_t>(
+      pixels, static_cast<std::size_t>(
+                  std::min(context_->maxStorageBufferRange(), context_->maxAllocationBytes()) /
+                  (BR_RAY_REALS * std::max(realBytes, sizeof(std::uint32_t)))));
+  if (options_.rayCapacity > 0)
+    slots = std::min<std::size_t>(slots, static_cast<std::size_t>(options_.rayCapacity));
+  std::size_t slotRows = std::max<std::size_t>(slots / static_cast<std::size_t>(w), 1);
+  if (slotRows < static_cast<std::size_t>(scene_.render.height))
+    slotRows = std::max<std::size_t>(slotRows / BR_LOCAL_SIZE * BR_LOCAL_SIZE, BR_LOCAL_SIZE);
+  rayCapacity_ = static_cast<int>(slotRows * static_cast<std::size_t>(w));
+  const auto makeDevice = [&](int binding, std::size_t bytes, vk::Placement where) {
+    buffers_[static_cast<std::size_t>(binding)] =
+        std::make_unique<vk::Buffer>(*context_, bytes, bufferPurpose(binding), where);
+  };
+  const std::size_t capacity = static_cast<std::size_t>(rayCapacity_);
+  makeDevice(BR_BINDING_RAY_REALS, BR_RAY_REALS * realBytes * capacity, vk::Placement::Device);
+  makeDevice(BR_BINDING_RAY_WORDS, BR_RAY_WORDS * sizeof(std::uint32_t) * capacity,
+             vk::Placement::Device);
+  // The live lists' counts are read and zeroed by the host between dispatches.
+  makeDevice(BR_BINDING_LIVE, sizeof(GpuLiveHeader) + 2 * sizeof(std::uint32_t) * capacity,
+             vk::Placement::Host);
+  int budget = options_.passesPerDispatch;
+  if (budget == 0) {
+    const int fromEnvironment = passBudgetFromEnvironment();
+    budget = fromEnvironment >= 0                           ? fromEnvironment
+             : context_->info().kind == vk::DeviceKind::Cpu ? kCpuPassBudget
+                                                            : kGpuPassBudget;
+  }
+  passBudget_ = std::max(budget, 0);
   const bool imageSky = gpu_.params.backgroundKind == BR_BACKGROUND_IMAGE;
   skyTexture_ = std::make_unique<vk::Image>(*context_, imageSky ? gpu_.params.skyWidth : 1,
                                             imageSky ? gpu_.params.skyHeight : 1,
@@ -128,6 +178,8 @@ void VulkanRenderer::prepareBuffers() {
   std::vector<std::uint32_t> bindings;
   for (std::uint32_t b = BR_BINDING_PARAMS; b <= BR_BINDING_PIXELS; ++b) bindings.push_back(b);
   for (std::uint32_t b = BR_BINDING_NODES_1; b <= BR_BINDING_COUNT; ++b) bindings.push_back(b);
+  for (std::uint32_t b : {BR_BINDING_RAY_REALS, BR_BINDING_RAY_WORDS, BR_BINDING_LIVE})
+    bindings.push_back(b);
   clocked_ = options_.clock && context_->shaderClock();
   const auto makeKernel = [&](const std::uint32_t* code, std::size_t bytes) {
     kernel_ = std::make_unique<vk::ComputeKernel>(*context_, code, bytes, bindings,
@@ -236,25 +288,47 @@ Film VulkanRenderer::render(VulkanStats* stats) {
   int rows = msPerRow_ > 0 ? wholeGroups(fitting(msPerRow_))
                            : wholeGroups((std::max(options_.firstBandPixels, 1) + w - 1) / w);
   const int samples = scene_.render.samples;
-  const int perDispatch = options_.samplesPerDispatch > 0
-                              ? std::min(options_.samplesPerDispatch, samples)
-                          : context_->info().kind == vk::DeviceKind::Cpu ? 1
-                                                                         : samples;
+  const int perDispatch =
+      options_.samplesPerDispatch > 0 ? std::min(options_.samplesPerDispatch, samples) : samples;
   st.samplesPerDispatch = perDispatch;
+  st.passBudget = passBudget_;
+  const int slotRows = rayCapacity_ / w;
+  auto* live = static_cast<GpuLiveHeader*>(buffers_[BR_BINDING_LIVE]->data());
+  constexpr std::uint32_t kGroupLanes = BR_LOCAL_SIZE * BR_LOCAL_SIZE;
   double slowest = 0;
   std::vector<std::pair<int, int>> bands;  // first row, rows
   for (int y = 0; y < h;) {
-    rows = std::min(rows, h - y);
-    // The band's samples, perDispatch at a time; its rows are sized by its slowest
-    // dispatch.
+    rows = std::min({rows, h - y, slotRows});
+    // The band's samples, perDispatch at a time, each a first dispatch over the band and
+    // then dispatches of the rays still alive (their slots on the live list the one before
+    // wrote) until none is; its rows are sized by its slowest chunk of samples.
     double ms = 0;
     for (int s = 0; s < samples; s += perDispatch) {
-      if (interruptFlag()) throw RuntimeError("interrupted");
-      GpuPush push{0, y, w, rows, s, std::min(samples, s + perDispatch)};
-      const double dispatchMs = kernel_->dispatch(groups(w), groups(rows), &push);
-      st.gpuMs += dispatchMs;
-      ++st.tiles;
-      ms = std::max(ms, dispatchMs);
+      GpuPush push{0,           y, w, rows,        s, std::min(samples, s + perDispatch),
+                   passBudget_, 0, 1, rayCapacity_};
+      double chunkMs = 0;
+      std::uint32_t alive = 0;
+      do {
+        if (interruptFlag()) throw RuntimeError("interrupted");
+        const int written = 1 - push.liveIn;
+        live->liveCount[written] = 0;
+        const double dispatchMs =
+            push.resume ? kernel_->dispatch((alive + kGroupLanes - 1) / kGroupLanes, 1, &push)
+                        : kernel_->dispatch(groups(w), groups(rows), &push);
+        st.gpuMs += dispatchMs;
+        chunkMs += dispatchMs;
+        ++st.tiles;
+        alive = live->liveCount[written];
+        BENDRAY_CHECK(alive <= static_cast<std::uint32_t>(rayCapacity_),
+                      "no more live rays than slots");
+        if (alive > 0) {
+          ++st.resumes;
+          st.resumedRays += alive;
+        }
+        push.resume = 1;
+        push.liveIn = written;
+      } while (alive > 0);
+      ms = std::max(ms, chunkMs);
     }
     bands.emplace_back(y, rows);
     y += rows;

@@ -44,11 +44,26 @@ struct VulkanOptions {
   // device-local memory the host cannot map, even where it can (lavapipe).
   bool forceStaging = false;
   // Samples a pixel gets from one dispatch; a band of rows takes ceil(render.samples /
-  // samplesPerDispatch) dispatches. 0: 1 on a CPU device (lavapipe, whose loop cap counts
-  // every sample of an invocation: docs/vulkan.md, "Lavapipe's loop cap"), all samples at
-  // once on a GPU.
+  // samplesPerDispatch) first dispatches (each with its resuming ones). 0: all at once.
   int samplesPerDispatch = 0;
+  // Rays that resume (docs/vulkan.md, "Rays that resume"): the passes of the walk (a
+  // step, an attempt or a straight stretch) an invocation makes in one dispatch before
+  // its ray is suspended and resumed by a later dispatch of the rays still alive. > 0:
+  // that many; < 0: no bound (every ray runs to its end in one invocation, the
+  // megakernel); 0: the environment's BENDRAY_VK_PASSES if set, else kCpuPassBudget on a
+  // CPU device (lavapipe, whose loop cap ends an invocation's loops after 65535 passes
+  // of any loop in all) and kGpuPassBudget on a GPU.
+  int passesPerDispatch = 0;
+  // Tests: at most this many ray-state slots (0: as many as the device's buffer limit
+  // allows); a band never has more pixels than slots.
+  int rayCapacity = 0;
 };
+
+// Walk passes per dispatch by default (VulkanOptions::passesPerDispatch): on lavapipe a
+// pass costs at most a few hundred passes of the kernel's inner loops (BVH traversal of
+// up to 8 chords, the sums over the masses), so 32 stay far below its 65535.
+inline constexpr int kCpuPassBudget = 32;
+inline constexpr int kGpuPassBudget = 1024;
 
 // log2 of the elements per chunk buffer (gpu_scene.h, BR_CHUNKS) for `count` elements of
 // `elementBytes` each: 30 (all in chunk 0) when they fit `limitBytes`, else the largest
@@ -61,11 +76,14 @@ struct VulkanStats {
   double gpuMs = 0;       // sum of the tiles' timestamp intervals
   double seconds = 0;     // wall clock of render()
   double readbackMs = 0;  // wall clock of copying the pixels to host memory (0 where it maps them)
-  bool readbackStaged = false;  // the pixels were copied from device-local memory
-  int tiles = 0;                // dispatches (bands of rows, times the sample chunks)
-  int samplesPerDispatch = 1;   // samples each dispatch gave a pixel (the last one may give fewer)
-  double tolerance = 0;         // dopri5 tolerance inside regions, 0: fixed rk4 steps
-  std::int64_t steps = 0;       // primary-ray integration steps
+  bool readbackStaged = false;   // the pixels were copied from device-local memory
+  int tiles = 0;                 // dispatches (bands of rows, times the sample chunks, and resumes)
+  int resumes = 0;               // of which resumed the rays still alive
+  int passBudget = 0;            // walk passes per dispatch (0: no bound)
+  std::int64_t resumedRays = 0;  // rays resumed, summed over the resuming dispatches
+  int samplesPerDispatch = 1;    // samples each dispatch gave a pixel (the last one may give fewer)
+  double tolerance = 0;          // dopri5 tolerance inside regions, 0: fixed rk4 steps
+  std::int64_t steps = 0;        // primary-ray integration steps
   std::int64_t stepsInside =
       0;  // of which start inside an influence region (all, in adaptive mode)
   std::int64_t rejected =
@@ -168,7 +186,9 @@ class VulkanRenderer {
   std::unique_ptr<vk::Context> context_;
   std::unique_ptr<vk::ComputeKernel> kernel_;
   std::vector<std::unique_ptr<vk::Buffer>> buffers_;  // indexed by binding
-  std::unique_ptr<vk::Image> skyTexture_;             // BR_BINDING_SKY_IMAGE
+  int rayCapacity_ = 0;  // slots of the ray-state and live-list buffers (a band's pixels at most)
+  int passBudget_ = 0;   // GpuPush::passBudget (0: no bound)
+  std::unique_ptr<vk::Image> skyTexture_;  // BR_BINDING_SKY_IMAGE
 };
 
 }  // namespace bendray

@@ -261,8 +261,10 @@ TEST_F(VulkanFaults, RealTimeoutIsBounded) {
 // warning names the count even under --quiet (lavapipe's loop cap; docs/vulkan.md).
 TEST_F(VulkanFaults, LoopCapIsAWarningEvenWhenQuiet) {
   REQUIRE_DEVICE();
+  // As a megakernel (BENDRAY_VK_PASSES=0: every ray to its end in one invocation), which
+  // a device with a loop cap (lavapipe) cuts short on these long uniform rays.
   const RunResult r = render(
-      "",
+      "BENDRAY_VK_PASSES=0",
       "--width 32 --height 24 --device 0 --set vulkan.mode=uniform --set vulkan.uniform_step=0.1");
   EXPECT_EQ(r.status, 0) << r.output;
   ASSERT_TRUE(fs::exists(out())) << r.output;
@@ -278,7 +280,7 @@ TEST_F(VulkanFaults, LoopCapIsAWarningEvenWhenQuiet) {
   // --strict: the same image, and exit status 1 exactly when pixels were cut short.
   fs::remove(out());
   const RunResult strict = render(
-      "",
+      "BENDRAY_VK_PASSES=0",
       "--width 32 --height 24 --device 0 --set vulkan.mode=uniform --set vulkan.uniform_step=0.1 --strict");
   EXPECT_EQ(strict.status, cut > 0 ? 1 : 0) << strict.output;
   EXPECT_TRUE(fs::exists(out())) << strict.output;

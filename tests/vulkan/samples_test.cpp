@@ -21,7 +21,7 @@ using test::validated;
 // points, escape directions and step counts, and the same colours to float rounding.
 TEST(GpuSamples, ChunkedDispatchesGiveTheImageOfOne) {
   REQUIRE_DEVICE();
-  const Scene scene = loadScene(std::string(BENDRAY_SOURCE_DIR) + "/scenes/demo.toml",
+  const Scene scene = loadScene(test::sourceDir() + "/scenes/demo.toml",
                                 {"render.width=32", "render.height=18", "render.samples=8"});
   const auto render = [&](int perDispatch, VulkanStats& stats) {
     VulkanOptions o = validated();
@@ -33,10 +33,11 @@ TEST(GpuSamples, ChunkedDispatchesGiveTheImageOfOne) {
   };
   VulkanStats all, threes, ones;
   const Film a = render(8, all), b = render(3, threes), c = render(1, ones);
-  // One band at this size: its dispatches are the sample chunks.
-  EXPECT_EQ(all.tiles, 1);
-  EXPECT_EQ(threes.tiles, 3);
-  EXPECT_EQ(ones.tiles, 8);
+  // One band at this size: its first dispatches are the sample chunks (each followed by
+  // those that resume its rays still alive).
+  EXPECT_EQ(all.tiles - all.resumes, 1);
+  EXPECT_EQ(threes.tiles - threes.resumes, 3);
+  EXPECT_EQ(ones.tiles - ones.resumes, 8);
   EXPECT_EQ(all.samplesPerDispatch, 8);
   EXPECT_EQ(ones.samplesPerDispatch, 1);
   EXPECT_EQ(all.loopCapPixels + threes.loopCapPixels + ones.loopCapPixels, 0);
@@ -63,23 +64,21 @@ TEST(GpuSamples, ChunkedDispatchesGiveTheImageOfOne) {
   EXPECT_LT(worst, 1e-5);
 }
 
-// Lavapipe's loop cap counts every sample of an invocation: 64 samples of the demo in one
-// dispatch are cut short there, and before samples were dispatched apart such a frame
-// came out silently wrong (18 dB PSNR against the CPU). One sample a dispatch, the
-// default on a CPU device, traces them all and matches the CPU's 64-sample image.
+// Lavapipe's loop cap counts every pass of every loop of an invocation: 64 samples of the
+// demo run to their end in one invocation are cut short there, and before rays resumed
+// across dispatches such a frame came out silently wrong (18 dB PSNR against the CPU).
+// With the default pass budget all 64 samples go in one first dispatch, the rays resume
+// as often as they need, and the image is the CPU's 64-sample image.
 TEST(GpuSamples, ManySamplesMatchTheCpu) {
   REQUIRE_DEVICE();
-  const Scene scene = loadScene(std::string(BENDRAY_SOURCE_DIR) + "/scenes/demo.toml",
+  const Scene scene = loadScene(test::sourceDir() + "/scenes/demo.toml",
                                 {"render.width=32", "render.height=18", "render.samples=64"});
   const Film reference = cpuReference(scene);
   VulkanRenderer gpu(scene, validated());
   VulkanStats stats;
   const Film test = gpu.render(&stats);
   EXPECT_EQ(stats.loopCapPixels, 0);
-  const bool lavapipe = stats.device.find("llvmpipe") != std::string::npos;
-  if (lavapipe) {
-    EXPECT_EQ(stats.samplesPerDispatch, 1);
-  }
+  EXPECT_EQ(stats.samplesPerDispatch, 64);
   double diff = 0, lit = 0;
   for (int j = 0; j < reference.height(); ++j)
     for (int i = 0; i < reference.width(); ++i) {
@@ -88,13 +87,15 @@ TEST(GpuSamples, ManySamplesMatchTheCpu) {
     }
   std::printf("64 samples: mean colour difference %.3g of the mean colour\n", diff / lit);
   EXPECT_GT(lit, 0.1 * static_cast<double>(reference.pixelCount()));
-  EXPECT_LT(diff / lit, 0.01);
-  // All 64 samples in one dispatch: where the device caps an invocation's loops
+  EXPECT_LT(diff / lit, 0.005);  // 0.0011 on lavapipe
+  // No pass budget (the megakernel): where the device caps an invocation's loops
   // (lavapipe, docs/vulkan.md) the pixels are cut short, which the renderer must detect
-  // (they come out off by far more than the chunked image); where it does not, the image
-  // is the CPU's too. Which holds follows the detection, not the device's name.
+  // and report; the rays it ended are resumed by the next dispatch, but their state may
+  // have been cut in the middle of a query, so they stay flagged. Where the device has no
+  // cap, every ray ends in its first dispatch and the image is the CPU's too. Which holds
+  // follows the detection, not the device's name.
   VulkanOptions once = validated();
-  once.samplesPerDispatch = 64;
+  once.passesPerDispatch = -1;
   VulkanRenderer whole(scene, once);
   VulkanStats cut;
   const Film single = whole.render(&cut);
@@ -102,11 +103,14 @@ TEST(GpuSamples, ManySamplesMatchTheCpu) {
   for (int j = 0; j < reference.height(); ++j)
     for (int i = 0; i < reference.width(); ++i)
       singleDiff += std::abs(colorSum(reference.get(i, j)) - colorSum(single.get(i, j)));
-  std::printf("64 samples in one dispatch: %lld pixels cut short, colour off by %.3g\n",
+  std::printf("64 samples without a pass budget: %lld pixels cut short, colour off by %.3g\n",
               static_cast<long long>(cut.loopCapPixels), singleDiff / lit);
+  EXPECT_EQ(cut.passBudget, 0);
   if (cut.loopCapPixels > 0) {
-    EXPECT_GT(singleDiff / lit, 0.05) << "pixels flagged as cut short came out right";
+    EXPECT_GT(cut.resumes, 0) << "rays the device ended were not resumed";
+    EXPECT_NE(loopCapWarning(cut), "");
   } else {
+    EXPECT_EQ(cut.resumes, 0);
     EXPECT_LT(singleDiff / lit, 0.01) << "pixels came out wrong and none was flagged as cut short";
   }
 }
