@@ -25,8 +25,9 @@ TEST(GpuBands, LaterFramesStartFromTheLastFramesTiming) {
   VulkanRenderer gpu(scene, o);
   VulkanStats first, second;
   const Film a = gpu.render(&first), b = gpu.render(&second);
-  EXPECT_EQ(first.tiles, 3);  // rows 8, 16, 24
-  EXPECT_EQ(second.tiles, 1);
+  // Bands are the first dispatches; the rest resume the rays still alive.
+  EXPECT_EQ(first.tiles - first.resumes, 3);  // rows 8, 16, 24
+  EXPECT_EQ(second.tiles - second.resumes, 1);
   EXPECT_EQ(first.steps, second.steps);
   for (int j = 0; j < a.height(); ++j)
     for (int i = 0; i < a.width(); ++i)
