@@ -209,6 +209,8 @@ for entry in "${scenes[@]}"; do
   cut="$(grep -c 'were cut short' "$out/logs/$name.adaptive.txt")"
   note="$what"
   [ "$cut" = 0 ] || note="$note; PIXELS CUT SHORT (logs/$name.adaptive.txt)"
+  grep -q 'were cut short' "$out/logs/$name.megakernel.txt" &&
+    note="$note; the megakernel's pixels were cut short by the device"
   rows+=("| $name | $adaptive | $with | $mega | $uniform | $ratio | $fates | $escape | $hit | $ufates / $uescape | $note |")
 done
 
