@@ -19,6 +19,9 @@
 #include <cstdlib>
 #include <map>
 #include <numeric>
+#include <optional>
+#include <utility>
+#include <vector>
 
 namespace bendray {
 namespace {
@@ -332,12 +335,19 @@ TEST(Sweep, VulkanRowsAreSkippedOnlyWithoutAnyDevice) {
                  RuntimeError);
   }
   const std::string noDriver = (dir / "no-driver.json").string();
-  setenv("VK_DRIVER_FILES", noDriver.c_str(), 1);
-  setenv("VK_ICD_FILENAMES", noDriver.c_str(), 1);
-  ASSERT_FALSE(haveDevice()) << "the loader still finds a driver";
+  std::vector<std::pair<const char*, std::optional<std::string>>> saved;
+  for (const char* name : {"VK_DRIVER_FILES", "VK_ICD_FILENAMES"}) {
+    const char* value = std::getenv(name);
+    saved.emplace_back(name, value ? std::optional<std::string>(value) : std::nullopt);
+    setenv(name, noDriver.c_str(), 1);
+  }
+  const bool deviceLeft = haveDevice();
   const SweepOutcome out = testing::quietSweep(loadSweep(dir / "sweep.toml"), dir / "out");
-  unsetenv("VK_DRIVER_FILES");
-  unsetenv("VK_ICD_FILENAMES");
+  for (const auto& [name, value] : saved) {
+    if (value) setenv(name, value->c_str(), 1);
+    else unsetenv(name);
+  }
+  ASSERT_FALSE(deviceLeft) << "the loader still finds a driver";
   ASSERT_EQ(out.rows.size(), 1u);
   EXPECT_FALSE(out.rows[0].rendered);
   EXPECT_EQ(out.rows[0].note.rfind("skipped: no Vulkan device", 0), 0u) << out.rows[0].note;

@@ -37,8 +37,9 @@ TEST(Device, KernelStatisticsWhereTheDriverReportsThem) {
 TEST(Device, AbsentDeviceIsAClearRuntimeError) {
   // Point the loader at no driver: creating the context must fail with a message that
   // suggests the CPU backend, never crash.
-  const char* old = std::getenv("VK_ICD_FILENAMES");
-  const std::string saved = old ? old : "";
+  // Both variables are restored afterwards: a later test of this process (test_vulkan run
+  // as one process, as on a machine whose loader is pointed at its driver) needs them.
+  const test::SavedEnvironment icd("VK_ICD_FILENAMES"), driver("VK_DRIVER_FILES");
   setenv("VK_ICD_FILENAMES", "/nonexistent-icd.json", 1);
   setenv("VK_DRIVER_FILES", "/nonexistent-icd.json", 1);
   bool threw = false;
@@ -51,9 +52,6 @@ TEST(Device, AbsentDeviceIsAClearRuntimeError) {
   }
   EXPECT_TRUE(threw);
   EXPECT_TRUE(vk::listDevices().empty());
-  if (old) setenv("VK_ICD_FILENAMES", saved.c_str(), 1);
-  else unsetenv("VK_ICD_FILENAMES");
-  unsetenv("VK_DRIVER_FILES");
 }
 
 TEST(Device, MissingDeviceIndexIsARuntimeError) {

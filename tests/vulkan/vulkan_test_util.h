@@ -32,6 +32,27 @@ inline std::string bendrayBinary() {
   return binary && *binary ? binary : BENDRAY_BINARY;
 }
 
+// An environment variable as it was, put back when this goes out of scope.
+class SavedEnvironment {
+ public:
+  explicit SavedEnvironment(const char* name) : name_(name) {
+    const char* value = std::getenv(name);
+    had_ = value != nullptr;
+    if (had_) value_ = value;
+  }
+  ~SavedEnvironment() {
+    if (had_) setenv(name_, value_.c_str(), 1);
+    else unsetenv(name_);
+  }
+  SavedEnvironment(const SavedEnvironment&) = delete;
+  SavedEnvironment& operator=(const SavedEnvironment&) = delete;
+
+ private:
+  const char* name_;
+  bool had_ = false;
+  std::string value_;
+};
+
 inline std::string scenePath(const char* name) {
   return sourceDir() + "/scenes/validation/" + name;
 }
