@@ -104,7 +104,7 @@ TEST(GpuResume, NearExtremalKerrMatchesTheCpu) {
     std::vector<std::string> set = {std::string("vulkan.precision=") + precision};
     const bool fp64 = std::string(precision) == "fp64";
     if (fp64) set.insert(set.end(), {"render.width=16", "render.height=16"});
-    const Scene s = loadScene(scene("validation/kerr_near_extremal.toml"), set);
+    const Scene s = loadScene(scene("stress/kerr_near_extremal.toml"), set);
     const Resumed r = againstTheCpu(s);
     std::printf(
         "near-extremal Kerr, %s: %d of %d pixels differ in fate, escape p99 %.4f px, CPU's "
@@ -128,7 +128,7 @@ TEST(GpuResume, UniformMarchingFrom40MMatchesTheCpu) {
     std::vector<std::string> set = {std::string("vulkan.precision=") + precision};
     if (std::string(precision) == "fp64")
       set.insert(set.end(), {"render.width=32", "render.height=24"});
-    const Scene s = loadScene(scene("validation/kerr_uniform_r40.toml"), set);
+    const Scene s = loadScene(scene("stress/kerr_uniform_r40.toml"), set);
     const Resumed r = againstTheCpu(s);
     std::printf(
         "uniform Kerr from 40 M, %s: %d of %d pixels differ in fate or id, %lld steps, %d "
