@@ -3,10 +3,11 @@
 // of every function of kernels/shared/ and of the kernels' spacetime (geodesic.glsl), so
 // that a test can hold each to its C++ instantiation (tests/vulkan/probe_test.cpp) on the
 // scene's masses: the right-hand side and the Hamiltonian, a dopri5 step (5th-order
-// result, error estimate, FSAL stage, dense output), the step scale, the capture test,
-// the masses' radii and null vectors, the launch state of a ray leaving a point
-// (render/launch.glsl), the error norm and the step controller, the analytic primitives,
-// the sky's functions, the hash and the straight tail.
+// result, error estimate, FSAL stage, dense output and the bound on its departure from a
+// chord), the step scale, the capture test, the masses' radii and null vectors, the
+// launch state of a ray leaving a point (render/launch.glsl), the error norm and the step
+// controller, the analytic primitives, the sky's functions, the hash and the straight
+// tail.
 //
 // Table layout: shared/probe_layout.h (BR_PROBE_STRIDE doubles a row).
 #extension GL_GOOGLE_include_directive : require
@@ -16,6 +17,7 @@
 // held to 1e-12 like the rest.
 #define BR_SKY_FP64
 
+#include "shared/chord_bound.h"
 #include "shared/compat.h"
 #include "shared/dopri5.h"
 #include "shared/gpu_scene.h"
@@ -90,6 +92,9 @@ void probeGeodesic() {
   const rvec4 c5x = dopri5DenseC5(h, kx, k3x, k4x, k5x, k6x, k7x), c5p = dopri5DenseC5(h, kp, k3p, k4p, k5p, k6p, k7p);
   put4(BR_PROBE_DENSE, dopri5Dense(x, c2x, c3x, c4x, c5x, theta));
   put4(BR_PROBE_DENSE + 4, dopri5Dense(p, c2p, c3p, c4p, c5p, theta));
+  const real a = at(BR_PROBE_PIECE_A), b = at(BR_PROBE_PIECE_B);
+  const rvec3 pieceChord = dopri5Dense(x, c2x, c3x, c4x, c5x, b).yzw - dopri5Dense(x, c2x, c3x, c4x, c5x, a).yzw;
+  put(BR_PROBE_CHORD_BOUND, chordDepartureBound(c3x.yzw, c4x.yzw, c5x.yzw, pieceChord, a, b));
 
   const rvec3 pos = x.yzw;
   put(BR_PROBE_STEP_SCALE_OUT, stepScale(pos));

@@ -6,6 +6,8 @@
 // takeFixedStep, accepted with intersectStep) or, where the CPU has none, by what it does
 // (straightStretch, leavesWorld, cutStep).
 
+#include "shared/chord_bound.h"
+
 struct Trace {
   int fate;
   int object;
@@ -258,17 +260,19 @@ void takeFixedStep(Walk w, out Attempt a) {
 }
 
 // The chords the attempt's curve is cut into (the part of GeodesicWalk::intersectStep
-// that cuts the step's dense output). Near geometry a step whose chord strays more than
-// the segment tolerance from the curve (here the sagitta is the cubic Hermite midpoint's
-// offset from the chord, |h (f0 - f1)| / 8, from the end points' velocities) is cut into
-// that many chords of its cubic Hermite interpolant (each piece's sagitta about sag /
-// pieces^2), queried in order by intersectStep: a few multiply-adds a piece instead of
-// whole integration steps retried shorter. 0: the step would need more than kMaxPieces
-// and is rejected, to be retried shorter.
+// that cuts the step's dense output). Near geometry a step whose curve, the cubic Hermite
+// interpolant of its end points and velocities, can stray more than the segment
+// tolerance from its chord (sag: shared/chord_bound.h's bound, the Hermite curve's
+// coefficients c3 = h f0 - (x1 - x0), c4 = 2 (x1 - x0) - h f0 - h f1, c5 = 0) is cut into
+// that many chords of the interpolant (each piece's departure at most sag / pieces^2),
+// queried in order by intersectStep: a few multiply-adds a piece instead of whole
+// integration steps retried shorter. 0: the step would need more than kMaxPieces and is
+// rejected, to be retried shorter.
 int cutStep(inout Walk w, Attempt a) {
   int pieces = 1;
   if (!w.uniformMode && w.segmentTolerance > R(0.0)) {
-    const real sag = R(0.125) * length(w.h * (w.fx.yzw - a.fx.yzw));
+    const rvec3 chord = a.x.yzw - w.x0, v0 = w.h * w.fx.yzw, v1 = w.h * a.fx.yzw;
+    const real sag = chordDepartureBound(v0 - chord, R(2.0) * chord - v0 - v1, rvec3(R(0.0)), chord, R(0.0), R(1.0));
     if (sag > w.segmentTolerance && nearGeometry(w.x0, a.x.yzw, sag)) {
       const real needed = ceil(sqrt(sag / w.segmentTolerance));
       if (needed > real(kMaxPieces)) {

@@ -43,6 +43,8 @@
 #define BR_PROBE_TAIL_NEWTON 55
 #define BR_PROBE_LAUNCH_POS 56  // launch state: position (3) and direction (3)
 #define BR_PROBE_LAUNCH_DIR 59
+#define BR_PROBE_PIECE_A 62  // a piece [a, b] of the dopri5 step, for its chord departure bound
+#define BR_PROBE_PIECE_B 63
 #define BR_PROBE_INPUTS 64
 
 // Outputs.
@@ -63,9 +65,10 @@
 #define BR_PROBE_PLANE 128    // hit, t
 #define BR_PROBE_SDF 130      // value, normal (3)
 #define BR_PROBE_SKY 134  // square wave, its integral, its mean, sRGB decoded, star sigma, cut-off
-#define BR_PROBE_HASH_OUT 140  // splitmix64 (bits), 53-bit and 24-bit units
-#define BR_PROBE_TAIL 143      // turn, toward (3)
-#define BR_PROBE_LAUNCH 147    // launched (0, 1), x (4), p (4)
+#define BR_PROBE_HASH_OUT 140     // splitmix64 (bits), 53-bit and 24-bit units
+#define BR_PROBE_TAIL 143         // turn, toward (3)
+#define BR_PROBE_LAUNCH 147       // launched (0, 1), x (4), p (4)
+#define BR_PROBE_CHORD_BOUND 156  // the dense output's chord departure bound on the piece
 #define BR_PROBE_STRIDE 160
 
 #endif  // BENDRAY_SHARED_PROBE_LAYOUT_H

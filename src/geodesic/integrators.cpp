@@ -1,5 +1,7 @@
 #include "geodesic/integrators.h"
 
+#include <shared/chord_bound.h>
+
 namespace bendray {
 
 void DenseStep::setHermite(const GeodesicState& y0, const GeodesicState& f0,
@@ -29,6 +31,15 @@ GeodesicState DenseStep::state(double t) const {
   const double h00 = 2 * t3 - 3 * t2 + 1, h10 = t3 - 2 * t2 + t, h01 = -2 * t3 + 3 * t2,
                h11 = t3 - t2;
   return h00 * c1_ + h10 * c3_ + h01 * c2_ + h11 * c4_;
+}
+
+double DenseStep::chordDepartureBound(double ta, double tb, const dvec3& chord) const {
+  const auto xyz = [](const GeodesicState& s) { return dvec3(s.x.y, s.x.z, s.x.w); };
+  if (dopri_) return shared::chordDepartureBound(xyz(c3_), xyz(c4_), xyz(c5_), chord, ta, tb);
+  // The cubic Hermite interpolant in the same form (c5 = 0): c3 = h f0 - (y1 - y0),
+  // c4 = 2 (y1 - y0) - h f0 - h f1.
+  const dvec3 step = xyz(c2_) - xyz(c1_), v0 = xyz(c3_), v1 = xyz(c4_);
+  return shared::chordDepartureBound(v0 - step, 2.0 * step - v0 - v1, dvec3(0.0), chord, ta, tb);
 }
 
 dvec3 DenseStep::position(double t) const {

@@ -160,6 +160,9 @@ class DenseStep {
   }
   dvec3 position(double theta) const;
   GeodesicState state(double theta) const;  // dopri5: dense; hermite: positions only + linear p
+  // An upper bound on the distance of the curve on [ta, tb] from its chord, chord =
+  // position(tb) - position(ta) (kernels/shared/chord_bound.h).
+  double chordDepartureBound(double ta, double tb, const dvec3& chord) const;
 
  private:
   bool dopri_ = false;

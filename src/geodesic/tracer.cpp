@@ -356,21 +356,24 @@ class GeodesicWalk {
 
   // Geometry along the accepted step x0_ -> x1 (its curve in dense_). Near geometry the
   // step's curve (its dense output) is cut into pieces whose chords stay within
-  // segmentTolerance of it: a piece whose midpoint sagitta |y(mid) - (y(a) + y(b))/2|
-  // exceeds the tolerance while geometry lies within that sagitta of its chord is halved
-  // (a quarter of the sagitta each), in order along the curve, so the first chord hit is
-  // the first hit. Each chord is one query, skipped when no geometry is near it (a
-  // bounds test far cheaper than the query). Cutting the dense output costs a few
-  // multiply-adds a piece where shortening the step to the tolerance costs whole
-  // integration steps. chord: |x1 - x0_|; end: the whole step's midpoint and sagitta
-  // where the lockstep tracer computed them (else null). True: a hit (the ray's fate).
+  // segmentTolerance of it: a piece whose chord departure bound (the most the curve can
+  // stray from the chord anywhere on the piece, (tb - ta)^2 / 8 max |x''|;
+  // kernels/shared/chord_bound.h) exceeds the tolerance while geometry lies within that
+  // bound of its chord is halved (at most a quarter of the bound each), in order along
+  // the curve, so the first chord hit is the first hit. The deviation at the piece's
+  // midpoint alone would pass a curve with an inflection (between two masses) that
+  // leaves its chord on both sides. Each chord is one query, skipped when no geometry is
+  // near it (a bounds test far cheaper than the query). Cutting the dense output costs a
+  // few multiply-adds a piece where shortening the step to the tolerance costs whole
+  // integration steps. chord: |x1 - x0_|; end: the whole step's midpoint and bound where
+  // the lockstep tracer computed them (else null). True: a hit (the ray's fate).
   bool intersectStep(const dvec3& x1, double chord, const StepEnd* end) {
     struct Piece {
       double ta, tb;
       dvec3 pa, pb;
       int depth;
     };
-    constexpr int kMaxDepth = 24;  // sagitta / 4^24: far below any tolerance
+    constexpr int kMaxDepth = 24;  // bound / 4^24: far below any tolerance
     Piece pending[kMaxDepth + 2];
     int top = 0;
     double along = 0;  // path length to the current piece along the earlier chords
@@ -378,12 +381,13 @@ class GeodesicWalk {
     // load on most steps, those that need one chord), then the pieces pending.
     for (Piece c{0.0, 1.0, x0_, x1, 0};; c = pending[--top]) {
       if (opt_.segmentTolerance > 0 && c.depth < kMaxDepth) {
-        const double tm = 0.5 * (c.ta + c.tb);
         const bool whole = c.depth == 0 && end;
-        const dvec3 pm = whole ? end->midpoint : curve().position(tm);
-        const double sag = whole ? end->sagitta : glm::length(pm - 0.5 * (c.pa + c.pb));
-        if (sag > opt_.segmentTolerance &&
-            timedBounds([&] { return isect_->nearGeometry(c.pa, c.pb, sag); })) {
+        const double bound =
+            whole ? end->chordBound : curve().chordDepartureBound(c.ta, c.tb, c.pb - c.pa);
+        if (bound > opt_.segmentTolerance &&
+            timedBounds([&] { return isect_->nearGeometry(c.pa, c.pb, bound); })) {
+          const double tm = 0.5 * (c.ta + c.tb);
+          const dvec3 pm = whole ? end->midpoint : curve().position(tm);
           pending[top++] = {tm, c.tb, pm, c.pb, c.depth + 1};
           pending[top++] = {c.ta, tm, c.pa, pm, c.depth + 1};
           continue;

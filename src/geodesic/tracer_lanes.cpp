@@ -2,6 +2,7 @@
 
 #include "spacetime/orbits.h"
 
+#include <shared/chord_bound.h>
 #include <shared/dopri5.h>
 
 #include <bit>
@@ -111,18 +112,18 @@ template <bool kSpin>
     // The chord: glm::length(x1 - x0).
     const double cx = x1 - x0, cy = y1 - y0y, cz = z1 - z0;
     end.chord.v[l] = std::sqrt(cx * cx + cy * cy + cz * cz);
-    // DenseStep::position(0.5) (u = 1 - 0.5), and the sagitta against the chord's middle.
-    double mid[3];
+    // DenseStep::position(0.5) (u = 1 - 0.5), and DenseStep::chordDepartureBound(0, 1, x1 - x0).
     for (int i = 0; i < 3; ++i) {
       const int c = 1 + i;
-      mid[i] = y0.v[c][l] +
-               0.5 * (dense.c2.v[c][l] +
-                      0.5 * (dense.c3.v[c][l] + 0.5 * (dense.c4.v[c][l] + 0.5 * dense.c5.v[c][l])));
-      end.midpoint[i].v[l] = mid[i];
+      end.midpoint[i].v[l] =
+          y0.v[c][l] +
+          0.5 * (dense.c2.v[c][l] +
+                 0.5 * (dense.c3.v[c][l] + 0.5 * (dense.c4.v[c][l] + 0.5 * dense.c5.v[c][l])));
     }
-    const double sx = mid[0] - 0.5 * (x0 + x1), sy = mid[1] - 0.5 * (y0y + y1),
-                 sz = mid[2] - 0.5 * (z0 + z1);
-    end.sagitta.v[l] = std::sqrt(sx * sx + sy * sy + sz * sz);
+    const auto xyz = [&](const GeodesicLanes& g) { return dvec3(g.v[1][l], g.v[2][l], g.v[3][l]); };
+    end.chordBound.v[l] =
+        shared::chordDepartureBound(xyz(dense.c3), xyz(dense.c4), xyz(dense.c5),
+                                    dvec3(x1, y1, z1) - dvec3(x0, y0y, z0), 0.0, 1.0);
     // The constraint at y5 (GeodesicWalk::accepted): |H| / p_t^2 and |H| / max(p_t^2, |p|^2).
     const double hAbs = std::abs(r.h5.v[l]);
     const double pt = r.y5.v[4][l], px = r.y5.v[5][l], py = r.y5.v[6][l], pz = r.y5.v[7][l];

@@ -448,7 +448,7 @@ TEST(Integrators, StepEndTestsOverLanesEqualTheOneRayTracersBitForBit) {
             ASSERT_TRUE(same(got.chord, glm::length(x1 - x0)));
             const dvec3 mid = want.position(0.5);
             ASSERT_TRUE(sameVec(got.midpoint, mid));
-            ASSERT_TRUE(same(got.sagitta, glm::length(mid - 0.5 * (x0 + x1))));
+            ASSERT_TRUE(same(got.chordBound, want.chordDepartureBound(0.0, 1.0, x1 - x0)));
             const double hAbs = std::abs(one.h5);
             const dvec3 p(one.y5.p.y, one.y5.p.z, one.y5.p.w);
             ASSERT_TRUE(same(got.relativeConstraint, hAbs / (one.y5.p.x * one.y5.p.x)));

@@ -152,6 +152,10 @@ std::vector<ProbeRow> probeRows(const Spacetime& st, std::vector<GeodesicState>&
     // A step of a fifth of the local scale: large enough that every stage matters.
     row[BR_PROBE_H] = 0.2 * st.stepScale(pos) / speed;
     row[BR_PROBE_THETA] = 0.3 + 0.1 * k;
+    // Pieces of the step on either side of its middle, across it and the whole step.
+    const double pieces[][2] = {{0.0, 1.0}, {0.0, 0.25}, {0.3, 0.45}, {0.4, 0.9}, {0.75, 1.0}};
+    row[BR_PROBE_PIECE_A] = pieces[k % 5][0];
+    row[BR_PROBE_PIECE_B] = pieces[k % 5][1];
     put(row, BR_PROBE_PREV, pos - 0.01 * (1 + k) * launch.direction);  // where the ray came from
     put(row, BR_PROBE_EX, dvec3(3e-9, -1e-9, 2e-10) * (1.0 + k));
     put(row, BR_PROBE_EP, dvec3(-4e-10, 7e-10, 1e-9) / (1.0 + k));
@@ -255,6 +259,12 @@ void checkGeodesic(const Spacetime& st, const GeodesicState& y, const ProbeRow& 
     const GeodesicState mid = dense.state(g[BR_PROBE_THETA]);
     e.vector<4>("dense output x", g, BR_PROBE_DENSE, mid.x);
     e.vector<4>("dense output p", g, BR_PROBE_DENSE + 4, mid.p);
+    // The bound is a few differences of the dense output's coefficients, each a
+    // difference of positions: its rounding is that of the positions.
+    const double ta = g[BR_PROBE_PIECE_A], tb = g[BR_PROBE_PIECE_B];
+    const double bound = dense.chordDepartureBound(ta, tb, dense.position(tb) - dense.position(ta));
+    e.near("chord departure bound", g[BR_PROBE_CHORD_BOUND], bound,
+           std::max({bound, glm::length(dense.position(ta)), glm::length(dense.position(tb))}));
   });
 
   // The launch state of the row's ray (y = rayFromPoint of the same position and
