@@ -12,11 +12,12 @@
 // d = tb - ta), the curve's offset from its chord L(s) = x(ta) + s (x(tb) - x(ta)) is,
 // for each component and for any fixed direction, the error of linear interpolation:
 //   x(s) - L(s) = -d^2 s (1 - s) / 2 x''(xi)
-// (Atkinson, "An Introduction to Numerical Analysis", 2nd ed., 1989, sec. 3.2, theorem
-// 3.2), so that |x - L| <= d^2 s (1 - s) / 2 max |x''| <= d^2 / 8 max |x''| over the
-// piece (for the vector through the Peano kernel form x - L = -d^2 int G(s, sigma)
-// x''(sigma) dsigma with G >= 0, int G dsigma = s (1 - s) / 2). Split along the chord's
-// unit direction e and across it: the part along e only moves the point along the chord
+// (the error of Lagrange interpolation with n = 1: Burden & Faires, "Numerical
+// Analysis", 9th ed., 2011, sec. 3.1, theorem 3.3), so that
+// |x - L| <= d^2 s (1 - s) / 2 max |x''| <= d^2 / 8 max |x''| over the piece (for the
+// vector through the Peano kernel form x - L = -d^2 int G(s, sigma) x''(sigma) dsigma
+// with G >= 0, int G dsigma = s (1 - s) / 2). Split along the chord's unit direction e
+// and across it: the part along e only moves the point along the chord
 // (the coordinate speed changes along a ray near a mass, which bends nothing), and while
 // d^2 max |x'' . e| <= 2 |x(tb) - x(ta)| it keeps the point's projection inside the chord
 // (s |chord| - s (1 - s) d^2 max |x'' . e| / 2 >= 0 and the same from the other end), so
@@ -30,7 +31,7 @@
 // holds at every point of the piece; on a curve of constant bending across the chord
 // (c4 = c5 = 0) the two are equal, where the bending grows linearly along the piece the
 // bound is up to twice the midpoint deviation, and on an inflection at the middle of the
-// piece about 8 times the curve's true largest departure, 1 / (9 sqrt(3)) of d^2 max |x''|.
+// piece about 8 times the curve's true largest departure, d^2 max |x''| / (36 sqrt(3)).
 #ifndef BENDRAY_SHARED_CHORD_BOUND_H
 #define BENDRAY_SHARED_CHORD_BOUND_H
 

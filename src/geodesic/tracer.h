@@ -15,10 +15,9 @@ namespace bendray {
 struct TraceOptions {
   IntegratorSettings integrator;
   const SegmentIntersector* intersector = nullptr;
-  double segmentTolerance =
-      1e-3;                // scene units; most a chord near geometry may stray from its curve
-  bool refineHits = true;  // refine chord hits on the curve (dense output)
-  double constraintLimit = 1e-2;  // Spacetime::scaledConstraint above this: numerical failure
+  double segmentTolerance = 1e-3;  // scene units; chord departure bound near geometry
+  bool refineHits = true;          // refine chord hits on the curve (dense output)
+  double constraintLimit = 1e-2;   // Spacetime::scaledConstraint above this: numerical failure
   bool recordPath = false;
   // Stop as escaped once the coordinate path length exceeds this (shadow rays toward a
   // light stop at the light's distance); infinite by default.

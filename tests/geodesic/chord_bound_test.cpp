@@ -50,9 +50,8 @@ TEST(ChordBound, AnInflectionBetweenTwoMassesLeavesTheChordWhereTheMidpointSaysN
   EXPECT_LT(midpoint, 0.1 * truth.distance) << "the midpoint rule sees almost nothing";
   EXPECT_LT(midpoint, kGapSegmentTolerance) << "and would take the step as one chord";
   EXPECT_GE(bound, truth.distance) << "the bound bounds";
-  // An inflection at the middle of a step: about 9 sqrt(3) / 8 (2.6) times the true
-  // departure from the whole |x''| at the ends, 8 times with the bending changing
-  // linearly (chord_bound.h); a bound far above that would cut every step.
+  // On an inflection at the middle of a step the bound is 36 sqrt(3) / 8 (7.8) times the
+  // true departure (chord_bound.h); a bound far above that would cut steps for nothing.
   EXPECT_LT(bound, 10 * truth.distance);
 }
 
