@@ -1,7 +1,7 @@
 // How far a step's curve can stray from a chord: the bound both renderers cut a step into
 // chords by near geometry (src/geodesic/tracer.cpp GeodesicWalk::intersectStep,
 // kernels/render/walk.glsl cutStep) and take as the margin of the test for geometry near
-// a chord (docs/physics.md "Chords of a step").
+// a chord (docs/physics.md "Integrators and step control").
 //
 // A step's position is a polynomial in theta in [0, 1] (dopri5's dense output, and with
 // c5 = 0 the cubic Hermite interpolant of the fixed-step methods and of the kernels),
