@@ -1,7 +1,7 @@
 // bendray render SCENE [-o OUT.exr|.png] [--backend cpu|vulkan] [--width N] [--height N]
 //                [--set section.key=value ...] [--threads N] [--quiet] [--device N] [--stats]
 //                [--frames N] [--explain] [--strict] [--tile I/N] [--path FILE [--frames a:b]]
-//                [--skip-complete]
+//                [--skip-complete] [--exposure auto|STOPS] [--tonemap aces|reinhard|clamp]
 // Exit status: 0, 1 (a runtime failure; with --strict also a written image with any pixel
 // out of step budget, failed or cut short by the device), 2 (bad input).
 #include "analysis/pieces.h"
@@ -19,6 +19,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <map>
@@ -42,7 +43,43 @@ struct RenderArgs {
   std::string path;    // camera path file
   bool skipComplete = false;
   bool strict = false;
+  std::string exposure;  // "auto" or stops: overrides display.exposure
+  std::string tonemap;   // overrides display.tonemap
 } args;
+
+// What the EXR's radiance is (docs/conventions.md "Units"); a renderer that knows better
+// (physical emission) sets the key itself.
+constexpr const char* kRadianceUnitKey = "bendray:radiance_unit";
+constexpr const char* kRadianceUnit =
+    "linear radiance in the scene's emission units (material color x emission), before exposure "
+    "and tone map";
+
+// The PNG/JPG display transform: the scene's [display], then --exposure and --tonemap.
+ToneMapSettings displayTransform(const Scene& scene) {
+  ToneMapSettings t = toneMapSettings(scene.display);
+  if (args.exposure == "auto") {
+    t.autoExposure = true;
+    t.exposure = 0;
+  } else if (!args.exposure.empty()) {
+    std::size_t used = 0;
+    double stops = 0;
+    try {
+      stops = std::stod(args.exposure, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != args.exposure.size() || !std::isfinite(stops))
+      throw InputError(
+          "", 0, "--exposure",
+          fmt::format("expected \"auto\" or a number of stops, found '{}'", args.exposure));
+    t.autoExposure = false;
+    t.exposure = stops;
+  }
+  if (args.tonemap == "aces") t.curve = ToneCurve::Aces;
+  else if (args.tonemap == "reinhard") t.curve = ToneCurve::Reinhard;
+  else if (args.tonemap == "clamp") t.curve = ToneCurve::Clamp;
+  return t;
+}
 
 // --strict: the image is written either way; its exit status says whether every pixel's
 // ray ended as it should (escaped, captured or hit).
@@ -123,7 +160,8 @@ int runVulkan(const Scene& scene, const std::filesystem::path& out,
   std::sort(frameMs.begin(), frameMs.end());
   stats.gpuMs = frameMs[frameMs.size() / 2];
   for (const auto& [key, value] : metadata) film.metadata[key] = value;
-  writeFilm(film, out);
+  film.metadata.emplace(kRadianceUnitKey, kRadianceUnit);
+  writeFilm(film, out, displayTransform(scene));
   if (stats.loopCapPixels > 0)
     std::fprintf(stderr, "bendray: warning: %s\n", loopCapWarning(stats).c_str());
   if (stats.invalidFatePixels > 0)
@@ -193,7 +231,8 @@ int runCpu(const Scene& scene, const std::filesystem::path& out,
   Film film = renderer.render(opt, &stats);
   for (const auto& [key, value] : metadata) film.metadata[key] = value;
   if (tile) markTile(film, *tile, rows, scene.render.width, scene.render.height);
-  writeFilm(film, out);
+  film.metadata.emplace(kRadianceUnitKey, kRadianceUnit);
+  writeFilm(film, out, displayTransform(scene));
   if (!args.quiet) {
     std::fprintf(
         stderr,
@@ -252,6 +291,7 @@ int runPath(const std::vector<std::string>& overrides) {
     }
     Scene frame = scene;
     frame.camera = path.at(path.frameTime(f));
+    frame.camera.observer = scene.camera.observer;  // the scene's observer at every frame
     const std::map<std::string, std::string> metadata = {
         {kSceneHashKey, hash},
         {kFrameKey, std::to_string(f)},
@@ -264,6 +304,7 @@ int runPath(const std::vector<std::string>& overrides) {
 }
 
 int run() {
+  displayTransform(Scene{});  // a bad --exposure is refused before anything renders
   std::vector<std::string> overrides = args.sets;
   if (args.width > 0) overrides.push_back(fmt::format("render.width={}", args.width));
   if (args.height > 0) overrides.push_back(fmt::format("render.height={}", args.height));
@@ -341,6 +382,11 @@ CommandSpec registerRender(CLI::App& app) {
       "--strict", args.strict,
       "Exit with status 1 if any pixel ran out of step budget, failed or was cut short by the device "
       "(the image is still written)");
+  sub->add_option("--exposure", args.exposure,
+                  "PNG/JPG exposure: auto (log-average luminance to display.key) or stops "
+                  "(overrides display.exposure)");
+  sub->add_option("--tonemap", args.tonemap, "PNG/JPG tone curve (overrides display.tonemap)")
+      ->check(CLI::IsMember({"aces", "reinhard", "clamp"}));
   sub->footer(
       "Exit status: 0 written; 1 runtime failure, or with --strict a written image with such pixels; "
       "2 bad input (scene file, line and key named), nothing written.");

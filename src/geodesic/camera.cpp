@@ -4,7 +4,7 @@ namespace bendray {
 
 Camera::Camera(const CameraSettings& s, int width, int height, const Spacetime& st)
     : st_(st), width_(width), height_(height) {
-  tetrad_ = observerTetrad(st, s.position, s.lookAt - s.position, s.up);
+  tetrad_ = observerTetrad(st, s.position, s.lookAt - s.position, s.up, s.observer);
   tanHalf_ = std::tan(0.5 * s.fov * kPi / 180.0);
   aspect_ = static_cast<double>(width) / height;
   pixelAngle_ = 2.0 * std::atan(tanHalf_ / height);

@@ -1,5 +1,6 @@
-// The pinhole camera of docs/conventions.md "Camera", carried by a static observer (a
-// ZAMO inside an ergoregion). Pixel coordinates are continuous: pixel (i, j) covers
+// The pinhole camera of docs/conventions.md "Camera", carried by the observer of
+// CameraSettings::observer (static by default; docs/conventions.md "Moving observers"),
+// boosted by its velocity. Pixel coordinates are continuous: pixel (i, j) covers
 // [i, i+1) x [j, j+1), its centre is (i + 0.5, j + 0.5), j counts rows from the top.
 #pragma once
 
@@ -10,7 +11,7 @@ namespace bendray {
 
 class Camera {
  public:
-  // Throws RuntimeError when the camera sits inside a horizon.
+  // Throws RuntimeError when the camera sits inside a horizon or its observer cannot exist.
   Camera(const CameraSettings& settings, int width, int height, const Spacetime& st);
 
   // Unit local direction (right, up, forward components in the observer's frame).

@@ -147,6 +147,46 @@ void writePngFile(int width, int height, const std::vector<std::uint8_t>& rgb,
 
 }  // namespace
 
+ToneMapSettings toneMapSettings(const DisplaySettings& display) {
+  ToneMapSettings t;
+  t.exposure = display.exposure;
+  t.autoExposure = display.autoExposure;
+  t.key = display.key;
+  t.curve = display.tonemap;
+  return t;
+}
+
+double luminance(const dvec3& c) { return 0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z; }
+
+double logAverageLuminance(const Film& film) {
+  const std::vector<float>& r = film.plane(Aov::R);
+  const std::vector<float>& g = film.plane(Aov::G);
+  const std::vector<float>& b = film.plane(Aov::B);
+  double sum = 0;
+  std::size_t count = 0;
+  for (std::size_t k = 0; k < film.pixelCount(); ++k) {
+    const double y = luminance(dvec3(r[k], g[k], b[k]));
+    if (!(y > 0) || !std::isfinite(y)) continue;
+    sum += std::log(y);
+    ++count;
+  }
+  return count == 0 ? 0.0 : std::exp(sum / static_cast<double>(count));
+}
+
+double autoExposureStops(const Film& film, double key) {
+  const double average = logAverageLuminance(film);
+  return average > 0 ? std::log2(key / average) : 0.0;
+}
+
+double toneCurve(double x, ToneCurve curve) {
+  switch (curve) {
+    case ToneCurve::Aces: return acesFilmic(x);
+    case ToneCurve::Reinhard: return std::isinf(x) ? 1.0 : x / (1.0 + x);
+    case ToneCurve::Clamp: return std::min(x, 1.0);
+  }
+  return x;
+}
+
 dvec3 toneMap(const dvec3& linear, const ToneMapSettings& tone) {
   const double scale = std::exp2(tone.exposure);
   dvec3 out;
@@ -154,7 +194,7 @@ dvec3 toneMap(const dvec3& linear, const ToneMapSettings& tone) {
     double v = linear[c] * scale;
     // NaN and negative radiance (a failed ray, a ringing filter) display as black.
     if (!(v > 0)) v = 0;
-    out[c] = std::clamp(srgbEncode(acesFilmic(v)), 0.0, 1.0);
+    out[c] = std::clamp(srgbEncode(toneCurve(v, tone.curve)), 0.0, 1.0);
   }
   return out;
 }
@@ -171,9 +211,11 @@ void writeFilm(const Film& film, const std::filesystem::path& file, const ToneMa
   const std::vector<float>& r = film.plane(Aov::R);
   const std::vector<float>& g = film.plane(Aov::G);
   const std::vector<float>& b = film.plane(Aov::B);
+  ToneMapSettings fixed = tone;
+  if (tone.autoExposure) fixed.exposure += autoExposureStops(film, tone.key);
   std::vector<std::uint8_t> pixels(pixelCount * 3);
   for (std::size_t k = 0; k < pixelCount; ++k) {
-    const dvec3 display = toneMap(dvec3(r[k], g[k], b[k]), tone);
+    const dvec3 display = toneMap(dvec3(r[k], g[k], b[k]), fixed);
     for (int c = 0; c < 3; ++c) pixels[k * 3 + c] = quantize(display[c]);
   }
   writeRgb8(width, height, pixels, file);

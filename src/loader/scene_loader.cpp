@@ -51,7 +51,7 @@ class SceneBuilder {
 
   Scene build() {
     root_.allowOnly({"render", "camera", "spacetime", "integrator", "background", "vulkan",
-                     "materials", "lights", "objects"},
+                     "display", "materials", "lights", "objects"},
                     "the top level of the scene file");
     scene_.file = sceneFile_;
     readRender(root_.subTable("render"));
@@ -61,6 +61,7 @@ class SceneBuilder {
     readIntegrator(root_.subTable("integrator"));
     readBackground(root_.subTable("background"));
     readVulkan(root_.subTable("vulkan"));
+    readDisplay(root_.subTable("display"));
     readMaterials(root_.tableArray("materials"));
     readLights(root_.tableArray("lights"));
     readObjects(root_.tableArray("objects"));
@@ -114,8 +115,29 @@ class SceneBuilder {
   }
 
   void readCamera(const TableReader& t) {
-    t.allowOnly({"position", "look_at", "up", "fov"}, "[camera]");
+    t.allowOnly(
+        {"position", "look_at", "up", "fov", "observer", "velocity", "orbit", "infall_from"},
+        "[camera]");
     CameraSettings& c = scene_.camera;
+    ObserverSettings& o = c.observer;
+    o.explicitKind = t.has("observer");
+    o.kind = t.choice("observer", o.kind,
+                      {{"static", ObserverKind::Static},
+                       {"zamo", ObserverKind::Zamo},
+                       {"circular", ObserverKind::Circular},
+                       {"infall", ObserverKind::Infall}});
+    o.velocity = t.vector3("velocity", o.velocity, Range::open(-1, 1));
+    const double speed = glm::length(o.velocity);
+    if (speed >= 1)
+      t.fail("velocity", fmt::format("expected a speed |velocity| < 1 (the speed of light), found "
+                                     "{} of length {:.6g}",
+                                     formatVector(o.velocity), speed));
+    if (t.has("orbit") && o.kind != ObserverKind::Circular)
+      t.fail("orbit", "orbit applies to observer = \"circular\" only");
+    o.retrograde = t.choice("orbit", false, {{"prograde", false}, {"retrograde", true}});
+    if (t.has("infall_from") && o.kind != ObserverKind::Infall)
+      t.fail("infall_from", "infall_from applies to observer = \"infall\" only");
+    o.infallFrom = t.number("infall_from", 0.0, Range::positive());
     c.position = t.vector3("position", c.position);
     c.lookAt = t.vector3("look_at", c.lookAt);
     c.up = t.vector3("up", c.up, Range::any(), true);
@@ -131,6 +153,28 @@ class SceneBuilder {
              fmt::format("expected an up vector not parallel to the view direction, found up {} "
                          "along look_at - position = {}",
                          formatVector(c.up), formatVector(forward)));
+  }
+
+  void readDisplay(const TableReader& t) {
+    t.allowOnly({"exposure", "key", "tonemap"}, "[display]");
+    DisplaySettings& d = scene_.display;
+    if (const toml::node* n = t.node("exposure")) {
+      if (const auto* word = n->as_string()) {
+        if (word->get() != "auto")
+          t.failAt(*n, t.keyName("exposure"),
+                   "expected \"auto\" or a number of stops, found " + describeNode(*n));
+      } else {
+        d.autoExposure = false;
+        d.exposure = t.number("exposure", 0.0);
+      }
+    }
+    if (t.has("key") && !d.autoExposure)
+      t.fail("key", "key sets the automatic exposure; it needs exposure = \"auto\" (the default)");
+    d.key = t.number("key", d.key, Range::positive());
+    d.tonemap = t.choice("tonemap", d.tonemap,
+                         {{"aces", ToneCurve::Aces},
+                          {"reinhard", ToneCurve::Reinhard},
+                          {"clamp", ToneCurve::Clamp}});
   }
 
   void readSpacetime(const TableReader& t) {
@@ -491,6 +535,7 @@ class SceneBuilder {
                           formatVector(p), i, r, horizon));
       }
     }
+    checkObserver(camera);
     for (std::size_t i = 0; i < scene_.objects.size(); ++i) {
       const ObjectSpec& o = scene_.objects[i];
       if (o.type != ObjectKind::Sphere) continue;
@@ -500,6 +545,89 @@ class SceneBuilder {
             key,
             fmt::format("the camera at {} is inside sphere objects.{} (distance {} <= radius {})",
                         formatVector(p), i, distance, o.radius));
+    }
+  }
+
+  // Where the camera's observer cannot exist (docs/scenes.md "[camera]"), with the same
+  // Kerr-Schild radius as the horizon check.
+  void checkObserver(const TableReader& camera) const {
+    const ObserverSettings& o = scene_.camera.observer;
+    const auto& s = scene_.spacetime;
+    const char* kind = o.kind == ObserverKind::Static     ? "static"
+                       : o.kind == ObserverKind::Zamo     ? "zamo"
+                       : o.kind == ObserverKind::Circular ? "circular"
+                                                          : "infall";
+    const bool moving = o.kind != ObserverKind::Static || o.velocity != dvec3(0.0);
+    if (s.model == ModelKind::Newtonian && moving)
+      camera.fail(o.kind != ObserverKind::Static ? "observer" : "velocity",
+                  "the newtonian model traces unit-speed particles in flat space, with no metric "
+                  "and no 4-velocity to boost: it takes only the static camera (no observer other "
+                  "than \"static\", velocity zero); use model \"schwarzschild\" or \"kerr\"");
+    const bool flat = s.model == ModelKind::Flat || s.masses.empty();
+    if (o.kind == ObserverKind::Circular || o.kind == ObserverKind::Infall) {
+      if (flat)
+        camera.fail("observer", fmt::format("observer = \"{}\" moves about a mass; the scene's "
+                                            "spacetime has none (model \"{}\", {} masses)",
+                                            kind, toString(s.model), s.masses.size()));
+    }
+    if (o.kind != ObserverKind::Static && !flat && s.masses.size() != 1)
+      camera.fail("observer", fmt::format("observer = \"{}\" is defined about a single mass; the "
+                                          "scene has {} (spacetime.masses and spheres with a mass)",
+                                          kind, s.masses.size()));
+    if (flat || s.model == ModelKind::Newtonian) return;
+    if (o.kind == ObserverKind::Zamo && s.masses.size() != 1) return;
+    if (o.kind == ObserverKind::Static && !o.explicitKind) return;
+    for (std::size_t i = 0; i < s.masses.size(); ++i) {
+      const MassSpec& m = s.masses[i];
+      const double M = m.mass;
+      const double spin = usesSpin(s.model) ? m.spin : 0.0;
+      const double a = spin * M;
+      const dvec3 local = Frame::fromAxis(glm::length(m.axis) > 0 ? m.axis : dvec3(0, 0, 1))
+                              .toLocal(scene_.camera.position - m.position);
+      const double r = a == 0 ? glm::length(local) : shared::kerrSchildRadius(local, a);
+      const double cosTheta = r > 0 ? local.z / r : 0.0;
+      if (r <= horizonRadius(M, spin)) return;  // checkCameraPlacement's message
+      switch (o.kind) {
+        case ObserverKind::Static: {
+          // g_tt = -(1 - 2 M r / Sigma) >= 0 inside the ergosurface
+          // r_E = M + sqrt(M^2 - a^2 cos^2(theta)).
+          const double ergo = M + std::sqrt(M * M - a * a * cosTheta * cosTheta);
+          if (r <= ergo)
+            camera.fail(
+                "observer",
+                fmt::format("no static observer exists at the camera {}: it is inside the "
+                            "ergosphere of spacetime.masses.{} (r = {:.6g} <= r_E = {:.6g}), "
+                            "where staying at rest would be faster than light; use "
+                            "observer = \"zamo\"",
+                            formatVector(scene_.camera.position), i, r, ergo));
+          break;
+        }
+        case ObserverKind::Circular: {
+          if (std::abs(local.z) > 1e-9 * r)
+            camera.fail("position",
+                        fmt::format("observer = \"circular\" orbits in the equatorial plane of "
+                                    "spacetime.masses.{} (perpendicular to its axis through its "
+                                    "position); the camera at {} is {:.6g} off it",
+                                    i, formatVector(scene_.camera.position), local.z));
+          const double photon = photonOrbitRadius(M, spin, !o.retrograde);
+          if (r <= photon)
+            camera.fail(
+                "observer",
+                fmt::format("no {} circular orbit exists at the camera's radius r = {:.6g} about "
+                            "spacetime.masses.{}: it is inside the photon orbit r = {:.6g}, where "
+                            "the orbit would be faster than light",
+                            o.retrograde ? "retrograde" : "prograde", r, i, photon));
+          break;
+        }
+        case ObserverKind::Infall:
+          if (o.infallFrom > 0 && o.infallFrom <= r)
+            camera.fail("infall_from",
+                        fmt::format("expected a starting radius above the camera's r = {:.6g} "
+                                    "(Boyer-Lindquist, about spacetime.masses.{}), found {}",
+                                    r, i, o.infallFrom));
+          break;
+        case ObserverKind::Zamo: break;
+      }
     }
   }
 

@@ -20,11 +20,26 @@ struct RenderSettings {
   std::uint64_t seed = 0;  // jitter seed (output is deterministic for a given seed)
 };
 
+// Who carries the camera (docs/conventions.md "Moving observers"): the observer at the
+// camera's position, then boosted by `velocity`, measured in that observer's frame along
+// the world axes.
+enum class ObserverKind { Static, Zamo, Circular, Infall };
+
+struct ObserverSettings {
+  ObserverKind kind = ObserverKind::Static;
+  bool explicitKind = false;  // `observer` was given (a default static observer inside an
+                              // ergoregion falls back to the zero-angular-momentum one)
+  bool retrograde = false;    // circular: against the spin (about -axis when spin is 0)
+  double infallFrom = 0;      // infall: starting radius (Boyer-Lindquist); 0 = infinity
+  dvec3 velocity{0.0};        // 3-velocity relative to the observer, |v| < 1
+};
+
 struct CameraSettings {
   dvec3 position{0, 2, -30};
   dvec3 lookAt{0, 0, 0};
   dvec3 up{0, 1, 0};
   double fov = 40;  // vertical field of view, degrees, in (0, 180)
+  ObserverSettings observer;
 };
 
 enum class ModelKind { Flat, Newtonian, Schwarzschild, Kerr, Auto };
@@ -128,10 +143,22 @@ struct VulkanSettings {
   int device = -1;           // -1: the first suitable device
 };
 
+// How the linear radiance becomes 8-bit display colour in .png/.jpg output (docs/scenes.md
+// "[display]"); EXR keeps the linear radiance.
+enum class ToneCurve { Aces, Reinhard, Clamp };
+
+struct DisplaySettings {
+  bool autoExposure = true;  // scale so the log-average luminance maps to `key`
+  double key = 0.18;         // middle grey of the automatic exposure (Reinhard et al. 2002)
+  double exposure = 0;       // stops, on top of the automatic scale (or alone)
+  ToneCurve tonemap = ToneCurve::Aces;
+};
+
 struct Scene {
   std::filesystem::path file;  // the scene file ("" when built in code)
   RenderSettings render;
   CameraSettings camera;
+  DisplaySettings display;
   SpacetimeSettings spacetime;
   IntegratorSettings integrator;
   BackgroundSettings background;

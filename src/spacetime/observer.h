@@ -7,13 +7,12 @@
 
 namespace bendray {
 
-enum class ObserverKind { Static, Zamo };
-
 // Contravariant components of the observer's 4-velocity and spatial frame vectors.
 struct Tetrad {
-  ObserverKind kind = ObserverKind::Static;
+  ObserverKind kind = ObserverKind::Static;  // the observer before the boost
   dvec4 position{0.0};
-  dvec4 u{1, 0, 0, 0};
+  dvec4 u{1, 0, 0, 0};         // the camera's 4-velocity (after the boost)
+  dvec4 observer{1, 0, 0, 0};  // the chosen observer's 4-velocity (before the boost)
   dvec4 forward{0, 0, 0, 1};
   dvec4 right{0, 1, 0, 0};
   dvec4 up{0, 0, 1, 0};
@@ -28,6 +27,23 @@ struct Tetrad {
 // Throws RuntimeError inside a horizon, where no such observer exists.
 Tetrad observerTetrad(const Spacetime& st, const dvec3& position, const dvec3& forward,
                       const dvec3& up);
+
+// The 4-velocity (contravariant world components) of the observer `o.kind` at `position`
+// (docs/physics.md "Moving observers"), before any boost: static (the Killing vector
+// d/dt normalised), the Boyer-Lindquist ZAMO (u_mu proportional to -dt_BL), the Keplerian
+// equatorial orbit (Bardeen, Press & Teukolsky 1972, eq. 2.16) and the zero-angular-
+// momentum free fall from rest at infinity or from o.infallFrom. The last three are
+// about the spacetime's single mass. Throws RuntimeError where the observer does not
+// exist (inside a horizon, a static observer in an ergoregion, an orbit that would be
+// faster than light, off the equator, ...); the scene loader refuses such scenes first.
+dvec4 observerVelocity(const Spacetime& st, const ObserverSettings& o, const dvec3& position);
+
+// The camera's tetrad: the frame of observerVelocity(o) built as observerTetrad builds
+// the static one, then Lorentz-boosted by o.velocity (components along the world axes
+// projected into the observer's rest space and orthonormalised in the order x, y, z).
+// With the default settings the result is observerTetrad(st, position, forward, up).
+Tetrad observerTetrad(const Spacetime& st, const dvec3& position, const dvec3& forward,
+                      const dvec3& up, const ObserverSettings& o);
 
 // The state whose integration forward in lambda traces backward the photon that reaches
 // the observer from local direction n = (right, up, forward) components (unit):

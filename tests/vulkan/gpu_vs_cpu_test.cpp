@@ -1,5 +1,6 @@
 // The Vulkan backend against the CPU reference renderer on the validation scenes: the
-// adaptive march matches the reference, and the uniform march is no closer to it.
+// adaptive march matches the reference, and the uniform march is no closer to it. The
+// boosted and the orbiting camera check that the GPU traces from the CPU's boosted tetrad.
 #include "cpu/cpu_renderer.h"
 #include "loader/scene_loader.h"
 #include "vulkan/vulkan_renderer.h"
@@ -57,7 +58,9 @@ TEST_P(GpuVsCpu, AdaptiveMatchesTheReferenceAndUniformIsNoBetter) {
 }
 
 INSTANTIATE_TEST_SUITE_P(ValidationScenes, GpuVsCpu,
-                         ::testing::Values("schwarzschild_checker.toml", "kerr_disk.toml"));
+                         ::testing::Values("schwarzschild_checker.toml", "kerr_disk.toml",
+                                           "schwarzschild_boosted.toml",
+                                           "kerr_disk_orbiting.toml"));
 
 }  // namespace
 }  // namespace bendray
