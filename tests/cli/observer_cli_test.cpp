@@ -1,13 +1,12 @@
 // bendray render with moving observers and the display flags: an impossible observer and
 // a bad --exposure are bad input (status 2, nothing written), a camera path keeps the
 // scene's observer, the EXR names its radiance unit.
+#include "common/process.h"
 #include "image/image_io.h"
 
 #include <gtest/gtest.h>
 
-#include <sys/wait.h>
 #include <unistd.h>
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -16,22 +15,9 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct RunResult {
-  int status = -1;
-  std::string output;  // stdout and stderr together
-};
+using bendray::testing::RunResult;
 
-RunResult run(const std::string& args) {
-  const std::string cmd = std::string(BENDRAY_BINARY) + " " + args + " 2>&1";
-  RunResult r;
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return r;
-  char buf[4096];
-  while (std::fgets(buf, sizeof buf, p)) r.output += buf;
-  const int st = pclose(p);
-  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  return r;
-}
+RunResult run(const std::string& args) { return bendray::testing::runBendray(args); }
 
 class ObserverCli : public ::testing::Test {
  protected:
