@@ -109,7 +109,7 @@ int run() {
     if (isSweepPiece(p))
       throw InputError(p.string(), 0, "", "a sweep piece among tiles: merge one kind at a time");
   const Film frame = mergeTiles(pieces, note);
-  writeFilm(frame, output);
+  writeFilm(frame, output, recordedToneMap(frame.metadata));
   if (!args.quiet)
     std::fprintf(stderr, "%s: %dx%d from %zu tiles\n", output.string().c_str(), frame.width(),
                  frame.height(), pieces.size());

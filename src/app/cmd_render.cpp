@@ -161,7 +161,9 @@ int runVulkan(const Scene& scene, const std::filesystem::path& out,
   stats.gpuMs = frameMs[frameMs.size() / 2];
   for (const auto& [key, value] : metadata) film.metadata[key] = value;
   film.metadata.emplace(kRadianceUnitKey, kRadianceUnit);
-  writeFilm(film, out, displayTransform(scene));
+  const ToneMapSettings tone = displayTransform(scene);
+  recordToneMap(tone, film.metadata);
+  writeFilm(film, out, tone);
   if (stats.loopCapPixels > 0)
     std::fprintf(stderr, "bendray: warning: %s\n", loopCapWarning(stats).c_str());
   if (stats.invalidFatePixels > 0)
@@ -232,7 +234,9 @@ int runCpu(const Scene& scene, const std::filesystem::path& out,
   for (const auto& [key, value] : metadata) film.metadata[key] = value;
   if (tile) markTile(film, *tile, rows, scene.render.width, scene.render.height);
   film.metadata.emplace(kRadianceUnitKey, kRadianceUnit);
-  writeFilm(film, out, displayTransform(scene));
+  const ToneMapSettings tone = displayTransform(scene);
+  recordToneMap(tone, film.metadata);
+  writeFilm(film, out, tone);
   if (!args.quiet) {
     std::fprintf(
         stderr,

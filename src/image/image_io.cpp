@@ -156,6 +156,44 @@ ToneMapSettings toneMapSettings(const DisplaySettings& display) {
   return t;
 }
 
+void recordToneMap(const ToneMapSettings& tone, std::map<std::string, std::string>& metadata) {
+  metadata["bendray:display_exposure"] =
+      tone.autoExposure
+          ? (tone.exposure == 0 ? std::string("auto") : fmt::format("auto{:+.17g}", tone.exposure))
+          : fmt::format("{:.17g}", tone.exposure);
+  metadata["bendray:display_key"] = fmt::format("{:.17g}", tone.key);
+  metadata["bendray:display_tonemap"] = tone.curve == ToneCurve::Reinhard ? "reinhard"
+                                        : tone.curve == ToneCurve::Clamp  ? "clamp"
+                                                                          : "aces";
+}
+
+ToneMapSettings recordedToneMap(const std::map<std::string, std::string>& metadata) {
+  ToneMapSettings t = toneMapSettings(DisplaySettings{});
+  auto number = [](const std::string& text, double& out) {
+    try {
+      std::size_t used = 0;
+      const double v = std::stod(text, &used);
+      if (used == text.size() && std::isfinite(v)) out = v;
+    } catch (const std::exception&) {
+    }
+  };
+  if (const auto it = metadata.find("bendray:display_exposure"); it != metadata.end()) {
+    const std::string& e = it->second;
+    t.autoExposure = e.starts_with("auto");
+    t.exposure = 0;
+    number(t.autoExposure ? e.substr(4) : e, t.exposure);
+  }
+  if (const auto it = metadata.find("bendray:display_key"); it != metadata.end()) {
+    number(it->second, t.key);
+    if (!(t.key > 0)) t.key = DisplaySettings{}.key;
+  }
+  if (const auto it = metadata.find("bendray:display_tonemap"); it != metadata.end())
+    t.curve = it->second == "reinhard" ? ToneCurve::Reinhard
+              : it->second == "clamp"  ? ToneCurve::Clamp
+                                       : ToneCurve::Aces;
+  return t;
+}
+
 double luminance(const dvec3& c) { return 0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z; }
 
 double logAverageLuminance(const Film& film) {

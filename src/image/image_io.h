@@ -9,6 +9,8 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <map>
+#include <string>
 #include <vector>
 
 namespace bendray {
@@ -24,6 +26,14 @@ struct ToneMapSettings {
 
 // The display settings of a scene as tone-map settings.
 ToneMapSettings toneMapSettings(const DisplaySettings& display);
+
+// The display transform recorded in an EXR's metadata (bendray:display_exposure: "auto" or
+// stops, bendray:display_key, bendray:display_tonemap), so that a PNG made later from the
+// EXR (bendray merge) is the one the render would have written.
+void recordToneMap(const ToneMapSettings& tone, std::map<std::string, std::string>& metadata);
+// The recorded transform; keys that are absent or unreadable give the defaults of
+// DisplaySettings (automatic exposure, key 0.18, ACES).
+ToneMapSettings recordedToneMap(const std::map<std::string, std::string>& metadata);
 
 // Luminance Y = 0.2126 R + 0.7152 G + 0.0722 B (ITU-R BT.709 primaries, the film's).
 double luminance(const dvec3& linear);

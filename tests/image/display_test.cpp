@@ -8,6 +8,8 @@
 
 #include <cmath>
 #include <limits>
+#include <map>
+#include <string>
 
 namespace bendray {
 namespace {
@@ -30,7 +32,9 @@ std::vector<float> readPng(const std::filesystem::path& file, int count) {
   auto in = OIIO::ImageInput::open(file.string());
   EXPECT_TRUE(in);
   std::vector<float> pixels(count * 3);
-  if (in) EXPECT_TRUE(in->read_image(0, 0, 0, 3, OIIO::TypeDesc::FLOAT, pixels.data()));
+  if (in) {
+    EXPECT_TRUE(in->read_image(0, 0, 0, 3, OIIO::TypeDesc::FLOAT, pixels.data()));
+  }
   return pixels;
 }
 
@@ -96,6 +100,37 @@ TEST(Display, AutoExposureMapsTheLogAverageToTheKey) {
   t.curve = ToneCurve::Clamp;
   writeFilm(film, dir / "plus.png", t);
   EXPECT_NEAR(readPng(dir / "plus.png", 1)[0], srgb(0.36), 0.5 / 255 + 1e-6);
+}
+
+}  // namespace bendray
+
+namespace bendray {
+
+// What a render records in its EXR is what a later PNG of that EXR uses (bendray merge).
+TEST(Display, RecordedToneMapRoundTrips) {
+  std::map<std::string, std::string> m;
+  EXPECT_TRUE(recordedToneMap(m).autoExposure);  // nothing recorded: the defaults
+  EXPECT_EQ(recordedToneMap(m).curve, ToneCurve::Aces);
+  ToneMapSettings t;
+  t.autoExposure = false;
+  t.exposure = -1.25;
+  t.curve = ToneCurve::Reinhard;
+  recordToneMap(t, m);
+  EXPECT_EQ(m.at("bendray:display_exposure"), "-1.25");
+  ToneMapSettings back = recordedToneMap(m);
+  EXPECT_FALSE(back.autoExposure);
+  EXPECT_EQ(back.exposure, -1.25);
+  EXPECT_EQ(back.curve, ToneCurve::Reinhard);
+  t.autoExposure = true;
+  t.exposure = 0.5;
+  t.key = 0.3;
+  t.curve = ToneCurve::Clamp;
+  recordToneMap(t, m);
+  back = recordedToneMap(m);
+  EXPECT_TRUE(back.autoExposure);
+  EXPECT_EQ(back.exposure, 0.5);
+  EXPECT_EQ(back.key, 0.3);
+  EXPECT_EQ(back.curve, ToneCurve::Clamp);
 }
 
 }  // namespace bendray
