@@ -15,7 +15,7 @@ namespace bendray {
 struct TraceOptions {
   IntegratorSettings integrator;
   const SegmentIntersector* intersector = nullptr;
-  double segmentTolerance = 1e-3;  // scene units; sagitta bound of chords near geometry
+  double segmentTolerance = 1e-3;  // scene units; chord departure bound near geometry
   bool refineHits = true;          // refine chord hits on the curve (dense output)
   double constraintLimit = 1e-2;   // Spacetime::scaledConstraint above this: numerical failure
   bool recordPath = false;

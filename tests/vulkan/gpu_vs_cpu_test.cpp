@@ -1,8 +1,10 @@
 // The Vulkan backend against the CPU reference renderer: on every scene class (one and
-// three masses, GR and newtonian, a white hole, analytic primitives and a mesh) the
-// adaptive march matches the reference in fate, escape direction and hit point, and the
-// uniform march is no closer to it. Each bound is 3-5 times what lavapipe measured
-// (written beside it), so a kernel that drifts fails long before it looks wrong.
+// three masses, GR and newtonian, a white hole, analytic primitives and a mesh, a boosted
+// and an orbiting camera) the adaptive march matches the reference in fate, escape
+// direction and hit point, and the uniform march is no closer to it. Each bound is 3-5
+// times what lavapipe measured (written beside it), so a kernel that drifts fails long
+// before it looks wrong. The moving cameras check that the GPU traces from the CPU's
+// boosted tetrad.
 #include "cpu/cpu_renderer.h"
 #include "loader/scene_loader.h"
 #include "vulkan/vulkan_renderer.h"
@@ -138,7 +140,25 @@ INSTANTIATE_TEST_SUITE_P(
              -1,
              -1,
              0.2,
-             false}),
+             false},
+        // BOOSTED_MEASURED
+        Case{"SchwarzschildBoosted",
+             "validation/schwarzschild_boosted.toml",
+             {},
+             2,
+             0.0006,
+             0.01,
+             -1,
+             true},
+        // ORBITING_MEASURED
+        Case{"KerrDiskOrbiting",
+             "validation/kerr_disk_orbiting.toml",
+             {},
+             16,
+             0.0009,
+             0.01,
+             0.25,
+             true}),
     [](const ::testing::TestParamInfo<Case>& param) { return std::string(param.param.name); });
 
 }  // namespace
