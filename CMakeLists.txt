@@ -27,6 +27,12 @@ find_package(fmt CONFIG REQUIRED)
 find_package(nlohmann_json 3 CONFIG REQUIRED)
 find_package(Threads REQUIRED)
 find_package(Vulkan REQUIRED COMPONENTS glslangValidator)
+find_package(glfw3 3.3 CONFIG REQUIRED)
+# Dear ImGui as Debian's libimgui-dev ships it: a static library with the GLFW and Vulkan
+# backends compiled in, and stb's rectangle packer and font rasteriser from libstb.
+find_path(BENDRAY_IMGUI_INCLUDE imgui.h PATH_SUFFIXES imgui REQUIRED)
+find_library(BENDRAY_IMGUI_LIBRARY imgui REQUIRED)
+find_library(BENDRAY_STB_LIBRARY stb REQUIRED)
 
 # OpenImageIO's exported target names /usr/include/opencv4 as an include directory even
 # though nothing of OpenCV is needed to use it; drop directories that do not exist so
@@ -101,8 +107,11 @@ if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
     -fno-tree-slp-vectorize)
 endif()
 bendray_add_module(analysis DEPENDS loader cpu vulkan LIBS nlohmann_json::nlohmann_json TBB::tbb)
+# `bendray view` (docs/viewer.md): the window, its swapchain and the render loop.
+bendray_add_module(viewer DEPENDS loader vulkan LIBS ${BENDRAY_IMGUI_LIBRARY} ${BENDRAY_STB_LIBRARY} glfw)
+target_include_directories(bendray_viewer SYSTEM PRIVATE ${BENDRAY_IMGUI_INCLUDE})
 # The graph as declared above, the layering check's input (app, the top, may include all).
-list(APPEND BENDRAY_LAYERS "app:analysis")
+list(APPEND BENDRAY_LAYERS "app:analysis,viewer")
 list(JOIN BENDRAY_LAYERS "|" BENDRAY_GRAPH)
 add_custom_target(bendray_layering
   COMMAND ${CMAKE_COMMAND} "-DGRAPH=${BENDRAY_GRAPH}" -DSOURCE_DIR=${CMAKE_SOURCE_DIR}/src
@@ -110,7 +119,7 @@ add_custom_target(bendray_layering
   COMMENT "Checking the module layering of src/" VERBATIM)
 # Everything below the command line, for the tests and benchmarks.
 add_library(bendray_engine INTERFACE)
-target_link_libraries(bendray_engine INTERFACE bendray_analysis)
+target_link_libraries(bendray_engine INTERFACE bendray_analysis bendray_viewer)
 
 # The build's identity (src/core/build_id.h): a hash of the sources, recomputed at every
 # build and recompiled only when it changes.
@@ -142,7 +151,7 @@ add_dependencies(bendray_image bendray_image_io)
 file(GLOB BENDRAY_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/app/*.cpp)
 add_executable(bendray ${BENDRAY_APP_SOURCES})
 target_compile_options(bendray PRIVATE ${BENDRAY_WARNINGS})
-target_link_libraries(bendray PRIVATE bendray_analysis CLI11::CLI11)
+target_link_libraries(bendray PRIVATE bendray_analysis bendray_viewer CLI11::CLI11)
 # `bendray info` prints the OpenImageIO version it was built against (a header's macro;
 # nothing of the library is linked).
 target_include_directories(bendray SYSTEM PRIVATE
@@ -170,7 +179,7 @@ if(BENDRAY_BUILD_TESTS)
     add_dependencies(test_${name} bendray)
     gtest_discover_tests(test_${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
   endfunction()
-  foreach(m core spacetime geodesic scene loader image cpu analysis cli vulkan stability scene_library)
+  foreach(m core spacetime geodesic scene loader image cpu analysis cli vulkan stability scene_library viewer)
     bendray_add_test_module(${m})
   endforeach()
   # The module layering (cmake/check_layering.cmake, also run before every build), and a

@@ -11,6 +11,7 @@ packages=(
   libvulkan-dev mesa-vulkan-drivers vulkan-validationlayers vulkan-tools glslang-tools
   clang-format libassimp-dev libtomlplusplus-dev libcli11-dev libfmt-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  libglfw3-dev libimgui-dev xvfb xdotool x11-utils x11-apps
   python3-matplotlib python3-numpy python3-openimageio
   slurm-wlm munge
   chromium

@@ -26,6 +26,7 @@ void registerCommands(CLI::App& app) {
   commands().push_back(registerReport(app));
   commands().push_back(registerMerge(app));
   commands().push_back(registerSlurm(app));
+  commands().push_back(registerView(app));
 }
 
 int runSelectedCommand(CLI::App&) {

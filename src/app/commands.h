@@ -27,6 +27,7 @@ CommandSpec registerSweep(CLI::App& app);
 CommandSpec registerReport(CLI::App& app);
 CommandSpec registerMerge(CLI::App& app);
 CommandSpec registerSlurm(CLI::App& app);
+CommandSpec registerView(CLI::App& app);
 
 // Parses "A,B" or "A,B,C,..." numbers for --pixel and --ray; throws InputError naming
 // the option.

@@ -22,7 +22,8 @@ std::uint64_t toNanoseconds(double seconds) {
   return static_cast<std::uint64_t>(std::min(seconds, 1e9) * 1e9);
 }
 
-VkResult makeInstance(bool validation, VkInstance& instance) {
+VkResult makeInstance(bool validation, VkInstance& instance,
+                      const std::vector<std::string>& extra = {}) {
   VkApplicationInfo app{};
   app.sType = VK_STRUCTURE_TYPE_APPLICATION_INFO;
   app.pApplicationName = "bendray";
@@ -30,13 +31,15 @@ VkResult makeInstance(bool validation, VkInstance& instance) {
   VkInstanceCreateInfo info{};
   info.sType = VK_STRUCTURE_TYPE_INSTANCE_CREATE_INFO;
   info.pApplicationInfo = &app;
-  const char* extension = VK_EXT_DEBUG_UTILS_EXTENSION_NAME;
+  std::vector<const char*> extensions;
+  for (const std::string& e : extra) extensions.push_back(e.c_str());
   if (validation) {
     info.enabledLayerCount = 1;
     info.ppEnabledLayerNames = &kValidationLayer;
-    info.enabledExtensionCount = 1;
-    info.ppEnabledExtensionNames = &extension;
+    extensions.push_back(VK_EXT_DEBUG_UTILS_EXTENSION_NAME);
   }
+  info.enabledExtensionCount = static_cast<std::uint32_t>(extensions.size());
+  info.ppEnabledExtensionNames = extensions.empty() ? nullptr : extensions.data();
   return vkCreateInstance(&info, nullptr, &instance);
 }
 
@@ -75,14 +78,14 @@ Context::Context(const ContextOptions& options) {
   const char* timeout = std::getenv("BENDRAY_VK_TIMEOUT");
   const double envTimeout = timeout && *timeout ? parseTimeoutSeconds(timeout) : 0;
   try {
-    createInstance(options.validation);
+    createInstance(options.validation, options.instanceExtensions);
     if (options.validation) createDebugMessenger();
     pickPhysicalDevice(options.device, options.needFloat64);
     if (options.submitTimeoutSeconds > 0) timeoutSeconds_ = options.submitTimeoutSeconds;
     else if (envTimeout > 0) timeoutSeconds_ = envTimeout;
     else timeoutSeconds_ = info_.kind == DeviceKind::Cpu ? kCpuSubmitTimeout : kGpuSubmitTimeout;
     forceStaging_ = options.forceStaging;
-    createDevice(options.needFloat64, options.wantClock);
+    createDevice(options.needFloat64, options.wantClock, options.deviceExtensions);
     createCommandPool();
   } catch (...) {
     release();
@@ -127,7 +130,7 @@ void Context::report(VkDebugUtilsMessageSeverityFlagBitsEXT severity, const char
   messages_.emplace_back(message);
 }
 
-void Context::createInstance(bool validation) {
+void Context::createInstance(bool validation, const std::vector<std::string>& extensions) {
   if (validation) {
     std::uint32_t count = 0;
     vkEnumerateInstanceLayerProperties(&count, nullptr);
@@ -140,7 +143,7 @@ void Context::createInstance(bool validation) {
       throw RuntimeError(
           "Vulkan: the validation layer VK_LAYER_KHRONOS_validation is not installed");
   }
-  const VkResult r = makeInstance(validation, instance_);
+  const VkResult r = makeInstance(validation, instance_, extensions);
   if (r != VK_SUCCESS)
     throw RuntimeError(
         fmt::format("Vulkan: cannot create an instance ({}): no Vulkan loader or driver; "
@@ -207,7 +210,8 @@ void Context::pickPhysicalDevice(int requested, bool needFloat64) {
   vkGetPhysicalDeviceMemoryProperties(physical_, &memory_);
 }
 
-void Context::createDevice(bool needFloat64, bool wantClock) {
+void Context::createDevice(bool needFloat64, bool wantClock,
+                           const std::vector<std::string>& extra) {
   std::uint32_t count = 0;
   vkGetPhysicalDeviceQueueFamilyProperties(physical_, &count, nullptr);
   std::vector<VkQueueFamilyProperties> families(count);
@@ -277,6 +281,10 @@ void Context::createDevice(bool needFloat64, bool wantClock) {
       enabled.push_back(VK_KHR_PIPELINE_EXECUTABLE_PROPERTIES_EXTENSION_NAME);
       kernelStatistics_ = true;
     }
+  }
+  for (const std::string& e : extra) {
+    if (!listed(e.c_str())) throw RuntimeError(fmt::format("Vulkan: {} has no {}", info_.name, e));
+    enabled.push_back(e.c_str());
   }
   info.pNext = chain;
   info.enabledExtensionCount = static_cast<std::uint32_t>(enabled.size());

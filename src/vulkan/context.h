@@ -40,6 +40,9 @@ struct ContextOptions {
   // lost). 0: BENDRAY_VK_TIMEOUT (seconds) if set, else kGpuSubmitTimeout for a GPU and
   // kCpuSubmitTimeout for a CPU device such as lavapipe (docs/vulkan.md, "Faults").
   double submitTimeoutSeconds = 0;
+  // Extensions beyond the compute ones, for a window on the same device (the viewer:
+  // the surface extensions GLFW names, VK_KHR_swapchain).
+  std::vector<std::string> instanceExtensions, deviceExtensions;
 };
 
 constexpr double kGpuSubmitTimeout = 120;   // seconds; GPU drivers' own watchdogs are shorter
@@ -65,6 +68,10 @@ class Context {
   Context& operator=(const Context&) = delete;
 
   VkDevice device() const { return device_; }
+  VkInstance instance() const { return instance_; }
+  VkPhysicalDevice physicalDevice() const { return physical_; }
+  VkQueue queue() const { return queue_; }
+  std::uint32_t queueFamily() const { return queueFamily_; }
   const DeviceInfo& info() const { return info_; }
   // Nanoseconds per timestamp tick.
   double timestampPeriod() const { return timestampPeriod_; }
@@ -130,10 +137,10 @@ class Context {
 
  private:
   void release();
-  void createInstance(bool validation);
+  void createInstance(bool validation, const std::vector<std::string>& extensions);
   void createDebugMessenger();
   void pickPhysicalDevice(int requested, bool needFloat64);
-  void createDevice(bool needFloat64, bool wantClock);
+  void createDevice(bool needFloat64, bool wantClock, const std::vector<std::string>& extra);
   void createCommandPool();
 
   VkInstance instance_ = VK_NULL_HANDLE;

@@ -36,6 +36,15 @@ std::string bufferPurpose(int binding) {
   return binding >= 0 && binding <= BR_BINDING_PIXELS ? kNames[binding] : "a storage buffer";
 }
 
+// x = hi + lo (gpu_scene.h), as the GPU scene builder splits the camera for setView.
+void split(double x, float& hi, float& lo) {
+  hi = static_cast<float>(x);
+  lo = static_cast<float>(x - static_cast<double>(hi));
+}
+void split(const dvec4& v, vec4& hi, vec4& lo) {
+  for (int i = 0; i < 4; ++i) split(v[i], hi[i], lo[i]);
+}
+
 }  // namespace
 
 VulkanRenderer::VulkanRenderer(const Scene& scene, const VulkanOptions& options)
@@ -52,6 +61,8 @@ VulkanRenderer::VulkanRenderer(RenderSetup setup, const VulkanOptions& options)
   co.needFloat64 = scene_.vulkan.precision == VulkanPrecision::Fp64;
   co.wantClock = options_.clock;
   co.forceStaging = options_.forceStaging;
+  co.instanceExtensions = options_.instanceExtensions;
+  co.deviceExtensions = options_.deviceExtensions;
   context_ = std::make_unique<vk::Context>(co);
   prepareBuffers();
 }
@@ -334,6 +345,93 @@ Film VulkanRenderer::render(VulkanStats* stats) {
       fmt::format("{:.17g},{:.17g},{:.17g}", scene_.camera.position.x, scene_.camera.position.y,
                   scene_.camera.position.z);
   if (stats) *stats = st;
+  return film;
+}
+
+void VulkanRenderer::setView(const CameraSettings& camera, int width, int height, int samples) {
+  BENDRAY_CHECK(width > 0 && height > 0 && samples > 0, "a view has pixels and samples");
+  // The camera and its tetrad as the constructor's set-up builds them (render_setup.cpp);
+  // Camera throws for a position inside a horizon before anything is changed.
+  auto next = std::make_unique<Camera>(camera, width, height, *spacetime_);
+  const Tetrad& t = next->tetrad();
+  const dmat4& g = t.metric;
+  const dvec4 cov[4] = {g * (-t.u), g * t.right, g * t.up, g * t.forward};
+  const dvec4 con[4] = {t.u, t.right, t.up, t.forward};
+  GpuParams& p = gpu_.params;
+  for (int c = 0; c < 4; ++c) {
+    split(cov[c], p.covariantHi[c], p.covariantLo[c]);
+    split(con[c], p.contravariantHi[c], p.contravariantLo[c]);
+  }
+  split(t.position, p.cameraHi, p.cameraLo);
+  p.width = static_cast<float>(width);
+  p.height = static_cast<float>(height);
+  p.tanHalfFov = static_cast<float>(std::tan(0.5 * camera.fov * kPi / 180.0));
+  p.aspect = static_cast<float>(static_cast<double>(width) / height);
+  p.skyFootprint = static_cast<float>(0.5 * next->pixelAngle());
+  p.samples = samples;
+  // The segment tolerance follows the pixel footprint at the new distance, as
+  // buildGpuScene derives it (a quarter of the CPU's) when the scene leaves it at 0.
+  Scene viewed = scene_;
+  viewed.camera = camera;
+  viewed.render.width = width;
+  viewed.render.height = height;
+  if (scene_.integrator.segmentTolerance <= 0)
+    p.segmentTolerance =
+        static_cast<float>(0.25 * footprintSegmentTolerance(viewed, *spacetime_, *next));
+  buffers_[BR_BINDING_PARAMS]->upload(&p, sizeof(p));
+  const std::size_t bytes = static_cast<std::size_t>(width) * height * sizeof(GpuPixel);
+  if (buffers_[BR_BINDING_PIXELS]->size() < bytes) {
+    buffers_[BR_BINDING_PIXELS] = std::make_unique<vk::Buffer>(
+        *context_, bytes, bufferPurpose(BR_BINDING_PIXELS), vk::Placement::Readback);
+    kernel_->bind(BR_BINDING_PIXELS, *buffers_[BR_BINDING_PIXELS]);
+  }
+  camera_ = std::move(next);
+  scene_.camera = camera;
+}
+
+double VulkanRenderer::dispatchView(int sampleBegin, int sampleEnd, int firstRow, int rows) {
+  const int w = viewWidth(), h = viewHeight();
+  firstRow = std::clamp(firstRow, 0, h);
+  rows = rows < 0 ? h - firstRow : std::min(rows, h - firstRow);
+  if (rows <= 0) return 0;
+  const auto groups = [](int n) {
+    return static_cast<std::uint32_t>((n + BR_LOCAL_SIZE - 1) / BR_LOCAL_SIZE);
+  };
+  GpuPush push{0, firstRow, w, rows, sampleBegin, sampleEnd};
+  return kernel_->dispatch(groups(w), groups(rows), &push);
+}
+
+const GpuPixel* VulkanRenderer::viewPixels() {
+  buffers_[BR_BINDING_PIXELS]->download();
+  return static_cast<const GpuPixel*>(buffers_[BR_BINDING_PIXELS]->data());
+}
+
+Film VulkanRenderer::viewFilm(double colourScale) {
+  const int w = viewWidth(), h = viewHeight();
+  const GpuPixel* out = viewPixels();
+  Film film(w, h);
+  for (int j = 0; j < h; ++j)
+    for (int i = 0; i < w; ++i) {
+      const GpuPixel& g = out[static_cast<std::size_t>(j) * w + i];
+      PixelResult px;
+      px.color = dvec3(g.color) * colourScale;
+      px.alpha = g.alpha;
+      px.fate = decodeGpuFate(g.fate).fate;
+      px.id = static_cast<int>(g.id);
+      px.steps = g.steps;
+      px.escape = dvec3(g.escape);
+      px.constraint = g.constraint;
+      px.hit = dvec3(g.hit);
+      film.set(i, j, px);
+    }
+  film.metadata["bendray:backend"] = "vulkan";
+  film.metadata["bendray:device"] = context_->info().name;
+  film.metadata["bendray:model"] = toString(model_);
+  film.metadata["bendray:version"] = BENDRAY_VERSION;
+  film.metadata["bendray:pixel_angle"] = fmt::format("{:.17g}", camera_->pixelAngle());
+  film.metadata["bendray:camera_position"] =
+      fmt::format("{:.17g},{:.17g},{:.17g}", scene_.camera.position.x, scene_.camera.position.y,
+                  scene_.camera.position.z);
   return film;
 }
 

@@ -48,6 +48,9 @@ struct VulkanOptions {
   // every sample of an invocation: docs/vulkan.md, "Lavapipe's loop cap"), all samples at
   // once on a GPU.
   int samplesPerDispatch = 0;
+  // Extensions beyond the compute ones (vk::ContextOptions): the viewer's window surface
+  // and swapchain on the renderer's own device and queue family.
+  std::vector<std::string> instanceExtensions, deviceExtensions;
 };
 
 // log2 of the elements per chunk buffer (gpu_scene.h, BR_CHUNKS) for `count` elements of
@@ -126,6 +129,28 @@ class VulkanRenderer {
   VulkanRenderer& operator=(const VulkanRenderer&) = delete;
 
   Film render(VulkanStats* stats = nullptr);
+
+  // Frame after frame without rebuilding the scene (the viewer, docs/viewer.md): the
+  // scene stays on the device as the constructor uploaded it (its influence regions and
+  // mesh BVHs included); setView points the camera somewhere else at any resolution (the
+  // pixel buffer grows to fit), dispatchView traces samples into the pixel buffer and
+  // viewPixels reads it back. `samples` is the count the colour is averaged over (the
+  // scene's render.samples for a frame in one go, more to accumulate jittered samples
+  // over several dispatches; 1: pixel centres). Throws RuntimeError for a camera inside a
+  // horizon, leaving the view as it was.
+  void setView(const CameraSettings& camera, int width, int height, int samples);
+  // Traces samples [sampleBegin, sampleEnd) of the view's rows [firstRow, firstRow + rows)
+  // (rows < 0: to the last) in one dispatch (sampleBegin 0 starts the pixels afresh, later
+  // ranges add to them); the GPU time in ms.
+  double dispatchView(int sampleBegin, int sampleEnd, int firstRow = 0, int rows = -1);
+  // The view's pixels as the kernel wrote them, row-major, viewWidth() x viewHeight().
+  const gpu::GpuPixel* viewPixels();
+  int viewWidth() const { return static_cast<int>(gpu_.params.width); }
+  int viewHeight() const { return static_cast<int>(gpu_.params.height); }
+  // The view's pixels as a film (the AOVs render() writes), for screenshots; the colour
+  // times `colourScale` (while jittered samples accumulate: samples averaged over / traced).
+  Film viewFilm(double colourScale = 1);
+  const Scene& scene() const { return scene_; }
 
   // Buffers the BVH nodes and the triangles were split into (1 where they fit the
   // device's maxStorageBufferRange; at most BR_CHUNKS).

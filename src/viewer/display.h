@@ -1,0 +1,35 @@
+// What the viewer shows of a view's pixels (docs/viewer.md, "Overlays"): the colour tone
+// mapped as `render` writes a PNG (image_io.h toneMap), each pixel's fate in the fate
+// colours, or a heat map of its integration steps; 8-bit sRGB, blue-green-red-alpha.
+#pragma once
+
+#include "geodesic/fate.h"
+
+#include <shared/gpu_scene.h>
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+namespace bendray {
+
+enum class Overlay { Colour, Fates, Steps };
+const char* toString(Overlay overlay);
+
+struct DisplayFrame {
+  int width = 0, height = 0;
+  std::vector<std::uint8_t> bgra;                // width x height x 4, rows from the top
+  double stepsPerPixel = 0;                      // primary steps per pixel per sample
+  std::array<std::int64_t, kFateCount> fates{};  // pixels per Fate
+};
+
+// The fate colours of the Fates overlay (sRGB bytes, red-green-blue), by fate number.
+std::array<std::uint8_t, 3> fateColour(int fate);
+
+// Fills `out` from the kernel's pixels: the colour scaled by `colourScale` (samples the
+// colour is averaged over / samples traced so far, while jittered samples accumulate),
+// the steps divided by `samplesTraced`.
+void toDisplay(const gpu::GpuPixel* pixels, int width, int height, Overlay overlay,
+               double colourScale, int samplesTraced, DisplayFrame& out);
+
+}  // namespace bendray

@@ -1,0 +1,560 @@
+#include "viewer/viewer.h"
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/progress.h"
+#include "image/image_io.h"
+#include "loader/scene_loader.h"
+#include "scene/camera_path.h"
+#include "viewer/display.h"
+#include "viewer/flight.h"
+#include "viewer/frame_stats.h"
+#include "viewer/hud.h"
+#include "viewer/presenter.h"
+#include "viewer/resolution.h"
+#include "vulkan/vulkan_renderer.h"
+
+#include <fmt/format.h>
+
+#define GLFW_INCLUDE_VULKAN
+#include <GLFW/glfw3.h>
+#include <backends/imgui_impl_glfw.h>
+#include <backends/imgui_impl_vulkan.h>
+#include <imgui.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <optional>
+
+namespace bendray {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double msSince(Clock::time_point t) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
+}
+
+std::string vec(const dvec3& v) { return fmt::format("[{:.9g}, {:.9g}, {:.9g}]", v.x, v.y, v.z); }
+
+VulkanOptions rendererOptions(const ViewerOptions& o, bool window) {
+  VulkanOptions v;
+  v.device = o.device;
+  v.validation = o.validation;
+  if (window) {
+    v.instanceExtensions = windowInstanceExtensions();
+    v.deviceExtensions = {VK_KHR_SWAPCHAIN_EXTENSION_NAME};
+  }
+  return v;
+}
+
+// Validation messages end the run with status 1 (docs/viewer.md).
+int validationStatus(const VulkanRenderer& r, const ViewerOptions& o) {
+  if (!o.validation) return kExitSuccess;
+  const vk::Context& c = r.context();
+  for (const std::string& m : c.validationMessages())
+    std::fprintf(stderr, "bendray view: validation: %s\n", m.c_str());
+  std::fprintf(stderr, "bendray view: validation layer: %d errors, %d warnings\n",
+               c.validationErrors(), c.validationWarnings());
+  return c.validationErrors() + c.validationWarnings() > 0 ? kExitRuntimeFailure : kExitSuccess;
+}
+
+// --- headless -------------------------------------------------------------------------
+
+int runHeadless(const ViewerOptions& o) {
+  if (o.flight.keyframes.empty())
+    throw InputError("", 0, "--path", "--headless flies a camera path: give --path FILE");
+  Scene scene = loadScene(o.scene, o.overrides);
+  const CameraPath& path = o.flight;
+  const int w = o.width > 0 ? o.width : scene.render.width;
+  const int h = o.height > 0 ? o.height : scene.render.height;
+  VulkanRenderer renderer(scene, rendererOptions(o, false));
+  const int samples = scene.render.samples;
+  DisplayFrame display;
+  std::vector<double> frameMs, gpuMs;
+  std::vector<int> widths;
+  // With a target frame time every frame is a moving one: the governor sets its size.
+  ResolutionGovernor governor(o.targetMs);
+  const int frames = path.frameCount();
+  for (int f = 0; f < frames; ++f) {
+    if (interruptFlag()) break;
+    const auto start = Clock::now();
+    const double scale = governor.scale();
+    const int rw = std::max(1, static_cast<int>(std::lround(w * scale)));
+    const int rh = std::max(1, static_cast<int>(std::lround(h * scale)));
+    renderer.setView(path.at(path.frameTime(f)), rw, rh, samples);
+    gpuMs.push_back(renderer.dispatchView(0, samples));
+    toDisplay(renderer.viewPixels(), rw, rh, Overlay::Colour, 1.0, samples, display);
+    frameMs.push_back(msSince(start));
+    widths.push_back(rw);
+    governor.next(frameMs.back(), true);
+  }
+  if (frameMs.empty()) throw RuntimeError("bendray view: interrupted before the first frame");
+  std::string line = frameSummaryLine(summarizeFrames(frameMs), w, h, percentile(gpuMs, 50));
+  if (o.targetMs > 0) {
+    // The resolution held: the median frame's, and the smallest, as a fraction of W x H.
+    std::vector<double> sorted(widths.begin(), widths.end());
+    const double median = percentile(sorted, 50);
+    const double smallest = *std::min_element(sorted.begin(), sorted.end());
+    line +=
+        fmt::format("; held {:.0f} ms with frames of median {}x{}, smallest {}x{}", o.targetMs,
+                    static_cast<int>(median), static_cast<int>(std::lround(median * h / w)),
+                    static_cast<int>(smallest), static_cast<int>(std::lround(smallest * h / w)));
+  }
+  std::printf("%s\n", line.c_str());
+  std::fflush(stdout);
+  return validationStatus(renderer, o);
+}
+
+// --- the window -----------------------------------------------------------------------
+
+class Viewer {
+ public:
+  explicit Viewer(const ViewerOptions& o) : o_(o), governor_(o.targetMs) {}
+  ~Viewer() {
+    presenter_.reset();
+    renderer_.reset();
+    hudInput_.reset();
+    if (window_) glfwDestroyWindow(window_);
+  }
+  int run();
+
+ private:
+  std::vector<std::string> overrides() const {
+    std::vector<std::string> all = o_.overrides;
+    all.insert(all.end(), switches_.begin(), switches_.end());
+    return all;
+  }
+  void rebuild(const Scene& scene);
+  void pollReload();
+  void toggle(const std::string& key, const std::vector<std::string>& values);
+  void onKey(int key);
+  void screenshot();
+  void copyCamera();
+  void record();
+  void setTitle();
+  void frame();
+  // Builds the HUD (when shown) and presents the display frame; then runs the actions its
+  // controls asked for.
+  void show();
+
+  ViewerOptions o_;
+  GLFWwindow* window_ = nullptr;
+  std::unique_ptr<VulkanRenderer> renderer_;
+  std::unique_ptr<HudInput> hudInput_;  // before presenter_: destroyed after it
+  std::unique_ptr<Presenter> presenter_;
+  bool hudShown_ = true;
+  std::vector<int> actions_;
+  std::optional<Flight> flight_;
+  Scene scene_;  // the last scene that loaded and rendered
+  std::filesystem::file_time_type sceneTime_{};
+  Clock::time_point lastPoll_ = Clock::now(), lastTitle_ = Clock::now();
+  Clock::time_point lastMove_ = Clock::now() - std::chrono::seconds(1), lastFrame_ = Clock::now();
+  std::vector<std::string> switches_;  // live switches, as overrides after --set's
+  std::string error_;                  // the last reload's error ("" once a reload succeeds)
+  ResolutionGovernor governor_;
+  Overlay overlay_ = Overlay::Colour;
+  DisplayFrame display_;
+  bool restart_ = true;  // the view changed: trace from sample 0
+  bool moving_ = false;
+  int traced_ = 0, target_ = 1, renderW_ = 0, renderH_ = 0;
+  double lastFrameMs_ = 0, lastGpuMs_ = 0;
+  int bandRow_ = 0;        // the still pass's next row
+  double msPerPixel_ = 0;  // wall time per pixel of the last band
+  double passGpuMs_ = 0;   // GPU time of the still pass so far
+  double cursorX_ = 0, cursorY_ = 0;
+  int shots_ = 0, losses_ = 0;
+  // Recording a flight: keyframes every kRecordSeconds while R is on.
+  bool recording_ = false;
+  Clock::time_point recordStart_{}, lastKey_{};
+  std::vector<CameraKeyframe> recorded_;
+  int flights_ = 0;
+  static constexpr double kRecordSeconds = 0.25;
+};
+
+void Viewer::rebuild(const Scene& scene) {
+  // The new renderer first: if it fails the old one goes on showing the last good scene.
+  auto next = std::make_unique<VulkanRenderer>(scene, rendererOptions(o_, true));
+  presenter_.reset();
+  renderer_ = std::move(next);
+  presenter_ = std::make_unique<Presenter>(renderer_->context(), window_, o_.hud);
+  const bool newCamera = !flight_ || scene.camera.position != scene_.camera.position ||
+                         scene.camera.lookAt != scene_.camera.lookAt ||
+                         scene.camera.fov != scene_.camera.fov;
+  if (newCamera) {
+    flight_.emplace(scene.camera, scene.spacetime.masses);
+    if (o_.startOrbit >= 0) flight_->orbit(o_.startOrbit);
+  }
+  scene_ = scene;
+  restart_ = true;
+}
+
+void Viewer::pollReload() {
+  if (msSince(lastPoll_) < 250) return;
+  lastPoll_ = Clock::now();
+  std::error_code ec;
+  const auto t = std::filesystem::last_write_time(o_.scene, ec);
+  if (ec || t == sceneTime_) return;
+  sceneTime_ = t;
+  try {
+    rebuild(loadScene(o_.scene, overrides()));
+    if (!error_.empty())
+      std::fprintf(stderr, "bendray view: %s reloaded\n", o_.scene.string().c_str());
+    error_.clear();
+  } catch (const InputError& e) {
+    error_ = e.what();
+  } catch (const RuntimeError& e) {
+    error_ = e.what();
+  }
+  if (!error_.empty()) {
+    std::fprintf(stderr, "bendray view: %s (the last good scene stays on screen)\n",
+                 error_.c_str());
+    std::fflush(stderr);
+  }
+  setTitle();
+}
+
+void Viewer::toggle(const std::string& key, const std::vector<std::string>& values) {
+  // The next value of `key` after the one the live switches hold (the first after none).
+  std::size_t at = values.size() - 1;
+  auto it = std::find_if(switches_.begin(), switches_.end(),
+                         [&](const std::string& s) { return s.rfind(key + "=", 0) == 0; });
+  if (it != switches_.end()) {
+    const std::string current = it->substr(key.size() + 1);
+    at =
+        static_cast<std::size_t>(std::find(values.begin(), values.end(), current) - values.begin());
+    switches_.erase(it);
+  }
+  const std::string value = values[(at + 1) % values.size()];
+  switches_.push_back(key + "=" + value);
+  try {
+    rebuild(loadScene(o_.scene, overrides()));
+    error_.clear();
+    std::fprintf(stderr, "bendray view: %s = %s\n", key.c_str(), value.c_str());
+  } catch (const std::exception& e) {
+    switches_.pop_back();
+    error_ = e.what();
+    std::fprintf(stderr, "bendray view: %s = %s: %s\n", key.c_str(), value.c_str(), e.what());
+  }
+  setTitle();
+}
+
+std::string fileStem(const std::filesystem::path& p) { return p.stem().string(); }
+
+void Viewer::screenshot() {
+  const std::string base = fmt::format("{}-view-{:03d}", fileStem(o_.scene), shots_++);
+  Film film = renderer_->viewFilm(traced_ > 0 ? static_cast<double>(target_) / traced_ : 1.0);
+  writeFilm(film, base + ".exr");
+  writeFilm(film, base + ".png");
+  std::fprintf(stderr, "bendray view: wrote %s.exr and %s.png (%dx%d, %d samples)\n", base.c_str(),
+               base.c_str(), film.width(), film.height(), traced_);
+}
+
+void Viewer::copyCamera() {
+  const std::string toml = cameraToml(flight_->camera());
+  std::printf("%s", toml.c_str());
+  std::fflush(stdout);
+  glfwSetClipboardString(window_, toml.c_str());
+}
+
+void Viewer::record() {
+  if (!recording_) {
+    recording_ = true;
+    recorded_.clear();
+    recordStart_ = Clock::now();
+    lastKey_ = recordStart_ - std::chrono::seconds(1);
+    std::fprintf(stderr, "bendray view: recording the flight (R again to save it)\n");
+    return;
+  }
+  recording_ = false;
+  if (recorded_.size() < 2) {
+    std::fprintf(stderr, "bendray view: a flight needs two keyframes; nothing saved\n");
+    return;
+  }
+  std::string text = fmt::format(
+      "# A flight recorded by bendray view through {} (docs/viewer.md).\nfps = 30\ninterpolation = "
+      "\"catmull-rom\"\n",
+      o_.scene.filename().string());
+  for (const CameraKeyframe& k : recorded_)
+    text += fmt::format(
+        "\n[[keyframes]]\ntime = {:.4f}\nposition = {}\nlook_at = {}\nup = {}\nfov = {:.9g}\n",
+        k.time, vec(k.position), vec(k.lookAt), vec(k.up), k.fov);
+  const std::string file = fmt::format("{}-flight-{:02d}.toml", fileStem(o_.scene), flights_++);
+  writeFileAtomic(file, text);
+  std::fprintf(stderr, "bendray view: wrote %s (%zu keyframes)\n", file.c_str(), recorded_.size());
+}
+
+void Viewer::onKey(int key) {
+  switch (key) {
+    case GLFW_KEY_ESCAPE: glfwSetWindowShouldClose(window_, GLFW_TRUE); break;
+    case GLFW_KEY_H: hudShown_ = !hudShown_; break;
+    case GLFW_KEY_1:
+    case GLFW_KEY_2:
+    case GLFW_KEY_3:
+      overlay_ = key == GLFW_KEY_1   ? Overlay::Colour
+                 : key == GLFW_KEY_2 ? Overlay::Fates
+                                     : Overlay::Steps;
+      // The frame on screen again in the new overlay, unless a pass is half traced (its
+      // end converts it).
+      if (traced_ > 0 && bandRow_ == 0)
+        toDisplay(renderer_->viewPixels(), renderW_, renderH_, overlay_,
+                  static_cast<double>(target_) / traced_, traced_, display_);
+      break;
+    case GLFW_KEY_TAB: {
+      const int n = static_cast<int>(scene_.spacetime.masses.size());
+      const int next = flight_->orbiting() + 1;
+      flight_->orbit(next < n ? next : -1);
+      restart_ = true;
+      break;
+    }
+    case GLFW_KEY_C: copyCamera(); break;
+    case GLFW_KEY_P: screenshot(); break;
+    case GLFW_KEY_R: record(); break;
+    case GLFW_KEY_F: toggle("vulkan.precision", {"fp32", "fp64"}); break;
+    case GLFW_KEY_U: toggle("vulkan.mode", {"adaptive", "uniform"}); break;
+    case GLFW_KEY_M:
+      toggle("spacetime.model", {"auto", "flat", "newtonian", "schwarzschild", "kerr"});
+      break;
+    case GLFW_KEY_I: toggle("integrator.method", {"dopri5", "rk4"}); break;
+    case GLFW_KEY_LEFT_BRACKET:
+    case GLFW_KEY_RIGHT_BRACKET: {
+      const double a = scene_.render.accuracy * (key == GLFW_KEY_LEFT_BRACKET ? 0.5 : 2.0);
+      switches_.erase(
+          std::remove_if(switches_.begin(), switches_.end(),
+                         [](const std::string& s) { return s.rfind("render.accuracy=", 0) == 0; }),
+          switches_.end());
+      toggle("render.accuracy", {fmt::format("{:g}", a)});
+      break;
+    }
+    case GLFW_KEY_EQUAL: o_.accumulate = std::min(o_.accumulate * 2, 1024), restart_ = true; break;
+    case GLFW_KEY_MINUS: o_.accumulate = std::max(o_.accumulate / 2, 1), restart_ = true; break;
+    default: break;
+  }
+  setTitle();
+}
+
+void Viewer::setTitle() {
+  std::string t = fmt::format("bendray view - {}", o_.scene.filename().string());
+  if (!error_.empty()) {
+    t += " - error: " + error_;
+  } else if (renderer_) {
+    const int fates = static_cast<int>(display_.fates.size());
+    std::string f;
+    for (int k = 0; k < fates; ++k)
+      if (display_.fates[static_cast<std::size_t>(k)] > 0)
+        f += fmt::format(" {}:{}", toString(static_cast<Fate>(k)),
+                         display_.fates[static_cast<std::size_t>(k)]);
+    t += fmt::format(
+        " - {}x{} - {:.1f} ms, GPU {:.1f} ms - {:.0f} steps/px - {}/{} samples - {} {} {} {} - {}{}{}",
+        renderW_, renderH_, lastFrameMs_, lastGpuMs_, display_.stepsPerPixel, traced_, target_,
+        toString(renderer_->model()), toString(scene_.integrator.method),
+        scene_.vulkan.mode == VulkanMode::Uniform ? "uniform" : "adaptive",
+        scene_.vulkan.precision == VulkanPrecision::Fp64 ? "fp64" : "fp32", toString(overlay_),
+        flight_->orbiting() >= 0 ? " orbit" : "", recording_ ? " REC" : "");
+    t += " -" + f;
+  }
+  glfwSetWindowTitle(window_, t.c_str());
+}
+
+void Viewer::frame() {
+  const auto start = Clock::now();
+  const double dt = std::min(std::chrono::duration<double>(start - lastFrame_).count(), 0.25);
+  lastFrame_ = start;
+  FlightInput in;
+  in.dt = dt;
+  const auto down = [&](int k) { return glfwGetKey(window_, k) == GLFW_PRESS; };
+  in.forward = down(GLFW_KEY_W), in.back = down(GLFW_KEY_S);
+  in.left = down(GLFW_KEY_A), in.right = down(GLFW_KEY_D);
+  in.down = down(GLFW_KEY_Q), in.up = down(GLFW_KEY_E);
+  double x = 0, y = 0;
+  glfwGetCursorPos(window_, &x, &y);
+  const bool hudMouse = o_.hud && hudShown_ && ImGui::GetIO().WantCaptureMouse;
+  if (glfwGetMouseButton(window_, GLFW_MOUSE_BUTTON_LEFT) == GLFW_PRESS && !hudMouse)
+    in.turnX = x - cursorX_, in.turnY = y - cursorY_;
+  cursorX_ = x, cursorY_ = y;
+  const CameraSettings before = flight_->camera();
+  if (flight_->update(in)) {
+    lastMove_ = start;
+    restart_ = true;
+  }
+  const bool moving = msSince(lastMove_) < 150;
+  if (moving != moving_) restart_ = true;  // stopped: full resolution, samples accumulate
+  moving_ = moving;
+  if (recording_ && std::chrono::duration<double>(start - lastKey_).count() >= kRecordSeconds) {
+    lastKey_ = start;
+    const CameraSettings c = flight_->camera();
+    recorded_.push_back({std::chrono::duration<double>(start - recordStart_).count(), c.position,
+                         c.lookAt, c.up, c.fov});
+  }
+  int fw = 0, fh = 0;
+  glfwGetFramebufferSize(window_, &fw, &fh);
+  const double scale = moving ? governor_.scale() : 1.0;
+  const int rw = std::max(1, static_cast<int>(std::lround(fw * scale)));
+  const int rh = std::max(1, static_cast<int>(std::lround(fh * scale)));
+  if (rw != renderW_ || rh != renderH_) restart_ = true;
+  const int samples = scene_.render.samples;
+  if (restart_) {
+    target_ = moving ? samples : std::max(o_.accumulate, samples);
+    try {
+      renderer_->setView(flight_->camera(), rw, rh, target_);
+    } catch (const RuntimeError& e) {
+      // Inside a horizon: the camera goes back to where it was.
+      std::fprintf(stderr, "bendray view: %s\n", e.what());
+      flight_->setCamera(before);
+      renderer_->setView(before, rw, rh, target_);
+    }
+    renderW_ = rw, renderH_ = rh;
+    traced_ = 0;
+    bandRow_ = 0;
+    passGpuMs_ = 0;
+    restart_ = false;
+  } else if (traced_ >= target_) {
+    // Converged: nothing to trace; show the same frame again now and then.
+    glfwWaitEventsTimeout(0.05);
+    show();
+    return;
+  }
+  if (moving) {
+    // A moving frame: all its samples at the governed resolution in one dispatch.
+    lastGpuMs_ = renderer_->dispatchView(0, target_);
+    traced_ = target_;
+  } else {
+    // A still view: one jittered sample per pass, each pass in bands of rows that fit the
+    // target frame time, so input and the HUD stay live while a slow device traces it;
+    // the screen shows the last whole pass until the next one is complete.
+    const double budget = o_.targetMs > 0 ? 0.8 * o_.targetMs : 1e9;
+    int rows = msPerPixel_ > 0 ? static_cast<int>(budget / (msPerPixel_ * rw)) : 8;
+    rows = std::clamp((rows + 7) / 8 * 8, 8, rh);
+    const auto bandStart = Clock::now();
+    const double ms = renderer_->dispatchView(traced_, traced_ + 1, bandRow_, rows);
+    const int done = std::min(rows, rh - bandRow_);
+    // Sized by the band's wall time per pixel (what the loop waits), not the timestamps.
+    msPerPixel_ = msSince(bandStart) / std::max(done * rw, 1);
+    bandRow_ += done;
+    passGpuMs_ += ms;
+    if (bandRow_ < rh) {
+      show();
+      lastFrameMs_ = msSince(start);
+      return;
+    }
+    lastGpuMs_ = passGpuMs_;
+    passGpuMs_ = 0;
+    bandRow_ = 0;
+    ++traced_;
+  }
+  toDisplay(renderer_->viewPixels(), rw, rh, overlay_, static_cast<double>(target_) / traced_,
+            traced_, display_);
+  show();
+  lastFrameMs_ = msSince(start);
+  governor_.next(lastFrameMs_, moving);
+  if (traced_ == target_ || msSince(lastTitle_) > 500) {  // a finished view, or twice a second
+    lastTitle_ = Clock::now();
+    setTitle();
+  }
+}
+
+void Viewer::show() {
+  const bool hud = o_.hud && hudShown_;
+  if (hud) {
+    HudStatus st;
+    st.frameMs = lastFrameMs_, st.gpuMs = lastGpuMs_, st.stepsPerPixel = display_.stepsPerPixel;
+    st.renderWidth = renderW_, st.renderHeight = renderH_;
+    glfwGetFramebufferSize(window_, &st.windowWidth, &st.windowHeight);
+    st.traced = traced_, st.target = target_, st.accumulate = o_.accumulate;
+    for (std::size_t k = 0; k < st.fates.size() && k < display_.fates.size(); ++k)
+      st.fates[k] = display_.fates[k];
+    st.device = renderer_->context().info().name;
+    st.model = toString(renderer_->model());
+    st.integrator = toString(scene_.integrator.method);
+    st.mode = scene_.vulkan.mode == VulkanMode::Uniform ? "uniform" : "adaptive";
+    st.precision = scene_.vulkan.precision == VulkanPrecision::Fp64 ? "fp64" : "fp32";
+    st.overlay = toString(overlay_);
+    st.error = error_;
+    st.accuracy = scene_.render.accuracy;
+    st.orbit = flight_->orbiting();
+    st.masses = static_cast<int>(scene_.spacetime.masses.size());
+    st.recording = recording_;
+    const CameraSettings c = flight_->camera();
+    st.camera = fmt::format("camera {} speed {:.3g}/s", vec(c.position), flight_->speed());
+    ImGui_ImplVulkan_NewFrame();
+    ImGui_ImplGlfw_NewFrame();
+    ImGui::NewFrame();
+    buildHud(st, actions_);
+    ImGui::Render();
+  }
+  presenter_->present(display_.bgra.data(), display_.width, display_.height, hud);
+  const std::vector<int> actions = std::move(actions_);
+  actions_.clear();
+  for (int key : actions) onKey(key);
+}
+
+int Viewer::run() {
+  initWindowSystem();
+  Scene scene = loadScene(o_.scene, o_.overrides);
+  std::error_code ec;
+  sceneTime_ = std::filesystem::last_write_time(o_.scene, ec);
+  glfwWindowHint(GLFW_CLIENT_API, GLFW_NO_API);
+  glfwWindowHint(GLFW_RESIZABLE, GLFW_TRUE);
+  const int w = o_.width > 0 ? o_.width : scene.render.width;
+  const int h = o_.height > 0 ? o_.height : scene.render.height;
+  window_ = glfwCreateWindow(w, h, "bendray view", nullptr, nullptr);
+  if (!window_) throw RuntimeError("bendray view: cannot open a window");
+  glfwSetWindowUserPointer(window_, this);
+  glfwSetKeyCallback(window_, [](GLFWwindow* win, int key, int, int action, int) {
+    if (action == GLFW_PRESS) static_cast<Viewer*>(glfwGetWindowUserPointer(win))->onKey(key);
+  });
+  glfwSetScrollCallback(window_, [](GLFWwindow* win, double, double dy) {
+    static_cast<Viewer*>(glfwGetWindowUserPointer(win))->flight_->scroll(dy);
+  });
+  if (o_.hud) hudInput_ = std::make_unique<HudInput>(window_);  // chains the callbacks above
+  rebuild(scene);
+  setTitle();
+  std::fprintf(
+      stderr,
+      "bendray view: %s on %s (W/A/S/D/Q/E fly, left mouse turns, wheel speed, Tab orbit, 1/2/3 "
+      "colour/fates/steps, F fp32/fp64, U adaptive/uniform, M model, I integrator, [ ] accuracy, "
+      "+/- samples, C copy camera, P screenshot, R record, H HUD, Esc quit)\n",
+      o_.scene.string().c_str(), renderer_->context().info().name.c_str());
+  std::fflush(stderr);
+  while (!glfwWindowShouldClose(window_) && !interruptFlag()) {
+    glfwPollEvents();
+    int fw = 0, fh = 0;
+    glfwGetFramebufferSize(window_, &fw, &fh);
+    if (fw == 0 || fh == 0) {  // minimised
+      glfwWaitEventsTimeout(0.1);
+      continue;
+    }
+    pollReload();
+    try {
+      frame();
+      losses_ = 0;
+    } catch (const RuntimeError& e) {
+      if (!renderer_->context().lost() || ++losses_ > 3) throw;
+      // Device lost: a new device and renderer for the last good scene.
+      std::fprintf(stderr, "bendray view: %s; starting the device again\n", e.what());
+      const Scene last = scene_;
+      rebuild(last);
+    }
+  }
+  const int status = validationStatus(*renderer_, o_);
+  return status;
+}
+
+}  // namespace
+
+std::string cameraToml(const CameraSettings& c) {
+  return fmt::format("[camera]\nposition = {}\nlook_at = {}\nup = {}\nfov = {:.9g}\n",
+                     vec(c.position), vec(c.lookAt), vec(c.up), c.fov);
+}
+
+int runViewer(const ViewerOptions& options) {
+  if (options.headless) return runHeadless(options);
+  Viewer viewer(options);
+  return viewer.run();
+}
+
+}  // namespace bendray

@@ -1,0 +1,126 @@
+// `bendray view --headless` (the contract): the camera path's frames through the same
+// loop, one line at the end with p50, p99, max and the resolution it held; and a camera
+// path rendered offline by the CPU and by Vulkan agrees frame by frame (`compare`).
+#include "image/film.h"
+#include "image/image_io.h"
+#include "viewer_test_support.h"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <fstream>
+#include <regex>
+
+namespace fs = std::filesystem;
+using namespace viewer_test;
+
+namespace {
+
+class ViewerHeadless : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("bendray_headless_" + std::to_string(getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    path_ = dir_ / "flight.toml";
+    // Two seconds at 6 frames a second: 13 frames, past the hole and around it.
+    std::ofstream(path_)
+        << "fps = 6\n"
+           "[[keyframes]]\ntime = 0\nposition = [0, 3, -30]\nlook_at = [0, 0, 0]\n"
+           "[[keyframes]]\ntime = 1\nposition = [12, 4, -20]\nlook_at = [0, 0, 0]\n"
+           "[[keyframes]]\ntime = 2\nposition = [20, 2, -5]\nlook_at = [0, 0, 0]\nfov = 50\n";
+  }
+  void TearDown() override {
+    if (!HasFailure()) fs::remove_all(dir_);
+  }
+  std::string demo() const { return std::string(BENDRAY_SOURCE_DIR) + "/scenes/demo.toml"; }
+  fs::path dir_, path_;
+};
+
+TEST_F(ViewerHeadless, PrintsP50P99MaxAndTheResolution) {
+  const RunResult r = runBendray("view " + demo() + " --headless --path " + path_.string() +
+                                 " --width 64 --height 36");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const std::regex line(
+      R"(view: (\d+) frames at (\d+)x(\d+): p50 ([0-9.]+) ms, p99 ([0-9.]+) ms, max ([0-9.]+) ms)");
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(r.output, m, line)) << r.output;
+  EXPECT_EQ(std::stoi(m[1]), 13);
+  EXPECT_EQ(std::stoi(m[2]), 64);
+  EXPECT_EQ(std::stoi(m[3]), 36);
+  const double p50 = std::stod(m[4]), p99 = std::stod(m[5]), mx = std::stod(m[6]);
+  EXPECT_GT(p50, 0);
+  EXPECT_LE(p50, p99);
+  EXPECT_LE(p99, mx);
+  EXPECT_LT(mx, 60000);
+  // The line is the last one.
+  EXPECT_EQ(r.output.find('\n', static_cast<std::size_t>(m.position(0))), r.output.size() - 1)
+      << r.output;
+}
+
+TEST_F(ViewerHeadless, BadInputExitsTwoAndNamesTheOption) {
+  RunResult r = runBendray("view " + demo() + " --headless");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("--path"), std::string::npos) << r.output;
+  std::ofstream(dir_ / "bad.toml")
+      << "[[keyframes]]\ntime = 0\nposition = [0, 3]\nlook_at = [0, 0, 0]\n";
+  r = runBendray("view " + demo() + " --headless --path " + (dir_ / "bad.toml").string());
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("bad.toml:3"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("keyframes.0.position"), std::string::npos) << r.output;
+  r = runBendray("view " + demo() + " --headless --path " + path_.string() + " --set camera.fov=0");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("camera.fov"), std::string::npos) << r.output;
+}
+
+// The path's frames by both backends, compared frame by frame.
+TEST_F(ViewerHeadless, APathRenderedByCpuAndVulkanAgreesFrameByFrame) {
+  const std::string size = " --width 48 --height 27 --quiet --path " + path_.string();
+  RunResult r = runBendray("render " + demo() + size + " --backend cpu -o " +
+                           (dir_ / "cpu%02d.exr").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  r = runBendray("render " + demo() + size + " --backend vulkan -o " +
+                 (dir_ / "gpu%02d.exr").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  for (int f = 0; f < 13; ++f) {
+    char a[32], b[32];
+    std::snprintf(a, sizeof a, "cpu%02d.exr", f);
+    std::snprintf(b, sizeof b, "gpu%02d.exr", f);
+    r = runBendray("compare --json " + (dir_ / a).string() + " " + (dir_ / b).string());
+    ASSERT_EQ(r.status, 0) << r.output;
+    const nlohmann::json j = nlohmann::json::parse(r.output.substr(r.output.find('{')));
+    SCOPED_TRACE("frame " + std::to_string(f));
+    EXPECT_EQ(j["pixels"].get<int>(), 48 * 27);
+    // Measured at 48x27: at most 2 of 1296 pixels change fate (silhouettes), PSNR 31 to 39
+    // dB, escape and hit errors at p99 under 0.06 px; neighbouring frames differ in 38 % of
+    // the fates at 8 dB.
+    EXPECT_LE(j["fates"]["disagreement"].get<double>(), 0.005);
+    EXPECT_GT(j["color"]["psnr_db"].get<double>(), 28.0);
+    EXPECT_LT(j["escape_error_pixels"]["p99"].get<double>(), 0.25);
+    EXPECT_LT(j["hit_error_pixels"]["p99"].get<double>(), 0.25);
+  }
+}
+
+// The benchmark flights (docs/viewer.md, "On the GPU machine"): ten seconds at 30 fps
+// through each scene, flown headless at a few pixels (every frame's camera one the
+// renderer accepts: none inside a horizon).
+TEST_F(ViewerHeadless, EveryBenchmarkFlightLastsTenSeconds) {
+  const std::string root = BENDRAY_SOURCE_DIR;
+  const std::pair<const char*, const char*> flights[] = {
+      {"scenes/bench/schwarzschild_sky.toml", "schwarzschild_sky.toml"},
+      {"scenes/bench/kerr_disk.toml", "kerr_disk.toml"},
+      {"scenes/bench/dragon_gpu.toml", "dragon_gpu.toml"},
+      {"scenes/paper/fig5_three_holes.toml", "fig5_three_holes.toml"}};
+  for (const auto& [scene, flight] : flights) {
+    SCOPED_TRACE(flight);
+    const RunResult r =
+        runBendray("view " + root + "/" + scene + " --headless --width 8 --height 4 --path " +
+                   root + "/tests/viewer/flights/" + flight);
+    ASSERT_EQ(r.status, 0) << r.output;
+    EXPECT_NE(r.output.find("view: 301 frames at 8x4: p50 "), std::string::npos) << r.output;
+  }
+}
+
+}  // namespace

@@ -1,0 +1,232 @@
+// The viewer's window under Xvfb on lavapipe (docs/viewer.md, "Tests"): it opens, shows
+// the scene as `render` draws the same camera, keys move the camera and switch the
+// overlay, a broken scene edit keeps the last image and names the file, line and key,
+// the validation layer stays silent, and Esc or SIGINT exit 0. A display that cannot
+// start fails the test with its log.
+#include "image/image_io.h"
+#include "viewer_test_support.h"
+
+#include <gtest/gtest.h>
+#include <signal.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <regex>
+#include <sstream>
+#include <thread>
+
+namespace fs = std::filesystem;
+using namespace viewer_test;
+using namespace std::chrono_literals;
+
+namespace {
+
+std::string readText(const fs::path& f) {
+  std::ifstream in(f);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+void writeText(const fs::path& f, const std::string& text) {
+  const fs::path tmp = f.string() + ".new";
+  std::ofstream(tmp) << text;
+  fs::rename(tmp, f);  // one event for the viewer's poll: the whole new file
+}
+
+// A film as the viewer and `render`'s PNGs show it: tone mapped, 8-bit sRGB.
+Screenshot toneMapped(const bendray::Film& film) {
+  Screenshot s;
+  s.width = film.width(), s.height = film.height();
+  for (int j = 0; j < film.height(); ++j)
+    for (int i = 0; i < film.width(); ++i) {
+      const bendray::dvec3 c = bendray::toneMap(bendray::dvec3(film.at(bendray::Aov::R, i, j),
+                                                               film.at(bendray::Aov::G, i, j),
+                                                               film.at(bendray::Aov::B, i, j)));
+      for (int k = 0; k < 3; ++k)
+        s.rgb.push_back(static_cast<std::uint8_t>(std::lround(std::clamp(c[k], 0.0, 1.0) * 255.0)));
+    }
+  return s;
+}
+
+class ViewerWindow : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("bendray_viewer_" + std::to_string(getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    xvfb_ = std::make_unique<Xvfb>(dir_);
+    ASSERT_TRUE(xvfb_->ok()) << xvfb_->error();
+    // The demo scene, small: a hole, its disk, two spheres and the checkered sky.
+    std::string text = readText(fs::path(BENDRAY_SOURCE_DIR) / "scenes/demo.toml");
+    scene_ = dir_ / "demo.toml";
+    std::ofstream(scene_) << text;
+  }
+  void TearDown() override {
+    viewer_.reset();
+    xvfb_.reset();
+    if (!HasFailure()) fs::remove_all(dir_);
+  }
+
+  std::string x(const std::string& args) {
+    return shell("DISPLAY=" + xvfb_->display() + " xdotool " + args).output;
+  }
+  // Starts the viewer and waits for its window; its X id.
+  std::string start(const std::string& extra = "--no-hud") {
+    viewer_ = std::make_unique<Background>(
+        "env DISPLAY=" + xvfb_->display() + " " + BENDRAY_BINARY + " view " + scene_.string() +
+            " --width 96 --height 54 --accumulate 4 --validation " + extra,
+        dir_ / "viewer.log");
+    for (int i = 0; i < 600; ++i) {
+      const RunResult r =
+          shell("DISPLAY=" + xvfb_->display() + " xdotool search --name '^bendray'");
+      if (r.status == 0 && !r.output.empty()) {
+        std::string id = r.output.substr(0, r.output.find('\n'));
+        x("windowfocus --sync " + id);
+        return id;
+      }
+      if (!viewer_->running()) break;
+      std::this_thread::sleep_for(50ms);
+    }
+    ADD_FAILURE() << "the viewer's window did not open:\n" << viewer_->log();
+    return "";
+  }
+  std::string title(const std::string& id) { return x("getwindowname " + id); }
+  // Waits until the title says the view has all its samples (and matches `also`).
+  bool settle(const std::string& id, const std::string& also = "") {
+    for (int i = 0; i < 600; ++i) {
+      const std::string t = title(id);
+      if (t.find(" 4/4 samples") != std::string::npos && t.find(also) != std::string::npos) {
+        std::this_thread::sleep_for(200ms);  // the frame on screen
+        return true;
+      }
+      std::this_thread::sleep_for(50ms);
+    }
+    ADD_FAILURE() << "the view did not settle; title: " << title(id) << "\n" << viewer_->log();
+    return false;
+  }
+
+  fs::path dir_, scene_;
+  std::unique_ptr<Xvfb> xvfb_;
+  std::unique_ptr<Background> viewer_;
+};
+
+// The window's pixels against the film `render` writes for the same camera and samples.
+TEST_F(ViewerWindow, ShowsTheSceneAsRenderDrawsIt) {
+  const std::string id = start("");
+  ASSERT_FALSE(id.empty());
+  EXPECT_EQ(title(id).rfind("bendray", 0), 0u) << title(id);
+  ASSERT_TRUE(settle(id));
+  const Screenshot withHud = screenshot(xvfb_->display(), id);
+  x("key --window " + id + " h");  // the HUD hidden: the frame alone
+  std::this_thread::sleep_for(400ms);
+  ASSERT_TRUE(settle(id));
+  const Screenshot shot = screenshot(xvfb_->display(), id);
+  EXPECT_GT(withHud.fractionDifferent(shot, 12), 0.05) << "the HUD was drawn over the frame";
+  ASSERT_EQ(shot.width, 96);
+  ASSERT_EQ(shot.height, 54);
+  EXPECT_FALSE(shot.blank());
+  const fs::path ref = dir_ / "ref.exr";
+  const RunResult r = runBendray(
+      "render " + scene_.string() +
+      " --backend vulkan --width 96 --height 54 --set render.samples=4 --quiet -o " + ref.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  const Screenshot expected = toneMapped(bendray::readFilm(ref));
+  EXPECT_LT(shot.meanAbsDifference(expected), 1.5);
+  EXPECT_LT(shot.fractionDifferent(expected, 12), 0.02);
+  x("key --window " + id + " Escape");
+  EXPECT_EQ(viewer_->wait(30s), 0) << viewer_->log();
+  EXPECT_NE(viewer_->log().find("validation layer: 0 errors, 0 warnings"), std::string::npos)
+      << viewer_->log();
+}
+
+// W held moves the camera toward the hole: the picture changes; key 2 switches to the
+// fate colours, whose pixels all take one of the five palette colours.
+TEST_F(ViewerWindow, KeysMoveTheCameraAndSwitchTheOverlay) {
+  const std::string id = start();
+  ASSERT_FALSE(id.empty());
+  ASSERT_TRUE(settle(id));
+  const Screenshot before = screenshot(xvfb_->display(), id);
+  x("keydown --window " + id + " w");
+  std::this_thread::sleep_for(700ms);
+  x("keyup --window " + id + " w");
+  ASSERT_TRUE(settle(id));
+  const Screenshot after = screenshot(xvfb_->display(), id);
+  EXPECT_GT(after.meanAbsDifference(before), 2.0) << "the camera did not move";
+  EXPECT_GT(after.fractionDifferent(before, 12), 0.05);
+
+  x("key --window " + id + " 2");
+  ASSERT_TRUE(settle(id, " fates"));
+  const Screenshot fates = screenshot(xvfb_->display(), id);
+  const std::uint8_t palette[5][3] = {
+      {70, 130, 220}, {0, 0, 0}, {60, 200, 80}, {250, 160, 20}, {240, 0, 220}};
+  std::size_t inPalette = 0, escaped = 0, captured = 0, hit = 0;
+  for (std::size_t k = 0; k < fates.rgb.size(); k += 3)
+    for (int f = 0; f < 5; ++f)
+      if (fates.rgb[k] == palette[f][0] && fates.rgb[k + 1] == palette[f][1] &&
+          fates.rgb[k + 2] == palette[f][2]) {
+        ++inPalette;
+        escaped += f == 0, captured += f == 1, hit += f == 2;
+      }
+  EXPECT_EQ(inPalette, fates.rgb.size() / 3);
+  EXPECT_GT(escaped, 0u);
+  EXPECT_GT(captured, 0u);
+  EXPECT_GT(hit, 0u);
+  x("key --window " + id + " Escape");
+  EXPECT_EQ(viewer_->wait(30s), 0) << viewer_->log();
+  EXPECT_NE(viewer_->log().find("validation layer: 0 errors, 0 warnings"), std::string::npos)
+      << viewer_->log();
+}
+
+// Saving a broken scene keeps the last image on screen and names the file, line and key
+// in the title and on stderr; fixing it renders the edit.
+TEST_F(ViewerWindow, ABrokenEditKeepsTheLastImageAndShowsTheError) {
+  const std::string id = start();
+  ASSERT_FALSE(id.empty());
+  ASSERT_TRUE(settle(id));
+  const Screenshot before = screenshot(xvfb_->display(), id);
+  const std::string good = readText(scene_);
+  std::string bad = good;
+  const std::size_t at = bad.find("fov = 40");
+  ASSERT_NE(at, std::string::npos);
+  bad.replace(at, 8, "fov = 400");
+  const int line =
+      1 + static_cast<int>(std::count(good.begin(), good.begin() + static_cast<long>(at), '\n'));
+  writeText(scene_, bad);
+  std::string t;
+  for (int i = 0; i < 200 && t.find("error") == std::string::npos; ++i) {
+    std::this_thread::sleep_for(50ms);
+    t = title(id);
+  }
+  EXPECT_NE(t.find("error"), std::string::npos) << t;
+  EXPECT_NE(t.find("demo.toml:" + std::to_string(line)), std::string::npos) << t;
+  EXPECT_NE(t.find("camera.fov"), std::string::npos) << t;
+  EXPECT_NE(viewer_->log().find("camera.fov"), std::string::npos) << viewer_->log();
+  std::this_thread::sleep_for(300ms);
+  EXPECT_EQ(screenshot(xvfb_->display(), id).meanAbsDifference(before), 0.0)
+      << "the last good image stays";
+  // A good edit: a wider field of view.
+  std::string wide = good;
+  wide.replace(at, 8, "fov = 60");
+  writeText(scene_, wide);
+  for (int i = 0; i < 200 && title(id).find("error") != std::string::npos; ++i)
+    std::this_thread::sleep_for(50ms);
+  ASSERT_TRUE(settle(id));
+  EXPECT_GT(screenshot(xvfb_->display(), id).meanAbsDifference(before), 2.0);
+  x("key --window " + id + " Escape");
+  EXPECT_EQ(viewer_->wait(30s), 0) << viewer_->log();
+}
+
+// SIGINT ends the viewer with status 0.
+TEST_F(ViewerWindow, SigintExitsZero) {
+  const std::string id = start();
+  ASSERT_FALSE(id.empty());
+  ASSERT_TRUE(settle(id));
+  kill(viewer_->pid(), SIGINT);
+  EXPECT_EQ(viewer_->wait(30s), 0) << viewer_->log();
+}
+
+}  // namespace
