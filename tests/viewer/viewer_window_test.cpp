@@ -77,8 +77,9 @@ class ViewerWindow : public ::testing::Test {
   // Starts the viewer and waits for its window; its X id.
   std::string start(const std::string& extra = "--no-hud") {
     viewer_ = std::make_unique<Background>(
-        "env DISPLAY=" + xvfb_->display() + " " + BENDRAY_BINARY + " view " + scene_.string() +
-            " --width 96 --height 54 --accumulate 4 --validation " + extra,
+        "env -C " + dir_.string() + " DISPLAY=" + xvfb_->display() + " " + BENDRAY_BINARY +
+            " view " + scene_.string() + " --width 96 --height 54 --accumulate 4 --validation " +
+            extra,
         dir_ / "viewer.log");
     for (int i = 0; i < 600; ++i) {
       const RunResult r =
@@ -145,7 +146,7 @@ TEST_F(ViewerWindow, ShowsTheSceneAsRenderDrawsIt) {
 
 // W held moves the camera toward the hole: the picture changes; key 2 switches to the
 // fate colours, whose pixels all take one of the five palette colours.
-TEST_F(ViewerWindow, KeysMoveTheCameraAndSwitchTheOverlay) {
+TEST_F(ViewerWindow, KeysMoveTheCameraSwitchTheOverlayAndWriteOutputs) {
   const std::string id = start();
   ASSERT_FALSE(id.empty());
   ASSERT_TRUE(settle(id));
@@ -175,6 +176,34 @@ TEST_F(ViewerWindow, KeysMoveTheCameraAndSwitchTheOverlay) {
   EXPECT_GT(escaped, 0u);
   EXPECT_GT(captured, 0u);
   EXPECT_GT(hit, 0u);
+
+  // C prints the camera, P writes the view through the film (EXR with every AOV, PNG), R
+  // twice records a flight that `render --path` takes.
+  x("key --window " + id + " 1");
+  x("key --window " + id + " c");
+  x("key --window " + id + " p");
+  x("key --window " + id + " r");
+  x("keydown --window " + id + " d");
+  std::this_thread::sleep_for(900ms);
+  x("keyup --window " + id + " d");
+  x("key --window " + id + " r");
+  for (int i = 0; i < 200 && !fs::exists(dir_ / "demo-flight-00.toml"); ++i)
+    std::this_thread::sleep_for(50ms);
+  const std::string log = viewer_->log();
+  EXPECT_NE(log.find("[camera]\nposition = ["), std::string::npos) << log;
+  EXPECT_NE(log.find("look_at = ["), std::string::npos) << log;
+  ASSERT_TRUE(fs::exists(dir_ / "demo-view-000.exr")) << log;
+  EXPECT_TRUE(fs::exists(dir_ / "demo-view-000.png")) << log;
+  const bendray::Film shotFilm = bendray::readFilm(dir_ / "demo-view-000.exr");
+  EXPECT_EQ(shotFilm.width(), 96);
+  EXPECT_GT(shotFilm.at(bendray::Aov::Steps, 48, 27), 0.0f);
+  ASSERT_TRUE(fs::exists(dir_ / "demo-flight-00.toml")) << log;
+  const RunResult played = runBendray(
+      "render " + scene_.string() + " --path " + (dir_ / "demo-flight-00.toml").string() +
+      " --frames 0:1 --backend vulkan --width 16 --height 9 --quiet -o " +
+      (dir_ / "played%03d.exr").string());
+  EXPECT_EQ(played.status, 0) << played.output << readText(dir_ / "demo-flight-00.toml");
+  EXPECT_TRUE(fs::exists(dir_ / "played001.exr")) << played.output;
   x("key --window " + id + " Escape");
   EXPECT_EQ(viewer_->wait(30s), 0) << viewer_->log();
   EXPECT_NE(viewer_->log().find("validation layer: 0 errors, 0 warnings"), std::string::npos)
