@@ -14,22 +14,6 @@
 
 namespace viewer_test {
 
-RunResult shell(const std::string& command) {
-  RunResult r;
-  FILE* p = popen((command + " 2>&1").c_str(), "r");
-  if (!p) return r;
-  char buf[4096];
-  std::size_t n = 0;
-  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) r.output.append(buf, n);  // binary too (xwd)
-  const int st = pclose(p);
-  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  return r;
-}
-
-RunResult runBendray(const std::string& args) {
-  return shell(std::string(BENDRAY_BINARY) + " " + args);
-}
-
 Background::Background(const std::string& command, const std::filesystem::path& log) : log_(log) {
   pid_ = fork();
   if (pid_ == 0) {
@@ -123,10 +107,14 @@ std::uint32_t be32(const std::string& d, std::size_t at) {
 }  // namespace
 
 Screenshot screenshot(const std::string& display, const std::string& id) {
-  const RunResult r = shell("xwd -silent -display " + display + " -id " + id + " 2>/dev/null");
-  // shell() adds stderr to the output; xwd's went to /dev/null.
-  const std::string& d = r.output;
-  if (r.status != 0 || d.size() < 100) throw std::runtime_error("xwd failed: " + d.substr(0, 300));
+  // xwd's dump is binary: through a file, not a pipe read as text.
+  const std::filesystem::path file =
+      std::filesystem::temp_directory_path() / ("bendray_xwd_" + std::to_string(getpid()));
+  const RunResult r =
+      shell("xwd -silent -display " + display + " -id " + id + " -out " + file.string());
+  const std::string d = bendray::testing::bytesOf(file);
+  std::filesystem::remove(file);
+  if (r.status != 0 || d.size() < 100) throw std::runtime_error("xwd failed: " + r.output);
   // The XWD header (X11 XWDFile.h): 25 big-endian CARD32s, then the window name, then
   // ncolors 12-byte colour entries, then the pixels.
   const std::uint32_t headerSize = be32(d, 0), width = be32(d, 16), height = be32(d, 20),

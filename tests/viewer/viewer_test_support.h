@@ -1,7 +1,8 @@
-// Running the bendray binary and an X server for the viewer's tests: a command's output
-// and status, a process started in the background with its log, an Xvfb display, and
-// screenshots of a window read from xwd's dump.
+// An X server for the viewer's tests: a process started in the background with its log,
+// an Xvfb display, and screenshots of a window read from xwd's dump.
 #pragma once
+
+#include "common/process.h"
 
 #include <sys/types.h>
 
@@ -14,14 +15,10 @@
 
 namespace viewer_test {
 
-struct RunResult {
-  int status = -1;
-  std::string output;  // stdout and stderr
-};
-// Runs a shell command line; its output and exit status.
-RunResult shell(const std::string& command);
-// Runs the bendray binary with `args`.
-RunResult runBendray(const std::string& args);
+// Commands and their output (tests/common/process.h).
+using bendray::testing::runBendray;
+using bendray::testing::RunResult;
+using bendray::testing::shell;
 
 // A process started with /bin/sh -c, stdout and stderr to `log`.
 class Background {

@@ -75,11 +75,11 @@ class ViewerWindow : public ::testing::Test {
     return shell("DISPLAY=" + xvfb_->display() + " xdotool " + args).output;
   }
   // Starts the viewer and waits for its window; its X id.
-  std::string start(const std::string& extra = "--no-hud") {
+  std::string start(const std::string& extra = "--no-hud", const std::string& env = "") {
     viewer_ = std::make_unique<Background>(
-        "env -C " + dir_.string() + " DISPLAY=" + xvfb_->display() + " " + BENDRAY_BINARY +
-            " view " + scene_.string() + " --width 96 --height 54 --accumulate 4 --validation " +
-            extra,
+        "env -C " + dir_.string() + " DISPLAY=" + xvfb_->display() + " " + env + " " +
+            BENDRAY_BINARY + " view " + scene_.string() +
+            " --width 96 --height 54 --accumulate 4 --validation " + extra,
         dir_ / "viewer.log");
     for (int i = 0; i < 600; ++i) {
       const RunResult r =
@@ -255,6 +255,26 @@ TEST_F(ViewerWindow, SigintExitsZero) {
   ASSERT_FALSE(id.empty());
   ASSERT_TRUE(settle(id));
   kill(viewer_->pid(), SIGINT);
+  EXPECT_EQ(viewer_->wait(30s), 0) << viewer_->log();
+}
+
+// A lost device (BENDRAY_VK_FAULT=lost:N, docs/vulkan.md "Faults": the N-th submission of
+// each new context reports VK_ERROR_DEVICE_LOST) makes a new device and renderer, and the
+// viewer goes on drawing until Esc, which exits 0.
+TEST_F(ViewerWindow, ALostDeviceIsStartedAgain) {
+  const std::string id = start("--no-hud", "BENDRAY_VK_FAULT=lost:12");
+  ASSERT_FALSE(id.empty());
+  bool restarted = false;
+  for (int i = 0; i < 600 && !restarted; ++i) {
+    restarted = viewer_->log().find("starting the device again") != std::string::npos;
+    std::this_thread::sleep_for(50ms);
+  }
+  EXPECT_TRUE(restarted) << viewer_->log();
+  EXPECT_NE(viewer_->log().find("VK_ERROR_DEVICE_LOST"), std::string::npos) << viewer_->log();
+  std::this_thread::sleep_for(1s);
+  EXPECT_TRUE(viewer_->running()) << viewer_->log();
+  EXPECT_EQ(title(id).rfind("bendray", 0), 0u);
+  x("key --window " + id + " Escape");
   EXPECT_EQ(viewer_->wait(30s), 0) << viewer_->log();
 }
 
