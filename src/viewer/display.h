@@ -1,6 +1,6 @@
-// What the viewer shows of a view's pixels (docs/viewer.md, "Overlays"): the colour tone
-// mapped as `render` writes a PNG (image_io.h toneMap), each pixel's fate in the fate
-// colours, or a heat map of its integration steps; 8-bit sRGB, blue-green-red-alpha.
+// What the viewer shows of a view's pixels: the colour tone mapped as `render` writes a
+// PNG (image_io.h toneMap), each pixel's fate in the fate colours, or a heat map of its
+// integration steps; 8-bit sRGB, blue-green-red-alpha (docs/viewer.md, "The HUD").
 #pragma once
 
 #include "geodesic/fate.h"

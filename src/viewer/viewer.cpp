@@ -191,6 +191,8 @@ void Viewer::rebuild(const Scene& scene) {
   }
   scene_ = scene;
   restart_ = true;
+  traced_ = 0;  // the title and HUD say the new scene is being traced from now
+  bandRow_ = 0;
 }
 
 void Viewer::pollReload() {
