@@ -45,4 +45,11 @@ GpuScene buildGpuScene(const Scene& scene, ModelKind model, const Spacetime& spa
 // The same for the set-up both renderers start from (makeRenderSetup).
 GpuScene buildGpuScene(const RenderSetup& setup);
 
+// x = hi + lo (gpu_scene.h's hi/lo float pairs), as the builder splits every double it
+// uploads; the renderer's setView splits a new camera with it. Compiled in
+// gpu_scene_builder.cpp only (CMakeLists.txt: GCC's SLP vectorizer folds lo to 0).
+void splitHiLo(double x, float& hi, float& lo);
+void splitHiLo(const glm::dvec3& v, glm::vec3& hi, glm::vec3& lo);
+void splitHiLo(const glm::dvec4& v, glm::vec4& hi, glm::vec4& lo);
+
 }  // namespace bendray

@@ -56,6 +56,8 @@ VulkanRenderer::VulkanRenderer(RenderSetup setup, const VulkanOptions& options)
   co.needFloat64 = scene_.vulkan.precision == VulkanPrecision::Fp64;
   co.wantClock = options_.clock;
   co.forceStaging = options_.forceStaging;
+  co.instanceExtensions = options_.instanceExtensions;
+  co.deviceExtensions = options_.deviceExtensions;
   context_ = std::make_unique<vk::Context>(co);
   prepareBuffers();
 }
@@ -267,6 +269,43 @@ double laneOccupancy(const Film& film, const std::vector<std::pair<int, int>>& b
   return slots > 0 ? work / slots : 1.0;
 }
 
+// The samples [s0, s1) of rows [y, y + rows) (rows * width <= rayCapacity_): a first
+// dispatch over the band, then dispatches of the rays still alive (their slots on the live
+// list the one before wrote) until none is. The GPU milliseconds it took.
+double VulkanRenderer::traceBand(int y, int rows, int s0, int s1, VulkanStats& st) {
+  const int w = static_cast<int>(gpu_.params.width);
+  BENDRAY_CHECK(static_cast<std::int64_t>(rows) * w <= rayCapacity_, "a band fits the slots");
+  const auto groups = [](int n) {
+    return static_cast<std::uint32_t>((n + BR_LOCAL_SIZE - 1) / BR_LOCAL_SIZE);
+  };
+  constexpr std::uint32_t kGroupLanes = BR_LOCAL_SIZE * BR_LOCAL_SIZE;
+  auto* live = static_cast<GpuLiveHeader*>(buffers_[BR_BINDING_LIVE]->data());
+  GpuPush push{0, y, w, rows, s0, s1, passBudget_, 0, 1, rayCapacity_};
+  double ms = 0;
+  std::uint32_t alive = 0;
+  do {
+    if (interruptFlag()) throw RuntimeError("interrupted");
+    const int written = 1 - push.liveIn;
+    live->liveCount[written] = 0;
+    const double dispatchMs =
+        push.resume ? kernel_->dispatch((alive + kGroupLanes - 1) / kGroupLanes, 1, &push)
+                    : kernel_->dispatch(groups(w), groups(rows), &push);
+    st.gpuMs += dispatchMs;
+    ms += dispatchMs;
+    ++st.tiles;
+    alive = live->liveCount[written];
+    BENDRAY_CHECK(alive <= static_cast<std::uint32_t>(rayCapacity_),
+                  "no more live rays than slots");
+    if (alive > 0) {
+      ++st.resumes;
+      st.resumedRays += alive;
+    }
+    push.resume = 1;
+    push.liveIn = written;
+  } while (alive > 0);
+  return ms;
+}
+
 Film VulkanRenderer::render(VulkanStats* stats) {
   const auto start = std::chrono::steady_clock::now();
   const int w = scene_.render.width, h = scene_.render.height;
@@ -293,8 +332,6 @@ Film VulkanRenderer::render(VulkanStats* stats) {
   st.samplesPerDispatch = perDispatch;
   st.passBudget = passBudget_;
   const int slotRows = rayCapacity_ / w;
-  auto* live = static_cast<GpuLiveHeader*>(buffers_[BR_BINDING_LIVE]->data());
-  constexpr std::uint32_t kGroupLanes = BR_LOCAL_SIZE * BR_LOCAL_SIZE;
   double slowest = 0;
   std::vector<std::pair<int, int>> bands;  // first row, rows
   for (int y = 0; y < h;) {
@@ -303,33 +340,8 @@ Film VulkanRenderer::render(VulkanStats* stats) {
     // then dispatches of the rays still alive (their slots on the live list the one before
     // wrote) until none is; its rows are sized by its slowest chunk of samples.
     double ms = 0;
-    for (int s = 0; s < samples; s += perDispatch) {
-      GpuPush push{0,           y, w, rows,        s, std::min(samples, s + perDispatch),
-                   passBudget_, 0, 1, rayCapacity_};
-      double chunkMs = 0;
-      std::uint32_t alive = 0;
-      do {
-        if (interruptFlag()) throw RuntimeError("interrupted");
-        const int written = 1 - push.liveIn;
-        live->liveCount[written] = 0;
-        const double dispatchMs =
-            push.resume ? kernel_->dispatch((alive + kGroupLanes - 1) / kGroupLanes, 1, &push)
-                        : kernel_->dispatch(groups(w), groups(rows), &push);
-        st.gpuMs += dispatchMs;
-        chunkMs += dispatchMs;
-        ++st.tiles;
-        alive = live->liveCount[written];
-        BENDRAY_CHECK(alive <= static_cast<std::uint32_t>(rayCapacity_),
-                      "no more live rays than slots");
-        if (alive > 0) {
-          ++st.resumes;
-          st.resumedRays += alive;
-        }
-        push.resume = 1;
-        push.liveIn = written;
-      } while (alive > 0);
-      ms = std::max(ms, chunkMs);
-    }
+    for (int s = 0; s < samples; s += perDispatch)
+      ms = std::max(ms, traceBand(y, rows, s, std::min(samples, s + perDispatch), st));
     bands.emplace_back(y, rows);
     y += rows;
     const double msPerRow = ms / rows;
@@ -408,6 +420,96 @@ Film VulkanRenderer::render(VulkanStats* stats) {
       fmt::format("{:.17g},{:.17g},{:.17g}", scene_.camera.position.x, scene_.camera.position.y,
                   scene_.camera.position.z);
   if (stats) *stats = st;
+  return film;
+}
+
+void VulkanRenderer::setView(const CameraSettings& camera, int width, int height, int samples) {
+  BENDRAY_CHECK(width > 0 && height > 0 && samples > 0, "a view has pixels and samples");
+  // The camera and its tetrad as the constructor's set-up builds them (render_setup.cpp);
+  // Camera throws for a position inside a horizon before anything is changed.
+  auto next = std::make_unique<Camera>(camera, width, height, *spacetime_);
+  const Tetrad& t = next->tetrad();
+  const dmat4& g = t.metric;
+  const dvec4 cov[4] = {g * (-t.u), g * t.right, g * t.up, g * t.forward};
+  const dvec4 con[4] = {t.u, t.right, t.up, t.forward};
+  GpuParams& p = gpu_.params;
+  for (int c = 0; c < 4; ++c) {
+    splitHiLo(cov[c], p.covariantHi[c], p.covariantLo[c]);
+    splitHiLo(con[c], p.contravariantHi[c], p.contravariantLo[c]);
+  }
+  splitHiLo(t.position, p.cameraHi, p.cameraLo);
+  p.width = static_cast<float>(width);
+  p.height = static_cast<float>(height);
+  p.tanHalfFov = static_cast<float>(std::tan(0.5 * camera.fov * kPi / 180.0));
+  p.aspect = static_cast<float>(static_cast<double>(width) / height);
+  p.skyFootprint = static_cast<float>(0.5 * next->pixelAngle());
+  p.samples = samples;
+  // The segment tolerance follows the pixel footprint at the new distance, as
+  // buildGpuScene derives it (a quarter of the CPU's) when the scene leaves it at 0.
+  Scene viewed = scene_;
+  viewed.camera = camera;
+  viewed.render.width = width;
+  viewed.render.height = height;
+  if (scene_.integrator.segmentTolerance <= 0)
+    p.segmentTolerance =
+        static_cast<float>(0.25 * footprintSegmentTolerance(viewed, *spacetime_, *next));
+  buffers_[BR_BINDING_PARAMS]->upload(&p, sizeof(p));
+  const std::size_t bytes = static_cast<std::size_t>(width) * height * sizeof(GpuPixel);
+  if (buffers_[BR_BINDING_PIXELS]->size() < bytes) {
+    buffers_[BR_BINDING_PIXELS] = std::make_unique<vk::Buffer>(
+        *context_, bytes, bufferPurpose(BR_BINDING_PIXELS), vk::Placement::Readback);
+    kernel_->bind(BR_BINDING_PIXELS, *buffers_[BR_BINDING_PIXELS]);
+  }
+  camera_ = std::move(next);
+  scene_.camera = camera;
+}
+
+double VulkanRenderer::dispatchView(int sampleBegin, int sampleEnd, int firstRow, int rows) {
+  const int w = viewWidth(), h = viewHeight();
+  firstRow = std::clamp(firstRow, 0, h);
+  rows = rows < 0 ? h - firstRow : std::min(rows, h - firstRow);
+  if (rows <= 0) return 0;
+  // Resumable rays as render's: bands no larger than the ray-state slots (sized for the
+  // scene's own resolution), each run until none of its rays is alive.
+  const int slotRows = std::max(rayCapacity_ / w, 1);
+  VulkanStats st;
+  double ms = 0;
+  for (int y = firstRow; y < firstRow + rows; y += slotRows)
+    ms += traceBand(y, std::min(slotRows, firstRow + rows - y), sampleBegin, sampleEnd, st);
+  return ms;
+}
+
+const GpuPixel* VulkanRenderer::viewPixels() {
+  buffers_[BR_BINDING_PIXELS]->download();
+  return static_cast<const GpuPixel*>(buffers_[BR_BINDING_PIXELS]->data());
+}
+
+Film VulkanRenderer::viewFilm(double colourScale) {
+  const int w = viewWidth(), h = viewHeight();
+  const GpuPixel* out = viewPixels();
+  Film film(w, h);
+  for (int j = 0; j < h; ++j)
+    for (int i = 0; i < w; ++i) {
+      const GpuPixel& g = out[static_cast<std::size_t>(j) * w + i];
+      PixelResult px;
+      px.color = dvec3(g.color) * colourScale;
+      px.alpha = g.alpha;
+      px.fate = decodeGpuFate(g.fate).fate;
+      px.id = static_cast<int>(g.id);
+      px.steps = g.steps;
+      px.escape = dvec3(g.escape);
+      px.constraint = g.constraint;
+      px.hit = dvec3(g.hit);
+      film.set(i, j, px);
+    }
+  film.metadata["bendray:backend"] = "vulkan";
+  film.metadata["bendray:device"] = context_->info().name;
+  film.metadata["bendray:model"] = toString(model_);
+  film.metadata["bendray:version"] = BENDRAY_VERSION;
+  film.metadata["bendray:pixel_angle"] = fmt::format("{:.17g}", camera_->pixelAngle());
+  film.metadata["bendray:camera_position"] =
+      fmt::format("{:.17g},{:.17g},{:.17g}", scene_.camera.position.x, scene_.camera.position.y,
+                  scene_.camera.position.z);
   return film;
 }
 
