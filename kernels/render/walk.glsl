@@ -1,10 +1,13 @@
 // The walk of one ray to its fate, as src/geodesic/tracer.cpp's GeodesicWalk: straight
 // stretches between influence regions (one scene query each) and integration steps
-// inside them (every chord one scene query). traceRay is a short loop over one Walk, the
-// ray's state; each of its steps is a function named as the GeodesicWalk member that does
+// inside them (every chord one scene query). walkPass is one pass over one Walk, the
+// ray's state, which main repeats (and suspends between dispatches: ray_state.glsl);
+// each of its steps is a function named as the GeodesicWalk member that does
 // the same on the CPU (begin, attemptAllowed, tookDopri5 with rejected and control,
 // takeFixedStep, accepted with intersectStep) or, where the CPU has none, by what it does
 // (straightStretch, leavesWorld, cutStep).
+
+#include "shared/chord_bound.h"
 
 struct Trace {
   int fate;
@@ -75,6 +78,7 @@ struct Walk {
   bool lastRejected;
   real hRetry;   // > 0: the length of the next attempt after a rejection
   int attempts;  // rejections of the step being attempted
+  int passes;    // passes of the walk so far (walkPass: a step, an attempt or a stretch)
   // The step being attempted: its start, speed |dx/dlambda| and direction there, its
   // length scale and its affine length.
   rvec3 x0, d0;
@@ -89,9 +93,22 @@ struct Attempt {
   real relativeNext, logErrNext;
 };
 
+// The walk's settings, read once from the parameters (again where a walk resumes: the
+// ray-state buffer holds only what changes along the ray: ray_state.glsl).
+void walkSettings(inout Walk w) {
+  w.metric = params.model != BR_MODEL_NEWTONIAN;
+  w.uniformMode = params.mode == BR_MODE_UNIFORM;
+  w.worldCenter = rvec3(params.worldCenter);
+  w.worldRadius = real(params.worldRadius);
+  w.tolerance = real(params.tolerance);
+  w.adaptive = w.tolerance > R(0.0) && !w.uniformMode;
+  w.segmentTolerance = real(params.segmentTolerance);
+}
+
 // The walk of a ray from (x, p) that has taken no step yet.
 Walk startWalk(rvec4 x, rvec4 p, real maxPath) {
   Walk w;
+  walkSettings(w);
   w.tr.fate = BR_FATE_NUMERICAL_FAILURE;
   w.tr.object = -1;
   w.tr.material = 0;
@@ -107,26 +124,20 @@ Walk startWalk(rvec4 x, rvec4 p, real maxPath) {
   w.tr.curvePoint = x.yzw;
   w.tr.redshift = R(0.0);
   w.tr.diskRadius = R(0.0);
-  w.metric = params.model != BR_MODEL_NEWTONIAN;
   if (w.metric && p.x != R(0.0)) w.tr.constraint = abs(hamiltonian(x, p)) / (p.x * p.x);
   if (params.model == BR_MODEL_NEWTONIAN) w.tr.constraint = abs(hamiltonian(x, p));
-  w.uniformMode = params.mode == BR_MODE_UNIFORM;
-  w.worldCenter = rvec3(params.worldCenter);
-  w.worldRadius = real(params.worldRadius);
   w.path = R(0.0);
   w.maxPath = maxPath;
   w.marching = params.massCount > 0 && (w.uniformMode || insideRegion(x.yzw) >= 0);
   w.x = x;
   w.p = p;
   geodesicRhs(x, p, w.fx, w.fp);
-  w.tolerance = real(params.tolerance);
-  w.adaptive = w.tolerance > R(0.0) && !w.uniformMode;
-  w.segmentTolerance = real(params.segmentTolerance);
   w.relativeStep = R(0.0);
   w.logErrPrev = controlLog(kControlFirstErrorNorm);
   w.lastRejected = false;
   w.hRetry = R(0.0);
   w.attempts = 0;
+  w.passes = 0;
   return w;
 }
 
@@ -211,9 +222,8 @@ bool attemptAllowed(inout Walk w) {
 }
 
 // dopri5's error norm err rejects the attempt (GeodesicWalk::rejected): a shorter one next.
-// A rejected attempt goes round traceRay's loop again with hRetry rather than through a
-// nested retry loop, which would spend lavapipe's loop cap (the probe at the end of main)
-// on passes that step nowhere.
+// A rejected attempt is a pass of its own (walkPass) with hRetry rather than a nested
+// retry loop, so a dispatch's pass budget counts every attempt.
 bool rejected(inout Walk w, real err) {
   if (!(err > R(1.0))) return false;
   w.hRetry = w.h * rejectedStepFactor(err);  // shared/step_control.h
@@ -268,17 +278,19 @@ void takeFixedStep(Walk w, out Attempt a) {
 }
 
 // The chords the attempt's curve is cut into (the part of GeodesicWalk::intersectStep
-// that cuts the step's dense output). Near geometry a step whose chord strays more than
-// the segment tolerance from the curve (here the sagitta is the cubic Hermite midpoint's
-// offset from the chord, |h (f0 - f1)| / 8, from the end points' velocities) is cut into
-// that many chords of its cubic Hermite interpolant (each piece's sagitta about sag /
-// pieces^2), queried in order by intersectStep: a few multiply-adds a piece instead of
-// whole integration steps retried shorter. 0: the step would need more than kMaxPieces
-// and is rejected, to be retried shorter.
+// that cuts the step's dense output). Near geometry a step whose curve, the cubic Hermite
+// interpolant of its end points and velocities, can stray more than the segment
+// tolerance from its chord (sag: shared/chord_bound.h's bound, the Hermite curve's
+// coefficients c3 = h f0 - (x1 - x0), c4 = 2 (x1 - x0) - h f0 - h f1, c5 = 0) is cut into
+// that many chords of the interpolant (each piece's departure at most sag / pieces^2),
+// queried in order by intersectStep: a few multiply-adds a piece instead of whole
+// integration steps retried shorter. 0: the step would need more than kMaxPieces and is
+// rejected, to be retried shorter.
 int cutStep(inout Walk w, Attempt a) {
   int pieces = 1;
   if (!w.uniformMode && w.segmentTolerance > R(0.0)) {
-    const real sag = R(0.125) * length(w.h * (w.fx.yzw - a.fx.yzw));
+    const rvec3 chord = a.x.yzw - w.x0, v0 = w.h * w.fx.yzw, v1 = w.h * a.fx.yzw;
+    const real sag = chordDepartureBound(v0 - chord, R(2.0) * chord - v0 - v1, rvec3(R(0.0)), chord, R(0.0), R(1.0));
     if (sag > w.segmentTolerance && nearGeometry(w.x0, a.x.yzw, sag)) {
       const real needed = ceil(sqrt(sag / w.segmentTolerance));
       if (needed > real(kMaxPieces)) {
@@ -381,39 +393,40 @@ bool accepted(inout Walk w, Attempt a, int pieces) {
   return true;
 }
 
-// Traces one ray from (x, p) to its fate. maxPath: stop as escaped after this coordinate
-// path length (shadow rays toward a light). Every pass of the loop is one step or one
-// attempt of one (lavapipe's loop cap counts passes: main's probe).
-// The trace of a walk with its fate: the momentum at the end is the walk's, but for a hit
-// on a step's curve (intersectStep set it).
+// The most passes of one walk: every pass steps, attempts a step or goes straight, and a
+// step's attempts end at 60 (attemptAllowed), so only a fault would reach it.
+const int kMaxPasses = 1000000;
+
+// One pass of the walk: one step, one attempt of one or one straight stretch. False: the
+// ray has its fate. A walk stops between two passes and resumes in a later dispatch from
+// its saved state (ray_state.glsl's saveRay and loadRay) as if it had not stopped.
+bool walkPass(inout Walk w) {
+  if (++w.passes > kMaxPasses) {
+    w.tr.fate = BR_FATE_BUDGET_EXHAUSTED;
+    return false;
+  }
+  if (!begin(w)) return false;
+  if (!w.marching) return straightStretch(w);
+  if (leavesWorld(w)) return true;
+  if (!attemptAllowed(w)) return false;
+  Attempt a;
+  if (w.adaptive) {
+    if (!tookDopri5(w, a)) return true;  // rejected: attempted again, shorter
+  } else {
+    takeFixedStep(w, a);
+  }
+  const int pieces = cutStep(w, a);
+  if (pieces == 0) return true;  // too far from its chord near geometry: attempted again, shorter
+  return accepted(w, a, pieces);
+}
+
+// The trace of a walk with its fate (walkPass returned false): the momentum at the end is
+// the walk's, but for a hit on a step's curve (intersectStep set it in the same pass, so
+// the ray state need not keep it).
 Trace finished(Walk w) {
   if (w.tr.fate != BR_FATE_HIT || !w.marching) {
     w.tr.p = w.p;
     w.tr.curvePoint = w.tr.point;  // a straight stretch: p is constant along it
   }
   return w.tr;
-}
-
-Trace traceRay(rvec4 x, rvec4 p, real maxPath) {
-  Walk w = startWalk(x, p, maxPath);
-  for (int guard = 0; guard < 1000000; ++guard) {
-    if (!begin(w)) return finished(w);
-    if (!w.marching) {
-      if (!straightStretch(w)) return finished(w);
-      continue;
-    }
-    if (leavesWorld(w)) continue;
-    if (!attemptAllowed(w)) return finished(w);
-    Attempt a;
-    if (w.adaptive) {
-      if (!tookDopri5(w, a)) continue;  // rejected: attempted again, shorter
-    } else {
-      takeFixedStep(w, a);
-    }
-    const int pieces = cutStep(w, a);
-    if (pieces == 0) continue;  // too far from its chord near geometry: attempted again, shorter
-    if (!accepted(w, a, pieces)) return finished(w);
-  }
-  w.tr.fate = BR_FATE_BUDGET_EXHAUSTED;
-  return finished(w);
 }

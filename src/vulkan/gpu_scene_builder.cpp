@@ -24,20 +24,18 @@ namespace bendray {
 
 using namespace gpu;
 
-namespace {
-
-// x = hi + lo (gpu_scene.h).
-// (CMakeLists.txt builds this file without GCC's SLP vectorizer, which folds lo to 0.)
-void split(double x, float& hi, float& lo) {
+void splitHiLo(double x, float& hi, float& lo) {
   hi = static_cast<float>(x);
   lo = static_cast<float>(x - static_cast<double>(hi));
 }
-void split(const dvec3& v, vec3& hi, vec3& lo) {
-  for (int i = 0; i < 3; ++i) split(v[i], hi[i], lo[i]);
+void splitHiLo(const dvec3& v, vec3& hi, vec3& lo) {
+  for (int i = 0; i < 3; ++i) splitHiLo(v[i], hi[i], lo[i]);
 }
-void split(const dvec4& v, vec4& hi, vec4& lo) {
-  for (int i = 0; i < 4; ++i) split(v[i], hi[i], lo[i]);
+void splitHiLo(const dvec4& v, vec4& hi, vec4& lo) {
+  for (int i = 0; i < 4; ++i) splitHiLo(v[i], hi[i], lo[i]);
 }
+
+namespace {
 
 // sRGB decoding (IEC 61966-2-1:1999): kernels/shared/sky.h.
 using shared::srgbDecode;
@@ -144,13 +142,13 @@ void GpuSceneBuilder::packScene() {
   for (std::size_t i = 0; i < terms.size(); ++i) {
     const MassTerm& m = terms[i];
     GpuMass g{};
-    split(m.center, g.centerHi, g.centerLo);
-    split(m.mass, g.massHi, g.massLo);
-    split(m.a, g.spinHi, g.spinLo);
-    split(m.captureRadius, g.captureHi, g.captureLo);
-    split(dvec4(m.frame.e1, 0), g.frameHi[0], g.frameLo[0]);
-    split(dvec4(m.frame.e2, 0), g.frameHi[1], g.frameLo[1]);
-    split(dvec4(m.frame.e3, 0), g.frameHi[2], g.frameLo[2]);
+    splitHiLo(m.center, g.centerHi, g.centerLo);
+    splitHiLo(m.mass, g.massHi, g.massLo);
+    splitHiLo(m.a, g.spinHi, g.spinLo);
+    splitHiLo(m.captureRadius, g.captureHi, g.captureLo);
+    splitHiLo(dvec4(m.frame.e1, 0), g.frameHi[0], g.frameLo[0]);
+    splitHiLo(dvec4(m.frame.e2, 0), g.frameHi[1], g.frameLo[1]);
+    splitHiLo(dvec4(m.frame.e3, 0), g.frameHi[2], g.frameLo[2]);
     const double rPlus = spacetime_.isNewtonian()
                              ? 2.0 * std::abs(m.mass)
                              : (m.captureRadius > 0 ? horizonRadius(m.mass, m.a / m.mass) : 0.0);
@@ -190,10 +188,10 @@ void GpuSceneBuilder::packScene() {
   const dvec4 cov[4] = {g * (-t.u), g * t.right, g * t.up, g * t.forward};
   const dvec4 con[4] = {t.u, t.right, t.up, t.forward};
   for (int c = 0; c < 4; ++c) {
-    split(cov[c], out_.params.covariantHi[c], out_.params.covariantLo[c]);
-    split(con[c], out_.params.contravariantHi[c], out_.params.contravariantLo[c]);
+    splitHiLo(cov[c], out_.params.covariantHi[c], out_.params.covariantLo[c]);
+    splitHiLo(con[c], out_.params.contravariantHi[c], out_.params.contravariantLo[c]);
   }
-  split(t.position, out_.params.cameraHi, out_.params.cameraLo);
+  splitHiLo(t.position, out_.params.cameraHi, out_.params.cameraLo);
   const double tanHalf = std::tan(0.5 * scene_.camera.fov * kPi / 180.0);
   out_.params.width = static_cast<float>(scene_.render.width);
   out_.params.height = static_cast<float>(scene_.render.height);

@@ -44,11 +44,29 @@ struct VulkanOptions {
   // device-local memory the host cannot map, even where it can (lavapipe).
   bool forceStaging = false;
   // Samples a pixel gets from one dispatch; a band of rows takes ceil(render.samples /
-  // samplesPerDispatch) dispatches. 0: 1 on a CPU device (lavapipe, whose loop cap counts
-  // every sample of an invocation: docs/vulkan.md, "Lavapipe's loop cap"), all samples at
-  // once on a GPU.
+  // samplesPerDispatch) first dispatches (each with its resuming ones). 0: all at once.
   int samplesPerDispatch = 0;
+  // Rays that resume (docs/vulkan.md, "Rays that resume"): the passes of the walk (a
+  // step, an attempt or a straight stretch) an invocation makes in one dispatch before
+  // its ray is suspended and resumed by a later dispatch of the rays still alive. > 0:
+  // that many; < 0: no bound (every ray runs to its end in one invocation, the
+  // megakernel); 0: the environment's BENDRAY_VK_PASSES if set, else kCpuPassBudget on a
+  // CPU device (lavapipe, whose loop cap ends an invocation's loops after 65535 passes
+  // of any loop in all) and kGpuPassBudget on a GPU.
+  int passesPerDispatch = 0;
+  // Tests: at most this many ray-state slots (0: as many as the device's buffer limit
+  // allows); a band never has more pixels than slots.
+  int rayCapacity = 0;
+  // Extensions beyond the compute ones (vk::ContextOptions): the viewer's window surface
+  // and swapchain on the renderer's own device and queue family.
+  std::vector<std::string> instanceExtensions, deviceExtensions;
 };
+
+// Walk passes per dispatch by default (VulkanOptions::passesPerDispatch): on lavapipe a
+// pass costs at most a few hundred passes of the kernel's inner loops (BVH traversal of
+// up to 8 chords, the sums over the masses), so 32 stay far below its 65535.
+inline constexpr int kCpuPassBudget = 32;
+inline constexpr int kGpuPassBudget = 1024;
 
 // log2 of the elements per chunk buffer (gpu_scene.h, BR_CHUNKS) for `count` elements of
 // `elementBytes` each: 30 (all in chunk 0) when they fit `limitBytes`, else the largest
@@ -61,11 +79,14 @@ struct VulkanStats {
   double gpuMs = 0;       // sum of the tiles' timestamp intervals
   double seconds = 0;     // wall clock of render()
   double readbackMs = 0;  // wall clock of copying the pixels to host memory (0 where it maps them)
-  bool readbackStaged = false;  // the pixels were copied from device-local memory
-  int tiles = 0;                // dispatches (bands of rows, times the sample chunks)
-  int samplesPerDispatch = 1;   // samples each dispatch gave a pixel (the last one may give fewer)
-  double tolerance = 0;         // dopri5 tolerance inside regions, 0: fixed rk4 steps
-  std::int64_t steps = 0;       // primary-ray integration steps
+  bool readbackStaged = false;   // the pixels were copied from device-local memory
+  int tiles = 0;                 // dispatches (bands of rows, times the sample chunks, and resumes)
+  int resumes = 0;               // of which resumed the rays still alive
+  int passBudget = 0;            // walk passes per dispatch (0: no bound)
+  std::int64_t resumedRays = 0;  // rays resumed, summed over the resuming dispatches
+  int samplesPerDispatch = 1;    // samples each dispatch gave a pixel (the last one may give fewer)
+  double tolerance = 0;          // dopri5 tolerance inside regions, 0: fixed rk4 steps
+  std::int64_t steps = 0;        // primary-ray integration steps
   std::int64_t stepsInside =
       0;  // of which start inside an influence region (all, in adaptive mode)
   std::int64_t rejected =
@@ -127,6 +148,28 @@ class VulkanRenderer {
 
   Film render(VulkanStats* stats = nullptr);
 
+  // Frame after frame without rebuilding the scene (the viewer, docs/viewer.md): the
+  // scene stays on the device as the constructor uploaded it (its influence regions and
+  // mesh BVHs included); setView points the camera somewhere else at any resolution (the
+  // pixel buffer grows to fit), dispatchView traces samples into the pixel buffer and
+  // viewPixels reads it back. `samples` is the count the colour is averaged over (the
+  // scene's render.samples for a frame in one go, more to accumulate jittered samples
+  // over several dispatches; 1: pixel centres). Throws RuntimeError for a camera inside a
+  // horizon, leaving the view as it was.
+  void setView(const CameraSettings& camera, int width, int height, int samples);
+  // Traces samples [sampleBegin, sampleEnd) of the view's rows [firstRow, firstRow + rows)
+  // (rows < 0: to the last) in one dispatch (sampleBegin 0 starts the pixels afresh, later
+  // ranges add to them); the GPU time in ms.
+  double dispatchView(int sampleBegin, int sampleEnd, int firstRow = 0, int rows = -1);
+  // The view's pixels as the kernel wrote them, row-major, viewWidth() x viewHeight().
+  const gpu::GpuPixel* viewPixels();
+  int viewWidth() const { return static_cast<int>(gpu_.params.width); }
+  int viewHeight() const { return static_cast<int>(gpu_.params.height); }
+  // The view's pixels as a film (the AOVs render() writes), for screenshots; the colour
+  // times `colourScale` (while jittered samples accumulate: samples averaged over / traced).
+  Film viewFilm(double colourScale = 1);
+  const Scene& scene() const { return scene_; }
+
   // Buffers the BVH nodes and the triangles were split into (1 where they fit the
   // device's maxStorageBufferRange; at most BR_CHUNKS).
   int nodeChunks() const { return nodeChunks_; }
@@ -150,6 +193,8 @@ class VulkanRenderer {
   ModelKind model() const { return model_; }
 
  private:
+  // One band's samples [s0, s1), its rays resumed until none is alive (render, dispatchView).
+  double traceBand(int y, int rows, int s0, int s1, VulkanStats& st);
   VulkanRenderer(RenderSetup setup, const VulkanOptions& options);
   void prepareBuffers();
 
@@ -168,7 +213,9 @@ class VulkanRenderer {
   std::unique_ptr<vk::Context> context_;
   std::unique_ptr<vk::ComputeKernel> kernel_;
   std::vector<std::unique_ptr<vk::Buffer>> buffers_;  // indexed by binding
-  std::unique_ptr<vk::Image> skyTexture_;             // BR_BINDING_SKY_IMAGE
+  int rayCapacity_ = 0;  // slots of the ray-state and live-list buffers (a band's pixels at most)
+  int passBudget_ = 0;   // GpuPush::passBudget (0: no bound)
+  std::unique_ptr<vk::Image> skyTexture_;  // BR_BINDING_SKY_IMAGE
 };
 
 }  // namespace bendray

@@ -6,6 +6,7 @@
 #include "analysis/sweep.h"
 #include "analysis/text_files.h"
 #include "analysis_test_util.h"
+#include "core/error.h"
 #include "image/image_io.h"
 #include "loader/scene_loader.h"
 #include "render/influence.h"
@@ -15,8 +16,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <map>
 #include <numeric>
+#include <optional>
+#include <utility>
+#include <vector>
 
 namespace bendray {
 namespace {
@@ -24,14 +29,11 @@ namespace {
 using testing::quoted;
 using testing::TempDir;
 
-bool haveDevice() {
-  for (const vk::DeviceInfo& d : vk::listDevices())
-    if (d.suitable) return true;
-  return false;
-}
+// Whether any Vulkan device exists (what bendray info lists): the only reason to skip.
+bool haveDevice() { return !vk::listDevices().empty(); }
 
 #define REQUIRE_DEVICE() \
-  if (!haveDevice()) GTEST_SKIP() << "no Vulkan 1.2 device with shaderInt64"
+  if (!haveDevice()) GTEST_SKIP() << "bendray info lists no Vulkan device"
 
 std::string demoScene() { return std::string(BENDRAY_SOURCE_DIR) + "/scenes/demo.toml"; }
 
@@ -318,16 +320,37 @@ TEST(Sweep, TheVulkanExampleLoads) {
   EXPECT_EQ(spec.configs.back().get("vulkan.precision"), "fp64");
 }
 
-TEST(Sweep, VulkanRowsWithoutADeviceAreSkippedWithTheReason) {
+// A Vulkan row is skipped only where no Vulkan device exists at all; with one, a row the
+// backend cannot render (here a device index past the list) ends the sweep with a
+// RuntimeError (exit 1) instead of a quiet "skipped". The loader is pointed at no driver
+// (VK_DRIVER_FILES, VK_ICD_FILENAMES) to see the first case on a machine with a device.
+TEST(Sweep, VulkanRowsAreSkippedOnlyWithoutAnyDevice) {
   TempDir dir("sweep-vk-skip");
   testing::writeText(dir / "scene.toml", testing::schwarzschildScene(8, 6));
   testing::writeText(dir / "sweep.toml",
                      "scene = \"scene.toml\"\nruns = 1\n[[grid]]\nbackend = \"vulkan\"\n"
                      "vulkan.device = 999\n");
+  if (haveDevice()) {
+    EXPECT_THROW(testing::quietSweep(loadSweep(dir / "sweep.toml"), dir / "out-device"),
+                 RuntimeError);
+  }
+  const std::string noDriver = (dir / "no-driver.json").string();
+  std::vector<std::pair<const char*, std::optional<std::string>>> saved;
+  for (const char* name : {"VK_DRIVER_FILES", "VK_ICD_FILENAMES"}) {
+    const char* value = std::getenv(name);
+    saved.emplace_back(name, value ? std::optional<std::string>(value) : std::nullopt);
+    setenv(name, noDriver.c_str(), 1);
+  }
+  const bool deviceLeft = haveDevice();
   const SweepOutcome out = testing::quietSweep(loadSweep(dir / "sweep.toml"), dir / "out");
+  for (const auto& [name, value] : saved) {
+    if (value) setenv(name, value->c_str(), 1);
+    else unsetenv(name);
+  }
+  ASSERT_FALSE(deviceLeft) << "the loader still finds a driver";
   ASSERT_EQ(out.rows.size(), 1u);
   EXPECT_FALSE(out.rows[0].rendered);
-  EXPECT_EQ(out.rows[0].note.rfind("skipped: ", 0), 0u) << out.rows[0].note;
+  EXPECT_EQ(out.rows[0].note.rfind("skipped: no Vulkan device", 0), 0u) << out.rows[0].note;
   const auto csv = parseCsv(readWholeFile(out.resultsCsv));
   ASSERT_EQ(csv.size(), 2u);
   std::map<std::string, std::size_t> col;

@@ -18,6 +18,7 @@
 #include "vulkan/context.h"
 #include "vulkan/kernel_probe.h"
 #include "vulkan/vulkan_renderer.h"
+#include "vulkan_test_util.h"
 
 #include <shared/cie.h>
 #include <shared/dopri5.h>
@@ -42,15 +43,6 @@ namespace bendray {
 namespace {
 
 constexpr double kTolerance = 1e-12;
-
-bool haveDevice() {
-  for (const vk::DeviceInfo& d : vk::listDevices())
-    if (d.suitable && d.float64) return true;
-  return false;
-}
-
-#define REQUIRE_DEVICE() \
-  if (!haveDevice()) GTEST_SKIP() << "no Vulkan 1.2 device with shaderFloat64 and shaderInt64"
 
 // A spacetime to probe: the model and the masses.
 struct ProbeSetup {
@@ -85,8 +77,7 @@ std::vector<ProbeSetup> setups() {
 }
 
 std::unique_ptr<VulkanRenderer> rendererFor(const ProbeSetup& setup) {
-  Scene scene =
-      loadScene(std::string(BENDRAY_SOURCE_DIR) + "/scenes/validation/schwarzschild_checker.toml");
+  Scene scene = loadScene(test::sourceDir() + "/scenes/validation/schwarzschild_checker.toml");
   scene.render.width = 8;
   scene.render.height = 8;
   scene.vulkan.precision = VulkanPrecision::Fp64;
@@ -155,6 +146,10 @@ std::vector<ProbeRow> probeRows(const Spacetime& st, std::vector<GeodesicState>&
     // A step of a fifth of the local scale: large enough that every stage matters.
     row[BR_PROBE_H] = 0.2 * st.stepScale(pos) / speed;
     row[BR_PROBE_THETA] = 0.3 + 0.1 * k;
+    // Pieces of the step on either side of its middle, across it and the whole step.
+    const double pieces[][2] = {{0.0, 1.0}, {0.0, 0.25}, {0.3, 0.45}, {0.4, 0.9}, {0.75, 1.0}};
+    row[BR_PROBE_PIECE_A] = pieces[k % 5][0];
+    row[BR_PROBE_PIECE_B] = pieces[k % 5][1];
     put(row, BR_PROBE_PREV, pos - 0.01 * (1 + k) * launch.direction);  // where the ray came from
     put(row, BR_PROBE_EX, dvec3(3e-9, -1e-9, 2e-10) * (1.0 + k));
     put(row, BR_PROBE_EP, dvec3(-4e-10, 7e-10, 1e-9) / (1.0 + k));
@@ -274,6 +269,12 @@ void checkGeodesic(const Spacetime& st, const GeodesicState& y, const ProbeRow& 
     const GeodesicState mid = dense.state(g[BR_PROBE_THETA]);
     e.vector<4>("dense output x", g, BR_PROBE_DENSE, mid.x);
     e.vector<4>("dense output p", g, BR_PROBE_DENSE + 4, mid.p);
+    // The bound is a few differences of the dense output's coefficients, each a
+    // difference of positions: its rounding is that of the positions.
+    const double ta = g[BR_PROBE_PIECE_A], tb = g[BR_PROBE_PIECE_B];
+    const double bound = dense.chordDepartureBound(ta, tb, dense.position(tb) - dense.position(ta));
+    e.near("chord departure bound", g[BR_PROBE_CHORD_BOUND], bound,
+           std::max({bound, glm::length(dense.position(ta)), glm::length(dense.position(tb))}));
   });
 
   // The launch state of the row's ray (y = rayFromPoint of the same position and
@@ -422,8 +423,7 @@ TEST(KernelProbe, EverySharedFunctionMatchesTheCpuInFp64) {
 
 TEST(KernelProbe, RejectsFp32) {
   REQUIRE_DEVICE();
-  Scene scene =
-      loadScene(std::string(BENDRAY_SOURCE_DIR) + "/scenes/validation/schwarzschild_checker.toml");
+  Scene scene = loadScene(test::sourceDir() + "/scenes/validation/schwarzschild_checker.toml");
   scene.render.width = 8;
   scene.render.height = 8;
   scene.vulkan.precision = VulkanPrecision::Fp32;
