@@ -26,8 +26,9 @@ if [[ "${1:-}" == "--reduced" ]]; then
   # precision tests; the fault tests that compile the render kernel or loop over
   # processes (the cheap ones, context and buffer errors, stay); the CPU validation
   # renders, the 256x256 shadow render and the stability module's map-sized renders; the
-  # widened probe (four renderers' kernels), the Slurm cluster and the install tree.
-  args=(-E '^(Scenes/SceneLibraryVulkan|ValidationScenes|Probe\.|KernelProbe\.|GpuPrecision\.|NoNaN\.|KerrAxis\.|Slurm\.|Install\.)|^VulkanFaults\.(DeviceLost|Hung|RealTimeout|OutOfMemoryForThePixelBuffer)|SchwarzschildShadowRadius|WrongFatesOfLargeFixedSteps')
+  # widened probe (four renderers' kernels), the Slurm cluster and the install tree; the
+  # viewer's window tests (an X server and a window a test; the Release suite runs them).
+  args=(-E '^(Scenes/SceneLibraryVulkan|ValidationScenes|Probe\.|KernelProbe\.|GpuPrecision\.|NoNaN\.|KerrAxis\.|Slurm\.|Install\.|ViewerWindow\.)|^VulkanFaults\.(DeviceLost|Hung|RealTimeout|OutOfMemoryForThePixelBuffer)|SchwarzschildShadowRadius|WrongFatesOfLargeFixedSteps')
 fi
 
 if [[ ! -f build/asan/CMakeCache.txt ]]; then
