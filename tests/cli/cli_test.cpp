@@ -1,6 +1,7 @@
 // Command-line tests: exit statuses, messages naming file/line/key, outputs written
 // completely or not at all, trace JSON, interrupts.
 #include "common/process.h"
+#include "common/temp_dir_test.h"
 #include "image/image_io.h"
 
 #include <gtest/gtest.h>
@@ -24,27 +25,14 @@ using bendray::testing::RunResult;
 
 RunResult run(const std::string& args) { return bendray::testing::runBendray(args); }
 
-class Cli : public ::testing::Test {
+class Cli : public bendray::testing::TempDirTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("bendray_cli_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  fs::path write(const std::string& name, const std::string& text) {
-    const fs::path p = dir_ / name;
-    std::ofstream(p) << text;
-    return p;
-  }
+  Cli() : TempDirTest("bendray_cli_") {}
   int fileCount() const {
     int n = 0;
     for (const auto& e : fs::directory_iterator(dir_)) n += e.path().extension() != ".toml";
     return n;
   }
-  fs::path dir_;
 };
 
 const char* kGood = R"([render]

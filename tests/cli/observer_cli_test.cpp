@@ -2,6 +2,7 @@
 // a bad --exposure are bad input (status 2, nothing written), a camera path keeps the
 // scene's observer, the EXR names its radiance unit.
 #include "common/process.h"
+#include "common/temp_dir_test.h"
 #include "image/image_io.h"
 
 #include <gtest/gtest.h>
@@ -19,22 +20,9 @@ using bendray::testing::RunResult;
 
 RunResult run(const std::string& args) { return bendray::testing::runBendray(args); }
 
-class ObserverCli : public ::testing::Test {
+class ObserverCli : public bendray::testing::TempDirTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("bendray_observer_cli_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  fs::path write(const std::string& name, const std::string& text) {
-    const fs::path p = dir_ / name;
-    std::ofstream(p) << text;
-    return p;
-  }
-  fs::path dir_;
+  ObserverCli() : TempDirTest("bendray_observer_cli_") {}
 };
 
 // A Schwarzschild hole seen from r = 20 M by a camera of `observer`; line 7 is `observer`.

@@ -3,6 +3,7 @@
 // and their frames; sweep rows merged into the sweep's table; `bendray slurm --dry-run`.
 #include "analysis/pieces.h"
 #include "common/process.h"
+#include "common/temp_dir_test.h"
 #include "image/image_io.h"
 #include "scene/camera_path.h"
 
@@ -49,23 +50,10 @@ void expectSameFilm(const Film& a, const Film& b, const std::string& what) {
   EXPECT_EQ(ma, mb) << what;
 }
 
-class Pieces : public ::testing::Test {
+class Pieces : public bendray::testing::TempDirTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("bendray_pieces_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  fs::path write(const std::string& name, const std::string& text) {
-    const fs::path p = dir_ / name;
-    std::ofstream(p) << text;
-    return p;
-  }
+  Pieces() : TempDirTest("bendray_pieces_") {}
   std::string demo() const { return std::string(BENDRAY_SOURCE_DIR) + "/scenes/demo.toml"; }
-  fs::path dir_;
 };
 
 // Three uneven row bands (25 rows), rendered at different thread counts.
