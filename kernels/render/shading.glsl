@@ -91,6 +91,22 @@ Path startPath() {
   path.color = vec3(0.0);
   return path;
 }
+// The path's next shadow ray (its light's straight part added to the sum): true with
+// its start state in (x, p), false when no light is left (the pixel's colour is the sum).
+bool takeShadowRay(inout Path path, ShadowRay next, inout rvec4 x, inout rvec4 p) {
+  path.sum += next.straight;
+  if (next.light < 0) {
+    path.color = path.sum;
+    return false;
+  }
+  x = next.x;
+  p = next.p;
+  path.maxPath = next.dist;
+  path.light = next.light;
+  path.contribution = next.contribution;
+  return true;
+}
+
 
 // Radiance along the path (cpu_renderer.cpp shade), given the trace tr of the ray it
 // traced last: true with the next ray (x, p) to trace (path.maxPath its length), false
@@ -103,17 +119,7 @@ bool radiance(inout Path path, Trace tr, out rvec4 x, out rvec4 p) {
   if (path.light >= 0) {
     if (tr.fate == BR_FATE_ESCAPED) path.sum += path.contribution;
     const ShadowRay next = nextShadowRay(path.light + 1, path.surfacePoint, path.surfaceNormal, path.albedo, path.throughput);
-    path.sum += next.straight;
-    if (next.light < 0) {
-      path.color = path.sum;
-      return false;
-    }
-    x = next.x;
-    p = next.p;
-    path.maxPath = next.dist;
-    path.light = next.light;
-    path.contribution = next.contribution;
-    return true;
+    return takeShadowRay(path, next, x, p);
   }
   const vec3 throughput = path.throughput;
   path.color = vec3(0.0);
@@ -143,17 +149,7 @@ bool radiance(inout Path path, Trace tr, out rvec4 x, out rvec4 p) {
     path.surfaceNormal = n;
     path.albedo = mat.color;
     const ShadowRay next = nextShadowRay(0, point, n, path.albedo, throughput);
-    path.sum += next.straight;
-    if (next.light < 0) {
-      path.color = path.sum;
-      return false;
-    }
-    x = next.x;
-    p = next.p;
-    path.maxPath = next.dist;
-    path.light = next.light;
-    path.contribution = next.contribution;
-    return true;
+    return takeShadowRay(path, next, x, p);
   }
   // Mirror.
   if (path.depth >= params.maxBounces) return false;
