@@ -72,6 +72,28 @@ TEST(GpuResume, SuspendingEveryPassGivesTheImageOfOneDispatch) {
   EXPECT_LT(worst, 1e-6);
 }
 
+// Light from matter across suspensions: a blackbody Page-Thorne disk round a spinning
+// hole, seen by a camera falling in, suspended every 3 passes. The redshift and
+// disk radius a ray carries from its camera to its hit (and the observer's ratio Path
+// keeps) are saved and restored with it: both channels and the colour are those of one
+// dispatch, bit for bit. A field of the light left out of saveRay or loadRay breaks it.
+TEST(GpuResume, TheLightFromMatterSurvivesSuspension) {
+  REQUIRE_DEVICE();
+  const Scene s = loadScene(scene("emission/interstellar_kerr.toml"),
+                            {"render.width=16", "render.height=9", "camera.observer=\"infall\""});
+  VulkanStats whole, each;
+  const Film a = renderWith(s, -1, whole), b = renderWith(s, 3, each, 16 * 4);
+  EXPECT_GT(each.resumes, 10);
+  int disk = 0;
+  for (int j = 0; j < a.height(); ++j)
+    for (int i = 0; i < a.width(); ++i) {
+      for (const Aov c : {Aov::Fate, Aov::Redshift, Aov::DiskRadius, Aov::R, Aov::G, Aov::B})
+        ASSERT_EQ(a.at(c, i, j), b.at(c, i, j)) << i << "," << j;
+      if (a.at(Aov::DiskRadius, i, j) > 0) ++disk;
+    }
+  EXPECT_GT(disk, 10);
+}
+
 struct Resumed {
   Comparison c;
   VulkanStats stats;
