@@ -21,6 +21,7 @@
 // suspended ray's state, the live lists). main, at the end, is the list of stages each
 // sample of a pixel goes through.
 #extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_control_flow_attributes : require
 #extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
 #ifdef BR_CLOCK
 // The timed variant (docs/vulkan.md, "Where the time goes"): subgroup clock cycles of the
@@ -28,8 +29,10 @@
 #extension GL_ARB_shader_clock : require
 #endif
 
+#include "shared/cie.h"
 #include "shared/compat.h"
 #include "shared/dopri5.h"
+#include "shared/emission.h"
 #include "shared/fate.h"
 #include "shared/gpu_scene.h"
 #include "shared/hash.h"
@@ -66,7 +69,7 @@ void startSample(int i, int j, int s, out Path path, out Walk w) {
   sampleJitter(i, j, s, jx, jy);
   rvec4 x, p;
   cameraRay(i, j, jx, jy, x, p);
-  path = startPath();
+  path = startPath(p);
   w = startWalk(x, p, path.maxPath);
 }
 
@@ -96,9 +99,12 @@ void main() {
   bool done = s >= tile.sampleEnd;
   for (int pass = 0; !done && (tile.passBudget <= 0 || pass < tile.passBudget); ++pass) {
     if (walkPass(w)) continue;
-    if (path.ray == 0) addTrace(film, s, w.tr);
+    Trace tr = finished(w);
+    const bool cameraRay = path.ray == 0;
     rvec4 x, p;
-    if (radiance(path, w.tr, x, p)) {
+    const bool more = radiance(path, tr, x, p);  // sets the camera ray's redshift and disk radius
+    if (cameraRay) addTrace(film, s, tr);
+    if (more) {
       w = startWalk(x, p, path.maxPath);
       continue;
     }

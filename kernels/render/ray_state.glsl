@@ -2,8 +2,10 @@
 // walk is suspended between two dispatches, in the ray-state buffers (gpu_scene.h,
 // BR_BINDING_RAY_REALS and BR_BINDING_RAY_WORDS): the walk (state, rate, path length,
 // controller memory, pass count and the trace so far: fate, counts, end point), the path
-// (throughput, the sum of the lights seen, the bounce and shadow-ray state), the sample
-// in flight and the pixel's sums of its finished samples. What a walk recomputes at the
+// (throughput, the sum of the lights seen, the bounce and shadow-ray state, the observer
+// ratio of the redshift), the sample in flight and the pixel's sums of its finished
+// samples. The momentum and curve point at a hit, and the camera ray's redshift and disk
+// radius, are set and used in the pass where its walk ends: they are not kept. What a walk recomputes at the
 // start of every pass (begin, attemptAllowed) and its settings (walkSettings) are not kept.
 // One column per field (structure of arrays, so the lanes of a subgroup touch adjacent
 // words); saveRay and loadRay visit the fields in the same order, BR_RAY_REALS reals and
@@ -49,7 +51,7 @@ rvec4 getRvec4() {
   return rvec4(xyz, getReal());
 }
 
-// The pixel's ray saved in slot k: 41 reals, 32 words.
+// The pixel's ray saved in slot k: 42 reals, 32 words.
 void saveRay(uint k, Walk w, Path path, PixelSamples f, int s, bool cut) {
   gRaySlot = k;
   gRealField = 0;
@@ -79,8 +81,9 @@ void saveRay(uint k, Walk w, Path path, PixelSamples f, int s, bool cut) {
   putInt(w.tr.steps);
   putInt(w.tr.stepsInside);
   putInt(w.tr.rejected);
-  // The path: 7 reals, 15 words.
+  // The path: 8 reals, 15 words.
   putReal(path.maxPath);
+  putReal(path.observerRatio);
   putRvec3(path.surfacePoint);
   putRvec3(path.surfaceNormal);
   putVec3(path.throughput);
@@ -129,6 +132,7 @@ void loadRay(uint k, out Walk w, out Path path, inout PixelSamples f, out int s,
   w.tr.stepsInside = getInt();
   w.tr.rejected = getInt();
   path.maxPath = getReal();
+  path.observerRatio = getReal();
   path.surfacePoint = getRvec3();
   path.surfaceNormal = getRvec3();
   path.throughput = getVec3();

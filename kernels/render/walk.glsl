@@ -21,6 +21,12 @@ struct Trace {
   rvec3 direction;  // unit, of travel at the end
   rvec3 escape;     // asymptotic direction (escaped)
   real constraint;  // max |H| / p_t^2
+  rvec4 p;          // covariant momentum at the end (at a hit: on the step's Hermite curve)
+  rvec3 curvePoint;  // at a hit: the curve's point where p was taken (point: the chord's)
+  // Set by shading for the camera ray (film.glsl): the redshift g of what it met and the
+  // disk radius there (shading.glsl).
+  real redshift;
+  real diskRadius;
 };
 
 void finishHit(inout Trace tr, Hit h, rvec3 o, rvec3 d) {
@@ -114,6 +120,10 @@ Walk startWalk(rvec4 x, rvec4 p, real maxPath) {
   w.tr.direction = rvec3(R(0.0), R(0.0), R(1.0));
   w.tr.escape = rvec3(R(0.0));
   w.tr.constraint = R(0.0);
+  w.tr.p = p;
+  w.tr.curvePoint = x.yzw;
+  w.tr.redshift = R(0.0);
+  w.tr.diskRadius = R(0.0);
   if (w.metric && p.x != R(0.0)) w.tr.constraint = abs(hamiltonian(x, p)) / (p.x * p.x);
   if (params.model == BR_MODEL_NEWTONIAN) w.tr.constraint = abs(hamiltonian(x, p));
   w.path = R(0.0);
@@ -298,7 +308,7 @@ int cutStep(inout Walk w, Attempt a) {
 // Geometry along the accepted step w.x0 -> x1 (GeodesicWalk::intersectStep): its chords
 // (one, or its Hermite pieces from the end velocities v0 and h f(x1)), one query each, in
 // order; the path length grows by them. True: a hit (the ray's fate).
-bool intersectStep(inout Walk w, rvec3 v0, rvec3 x1, int pieces) {
+bool intersectStep(inout Walk w, rvec3 v0, rvec3 x1, int pieces, rvec4 p0, rvec4 dp0) {
   const rvec3 v1 = w.h * w.fx.yzw;
   rvec3 a = w.x0;
   real chord = R(0.0);
@@ -313,6 +323,14 @@ bool intersectStep(inout Walk w, rvec3 v0, rvec3 x1, int pieces) {
       const rvec3 dc = (b - a) / len;
       if (intersectScene(a, dc, len, hit) && w.path + chord + hit.t <= w.maxPath) {
         finishHit(w.tr, hit, a, dc);
+        // The momentum at the hit: the step's cubic Hermite curve of p at the chord's
+        // fraction (GeodesicWalk::intersectStep reads the dense output there).
+        const real u = (real(k - 1) + clamp(hit.t / len, R(0.0), R(1.0))) / real(pieces);
+        const real u2 = u * u, u3 = u2 * u;
+        w.tr.p = (R(2.0) * u3 - R(3.0) * u2 + R(1.0)) * p0 + (u3 - R(2.0) * u2 + u) * dp0 +
+                 (R(3.0) * u2 - R(2.0) * u3) * w.p + (u3 - u2) * (w.h * w.fp);
+        w.tr.curvePoint = (R(2.0) * u3 - R(3.0) * u2 + R(1.0)) * w.x0 + (u3 - R(2.0) * u2 + u) * v0 +
+                          (R(3.0) * u2 - R(2.0) * u3) * x1 + (u3 - u2) * v1;
         return true;
       }
     }
@@ -328,6 +346,7 @@ bool intersectStep(inout Walk w, rvec3 v0, rvec3 x1, int pieces) {
 // False: the ray has its fate.
 bool accepted(inout Walk w, Attempt a, int pieces) {
   const rvec3 v0 = w.h * w.fx.yzw;  // the step's start velocity, for the Hermite pieces
+  const rvec4 p0 = w.p, dp0 = w.h * w.fp;  // and its momentum, for the momentum at a hit
   w.hRetry = R(0.0);
   w.attempts = 0;
   if (w.adaptive) {
@@ -347,7 +366,7 @@ bool accepted(inout Walk w, Attempt a, int pieces) {
     w.tr.fate = BR_FATE_NUMERICAL_FAILURE;
     return false;
   }
-  if (intersectStep(w, v0, x1, pieces)) return false;
+  if (intersectStep(w, v0, x1, pieces, p0, dp0)) return false;
   if (w.path >= w.maxPath) {
     w.tr.fate = BR_FATE_ESCAPED;
     w.tr.direction = normalize(w.fx.yzw);
@@ -399,4 +418,15 @@ bool walkPass(inout Walk w) {
   const int pieces = cutStep(w, a);
   if (pieces == 0) return true;  // too far from its chord near geometry: attempted again, shorter
   return accepted(w, a, pieces);
+}
+
+// The trace of a walk with its fate (walkPass returned false): the momentum at the end is
+// the walk's, but for a hit on a step's curve (intersectStep set it in the same pass, so
+// the ray state need not keep it).
+Trace finished(Walk w) {
+  if (w.tr.fate != BR_FATE_HIT || !w.marching) {
+    w.tr.p = w.p;
+    w.tr.curvePoint = w.tr.point;  // a straight stretch: p is constant along it
+  }
+  return w.tr;
 }
