@@ -44,12 +44,55 @@ curve to 1e-3 of its segment tolerance (render.accuracy pixels of footprint), so
 a floor besides the integrator's; both are timed by their own clocks (Gyoto's "Raytraced
 ... in" line, bendray:seconds), which leave out loading and writing.
 
-Usage: tools/gyoto_compare.py [--bendray PATH] [--out DIR] [--threads N] [--resolution N]
-           [--runs N] [--bendray-configs TOL[/ACC],...] [--reference-tolerance T]
-           [--gyoto INTEGRATOR[@TOL],...] [--check-only]
+--emission: the light of the disk (docs/physics.md "Against Gyoto: redshift and Page-Thorne
+flux"). The scene's disk is a page_thorne material (default scenes/bench/kerr_disk_page_thorne.toml)
+and Gyoto's astrobj a PageThorneDisk (the same radii, optically thick) asked for the quantities
+Redshift and User4; bendray renders the scene once with its own settings, and per pixel where
+both hit the disk, g (bendray's redshift channel against Gyoto's Redshift) and the bolometric
+intensity (bendray's red channel divided by color[0] x emission against Gyoto's User4) are
+compared as relative differences, against median <= 1e-4 and p99 <= 1e-3 (exit status 1 past
+either, for any Gyoto configuration). What the two quantities are, from Gyoto 1.4.4's
+lib/PageThorneDisk.C (PageThorneDisk::processHitQuantities, ::bolometricEmission):
+  * Redshift = 1 / (-k.u_em), k Gyoto's photon tangent at the hit (ThinDisk::Impact: the
+    equatorial crossing found by bisection in coordinate time to GYOTO_T_TOL = 1e-4), u_em the
+    4-velocity of ThinDisk::getVelocity, the metric's circular (prograde, Keplerian) orbit.
+    Gyoto's photon starts normalised to -k.u_obs = 1 for the observer its Screen is given
+    (processHitQuantities: "freqObs ... always 1"); here that observer is FullySpecified with
+    FourVelocity = bendray's camera 4-velocity u = d_t / sqrt(-g_tt), the static observer, in
+    Boyer-Lindquist components, and the script checks -k.u_obs = 1 on Gyoto's initial photons
+    before rendering. So Redshift = (k.u_obs)/(k.u_em) = nu_obs / nu_em, bendray's
+    g = (p.u_obs)/(p.u_em) of docs/physics.md "Redshift" with the same two observers. Both
+    need the static camera: a scene with camera.observer or camera.velocity is refused.
+  * User4 = I_em g^4 (the transmission is 1 up to the first, optically thick, crossing), with
+    I_em = ff / (4 pi^2 x^2), x = sqrt(r), M = 1, and
+    ff = 3/2 [x - x0 - 3/2 a ln(x/x0) - sum_i 3 (x_i - a)^2 / (x_i (x_i - x_j)(x_i - x_k))
+              ln((x - x_i)/(x0 - x_i))] / (x^2 (x^3 - 3x + 2a)),
+    x0 = sqrt(r_isco), x_i the roots of x^3 - 3x + 2a = 0: ff is Page & Thorne's f (Page &
+    Thorne 1974, ApJ 191, 499, eq. 15n) in units M = 1, and with e^{nu+psi+mu} = r in the
+    equatorial plane their eq. 11b is F = Mdot f / (4 pi r), so I_em = F / pi at Mdot = 1,
+    isotropic emission (Gyoto's comment: "the cgs value of I is c^6/G^2*Mdot/M^2 * Iem").
+    bendray's page_thorne pixel is color x emission x g^4 F / pi with F = f / (4 pi r) in
+    units of Mdot c^2 / M^2 at Mdot = 1 (kernels/shared/emission.h pageThorneFlux,
+    docs/physics.md "Intensities"): for M = 1 and G = c = 1 that is Gyoto's c^6 Mdot / (G^2 M^2).
+    The conventions are the same, so the comparison takes no fitted constant: the red
+    channel over color[0] x emission is User4 exactly when both are right. The script checks
+    this reading of User4 on Gyoto's own output: User4 = Redshift^4 F(r) / pi at Gyoto's hit
+    radius (ImpactCoords), F from page_thorne_flux here, to 1e-12 (else it stops).
+  Gyoto's x0 is always the ISCO of the metric's spin (PageThorneDisk::updateSpin), bendray's
+  the disk's inner edge, and Gyoto's flux is that of prograde orbits; a scene whose disk starts
+  elsewhere or is retrograde is refused. --gyoto-spin-offset D gives Gyoto's metric the spin
+  a + D (the camera checks still use a), a Gyoto wrong on purpose: the ctest
+  Gyoto.AWrongSpinFailsTheEmissionCheck shows that D = 0.01 fails the limits.
+
+Usage: tools/gyoto_compare.py [--bendray PATH] [--scene FILE] [--out DIR] [--threads N]
+           [--resolution N] [--runs N] [--bendray-configs TOL[/ACC],...]
+           [--reference-tolerance T] [--gyoto INTEGRATOR[@TOL],...] [--check-only]
+       tools/gyoto_compare.py --emission [--scene FILE] [--resolution N] [--gyoto ...]
+           [--gyoto-spin-offset D] [--check-only]
 Gyoto's runs take minutes on two cores; run it on an otherwise idle machine. Missing
 packages (gyoto-bin, python3-gyoto, python3-astropy; Debian) are installed with apt-get when
-run as root, otherwise the script says what to install.
+run as root, otherwise (or with --no-install, as the ctests run it) the script says what to
+install and exits with status 1.
 """
 import argparse
 import datetime
@@ -71,7 +114,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 PACKAGES = ["gyoto-bin", "python3-gyoto", "python3-astropy"]
 
 
-def ensure_dependencies():
+def ensure_dependencies(install=True):
     missing = shutil.which("gyoto") is None
     for module in ("gyoto.core", "astropy.io.fits", "OpenImageIO"):
         try:
@@ -80,8 +123,9 @@ def ensure_dependencies():
             missing = True
     if not missing:
         return
-    if os.geteuid() != 0:
-        sys.exit(f"gyoto_compare: missing Gyoto or astropy; install them: apt-get install -y {' '.join(PACKAGES)}")
+    if not install or os.geteuid() != 0:
+        sys.exit(f"gyoto_compare: missing Gyoto or astropy; install them: apt-get install -y {' '.join(PACKAGES)}"
+                 " (tools/setup.sh does)")
     print(f"installing {' '.join(PACKAGES)} ...", flush=True)
     subprocess.run(["apt-get", "install", "-y"] + PACKAGES, check=True, stdout=subprocess.DEVNULL)
     importlib.invalidate_caches()
@@ -109,6 +153,8 @@ def load_scene(path):
     if mass != 1.0:
         sys.exit("gyoto_compare: the comparison assumes mass = 1 (Gyoto's geometrical units)")
     cam = s["camera"]
+    disk = disks[0]
+    material = next((m for m in s.get("materials", []) if m.get("name") == disk.get("material")), {})
     return {
         "width": int(s["render"]["width"]), "height": int(s["render"]["height"]),
         "position": np.array(cam["position"], float), "look_at": np.array(cam.get("look_at", [0, 0, 0]), float),
@@ -118,6 +164,10 @@ def load_scene(path):
         # bendray's default inner edge: the ISCO at its Cartesian radius sqrt(r^2 + a^2).
         "inner": float(disks[0].get("inner", math.hypot(isco_radius(mass, spin), spin * mass))),
         "outer": float(disks[0].get("outer", 20.0)),
+        "inner_given": "inner" in disk, "orbit": disk.get("orbit", "prograde"),
+        "observer": cam.get("observer", "static"), "velocity": [float(v) for v in cam.get("velocity", [0, 0, 0])],
+        "material": {"type": material.get("type", "diffuse"), "emission": float(material.get("emission", 1.0)),
+                     "color": [float(c) for c in material.get("color", [1, 1, 1])]},
     }
 
 
@@ -294,7 +344,11 @@ def parse_gyoto_config(text):
     return name, (float(tol) if tol else None)
 
 
-def gyoto_xml(cam, sc, resolution, threads, integrator="rkf78", tolerance=None):
+def gyoto_xml(cam, sc, resolution, threads, integrator="rkf78", tolerance=None, astrobj="ThinDisk",
+              quantities="ImpactCoords", spin_offset=0.0):
+    """Gyoto's scene for bendray's: the camera, the disk (astrobj ThinDisk, or PageThorneDisk for
+    --emission), the quantities asked for; spin_offset (--gyoto-spin-offset) gives Gyoto's metric a
+    wrong spin on purpose, leaving the camera where the true spin puts it."""
     a = sc["spin"]
     r, th, ph = cam.bl
     vec = lambda v: " ".join(f"{c:.17g}" for c in cam.to_bl @ v)
@@ -307,7 +361,7 @@ def gyoto_xml(cam, sc, resolution, threads, integrator="rkf78", tolerance=None):
 <!-- written by tools/gyoto_compare.py: bendray's {os.path.basename(sc['file'])} for Gyoto -->
 <Scenery>
   <Metric kind="KerrBL">
-    <Spin> {a:.17g} </Spin>
+    <Spin> {a + spin_offset:.17g} </Spin>
   </Metric>
   <Screen>
     <Position> 1000 {r:.17g} {th:.17g} {ph:.17g} </Position>
@@ -321,7 +375,7 @@ def gyoto_xml(cam, sc, resolution, threads, integrator="rkf78", tolerance=None):
     <ScreenVector2> {vec(-cam.up)} </ScreenVector2>
     <ScreenVector3> {vec(cam.forward)} </ScreenVector3>
   </Screen>
-  <Astrobj kind="ThinDisk">
+  <Astrobj kind="{astrobj}">
     <InnerRadius> {rin:.17g} </InnerRadius>
     <OuterRadius> {rout:.17g} </OuterRadius>
     <OpticallyThick/>
@@ -329,24 +383,29 @@ def gyoto_xml(cam, sc, resolution, threads, integrator="rkf78", tolerance=None):
   </Astrobj>
   <MinimumTime> -1e9 </MinimumTime>
   <NThreads> {threads} </NThreads>
-  <Quantities> ImpactCoords </Quantities>
+  <Quantities> {quantities} </Quantities>
 {tol}</Scenery>
 """
 
 
 def check_gyoto_camera(xml_path, cam, bendray, scene_file, samples):
-    """Gyoto's initial photons against the camera computed here, and bendray's (E, Lz, Q) against both."""
+    """Gyoto's initial photons against the camera computed here, bendray's (E, Lz, Q) against both,
+    and the energy -k.u_obs that Gyoto's photon has for the observer handed to it (1: Gyoto's
+    Redshift, 1 / (-k.u_em) at the hit, is then nu_obs / nu_em for that observer)."""
     import gyoto.core
     import gyoto.std  # noqa: F401  (registers KerrBL and ThinDisk)
     a = cam.sc["spin"]
     screen = gyoto.core.Factory(xml_path).scenery().screen()
-    worst_dir, worst_elq = 0.0, 0.0
+    worst_dir, worst_elq, worst_energy = 0.0, 0.0, 0.0
+    u_bl = cam.to_bl @ cam.u
     for i, j in samples:
         coord = np.zeros(8)
         screen.getRayCoord(i + 1, j + 1, coord)
         if abs(coord[1] - cam.bl[0]) > 1e-9 * cam.bl[0] or abs(coord[2] - cam.bl[1]) > 1e-12:
             sys.exit(f"gyoto_compare: Gyoto put the camera at r={coord[1]}, theta={coord[2]}, not {cam.bl}")
         k_gyoto = jacobian(coord[1], coord[2], coord[3], a) @ coord[4:8]  # to KS components
+        energy = -(coord[4:8] @ bl_metric(coord[1], coord[2], a) @ u_bl)
+        worst_energy = max(worst_energy, abs(energy - 1))
         k_here = cam.photon(i, j)
         worst_dir = max(worst_dir, float(np.abs(k_gyoto - k_here).max() / np.abs(k_here).max()))
         w, h = cam.sc["width"], cam.sc["height"]
@@ -357,7 +416,7 @@ def check_gyoto_camera(xml_path, cam, bendray, scene_file, samples):
         e, lz, q = conserved(cam.x, k_here, a)
         worst_elq = max(worst_elq, abs(t["E"] - e) / abs(e), abs(t["Lz"] - lz) / max(1.0, abs(lz)),
                         abs(t["Q"] - q) / max(1.0, abs(q)))
-    return worst_dir, worst_elq
+    return worst_dir, worst_elq, worst_energy
 
 
 def run_gyoto(xml_path, fits_path, threads, written_xml=None):
@@ -406,7 +465,8 @@ def run_bendray(bendray, scene_file, overrides, exr, threads, resolution):
     inp.close()
     ch = lambda name: np.asarray(pixels[..., spec.channelindex(name)], float)
     meta = {x.name: x.value for x in spec.extra_attribs if x.name.startswith("bendray:")}
-    return {"fate": ch("fate").astype(int), "hit": np.stack([ch("hit.x"), ch("hit.y"), ch("hit.z")], -1),
+    extra = {n: ch(n) for n in ("R", "G", "B", "redshift", "disk.r") if n in spec.channelnames}
+    return {**extra, "fate": ch("fate").astype(int), "hit": np.stack([ch("hit.x"), ch("hit.y"), ch("hit.z")], -1),
             "seconds": float(meta["bendray:seconds"]), "steps": int(meta["bendray:steps"]), "wall_seconds": wall}
 
 
@@ -452,10 +512,189 @@ def parse_bendray_config(text):
     return {"name": text, "tolerance": float(tol), "accuracy": float(acc) if acc else None, "overrides": overrides}
 
 
+# --- light from matter (--emission) ---------------------------------------------------------
+
+# The contract (docs/physics.md "Against Gyoto: redshift and Page-Thorne flux"): median and
+# p99 relative difference of g and of the bolometric intensity, pixels where both hit the disk.
+EMISSION_LIMITS = {"p50": 1e-4, "p99": 1e-3}
+EMISSION_QUANTITIES = "Redshift User4 ImpactCoords"
+
+
+def check_emission_scene(sc):
+    """Refuses a scene whose emission Gyoto's PageThorneDisk would not reproduce, naming the key."""
+    where = os.path.relpath(sc["file"], ROOT)
+    if where.startswith(".."):
+        where = sc["file"]
+    fail = lambda key, why: sys.exit(f"gyoto_compare: {where}: {key}: {why}")
+    if sc["material"]["type"] != "page_thorne":
+        fail("materials.type", f"--emission needs the disk's material to be page_thorne (Gyoto's "
+             f"PageThorneDisk), found {sc['material']['type']!r}")
+    if sc["material"]["color"][0] <= 0 or sc["material"]["emission"] <= 0:
+        fail("materials.color", "--emission reads the red channel: color[0] and emission must be > 0")
+    if sc["orbit"] != "prograde":
+        fail("objects.orbit", "Gyoto's PageThorneDisk takes the flux of prograde orbits of the metric's "
+             "spin; --emission compares prograde disks only")
+    if sc["observer"] != "static" or any(v != 0 for v in sc["velocity"]):
+        fail("camera.observer", "--emission hands Gyoto bendray's static-observer tetrad; the camera must "
+             "be static (no camera.observer, camera.velocity zero)")
+    isco = math.hypot(isco_radius(sc["mass"], sc["spin"]), sc["spin"] * sc["mass"])
+    if abs(sc["inner"] - isco) > 1e-9 * isco:
+        fail("objects.inner", f"Gyoto's PageThorneDisk has its zero-torque radius at the ISCO whatever "
+             f"its InnerRadius; --emission needs the disk's inner edge there (Cartesian {isco:.17g}, the "
+             f"default), found {sc['inner']:.17g}")
+
+
+def page_thorne_flux(r, a):
+    """F = f / (4 pi r) at Boyer-Lindquist r, M = Mdot = 1, prograde, zero torque at the ISCO
+    (Page & Thorne 1974, eqs. 11b and 15n): to read Gyoto's User4 with, independently of both."""
+    x, x0 = math.sqrt(r), math.sqrt(isco_radius(1.0, a))
+    t = math.acos(a) / 3
+    xs = [2 * math.cos(t - math.pi / 3), 2 * math.cos(t + math.pi / 3), -2 * math.cos(t)]
+    b = x - x0 - 1.5 * a * math.log(x / x0)
+    for i in range(3):
+        xi, xj, xk = xs[i], xs[(i + 1) % 3], xs[(i + 2) % 3]
+        if abs(xi) > 1e-12:
+            b -= 3 * (xi - a) ** 2 / (xi * (xi - xj) * (xi - xk)) * math.log((x - xi) / (x0 - xi))
+    return 1.5 * b / (x * x * (x ** 3 - 3 * x + 2 * a)) / (4 * math.pi * r)
+
+
+def check_gyoto_user4(q, a):
+    """The largest |User4 / (g^4 F(r) / pi) - 1| over Gyoto's disk pixels, g its Redshift and r its
+    hit radius: 0 to rounding when User4 is what the docstring says it is."""
+    impact = q["ImpactCoords"]
+    worst = 0.0
+    for j, i in zip(*np.nonzero(impact[..., 1] < 1e300)):
+        expected = q["Redshift"][j, i] ** 4 * page_thorne_flux(impact[j, i, 1], a) / math.pi
+        if expected > 0:
+            worst = max(worst, abs(q["User4"][j, i] / expected - 1))
+    return worst
+
+
+def read_gyoto_quantities(fits_path):
+    """Gyoto's quantities by name (the primary HDU's QUANT_k planes, [j, i]) and its ImpactCoords."""
+    from astropy.io import fits
+    with fits.open(fits_path) as h:
+        head, cube = h[0].header, np.asarray(h[0].data, float)
+        if cube.ndim == 2:
+            cube = cube[None]
+        names = [head[f"QUANT_{k + 1}"].strip() for k in range(cube.shape[0])]
+        out = dict(zip(names, cube))
+        out["ImpactCoords"] = np.asarray(next(x.data for x in h if x.data is not None and x.data.ndim == 3
+                                              and x.data.shape[-1] == 16), float)
+    return out
+
+
+def relative(b, g):
+    """|b / g - 1| where g != 0; where g == 0, 0 if b == 0 too, else infinite."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r = np.abs(b / g - 1)
+    return np.where(g != 0, r, np.where(b == 0, 0.0, np.inf))
+
+
+def compare_emission(b, q, sc):
+    """Per pixel, where both hit the disk: g (bendray's redshift channel against Gyoto's Redshift)
+    and the bolometric intensity (bendray's red channel over color[0] x emission against Gyoto's
+    User4), as relative differences; and the hit radius (disk.r against Gyoto's r at the hit)."""
+    impact = q["ImpactCoords"]
+    hit_g = impact[..., 1] < 1e300  # DBL_MAX where the disk was not hit
+    hit_b = b["fate"] == 2  # Fate::Hit
+    both = hit_b & hit_g
+    scale = sc["material"]["color"][0] * sc["material"]["emission"]
+    g_b, g_g = b["redshift"][both], q["Redshift"][both]
+    i_b, i_g = b["R"][both] / scale, q["User4"][both]
+    dg, di = relative(g_b, g_g), relative(i_b, i_g)
+    dr = np.abs(b["disk.r"][both] - impact[..., 1][both])
+    worst = int(np.argmax(di)) if di.size else None
+    jj, ii = np.nonzero(both)
+    out = {"hit_bendray": int(hit_b.sum()), "hit_gyoto": int(hit_g.sum()), "both": int(both.sum()),
+           "hit_only_one": int((hit_b != hit_g).sum()),
+           "g_range": [float(g_g.min()), float(g_g.max())] if g_g.size else None,
+           "redshift": stats(dg), "intensity": stats(di), "disk_r_abs": stats(dr)}
+    if worst is not None:
+        out["worst_intensity_pixel"] = {"i": int(ii[worst]), "j": int(jj[worst]), "r": float(impact[jj[worst], ii[worst], 1]),
+                                        "bendray": float(i_b[worst]), "gyoto": float(i_g[worst])}
+    out["passes"] = bool(both.sum() > 0 and all(out[k][p] <= lim for k in ("redshift", "intensity")
+                                                 for p, lim in EMISSION_LIMITS.items()))
+    return out
+
+
+def emission_main(args, sc, cam, res, result):
+    """--emission: bendray's page_thorne disk against Gyoto's PageThorneDisk, per pixel."""
+    check_emission_scene(sc)
+    configs = [parse_gyoto_config(c) for c in args.gyoto.split(",")]
+    check_xml = os.path.join(args.out, "gyoto_emission_check.xml")
+    with open(check_xml, "w") as f:
+        f.write(gyoto_xml(cam, sc, res, args.threads, *configs[0], astrobj="PageThorneDisk",
+                          quantities=EMISSION_QUANTITIES))
+    samples = [(0, 0), (res - 1, 0), (0, res - 1), (res // 2, res // 2), (res // 3, 2 * res // 3), (res - 1, res // 4)]
+    dir_err, elq_err, energy_err = check_gyoto_camera(check_xml, cam, args.bendray, args.scene, samples)
+    result["camera_check"] = {"gyoto_photon_vs_here": dir_err, "bendray_ELQ_vs_here": elq_err,
+                              "gyoto_photon_energy_for_observer_minus_1": energy_err}
+    print(f"camera: BL (r, theta, phi) = {cam.bl}; Gyoto photons vs here {dir_err:.2e}, bendray E/Lz/Q vs "
+          f"here {elq_err:.2e}, |-k.u_obs - 1| of Gyoto's photons {energy_err:.2e}", flush=True)
+    if dir_err > 1e-9 or elq_err > 1e-7 or energy_err > 1e-9:
+        sys.exit("gyoto_compare: the cameras do not match")
+    if args.check_only:
+        print(json.dumps(result, indent=1))
+        return
+
+    exr = os.path.join(args.out, "bendray_emission.exr")
+    b = run_bendray(args.bendray, args.scene, [], exr, args.threads, res)
+    for name in ("R", "redshift", "disk.r"):
+        if name not in b:
+            sys.exit(f"gyoto_compare: bendray's {exr} has no {name} channel")
+    result["bendray"] = {"seconds": b["seconds"], "steps": b["steps"], "settings": "the scene's"}
+    result["gyoto_spin_offset"] = args.gyoto_spin_offset
+    result["limits"] = EMISSION_LIMITS
+    result["gyoto"] = []
+    for integrator, tolerance in configs:
+        config = integrator + (f"@{tolerance:g}" if tolerance is not None else "")
+        name = "gyoto_emission_" + config.replace("@", "_tol")
+        xml, fits_path = os.path.join(args.out, name + ".xml"), os.path.join(args.out, name + ".fits")
+        with open(xml, "w") as f:
+            f.write(gyoto_xml(cam, sc, res, args.threads, integrator, tolerance, astrobj="PageThorneDisk",
+                              quantities=EMISSION_QUANTITIES, spin_offset=args.gyoto_spin_offset))
+        t = run_gyoto(xml, fits_path, args.threads, os.path.join(args.out, name + ".used.xml"))
+        q = read_gyoto_quantities(fits_path)
+        user4 = check_gyoto_user4(q, sc["spin"] + args.gyoto_spin_offset)
+        if user4 > 1e-12:
+            sys.exit(f"gyoto_compare: Gyoto's User4 is not g^4 F / pi at its own hit radius and Redshift "
+                     f"({user4:.3g} relative): this Gyoto's PageThorneDisk differs from 1.4.4's")
+        c = compare_emission(b, q, sc)
+        result["gyoto"].append({"config": config, "raytrace_seconds": t["raytrace_seconds"],
+                                "user4_vs_page_thorne_formula": user4, **c})
+    with open(os.path.join(args.out, "emission_results.json"), "w") as f:
+        json.dump(result, f, indent=1)
+    print(f"written {os.path.join(args.out, 'emission_results.json')}")
+    print(f"bendray {os.path.relpath(args.scene, ROOT)} at {res}x{res}, the scene's settings: {b['seconds']:.2f} s"
+          + (f"; Gyoto's spin offset by {args.gyoto_spin_offset:g} on purpose" if args.gyoto_spin_offset else ""))
+    print("| Gyoto | pixels on the disk (both, one only) | g range | g rel. diff p50 / p99 / max | "
+          "intensity rel. diff p50 / p99 / max | disk r diff p50 / max, M |")
+    print("|---|---|---|---|---|---|")
+    ok = True
+    for g in result["gyoto"]:
+        f3 = lambda s: f"{s['p50']:.2e} / {s['p99']:.2e} / {s['max']:.2e}" if s["p50"] is not None else "-"
+        rng = f"{g['g_range'][0]:.4f}-{g['g_range'][1]:.4f}" if g["g_range"] else "-"
+        dr = g["disk_r_abs"]
+        print(f"| {g['config']} | {g['both']}, {g['hit_only_one']} | {rng} | {f3(g['redshift'])} | "
+              f"{f3(g['intensity'])} | " + (f"{dr['p50']:.2e} / {dr['max']:.2e} |" if dr["p50"] is not None else "- |"))
+        for key in ("redshift", "intensity"):
+            for p, lim in EMISSION_LIMITS.items():
+                v = g[key][p]
+                if v is None or v > lim:
+                    ok = False
+                    print(f"gyoto_compare: FAIL: Gyoto {g['config']}: {key} relative difference {p} "
+                          f"{'none: no pixel hits the disk in both' if v is None else f'{v:.3g}'} exceeds {lim:g}")
+    if not ok:
+        sys.exit(1)
+    print(f"gyoto_compare: PASS: g and intensity within median {EMISSION_LIMITS['p50']:g}, p99 "
+          f"{EMISSION_LIMITS['p99']:g} for every Gyoto configuration")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--bendray", default=os.path.join(ROOT, "build/release/bendray"))
-    ap.add_argument("--scene", default=os.path.join(ROOT, "scenes/bench/kerr_disk.toml"))
+    ap.add_argument("--scene", default=None, help="default scenes/bench/kerr_disk.toml")
     ap.add_argument("--out", default=os.path.join(ROOT, "out/gyoto_compare"))
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--resolution", type=int, default=0, help="square image side (default: the scene's)")
@@ -463,15 +702,29 @@ def main():
                     help="bendray settings: TOL (integrator.tolerance) or TOL/ACC (and render.accuracy)")
     ap.add_argument("--reference-tolerance", type=float, default=1e-12)
     ap.add_argument("--reference-segment-tolerance", type=float, default=1e-6)
-    ap.add_argument("--gyoto", default="rkf78,rkf78@1e-9,Legacy",
+    ap.add_argument("--gyoto", default=None,
                     help="Gyoto configurations: integrator (rkf78 = Gyoto's default runge_kutta_fehlberg78, "
-                         "dopri5, cashkarp54, Legacy), optionally @TOL for AbsTol = RelTol = TOL")
+                         "dopri5, cashkarp54, Legacy), optionally @TOL for AbsTol = RelTol = TOL (default "
+                         "rkf78,rkf78@1e-9,Legacy; with --emission rkf78,rkf78@1e-9)")
     ap.add_argument("--runs", type=int, default=3,
                     help="rounds of timed renders, every configuration once a round, interleaved (medians)")
     ap.add_argument("--check-only", action="store_true", help="set up and check the cameras, render nothing")
+    ap.add_argument("--emission", action="store_true",
+                    help="compare the redshift and the Page-Thorne intensity per pixel (a page_thorne disk; "
+                         "default scene scenes/bench/kerr_disk_page_thorne.toml); exit status 1 past the limits")
+    ap.add_argument("--gyoto-spin-offset", type=float, default=0.0,
+                    help="give Gyoto's metric this much more spin than bendray's (a wrong Gyoto on purpose, "
+                         "to see the --emission check fail); the camera checks use the true spin")
+    ap.add_argument("--no-install", action="store_true", help="exit with status 1 if Gyoto is missing, "
+                    "instead of installing it")
     args = ap.parse_args()
+    if args.gyoto is None:
+        args.gyoto = "rkf78,rkf78@1e-9" if args.emission else "rkf78,rkf78@1e-9,Legacy"
+    if args.scene is None:
+        args.scene = os.path.join(ROOT, "scenes/bench/kerr_disk_page_thorne.toml" if args.emission
+                                  else "scenes/bench/kerr_disk.toml")
 
-    ensure_dependencies()
+    ensure_dependencies(install=not args.no_install)
     sc = load_scene(args.scene)
     sc["file"] = args.scene
     res = args.resolution or sc["width"]
@@ -491,6 +744,12 @@ def main():
             result["machine"] = next(l.split(":", 1)[1].strip() for l in f if l.startswith("model name"))
     except (OSError, StopIteration):
         pass
+    commit = subprocess.run(["git", "-C", ROOT, "rev-parse", "--short", "HEAD"], capture_output=True, text=True)
+    if commit.returncode == 0:
+        result["commit"] = commit.stdout.strip()
+    if args.emission:
+        emission_main(args, sc, cam, res, result)
+        return
 
     gyoto = []
     for config in args.gyoto.split(","):
@@ -506,7 +765,7 @@ def main():
         b["exr"] = os.path.join(args.out, "bendray_" + b["name"].replace("/", "_acc") + ".exr")
 
     samples = [(0, 0), (res - 1, 0), (0, res - 1), (res // 2, res // 2), (res // 3, 2 * res // 3), (res - 1, res // 4)]
-    dir_err, elq_err = check_gyoto_camera(gyoto[0]["xml"], cam, args.bendray, args.scene, samples)
+    dir_err, elq_err, _ = check_gyoto_camera(gyoto[0]["xml"], cam, args.bendray, args.scene, samples)
     result["camera_check"] = {"gyoto_photon_vs_here": dir_err, "bendray_ELQ_vs_here": elq_err}
     print(f"camera: BL (r, theta, phi) = {cam.bl}; Gyoto photons vs here {dir_err:.2e}, "
           f"bendray E/Lz/Q vs here {elq_err:.2e}", flush=True)
