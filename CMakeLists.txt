@@ -200,6 +200,22 @@ if(BENDRAY_BUILD_TESTS)
             -P ${CMAKE_SOURCE_DIR}/cmake/check_shared_kernels.cmake)
   set_tests_properties(SharedKernels.AOneSidedHeaderFailsTheCheck PROPERTIES PASS_REGULAR_EXPRESSION
     "cpp_only.h is included by no kernel.*kernel_only.h is included by no C\\+\\+ source.*2 missing side")
+  # bendray's redshift and Page-Thorne intensity against Gyoto's PageThorneDisk, per pixel of
+  # scenes/bench/kerr_disk_page_thorne.toml at 24x24 (tools/gyoto_compare.py --emission,
+  # docs/physics.md "Against Gyoto: redshift and Page-Thorne flux"; Gyoto comes from
+  # tools/setup.sh, and its absence fails the test), and the same check refusing a Gyoto
+  # given a spin 0.01 too large (g p99 3.4e-3, intensity median 1.3e-2).
+  set(BENDRAY_GYOTO_EMISSION /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tools/gyoto_compare.py --emission
+      --no-install --resolution 24 --threads 2 --bendray $<TARGET_FILE:bendray>)
+  add_test(NAME Gyoto.RedshiftAndPageThorneIntensityMatchPerPixel
+    COMMAND ${BENDRAY_GYOTO_EMISSION} --out ${CMAKE_CURRENT_BINARY_DIR}/gyoto_emission)
+  add_test(NAME Gyoto.AWrongSpinFailsTheEmissionCheck
+    COMMAND ${BENDRAY_GYOTO_EMISSION} --gyoto rkf78@1e-9 --gyoto-spin-offset 0.01
+            --out ${CMAKE_CURRENT_BINARY_DIR}/gyoto_emission_wrong_spin)
+  set_tests_properties(Gyoto.RedshiftAndPageThorneIntensityMatchPerPixel Gyoto.AWrongSpinFailsTheEmissionCheck
+    PROPERTIES TIMEOUT 120)
+  set_tests_properties(Gyoto.AWrongSpinFailsTheEmissionCheck PROPERTIES PASS_REGULAR_EXPRESSION
+    "FAIL: Gyoto rkf78@1e-09: redshift relative difference p99 [0-9.e+-]+ exceeds 0.001.*FAIL: Gyoto rkf78@1e-09: intensity relative difference p50 [0-9.e+-]+ exceeds 0.0001")
   # Every C++ file follows .clang-format (cmake/check_format.cmake), and the check refuses a
   # file that it would change (tests/format/misformatted.cpp).
   find_program(BENDRAY_CLANG_FORMAT NAMES clang-format clang-format-14 REQUIRED)

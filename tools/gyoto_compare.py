@@ -47,7 +47,8 @@ a floor besides the integrator's; both are timed by their own clocks (Gyoto's "R
 --emission: the light of the disk (docs/physics.md "Against Gyoto: redshift and Page-Thorne
 flux"). The scene's disk is a page_thorne material (default scenes/bench/kerr_disk_page_thorne.toml)
 and Gyoto's astrobj a PageThorneDisk (the same radii, optically thick) asked for the quantities
-Redshift and User4; bendray renders the scene once with its own settings, and per pixel where
+Redshift and User4; bendray renders the scene once with its own settings (or with the
+overrides of --bendray-set), and per pixel where
 both hit the disk, g (bendray's redshift channel against Gyoto's Redshift) and the bolometric
 intensity (bendray's red channel divided by color[0] x emission against Gyoto's User4) are
 compared as relative differences, against median <= 1e-4 and p99 <= 1e-3 (exit status 1 past
@@ -88,7 +89,7 @@ Usage: tools/gyoto_compare.py [--bendray PATH] [--scene FILE] [--out DIR] [--thr
            [--resolution N] [--runs N] [--bendray-configs TOL[/ACC],...]
            [--reference-tolerance T] [--gyoto INTEGRATOR[@TOL],...] [--check-only]
        tools/gyoto_compare.py --emission [--scene FILE] [--resolution N] [--gyoto ...]
-           [--gyoto-spin-offset D] [--check-only]
+           [--bendray-set KEY=VALUE ...] [--gyoto-spin-offset D] [--check-only]
 Gyoto's runs take minutes on two cores; run it on an otherwise idle machine. Missing
 packages (gyoto-bin, python3-gyoto, python3-astropy; Debian) are installed with apt-get when
 run as root, otherwise (or with --no-install, as the ctests run it) the script says what to
@@ -604,12 +605,16 @@ def compare_emission(b, q, sc):
     i_b, i_g = b["R"][both] / scale, q["User4"][both]
     dg, di = relative(g_b, g_g), relative(i_b, i_g)
     dr = np.abs(b["disk.r"][both] - impact[..., 1][both])
+    # How far off the equatorial plane Gyoto's hit lies (r |cos theta| of its photon there): its
+    # bisection in coordinate time stops at GYOTO_T_TOL, whatever the integrator's tolerance.
+    height = np.abs(impact[..., 9][both] * np.cos(impact[..., 10][both]))
     worst = int(np.argmax(di)) if di.size else None
     jj, ii = np.nonzero(both)
     out = {"hit_bendray": int(hit_b.sum()), "hit_gyoto": int(hit_g.sum()), "both": int(both.sum()),
            "hit_only_one": int((hit_b != hit_g).sum()),
            "g_range": [float(g_g.min()), float(g_g.max())] if g_g.size else None,
-           "redshift": stats(dg), "intensity": stats(di), "disk_r_abs": stats(dr)}
+           "redshift": stats(dg), "intensity": stats(di), "disk_r_abs": stats(dr),
+           "gyoto_hit_height": stats(height)}
     if worst is not None:
         out["worst_intensity_pixel"] = {"i": int(ii[worst]), "j": int(jj[worst]), "r": float(impact[jj[worst], ii[worst], 1]),
                                         "bendray": float(i_b[worst]), "gyoto": float(i_g[worst])}
@@ -639,11 +644,11 @@ def emission_main(args, sc, cam, res, result):
         return
 
     exr = os.path.join(args.out, "bendray_emission.exr")
-    b = run_bendray(args.bendray, args.scene, [], exr, args.threads, res)
+    b = run_bendray(args.bendray, args.scene, args.bendray_set, exr, args.threads, res)
     for name in ("R", "redshift", "disk.r"):
         if name not in b:
             sys.exit(f"gyoto_compare: bendray's {exr} has no {name} channel")
-    result["bendray"] = {"seconds": b["seconds"], "steps": b["steps"], "settings": "the scene's"}
+    result["bendray"] = {"seconds": b["seconds"], "steps": b["steps"], "settings": args.bendray_set or "the scene's"}
     result["gyoto_spin_offset"] = args.gyoto_spin_offset
     result["limits"] = EMISSION_LIMITS
     result["gyoto"] = []
@@ -666,18 +671,19 @@ def emission_main(args, sc, cam, res, result):
     with open(os.path.join(args.out, "emission_results.json"), "w") as f:
         json.dump(result, f, indent=1)
     print(f"written {os.path.join(args.out, 'emission_results.json')}")
-    print(f"bendray {os.path.relpath(args.scene, ROOT)} at {res}x{res}, the scene's settings: {b['seconds']:.2f} s"
+    print(f"bendray {os.path.relpath(args.scene, ROOT)} at {res}x{res}, "
+          f"{' '.join(args.bendray_set) if args.bendray_set else 'the scene' + chr(39) + 's settings'}: {b['seconds']:.2f} s"
           + (f"; Gyoto's spin offset by {args.gyoto_spin_offset:g} on purpose" if args.gyoto_spin_offset else ""))
     print("| Gyoto | pixels on the disk (both, one only) | g range | g rel. diff p50 / p99 / max | "
-          "intensity rel. diff p50 / p99 / max | disk r diff p50 / max, M |")
-    print("|---|---|---|---|---|---|")
+          "intensity rel. diff p50 / p99 / max | disk r diff p50 / max, M | Gyoto's hit off the plane p50 / max, M |")
+    print("|---|---|---|---|---|---|---|")
     ok = True
     for g in result["gyoto"]:
         f3 = lambda s: f"{s['p50']:.2e} / {s['p99']:.2e} / {s['max']:.2e}" if s["p50"] is not None else "-"
         rng = f"{g['g_range'][0]:.4f}-{g['g_range'][1]:.4f}" if g["g_range"] else "-"
-        dr = g["disk_r_abs"]
+        f2 = lambda s: f"{s['p50']:.2e} / {s['max']:.2e}" if s["p50"] is not None else "-"
         print(f"| {g['config']} | {g['both']}, {g['hit_only_one']} | {rng} | {f3(g['redshift'])} | "
-              f"{f3(g['intensity'])} | " + (f"{dr['p50']:.2e} / {dr['max']:.2e} |" if dr["p50"] is not None else "- |"))
+              f"{f3(g['intensity'])} | {f2(g['disk_r_abs'])} | {f2(g['gyoto_hit_height'])} |")
         for key in ("redshift", "intensity"):
             for p, lim in EMISSION_LIMITS.items():
                 v = g[key][p]
@@ -715,6 +721,8 @@ def main():
     ap.add_argument("--gyoto-spin-offset", type=float, default=0.0,
                     help="give Gyoto's metric this much more spin than bendray's (a wrong Gyoto on purpose, "
                          "to see the --emission check fail); the camera checks use the true spin")
+    ap.add_argument("--bendray-set", action="append", default=[], metavar="KEY=VALUE",
+                    help="--emission: a scene override for bendray's render (repeatable; default the scene's settings)")
     ap.add_argument("--no-install", action="store_true", help="exit with status 1 if Gyoto is missing, "
                     "instead of installing it")
     args = ap.parse_args()

@@ -13,6 +13,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libglfw3-dev libimgui-dev xvfb xdotool x11-utils x11-apps
   python3-matplotlib python3-numpy python3-openimageio
+  gyoto-bin python3-gyoto python3-astropy   # Gyoto.* tests (tools/gyoto_compare.py --emission)
   slurm-wlm munge
   chromium
 )
