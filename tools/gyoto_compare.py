@@ -592,10 +592,12 @@ def relative(b, g):
     return np.where(g != 0, r, np.where(b == 0, 0.0, np.inf))
 
 
-def compare_emission(b, q, sc):
+def compare_emission(b, q, sc, gyoto_spin):
     """Per pixel, where both hit the disk: g (bendray's redshift channel against Gyoto's Redshift)
     and the bolometric intensity (bendray's red channel over color[0] x emission against Gyoto's
-    User4), as relative differences; and the hit radius (disk.r against Gyoto's r at the hit)."""
+    User4), as relative differences; and the hit radius (disk.r against Gyoto's r at the hit).
+    A diagnostic besides: the intensity against Gyoto's Redshift^4 F(r') / pi with r' the radius
+    where Gyoto's photon, followed from its hit along its own tangent, meets the plane."""
     impact = q["ImpactCoords"]
     hit_g = impact[..., 1] < 1e300  # DBL_MAX where the disk was not hit
     hit_b = b["fate"] == 2  # Fate::Hit
@@ -608,13 +610,20 @@ def compare_emission(b, q, sc):
     # How far off the equatorial plane Gyoto's hit lies (r |cos theta| of its photon there): its
     # bisection in coordinate time stops at GYOTO_T_TOL, whatever the integrator's tolerance.
     height = np.abs(impact[..., 9][both] * np.cos(impact[..., 10][both]))
+    ph = impact[..., 8:][both]  # t, r, theta, phi and their derivatives
+    r_plane = ph[:, 1] - ph[:, 5] * (ph[:, 2] - math.pi / 2) / ph[:, 6]
+    i_plane = np.array([gg ** 4 * page_thorne_flux(r, gyoto_spin) / math.pi if r > isco_radius(1.0, gyoto_spin) else 0.0
+                        for gg, r in zip(g_g, r_plane)])
+    di_plane = relative(i_b, i_plane)
     worst = int(np.argmax(di)) if di.size else None
     jj, ii = np.nonzero(both)
     out = {"hit_bendray": int(hit_b.sum()), "hit_gyoto": int(hit_g.sum()), "both": int(both.sum()),
            "hit_only_one": int((hit_b != hit_g).sum()),
            "g_range": [float(g_g.min()), float(g_g.max())] if g_g.size else None,
            "redshift": stats(dg), "intensity": stats(di), "disk_r_abs": stats(dr),
-           "gyoto_hit_height": stats(height)}
+           "gyoto_hit_height": stats(height), "intensity_gyoto_hit_on_the_plane": stats(di_plane),
+           "intensity_over_1e-3": int((di > 1e-3).sum()),
+           "intensity_over_1e-3_gyoto_hit_on_the_plane": int((di_plane > 1e-3).sum())}
     if worst is not None:
         out["worst_intensity_pixel"] = {"i": int(ii[worst]), "j": int(jj[worst]), "r": float(impact[jj[worst], ii[worst], 1]),
                                         "bendray": float(i_b[worst]), "gyoto": float(i_g[worst])}
@@ -665,7 +674,7 @@ def emission_main(args, sc, cam, res, result):
         if user4 > 1e-12:
             sys.exit(f"gyoto_compare: Gyoto's User4 is not g^4 F / pi at its own hit radius and Redshift "
                      f"({user4:.3g} relative): this Gyoto's PageThorneDisk differs from 1.4.4's")
-        c = compare_emission(b, q, sc)
+        c = compare_emission(b, q, sc, sc["spin"] + args.gyoto_spin_offset)
         result["gyoto"].append({"config": config, "raytrace_seconds": t["raytrace_seconds"],
                                 "user4_vs_page_thorne_formula": user4, **c})
     with open(os.path.join(args.out, "emission_results.json"), "w") as f:
@@ -677,7 +686,7 @@ def emission_main(args, sc, cam, res, result):
     print("| Gyoto | pixels on the disk (both, one only) | g range | g rel. diff p50 / p99 / max | "
           "intensity rel. diff p50 / p99 / max | disk r diff p50 / max, M | Gyoto's hit off the plane p50 / max, M |")
     print("|---|---|---|---|---|---|---|")
-    ok = True
+    ok, notes, failures = True, [], []
     for g in result["gyoto"]:
         f3 = lambda s: f"{s['p50']:.2e} / {s['p99']:.2e} / {s['max']:.2e}" if s["p50"] is not None else "-"
         rng = f"{g['g_range'][0]:.4f}-{g['g_range'][1]:.4f}" if g["g_range"] else "-"
@@ -689,8 +698,14 @@ def emission_main(args, sc, cam, res, result):
                 v = g[key][p]
                 if v is None or v > lim:
                     ok = False
-                    print(f"gyoto_compare: FAIL: Gyoto {g['config']}: {key} relative difference {p} "
+                    failures.append(f"gyoto_compare: FAIL: Gyoto {g['config']}: {key} relative difference {p} "
                           f"{'none: no pixel hits the disk in both' if v is None else f'{v:.3g}'} exceeds {lim:g}")
+        notes.append(f"Gyoto {g['config']}: intensity off by > 1e-3 in {g['intensity_over_1e-3']} pixels; with Gyoto's hit "
+              f"moved to the plane along its photon (a diagnostic) p50 / p99 {g['intensity_gyoto_hit_on_the_plane']['p50']:.2e}"
+              f" / {g['intensity_gyoto_hit_on_the_plane']['p99']:.2e}, > 1e-3 in "
+              f"{g['intensity_over_1e-3_gyoto_hit_on_the_plane']} pixels" if g["both"] else "")
+    for n in notes + failures:
+        print(n)
     if not ok:
         sys.exit(1)
     print(f"gyoto_compare: PASS: g and intensity within median {EMISSION_LIMITS['p50']:g}, p99 "
