@@ -165,7 +165,7 @@ def load_scene(path):
         # bendray's default inner edge: the ISCO at its Cartesian radius sqrt(r^2 + a^2).
         "inner": float(disks[0].get("inner", math.hypot(isco_radius(mass, spin), spin * mass))),
         "outer": float(disks[0].get("outer", 20.0)),
-        "inner_given": "inner" in disk, "orbit": disk.get("orbit", "prograde"),
+        "orbit": disk.get("orbit", "prograde"),
         "observer": cam.get("observer", "static"), "velocity": [float(v) for v in cam.get("velocity", [0, 0, 0])],
         "material": {"type": material.get("type", "diffuse"), "emission": float(material.get("emission", 1.0)),
                      "color": [float(c) for c in material.get("color", [1, 1, 1])]},
