@@ -48,7 +48,7 @@ a floor besides the integrator's; both are timed by their own clocks (Gyoto's "R
 flux"). The scene's disk is a page_thorne material (default scenes/bench/kerr_disk_page_thorne.toml)
 and Gyoto's astrobj a PageThorneDisk (the same radii, optically thick) asked for the quantities
 Redshift and User4; bendray renders the scene once with its own settings (or with the
-overrides of --bendray-set), and per pixel where
+overrides of --bendray-set; on the CPU, or with --backend vulkan), and per pixel where
 both hit the disk, g (bendray's redshift channel against Gyoto's Redshift) and the bolometric
 intensity (bendray's red channel divided by color[0] x emission against Gyoto's User4) are
 compared as relative differences, against median <= 1e-4 and p99 <= 1e-3 (exit status 1 past
@@ -89,7 +89,8 @@ Usage: tools/gyoto_compare.py [--bendray PATH] [--scene FILE] [--out DIR] [--thr
            [--resolution N] [--runs N] [--bendray-configs TOL[/ACC],...]
            [--reference-tolerance T] [--gyoto INTEGRATOR[@TOL],...] [--check-only]
        tools/gyoto_compare.py --emission [--scene FILE] [--resolution N] [--gyoto ...]
-           [--bendray-set KEY=VALUE ...] [--gyoto-spin-offset D] [--check-only]
+           [--bendray-set KEY=VALUE ...] [--backend cpu|vulkan] [--gyoto-spin-offset D]
+           [--check-only]
 Gyoto's runs take minutes on two cores; run it on an otherwise idle machine. Missing
 packages (gyoto-bin, python3-gyoto, python3-astropy; Debian) are installed with apt-get when
 run as root, otherwise (or with --no-install, as the ctests run it) the script says what to
@@ -451,10 +452,10 @@ def read_gyoto(fits_path, cam):
 
 # --- bendray ------------------------------------------------------------------------------
 
-def run_bendray(bendray, scene_file, overrides, exr, threads, resolution):
+def run_bendray(bendray, scene_file, overrides, exr, threads, resolution, backend="cpu"):
     import OpenImageIO as oiio
     cmd = [bendray, "render", scene_file, "-o", exr, "--quiet", "--threads", str(threads),
-           "--width", str(resolution), "--height", str(resolution)]
+           "--width", str(resolution), "--height", str(resolution)] + (["--backend", backend] if backend != "cpu" else [])
     for o in overrides:
         cmd += ["--set", o]
     t0 = time.monotonic()
@@ -653,11 +654,12 @@ def emission_main(args, sc, cam, res, result):
         return
 
     exr = os.path.join(args.out, "bendray_emission.exr")
-    b = run_bendray(args.bendray, args.scene, args.bendray_set, exr, args.threads, res)
+    b = run_bendray(args.bendray, args.scene, args.bendray_set, exr, args.threads, res, args.backend)
     for name in ("R", "redshift", "disk.r"):
         if name not in b:
             sys.exit(f"gyoto_compare: bendray's {exr} has no {name} channel")
-    result["bendray"] = {"seconds": b["seconds"], "steps": b["steps"], "settings": args.bendray_set or "the scene's"}
+    result["bendray"] = {"seconds": b["seconds"], "steps": b["steps"], "settings": args.bendray_set or "the scene's",
+                         "backend": args.backend}
     result["gyoto_spin_offset"] = args.gyoto_spin_offset
     result["limits"] = EMISSION_LIMITS
     result["gyoto"] = []
@@ -680,7 +682,7 @@ def emission_main(args, sc, cam, res, result):
     with open(os.path.join(args.out, "emission_results.json"), "w") as f:
         json.dump(result, f, indent=1)
     print(f"written {os.path.join(args.out, 'emission_results.json')}")
-    print(f"bendray {os.path.relpath(args.scene, ROOT)} at {res}x{res}, "
+    print(f"bendray ({args.backend}) {os.path.relpath(args.scene, ROOT)} at {res}x{res}, "
           f"{' '.join(args.bendray_set) if args.bendray_set else 'the scene' + chr(39) + 's settings'}: {b['seconds']:.2f} s"
           + (f"; Gyoto's spin offset by {args.gyoto_spin_offset:g} on purpose" if args.gyoto_spin_offset else ""))
     print("| Gyoto | pixels on the disk (both, one only) | g range | g rel. diff p50 / p99 / max | "
@@ -738,6 +740,8 @@ def main():
                          "to see the --emission check fail); the camera checks use the true spin")
     ap.add_argument("--bendray-set", action="append", default=[], metavar="KEY=VALUE",
                     help="--emission: a scene override for bendray's render (repeatable; default the scene's settings)")
+    ap.add_argument("--backend", default="cpu", choices=["cpu", "vulkan"],
+                    help="--emission: bendray's renderer (bendray render --backend)")
     ap.add_argument("--no-install", action="store_true", help="exit with status 1 if Gyoto is missing, "
                     "instead of installing it")
     args = ap.parse_args()
