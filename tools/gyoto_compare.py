@@ -435,12 +435,20 @@ def run_gyoto(xml_path, fits_path, threads, written_xml=None):
             "photons": int(m.group(1)) if m else None}
 
 
+def impact_coords_hdu(hdus):
+    """Gyoto's ImpactCoords extension ([j, i, 16]), by its name: a primary HDU of other
+    quantities at a 16-pixel resolution has the same shape."""
+    for x in hdus:
+        if x.header.get("EXTNAME", "").strip() == "Gyoto Impact Coordinates":
+            return np.asarray(x.data, float)
+    sys.exit("gyoto_compare: Gyoto's output has no ImpactCoords extension")
+
+
 def read_gyoto(fits_path, cam):
     """Hit mask and world hit points from Gyoto's ImpactCoords ([j, i, 16]: emitter then photon 8-coordinates)."""
     from astropy.io import fits
     with fits.open(fits_path) as h:
-        data = next(x.data for x in h if x.data is not None and x.data.ndim == 3 and x.data.shape[-1] == 16)
-    data = np.asarray(data, float)
+        data = impact_coords_hdu(h)
     hit = data[..., 1] < 1e300  # the emitter part is DBL_MAX where the disk was not hit
     pts = np.zeros(data.shape[:2] + (3,))
     a = cam.sc["spin"]
@@ -581,8 +589,7 @@ def read_gyoto_quantities(fits_path):
             cube = cube[None]
         names = [head[f"QUANT_{k + 1}"].strip() for k in range(cube.shape[0])]
         out = dict(zip(names, cube))
-        out["ImpactCoords"] = np.asarray(next(x.data for x in h if x.data is not None and x.data.ndim == 3
-                                              and x.data.shape[-1] == 16), float)
+        out["ImpactCoords"] = impact_coords_hdu(h)
     return out
 
 
