@@ -183,8 +183,9 @@ bool radiance(inout Path path, inout Trace tr, out rvec4 x, out rvec4 p) {
   path.color = vec3(0.0);
   if (tr.fate == BR_FATE_ESCAPED) {
     // The sky's light comes from static observers at infinity: p.u_em = p_t.
-    if (ray == 0) tr.redshift = params.model == BR_MODEL_NEWTONIAN ? R(1.0) : redshiftFactor(path.observerRatio, R(1.0), tr.p.x, tr.p.x);
-    path.color = throughput * background(tr.escape);
+    const real g = params.model == BR_MODEL_NEWTONIAN ? R(1.0) : redshiftFactor(path.observerRatio, R(1.0), tr.p.x, tr.p.x);
+    if (ray == 0) tr.redshift = g;
+    path.color = throughput * skyDopplerShift(background(tr.escape), float(g), params.skyDoppler, params.skyTemperature, params.skyRestColor);
     return false;
   }
   if (tr.fate == BR_FATE_CAPTURED) return false;

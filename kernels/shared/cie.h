@@ -155,6 +155,27 @@ BR_INLINE fvec3 blackbodyColor(freal kelvin, freal referenceKelvin) {
   return xyzToLinearSrgb(xyz / referenceY);
 }
 
+// How the sky's light is shifted for the camera (background.doppler, docs/physics.md
+// "Light from matter"): the sky is emitted by static observers at infinity and reaches
+// the camera with redshift g.
+BR_CONST int kSkyDopplerNone = 0;        // the sky's colour as given, whatever g
+BR_CONST int kSkyDopplerBolometric = 1;  // every channel a bolometric intensity: times g^4
+BR_CONST int kSkyDopplerBlackbody = 2;   // light of a blackbody at a temperature T
+
+// The sky's radiance `sky` (its colour at g = 1) seen with redshift g. Bolometric
+// intensity scales with g^4 (I_nu / nu^3 is invariant, Misner, Thorne & Wheeler 1973,
+// section 22.6). A blackbody of temperature T seen through g is a blackbody of g T, so
+// each channel is multiplied by the ratio of the linear sRGB colours of Planck spectra at
+// g T and at T (blackbodyColor, both relative to T's luminance): exact for a sky whose
+// colour is that blackbody's, a per-channel tint of the same luminance change otherwise.
+// `rest` is blackbodyColor(kelvin, kelvin), computed once a frame.
+BR_INLINE fvec3 skyDopplerShift(BR_IN(fvec3) sky, freal g, int mode, freal kelvin,
+                                BR_IN(fvec3) rest) {
+  if (mode == kSkyDopplerBolometric) return sky * ((g * g) * (g * g));
+  if (mode != kSkyDopplerBlackbody) return sky;
+  return sky * blackbodyColor(g * kelvin, kelvin) / rest;
+}
+
 BR_NAMESPACE_END
 
 #endif  // BENDRAY_SHARED_CIE_H

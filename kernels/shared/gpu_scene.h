@@ -148,8 +148,10 @@ struct GpuParams {
   int seedHi;
   int nodeChunkShift;  // log2 of the nodes per chunk buffer (BR_CHUNKS)
   int triangleChunkShift;
-  int loopProbe;  // 2: the trip count of the kernel's loop-cap probe (render/profiling.glsl)
-  int pad0;
+  int loopProbe;         // 2: the trip count of the kernel's loop-cap probe (render/profiling.glsl)
+  int skyDoppler;        // background.doppler as kSkyDoppler* (cie.h)
+  vec3 skyRestColor;     // doppler = blackbody: blackbodyColor(skyTemperature, skyTemperature)
+  float skyTemperature;  // doppler = blackbody: the sky's temperature (kelvin)
 };
 
 // One mass (spacetime.masses, then gravitating spheres), as MassTerm.

@@ -35,6 +35,7 @@ CpuRenderer::CpuRenderer(RenderSetup setup)
       camera_(std::move(setup.camera)) {
   if (!scene_.objects.empty()) geometry_ = std::make_unique<EmbreeScene>(scene_);
   background_ = makeBackground(scene_.background, scene_.file);
+  sky_ = skyLight(scene_.background);
 
   traceOptions_.integrator = scene_.integrator;
   traceOptions_.intersector = geometry_.get();
@@ -119,12 +120,15 @@ dvec3 CpuRenderer::shade(const TraceResult& r, int depth, Counters& c, double ob
                          Seen* seen) const {
   const double pt = r.state.p[0];
   switch (r.fate) {
-    case Fate::Escaped:
+    case Fate::Escaped: {
       // The sky's light is emitted by static observers at infinity: p.u_em = p_t.
-      if (seen)
-        seen->redshift =
-            spacetime_->hasMetric() ? shared::redshiftFactor(observerRatio, 1.0, pt, pt) : 1.0;
-      return background_->radiance(r.escapeDirection, 0.5 * camera_->pixelAngle());
+      const double g =
+          spacetime_->hasMetric() ? shared::redshiftFactor(observerRatio, 1.0, pt, pt) : 1.0;
+      if (seen) seen->redshift = g;
+      return shared::skyDopplerShift(
+          background_->radiance(r.escapeDirection, 0.5 * camera_->pixelAngle()), g, sky_.mode,
+          sky_.kelvin, sky_.rest);
+    }
     case Fate::Captured: return dvec3(0.0);
     case Fate::BudgetExhausted: return kBudgetExhaustedColor;
     case Fate::NumericalFailure: return kNumericalFailureColor;

@@ -10,6 +10,7 @@
 #include "image/film.h"
 #include "render/disk_matter.h"
 #include "render/render_setup.h"
+#include "render/sky_light.h"
 #include "scene/scene.h"
 
 #include <array>
@@ -90,6 +91,7 @@ class CpuRenderer {
   std::unique_ptr<Spacetime> spacetime_;
   std::unique_ptr<EmbreeScene> geometry_;
   std::unique_ptr<Background> background_;
+  SkyLight sky_;  // how the sky's light is shifted (background.doppler)
   std::unique_ptr<Camera> camera_;
   TraceOptions traceOptions_;
   std::vector<DiskMatter> disks_;  // per object (used for disks only)

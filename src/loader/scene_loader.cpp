@@ -223,7 +223,8 @@ class SceneBuilder {
   void readBackground(const TableReader& t) {
     // Every key is accepted whatever the type, so that `--set background.type=...` can
     // switch types; keys the type does not use are ignored.
-    t.allowOnly({"type", "color", "color2", "size", "density", "intensity", "path", "rotation"},
+    t.allowOnly({"type", "color", "color2", "size", "density", "intensity", "path", "rotation",
+                 "doppler", "temperature"},
                 "[background]");
     BackgroundSettings& b = scene_.background;
     b.type = t.choice("type", b.type,
@@ -237,6 +238,12 @@ class SceneBuilder {
     b.starDensity = t.number("density", b.starDensity, Range::positive());
     b.intensity = t.number("intensity", b.intensity, Range::nonNegative());
     b.rotation = t.number("rotation", b.rotation);
+    b.doppler = t.choice("doppler", b.doppler,
+                         {{"none", SkyDoppler::None},
+                          {"bolometric", SkyDoppler::Bolometric},
+                          {"blackbody", SkyDoppler::Blackbody}});
+    b.temperature = t.number("temperature", b.temperature,
+                             Range::closed(kSkyTemperatureMin, kSkyTemperatureMax));
     if (b.type == BackgroundKind::Image) {
       if (!t.has("path"))
         t.fail("path", "missing: background type \"image\" needs a path to an image file");

@@ -72,6 +72,16 @@ struct IntegratorSettings {
 
 enum class BackgroundKind { Color, Checker, Stars, Image };
 
+// How the sky's light is shifted by the redshift g it reaches the camera with
+// (docs/scenes.md "[background]", docs/physics.md "Light from matter"). None: as given.
+// Bolometric: every channel times g^4. Blackbody: the light of a blackbody at
+// `temperature`, seen at g T.
+enum class SkyDoppler { None, Bolometric, Blackbody };
+// background.temperature's range: a blackbody's linear sRGB colour is positive in every
+// channel across it (Emission.SkyBlackbodyRestColourIsPositiveOverItsRange).
+inline constexpr double kSkyTemperatureMin = 2500;
+inline constexpr double kSkyTemperatureMax = 100000;
+
 struct BackgroundSettings {
   BackgroundKind type = BackgroundKind::Checker;
   dvec3 color{0, 0, 0};        // color: the colour; checker: first colour
@@ -81,6 +91,8 @@ struct BackgroundSettings {
   double intensity = 1;        // multiplies every background
   std::filesystem::path path;  // image: resolved path
   double rotation = 0;         // image: rotation about +y, degrees
+  SkyDoppler doppler = SkyDoppler::None;
+  double temperature = 6500;  // doppler = blackbody: the sky's temperature, kelvin
 };
 
 // Emissive: a flat colour. PageThorne: the bolometric Page-Thorne flux of the disk it is

@@ -69,8 +69,10 @@ static_assert(offsetof(GpuParams, seedHi) == 540);
 static_assert(offsetof(GpuParams, nodeChunkShift) == 544);
 static_assert(offsetof(GpuParams, triangleChunkShift) == 548);
 static_assert(offsetof(GpuParams, loopProbe) == 552);
-static_assert(offsetof(GpuParams, pad0) == 556);
-static_assert(sizeof(GpuParams) == 560);
+static_assert(offsetof(GpuParams, skyDoppler) == 556);
+static_assert(offsetof(GpuParams, skyRestColor) == 560);
+static_assert(offsetof(GpuParams, skyTemperature) == 572);
+static_assert(sizeof(GpuParams) == 576);
 
 static_assert(offsetof(GpuMass, centerHi) == 0);
 static_assert(offsetof(GpuMass, massHi) == 12);

@@ -7,6 +7,7 @@
 #include "render/influence.h"
 #include "render/render_setup.h"
 #include "render/scene_bounds.h"
+#include "render/sky_light.h"
 #include "scene/mesh.h"
 #include "spacetime/orbits.h"
 #include "vulkan/bvh_builder.h"
@@ -342,6 +343,10 @@ void GpuSceneBuilder::packBackground() {
   out_.sky.assign(1, vec4(0.0f));
   out_.skyImage.assign(1, vec4(0.0f));
   out_.params.skyIntensity = static_cast<float>(b.intensity);
+  const SkyLight light = skyLight(b);
+  out_.params.skyDoppler = light.mode;
+  out_.params.skyRestColor = vec3(light.rest);
+  out_.params.skyTemperature = static_cast<float>(light.kelvin);
   switch (b.type) {
     case BackgroundKind::Color:
       out_.params.backgroundKind = BR_BACKGROUND_COLOR;

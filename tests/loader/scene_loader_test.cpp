@@ -699,5 +699,20 @@ TEST(SceneLoader, EmittersOfMatterOnTheWrongObjectsAreErrorsWithTheirLine) {
   EXPECT_EQ(e.line(), 5);
 }
 
+TEST(SceneLoader, TheSkysDopplerShiftReadsItsKeysAndRefusesBadOnes) {
+  const Scene s = parseScene(
+      "[background]\ntype = \"stars\"\ndoppler = \"blackbody\"\ntemperature = 4000\n", "d.toml");
+  EXPECT_EQ(s.background.doppler, SkyDoppler::Blackbody);
+  EXPECT_EQ(s.background.temperature, 4000.0);
+  EXPECT_EQ(parseScene("[render]\n", "d.toml").background.doppler, SkyDoppler::None);
+  InputError e =
+      expectInputError([] { parseScene("[background]\ndoppler = \"relativistic\"\n", "d.toml"); });
+  EXPECT_EQ(e.key(), "background.doppler");
+  EXPECT_EQ(e.line(), 2);
+  e = expectInputError([] { parseScene("[background]\ntemperature = 900\n", "d.toml"); });
+  EXPECT_EQ(e.key(), "background.temperature");
+  EXPECT_NE(std::string(e.what()).find("2500"), std::string::npos) << e.what();
+}
+
 }  // namespace
 }  // namespace bendray
