@@ -78,7 +78,12 @@ void startSample(int i, int j, int s, out Path path, out Walk w) {
 // and camera ray, the walk of every ray its path takes (shadow rays, mirrors), its
 // radiance and its record on the film. After tile.passBudget passes of walks the ray is
 // suspended (ray_state.glsl) and a later dispatch of the live rays resumes it; then the
-// loop-cap probe, and the pixel written.
+// loop-cap probe, and the pixel written. The walk's passes are a loop of their own inside
+// the loop over the path's rays: the lanes of a SIMD group run a branch together whenever
+// any one of them takes it, so with the shading inside the pass loop a group paid the
+// shading and the start of the next ray at every pass where one of its rays ended; here
+// the group's walks run to their ends (or to the budget) first and the group shades them
+// together (docs/vulkan.md, "Rays that resume").
 void main() {
   int i, j;
   uint k;
@@ -97,8 +102,17 @@ void main() {
     if (s < tile.sampleEnd) startSample(i, j, s, path, w);
   }
   bool done = s >= tile.sampleEnd;
-  for (int pass = 0; !done && (tile.passBudget <= 0 || pass < tile.passBudget); ++pass) {
-    if (walkPass(w)) continue;
+  int pass = 0;
+  while (!done) {
+    bool walking = true;
+    while (tile.passBudget <= 0 || pass < tile.passBudget) {
+      ++pass;
+      if (!walkPass(w)) {
+        walking = false;
+        break;
+      }
+    }
+    if (walking) break;
     Trace tr = finished(w);
     const bool cameraRay = path.ray == 0;
     rvec4 x, p;
