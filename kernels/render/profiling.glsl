@@ -7,8 +7,13 @@
 int gQueries;
 #ifdef BR_CLOCK
 uint64_t gInvocationStart, gQueryCycles, gStepCycles;
+// The cycles since `start`, modulo 2^32: lavapipe's clock is a 32-bit counter widened
+// with its sign, so that a 64-bit difference across its wrap or its sign change comes out
+// near 2^64 (its kerr_disk profile at 320x180 summed 8 such lanes to 1.5e20 cycles); an
+// invocation's intervals stay far below 2^32 cycles (2 s at 2 GHz) on the devices timed.
+uint64_t cyclesSince(uint64_t start) { return uint64_t(uint(clockARB()) - uint(start)); }
 #define BR_CLOCK_START(c) const uint64_t c = clockARB()
-#define BR_CLOCK_ADD(total, c) total += clockARB() - c
+#define BR_CLOCK_ADD(total, c) total += cyclesSince(c)
 #else
 #define BR_CLOCK_START(c)
 #define BR_CLOCK_ADD(total, c)
@@ -28,7 +33,7 @@ void startCounters() {
 void addCounters(inout GpuPixel px) {
   px.queries += float(gQueries);
 #ifdef BR_CLOCK
-  px.cycles += float(clockARB() - gInvocationStart);
+  px.cycles += float(cyclesSince(gInvocationStart));
   px.queryCycles += float(gQueryCycles);
   px.stepCycles += float(gStepCycles);
 #endif
