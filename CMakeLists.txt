@@ -107,8 +107,9 @@ if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
     -fno-tree-slp-vectorize)
 endif()
 bendray_add_module(analysis DEPENDS loader cpu vulkan LIBS nlohmann_json::nlohmann_json TBB::tbb)
-# `bendray view` (docs/viewer.md): the window, its swapchain and the render loop.
-bendray_add_module(viewer DEPENDS loader vulkan LIBS ${BENDRAY_IMGUI_LIBRARY} ${BENDRAY_STB_LIBRARY} glfw)
+# `bendray view` (docs/viewer.md): the window, its swapchain and the render loop; the
+# comparison with the CPU reference is analysis's (compare) and cpu's.
+bendray_add_module(viewer DEPENDS loader vulkan analysis LIBS ${BENDRAY_IMGUI_LIBRARY} ${BENDRAY_STB_LIBRARY} glfw)
 target_include_directories(bendray_viewer SYSTEM PRIVATE ${BENDRAY_IMGUI_INCLUDE})
 # The graph as declared above, the layering check's input (app, the top, may include all).
 list(APPEND BENDRAY_LAYERS "app:analysis,viewer")

@@ -1,8 +1,9 @@
 // bendray view SCENE [--headless --path FILE] [--width W --height H] [--set KEY=VALUE]...
 //                    [--target-ms MS] [--accumulate N] [--orbit MASS] [--no-hud] [--validation]
-//                    [--device N]
+//                    [--device N] [--compare-height H] [--compare-every N]
 // The interactive viewer (docs/viewer.md); headless, a camera path's frames with the frame
-// times summarised (p50, p99, max).
+// times summarised (p50, p99, max) and, with --compare-every, sampled frames compared with
+// the CPU reference.
 #include "app/camera_path_file.h"
 #include "app/commands.h"
 #include "core/error.h"
@@ -18,6 +19,7 @@ struct ViewArgs {
   std::vector<std::string> sets;
   bool headless = false, validation = false, noHud = false;
   int width = 0, height = 0, accumulate = 16, device = -1, orbit = -1;
+  int compareHeight = 90, compareEvery = 0;
   double targetMs = 1000.0 / 60.0;
 };
 ViewArgs args;
@@ -37,6 +39,12 @@ int run() {
   o.device = args.device;
   o.startOrbit = args.orbit;
   o.hud = !args.noHud;
+  o.compareHeight = args.compareHeight;
+  o.compareEvery = args.compareEvery;
+  if (o.compareEvery > 0 && !args.headless)
+    throw InputError("", 0, "--compare-every",
+                     "--compare-every samples the headless flight: add --headless (in the window, "
+                     "V compares the view)");
   if (!args.path.empty()) {
     if (!args.headless)
       throw InputError("", 0, "--path", "--path is the headless flight: add --headless");
@@ -76,10 +84,20 @@ CommandSpec registerView(CLI::App& app) {
                 "Khronos validation layer; any message it gives makes the exit status 1");
   sub->add_option("--device", args.device, "Vulkan device index (bendray info lists them)")
       ->check(CLI::NonNegativeNumber);
+  sub->add_option(
+         "--compare-height", args.compareHeight,
+         "Rows of the view compared with the CPU reference (V; headless: --compare-every); "
+         "the width keeps the frame's aspect")
+      ->check(CLI::Range(1, 4320));
+  sub->add_option("--compare-every", args.compareEvery,
+                  "Headless: compare every N-th frame (from frame 0) with the CPU reference and "
+                  "print the compare numbers")
+      ->check(CLI::PositiveNumber);
   sub->footer(
       "Keys: W/A/S/D/Q/E fly, left mouse turns, wheel speed, Tab orbit, 1/2/3 colour/fates/steps, "
-      "F fp32/fp64, U adaptive/uniform, M model, I integrator, [ ] accuracy, +/- samples, C copy camera, "
-      "P screenshot, R record a flight, H HUD, Esc quit.\n"
+      "F fp32/fp64, U adaptive/uniform, M model, I integrator, [ ] accuracy, +/- samples, V compare the "
+      "view with the CPU, 4 its difference map, C copy camera, P screenshot, R record a flight, H HUD, "
+      "Esc quit.\n"
       "Exit status: 0 closed, Esc or Ctrl-C; 1 runtime failure or a validation message; 2 bad input "
       "(file, line and key named).");
   return {sub, &run};

@@ -276,7 +276,8 @@ Film CpuRenderer::render(const RenderOptions& options, RenderStats* stats) {
         std::vector<TraceResult> primary;
         for (int ty = range.rows().begin(); ty < range.rows().end(); ++ty)
           for (int tx = range.cols().begin(); tx < range.cols().end(); ++tx) {
-            if (interruptFlag().load(std::memory_order_relaxed)) {
+            if (interruptFlag().load(std::memory_order_relaxed) ||
+                (options.cancel && options.cancel->load(std::memory_order_relaxed))) {
               interrupted = true;
               return;
             }

@@ -14,6 +14,7 @@
 #include "scene/scene.h"
 
 #include <array>
+#include <atomic>
 #include <cstdint>
 #include <memory>
 #include <vector>
@@ -26,6 +27,9 @@ struct RenderOptions {
   // Rows [rowBegin, rowEnd) of the frame only (rowEnd 0: to the last row); the film is
   // that band, each pixel bit for bit the one a whole-frame render gives.
   int rowBegin = 0, rowEnd = 0;
+  // Set by another thread to stop the render as SIGINT does (between tiles; render then
+  // throws RuntimeError "interrupted"): the viewer's background reference.
+  const std::atomic<bool>* cancel = nullptr;
 };
 
 struct RenderStats {

@@ -77,4 +77,29 @@ void toDisplay(const gpu::GpuPixel* pixels, int width, int height, Overlay overl
   }
 }
 
+void differenceDisplay(const CompareResult& r, DisplayFrame& out) {
+  const std::size_t n = static_cast<std::size_t>(r.width) * r.height;
+  out.width = r.width;
+  out.height = r.height;
+  out.bgra.assign(n * 4, 255);
+  out.fates.fill(0);
+  out.stepsPerPixel = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    std::array<std::uint8_t, 3> rgb = kNoErrorColour;
+    const int d = k < r.disagreement.size() ? r.disagreement[k] : 0;
+    const double escape = k < r.escapeErrorMap.size() ? r.escapeErrorMap[k] : std::nan("");
+    const double hit = k < r.hitErrorMap.size() ? r.hitErrorMap[k] : std::nan("");
+    const double e = !std::isnan(escape) ? escape : hit;
+    if (d == 1) rgb = kFateDiffersColour;
+    else if (d == 2) rgb = kIdDiffersColour;
+    else if (e > kDifferenceScalePx) rgb = kAboveScaleColour;
+    else if (!std::isnan(e)) {
+      const std::uint8_t g = toByte(e / kDifferenceScalePx);
+      rgb = {g, g, g};
+    }
+    std::uint8_t* o = &out.bgra[k * 4];
+    o[0] = rgb[2], o[1] = rgb[1], o[2] = rgb[0];
+  }
+}
+
 }  // namespace bendray

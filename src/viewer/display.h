@@ -3,6 +3,7 @@
 // integration steps; 8-bit sRGB, blue-green-red-alpha (docs/viewer.md, "The HUD").
 #pragma once
 
+#include "analysis/compare.h"
 #include "geodesic/fate.h"
 
 #include <shared/gpu_scene.h>
@@ -31,5 +32,17 @@ std::array<std::uint8_t, 3> fateColour(int fate);
 // the steps divided by `samplesTraced`.
 void toDisplay(const gpu::GpuPixel* pixels, int width, int height, Overlay overlay,
                double colourScale, int samplesTraced, DisplayFrame& out);
+
+// The difference map of a comparison with the CPU reference (docs/viewer.md, "Comparing
+// with the CPU"), at the compared size: a fate that differs red, the same fate with
+// another object orange, the escape-direction or hit-point error grey from black (0 px)
+// to white (kDifferenceScalePx), yellow above it, and pixels with neither (captured,
+// budget exhausted in both) dark blue.
+inline constexpr double kDifferenceScalePx = 0.25;
+inline constexpr std::array<std::uint8_t, 3> kFateDiffersColour{230, 30, 30};
+inline constexpr std::array<std::uint8_t, 3> kIdDiffersColour{245, 165, 0};
+inline constexpr std::array<std::uint8_t, 3> kAboveScaleColour{255, 230, 0};
+inline constexpr std::array<std::uint8_t, 3> kNoErrorColour{25, 25, 70};
+void differenceDisplay(const CompareResult& r, DisplayFrame& out);
 
 }  // namespace bendray

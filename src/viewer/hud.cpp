@@ -21,6 +21,8 @@ void checkImgui(VkResult r) {
         fmt::format("bendray view: the HUD's Vulkan call failed ({})", static_cast<int>(r)));
 }
 
+constexpr int kMinCompareHeight = 16, kMaxCompareHeight = 2160;
+
 const char* const kFateNames[5] = {"escaped", "captured", "hit", "budget exhausted",
                                    "numerical failure"};
 
@@ -163,7 +165,7 @@ void HudRenderer::record(VkCommandBuffer cb, std::uint32_t index) {
   vkCmdEndRenderPass(cb);
 }
 
-void buildHud(const HudStatus& s, std::vector<int>& actions) {
+void buildHud(const HudStatus& s, std::vector<int>& actions, int& compareHeight) {
   ImGui::SetNextWindowPos(ImVec2(8, 8), ImGuiCond_FirstUseEver);
   ImGui::SetNextWindowBgAlpha(0.6f);
   ImGui::Begin("bendray view", nullptr, ImGuiWindowFlags_AlwaysAutoResize);
@@ -218,6 +220,37 @@ void buildHud(const HudStatus& s, std::vector<int>& actions) {
   ImGui::SameLine();
   button(s.recording ? "stop and save flight (R)" : "record flight (R)", GLFW_KEY_R);
   ImGui::TextUnformatted(s.camera.c_str());
+  ImGui::Separator();
+  ImGui::Text("CPU reference at %dx%d", s.compareWidth, s.compareHeight);
+  ImGui::SameLine();
+  if (ImGui::Button("size / 2")) compareHeight = std::max(compareHeight / 2, kMinCompareHeight);
+  ImGui::SameLine();
+  if (ImGui::Button("size x 2")) compareHeight = std::min(compareHeight * 2, kMaxCompareHeight);
+  button("compare this view with the CPU (V)", GLFW_KEY_V);
+  if (s.differenceAvailable) {
+    ImGui::SameLine();
+    button(s.differenceShown ? "difference map (4): shown" : "difference map (4)", GLFW_KEY_4);
+  }
+  if (!s.compareState.empty()) ImGui::TextUnformatted(s.compareState.c_str());
+  for (const std::string& line : s.compareLines) ImGui::TextUnformatted(line.c_str());
+  if (s.differenceShown) {
+    const auto swatch = [](const char* label, std::array<std::uint8_t, 3> c) {
+      ImGui::ColorButton(label, ImVec4(c[0] / 255.f, c[1] / 255.f, c[2] / 255.f, 1.f),
+                         ImGuiColorEditFlags_NoTooltip, ImVec2(10, 10));
+      ImGui::SameLine();
+      ImGui::TextUnformatted(label);
+    };
+    swatch("fate differs", kFateDiffersColour);
+    ImGui::SameLine();
+    swatch("object differs", kIdDiffersColour);
+    ImGui::SameLine();
+    swatch("neither escaped nor hit", kNoErrorColour);
+    swatch("error 0 px", {0, 0, 0});
+    ImGui::SameLine();
+    swatch(fmt::format("{:g} px", kDifferenceScalePx).c_str(), {255, 255, 255});
+    ImGui::SameLine();
+    swatch("above", kAboveScaleColour);
+  }
   if (!s.error.empty()) {
     ImGui::Separator();
     ImGui::PushTextWrapPos(480);

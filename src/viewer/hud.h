@@ -28,6 +28,12 @@ struct HudStatus {
   double accuracy = 0;
   int orbit = -1, masses = 0;
   bool recording = false;
+  // Comparing with the CPU reference: the size a comparison would take, what is running
+  // (or why the last failed), the last comparison's numbers, its difference map.
+  int compareWidth = 0, compareHeight = 0;
+  std::string compareState;
+  std::vector<std::string> compareLines;
+  bool differenceShown = false, differenceAvailable = false;
 };
 
 // ImGui for a window: its context and GLFW backend (which chains the window's own input
@@ -69,7 +75,8 @@ class HudRenderer {
 };
 
 // Builds this frame's HUD (between the viewer's input and the present); the keys of the
-// actions its controls asked for are appended to `actions` (GLFW key codes).
-void buildHud(const HudStatus& status, std::vector<int>& actions);
+// actions its controls asked for are appended to `actions` (GLFW key codes), and its size
+// control sets `compareHeight` (the rows of the next comparison with the CPU).
+void buildHud(const HudStatus& status, std::vector<int>& actions, int& compareHeight);
 
 }  // namespace bendray

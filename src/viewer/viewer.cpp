@@ -6,6 +6,7 @@
 #include "image/image_io.h"
 #include "loader/scene_loader.h"
 #include "scene/camera_path.h"
+#include "viewer/cpu_reference.h"
 #include "viewer/display.h"
 #include "viewer/flight.h"
 #include "viewer/frame_stats.h"
@@ -79,6 +80,11 @@ int runHeadless(const ViewerOptions& o) {
   std::vector<int> widths;
   // With a target frame time every frame is a moving one: the governor sets its size.
   ResolutionGovernor governor(o.targetMs);
+  // --compare-every: sampled frames against the CPU reference, outside the frame times.
+  const int compareH = o.compareHeight, compareW = compareWidth(compareH, w, h);
+  int compared = 0, escapeFrames = 0, hitFrames = 0;
+  std::int64_t worstFates = 0;
+  double worstFateFraction = 0, worstEscape = 0, worstHit = 0;
   const int frames = path.frameCount();
   for (int f = 0; f < frames; ++f) {
     if (interruptFlag()) break;
@@ -92,8 +98,40 @@ int runHeadless(const ViewerOptions& o) {
     frameMs.push_back(msSince(start));
     widths.push_back(rw);
     governor.next(frameMs.back(), true);
+    if (o.compareEvery > 0 && f % o.compareEvery == 0) {
+      const Scene view = viewScene(scene, path.at(path.frameTime(f)), compareW, compareH);
+      CompareResult r;
+      try {
+        const Film vulkan = renderVulkanView(renderer, view);
+        r = compareWithReference(renderCpuReference(view), vulkan);
+      } catch (const RuntimeError&) {
+        if (interruptFlag()) break;  // SIGINT during the CPU reference
+        throw;
+      }
+      std::printf("compare: frame %d (%.3f s) at %s\n", f, path.frameTime(f),
+                  compareLine(r).c_str());
+      std::fflush(stdout);
+      ++compared;
+      worstFates = std::max(worstFates, r.fateMismatches);
+      worstFateFraction = std::max(worstFateFraction, r.fateDisagreement);
+      if (r.escapeErrorPixels.count > 0)
+        ++escapeFrames, worstEscape = std::max(worstEscape, r.escapeErrorPixels.p99);
+      if (r.hitMeasured && r.hitErrorPixels.count > 0)
+        ++hitFrames, worstHit = std::max(worstHit, r.hitErrorPixels.p99);
+    }
   }
   if (frameMs.empty()) throw RuntimeError("bendray view: interrupted before the first frame");
+  if (compared > 0) {
+    // The worst of the sampled frames, before the frame-time line (the last line).
+    std::printf(
+        "compare: %d frames at %dx%d against the CPU reference: fates differ in at most %lld "
+        "pixels (%.4f%%), escape p99 at most %s, hit p99 at most %s\n",
+        compared, compareW, compareH, static_cast<long long>(worstFates), 100.0 * worstFateFraction,
+        escapeFrames > 0 ? fmt::format("{:.4g} px ({} frames)", worstEscape, escapeFrames).c_str()
+                         : "- (no pixel escaped in both)",
+        hitFrames > 0 ? fmt::format("{:.4g} px ({} frames)", worstHit, hitFrames).c_str()
+                      : "- (no pixel hit the same object in both)");
+  }
   std::string line = frameSummaryLine(summarizeFrames(frameMs), w, h, percentile(gpuMs, 50));
   if (o.targetMs > 0) {
     // The resolution held: the median frame's, and the smallest, as a fraction of W x H.
@@ -116,6 +154,7 @@ class Viewer {
  public:
   explicit Viewer(const ViewerOptions& o) : o_(o), governor_(o.targetMs) {}
   ~Viewer() {
+    reference_.cancel();
     presenter_.reset();
     renderer_.reset();
     hudInput_.reset();
@@ -137,6 +176,12 @@ class Viewer {
   void copyCamera();
   void record();
   void setTitle();
+  // Comparing with the CPU reference: V starts it (the view now at the compare size), the
+  // Vulkan side is traced in bands between frames, then the CPU side on a worker thread.
+  void startCompare();
+  void compareBand();
+  void pollCompare();
+  void cancelCompare(const char* why);
   void frame();
   // Builds the HUD (when shown) and presents the display frame; then runs the actions its
   // controls asked for.
@@ -174,11 +219,25 @@ class Viewer {
   std::vector<CameraKeyframe> recorded_;
   int flights_ = 0;
   static constexpr double kRecordSeconds = 0.25;
+  // The comparison with the CPU reference.
+  int compareHeight_ = o_.compareHeight;
+  bool comparing_ = false;  // its Vulkan pass is being traced
+  Scene compareView_;       // the view compared (the scene, camera and size)
+  int compareRow_ = 0;
+  double compareMsPerPixel_ = 0;
+  BackgroundReference reference_;
+  std::optional<BackgroundReference::Outcome> compared_;  // the last finished comparison
+  std::string compareError_;
+  DisplayFrame difference_;
+  bool showDifference_ = false;  // the difference map on screen instead of the frame
 };
 
 void Viewer::rebuild(const Scene& scene) {
   // The new renderer first: if it fails the old one goes on showing the last good scene.
   auto next = std::make_unique<VulkanRenderer>(scene, rendererOptions(o_, true));
+  cancelCompare("the scene changed");
+  compared_.reset();  // of a scene no longer shown
+  showDifference_ = false;
   presenter_.reset();
   renderer_ = std::move(next);
   presenter_ = std::make_unique<Presenter>(renderer_->context(), window_, o_.hud);
@@ -248,6 +307,10 @@ void Viewer::toggle(const std::string& key, const std::vector<std::string>& valu
 std::string fileStem(const std::filesystem::path& p) { return p.stem().string(); }
 
 void Viewer::screenshot() {
+  if (comparing_) {
+    std::fprintf(stderr, "bendray view: the view is being compared; P again once it is done\n");
+    return;
+  }
   const std::string base = fmt::format("{}-view-{:03d}", fileStem(o_.scene), shots_++);
   Film film = renderer_->viewFilm(traced_ > 0 ? static_cast<double>(target_) / traced_ : 1.0);
   writeFilm(film, base + ".exr");
@@ -300,9 +363,10 @@ void Viewer::onKey(int key) {
       overlay_ = key == GLFW_KEY_1   ? Overlay::Colour
                  : key == GLFW_KEY_2 ? Overlay::Fates
                                      : Overlay::Steps;
+      showDifference_ = false;
       // The frame on screen again in the new overlay, unless a pass is half traced (its
-      // end converts it).
-      if (traced_ > 0 && bandRow_ == 0)
+      // end converts it) or the pixels hold the compared view.
+      if (traced_ > 0 && bandRow_ == 0 && !comparing_)
         toDisplay(renderer_->viewPixels(), renderW_, renderH_, overlay_,
                   static_cast<double>(target_) / traced_, traced_, display_);
       break;
@@ -313,6 +377,11 @@ void Viewer::onKey(int key) {
       restart_ = true;
       break;
     }
+    case GLFW_KEY_4:
+      if (compared_) showDifference_ = true;
+      else std::fprintf(stderr, "bendray view: no comparison yet (V compares the view)\n");
+      break;
+    case GLFW_KEY_V: startCompare(); break;
     case GLFW_KEY_C: copyCamera(); break;
     case GLFW_KEY_P: screenshot(); break;
     case GLFW_KEY_R: record(); break;
@@ -355,9 +424,19 @@ void Viewer::setTitle() {
         renderW_, renderH_, lastFrameMs_, lastGpuMs_, display_.stepsPerPixel, traced_, target_,
         toString(renderer_->model()), toString(scene_.integrator.method),
         scene_.vulkan.mode == VulkanMode::Uniform ? "uniform" : "adaptive",
-        scene_.vulkan.precision == VulkanPrecision::Fp64 ? "fp64" : "fp32", toString(overlay_),
+        scene_.vulkan.precision == VulkanPrecision::Fp64 ? "fp64" : "fp32",
+        showDifference_ ? "difference" : toString(overlay_),
         flight_->orbiting() >= 0 ? " orbit" : "", recording_ ? " REC" : "");
     t += " -" + f;
+    if (comparing_ || reference_.running()) {
+      t += fmt::format(" - comparing with the CPU at {}x{}", compareView_.render.width,
+                       compareView_.render.height);
+    } else if (compared_) {
+      const CompareResult& r = compared_->result;
+      t += fmt::format(" - CPU {}x{}: fates {} differ, escape p99 {:.3g} px, hit p99 {:.3g} px",
+                       r.width, r.height, r.fateMismatches, r.escapeErrorPixels.p99,
+                       r.hitErrorPixels.p99);
+    }
   }
   glfwSetWindowTitle(window_, t.c_str());
 }
@@ -382,6 +461,7 @@ void Viewer::frame() {
   if (flight_->update(in)) {
     lastMove_ = start;
     restart_ = true;
+    showDifference_ = false;  // the map is of the view compared, not of this one
   }
   const bool moving = msSince(lastMove_) < 150;
   if (moving != moving_) restart_ = true;  // stopped: full resolution, samples accumulate
@@ -391,6 +471,15 @@ void Viewer::frame() {
     const CameraSettings c = flight_->camera();
     recorded_.push_back({std::chrono::duration<double>(start - recordStart_).count(), c.position,
                          c.lookAt, c.up, c.fov});
+  }
+  pollCompare();
+  if (comparing_) {
+    // The compared view's Vulkan pass takes the pixels for now: the screen keeps the last
+    // frame (or the difference map) and the view is traced again once the pass is done.
+    compareBand();
+    show();
+    lastFrameMs_ = msSince(start);
+    return;
   }
   int fw = 0, fh = 0;
   glfwGetFramebufferSize(window_, &fw, &fh);
@@ -480,15 +569,48 @@ void Viewer::show() {
     st.orbit = flight_->orbiting();
     st.masses = static_cast<int>(scene_.spacetime.masses.size());
     st.recording = recording_;
+    st.compareHeight = compareHeight_;
+    st.compareWidth = compareWidth(compareHeight_, st.windowWidth, st.windowHeight);
+    if (comparing_) {
+      st.compareState =
+          fmt::format("tracing the view on Vulkan at {}x{}: {:.0f} %", compareView_.render.width,
+                      compareView_.render.height, 100.0 * compareRow_ / compareView_.render.height);
+    } else if (reference_.running()) {
+      st.compareState =
+          fmt::format("the CPU reference at {}x{}: {:.1f} s", compareView_.render.width,
+                      compareView_.render.height, reference_.seconds());
+    } else if (!compareError_.empty()) {
+      st.compareState = compareError_;
+    }
+    if (compared_) {
+      const CompareResult& r = compared_->result;
+      const CameraSettings& at = compared_->camera;
+      st.compareLines.push_back(fmt::format("{}x{} at {} in {:.1f} s", r.width, r.height,
+                                            vec(at.position), compared_->seconds));
+      st.compareLines.push_back(fmt::format("fates: {} of {} differ ({:.3f} %)", r.fateMismatches,
+                                            r.pixels, 100.0 * r.fateDisagreement));
+      const auto dist = [](const char* what, const Distribution& d) {
+        return d.count > 0 ? fmt::format("{}: p99 {:.3g} px, max {:.3g} px ({} px)", what, d.p99,
+                                         d.max, d.count)
+                           : fmt::format("{}: no pixel in both", what);
+      };
+      st.compareLines.push_back(dist("escape", r.escapeErrorPixels));
+      st.compareLines.push_back(r.hitMeasured ? dist("hit", r.hitErrorPixels)
+                                              : "hit: not measured (" + r.hitNote + ")");
+      st.compareLines.push_back(fmt::format("colour: PSNR {:.1f} dB, SSIM {:.4f}", r.psnr, r.ssim));
+    }
+    st.differenceShown = showDifference_;
+    st.differenceAvailable = compared_.has_value();
     const CameraSettings c = flight_->camera();
     st.camera = fmt::format("camera {} speed {:.3g}/s", vec(c.position), flight_->speed());
     ImGui_ImplVulkan_NewFrame();
     ImGui_ImplGlfw_NewFrame();
     ImGui::NewFrame();
-    buildHud(st, actions_);
+    buildHud(st, actions_, compareHeight_);
     ImGui::Render();
   }
-  presenter_->present(display_.bgra.data(), display_.width, display_.height, hud);
+  const DisplayFrame& d = showDifference_ && compared_ ? difference_ : display_;
+  presenter_->present(d.bgra.data(), d.width, d.height, hud);
   const std::vector<int> actions = std::move(actions_);
   actions_.clear();
   for (int key : actions) onKey(key);
@@ -519,7 +641,8 @@ int Viewer::run() {
       stderr,
       "bendray view: %s on %s (W/A/S/D/Q/E fly, left mouse turns, wheel speed, Tab orbit, 1/2/3 "
       "colour/fates/steps, F fp32/fp64, U adaptive/uniform, M model, I integrator, [ ] accuracy, "
-      "+/- samples, C copy camera, P screenshot, R record, H HUD, Esc quit)\n",
+      "+/- samples, V compare with the CPU, 4 difference map, C copy camera, P screenshot, R "
+      "record, H HUD, Esc quit)\n",
       o_.scene.string().c_str(), renderer_->context().info().name.c_str());
   std::fflush(stderr);
   while (!glfwWindowShouldClose(window_) && !interruptFlag()) {
@@ -542,8 +665,95 @@ int Viewer::run() {
       rebuild(last);
     }
   }
+  cancelCompare(interruptFlag() ? "interrupted" : "the window closed");
   const int status = validationStatus(*renderer_, o_);
   return status;
+}
+
+void Viewer::startCompare() {
+  reference_.cancel();
+  int fw = 0, fh = 0;
+  glfwGetFramebufferSize(window_, &fw, &fh);
+  const int h = compareHeight_, w = compareWidth(h, fw, fh);
+  compareView_ = viewScene(scene_, flight_->camera(), w, h);
+  comparing_ = true;
+  compareRow_ = 0;
+  // The pixels are the compared view's until its pass is read back: none of the live view
+  // is traced (the overlay keys and the title say so), and it is traced again after.
+  traced_ = 0;
+  bandRow_ = 0;
+  restart_ = true;
+  compareError_.clear();
+  compared_.reset();
+  showDifference_ = false;
+  std::fprintf(stderr, "bendray view: comparing the view with the CPU reference at %dx%d\n", w, h);
+  std::fflush(stderr);
+  setTitle();
+}
+
+void Viewer::compareBand() {
+  const int w = compareView_.render.width, h = compareView_.render.height;
+  const int samples = compareView_.render.samples;
+  if (compareRow_ == 0) {
+    try {
+      renderer_->setView(compareView_.camera, w, h, samples);
+    } catch (const RuntimeError& e) {
+      comparing_ = false;
+      restart_ = true;
+      compareError_ = e.what();
+      std::fprintf(stderr, "bendray view: cannot compare: %s\n", e.what());
+      return;
+    }
+  }
+  // Bands of rows that fit the target frame time, as a still pass (every sample at once).
+  const double budget = o_.targetMs > 0 ? 0.8 * o_.targetMs : 1e9;
+  const int rows = compareMsPerPixel_ > 0
+                       ? std::clamp(static_cast<int>(budget / (compareMsPerPixel_ * w)), 1, h)
+                       : 4;
+  const auto start = Clock::now();
+  renderer_->dispatchView(0, samples, compareRow_, rows);
+  const int done = std::min(rows, h - compareRow_);
+  compareMsPerPixel_ = msSince(start) / std::max(done * w, 1);
+  compareRow_ += done;
+  if (compareRow_ < h) return;
+  comparing_ = false;
+  restart_ = true;  // the live view from sample 0 again
+  reference_.start(compareView_, renderer_->viewFilm());
+  std::fprintf(stderr,
+               "bendray view: the view is traced on Vulkan; the CPU reference renders in "
+               "the background\n");
+  std::fflush(stderr);
+  setTitle();
+}
+
+void Viewer::pollCompare() {
+  std::optional<BackgroundReference::Outcome> out = reference_.take();
+  if (!out) return;
+  if (!out->ok) {
+    compareError_ = "the CPU reference failed: " + out->error;
+    std::fprintf(stderr, "bendray view: %s\n", compareError_.c_str());
+    std::fflush(stderr);
+    setTitle();
+    return;
+  }
+  compared_ = std::move(out);
+  differenceDisplay(compared_->result, difference_);
+  showDifference_ = true;
+  std::printf("compare: camera %s at %s (CPU %.2f s)\n", vec(compared_->camera.position).c_str(),
+              compareLine(compared_->result).c_str(), compared_->seconds);
+  std::fflush(stdout);
+  setTitle();
+}
+
+void Viewer::cancelCompare(const char* why) {
+  const bool pending = comparing_;
+  comparing_ = false;
+  if (reference_.cancel() || pending) {
+    std::fprintf(stderr, "bendray view: the comparison with the CPU reference is cancelled (%s)\n",
+                 why);
+    std::fflush(stderr);
+  }
+  if (pending) restart_ = true;
 }
 
 }  // namespace

@@ -1,8 +1,9 @@
 // `bendray view` (docs/viewer.md): the scene rendered continuously by the adaptive Vulkan
 // renderer into a window (presenter.h), flown through with the mouse and keys (flight.h),
 // at a resolution that holds the target frame time while moving (resolution.h), reloaded
-// when its file is saved; or, headless, the same loop over a camera path's frames with
-// the frame times summarised at the end (frame_stats.h).
+// when its file is saved, compared on request with the CPU reference (cpu_reference.h);
+// or, headless, the same loop over a camera path's frames with the frame times
+// summarised at the end (frame_stats.h).
 #pragma once
 
 #include "scene/camera_path.h"
@@ -26,6 +27,11 @@ struct ViewerOptions {
   int device = -1;
   int startOrbit = -1;  // orbit around this mass from the start (-1: free flight)
   bool hud = true;      // the Dear ImGui HUD (H hides and shows it)
+  // Comparing the view with the CPU reference (V; docs/viewer.md, "Comparing with the
+  // CPU"): the compared view's height (its width keeps the frame's aspect); headless,
+  // every compareEvery-th frame of the flight from frame 0 (0: none).
+  int compareHeight = 90;
+  int compareEvery = 0;
 };
 
 // Runs the viewer; the exit status (0 closed or interrupted, 1 a runtime failure or a

@@ -103,6 +103,71 @@ TEST_F(ViewerHeadless, APathRenderedByCpuAndVulkanAgreesFrameByFrame) {
   }
 }
 
+// --compare-every 6: frames 0, 6 and 12 compared with the CPU reference at 48x27 (the
+// frame's aspect at 27 rows), within compare's tolerances; frame 6's numbers are the ones
+// `bendray compare` gives for that frame of `render --path` by both backends, so the view
+// compared is the frame's (a wrong camera gives pixels of error: CpuReference.*).
+TEST_F(ViewerHeadless, CompareEveryPrintsTheCpuComparisonOfSampledFrames) {
+  RunResult r = runBendray("view " + demo() + " --headless --path " + path_.string() +
+                           " --width 64 --height 36 --compare-every 6 --compare-height 27");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const std::regex line(
+      R"(compare: frame (\d+) \(([0-9.]+) s\) at 48x27: fates (\d+) of 1296 differ \([0-9.]+%\), )"
+      R"(escape p99 ([0-9.e+-]+) px \((\d+) px\), hit p99 ([0-9.e+-]+) px \((\d+) px\))");
+  std::vector<int> frames;
+  double frame6Escape = -1, frame6Hit = -1;
+  int frame6Fates = -1;
+  for (auto it = std::sregex_iterator(r.output.begin(), r.output.end(), line);
+       it != std::sregex_iterator(); ++it) {
+    const std::smatch& m = *it;
+    frames.push_back(std::stoi(m[1]));
+    SCOPED_TRACE(m.str());
+    EXPECT_LE(std::stoi(m[3]), 6);  // 0.5 % of the pixels
+    EXPECT_LT(std::stod(m[4]), 0.25);
+    EXPECT_GT(std::stoi(m[5]), 300);
+    EXPECT_LT(std::stod(m[6]), 0.25);
+    EXPECT_GT(std::stoi(m[7]), 100);
+    if (frames.back() == 6) {
+      EXPECT_EQ(m[2], "1.000");
+      frame6Fates = std::stoi(m[3]);
+      frame6Escape = std::stod(m[4]);
+      frame6Hit = std::stod(m[6]);
+    }
+  }
+  EXPECT_EQ(frames, (std::vector<int>{0, 6, 12})) << r.output;
+  EXPECT_NE(r.output.find("compare: 3 frames at 48x27 against the CPU reference: fates differ in "
+                          "at most "),
+            std::string::npos)
+      << r.output;
+  // The frame-time line stays the last.
+  const std::size_t view = r.output.rfind("view: 13 frames at 64x36: p50 ");
+  ASSERT_NE(view, std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find('\n', view), r.output.size() - 1) << r.output;
+
+  const std::string frame6 =
+      " --width 48 --height 27 --quiet --frames 6:6 --path " + path_.string();
+  r = runBendray("render " + demo() + frame6 + " --backend cpu -o " +
+                 (dir_ / "c%02d.exr").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  r = runBendray("render " + demo() + frame6 + " --backend vulkan -o " +
+                 (dir_ / "v%02d.exr").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  r = runBendray("compare --json " + (dir_ / "c06.exr").string() + " " +
+                 (dir_ / "v06.exr").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  const nlohmann::json j = nlohmann::json::parse(r.output.substr(r.output.find('{')));
+  EXPECT_EQ(j["fates"]["mismatches"].get<int>(), frame6Fates);
+  const double escape = j["escape_error_pixels"]["p99"].get<double>();
+  const double hit = j["hit_error_pixels"]["p99"].get<double>();
+  EXPECT_NEAR(frame6Escape, escape, 0.02 * escape + 1e-4);
+  EXPECT_NEAR(frame6Hit, hit, 0.02 * hit + 1e-4);
+
+  // In the window V compares the view: --compare-every is headless only.
+  r = runBendray("view " + demo() + " --compare-every 6");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("--compare-every"), std::string::npos) << r.output;
+}
+
 // The benchmark flights (docs/viewer.md, "On the GPU machine"): ten seconds at 30 fps
 // through each scene, flown headless at a few pixels (every frame's camera one the
 // renderer accepts: none inside a horizon).

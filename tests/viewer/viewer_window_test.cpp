@@ -249,6 +249,87 @@ TEST_F(ViewerWindow, ABrokenEditKeepsTheLastImageAndShowsTheError) {
   EXPECT_EQ(viewer_->wait(30s), 0) << viewer_->log();
 }
 
+// V compares the view on screen with the CPU reference at --compare-height rows: after a
+// flight forward, the numbers printed are those of the moved camera and within compare's
+// tolerances (a wrong view gives pixels of error: CpuReference.*), the difference map
+// replaces the frame until key 1, and the view on screen afterwards is the one before.
+TEST_F(ViewerWindow, ComparesTheViewWithTheCpuReference) {
+  const std::string id = start("--no-hud --compare-height 27");
+  ASSERT_FALSE(id.empty());
+  ASSERT_TRUE(settle(id));
+  x("keydown --window " + id + " w");
+  std::this_thread::sleep_for(700ms);
+  x("keyup --window " + id + " w");
+  ASSERT_TRUE(settle(id));
+  const Screenshot moved = screenshot(xvfb_->display(), id);
+  x("key --window " + id + " v");
+  const std::regex line(
+      R"(compare: camera \[([-0-9.e+]+), ([-0-9.e+]+), ([-0-9.e+]+)\] at 48x27: fates (\d+) of )"
+      R"(1296 differ \([0-9.]+%\), escape p99 ([0-9.e+-]+) px \((\d+) px\), hit p99 )"
+      R"(([0-9.e+-]+) px \((\d+) px\))");
+  std::smatch m;
+  std::string log;
+  for (int i = 0; i < 1200; ++i) {
+    log = viewer_->log();
+    if (std::regex_search(log, m, line)) break;
+    std::this_thread::sleep_for(50ms);
+  }
+  ASSERT_FALSE(m.empty()) << "no comparison was printed:\n" << log;
+  // The camera flew from z = -30 toward the hole.
+  EXPECT_GT(std::stod(m[3]), -29.0) << m.str();
+  EXPECT_LE(std::stoi(m[4]), 6) << m.str();
+  EXPECT_LT(std::stod(m[5]), 0.25) << m.str();
+  EXPECT_GT(std::stoi(m[6]), 200) << m.str();
+  EXPECT_LT(std::stod(m[7]), 0.25) << m.str();
+  EXPECT_GT(std::stoi(m[8]), 50) << m.str();
+  ASSERT_TRUE(settle(id, " difference"));
+  EXPECT_NE(title(id).find("CPU 48x27: fates "), std::string::npos) << title(id);
+  const Screenshot map = screenshot(xvfb_->display(), id);
+  EXPECT_GT(map.meanAbsDifference(moved), 10.0) << "the difference map is on screen";
+  x("key --window " + id + " 1");
+  ASSERT_TRUE(settle(id, " colour"));
+  EXPECT_LT(screenshot(xvfb_->display(), id).meanAbsDifference(moved), 0.5)
+      << "the view is traced again as it was";
+  x("key --window " + id + " Escape");
+  EXPECT_EQ(viewer_->wait(30s), 0) << viewer_->log();
+  EXPECT_NE(viewer_->log().find("validation layer: 0 errors, 0 warnings"), std::string::npos)
+      << viewer_->log();
+}
+
+// Closing the window (Esc) while the compared view is traced on Vulkan, or SIGINT while
+// the CPU reference renders, exits 0 at once; the comparison is cancelled.
+TEST_F(ViewerWindow, ClosingOrSigintDuringAComparisonExitsZero) {
+  for (const bool sigint : {false, true}) {
+    SCOPED_TRACE(sigint ? "SIGINT" : "Esc");
+    const std::string id = start("--compare-height 180");  // with the HUD: its compare section
+    ASSERT_FALSE(id.empty());
+    x("key --window " + id + " v");
+    const std::string phase = sigint ? "the CPU reference renders in the background"
+                                     : "comparing the view with the CPU reference at 320x180";
+    bool seen = false;
+    for (int i = 0; i < 3000 && !seen; ++i) {
+      seen = viewer_->log().find(phase) != std::string::npos;
+      if (!seen) std::this_thread::sleep_for(20ms);
+    }
+    ASSERT_TRUE(seen) << viewer_->log();
+    const auto t0 = std::chrono::steady_clock::now();
+    if (sigint) kill(viewer_->pid(), SIGINT);
+    else x("key --window " + id + " Escape");
+    EXPECT_EQ(viewer_->wait(30s), 0) << viewer_->log();
+    EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 15.0);
+    const std::string log = viewer_->log();
+    if (sigint) {
+      // Cancelled, unless the reference (a second of CPU) finished before the signal.
+      EXPECT_TRUE(log.find("is cancelled (interrupted)") != std::string::npos ||
+                  log.find("compare: camera") != std::string::npos)
+          << log;
+    } else {
+      EXPECT_NE(log.find("is cancelled (the window closed)"), std::string::npos) << log;
+    }
+    viewer_.reset();
+  }
+}
+
 // SIGINT ends the viewer with status 0.
 TEST_F(ViewerWindow, SigintExitsZero) {
   const std::string id = start();
