@@ -168,6 +168,22 @@ TEST_F(ViewerHeadless, CompareEveryPrintsTheCpuComparisonOfSampledFrames) {
   EXPECT_NE(r.output.find("--compare-every"), std::string::npos) << r.output;
 }
 
+// The README's flight (tests/viewer/flights/demo.toml, docs/benchmarks.md "The viewer on
+// lavapipe"): 4 s at 15 fps through the demo, every camera one the renderer takes; the GIF
+// script refuses an output that is not a .gif before it installs or renders anything.
+TEST_F(ViewerHeadless, TheReadmeFlightFliesTheDemo) {
+  const std::string root = BENDRAY_SOURCE_DIR;
+  RunResult r = runBendray("view " + demo() + " --headless --width 8 --height 4 --path " + root +
+                           "/tests/viewer/flights/demo.toml");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("view: 61 frames at 8x4: p50 "), std::string::npos) << r.output;
+  r = shell("bash " + root + "/tools/flight_gif.sh " + demo() + " " + root +
+            "/tests/viewer/flights/demo.toml " + (dir_ / "flight.png").string());
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("must be a .gif"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir_ / "flight.png"));
+}
+
 // The benchmark flights (docs/viewer.md, "On the GPU machine"): ten seconds at 30 fps
 // through each scene, flown headless at a few pixels (every frame's camera one the
 // renderer accepts: none inside a horizon).
