@@ -563,7 +563,7 @@ void Viewer::show() {
     st.integrator = toString(scene_.integrator.method);
     st.mode = scene_.vulkan.mode == VulkanMode::Uniform ? "uniform" : "adaptive";
     st.precision = scene_.vulkan.precision == VulkanPrecision::Fp64 ? "fp64" : "fp32";
-    st.overlay = toString(overlay_);
+    st.overlay = showDifference_ && compared_ ? "difference map" : toString(overlay_);
     st.error = error_;
     st.accuracy = scene_.render.accuracy;
     st.orbit = flight_->orbiting();
@@ -585,7 +585,7 @@ void Viewer::show() {
     if (compared_) {
       const CompareResult& r = compared_->result;
       const CameraSettings& at = compared_->camera;
-      st.compareLines.push_back(fmt::format("{}x{} at {} in {:.1f} s", r.width, r.height,
+      st.compareLines.push_back(fmt::format("{}x{} at {} in {:.2f} s", r.width, r.height,
                                             vec(at.position), compared_->seconds));
       st.compareLines.push_back(fmt::format("fates: {} of {} differ ({:.3f} %)", r.fateMismatches,
                                             r.pixels, 100.0 * r.fateDisagreement));
