@@ -317,15 +317,13 @@ TEST_F(ViewerWindow, ClosingOrSigintDuringAComparisonExitsZero) {
     else x("key --window " + id + " Escape");
     EXPECT_EQ(viewer_->wait(30s), 0) << viewer_->log();
     EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 15.0);
+    // Cancelled: on lavapipe the Vulkan pass of 320x180 takes seconds, so Esc lands in it;
+    // the CPU reference may finish before the signal on a fast machine.
     const std::string log = viewer_->log();
-    if (sigint) {
-      // Cancelled, unless the reference (a second of CPU) finished before the signal.
-      EXPECT_TRUE(log.find("is cancelled (interrupted)") != std::string::npos ||
-                  log.find("compare: camera") != std::string::npos)
-          << log;
-    } else {
-      EXPECT_NE(log.find("is cancelled (the window closed)"), std::string::npos) << log;
-    }
+    const std::string why = sigint ? "(interrupted)" : "(the window closed)";
+    EXPECT_TRUE(log.find("is cancelled " + why) != std::string::npos ||
+                log.find("compare: camera") != std::string::npos)
+        << log;
     viewer_.reset();
   }
 }
