@@ -139,16 +139,18 @@ nlohmann::json toJson(const ConstraintStats& c) {
 
 }  // namespace
 
+double nearestRank(const std::vector<double>& sorted, double p) {
+  const auto n = static_cast<double>(sorted.size());
+  const auto k = static_cast<std::size_t>(std::max(1.0, std::ceil(p / 100.0 * n)));
+  return sorted[std::min(k, sorted.size()) - 1];
+}
+
 Distribution distributionOf(std::vector<double> values) {
   Distribution d;
   d.count = static_cast<std::int64_t>(values.size());
   if (values.empty()) return d;
   std::sort(values.begin(), values.end());
-  auto rank = [&](double p) {
-    const auto n = static_cast<double>(values.size());
-    const auto k = static_cast<std::size_t>(std::max(1.0, std::ceil(p / 100.0 * n)));
-    return values[std::min(k, values.size()) - 1];
-  };
+  auto rank = [&](double p) { return nearestRank(values, p); };
   d.mean = std::accumulate(values.begin(), values.end(), 0.0) / static_cast<double>(values.size());
   d.p50 = rank(50);
   d.p95 = rank(95);

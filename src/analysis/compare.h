@@ -30,6 +30,9 @@ struct Distribution {
   double mean = 0, p50 = 0, p95 = 0, p99 = 0, max = 0;
 };
 Distribution distributionOf(std::vector<double> values);
+// The nearest-rank percentile p in (0, 100] of `sorted` (ascending, not empty): the
+// smallest value that at least p % of the values do not exceed.
+double nearestRank(const std::vector<double>& sorted, double p);
 
 // Constraint |H|/p_t^2 over all pixels of one film.
 inline constexpr double kConstraintThreshold = 1e-6;

@@ -1,29 +1,27 @@
 #include "viewer/frame_stats.h"
 
+#include "analysis/compare.h"
 #include "core/error.h"
 
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <cmath>
 
 namespace bendray {
 
 double percentile(std::vector<double> values, double p) {
   BENDRAY_CHECK(!values.empty() && p > 0 && p <= 100, "a percentile of some values");
   std::sort(values.begin(), values.end());
-  const auto rank =
-      static_cast<std::size_t>(std::ceil(p / 100.0 * static_cast<double>(values.size())));
-  return values[std::clamp<std::size_t>(rank, 1, values.size()) - 1];
+  return nearestRank(values, p);
 }
 
 FrameSummary summarizeFrames(const std::vector<double>& ms) {
+  const Distribution d = distributionOf(ms);
   FrameSummary s;
-  s.frames = static_cast<int>(ms.size());
-  if (ms.empty()) return s;
-  s.p50 = percentile(ms, 50);
-  s.p99 = percentile(ms, 99);
-  s.max = *std::max_element(ms.begin(), ms.end());
+  s.frames = static_cast<int>(d.count);
+  s.p50 = d.p50;
+  s.p99 = d.p99;
+  s.max = d.max;
   return s;
 }
 
