@@ -178,7 +178,17 @@ if(BENDRAY_BUILD_TESTS)
     # Tests write and inspect images with OpenImageIO directly.
     target_link_libraries(test_${name} PRIVATE bendray_engine OpenImageIO::OpenImageIO GTest::gtest_main)
     add_dependencies(test_${name} bendray)
-    gtest_discover_tests(test_${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+    if(name STREQUAL "viewer")
+      # The window tests each start an X server (Xvfb) of their own; they run one at a time,
+      # since two servers starting and stopping side by side have left a viewer unable to
+      # open its display (docs/viewer.md, "Tests").
+      gtest_discover_tests(test_${name} DISCOVERY_TIMEOUT 60 TEST_FILTER "ViewerWindow.*"
+        PROPERTIES TIMEOUT 600 RESOURCE_LOCK bendray_x_server)
+      gtest_discover_tests(test_${name} DISCOVERY_TIMEOUT 60 TEST_FILTER "-ViewerWindow.*"
+        PROPERTIES TIMEOUT 600)
+    else()
+      gtest_discover_tests(test_${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+    endif()
   endfunction()
   foreach(m core spacetime geodesic scene loader image cpu analysis cli vulkan stability scene_library viewer)
     bendray_add_test_module(${m})

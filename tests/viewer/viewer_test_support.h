@@ -50,6 +50,8 @@ class Xvfb {
   bool ok() const { return ok_; }
   const std::string& error() const { return error_; }
   const std::string& display() const { return display_; }  // ":N"
+  bool running() const { return server_ && server_->running(); }
+  std::string log() const { return server_ ? server_->log() : ""; }
 
  private:
   std::string display_, error_;

@@ -92,7 +92,14 @@ class ViewerWindow : public ::testing::Test {
       if (!viewer_->running()) break;
       std::this_thread::sleep_for(50ms);
     }
-    ADD_FAILURE() << "the viewer's window did not open:\n" << viewer_->log();
+    // With the X server's own state, so that a display lost under the viewer shows.
+    ADD_FAILURE() << "the viewer's window did not open:\n"
+                  << viewer_->log() << "X server " << xvfb_->display()
+                  << (xvfb_->running() ? " still running" : " no longer running")
+                  << "; xdpyinfo now: "
+                  << shell("xdpyinfo -display " + xvfb_->display() + " 2>&1 | head -3").output
+                  << "its log:\n"
+                  << xvfb_->log();
     return "";
   }
   std::string title(const std::string& id) { return x("getwindowname " + id); }
