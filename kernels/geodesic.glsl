@@ -40,9 +40,9 @@ rvec3 toWorld(int i, rvec3 v) { return massAxis(i, 0) * v.x + massAxis(i, 1) * v
 void geodesicRhsH(rvec4 x, rvec4 p, out rvec4 dx, out rvec4 dp, out real ham) {
   const rvec3 pos = x.yzw;
   const rvec3 mom = p.yzw;
-  if (params.model == BR_MODEL_NEWTONIAN) {
+  if (sceneModel() == BR_MODEL_NEWTONIAN) {
     rvec3 acc = rvec3(R(0.0));
-    for (int i = 0; i < params.massCount; ++i) acc += newtonianAcceleration(pos - massCenter(i), massM(i));
+    for (int i = 0; i < sceneMassCount(); ++i) acc += newtonianAcceleration(pos - massCenter(i), massM(i));
     const rvec3 dd = acc - dot(acc, mom) * mom;
     dx = rvec4(R(1.0), mom);
     dp = rvec4(R(0.0), dd);
@@ -54,8 +54,8 @@ void geodesicRhsH(rvec4 x, rvec4 p, out rvec4 dx, out rvec4 dp, out real ham) {
   real dtdl = -pt;
   rvec3 force = rvec3(R(0.0));
   real h = -pt * pt + dot(mom, mom);
-  if (params.model == BR_MODEL_KERR_SCHILD) {
-    for (int i = 0; i < params.massCount; ++i) {
+  if (sceneModel() == BR_MODEL_KERR_SCHILD) {
+    for (int i = 0; i < sceneMassCount(); ++i) {
       if (massA(i) == R(0.0)) {
         const KerrSchildTerm t = schwarzschildTerm(pos - massCenter(i), mom, pt, massM(i));
         velocity += t.velocity;
@@ -84,10 +84,10 @@ void geodesicRhs(rvec4 x, rvec4 p, out rvec4 dx, out rvec4 dp) {
 // H = 1/2 g^{mu nu} p_mu p_nu (newtonian: 1/2 (|d|^2 - 1)).
 real hamiltonian(rvec4 x, rvec4 p) {
   const rvec3 mom = p.yzw;
-  if (params.model == BR_MODEL_NEWTONIAN) return R(0.5) * (dot(mom, mom) - R(1.0));
+  if (sceneModel() == BR_MODEL_NEWTONIAN) return R(0.5) * (dot(mom, mom) - R(1.0));
   real h = -p.x * p.x + dot(mom, mom);
-  if (params.model == BR_MODEL_KERR_SCHILD) {
-    for (int i = 0; i < params.massCount; ++i) {
+  if (sceneModel() == BR_MODEL_KERR_SCHILD) {
+    for (int i = 0; i < sceneMassCount(); ++i) {
       if (massA(i) == R(0.0))
         h -= schwarzschildTerm(x.yzw - massCenter(i), mom, p.x, massM(i)).fLp2;
       else
@@ -132,7 +132,7 @@ void dopri5Step(inout rvec4 x, inout rvec4 p, inout rvec4 kx, inout rvec4 kp, re
 // The radius a mass's own metric uses (Spacetime::massRadius).
 real massRadius(int i, rvec3 pos) {
   const rvec3 d = pos - massCenter(i);
-  if (massA(i) == R(0.0) || params.model == BR_MODEL_NEWTONIAN) return length(d);
+  if (massA(i) == R(0.0) || sceneModel() == BR_MODEL_NEWTONIAN) return length(d);
   return kerrSchildRadius(toLocal(i, d), massA(i));
 }
 
@@ -147,11 +147,11 @@ real horizonOf(int i) { return kerrHorizonRadius(massM(i), massA(i) / massM(i));
 // Spacetime::stepScale: distance to the nearest mass, shrunk near a horizon to 4 (r - r+).
 real stepScale(rvec3 pos) {
   real best = R(1e30);
-  for (int i = 0; i < params.massCount; ++i) {
+  for (int i = 0; i < sceneMassCount(); ++i) {
     real d = length(pos - massCenter(i));
     const real capture = real(masses[i].captureHi) + real(masses[i].captureLo);
     // No horizon shell in the newtonian model (Spacetime::stepScale, shared/mass_rules.h).
-    if (capture > R(0.0) && params.model != BR_MODEL_NEWTONIAN && inHorizonShell(d, capture))
+    if (capture > R(0.0) && sceneModel() != BR_MODEL_NEWTONIAN && inHorizonShell(d, capture))
       d = horizonShellScale(d, massRadius(i, pos), horizonOf(i), massM(i));
     best = min(best, d);
   }
@@ -163,7 +163,7 @@ real stepScale(rvec3 pos) {
 // sum f >= 1).
 int capturedBy(rvec3 pos, rvec3 prev) {
   int holes = 0;
-  for (int i = 0; i < params.massCount; ++i) {
+  for (int i = 0; i < sceneMassCount(); ++i) {
     const real capture = real(masses[i].captureHi) + real(masses[i].captureLo);
     if (capture <= R(0.0)) continue;
     holes += 1;
@@ -172,9 +172,9 @@ int capturedBy(rvec3 pos, rvec3 prev) {
     const real r1 = massRadius(i, pos);
     if (insideCaptureRadius(r1, capture) && capturedStep(r1, massRadius(i, prev), capture)) return i;
   }
-  if (holes < 2 || params.model == BR_MODEL_NEWTONIAN) return -1;
+  if (holes < 2 || sceneModel() == BR_MODEL_NEWTONIAN) return -1;
   real bound = R(0.0);
-  for (int i = 0; i < params.massCount; ++i) {
+  for (int i = 0; i < sceneMassCount(); ++i) {
     const real capture = real(masses[i].captureHi) + real(masses[i].captureLo);
     if (capture > R(0.0))
       bound += commonHorizonBound(length(pos - massCenter(i)), massM(i), massA(i));
@@ -183,7 +183,7 @@ int capturedBy(rvec3 pos, rvec3 prev) {
   real sum = R(0.0);
   int nearest = -1;
   real best = R(1e30);
-  for (int i = 0; i < params.massCount; ++i) {
+  for (int i = 0; i < sceneMassCount(); ++i) {
     const real capture = real(masses[i].captureHi) + real(masses[i].captureLo);
     if (capture <= R(0.0)) continue;
     sum += kerrSchildF(toLocal(i, pos - massCenter(i)), massM(i), massA(i));

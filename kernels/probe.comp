@@ -41,6 +41,7 @@ layout(std430, set = 0, binding = BR_BINDING_PROBE) buffer ProbeBuffer { double 
 
 layout(push_constant) uniform PushConstants { GpuPush tile; };
 
+#include "scene_constants.glsl"  // not specialized: the parameters
 #include "geodesic.glsl"
 #include "render/launch.glsl"
 

@@ -13,7 +13,8 @@
 // length until it leaves the world's bounding sphere.
 //
 // The stages, one file each under render/, included in order (each uses only those
-// before it): bindings (descriptor set, push constants), profiling (counters, clocks, the
+// before it): bindings (descriptor set, push constants), then ../scene_constants.glsl (the
+// scene's switches, specialization constants), profiling (counters, clocks, the
 // loop-cap probe), scene_query (primitives, BVH, intersectScene), launch (camera rays,
 // rays that leave a surface, relaunch), regions (influence regions, straight tails), walk
 // (walkPass: one ray, pass by pass, to its fate), sky (backgrounds), shading (radiance:
@@ -44,6 +45,7 @@
 #include "shared/straight_tail.h"
 
 #include "render/bindings.glsl"
+#include "scene_constants.glsl"
 
 #include "geodesic.glsl"
 

@@ -11,7 +11,7 @@ void cameraRay(int i, int j, real jx, real jy, out rvec4 x, out rvec4 p) {
   const real tanHalf = real(params.tanHalfFov), aspect = real(params.aspect);
   const rvec3 n = normalize(rvec3(u * tanHalf * aspect, v * tanHalf, R(1.0)));
   x = hiLo4(params.cameraHi, params.cameraLo);
-  if (params.model == BR_MODEL_NEWTONIAN) {
+  if (sceneModel() == BR_MODEL_NEWTONIAN) {
     const rvec4 spatial = n.x * hiLo4(params.contravariantHi[1], params.contravariantLo[1]) +
                           n.y * hiLo4(params.contravariantHi[2], params.contravariantLo[2]) +
                           n.z * hiLo4(params.contravariantHi[3], params.contravariantLo[3]);
@@ -44,7 +44,7 @@ rmat4 inverseMetricAt(rvec3 pos) {
   g[1][1] = R(1.0);
   g[2][2] = R(1.0);
   g[3][3] = R(1.0);
-  for (int i = 0; i < params.massCount; ++i) {
+  for (int i = 0; i < sceneMassCount(); ++i) {
     real f;
     rvec4 l;
     kerrSchildVector(i, pos, f, l);
@@ -55,7 +55,7 @@ rmat4 inverseMetricAt(rvec3 pos) {
 }
 
 rmat4 metricAt(rvec3 pos) {
-  if (params.massCount != 1) return inverse(inverseMetricAt(pos));
+  if (sceneMassCount() != 1) return inverse(inverseMetricAt(pos));
   real f;
   rvec4 l;
   kerrSchildVector(0, pos, f, l);
@@ -76,12 +76,12 @@ bool launchState(rvec3 pos, rvec3 dir, out rvec4 x, out rvec4 p) {
   x = rvec4(R(0.0), pos);
   const rvec3 d = normalize(dir);
   p = rvec4(R(0.0), d);
-  if (params.model == BR_MODEL_NEWTONIAN) return true;
-  if (params.model == BR_MODEL_FLAT) {
+  if (sceneModel() == BR_MODEL_NEWTONIAN) return true;
+  if (sceneModel() == BR_MODEL_FLAT) {
     p = rvec4(R(1.0), d);
     return true;
   }
-  for (int i = 0; i < params.massCount; ++i) {
+  for (int i = 0; i < sceneMassCount(); ++i) {
     if (real(masses[i].captureHi) <= R(0.0)) continue;
     if (massRadius(i, pos) <= horizonOf(i)) return false;
   }
@@ -108,11 +108,11 @@ bool launchState(rvec3 pos, rvec3 dir, out rvec4 x, out rvec4 p) {
 // H(k) is a quadratic in k; the root with k > 0 is taken.
 void relaunch(rvec3 pos, rvec3 d, inout rvec4 x, inout rvec4 p) {
   x = rvec4(x.x, pos);
-  if (params.model == BR_MODEL_NEWTONIAN) {
+  if (sceneModel() == BR_MODEL_NEWTONIAN) {
     p = rvec4(R(0.0), d);
     return;
   }
-  if (params.model == BR_MODEL_FLAT) {
+  if (sceneModel() == BR_MODEL_FLAT) {
     p = rvec4(p.x, abs(p.x) * d);
     return;
   }
@@ -123,7 +123,7 @@ void relaunch(rvec3 pos, rvec3 d, inout rvec4 x, inout rvec4 p) {
   dmat3 a = dmat3(1.0LF);
 #endif
   rvec3 w = rvec3(R(0.0));
-  for (int i = 0; i < params.massCount; ++i) {
+  for (int i = 0; i < sceneMassCount(); ++i) {
     real f;
     rvec4 l;
     kerrSchildVector(i, pos, f, l);

@@ -37,11 +37,11 @@ ShadowRay nextShadowRay(int k, rvec3 point, rvec3 n, vec3 albedo, vec3 throughpu
     const real eps = surfaceOffset(point);
     const rvec3 origin = point + n * (dot(n, dir) >= R(0.0) ? eps : -eps);
     real bending = R(0.0);
-    for (int i = 0; i < params.massCount; ++i) {
+    for (int i = 0; i < sceneMassCount(); ++i) {
       rvec3 toward;
-      bending += abs(straightTail(origin - massCenter(i), dir, massM(i), params.model == BR_MODEL_NEWTONIAN, toward));
+      bending += abs(straightTail(origin - massCenter(i), dir, massM(i), sceneModel() == BR_MODEL_NEWTONIAN, toward));
     }
-    if (params.massCount == 0 || bending < R(1e-9)) {
+    if (sceneMassCount() == 0 || bending < R(1e-9)) {
       Hit h;
       if (!intersectScene(origin, dir, distance * (R(1.0) - R(1e-9)), h)) s.straight += c;
       continue;
@@ -183,7 +183,7 @@ bool radiance(inout Path path, inout Trace tr, out rvec4 x, out rvec4 p) {
   path.color = vec3(0.0);
   if (tr.fate == BR_FATE_ESCAPED) {
     // The sky's light comes from static observers at infinity: p.u_em = p_t.
-    const real g = params.model == BR_MODEL_NEWTONIAN ? R(1.0) : redshiftFactor(path.observerRatio, R(1.0), tr.p.x, tr.p.x);
+    const real g = sceneModel() == BR_MODEL_NEWTONIAN ? R(1.0) : redshiftFactor(path.observerRatio, R(1.0), tr.p.x, tr.p.x);
     if (ray == 0) tr.redshift = g;
     path.color = throughput * skyDopplerShift(background(tr.escape), float(g), params.skyDoppler, params.skyTemperature, params.skyRestColor);
     return false;
@@ -206,7 +206,7 @@ bool radiance(inout Path path, inout Trace tr, out rvec4 x, out rvec4 p) {
   real g = R(0.0), diskRadius = R(0.0);
   const int disk = matter || ray == 0 ? diskPrimitive(tr.object) : -1;
   if (matter || ray == 0) {
-    if (params.model == BR_MODEL_NEWTONIAN) {
+    if (sceneModel() == BR_MODEL_NEWTONIAN) {
       g = R(1.0);
       if (disk >= 0) diskRadius = length(point - rvec3(primitives[disk].center));
     } else {

@@ -97,9 +97,9 @@ vec3 starField(vec3 d, float footprint) {
 
 vec3 background(rvec3 direction) {
   const vec3 d = normalize(vec3(direction));
-  if (params.backgroundKind == BR_BACKGROUND_STARS) return starField(d, max(params.skyFootprint, 0.0)) * params.skyIntensity;
-  if (params.backgroundKind == BR_BACKGROUND_COLOR) return params.backgroundColor;
-  if (params.backgroundKind == BR_BACKGROUND_CHECKER) {
+  if (sceneBackground() == BR_BACKGROUND_STARS) return starField(d, max(params.skyFootprint, 0.0)) * params.skyIntensity;
+  if (sceneBackground() == BR_BACKGROUND_COLOR) return params.backgroundColor;
+  if (sceneBackground() == BR_BACKGROUND_CHECKER) {
     const float kDegrees = 180.0 / kPi;
     const float size = params.checkerSize;
     const float latitude = atan(d.y, length(d.xz)) * kDegrees;

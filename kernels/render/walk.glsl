@@ -63,7 +63,7 @@ struct Walk {
   // Settings, read once.
   bool metric;       // not the newtonian model: |H| / p_t^2 is the constraint
   bool uniformMode;  // BR_MODE_UNIFORM
-  bool adaptive;     // dopri5 inside regions (params.tolerance > 0), else fixed rk4 steps
+  bool adaptive;     // dopri5 inside regions (sceneAdaptive()), else fixed rk4 steps
   real tolerance, segmentTolerance;
   rvec3 worldCenter;
   real worldRadius;
@@ -96,12 +96,12 @@ struct Attempt {
 // The walk's settings, read once from the parameters (again where a walk resumes: the
 // ray-state buffer holds only what changes along the ray: ray_state.glsl).
 void walkSettings(inout Walk w) {
-  w.metric = params.model != BR_MODEL_NEWTONIAN;
-  w.uniformMode = params.mode == BR_MODE_UNIFORM;
+  w.metric = sceneModel() != BR_MODEL_NEWTONIAN;
+  w.uniformMode = sceneMode() == BR_MODE_UNIFORM;
   w.worldCenter = rvec3(params.worldCenter);
   w.worldRadius = real(params.worldRadius);
   w.tolerance = real(params.tolerance);
-  w.adaptive = w.tolerance > R(0.0) && !w.uniformMode;
+  w.adaptive = sceneAdaptive();  // tolerance > 0 and the adaptive mode
   w.segmentTolerance = real(params.segmentTolerance);
 }
 
@@ -125,10 +125,10 @@ Walk startWalk(rvec4 x, rvec4 p, real maxPath) {
   w.tr.redshift = R(0.0);
   w.tr.diskRadius = R(0.0);
   if (w.metric && p.x != R(0.0)) w.tr.constraint = abs(hamiltonian(x, p)) / (p.x * p.x);
-  if (params.model == BR_MODEL_NEWTONIAN) w.tr.constraint = abs(hamiltonian(x, p));
+  if (sceneModel() == BR_MODEL_NEWTONIAN) w.tr.constraint = abs(hamiltonian(x, p));
   w.path = R(0.0);
   w.maxPath = maxPath;
-  w.marching = params.massCount > 0 && (w.uniformMode || insideRegion(x.yzw) >= 0);
+  w.marching = sceneMassCount() > 0 && (w.uniformMode || insideRegion(x.yzw) >= 0);
   w.x = x;
   w.p = p;
   geodesicRhs(x, p, w.fx, w.fp);
@@ -159,7 +159,7 @@ bool begin(inout Walk w) {
 // hit, or escaped); true: it entered a region, relaunched there along the direction its
 // first-order bending turned it to, and marches on.
 bool straightStretch(inout Walk w) {
-  const real entry = params.massCount > 0 ? nextRegionEntry(w.x0, w.d0) : kInf;
+  const real entry = sceneMassCount() > 0 ? nextRegionEntry(w.x0, w.d0) : kInf;
   const real remaining = w.maxPath - w.path;
   const real reach = min(entry, remaining);
   Hit h;

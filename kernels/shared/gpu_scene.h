@@ -77,6 +77,17 @@ using mat4 = glm::mat4;
 #define BR_BACKGROUND_STARS 2
 #define BR_BACKGROUND_IMAGE 3
 
+// Specialization constants of the render kernel (kernels/scene_constants.glsl): the
+// GpuParams members that stay fixed for a renderer's life, fixed again when the host builds
+// the pipeline so that the driver's compiler drops the branches of the other models, modes
+// and backgrounds and knows the mass loops' trip count (docs/vulkan.md, "Specialization").
+#define BR_SPEC_MODEL 0       // GpuParams::model
+#define BR_SPEC_MODE 1        // GpuParams::mode
+#define BR_SPEC_ADAPTIVE 2    // 1: dopri5 inside regions (tolerance > 0, adaptive mode)
+#define BR_SPEC_MASS_COUNT 3  // GpuParams::massCount
+#define BR_SPEC_BACKGROUND 4  // GpuParams::backgroundKind
+#define BR_SPEC_COUNT 5
+
 // Analytic primitives (GpuPrimitive::kind).
 #define BR_PRIM_SPHERE 0
 #define BR_PRIM_PLANE 1

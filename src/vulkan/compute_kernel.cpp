@@ -8,11 +8,12 @@ namespace bendray::vk {
 
 ComputeKernel::ComputeKernel(Context& context, const std::uint32_t* spirv, std::size_t spirvBytes,
                              const std::vector<std::uint32_t>& bindings, std::uint32_t pushBytes,
-                             const std::vector<std::uint32_t>& imageBindings)
+                             const std::vector<std::uint32_t>& imageBindings,
+                             const std::vector<std::int32_t>& specialization)
     : context_(context), pushBytes_(pushBytes) {
   try {
     prepareDescriptorSet(bindings, imageBindings);
-    preparePipeline(spirv, spirvBytes);
+    preparePipeline(spirv, spirvBytes, specialization);
     prepareTimestamps();
   } catch (...) {
     release();
@@ -74,7 +75,8 @@ void ComputeKernel::prepareDescriptorSet(const std::vector<std::uint32_t>& bindi
   BENDRAY_VK_CHECK(vkAllocateDescriptorSets(context_.device(), &alloc, &set_));
 }
 
-void ComputeKernel::preparePipeline(const std::uint32_t* spirv, std::size_t spirvBytes) {
+void ComputeKernel::preparePipeline(const std::uint32_t* spirv, std::size_t spirvBytes,
+                                    const std::vector<std::int32_t>& specialization) {
   VkPushConstantRange range{VK_SHADER_STAGE_COMPUTE_BIT, 0, pushBytes_};
   VkPipelineLayoutCreateInfo layout{};
   layout.sType = VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO;
@@ -95,6 +97,17 @@ void ComputeKernel::preparePipeline(const std::uint32_t* spirv, std::size_t spir
   info.stage.stage = VK_SHADER_STAGE_COMPUTE_BIT;
   info.stage.module = shader;
   info.stage.pName = "main";
+  // Constant k is the k-th 32-bit integer of `specialization` (VkSpecializationInfo).
+  std::vector<VkSpecializationMapEntry> entries;
+  for (std::size_t k = 0; k < specialization.size(); ++k)
+    entries.push_back({static_cast<std::uint32_t>(k),
+                       static_cast<std::uint32_t>(k * sizeof(std::int32_t)), sizeof(std::int32_t)});
+  VkSpecializationInfo constants{};
+  constants.mapEntryCount = static_cast<std::uint32_t>(entries.size());
+  constants.pMapEntries = entries.data();
+  constants.dataSize = specialization.size() * sizeof(std::int32_t);
+  constants.pData = specialization.data();
+  if (!specialization.empty()) info.stage.pSpecializationInfo = &constants;
   info.layout = layout_;
   if (context_.kernelStatistics()) info.flags |= VK_PIPELINE_CREATE_CAPTURE_STATISTICS_BIT_KHR;
   const VkResult r =

@@ -1,6 +1,7 @@
 // One compute pipeline over storage buffers at the given bindings of set 0, and combined
-// image samplers at `imageBindings`, with `pushBytes` of push constants; each dispatch
-// is one submission, timed by timestamp queries.
+// image samplers at `imageBindings`, with `pushBytes` of push constants and the values of
+// the kernel's specialization constants 0, 1, ... (`specialization`; none: the kernel's
+// defaults); each dispatch is one submission, timed by timestamp queries.
 #pragma once
 
 #include "vulkan/buffer.h"
@@ -21,7 +22,8 @@ class ComputeKernel {
  public:
   ComputeKernel(Context& context, const std::uint32_t* spirv, std::size_t spirvBytes,
                 const std::vector<std::uint32_t>& bindings, std::uint32_t pushBytes,
-                const std::vector<std::uint32_t>& imageBindings = {});
+                const std::vector<std::uint32_t>& imageBindings = {},
+                const std::vector<std::int32_t>& specialization = {});
   ~ComputeKernel();
   ComputeKernel(const ComputeKernel&) = delete;
   ComputeKernel& operator=(const ComputeKernel&) = delete;
@@ -39,7 +41,8 @@ class ComputeKernel {
   void release();
   void prepareDescriptorSet(const std::vector<std::uint32_t>& bindings,
                             const std::vector<std::uint32_t>& imageBindings);
-  void preparePipeline(const std::uint32_t* spirv, std::size_t spirvBytes);
+  void preparePipeline(const std::uint32_t* spirv, std::size_t spirvBytes,
+                       const std::vector<std::int32_t>& specialization);
   void prepareTimestamps();
   void readStatistics();
 

@@ -11,6 +11,7 @@
 
 #include <shared/gpu_scene.h>
 
+#include <cstdint>
 #include <vector>
 
 namespace bendray {
@@ -44,6 +45,10 @@ GpuScene buildGpuScene(const Scene& scene, ModelKind model, const Spacetime& spa
                        const Camera& camera);
 // The same for the set-up both renderers start from (makeRenderSetup).
 GpuScene buildGpuScene(const RenderSetup& setup);
+
+// The render kernel's specialization constants for these parameters, BR_SPEC_* in order
+// (kernels/scene_constants.glsl): the members that stay fixed for a renderer's life.
+std::vector<std::int32_t> kernelSpecialization(const gpu::GpuParams& params);
 
 // x = hi + lo (gpu_scene.h's hi/lo float pairs), as the builder splits every double it
 // uploads; the renderer's setView splits a new camera with it. Compiled in

@@ -183,10 +183,12 @@ void VulkanRenderer::prepareBuffers() {
   for (std::uint32_t b : {BR_BINDING_RAY_REALS, BR_BINDING_RAY_WORDS, BR_BINDING_LIVE})
     bindings.push_back(b);
   clocked_ = options_.clock && context_->shaderClock();
+  const std::vector<std::int32_t> constants =
+      options_.specialize ? kernelSpecialization(gpu_.params) : std::vector<std::int32_t>{};
   const auto makeKernel = [&](const std::uint32_t* code, std::size_t bytes) {
-    kernel_ = std::make_unique<vk::ComputeKernel>(*context_, code, bytes, bindings,
-                                                  static_cast<std::uint32_t>(sizeof(GpuPush)),
-                                                  std::vector<std::uint32_t>{BR_BINDING_SKY_IMAGE});
+    kernel_ = std::make_unique<vk::ComputeKernel>(
+        *context_, code, bytes, bindings, static_cast<std::uint32_t>(sizeof(GpuPush)),
+        std::vector<std::uint32_t>{BR_BINDING_SKY_IMAGE}, constants);
   };
   if (fp64 && clocked_) makeKernel(kRenderFp64ClockSpv, sizeof(kRenderFp64ClockSpv));
   else if (fp64) makeKernel(kRenderFp64Spv, sizeof(kRenderFp64Spv));

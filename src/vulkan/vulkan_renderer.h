@@ -57,6 +57,10 @@ struct VulkanOptions {
   // Tests: at most this many ray-state slots (0: as many as the device's buffer limit
   // allows); a band never has more pixels than slots.
   int rayCapacity = 0;
+  // The scene's fixed switches (model, mode, integrator, mass count, background) as
+  // specialization constants of the kernel (docs/vulkan.md, "Specialization"); false: the
+  // kernel reads them from the parameters (tests hold the two to the same image).
+  bool specialize = true;
   // Extensions beyond the compute ones (vk::ContextOptions): the viewer's window surface
   // and swapchain on the renderer's own device and queue family.
   std::vector<std::string> instanceExtensions, deviceExtensions;
