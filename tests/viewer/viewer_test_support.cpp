@@ -72,9 +72,12 @@ std::string Background::log() const {
 
 Xvfb::Xvfb(const std::filesystem::path& dir) {
   // Xvfb picks a free display itself and writes its number to the log (-displayfd 1).
+  // -noreset: an X server resets when its last client leaves, and a client connecting in
+  // that moment is dropped; the xdpyinfo below is that last client, and the viewer the
+  // next one.
   const auto log = dir / "xvfb.log";
-  server_ =
-      std::make_unique<Background>("Xvfb -displayfd 1 -screen 0 640x480x24 -nolisten tcp", log);
+  server_ = std::make_unique<Background>(
+      "Xvfb -displayfd 1 -screen 0 640x480x24 -nolisten tcp -noreset", log);
   for (int i = 0; i < 200; ++i) {
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
     // The number is a line of digits alone (stderr, in the same log, has its own lines).
