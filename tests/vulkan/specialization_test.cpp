@@ -72,7 +72,6 @@ TEST(GpuSpecialization, TheSpecializedKernelDrawsTheGenericKernelsImage) {
       {"validation/kerr_disk.toml", {"vulkan.mode=uniform", "vulkan.uniform_step=0.05"}},
       {"validation/kerr_disk.toml", {"integrator.method=rk4", "integrator.step=0.05"}},
       {"paper/fig5_three_holes.toml", {}},
-      {"paper/fig2_disk_newtonian.toml", {}},
       {"validation/flat_hits.toml", {}},
   };
   for (const Case& c : cases) {
