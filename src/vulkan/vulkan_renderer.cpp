@@ -314,9 +314,6 @@ Film VulkanRenderer::render(VulkanStats* stats) {
   VulkanStats st;
   st.device = context_->info().name;
   st.tolerance = gpu_.params.tolerance;
-  const auto groups = [](int n) {
-    return static_cast<std::uint32_t>((n + BR_LOCAL_SIZE - 1) / BR_LOCAL_SIZE);
-  };
   // Bands are whole rows of workgroups (a multiple of BR_LOCAL_SIZE rows) except the last,
   // so no workgroup straddles a band edge with idle lanes.
   const auto wholeGroups = [](int r) {

@@ -89,8 +89,12 @@ TEST(SkyDoppler, ABlackbodySkyAheadAndBehindHasTheChromaticityOfItsShiftedTemper
     EXPECT_NEAR(x / (x + y + z), 0.44758, 3e-4) << "v = " << v;
     EXPECT_NEAR(y / (x + y + z), 0.40745, 3e-4) << "v = " << v;
     // The sky at rest has Y = 1: ahead a hotter blackbody, brighter; behind a cooler one.
-    if (v > 0) EXPECT_GT(y, 1.2) << "v = " << v;
-    if (v < 0) EXPECT_LT(y, 0.5) << "v = " << v;
+    if (v > 0) {
+      EXPECT_GT(y, 1.2) << "v = " << v;
+    }
+    if (v < 0) {
+      EXPECT_LT(y, 0.5) << "v = " << v;
+    }
   }
 }
 

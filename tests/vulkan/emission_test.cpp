@@ -86,7 +86,9 @@ TEST_P(EmissionGpuVsCpu, RedshiftAndColourMatchTheReference) {
   // by a fraction of a pixel; 0.05 % on the Doppler-shifted sky; 68 % with the GPU's
   // shift left out).
   const double skyColour = skyDiff / std::max(skySum, 1e-30);
-  if (skySum > 0) EXPECT_LE(skyColour, 0.01) << GetParam();
+  if (skySum > 0) {
+    EXPECT_LE(skyColour, 0.01) << GetParam();
+  }
   EXPECT_EQ(gpu.context().validationErrors(), 0);
   std::printf(
       "%s: redshift p99 %.3g, median %.3g; disk radius p99 %.3g; colour %.4f %%, sky %.4f %%\n",
