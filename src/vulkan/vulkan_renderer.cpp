@@ -183,8 +183,14 @@ void VulkanRenderer::prepareBuffers() {
   for (std::uint32_t b : {BR_BINDING_RAY_REALS, BR_BINDING_RAY_WORDS, BR_BINDING_LIVE})
     bindings.push_back(b);
   clocked_ = options_.clock && context_->shaderClock();
+  // On a CPU device (lavapipe) the fp64 kernel stays generic: LLVM takes minutes to compile
+  // each fp64 pipeline there, so one generic pipeline that Mesa's shader cache keeps for
+  // every scene costs less than one per combination of switches (docs/vulkan.md,
+  // "Specialization").
+  const bool specialize =
+      options_.specialize && !(fp64 && context_->info().kind == vk::DeviceKind::Cpu);
   const std::vector<std::int32_t> constants =
-      options_.specialize ? kernelSpecialization(gpu_.params) : std::vector<std::int32_t>{};
+      specialize ? kernelSpecialization(gpu_.params) : std::vector<std::int32_t>{};
   const auto makeKernel = [&](const std::uint32_t* code, std::size_t bytes) {
     kernel_ = std::make_unique<vk::ComputeKernel>(
         *context_, code, bytes, bindings, static_cast<std::uint32_t>(sizeof(GpuPush)),

@@ -59,7 +59,8 @@ struct VulkanOptions {
   int rayCapacity = 0;
   // The scene's fixed switches (model, mode, integrator, mass count, background) as
   // specialization constants of the kernel (docs/vulkan.md, "Specialization"); false: the
-  // kernel reads them from the parameters (tests hold the two to the same image).
+  // kernel reads them from the parameters (tests hold the two to the same image). The fp64
+  // kernel on a CPU device (lavapipe) reads them from the parameters either way.
   bool specialize = true;
   // Extensions beyond the compute ones (vk::ContextOptions): the viewer's window surface
   // and swapchain on the renderer's own device and queue family.
