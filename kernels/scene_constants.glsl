@@ -15,7 +15,7 @@ int sceneModel() { return kSpecModel >= 0 ? kSpecModel : params.model; }
 int sceneMode() { return kSpecMode >= 0 ? kSpecMode : params.mode; }
 int sceneMassCount() { return kSpecMassCount >= 0 ? kSpecMassCount : params.massCount; }
 int sceneBackground() { return kSpecBackground >= 0 ? kSpecBackground : params.backgroundKind; }
-// dopri5 inside regions: a tolerance, and the adaptive mode.
+// dopri5 inside regions (shared/gpu_scene.h, dopriInsideRegions).
 bool sceneAdaptive() {
-  return kSpecAdaptive >= 0 ? kSpecAdaptive == 1 : params.tolerance > 0.0 && params.mode != BR_MODE_UNIFORM;
+  return kSpecAdaptive >= 0 ? kSpecAdaptive == 1 : dopriInsideRegions(params.tolerance, params.mode);
 }

@@ -13,6 +13,7 @@
 #ifndef BENDRAY_SHARED_GPU_SCENE_H
 #define BENDRAY_SHARED_GPU_SCENE_H
 
+#include "compat.h"
 #include "fate.h"
 
 #ifdef __cplusplus
@@ -319,6 +320,15 @@ struct GpuLiveHeader {
   uint liveCount[2];
   uint reserved[2];
 };
+
+// The integrator inside the regions, the switch BR_SPEC_ADAPTIVE fixes: dopri5 where the
+// scene has a tolerance (GpuParams::tolerance > 0) and marches adaptively (GpuParams::mode),
+// else the fixed step (rk4 with its step, or the uniform march). The host sets the
+// constant from it (kernelSpecialization); a kernel built without the constant asks it of
+// its parameters (scene_constants.glsl).
+BR_INLINE bool dopriInsideRegions(float tolerance, int mode) {
+  return tolerance > 0.0f && mode != BR_MODE_UNIFORM;
+}
 
 #ifdef __cplusplus
 }  // namespace bendray::gpu

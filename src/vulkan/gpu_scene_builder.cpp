@@ -424,7 +424,7 @@ std::vector<std::int32_t> kernelSpecialization(const gpu::GpuParams& params) {
   std::vector<std::int32_t> constants(BR_SPEC_COUNT);
   constants[BR_SPEC_MODEL] = params.model;
   constants[BR_SPEC_MODE] = params.mode;
-  constants[BR_SPEC_ADAPTIVE] = params.tolerance > 0.0f && params.mode != BR_MODE_UNIFORM ? 1 : 0;
+  constants[BR_SPEC_ADAPTIVE] = gpu::dopriInsideRegions(params.tolerance, params.mode) ? 1 : 0;
   constants[BR_SPEC_MASS_COUNT] = params.massCount;
   constants[BR_SPEC_BACKGROUND] = params.backgroundKind;
   return constants;
