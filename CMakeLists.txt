@@ -179,6 +179,8 @@ if(BENDRAY_BUILD_TESTS)
     target_link_libraries(test_${name} PRIVATE bendray_engine OpenImageIO::OpenImageIO GTest::gtest_main)
     add_dependencies(test_${name} bendray)
     if(name STREQUAL "viewer")
+      # The HUD's layout is checked with ImGui itself (tests/viewer/hud_test.cpp).
+      target_include_directories(test_${name} SYSTEM PRIVATE ${BENDRAY_IMGUI_INCLUDE})
       # The window tests each start an X server (Xvfb) of their own; they run one at a time,
       # since two servers starting and stopping side by side have left a viewer unable to
       # open its display (docs/viewer.md, "Tests").

@@ -165,10 +165,18 @@ void HudRenderer::record(VkCommandBuffer cb, std::uint32_t index) {
   vkCmdEndRenderPass(cb);
 }
 
-void buildHud(const HudStatus& s, std::vector<int>& actions, int& compareHeight) {
-  ImGui::SetNextWindowPos(ImVec2(8, 8), ImGuiCond_FirstUseEver);
+HudLayout buildHud(const HudStatus& s, std::vector<int>& actions, int& compareHeight) {
+  // Never larger than the window, less a margin on each side: past that the panel scrolls
+  // (a 480-row window holds the frame's numbers and the error; the rest scrolls or folds).
+  constexpr float kMargin = 8;
+  const ImVec2 display = ImGui::GetIO().DisplaySize;
+  const ImVec2 most(std::max(display.x - 2 * kMargin, 64.f),
+                    std::max(display.y - 2 * kMargin, 64.f));
+  ImGui::SetNextWindowPos(ImVec2(kMargin, kMargin), ImGuiCond_FirstUseEver);
+  ImGui::SetNextWindowSizeConstraints(ImVec2(0, 0), most);
   ImGui::SetNextWindowBgAlpha(0.6f);
-  ImGui::Begin("bendray view", nullptr, ImGuiWindowFlags_AlwaysAutoResize);
+  ImGui::Begin("bendray view", nullptr,
+               ImGuiWindowFlags_AlwaysAutoResize | ImGuiWindowFlags_HorizontalScrollbar);
   ImGui::Text("%.1f ms (%.0f fps), GPU %.1f ms", s.frameMs,
               s.frameMs > 0 ? 1000.0 / s.frameMs : 0.0, s.gpuMs);
   ImGui::Text("%dx%d of %dx%d, %d/%d samples", s.renderWidth, s.renderHeight, s.windowWidth,
@@ -184,80 +192,93 @@ void buildHud(const HudStatus& s, std::vector<int>& actions, int& compareHeight)
                 static_cast<long long>(s.fates[static_cast<std::size_t>(f)]));
   }
   ImGui::Text("%s", s.device.c_str());
-  ImGui::Separator();
-  const auto button = [&](const char* label, int key) {
-    if (ImGui::Button(label)) actions.push_back(key);
-  };
-  ImGui::Text("model %s, %s", s.model.c_str(), s.integrator.c_str());
-  button("model (M)", GLFW_KEY_M);
-  ImGui::SameLine();
-  button("integrator (I)", GLFW_KEY_I);
-  ImGui::Text("%s, %s, accuracy %g px", s.mode.c_str(), s.precision.c_str(), s.accuracy);
-  button("adaptive/uniform (U)", GLFW_KEY_U);
-  ImGui::SameLine();
-  button("fp32/fp64 (F)", GLFW_KEY_F);
-  button("accuracy / 2 ([)", GLFW_KEY_LEFT_BRACKET);
-  ImGui::SameLine();
-  button("accuracy x 2 (])", GLFW_KEY_RIGHT_BRACKET);
-  ImGui::Text("samples when still: %d", s.accumulate);
-  button("samples / 2 (-)", GLFW_KEY_MINUS);
-  ImGui::SameLine();
-  button("samples x 2 (+)", GLFW_KEY_EQUAL);
-  ImGui::Separator();
-  ImGui::Text("overlay: %s", s.overlay.c_str());
-  button("colour (1)", GLFW_KEY_1);
-  ImGui::SameLine();
-  button("fates (2)", GLFW_KEY_2);
-  ImGui::SameLine();
-  button("steps (3)", GLFW_KEY_3);
-  ImGui::Separator();
-  if (s.orbit >= 0) ImGui::Text("orbit around mass %d of %d", s.orbit, s.masses);
-  else ImGui::Text("free flight");
-  button(s.masses > 0 ? "orbit next mass (Tab)" : "orbit (no masses)", GLFW_KEY_TAB);
-  button("screenshot (P)", GLFW_KEY_P);
-  ImGui::SameLine();
-  button("copy camera (C)", GLFW_KEY_C);
-  ImGui::SameLine();
-  button(s.recording ? "stop and save flight (R)" : "record flight (R)", GLFW_KEY_R);
-  ImGui::TextUnformatted(s.camera.c_str());
-  ImGui::Separator();
-  ImGui::Text("CPU reference at %dx%d", s.compareWidth, s.compareHeight);
-  ImGui::SameLine();
-  if (ImGui::Button("size / 2")) compareHeight = std::max(compareHeight / 2, kMinCompareHeight);
-  ImGui::SameLine();
-  if (ImGui::Button("size x 2")) compareHeight = std::min(compareHeight * 2, kMaxCompareHeight);
-  button("compare this view with the CPU (V)", GLFW_KEY_V);
-  if (s.differenceAvailable) {
-    ImGui::SameLine();
-    button(s.differenceShown ? "difference map (4): shown" : "difference map (4)", GLFW_KEY_4);
-  }
-  if (!s.compareState.empty()) ImGui::TextUnformatted(s.compareState.c_str());
-  for (const std::string& line : s.compareLines) ImGui::TextUnformatted(line.c_str());
-  if (s.differenceShown) {
-    const auto swatch = [](const char* label, std::array<std::uint8_t, 3> c) {
-      ImGui::ColorButton(label, ImVec4(c[0] / 255.f, c[1] / 255.f, c[2] / 255.f, 1.f),
-                         ImGuiColorEditFlags_NoTooltip, ImVec2(10, 10));
-      ImGui::SameLine();
-      ImGui::TextUnformatted(label);
-    };
-    swatch("fate differs", kFateDiffersColour);
-    ImGui::SameLine();
-    swatch("object differs", kIdDiffersColour);
-    ImGui::SameLine();
-    swatch("neither escaped nor hit", kNoErrorColour);
-    swatch("error 0 px", {0, 0, 0});
-    ImGui::SameLine();
-    swatch(fmt::format("{:g} px", kDifferenceScalePx).c_str(), {255, 255, 255});
-    ImGui::SameLine();
-    swatch("above", kAboveScaleColour);
-  }
-  if (!s.error.empty()) {
+  if (!s.error.empty()) {  // near the top, so that a short window shows it unscrolled
     ImGui::Separator();
-    ImGui::PushTextWrapPos(480);
+    ImGui::PushTextWrapPos(std::min(480.f, most.x - 2 * kMargin));
     ImGui::TextColored(ImVec4(1, 0.35f, 0.3f, 1), "%s", s.error.c_str());
     ImGui::PopTextWrapPos();
   }
+  const auto button = [&](const char* label, int key) {
+    if (ImGui::Button(label)) actions.push_back(key);
+  };
+  // The sections fold (a click on the header), each open at first.
+  const auto section = [](const char* label) {
+    return ImGui::CollapsingHeader(label, ImGuiTreeNodeFlags_DefaultOpen);
+  };
+  if (section("switches")) {
+    ImGui::Text("model %s, %s", s.model.c_str(), s.integrator.c_str());
+    button("model (M)", GLFW_KEY_M);
+    ImGui::SameLine();
+    button("integrator (I)", GLFW_KEY_I);
+    ImGui::Text("%s, %s, accuracy %g px", s.mode.c_str(), s.precision.c_str(), s.accuracy);
+    button("adaptive/uniform (U)", GLFW_KEY_U);
+    ImGui::SameLine();
+    button("fp32/fp64 (F)", GLFW_KEY_F);
+    button("accuracy / 2 ([)", GLFW_KEY_LEFT_BRACKET);
+    ImGui::SameLine();
+    button("accuracy x 2 (])", GLFW_KEY_RIGHT_BRACKET);
+    ImGui::Text("samples when still: %d", s.accumulate);
+    button("samples / 2 (-)", GLFW_KEY_MINUS);
+    ImGui::SameLine();
+    button("samples x 2 (+)", GLFW_KEY_EQUAL);
+  }
+  if (section("overlay")) {
+    ImGui::Text("overlay: %s", s.overlay.c_str());
+    button("colour (1)", GLFW_KEY_1);
+    ImGui::SameLine();
+    button("fates (2)", GLFW_KEY_2);
+    ImGui::SameLine();
+    button("steps (3)", GLFW_KEY_3);
+  }
+  if (section("camera")) {
+    if (s.orbit >= 0) ImGui::Text("orbit around mass %d of %d", s.orbit, s.masses);
+    else ImGui::Text("free flight");
+    button(s.masses > 0 ? "orbit next mass (Tab)" : "orbit (no masses)", GLFW_KEY_TAB);
+    button("screenshot (P)", GLFW_KEY_P);
+    ImGui::SameLine();
+    button("copy camera (C)", GLFW_KEY_C);
+    ImGui::SameLine();
+    button(s.recording ? "stop and save flight (R)" : "record flight (R)", GLFW_KEY_R);
+    ImGui::TextUnformatted(s.camera.c_str());
+  }
+  if (section("CPU reference")) {
+    ImGui::Text("CPU reference at %dx%d", s.compareWidth, s.compareHeight);
+    ImGui::SameLine();
+    if (ImGui::Button("size / 2")) compareHeight = std::max(compareHeight / 2, kMinCompareHeight);
+    ImGui::SameLine();
+    if (ImGui::Button("size x 2")) compareHeight = std::min(compareHeight * 2, kMaxCompareHeight);
+    button("compare this view with the CPU (V)", GLFW_KEY_V);
+    if (s.differenceAvailable) {
+      ImGui::SameLine();
+      button(s.differenceShown ? "difference map (4): shown" : "difference map (4)", GLFW_KEY_4);
+    }
+    if (!s.compareState.empty()) ImGui::TextUnformatted(s.compareState.c_str());
+    for (const std::string& line : s.compareLines) ImGui::TextUnformatted(line.c_str());
+    if (s.differenceShown) {
+      const auto swatch = [](const char* label, std::array<std::uint8_t, 3> c) {
+        ImGui::ColorButton(label, ImVec4(c[0] / 255.f, c[1] / 255.f, c[2] / 255.f, 1.f),
+                           ImGuiColorEditFlags_NoTooltip, ImVec2(10, 10));
+        ImGui::SameLine();
+        ImGui::TextUnformatted(label);
+      };
+      swatch("fate differs", kFateDiffersColour);
+      ImGui::SameLine();
+      swatch("object differs", kIdDiffersColour);
+      ImGui::SameLine();
+      swatch("neither escaped nor hit", kNoErrorColour);
+      swatch("error 0 px", {0, 0, 0});
+      ImGui::SameLine();
+      swatch(fmt::format("{:g} px", kDifferenceScalePx).c_str(), {255, 255, 255});
+      ImGui::SameLine();
+      swatch("above", kAboveScaleColour);
+    }
+  }
+  HudLayout layout;
+  layout.width = ImGui::GetWindowWidth();
+  layout.height = ImGui::GetWindowHeight();
+  layout.scrollMaxY = ImGui::GetScrollMaxY();
   ImGui::End();
+  return layout;
 }
 
 }  // namespace bendray

@@ -36,6 +36,12 @@ struct HudStatus {
   bool differenceShown = false, differenceAvailable = false;
 };
 
+// The HUD panel as buildHud laid it out in this frame: its size in pixels and how far its
+// content scrolls (0 when all of it shows).
+struct HudLayout {
+  float width = 0, height = 0, scrollMaxY = 0;
+};
+
 // ImGui for a window: its context and GLFW backend (which chains the window's own input
 // callbacks, so install those first). One per window.
 class HudInput {
@@ -76,7 +82,9 @@ class HudRenderer {
 
 // Builds this frame's HUD (between the viewer's input and the present); the keys of the
 // actions its controls asked for are appended to `actions` (GLFW key codes), and its size
-// control sets `compareHeight` (the rows of the next comparison with the CPU).
-void buildHud(const HudStatus& status, std::vector<int>& actions, int& compareHeight);
+// control sets `compareHeight` (the rows of the next comparison with the CPU). The panel is
+// never larger than the window (ImGui's display size) less 8 px on each side: past that it
+// scrolls, and its sections (switches, overlay, camera, CPU reference) fold.
+HudLayout buildHud(const HudStatus& status, std::vector<int>& actions, int& compareHeight);
 
 }  // namespace bendray
