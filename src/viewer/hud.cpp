@@ -170,8 +170,8 @@ HudLayout buildHud(const HudStatus& s, std::vector<int>& actions, int& compareHe
   // (a 480-row window holds the frame's numbers and the error; the rest scrolls or folds).
   constexpr float kMargin = 8;
   const ImVec2 display = ImGui::GetIO().DisplaySize;
-  const ImVec2 most(std::max(display.x - 2 * kMargin, 64.f),
-                    std::max(display.y - 2 * kMargin, 64.f));
+  const ImVec2 most(std::max(display.x - 2 * kMargin, 32.f),
+                    std::max(display.y - 2 * kMargin, 32.f));
   ImGui::SetNextWindowPos(ImVec2(kMargin, kMargin), ImGuiCond_FirstUseEver);
   ImGui::SetNextWindowSizeConstraints(ImVec2(0, 0), most);
   ImGui::SetNextWindowBgAlpha(0.6f);
@@ -198,8 +198,13 @@ HudLayout buildHud(const HudStatus& s, std::vector<int>& actions, int& compareHe
     ImGui::TextColored(ImVec4(1, 0.35f, 0.3f, 1), "%s", s.error.c_str());
     ImGui::PopTextWrapPos();
   }
+  HudLayout layout;
   const auto button = [&](const char* label, int key) {
     if (ImGui::Button(label)) actions.push_back(key);
+    if (ImGui::IsItemVisible()) {
+      const ImVec2 a = ImGui::GetItemRectMin(), b = ImGui::GetItemRectMax();
+      layout.buttons.push_back({key, a.x, a.y, b.x, b.y});
+    }
   };
   // The sections fold (a click on the header), each open at first.
   const auto section = [](const char* label) {
@@ -273,7 +278,6 @@ HudLayout buildHud(const HudStatus& s, std::vector<int>& actions, int& compareHe
       swatch("above", kAboveScaleColour);
     }
   }
-  HudLayout layout;
   layout.width = ImGui::GetWindowWidth();
   layout.height = ImGui::GetWindowHeight();
   layout.scrollMaxY = ImGui::GetScrollMaxY();

@@ -36,10 +36,20 @@ struct HudStatus {
   bool differenceShown = false, differenceAvailable = false;
 };
 
-// The HUD panel as buildHud laid it out in this frame: its size in pixels and how far its
-// content scrolls (0 when all of it shows).
+// A button of the HUD that does what a key does: the key (a GLFW key code) and the
+// button's rectangle in the window's pixels, corners (x0, y0) and (x1, y1).
+struct HudButton {
+  int key = 0;
+  float x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+  bool operator==(const HudButton&) const = default;
+};
+
+// The HUD panel as buildHud laid it out in this frame: its size in pixels, how far its
+// content scrolls (0 when all of it shows) and its key buttons (those scrolled or folded
+// out of sight left out).
 struct HudLayout {
   float width = 0, height = 0, scrollMaxY = 0;
+  std::vector<HudButton> buttons;
 };
 
 // ImGui for a window: its context and GLFW backend (which chains the window's own input

@@ -27,6 +27,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <memory>
 #include <optional>
 
@@ -170,7 +171,9 @@ class Viewer {
   }
   void rebuild(const Scene& scene);
   void pollReload();
-  void toggle(const std::string& key, const std::vector<std::string>& values);
+  // Sets the live switch `key` to the value after `current` (the scene's) in `values`.
+  void toggle(const std::string& key, const std::vector<std::string>& values,
+              const std::string& current);
   void onKey(int key);
   void screenshot();
   void copyCamera();
@@ -194,6 +197,10 @@ class Viewer {
   std::unique_ptr<Presenter> presenter_;
   bool hudShown_ = true;
   std::vector<int> actions_;
+  // The testing hook BENDRAY_VIEW_HUD_BUTTONS (docs/viewer.md, "Tests"): the HUD's key
+  // buttons printed on stderr whenever they move, so that a test can click one.
+  bool printHudButtons_ = std::getenv("BENDRAY_VIEW_HUD_BUTTONS") != nullptr;
+  std::vector<HudButton> hudButtons_;
   std::optional<Flight> flight_;
   Scene scene_;  // the last scene that loaded and rendered
   std::filesystem::file_time_type sceneTime_{};
@@ -279,25 +286,25 @@ void Viewer::pollReload() {
   setTitle();
 }
 
-void Viewer::toggle(const std::string& key, const std::vector<std::string>& values) {
-  // The next value of `key` after the one the live switches hold (the first after none).
-  std::size_t at = values.size() - 1;
-  auto it = std::find_if(switches_.begin(), switches_.end(),
-                         [&](const std::string& s) { return s.rfind(key + "=", 0) == 0; });
-  if (it != switches_.end()) {
-    const std::string current = it->substr(key.size() + 1);
-    at =
-        static_cast<std::size_t>(std::find(values.begin(), values.end(), current) - values.begin());
-    switches_.erase(it);
-  }
+void Viewer::toggle(const std::string& key, const std::vector<std::string>& values,
+                    const std::string& current) {
+  // The value after the scene's current one (the first where the current one is not
+  // listed), in place of the live switch of `key` the scene was loaded with, if any.
+  const auto found = std::find(values.begin(), values.end(), current);
+  const std::size_t at =
+      found == values.end() ? values.size() - 1 : static_cast<std::size_t>(found - values.begin());
   const std::string value = values[(at + 1) % values.size()];
+  const std::vector<std::string> before = switches_;
+  switches_.erase(std::remove_if(switches_.begin(), switches_.end(),
+                                 [&](const std::string& s) { return s.rfind(key + "=", 0) == 0; }),
+                  switches_.end());
   switches_.push_back(key + "=" + value);
   try {
     rebuild(loadScene(o_.scene, overrides()));
     error_.clear();
     std::fprintf(stderr, "bendray view: %s = %s\n", key.c_str(), value.c_str());
   } catch (const std::exception& e) {
-    switches_.pop_back();
+    switches_ = before;
     error_ = e.what();
     std::fprintf(stderr, "bendray view: %s = %s: %s\n", key.c_str(), value.c_str(), e.what());
   }
@@ -385,20 +392,25 @@ void Viewer::onKey(int key) {
     case GLFW_KEY_C: copyCamera(); break;
     case GLFW_KEY_P: screenshot(); break;
     case GLFW_KEY_R: record(); break;
-    case GLFW_KEY_F: toggle("vulkan.precision", {"fp32", "fp64"}); break;
-    case GLFW_KEY_U: toggle("vulkan.mode", {"adaptive", "uniform"}); break;
-    case GLFW_KEY_M:
-      toggle("spacetime.model", {"auto", "flat", "newtonian", "schwarzschild", "kerr"});
+    case GLFW_KEY_F:
+      toggle("vulkan.precision", {"fp32", "fp64"},
+             scene_.vulkan.precision == VulkanPrecision::Fp64 ? "fp64" : "fp32");
       break;
-    case GLFW_KEY_I: toggle("integrator.method", {"dopri5", "rk4"}); break;
+    case GLFW_KEY_U:
+      toggle("vulkan.mode", {"adaptive", "uniform"},
+             scene_.vulkan.mode == VulkanMode::Uniform ? "uniform" : "adaptive");
+      break;
+    case GLFW_KEY_M:
+      toggle("spacetime.model", {"auto", "flat", "newtonian", "schwarzschild", "kerr"},
+             toString(scene_.spacetime.model));
+      break;
+    case GLFW_KEY_I:
+      toggle("integrator.method", {"dopri5", "rk4"}, toString(scene_.integrator.method));
+      break;
     case GLFW_KEY_LEFT_BRACKET:
     case GLFW_KEY_RIGHT_BRACKET: {
       const double a = scene_.render.accuracy * (key == GLFW_KEY_LEFT_BRACKET ? 0.5 : 2.0);
-      switches_.erase(
-          std::remove_if(switches_.begin(), switches_.end(),
-                         [](const std::string& s) { return s.rfind("render.accuracy=", 0) == 0; }),
-          switches_.end());
-      toggle("render.accuracy", {fmt::format("{:g}", a)});
+      toggle("render.accuracy", {fmt::format("{:g}", a)}, "");
       break;
     }
     case GLFW_KEY_EQUAL: o_.accumulate = std::min(o_.accumulate * 2, 1024), restart_ = true; break;
@@ -606,7 +618,14 @@ void Viewer::show() {
     ImGui_ImplVulkan_NewFrame();
     ImGui_ImplGlfw_NewFrame();
     ImGui::NewFrame();
-    buildHud(st, actions_, compareHeight_);
+    const HudLayout layout = buildHud(st, actions_, compareHeight_);
+    if (printHudButtons_ && layout.buttons != hudButtons_) {
+      hudButtons_ = layout.buttons;
+      for (const HudButton& b : hudButtons_)
+        std::fprintf(stderr, "bendray view: HUD button for key %d at %.0f,%.0f-%.0f,%.0f\n", b.key,
+                     b.x0, b.y0, b.x1, b.y1);
+      std::fflush(stderr);
+    }
     ImGui::Render();
   }
   const DisplayFrame& d = showDifference_ && compared_ ? difference_ : display_;

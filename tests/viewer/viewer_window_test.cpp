@@ -6,6 +6,7 @@
 #include "image/image_io.h"
 #include "viewer_test_support.h"
 
+#include <GLFW/glfw3.h>
 #include <gtest/gtest.h>
 #include <signal.h>
 
@@ -76,11 +77,11 @@ class ViewerWindow : public ::testing::Test {
   }
   // Starts the viewer and waits for its window; its X id.
   std::string start(const std::string& extra = "--no-hud", const std::string& env = "") {
-    viewer_ = std::make_unique<Background>(
-        "env -C " + dir_.string() + " DISPLAY=" + xvfb_->display() + " " + env + " " +
-            BENDRAY_BINARY + " view " + scene_.string() +
-            " --width 96 --height 54 --accumulate 4 --validation " + extra,
-        dir_ / "viewer.log");
+    viewer_ = std::make_unique<Background>("env -C " + dir_.string() +
+                                               " DISPLAY=" + xvfb_->display() + " " + env + " " +
+                                               BENDRAY_BINARY + " view " + scene_.string() + " " +
+                                               size_ + " --accumulate 4 --validation " + extra,
+                                           dir_ / "viewer.log");
     for (int i = 0; i < 600; ++i) {
       const RunResult r =
           shell("DISPLAY=" + xvfb_->display() + " xdotool search --name '^bendray'");
@@ -118,6 +119,7 @@ class ViewerWindow : public ::testing::Test {
   }
 
   fs::path dir_, scene_;
+  std::string size_ = "--width 96 --height 54";  // the window's
   std::unique_ptr<Xvfb> xvfb_;
   std::unique_ptr<Background> viewer_;
 };
@@ -333,6 +335,37 @@ TEST_F(ViewerWindow, ClosingOrSigintDuringAComparisonExitsZero) {
         << log;
     viewer_.reset();
   }
+}
+
+// A click on the HUD's "adaptive/uniform (U)" switch changes the mode as the key does:
+// the title says uniform, then adaptive again after a second click. The button's place
+// comes from the viewer itself (BENDRAY_VIEW_HUD_BUTTONS); the model is flat so that a
+// window tall enough for the switches renders quickly on lavapipe.
+TEST_F(ViewerWindow, AHudSwitchChangesTheMode) {
+  size_ = "--width 320 --height 360";
+  const std::string id = start("--set spacetime.model=flat", "BENDRAY_VIEW_HUD_BUTTONS=1");
+  ASSERT_FALSE(id.empty());
+  ASSERT_TRUE(settle(id, " adaptive "));
+  const std::string log = viewer_->log();
+  const std::regex button("HUD button for key " + std::to_string(GLFW_KEY_U) +
+                          " at (-?\\d+),(-?\\d+)-(-?\\d+),(-?\\d+)");
+  std::smatch m, last;
+  for (auto it = log.cbegin(); std::regex_search(it, log.cend(), m, button); it = m.suffix().first)
+    last = m;
+  ASSERT_FALSE(last.empty()) << "no U button in the HUD:\n" << log;
+  const int cx = (std::stoi(last[1]) + std::stoi(last[3])) / 2;
+  const int cy = (std::stoi(last[2]) + std::stoi(last[4])) / 2;
+  ASSERT_LT(cy, 360) << log;
+  for (const char* mode : {" uniform ", " adaptive "}) {
+    x("mousemove --window " + id + " " + std::to_string(cx) + " " + std::to_string(cy));
+    std::this_thread::sleep_for(300ms);  // ImGui sees the cursor over the button
+    x("click --window " + id + " 1");
+    ASSERT_TRUE(settle(id, mode)) << mode;
+  }
+  x("key --window " + id + " Escape");
+  EXPECT_EQ(viewer_->wait(30s), 0) << viewer_->log();
+  EXPECT_NE(viewer_->log().find("validation layer: 0 errors, 0 warnings"), std::string::npos)
+      << viewer_->log();
 }
 
 // SIGINT ends the viewer with status 0.
