@@ -337,6 +337,33 @@ TEST_F(ViewerWindow, ClosingOrSigintDuringAComparisonExitsZero) {
   }
 }
 
+// A resized window gets a swapchain of its new size and the view traced at that size: the
+// screenshot is the image `render` makes at 128 x 72, and the validation layer stays
+// silent through the swapchain's rebuild.
+TEST_F(ViewerWindow, AResizedWindowShowsTheSceneAtItsNewSize) {
+  const std::string id = start();
+  ASSERT_FALSE(id.empty());
+  ASSERT_TRUE(settle(id, " 96x54 "));
+  x("windowsize --sync " + id + " 128 72");
+  ASSERT_TRUE(settle(id, " 128x72 "));
+  const Screenshot shot = screenshot(xvfb_->display(), id);
+  ASSERT_EQ(shot.width, 128);
+  ASSERT_EQ(shot.height, 72);
+  const fs::path ref = dir_ / "ref.exr";
+  const RunResult r =
+      runBendray("render " + scene_.string() +
+                 " --backend vulkan --width 128 --height 72 --set render.samples=4 --quiet -o " +
+                 ref.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  const Screenshot expected = toneMapped(bendray::readFilm(ref));
+  EXPECT_LT(shot.meanAbsDifference(expected), 1.5);
+  EXPECT_LT(shot.fractionDifferent(expected, 12), 0.02);
+  x("key --window " + id + " Escape");
+  EXPECT_EQ(viewer_->wait(30s), 0) << viewer_->log();
+  EXPECT_NE(viewer_->log().find("validation layer: 0 errors, 0 warnings"), std::string::npos)
+      << viewer_->log();
+}
+
 // A click on the HUD's "adaptive/uniform (U)" switch changes the mode as the key does:
 // the title says uniform, then adaptive again after a second click. The button's place
 // comes from the viewer itself (BENDRAY_VIEW_HUD_BUTTONS); the model is flat so that a
