@@ -94,7 +94,14 @@ int runHeadless(const ViewerOptions& o) {
     const int rw = std::max(1, static_cast<int>(std::lround(w * scale)));
     const int rh = std::max(1, static_cast<int>(std::lround(h * scale)));
     renderer.setView(path.at(path.frameTime(f)), rw, rh, samples);
-    gpuMs.push_back(renderer.dispatchView(0, samples));
+    double ms = 0;
+    try {
+      ms = renderer.dispatchView(0, samples);
+    } catch (const RuntimeError&) {
+      if (interruptFlag()) break;  // SIGINT between two dispatches: the frames so far count
+      throw;
+    }
+    gpuMs.push_back(ms);
     toDisplay(renderer.viewPixels(), rw, rh, Overlay::Colour, 1.0, samples, display);
     frameMs.push_back(msSince(start));
     widths.push_back(rw);
@@ -677,6 +684,9 @@ int Viewer::run() {
       frame();
       losses_ = 0;
     } catch (const RuntimeError& e) {
+      // SIGINT in the middle of a dispatch (the renderer stops between passes): the loop
+      // ends and the viewer exits 0, as between frames.
+      if (interruptFlag()) break;
       if (!renderer_->context().lost() || ++losses_ > 3) throw;
       // Device lost: a new device and renderer for the last good scene.
       std::fprintf(stderr, "bendray view: %s; starting the device again\n", e.what());

@@ -8,8 +8,12 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <signal.h>
+
+#include <chrono>
 #include <fstream>
 #include <regex>
+#include <thread>
 
 namespace fs = std::filesystem;
 using namespace viewer_test;
@@ -58,6 +62,30 @@ TEST_F(ViewerHeadless, PrintsP50P99MaxAndTheResolution) {
   // The line is the last one.
   EXPECT_EQ(r.output.find('\n', static_cast<std::size_t>(m.position(0))), r.output.size() - 1)
       << r.output;
+}
+
+// SIGINT in the middle of a flight, while a frame's dispatches run (uniform marching: every
+// frame is dispatches, half a second each at 32 x 18 on lavapipe), ends it with status 0
+// and the frame-time line of the frames done.
+TEST_F(ViewerHeadless, SigintMidFlightExitsZeroWithTheFramesDone) {
+  const fs::path longPath = dir_ / "long.toml";
+  std::ofstream(longPath)
+      << "fps = 6\n"
+         "[[keyframes]]\ntime = 0\nposition = [0, 3, -30]\nlook_at = [0, 0, 0]\n"
+         "[[keyframes]]\ntime = 10\nposition = [20, 2, -5]\nlook_at = [0, 0, 0]\n";
+  Background view(std::string(BENDRAY_BINARY) + " view " + demo() + " --headless --path " +
+                      longPath.string() + " --width 32 --height 18 --set vulkan.mode=uniform",
+                  dir_ / "view.log");
+  std::this_thread::sleep_for(std::chrono::seconds(6));
+  ASSERT_TRUE(view.running()) << "the flight ended before the signal:\n" << view.log();
+  kill(view.pid(), SIGINT);
+  ASSERT_EQ(view.wait(std::chrono::seconds(30)), 0) << view.log();
+  const std::regex line(R"(view: (\d+) frames at 32x18: p50)");
+  std::smatch m;
+  const std::string log = view.log();
+  ASSERT_TRUE(std::regex_search(log, m, line)) << log;
+  EXPECT_GE(std::stoi(m[1]), 1);
+  EXPECT_LT(std::stoi(m[1]), 61);
 }
 
 TEST_F(ViewerHeadless, BadInputExitsTwoAndNamesTheOption) {

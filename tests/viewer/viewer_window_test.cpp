@@ -404,6 +404,25 @@ TEST_F(ViewerWindow, SigintExitsZero) {
   EXPECT_EQ(viewer_->wait(30s), 0) << viewer_->log();
 }
 
+// SIGINT while the view is traced (the renderer stops between two dispatches of a band)
+// ends the viewer with status 0 too: uniform marching takes many dispatches a band, and
+// on lavapipe a 320 x 180 pass takes seconds, so the signal lands in one.
+TEST_F(ViewerWindow, SigintWhileTheViewIsTracedExitsZero) {
+  size_ = "--width 320 --height 180";
+  const std::string id = start("--no-hud --set vulkan.mode=uniform");
+  ASSERT_FALSE(id.empty());
+  // The render loop has begun (its key line is printed just before it): the first frame's
+  // dispatches are running.
+  for (int i = 0; i < 600 && viewer_->log().find(" on llvmpipe") == std::string::npos &&
+                  viewer_->log().find(" Esc quit)") == std::string::npos;
+       ++i)
+    std::this_thread::sleep_for(20ms);
+  std::this_thread::sleep_for(500ms);
+  ASSERT_EQ(title(id).find(" 4/4 samples"), std::string::npos) << "the view is traced already";
+  kill(viewer_->pid(), SIGINT);
+  EXPECT_EQ(viewer_->wait(30s), 0) << viewer_->log();
+}
+
 // A lost device (BENDRAY_VK_FAULT=lost:N, docs/vulkan.md "Faults": the N-th submission of
 // each new context reports VK_ERROR_DEVICE_LOST) makes a new device and renderer, and the
 // viewer goes on drawing until Esc, which exits 0.
