@@ -118,6 +118,26 @@ class ViewerWindow : public ::testing::Test {
     return false;
   }
 
+  // The screenshot against the image `render` makes on Vulkan of the same camera and
+  // samples at width x height, tone mapped as the viewer shows it.
+  void expectRendersImage(const Screenshot& shot, int width, int height) {
+    const fs::path ref = dir_ / "ref.exr";
+    const RunResult r = runBendray("render " + scene_.string() + " --backend vulkan --width " +
+                                   std::to_string(width) + " --height " + std::to_string(height) +
+                                   " --set render.samples=4 --quiet -o " + ref.string());
+    ASSERT_EQ(r.status, 0) << r.output;
+    const Screenshot expected = toneMapped(bendray::readFilm(ref));
+    EXPECT_LT(shot.meanAbsDifference(expected), 1.5);
+    EXPECT_LT(shot.fractionDifferent(expected, 12), 0.02);
+  }
+  // Esc closes the window: the viewer exits 0 and the validation layer was silent.
+  void expectEscQuitsCleanly(const std::string& id) {
+    x("key --window " + id + " Escape");
+    EXPECT_EQ(viewer_->wait(30s), 0) << viewer_->log();
+    EXPECT_NE(viewer_->log().find("validation layer: 0 errors, 0 warnings"), std::string::npos)
+        << viewer_->log();
+  }
+
   fs::path dir_, scene_;
   std::string size_ = "--width 96 --height 54";  // the window's
   std::unique_ptr<Xvfb> xvfb_;
@@ -139,18 +159,8 @@ TEST_F(ViewerWindow, ShowsTheSceneAsRenderDrawsIt) {
   ASSERT_EQ(shot.width, 96);
   ASSERT_EQ(shot.height, 54);
   EXPECT_FALSE(shot.blank());
-  const fs::path ref = dir_ / "ref.exr";
-  const RunResult r = runBendray(
-      "render " + scene_.string() +
-      " --backend vulkan --width 96 --height 54 --set render.samples=4 --quiet -o " + ref.string());
-  ASSERT_EQ(r.status, 0) << r.output;
-  const Screenshot expected = toneMapped(bendray::readFilm(ref));
-  EXPECT_LT(shot.meanAbsDifference(expected), 1.5);
-  EXPECT_LT(shot.fractionDifferent(expected, 12), 0.02);
-  x("key --window " + id + " Escape");
-  EXPECT_EQ(viewer_->wait(30s), 0) << viewer_->log();
-  EXPECT_NE(viewer_->log().find("validation layer: 0 errors, 0 warnings"), std::string::npos)
-      << viewer_->log();
+  expectRendersImage(shot, 96, 54);
+  expectEscQuitsCleanly(id);
 }
 
 // W held moves the camera toward the hole: the picture changes; key 2 switches to the
@@ -213,10 +223,7 @@ TEST_F(ViewerWindow, KeysMoveTheCameraSwitchTheOverlayAndWriteOutputs) {
       (dir_ / "played%03d.exr").string());
   EXPECT_EQ(played.status, 0) << played.output << readText(dir_ / "demo-flight-00.toml");
   EXPECT_TRUE(fs::exists(dir_ / "played001.exr")) << played.output;
-  x("key --window " + id + " Escape");
-  EXPECT_EQ(viewer_->wait(30s), 0) << viewer_->log();
-  EXPECT_NE(viewer_->log().find("validation layer: 0 errors, 0 warnings"), std::string::npos)
-      << viewer_->log();
+  expectEscQuitsCleanly(id);
 }
 
 // Saving a broken scene keeps the last image on screen and names the file, line and key
@@ -299,10 +306,7 @@ TEST_F(ViewerWindow, ComparesTheViewWithTheCpuReference) {
   ASSERT_TRUE(settle(id, " colour"));
   EXPECT_LT(screenshot(xvfb_->display(), id).meanAbsDifference(moved), 0.5)
       << "the view is traced again as it was";
-  x("key --window " + id + " Escape");
-  EXPECT_EQ(viewer_->wait(30s), 0) << viewer_->log();
-  EXPECT_NE(viewer_->log().find("validation layer: 0 errors, 0 warnings"), std::string::npos)
-      << viewer_->log();
+  expectEscQuitsCleanly(id);
 }
 
 // Closing the window (Esc) while the compared view is traced on Vulkan, or SIGINT while
@@ -349,19 +353,8 @@ TEST_F(ViewerWindow, AResizedWindowShowsTheSceneAtItsNewSize) {
   const Screenshot shot = screenshot(xvfb_->display(), id);
   ASSERT_EQ(shot.width, 128);
   ASSERT_EQ(shot.height, 72);
-  const fs::path ref = dir_ / "ref.exr";
-  const RunResult r =
-      runBendray("render " + scene_.string() +
-                 " --backend vulkan --width 128 --height 72 --set render.samples=4 --quiet -o " +
-                 ref.string());
-  ASSERT_EQ(r.status, 0) << r.output;
-  const Screenshot expected = toneMapped(bendray::readFilm(ref));
-  EXPECT_LT(shot.meanAbsDifference(expected), 1.5);
-  EXPECT_LT(shot.fractionDifferent(expected, 12), 0.02);
-  x("key --window " + id + " Escape");
-  EXPECT_EQ(viewer_->wait(30s), 0) << viewer_->log();
-  EXPECT_NE(viewer_->log().find("validation layer: 0 errors, 0 warnings"), std::string::npos)
-      << viewer_->log();
+  expectRendersImage(shot, 128, 72);
+  expectEscQuitsCleanly(id);
 }
 
 // A click on the HUD's "adaptive/uniform (U)" switch changes the mode as the key does:
@@ -389,10 +382,7 @@ TEST_F(ViewerWindow, AHudSwitchChangesTheMode) {
     x("click --window " + id + " 1");
     ASSERT_TRUE(settle(id, mode)) << mode;
   }
-  x("key --window " + id + " Escape");
-  EXPECT_EQ(viewer_->wait(30s), 0) << viewer_->log();
-  EXPECT_NE(viewer_->log().find("validation layer: 0 errors, 0 warnings"), std::string::npos)
-      << viewer_->log();
+  expectEscQuitsCleanly(id);
 }
 
 // SIGINT ends the viewer with status 0.
