@@ -255,7 +255,8 @@ endif()
 
 # --- Vulkan backend (issue 4) -------------------------------------------------------------
 # Kernels compiled to SPIR-V at build time and embedded as C arrays: render.comp in fp32
-# (-DBR_FP32) and fp64, each also timed (-DBR_CLOCK), probe.comp in fp64.
+# (-DBR_FP32) and fp64, each also timed (-DBR_CLOCK), probe.comp in fp64, the viewer's
+# display pass display.comp (fp32).
 set(BENDRAY_KERNEL_DIR ${CMAKE_SOURCE_DIR}/kernels)
 set(BENDRAY_SPV_DIR ${CMAKE_BINARY_DIR}/generated/kernels)
 file(MAKE_DIRECTORY ${BENDRAY_SPV_DIR})
@@ -265,7 +266,8 @@ foreach(variant "render_fp32;render.comp;kRenderFp32Spv;-DBR_FP32"
                 "render_fp64;render.comp;kRenderFp64Spv;"
                 "render_fp32_clock;render.comp;kRenderFp32ClockSpv;-DBR_FP32,-DBR_CLOCK"
                 "render_fp64_clock;render.comp;kRenderFp64ClockSpv;-DBR_CLOCK"
-                "probe_fp64;probe.comp;kProbeFp64Spv;")
+                "probe_fp64;probe.comp;kProbeFp64Spv;"
+                "display;display.comp;kDisplaySpv;")
   list(GET variant 0 _name)
   list(GET variant 1 _source)
   list(GET variant 2 _symbol)

@@ -7,6 +7,8 @@
 #include "core/error.h"
 #include "image/image_module.h"
 
+#include <shared/display.h>
+
 #include <OpenEXR/ImfChannelList.h>
 #include <OpenEXR/ImfFrameBuffer.h>
 #include <OpenEXR/ImfHeader.h>
@@ -53,25 +55,7 @@ FileKind fileKindOf(const std::filesystem::path& file) {
                   file.extension().string()));
 }
 
-// sRGB transfer function (IEC 61966-2-1:1999, eq. for the encoding of linear values):
-// linear light in [0, 1] to the non-linear sRGB value in [0, 1].
-double srgbEncode(double linear) {
-  if (linear <= 0.0031308) return 12.92 * linear;
-  return 1.055 * std::pow(linear, 1.0 / 2.4) - 0.055;
-}
-
-// Filmic curve: Narkowicz, "ACES Filmic Tone Mapping Curve" (blog post, January 2016),
-// a rational fit to the ACES reference rendering and output transforms. Maps [0, inf)
-// to [0, ~1); clamped to [0, 1].
-double acesFilmic(double x) {
-  constexpr double a = 2.51, b = 0.03, c = 2.43, d = 0.59, e = 0.14;
-  if (x > 1e6) return 1.0;  // past saturation (the limit a/c > 1 is clamped); avoids inf/inf
-  return std::clamp((x * (a * x + b)) / (x * (c * x + d) + e), 0.0, 1.0);
-}
-
-std::uint8_t quantize(double v) {
-  return static_cast<std::uint8_t>(std::lround(std::clamp(v, 0.0, 1.0) * 255.0));
-}
+std::uint8_t quantize(double v) { return static_cast<std::uint8_t>(shared::displayByte(v)); }
 
 // Attributes that OpenEXR (or OpenImageIO, for files it wrote) puts into every EXR
 // header; readFilm leaves them out of Film::metadata so that a round trip gives back what
@@ -216,25 +200,21 @@ double autoExposureStops(const Film& film, double key) {
   return average > 0 ? std::log2(key / average) : 0.0;
 }
 
+// The tone transform is kernels/shared/display.h's, which the viewer's display pass
+// evaluates on the device (ToneCurve numbers its curves as BR_TONE_* does).
+static_assert(static_cast<int>(ToneCurve::Aces) == BR_TONE_ACES &&
+              static_cast<int>(ToneCurve::Reinhard) == BR_TONE_REINHARD &&
+              static_cast<int>(ToneCurve::Clamp) == BR_TONE_CLAMP);
+
 double toneCurve(double x, ToneCurve curve) {
-  switch (curve) {
-    case ToneCurve::Aces: return acesFilmic(x);
-    case ToneCurve::Reinhard: return std::isinf(x) ? 1.0 : x / (1.0 + x);
-    case ToneCurve::Clamp: return std::min(x, 1.0);
-  }
-  return x;
+  return shared::toneCurveValue(x, static_cast<int>(curve));
 }
 
 dvec3 toneMap(const dvec3& linear, const ToneMapSettings& tone) {
   const double scale = std::exp2(tone.exposure);
-  dvec3 out;
-  for (int c = 0; c < 3; ++c) {
-    double v = linear[c] * scale;
-    // NaN and negative radiance (a failed ray, a ringing filter) display as black.
-    if (!(v > 0)) v = 0;
-    out[c] = std::clamp(srgbEncode(toneCurve(v, tone.curve)), 0.0, 1.0);
-  }
-  return out;
+  const int curve = static_cast<int>(tone.curve);
+  return {shared::displayChannel(linear.x, scale, curve), shared::displayChannel(linear.y, scale, curve),
+          shared::displayChannel(linear.z, scale, curve)};
 }
 
 void writeFilm(const Film& film, const std::filesystem::path& file, const ToneMapSettings& tone) {

@@ -1,10 +1,14 @@
 // What the viewer shows of a view's pixels: the colour tone mapped as `render` writes a
 // PNG (image_io.h toneMap), each pixel's fate in the fate colours, or a heat map of its
-// integration steps; 8-bit sRGB, blue-green-red-alpha (docs/viewer.md, "The HUD").
+// integration steps; 8-bit sRGB, blue-green-red-alpha (docs/viewer.md, "The HUD"). The
+// viewer converts its frames on the device (vulkan/display_pass.h); toDisplay is the same
+// conversion on the host, of pixels read back (the tests hold the two to each other), and
+// differenceDisplay draws a comparison's map.
 #pragma once
 
 #include "analysis/compare.h"
 #include "geodesic/fate.h"
+#include "vulkan/display_pass.h"
 
 #include <shared/gpu_scene.h>
 
@@ -13,9 +17,6 @@
 #include <vector>
 
 namespace bendray {
-
-enum class Overlay { Colour, Fates, Steps };
-const char* toString(Overlay overlay);
 
 struct DisplayFrame {
   int width = 0, height = 0;

@@ -243,10 +243,22 @@ void barrier(VkCommandBuffer cb, VkImage image, VkImageLayout from, VkImageLayou
 }  // namespace
 
 bool Presenter::present(const std::uint8_t* bgra, int width, int height, bool drawHud) {
+  if (!bgra) return false;
+  return presentFrom(VK_NULL_HANDLE, bgra, width, height, drawHud);
+}
+
+bool Presenter::present(const vk::Buffer& bgra, int width, int height, bool drawHud) {
+  if (bgra.size() < static_cast<std::size_t>(width) * height * 4)
+    throw RuntimeError("bendray view: the display buffer is smaller than the frame");
+  return presentFrom(bgra.handle(), nullptr, width, height, drawHud);
+}
+
+bool Presenter::presentFrom(VkBuffer source, const std::uint8_t* host, int width, int height,
+                            bool drawHud) {
   int fw = 0, fh = 0;
   glfwGetFramebufferSize(window_, &fw, &fh);
-  if (fw == 0 || fh == 0) return false;                  // minimised
-  if (!bgra || width <= 0 || height <= 0) return false;  // nothing traced yet
+  if (fw == 0 || fh == 0) return false;     // minimised
+  if (width <= 0 || height <= 0) return false;  // nothing traced yet
   if (!swapchain_ || static_cast<std::uint32_t>(fw) != extent_.width ||
       static_cast<std::uint32_t>(fh) != extent_.height) {
     if (!context_.abandoned()) vkDeviceWaitIdle(context_.device());
@@ -269,15 +281,24 @@ bool Presenter::present(const std::uint8_t* bgra, int width, int height, bool dr
   context_.check(vkResetFences(device, 1, &acquired_), "vkResetFences");
 
   prepareTransfer(width, height);
-  std::memcpy(mapped_, bgra, static_cast<std::size_t>(width) * height * 4);
+  if (host) std::memcpy(mapped_, host, static_cast<std::size_t>(width) * height * 4);
   vk::CommandBuffer commands = context_.beginCommands();
   VkCommandBuffer cb = commands.handle();
+  if (source) {
+    // The display pass's writes (an earlier submission) visible to the copy.
+    VkMemoryBarrier written{};
+    written.sType = VK_STRUCTURE_TYPE_MEMORY_BARRIER;
+    written.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
+    written.dstAccessMask = VK_ACCESS_TRANSFER_READ_BIT;
+    vkCmdPipelineBarrier(cb, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT,
+                         0, 1, &written, 0, nullptr, 0, nullptr);
+  }
   barrier(cb, transfer_, VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 0,
           VK_ACCESS_TRANSFER_WRITE_BIT);
   VkBufferImageCopy copy{};
   copy.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
   copy.imageExtent = {static_cast<std::uint32_t>(width), static_cast<std::uint32_t>(height), 1};
-  vkCmdCopyBufferToImage(cb, staging_, transfer_, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &copy);
+  vkCmdCopyBufferToImage(cb, source ? source : staging_, transfer_, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &copy);
   barrier(cb, transfer_, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL,
           VK_ACCESS_TRANSFER_WRITE_BIT, VK_ACCESS_TRANSFER_READ_BIT);
   VkImage target = images_[index];

@@ -1,11 +1,13 @@
 // The viewer's window on the screen (docs/viewer.md, "How a frame reaches the screen"): a
 // GLFW window, its Vulkan surface and a swapchain on the compute renderer's own device
 // and queue family (vk::Context), and a transfer image the frame's 8-bit pixels are
-// copied into and blitted from (scaled up, filtered) into the acquired swapchain image.
-// Every step is one submission the host waits for: the frame is ready on the host anyway.
+// copied into (from the display pass's buffer on the device, or from the host for a
+// difference map) and blitted from (scaled up, filtered) into the acquired swapchain
+// image. Every step is one submission the host waits for.
 #pragma once
 
 #include "viewer/hud.h"
+#include "vulkan/buffer.h"
 #include "vulkan/context.h"
 
 #include <vulkan/vulkan.h>
@@ -37,11 +39,16 @@ class Presenter {
   // nothing was shown (the window is minimised, or the swapchain was out of date and has
   // been made again for the next frame).
   bool present(const std::uint8_t* bgra, int width, int height, bool drawHud = false);
+  // The same from a buffer on the device (vulkan/display_pass.h): nothing is copied
+  // through the host.
+  bool present(const vk::Buffer& bgra, int width, int height, bool drawHud = false);
   VkFormat format() const { return format_; }
   int width() const { return static_cast<int>(extent_.width); }
   int height() const { return static_cast<int>(extent_.height); }
 
  private:
+  // `source` the buffer on the device to copy from, or VK_NULL_HANDLE for `host`'s bytes.
+  bool presentFrom(VkBuffer source, const std::uint8_t* host, int width, int height, bool drawHud);
   void createSwapchain();
   void releaseSwapchain();
   void prepareTransfer(int width, int height);

@@ -75,8 +75,8 @@ int runHeadless(const ViewerOptions& o) {
   const int w = o.width > 0 ? o.width : scene.render.width;
   const int h = o.height > 0 ? o.height : scene.render.height;
   VulkanRenderer renderer(scene, rendererOptions(o, false));
+  DisplayPass display(renderer);
   const int samples = scene.render.samples;
-  DisplayFrame display;
   std::vector<double> frameMs, gpuMs;
   std::vector<int> widths;
   // With a target frame time every frame is a moving one: the governor sets its size.
@@ -102,7 +102,7 @@ int runHeadless(const ViewerOptions& o) {
       throw;
     }
     gpuMs.push_back(ms);
-    toDisplay(renderer.viewPixels(), rw, rh, Overlay::Colour, 1.0, samples, display);
+    display.run(Overlay::Colour, 1.0, samples);
     frameMs.push_back(msSince(start));
     widths.push_back(rw);
     governor.next(frameMs.back(), true);
@@ -164,6 +164,7 @@ class Viewer {
   ~Viewer() {
     reference_.cancel();
     presenter_.reset();
+    displayPass_.reset();
     renderer_.reset();
     hudInput_.reset();
     if (window_) glfwDestroyWindow(window_);
@@ -217,7 +218,8 @@ class Viewer {
   std::string error_;                  // the last reload's error ("" once a reload succeeds)
   ResolutionGovernor governor_;
   Overlay overlay_ = Overlay::Colour;
-  DisplayFrame display_;
+  std::unique_ptr<DisplayPass> displayPass_;  // the frame's bytes on the device
+  DisplayCounts display_;                     // and its counts (the HUD's, the title's)
   bool restart_ = true;  // the view changed: trace from sample 0
   bool moving_ = false;
   int traced_ = 0, target_ = 1, renderW_ = 0, renderH_ = 0;
@@ -249,11 +251,15 @@ class Viewer {
 void Viewer::rebuild(const Scene& scene) {
   // The new renderer first: if it fails the old one goes on showing the last good scene.
   auto next = std::make_unique<VulkanRenderer>(scene, rendererOptions(o_, true));
+  auto nextDisplay = std::make_unique<DisplayPass>(*next);
   cancelCompare("the scene changed");
   compared_.reset();  // of a scene no longer shown
   showDifference_ = false;
   presenter_.reset();
+  displayPass_.reset();
+  display_ = DisplayCounts{};
   renderer_ = std::move(next);
+  displayPass_ = std::move(nextDisplay);
   presenter_ = std::make_unique<Presenter>(renderer_->context(), window_, o_.hud);
   const bool newCamera = !flight_ || scene.camera.position != scene_.camera.position ||
                          scene.camera.lookAt != scene_.camera.lookAt ||
@@ -381,8 +387,7 @@ void Viewer::onKey(int key) {
       // The frame on screen again in the new overlay, unless a pass is half traced (its
       // end converts it) or the pixels hold the compared view.
       if (traced_ > 0 && bandRow_ == 0 && !comparing_)
-        toDisplay(renderer_->viewPixels(), renderW_, renderH_, overlay_,
-                  static_cast<double>(target_) / traced_, traced_, display_);
+        display_ = displayPass_->run(overlay_, static_cast<double>(target_) / traced_, traced_);
       break;
     case GLFW_KEY_TAB: {
       const int n = static_cast<int>(scene_.spacetime.masses.size());
@@ -556,8 +561,7 @@ void Viewer::frame() {
     bandRow_ = 0;
     ++traced_;
   }
-  toDisplay(renderer_->viewPixels(), rw, rh, overlay_, static_cast<double>(target_) / traced_,
-            traced_, display_);
+  display_ = displayPass_->run(overlay_, static_cast<double>(target_) / traced_, traced_);
   show();
   lastFrameMs_ = msSince(start);
   governor_.next(lastFrameMs_, moving);
@@ -635,8 +639,10 @@ void Viewer::show() {
     }
     ImGui::Render();
   }
-  const DisplayFrame& d = showDifference_ && compared_ ? difference_ : display_;
-  presenter_->present(d.bgra.data(), d.width, d.height, hud);
+  if (showDifference_ && compared_)
+    presenter_->present(difference_.bgra.data(), difference_.width, difference_.height, hud);
+  else if (display_.width > 0)
+    presenter_->present(displayPass_->bgra(), display_.width, display_.height, hud);
   const std::vector<int> actions = std::move(actions_);
   actions_.clear();
   for (int key : actions) onKey(key);

@@ -6,6 +6,7 @@
 #include "vulkan/capabilities.h"
 
 #include <fmt/format.h>
+#include <shared/display.h>
 
 #include <algorithm>
 #include <chrono>
@@ -221,21 +222,12 @@ std::string loopCapWarning(const VulkanStats& stats) {
 }
 
 GpuFate decodeGpuFate(float raw) {
+  int flags = 0;
+  const int fate = shared::recordedFate(raw, flags);
   GpuFate out;
-  float value = raw;
-  if (value >= static_cast<float>(BR_FATE_LOOP_CAP) &&
-      value < static_cast<float>(BR_FATE_LOOP_CAP + kFateCount)) {
-    out.loopCap = true;
-    value -= static_cast<float>(BR_FATE_LOOP_CAP);
-  }
-  // Comparisons first: a NaN or a huge value must not reach the integer conversion.
-  if (!(value >= 0.0f && value < static_cast<float>(kFateCount)) || value != std::floor(value)) {
-    out.outOfRange = true;
-    out.loopCap = false;
-    out.fate = Fate::NumericalFailure;
-    return out;
-  }
-  out.fate = static_cast<Fate>(static_cast<int>(value));
+  out.fate = static_cast<Fate>(fate);
+  out.loopCap = flags == 1;
+  out.outOfRange = flags == 2;
   return out;
 }
 

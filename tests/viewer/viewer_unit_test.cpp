@@ -1,6 +1,6 @@
 // The viewer's parts without a window: frame-time percentiles, the flight camera, the
 // resolution governor, the display conversion, and the renderer's per-frame API against
-// a renderer built for the new camera.
+// a renderer built for the new camera, and the display pass against the host's conversion.
 #include "core/error.h"
 #include "image/image_io.h"
 #include "loader/scene_loader.h"
@@ -9,12 +9,15 @@
 #include "viewer/frame_stats.h"
 #include "viewer/resolution.h"
 #include "viewer/viewer.h"
+#include "vulkan/display_pass.h"
 #include "vulkan/vulkan_renderer.h"
+#include "vulkan/vulkan_test_util.h"
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
+#include <set>
 
 using namespace bendray;
 
@@ -143,7 +146,7 @@ TEST(CameraToml, PrintsTheCameraSection) {
 // pixels a renderer built for that camera renders, and a view accumulated one jittered
 // sample per dispatch gives what render() gives with render.samples at once.
 TEST(ViewApi, SetViewMatchesARendererBuiltForTheCamera) {
-  Scene scene = loadScene(std::string(BENDRAY_SOURCE_DIR) + "/scenes/demo.toml",
+  Scene scene = loadScene(test::sourceDir() + "/scenes/demo.toml",
                           {"render.width=40", "render.height=24"});
   VulkanRenderer viewer(scene);
   CameraSettings moved = scene.camera;
@@ -191,4 +194,46 @@ TEST(ViewApi, SetViewMatchesARendererBuiltForTheCamera) {
   inside.position = {0.5, 0, 0};
   EXPECT_THROW(viewer.setView(inside, 48, 27, 1), RuntimeError);
   EXPECT_EQ(viewer.viewWidth(), 48);
+}
+
+// The display pass converts a frame on the device as toDisplay does on the host: the same
+// bytes (within one code of the float evaluation of the tone curve), in every overlay, on
+// a frame of several workgroups with a partial one at the right and bottom edges, and the
+// same counts for the HUD.
+TEST(DisplayPass, TheDeviceConvertsAFrameAsTheHostDoes) {
+  Scene scene = loadScene(test::sourceDir() + "/scenes/demo.toml",
+                          {"render.width=70", "render.height=41"});
+  VulkanRenderer renderer(scene);
+  renderer.setView(scene.camera, 70, 41, 2);
+  renderer.dispatchView(0, 1);  // one of two samples: the colour is scaled by 2
+  DisplayPass pass(renderer);
+  DisplayFrame host;
+  for (const Overlay overlay : {Overlay::Colour, Overlay::Fates, Overlay::Steps}) {
+    SCOPED_TRACE(toString(overlay));
+    const DisplayCounts counts = pass.run(overlay, 2.0, 1);
+    toDisplay(renderer.viewPixels(), 70, 41, overlay, 2.0, 1, host);
+    EXPECT_EQ(counts.width, 70);
+    EXPECT_EQ(counts.height, 41);
+    EXPECT_EQ(counts.fates, host.fates);
+    EXPECT_NEAR(counts.stepsPerPixel, host.stepsPerPixel, 1e-6 * host.stepsPerPixel);
+    const std::uint32_t* words = pass.downloadBgra();
+    int worst = 0, off = 0;
+    std::set<std::uint32_t> distinct;
+    for (std::size_t k = 0; k < 70 * 41; ++k) {
+      distinct.insert(words[k]);
+      int most = 0;
+      for (int c = 0; c < 4; ++c)
+        most = std::max(most, std::abs(static_cast<int>((words[k] >> (8 * c)) & 0xffu) -
+                                       static_cast<int>(host.bgra[k * 4 + c])));
+      worst = std::max(worst, most);
+      off += most > 0;
+    }
+    EXPECT_LE(worst, 1);
+    EXPECT_LT(off, 70 * 41 / 50) << "codes one off from the host's";
+    EXPECT_GE(distinct.size(), overlay == Overlay::Fates ? 2u : 20u) << "a frame, not a fill";
+  }
+  // The demo frame has escaped and captured pixels at least.
+  const DisplayCounts counts = pass.run(Overlay::Fates, 1.0, 1);
+  EXPECT_GT(counts.fates[static_cast<std::size_t>(Fate::Escaped)], 0);
+  EXPECT_GT(counts.fates[static_cast<std::size_t>(Fate::Captured)], 0);
 }
