@@ -26,11 +26,16 @@
 #define BR_DISPLAY_STATS_FATES 0
 #define BR_DISPLAY_STATS_MOST_STEPS BR_FATE_COUNT
 #define BR_DISPLAY_STATS_SUMS (BR_FATE_COUNT + 1)
-// The display kernel's bindings (a descriptor set of its own) and workgroup (square).
+// The display kernel's bindings (a descriptor set of its own) and work: a workgroup of
+// BR_DISPLAY_LOCAL_SIZE invocations converts BR_DISPLAY_GROUP_PIXELS consecutive pixels
+// (row-major), invocation l the pixels l, l + BR_DISPLAY_LOCAL_SIZE, ... of them, so that
+// neighbouring invocations read neighbouring records and the workgroup's reduction (its
+// barriers, its shared atomics) comes once per 4,096 pixels.
 #define BR_DISPLAY_BINDING_PIXELS 0
 #define BR_DISPLAY_BINDING_BGRA 1
 #define BR_DISPLAY_BINDING_STATS 2
-#define BR_DISPLAY_LOCAL_SIZE 16
+#define BR_DISPLAY_LOCAL_SIZE 256
+#define BR_DISPLAY_GROUP_PIXELS 4096
 
 BR_NAMESPACE_BEGIN
 
@@ -38,14 +43,10 @@ BR_NAMESPACE_BEGIN
 // and writes the colour and fates overlays; stage 1 writes the steps heat map, which
 // needs stage 0's most steps.
 struct GpuDisplayPush {
-  int width;
-  int height;
+  int pixels;   // width x height
   int overlay;  // BR_OVERLAY_*
   int stage;
   float colourScale;  // samples the colour is averaged over / samples traced so far
-  int pad0;
-  int pad1;
-  int pad2;
 };
 
 // sRGB transfer function (IEC 61966-2-1:1999, the encoding of linear values): linear

@@ -16,7 +16,7 @@ namespace bendray {
 static_assert(static_cast<int>(Overlay::Colour) == BR_OVERLAY_COLOUR &&
               static_cast<int>(Overlay::Fates) == BR_OVERLAY_FATES &&
               static_cast<int>(Overlay::Steps) == BR_OVERLAY_STEPS);
-static_assert(sizeof(shared::GpuDisplayPush) == 32);
+static_assert(sizeof(shared::GpuDisplayPush) == 16);
 static_assert(kFateCount == BR_FATE_COUNT);
 
 const char* toString(Overlay overlay) {
@@ -30,9 +30,9 @@ const char* toString(Overlay overlay) {
 
 namespace {
 
-std::uint32_t groupsOver(int n) {
-  return static_cast<std::uint32_t>((std::max(n, 1) + BR_DISPLAY_LOCAL_SIZE - 1) /
-                                    BR_DISPLAY_LOCAL_SIZE);
+std::uint32_t groupsOver(std::size_t pixels) {
+  return static_cast<std::uint32_t>((std::max<std::size_t>(pixels, 1) + BR_DISPLAY_GROUP_PIXELS - 1) /
+                                    BR_DISPLAY_GROUP_PIXELS);
 }
 
 }  // namespace
@@ -54,8 +54,8 @@ DisplayCounts DisplayPass::run(Overlay overlay, double colourScale, int samplesT
   if (!bgra_ || bgra_->size() < pixels * 4)
     bgra_ = std::make_unique<vk::Buffer>(context, pixels * 4, "the display pass's pixels",
                                          vk::Placement::Readback);
-  const std::uint32_t gx = groupsOver(w), gy = groupsOver(h);
-  const std::size_t words = BR_DISPLAY_STATS_SUMS + static_cast<std::size_t>(gx) * gy;
+  const std::uint32_t groups = groupsOver(pixels);
+  const std::size_t words = BR_DISPLAY_STATS_SUMS + static_cast<std::size_t>(groups);
   if (!stats_ || stats_->size() < words * 4)
     stats_ = std::make_unique<vk::Buffer>(context, words * 4, "the display pass's counts",
                                           vk::Placement::Host);
@@ -64,19 +64,19 @@ DisplayCounts DisplayPass::run(Overlay overlay, double colourScale, int samplesT
   kernel_->bind(BR_DISPLAY_BINDING_PIXELS, renderer_.sceneBuffer(BR_BINDING_PIXELS));
   kernel_->bind(BR_DISPLAY_BINDING_BGRA, *bgra_);
   kernel_->bind(BR_DISPLAY_BINDING_STATS, *stats_);
-  shared::GpuDisplayPush push{w, h, static_cast<int>(overlay), 0, static_cast<float>(colourScale),
-                              0, 0, 0};
+  shared::GpuDisplayPush push{static_cast<int>(pixels), static_cast<int>(overlay), 0,
+                              static_cast<float>(colourScale)};
   DisplayCounts out;
   out.width = w, out.height = h;
-  out.gpuMs = kernel_->dispatch(gx, gy, &push);
+  out.gpuMs = kernel_->dispatch(groups, 1, &push);
   if (overlay == Overlay::Steps) {
     push.stage = 1;
-    out.gpuMs += kernel_->dispatch(gx, gy, &push);
+    out.gpuMs += kernel_->dispatch(groups, 1, &push);
   }
   const auto* s = static_cast<const std::uint32_t*>(stats_->data());
   for (int f = 0; f < kFateCount; ++f) out.fates[static_cast<std::size_t>(f)] = s[BR_DISPLAY_STATS_FATES + f];
   double steps = 0;
-  for (std::size_t g = 0; g < static_cast<std::size_t>(gx) * gy; ++g) {
+  for (std::size_t g = 0; g < groups; ++g) {
     float sum = 0;
     std::memcpy(&sum, &s[BR_DISPLAY_STATS_SUMS + g], sizeof(float));
     steps += sum;

@@ -198,28 +198,28 @@ TEST(ViewApi, SetViewMatchesARendererBuiltForTheCamera) {
 
 // The display pass converts a frame on the device as toDisplay does on the host: the same
 // bytes (within one code of the float evaluation of the tone curve), in every overlay, on
-// a frame of several workgroups with a partial one at the right and bottom edges, and the
-// same counts for the HUD.
+// a frame of two workgroups' pixels (4,096 a workgroup), the second partial, and the same
+// counts for the HUD.
 TEST(DisplayPass, TheDeviceConvertsAFrameAsTheHostDoes) {
   Scene scene = loadScene(test::sourceDir() + "/scenes/demo.toml",
-                          {"render.width=70", "render.height=41"});
+                          {"render.width=97", "render.height=61"});
   VulkanRenderer renderer(scene);
-  renderer.setView(scene.camera, 70, 41, 2);
+  renderer.setView(scene.camera, 97, 61, 2);
   renderer.dispatchView(0, 1);  // one of two samples: the colour is scaled by 2
   DisplayPass pass(renderer);
   DisplayFrame host;
   for (const Overlay overlay : {Overlay::Colour, Overlay::Fates, Overlay::Steps}) {
     SCOPED_TRACE(toString(overlay));
     const DisplayCounts counts = pass.run(overlay, 2.0, 1);
-    toDisplay(renderer.viewPixels(), 70, 41, overlay, 2.0, 1, host);
-    EXPECT_EQ(counts.width, 70);
-    EXPECT_EQ(counts.height, 41);
+    toDisplay(renderer.viewPixels(), 97, 61, overlay, 2.0, 1, host);
+    EXPECT_EQ(counts.width, 97);
+    EXPECT_EQ(counts.height, 61);
     EXPECT_EQ(counts.fates, host.fates);
     EXPECT_NEAR(counts.stepsPerPixel, host.stepsPerPixel, 1e-6 * host.stepsPerPixel);
     const std::uint32_t* words = pass.downloadBgra();
     int worst = 0, off = 0;
     std::set<std::uint32_t> distinct;
-    for (std::size_t k = 0; k < 70 * 41; ++k) {
+    for (std::size_t k = 0; k < 97 * 61; ++k) {
       distinct.insert(words[k]);
       int most = 0;
       for (int c = 0; c < 4; ++c)
@@ -229,7 +229,7 @@ TEST(DisplayPass, TheDeviceConvertsAFrameAsTheHostDoes) {
       off += most > 0;
     }
     EXPECT_LE(worst, 1);
-    EXPECT_LT(off, 70 * 41 / 50) << "codes one off from the host's";
+    EXPECT_LT(off, 97 * 61 / 50) << "codes one off from the host's";
     EXPECT_GE(distinct.size(), overlay == Overlay::Fates ? 2u : 20u) << "a frame, not a fill";
   }
   // The demo frame has escaped and captured pixels at least.
