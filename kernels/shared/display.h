@@ -60,7 +60,8 @@ BR_INLINE freal srgbEncode(freal linear) {
 // rational fit to the ACES reference rendering and output transforms. Maps [0, inf) to
 // [0, ~1); clamped to [0, 1].
 BR_INLINE freal acesFilmic(freal x) {
-  if (x > FR(1e6)) return FR(1.0);  // past saturation (the limit a/c > 1 is clamped); avoids inf/inf
+  // Past saturation (the limit a/c > 1 is clamped); avoids inf / inf.
+  if (x > FR(1e6)) return FR(1.0);
   const freal a = FR(2.51), b = FR(0.03), c = FR(2.43), d = FR(0.59), e = FR(0.14);
   return clamp((x * (a * x + b)) / (x * (c * x + d) + e), FR(0.0), FR(1.0));
 }
@@ -83,13 +84,17 @@ BR_INLINE freal displayChannel(freal linear, freal scale, int curve) {
 }
 
 // A display value in [0, 1] as an 8-bit code (rounded to nearest).
-BR_INLINE uint displayByte(freal v) { return uint(floor(clamp(v, FR(0.0), FR(1.0)) * FR(255.0) + FR(0.5))); }
+BR_INLINE uint displayByte(freal v) {
+  return uint(floor(clamp(v, FR(0.0), FR(1.0)) * FR(255.0) + FR(0.5)));
+}
 
 // The fate colours of the fates overlay, sRGB bytes red, green, blue by fate: escaped sky
 // blue, captured black, hit green, budget exhausted orange, numerical failure magenta.
+// clang-format off
 BR_TABLE_BEGIN(uint, kFateColours, 15)
 70u, 130u, 220u, 0u, 0u, 0u, 60u, 200u, 80u, 250u, 160u, 20u, 240u, 0u, 220u
 BR_TABLE_END
+// clang-format on
 
 // The steps heat map's position of a pixel with `steps` steps in a frame whose most is
 // `most`: logarithmic, 0 for none, 1 for the most (at least 1 step).
@@ -99,10 +104,12 @@ BR_INLINE freal heatPosition(freal steps, freal most) {
 
 // A perceptually ordered ramp for the heat map: black, purple, red, yellow, white at
 // t = 0, 1/4, 1/2, 3/4, 1 (linear between them); display values in [0, 1].
+// clang-format off
 BR_TABLE_BEGIN(freal, kHeatStops, 15)
 FR(0.0), FR(0.0), FR(0.0), FR(0.35), FR(0.05), FR(0.55), FR(0.85), FR(0.15), FR(0.15),
 FR(1.0), FR(0.8), FR(0.1), FR(1.0), FR(1.0), FR(1.0)
 BR_TABLE_END
+// clang-format on
 
 BR_INLINE fvec3 heatColour(freal t) {
   t = clamp(t, FR(0.0), FR(1.0)) * FR(4.0);

@@ -213,7 +213,8 @@ double toneCurve(double x, ToneCurve curve) {
 dvec3 toneMap(const dvec3& linear, const ToneMapSettings& tone) {
   const double scale = std::exp2(tone.exposure);
   const int curve = static_cast<int>(tone.curve);
-  return {shared::displayChannel(linear.x, scale, curve), shared::displayChannel(linear.y, scale, curve),
+  return {shared::displayChannel(linear.x, scale, curve),
+          shared::displayChannel(linear.y, scale, curve),
           shared::displayChannel(linear.z, scale, curve)};
 }
 

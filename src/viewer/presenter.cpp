@@ -257,7 +257,7 @@ bool Presenter::presentFrom(VkBuffer source, const std::uint8_t* host, int width
                             bool drawHud) {
   int fw = 0, fh = 0;
   glfwGetFramebufferSize(window_, &fw, &fh);
-  if (fw == 0 || fh == 0) return false;     // minimised
+  if (fw == 0 || fh == 0) return false;         // minimised
   if (width <= 0 || height <= 0) return false;  // nothing traced yet
   if (!swapchain_ || static_cast<std::uint32_t>(fw) != extent_.width ||
       static_cast<std::uint32_t>(fh) != extent_.height) {
@@ -298,7 +298,8 @@ bool Presenter::presentFrom(VkBuffer source, const std::uint8_t* host, int width
   VkBufferImageCopy copy{};
   copy.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
   copy.imageExtent = {static_cast<std::uint32_t>(width), static_cast<std::uint32_t>(height), 1};
-  vkCmdCopyBufferToImage(cb, source ? source : staging_, transfer_, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &copy);
+  vkCmdCopyBufferToImage(cb, source ? source : staging_, transfer_,
+                         VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &copy);
   barrier(cb, transfer_, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL,
           VK_ACCESS_TRANSFER_WRITE_BIT, VK_ACCESS_TRANSFER_READ_BIT);
   VkImage target = images_[index];

@@ -220,7 +220,7 @@ class Viewer {
   Overlay overlay_ = Overlay::Colour;
   std::unique_ptr<DisplayPass> displayPass_;  // the frame's bytes on the device
   DisplayCounts display_;                     // and its counts (the HUD's, the title's)
-  bool restart_ = true;  // the view changed: trace from sample 0
+  bool restart_ = true;                       // the view changed: trace from sample 0
   bool moving_ = false;
   int traced_ = 0, target_ = 1, renderW_ = 0, renderH_ = 0;
   double lastFrameMs_ = 0, lastGpuMs_ = 0;

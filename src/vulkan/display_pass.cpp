@@ -31,8 +31,8 @@ const char* toString(Overlay overlay) {
 namespace {
 
 std::uint32_t groupsOver(std::size_t pixels) {
-  return static_cast<std::uint32_t>((std::max<std::size_t>(pixels, 1) + BR_DISPLAY_GROUP_PIXELS - 1) /
-                                    BR_DISPLAY_GROUP_PIXELS);
+  return static_cast<std::uint32_t>(
+      (std::max<std::size_t>(pixels, 1) + BR_DISPLAY_GROUP_PIXELS - 1) / BR_DISPLAY_GROUP_PIXELS);
 }
 
 }  // namespace
@@ -74,7 +74,8 @@ DisplayCounts DisplayPass::run(Overlay overlay, double colourScale, int samplesT
     out.gpuMs += kernel_->dispatch(groups, 1, &push);
   }
   const auto* s = static_cast<const std::uint32_t*>(stats_->data());
-  for (int f = 0; f < kFateCount; ++f) out.fates[static_cast<std::size_t>(f)] = s[BR_DISPLAY_STATS_FATES + f];
+  for (int f = 0; f < kFateCount; ++f)
+    out.fates[static_cast<std::size_t>(f)] = s[BR_DISPLAY_STATS_FATES + f];
   double steps = 0;
   for (std::size_t g = 0; g < groups; ++g) {
     float sum = 0;

@@ -23,7 +23,8 @@ VulkanRenderer& tracedView() {
     const char* root = std::getenv("BENDRAY_SOURCE_DIR");
     const std::filesystem::path file =
         std::filesystem::path(root ? root : ".") / "scenes/bench/schwarzschild_sky.toml";
-    Scene scene = loadScene(file, {"spacetime.model=flat", "render.width=1280", "render.height=720"});
+    Scene scene =
+        loadScene(file, {"spacetime.model=flat", "render.width=1280", "render.height=720"});
     auto r = std::make_unique<VulkanRenderer>(scene);
     r->setView(scene.camera, 1280, 720, 1);
     r->dispatchView(0, 1);

@@ -146,8 +146,8 @@ TEST(CameraToml, PrintsTheCameraSection) {
 // pixels a renderer built for that camera renders, and a view accumulated one jittered
 // sample per dispatch gives what render() gives with render.samples at once.
 TEST(ViewApi, SetViewMatchesARendererBuiltForTheCamera) {
-  Scene scene = loadScene(test::sourceDir() + "/scenes/demo.toml",
-                          {"render.width=40", "render.height=24"});
+  Scene scene =
+      loadScene(test::sourceDir() + "/scenes/demo.toml", {"render.width=40", "render.height=24"});
   VulkanRenderer viewer(scene);
   CameraSettings moved = scene.camera;
   moved.position = {6, 4, -25};
@@ -201,8 +201,8 @@ TEST(ViewApi, SetViewMatchesARendererBuiltForTheCamera) {
 // a frame of two workgroups' pixels (4,096 a workgroup), the second partial, and the same
 // counts for the HUD.
 TEST(DisplayPass, TheDeviceConvertsAFrameAsTheHostDoes) {
-  Scene scene = loadScene(test::sourceDir() + "/scenes/demo.toml",
-                          {"render.width=97", "render.height=61"});
+  Scene scene =
+      loadScene(test::sourceDir() + "/scenes/demo.toml", {"render.width=97", "render.height=61"});
   VulkanRenderer renderer(scene);
   renderer.setView(scene.camera, 97, 61, 2);
   renderer.dispatchView(0, 1);  // one of two samples: the colour is scaled by 2
