@@ -53,7 +53,8 @@ void main() {
                   displayByte(displayChannel(c.g, push.colourScale, BR_TONE_ACES)),
                   displayByte(displayChannel(c.b, push.colourScale, BR_TONE_ACES)));
     } else if (push.overlay == BR_OVERLAY_FATES) {
-      rgb = uvec3(kFateColours[3 * fate], kFateColours[3 * fate + 1], kFateColours[3 * fate + 2]);
+      const uint c = fateColourRgb(fate);
+      rgb = uvec3(c >> 16, (c >> 8) & 0xFFu, c & 0xFFu);
     } else {
       const vec3 c = heatColour(heatPosition(steps, most));
       rgb = uvec3(displayByte(c.r), displayByte(c.g), displayByte(c.b));

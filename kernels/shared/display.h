@@ -88,13 +88,15 @@ BR_INLINE uint displayByte(freal v) {
   return uint(floor(clamp(v, FR(0.0), FR(1.0)) * FR(255.0) + FR(0.5)));
 }
 
-// The fate colours of the fates overlay, sRGB bytes red, green, blue by fate: escaped sky
-// blue, captured black, hit green, budget exhausted orange, numerical failure magenta.
-// clang-format off
-BR_TABLE_BEGIN(uint, kFateColours, 15)
-70u, 130u, 220u, 0u, 0u, 0u, 60u, 200u, 80u, 250u, 160u, 20u, 240u, 0u, 220u
-BR_TABLE_END
-// clang-format on
+// The fate colours of the fates overlay, sRGB bytes 0xRRGGBB by fate: escaped sky blue,
+// captured black, hit green, budget exhausted orange, numerical failure magenta.
+BR_INLINE uint fateColourRgb(int fate) {
+  if (fate == BR_FATE_ESCAPED) return 0x4682DCu;           // 70, 130, 220
+  if (fate == BR_FATE_CAPTURED) return 0x000000u;          // 0, 0, 0
+  if (fate == BR_FATE_HIT) return 0x3CC850u;               // 60, 200, 80
+  if (fate == BR_FATE_BUDGET_EXHAUSTED) return 0xFAA014u;  // 250, 160, 20
+  return 0xF000DCu;                                        // 240, 0, 220
+}
 
 // The steps heat map's position of a pixel with `steps` steps in a frame whose most is
 // `most`: logarithmic, 0 for none, 1 for the most (at least 1 step).
@@ -104,20 +106,19 @@ BR_INLINE freal heatPosition(freal steps, freal most) {
 
 // A perceptually ordered ramp for the heat map: black, purple, red, yellow, white at
 // t = 0, 1/4, 1/2, 3/4, 1 (linear between them); display values in [0, 1].
-// clang-format off
-BR_TABLE_BEGIN(freal, kHeatStops, 15)
-FR(0.0), FR(0.0), FR(0.0), FR(0.35), FR(0.05), FR(0.55), FR(0.85), FR(0.15), FR(0.15),
-FR(1.0), FR(0.8), FR(0.1), FR(1.0), FR(1.0), FR(1.0)
-BR_TABLE_END
-// clang-format on
+BR_INLINE fvec3 heatStop(int k) {
+  if (k == 0) return fvec3(FR(0.0), FR(0.0), FR(0.0));
+  if (k == 1) return fvec3(FR(0.35), FR(0.05), FR(0.55));
+  if (k == 2) return fvec3(FR(0.85), FR(0.15), FR(0.15));
+  if (k == 3) return fvec3(FR(1.0), FR(0.8), FR(0.1));
+  return fvec3(FR(1.0), FR(1.0), FR(1.0));
+}
 
 BR_INLINE fvec3 heatColour(freal t) {
   t = clamp(t, FR(0.0), FR(1.0)) * FR(4.0);
   const int k = min(int(t), 3);
   const freal f = t - freal(k);
-  return fvec3(kHeatStops[3 * k] * (FR(1.0) - f) + kHeatStops[3 * k + 3] * f,
-               kHeatStops[3 * k + 1] * (FR(1.0) - f) + kHeatStops[3 * k + 4] * f,
-               kHeatStops[3 * k + 2] * (FR(1.0) - f) + kHeatStops[3 * k + 5] * f);
+  return heatStop(k) * (FR(1.0) - f) + heatStop(k + 1) * f;
 }
 
 // The fate (BR_FATE_*) of a pixel record's fate value, and in `flags` what was unusual

@@ -11,10 +11,9 @@
 namespace bendray {
 
 std::array<std::uint8_t, 3> fateColour(int fate) {
-  const int f = std::clamp(fate, 0, kFateCount - 1);
-  return {static_cast<std::uint8_t>(shared::kFateColours[3 * f]),
-          static_cast<std::uint8_t>(shared::kFateColours[3 * f + 1]),
-          static_cast<std::uint8_t>(shared::kFateColours[3 * f + 2])};
+  const std::uint32_t c = shared::fateColourRgb(std::clamp(fate, 0, kFateCount - 1));
+  return {static_cast<std::uint8_t>(c >> 16), static_cast<std::uint8_t>((c >> 8) & 0xFFu),
+          static_cast<std::uint8_t>(c & 0xFFu)};
 }
 
 namespace {
