@@ -38,8 +38,10 @@ void main() {
                        uint(push.pixels));
   for (uint k = first; k < end; k += uint(BR_DISPLAY_LOCAL_SIZE)) {
     int flags;
-    const int fate = recordedFate(pixels[k].fate, flags);
-    const float steps = max(pixels[k].steps, 0.0);
+    // Clamped: a device may fold recordedFate's NaN test away, and fates[] is indexed.
+    const int fate = clamp(recordedFate(pixels[k].fate, flags), 0, BR_FATE_COUNT - 1);
+    const float recorded = pixels[k].steps;
+    const float steps = recorded > 0.0 ? recorded : 0.0;  // NaN too
     if (counting) {
       fates[fate] += 1u;
       sum += steps;

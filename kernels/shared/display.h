@@ -100,12 +100,15 @@ BR_INLINE uint fateColourRgb(int fate) {
 
 // The steps heat map's position of a pixel with `steps` steps in a frame whose most is
 // `most`: logarithmic, 0 for none, 1 for the most (at least 1 step).
+// A NaN count is 0.
 BR_INLINE freal heatPosition(freal steps, freal most) {
-  return log(FR(1.0) + max(steps, FR(0.0))) / log(FR(1.0) + max(most, FR(1.0)));
+  const freal s = steps > FR(0.0) ? steps : FR(0.0);
+  const freal m = most > FR(1.0) ? most : FR(1.0);
+  return log(FR(1.0) + s) / log(FR(1.0) + m);
 }
 
 // A perceptually ordered ramp for the heat map: black, purple, red, yellow, white at
-// t = 0, 1/4, 1/2, 3/4, 1 (linear between them); display values in [0, 1].
+// t = 0, 1/4, 1/2, 3/4, 1 (linear between them, NaN as 0); display values in [0, 1].
 BR_INLINE fvec3 heatStop(int k) {
   if (k == 0) return fvec3(FR(0.0), FR(0.0), FR(0.0));
   if (k == 1) return fvec3(FR(0.35), FR(0.05), FR(0.55));
@@ -115,7 +118,8 @@ BR_INLINE fvec3 heatStop(int k) {
 }
 
 BR_INLINE fvec3 heatColour(freal t) {
-  t = clamp(t, FR(0.0), FR(1.0)) * FR(4.0);
+  if (!(t > FR(0.0))) t = FR(0.0);  // NaN too, before the integer conversion
+  t = min(t, FR(1.0)) * FR(4.0);
   const int k = min(int(t), 3);
   const freal f = t - freal(k);
   return heatStop(k) * (FR(1.0) - f) + heatStop(k + 1) * f;

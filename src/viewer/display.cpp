@@ -31,7 +31,8 @@ void toDisplay(const gpu::GpuPixel* pixels, int width, int height, Overlay overl
   out.fates.fill(0);
   double steps = 0, mostSteps = 0;
   for (std::size_t k = 0; k < n; ++k) {
-    const double s = std::max(static_cast<double>(pixels[k].steps), 0.0);
+    const double recorded = pixels[k].steps;
+    const double s = recorded > 0 ? recorded : 0.0;  // NaN too
     steps += s;
     mostSteps = std::max(mostSteps, s);
     ++out.fates[static_cast<std::size_t>(decodeGpuFate(pixels[k].fate).fate)];

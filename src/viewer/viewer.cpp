@@ -221,6 +221,7 @@ class Viewer {
   std::unique_ptr<DisplayPass> displayPass_;  // the frame's bytes on the device
   DisplayCounts display_;                     // and its counts (the HUD's, the title's)
   bool restart_ = true;                       // the view changed: trace from sample 0
+  bool reconvert_ = false;                    // the overlay changed: convert the pixels again
   bool moving_ = false;
   int traced_ = 0, target_ = 1, renderW_ = 0, renderH_ = 0;
   double lastFrameMs_ = 0, lastGpuMs_ = 0;
@@ -384,10 +385,7 @@ void Viewer::onKey(int key) {
                  : key == GLFW_KEY_2 ? Overlay::Fates
                                      : Overlay::Steps;
       showDifference_ = false;
-      // The frame on screen again in the new overlay, unless a pass is half traced (its
-      // end converts it) or the pixels hold the compared view.
-      if (traced_ > 0 && bandRow_ == 0 && !comparing_)
-        display_ = displayPass_->run(overlay_, static_cast<double>(target_) / traced_, traced_);
+      reconvert_ = true;  // by the next frame, where a lost device is handled
       break;
     case GLFW_KEY_TAB: {
       const int n = static_cast<int>(scene_.spacetime.masses.size());
@@ -469,6 +467,13 @@ void Viewer::frame() {
   const auto start = Clock::now();
   const double dt = std::min(std::chrono::duration<double>(start - lastFrame_).count(), 0.25);
   lastFrame_ = start;
+  if (reconvert_) {
+    reconvert_ = false;
+    // The frame on screen again in a new overlay, unless a pass is half traced (its end
+    // converts it) or the pixels hold the compared view.
+    if (traced_ > 0 && bandRow_ == 0 && !comparing_)
+      display_ = displayPass_->run(overlay_, static_cast<double>(target_) / traced_, traced_);
+  }
   FlightInput in;
   in.dt = dt;
   const auto down = [&](int k) { return glfwGetKey(window_, k) == GLFW_PRESS; };

@@ -37,7 +37,8 @@ std::uint32_t groupsOver(std::size_t pixels) {
 
 }  // namespace
 
-DisplayPass::DisplayPass(VulkanRenderer& renderer) : renderer_(renderer) {
+DisplayPass::DisplayPass(VulkanRenderer& renderer, bool readable)
+    : renderer_(renderer), readable_(readable) {
   kernel_ = std::make_unique<vk::ComputeKernel>(
       renderer.context(), kDisplaySpv, sizeof(kDisplaySpv),
       std::vector<std::uint32_t>{BR_DISPLAY_BINDING_PIXELS, BR_DISPLAY_BINDING_BGRA,
@@ -52,8 +53,9 @@ DisplayCounts DisplayPass::run(Overlay overlay, double colourScale, int samplesT
   const std::size_t pixels = static_cast<std::size_t>(w) * h;
   vk::Context& context = renderer_.context();
   if (!bgra_ || bgra_->size() < pixels * 4)
-    bgra_ = std::make_unique<vk::Buffer>(context, pixels * 4, "the display pass's pixels",
-                                         vk::Placement::Readback);
+    bgra_ =
+        std::make_unique<vk::Buffer>(context, pixels * 4, "the display pass's pixels",
+                                     readable_ ? vk::Placement::Readback : vk::Placement::Device);
   const std::uint32_t groups = groupsOver(pixels);
   const std::size_t words = BR_DISPLAY_STATS_SUMS + static_cast<std::size_t>(groups);
   if (!stats_ || stats_->size() < words * 4)
@@ -89,7 +91,8 @@ DisplayCounts DisplayPass::run(Overlay overlay, double colourScale, int samplesT
 }
 
 const std::uint32_t* DisplayPass::downloadBgra() {
-  if (!bgra_) throw RuntimeError("the display pass has not run");
+  if (!bgra_ || !readable_)
+    throw RuntimeError("the display pass has not run, or was not made readable");
   bgra_->download();
   return static_cast<const std::uint32_t*>(bgra_->data());
 }

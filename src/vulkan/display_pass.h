@@ -31,8 +31,10 @@ struct DisplayCounts {
 
 class DisplayPass {
  public:
-  // On the renderer's device; the renderer must outlive the pass.
-  explicit DisplayPass(VulkanRenderer& renderer);
+  // On the renderer's device; the renderer must outlive the pass. `readable`: the words
+  // can be read on the host (downloadBgra; a staging buffer where the device's memory is
+  // not host-visible); else they live in device memory alone, for the presenter.
+  explicit DisplayPass(VulkanRenderer& renderer, bool readable = false);
   ~DisplayPass();
   DisplayPass(const DisplayPass&) = delete;
   DisplayPass& operator=(const DisplayPass&) = delete;
@@ -45,12 +47,14 @@ class DisplayPass {
   // The last run's words, width x height, rows from the top; bytes blue, green, red,
   // alpha 255 in memory. Device-local; the presenter copies from it.
   vk::Buffer& bgra() { return *bgra_; }
-  // The last run's words on the host (copied where the buffer is not mapped): tests.
+  // The last run's words on the host (copied where the buffer is not mapped), for a pass
+  // made readable (tests); RuntimeError otherwise.
   const std::uint32_t* downloadBgra();
   const DisplayCounts& counts() const { return counts_; }
 
  private:
   VulkanRenderer& renderer_;
+  bool readable_;
   std::unique_ptr<vk::ComputeKernel> kernel_;
   std::unique_ptr<vk::Buffer> bgra_;
   std::unique_ptr<vk::Buffer> stats_;

@@ -206,7 +206,7 @@ TEST(DisplayPass, TheDeviceConvertsAFrameAsTheHostDoes) {
   VulkanRenderer renderer(scene);
   renderer.setView(scene.camera, 97, 61, 2);
   renderer.dispatchView(0, 1);  // one of two samples: the colour is scaled by 2
-  DisplayPass pass(renderer);
+  DisplayPass pass(renderer, true);
   DisplayFrame host;
   for (const Overlay overlay : {Overlay::Colour, Overlay::Fates, Overlay::Steps}) {
     SCOPED_TRACE(toString(overlay));
