@@ -1,6 +1,7 @@
 #include "viewer/presenter.h"
 
 #include "core/error.h"
+#include "vulkan/command_buffer.h"
 
 #include <fmt/format.h>
 
@@ -286,12 +287,8 @@ bool Presenter::presentFrom(VkBuffer source, const std::uint8_t* host, int width
   VkCommandBuffer cb = commands.handle();
   if (source) {
     // The display pass's writes (an earlier submission) visible to the copy.
-    VkMemoryBarrier written{};
-    written.sType = VK_STRUCTURE_TYPE_MEMORY_BARRIER;
-    written.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
-    written.dstAccessMask = VK_ACCESS_TRANSFER_READ_BIT;
-    vkCmdPipelineBarrier(cb, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT,
-                         0, 1, &written, 0, nullptr, 0, nullptr);
+    vk::memoryBarrier(cb, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_WRITE_BIT,
+                      VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_READ_BIT);
   }
   barrier(cb, transfer_, VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 0,
           VK_ACCESS_TRANSFER_WRITE_BIT);

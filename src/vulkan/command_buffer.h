@@ -34,4 +34,11 @@ class CommandBuffer {
   VkCommandBuffer handle_ = VK_NULL_HANDLE;
 };
 
+// Records a global memory barrier: the writes `srcAccess` of stages `srcStages` earlier in
+// submission order (this command buffer and the submissions before it) made available
+// and visible to the accesses `dstAccess` of stages `dstStages` after it.
+void memoryBarrier(VkCommandBuffer commands, VkPipelineStageFlags srcStages,
+                   VkAccessFlags srcAccess, VkPipelineStageFlags dstStages,
+                   VkAccessFlags dstAccess);
+
 }  // namespace bendray::vk
