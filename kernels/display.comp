@@ -48,20 +48,17 @@ void main() {
       largest = max(largest, steps);
     }
     if (!writing) continue;
-    uvec3 rgb;
     if (push.overlay == BR_OVERLAY_COLOUR) {
       const vec3 c = pixels[k].color;
-      rgb = uvec3(displayByte(displayChannel(c.r, push.colourScale, BR_TONE_ACES)),
-                  displayByte(displayChannel(c.g, push.colourScale, BR_TONE_ACES)),
-                  displayByte(displayChannel(c.b, push.colourScale, BR_TONE_ACES)));
+      bgra[k] = packBgra(uvec3(displayByte(displayChannel(c.r, push.colourScale, BR_TONE_ACES)),
+                               displayByte(displayChannel(c.g, push.colourScale, BR_TONE_ACES)),
+                               displayByte(displayChannel(c.b, push.colourScale, BR_TONE_ACES))));
     } else if (push.overlay == BR_OVERLAY_FATES) {
-      const uint c = fateColourRgb(fate);
-      rgb = uvec3(c >> 16, (c >> 8) & 0xFFu, c & 0xFFu);
+      bgra[k] = (255u << 24) | fateColourRgb(fate);  // 0xRRGGBB is the word's low bytes B, G, R
     } else {
       const vec3 c = heatColour(heatPosition(steps, most));
-      rgb = uvec3(displayByte(c.r), displayByte(c.g), displayByte(c.b));
+      bgra[k] = packBgra(uvec3(displayByte(c.r), displayByte(c.g), displayByte(c.b)));
     }
-    bgra[k] = packBgra(rgb);
   }
   if (!counting) return;
   // The workgroup's counts: shared atomics for the fates and the most steps, a tree in

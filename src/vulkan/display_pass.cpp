@@ -70,10 +70,10 @@ DisplayCounts DisplayPass::run(Overlay overlay, double colourScale, int samplesT
                               static_cast<float>(colourScale)};
   DisplayCounts out;
   out.width = w, out.height = h;
-  out.gpuMs = kernel_->dispatch(groups, 1, &push);
+  kernel_->dispatch(groups, 1, &push);
   if (overlay == Overlay::Steps) {
     push.stage = 1;
-    out.gpuMs += kernel_->dispatch(groups, 1, &push);
+    kernel_->dispatch(groups, 1, &push);
   }
   const auto* s = static_cast<const std::uint32_t*>(stats_->data());
   for (int f = 0; f < kFateCount; ++f)
@@ -86,7 +86,6 @@ DisplayCounts DisplayPass::run(Overlay overlay, double colourScale, int samplesT
   }
   out.stepsPerPixel =
       pixels > 0 ? steps / (static_cast<double>(pixels) * std::max(samplesTraced, 1)) : 0;
-  counts_ = out;
   return out;
 }
 

@@ -26,7 +26,6 @@ struct DisplayCounts {
   int width = 0, height = 0;
   double stepsPerPixel = 0;                      // primary steps per pixel per sample traced
   std::array<std::int64_t, kFateCount> fates{};  // pixels per Fate
-  double gpuMs = 0;                              // the pass's dispatches, timestamps
 };
 
 class DisplayPass {
@@ -50,7 +49,6 @@ class DisplayPass {
   // The last run's words on the host (copied where the buffer is not mapped), for a pass
   // made readable (tests); RuntimeError otherwise.
   const std::uint32_t* downloadBgra();
-  const DisplayCounts& counts() const { return counts_; }
 
  private:
   VulkanRenderer& renderer_;
@@ -58,7 +56,6 @@ class DisplayPass {
   std::unique_ptr<vk::ComputeKernel> kernel_;
   std::unique_ptr<vk::Buffer> bgra_;
   std::unique_ptr<vk::Buffer> stats_;
-  DisplayCounts counts_;
 };
 
 }  // namespace bendray
