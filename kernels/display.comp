@@ -14,7 +14,10 @@
 
 layout(local_size_x = BR_DISPLAY_LOCAL_SIZE, local_size_y = 1, local_size_z = 1) in;
 
-layout(std430, set = 0, binding = BR_DISPLAY_BINDING_PIXELS) readonly buffer PixelBuffer { GpuPixel pixels[]; };
+layout(std430, set = 0, binding = BR_DISPLAY_BINDING_PIXELS) readonly buffer PixelBuffer0 { GpuPixel pixels0[]; };
+layout(std430, set = 0, binding = BR_DISPLAY_BINDING_PIXELS_1) readonly buffer PixelBuffer1 { GpuPixel pixels1[]; };
+layout(std430, set = 0, binding = BR_DISPLAY_BINDING_PIXELS_1 + 1) readonly buffer PixelBuffer2 { GpuPixel pixels2[]; };
+layout(std430, set = 0, binding = BR_DISPLAY_BINDING_PIXELS_1 + 2) readonly buffer PixelBuffer3 { GpuPixel pixels3[]; };
 layout(std430, set = 0, binding = BR_DISPLAY_BINDING_BGRA) writeonly buffer BgraBuffer { uint bgra[]; };
 layout(std430, set = 0, binding = BR_DISPLAY_BINDING_STATS) buffer StatsBuffer { uint stats[]; };
 layout(push_constant) uniform PushConstants { GpuDisplayPush push; };
@@ -22,6 +25,28 @@ layout(push_constant) uniform PushConstants { GpuDisplayPush push; };
 shared float stepSums[BR_DISPLAY_LOCAL_SIZE];
 shared uint fateCounts[BR_FATE_COUNT];
 shared uint mostSteps;
+
+// The fields of record i of chunk c (gpu_scene.h, BR_CHUNKS) that the pass reads.
+float recordFateAt(uint c, uint i) {
+  if (c == 0u) return pixels0[i].fate;
+  if (c == 1u) return pixels1[i].fate;
+  if (c == 2u) return pixels2[i].fate;
+  return pixels3[i].fate;
+}
+
+float recordStepsAt(uint c, uint i) {
+  if (c == 0u) return pixels0[i].steps;
+  if (c == 1u) return pixels1[i].steps;
+  if (c == 2u) return pixels2[i].steps;
+  return pixels3[i].steps;
+}
+
+vec3 recordColourAt(uint c, uint i) {
+  if (c == 0u) return pixels0[i].color;
+  if (c == 1u) return pixels1[i].color;
+  if (c == 2u) return pixels2[i].color;
+  return pixels3[i].color;
+}
 
 uint packBgra(uvec3 rgb) { return rgb.b | (rgb.g << 8) | (rgb.r << 16) | (255u << 24); }
 
@@ -36,11 +61,13 @@ void main() {
   const uint first = gl_WorkGroupID.x * uint(BR_DISPLAY_GROUP_PIXELS) + lane;
   const uint end = min(gl_WorkGroupID.x * uint(BR_DISPLAY_GROUP_PIXELS) + uint(BR_DISPLAY_GROUP_PIXELS),
                        uint(push.pixels));
+  const uint shift = uint(push.pixelChunkShift), mask = (1u << shift) - 1u;
   for (uint k = first; k < end; k += uint(BR_DISPLAY_LOCAL_SIZE)) {
+    const uint c = k >> shift, i = k & mask;
     int flags;
     // Clamped: a device may fold recordedFate's NaN test away, and fates[] is indexed.
-    const int fate = clamp(recordedFate(pixels[k].fate, flags), 0, BR_FATE_COUNT - 1);
-    const float recorded = pixels[k].steps;
+    const int fate = clamp(recordedFate(recordFateAt(c, i), flags), 0, BR_FATE_COUNT - 1);
+    const float recorded = recordStepsAt(c, i);
     const float steps = recorded > 0.0 ? recorded : 0.0;  // NaN too
     if (counting) {
       fates[fate] += 1u;
@@ -49,15 +76,15 @@ void main() {
     }
     if (!writing) continue;
     if (push.overlay == BR_OVERLAY_COLOUR) {
-      const vec3 c = pixels[k].color;
-      bgra[k] = packBgra(uvec3(displayByte(displayChannel(c.r, push.colourScale, BR_TONE_ACES)),
-                               displayByte(displayChannel(c.g, push.colourScale, BR_TONE_ACES)),
-                               displayByte(displayChannel(c.b, push.colourScale, BR_TONE_ACES))));
+      const vec3 rgb = recordColourAt(c, i);
+      bgra[k] = packBgra(uvec3(displayByte(displayChannel(rgb.r, push.colourScale, BR_TONE_ACES)),
+                               displayByte(displayChannel(rgb.g, push.colourScale, BR_TONE_ACES)),
+                               displayByte(displayChannel(rgb.b, push.colourScale, BR_TONE_ACES))));
     } else if (push.overlay == BR_OVERLAY_FATES) {
       bgra[k] = (255u << 24) | fateColourRgb(fate);  // 0xRRGGBB is the word's low bytes B, G, R
     } else {
-      const vec3 c = heatColour(heatPosition(steps, most));
-      bgra[k] = packBgra(uvec3(displayByte(c.r), displayByte(c.g), displayByte(c.b)));
+      const vec3 rgb = heatColour(heatPosition(steps, most));
+      bgra[k] = packBgra(uvec3(displayByte(rgb.r), displayByte(rgb.g), displayByte(rgb.b)));
     }
   }
   if (!counting) return;

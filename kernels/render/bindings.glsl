@@ -20,7 +20,11 @@ layout(std430, set = 0, binding = BR_BINDING_TRIANGLES_1 + 2) readonly buffer Tr
 layout(std430, set = 0, binding = BR_BINDING_INSTANCES) readonly buffer InstanceBuffer { GpuInstance instances[]; };
 layout(std430, set = 0, binding = BR_BINDING_SKY) readonly buffer SkyBuffer { vec4 sky[]; };
 layout(set = 0, binding = BR_BINDING_SKY_IMAGE) uniform sampler2D skyImage;
-layout(std430, set = 0, binding = BR_BINDING_PIXELS) buffer PixelBuffer { GpuPixel pixels[]; };
+// The pixel records in BR_CHUNKS buffers (gpu_scene.h); pixelAt / setPixel pick one.
+layout(std430, set = 0, binding = BR_BINDING_PIXELS) buffer PixelBuffer0 { GpuPixel pixels0[]; };
+layout(std430, set = 0, binding = BR_BINDING_PIXELS_1) buffer PixelBuffer1 { GpuPixel pixels1[]; };
+layout(std430, set = 0, binding = BR_BINDING_PIXELS_1 + 1) buffer PixelBuffer2 { GpuPixel pixels2[]; };
+layout(std430, set = 0, binding = BR_BINDING_PIXELS_1 + 2) buffer PixelBuffer3 { GpuPixel pixels3[]; };
 
 layout(push_constant) uniform PushConstants { GpuPush tile; };
 // Suspended rays (gpu_scene.h, BR_RAY_REALS; render/ray_state.glsl).

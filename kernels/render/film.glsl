@@ -14,6 +14,23 @@ struct PixelSamples {
   float rejected;     // their primary rays' rejected step attempts
 };
 
+// The record of pixel k (row-major) in its chunk (gpu_scene.h, BR_CHUNKS), and writing it.
+GpuPixel pixelAt(int k) {
+  const int c = k >> tile.pixelChunkShift, i = k & ((1 << tile.pixelChunkShift) - 1);
+  if (c == 0) return pixels0[i];
+  if (c == 1) return pixels1[i];
+  if (c == 2) return pixels2[i];
+  return pixels3[i];
+}
+
+void setPixel(int k, GpuPixel px) {
+  const int c = k >> tile.pixelChunkShift, i = k & ((1 << tile.pixelChunkShift) - 1);
+  if (c == 0) pixels0[i] = px;
+  else if (c == 1) pixels1[i] = px;
+  else if (c == 2) pixels2[i] = px;
+  else pixels3[i] = px;
+}
+
 // Whether invocation (i, j) of the tile is a pixel of the frame.
 bool pixelInFrame(int i, int j) {
   if (int(gl_GlobalInvocationID.x) >= tile.tileWidth || int(gl_GlobalInvocationID.y) >= tile.tileHeight) return false;
@@ -45,7 +62,7 @@ PixelSamples openPixel(int i, int j) {
     f.px.stepCycles = 0.0;
     f.px.rejected = 0.0;
   } else {
-    f.px = pixels[f.index];
+    f.px = pixelAt(f.index);
   }
   f.color = vec3(0.0);
   f.stepsInside = 0.0;
@@ -76,7 +93,7 @@ void addColor(inout PixelSamples f, vec3 color) { f.color += color; }
 // dispatch's counters (the samples' sums go to the ray-state buffer: ray_state.glsl).
 void suspendPixel(inout PixelSamples f) {
   addCounters(f.px);
-  pixels[f.index] = f.px;
+  setPixel(f.index, f.px);
 }
 
 // The pixel written with this dispatch's samples and the invocation's counters.
@@ -86,5 +103,5 @@ void closePixel(inout PixelSamples f) {
   f.px.alpha = 1.0;
   addCounters(f.px);
   f.px.rejected += f.rejected;
-  pixels[f.index] = f.px;
+  setPixel(f.index, f.px);
 }

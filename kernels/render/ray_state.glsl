@@ -148,7 +148,7 @@ void loadRay(uint k, out Walk w, out Path path, inout PixelSamples f, out int s,
   f.rejected = getFloat();
   s = getInt();
   cut = getBool();
-  f.px = pixels[f.index];
+  f.px = pixelAt(f.index);
 }
 
 // The invocation's ray: pixel (i, j) of the tile and its slot k. A first dispatch

@@ -31,9 +31,13 @@
 // (row-major), invocation l the pixels l, l + BR_DISPLAY_LOCAL_SIZE, ... of them, so that
 // neighbouring invocations read neighbouring records and the workgroup's reduction (its
 // barriers, its shared atomics) comes once per 4,096 pixels.
+// The pixel records come in BR_CHUNKS buffers as the render kernel writes them
+// (gpu_scene.h): chunk 0 at BR_DISPLAY_BINDING_PIXELS, chunk c at
+// BR_DISPLAY_BINDING_PIXELS_1 + c - 1.
 #define BR_DISPLAY_BINDING_PIXELS 0
 #define BR_DISPLAY_BINDING_BGRA 1
 #define BR_DISPLAY_BINDING_STATS 2
+#define BR_DISPLAY_BINDING_PIXELS_1 3
 #define BR_DISPLAY_LOCAL_SIZE 256
 #define BR_DISPLAY_GROUP_PIXELS 4096
 
@@ -47,6 +51,7 @@ struct GpuDisplayPush {
   int overlay;  // BR_OVERLAY_*
   int stage;
   float colourScale;  // samples the colour is averaged over / samples traced so far
+  int pixelChunkShift;  // log2 of the records per chunk (GpuPush::pixelChunkShift)
 };
 
 // sRGB transfer function (IEC 61966-2-1:1999, the encoding of linear values): linear

@@ -39,18 +39,21 @@ using mat4 = glm::mat4;
 #define BR_BINDING_SKY 8  // the star field of a `stars` background
 #define BR_BINDING_PIXELS 9
 #define BR_BINDING_PROBE 10
-// The BVH nodes and the triangles are split into up to BR_CHUNKS buffers of a power-of-two
-// element count each, so that no buffer binds more than the device's maxStorageBufferRange
-// (128 MiB on lavapipe): chunk c of the nodes is binding BR_BINDING_NODES for c = 0 and
+// The BVH nodes, the triangles and the pixel records are split into up to BR_CHUNKS
+// buffers of a power-of-two element count each, so that no buffer binds more than the
+// device's maxStorageBufferRange (128 MiB on lavapipe, where a 1920 x 1080 frame's records
+// are 199 MB): chunk c of the nodes is binding BR_BINDING_NODES for c = 0 and
 // BR_BINDING_NODES_1 + c - 1 after; element k lives in chunk k >> GpuParams::nodeChunkShift
-// at k & ((1 << shift) - 1). Likewise for the triangles.
+// at k & ((1 << shift) - 1). Likewise for the triangles (GpuParams::triangleChunkShift) and
+// the pixels (GpuPush::pixelChunkShift, which may change with the view).
 #define BR_CHUNKS 4
 #define BR_BINDING_NODES_1 11
 #define BR_BINDING_TRIANGLES_1 (BR_BINDING_NODES_1 + BR_CHUNKS - 1)
-#define BR_BINDING_COUNT (BR_BINDING_TRIANGLES_1 + BR_CHUNKS - 1)
+#define BR_BINDING_PIXELS_1 (BR_BINDING_TRIANGLES_1 + BR_CHUNKS - 1)
+#define BR_BINDING_LAST_CHUNK (BR_BINDING_PIXELS_1 + BR_CHUNKS - 2)
 // The equirectangular sky of an `image` background: a sampled image (combined image
 // sampler), not a storage buffer; a 1 x 1 texel for the other backgrounds.
-#define BR_BINDING_SKY_IMAGE (BR_BINDING_COUNT + 1)
+#define BR_BINDING_SKY_IMAGE (BR_BINDING_LAST_CHUNK + 1)
 // The ray-state buffers (render.comp, render/ray_state.glsl): a suspended ray's state, one
 // column per field (structure of arrays: field f of the ray in slot k at
 // f * GpuPush::rayCapacity + k), BR_RAY_REALS fields of the kernel's real (float in the
@@ -312,6 +315,7 @@ struct GpuPush {
   int resume;
   int liveIn;
   int rayCapacity;  // slots per ray-state column and per live list
+  int pixelChunkShift;  // log2 of the pixel records per chunk buffer (BR_CHUNKS)
 };
 
 // The head of the live-list buffer: how many slots each of the two lists holds (the

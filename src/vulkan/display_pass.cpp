@@ -16,7 +16,7 @@ namespace bendray {
 static_assert(static_cast<int>(Overlay::Colour) == BR_OVERLAY_COLOUR &&
               static_cast<int>(Overlay::Fates) == BR_OVERLAY_FATES &&
               static_cast<int>(Overlay::Steps) == BR_OVERLAY_STEPS);
-static_assert(sizeof(shared::GpuDisplayPush) == 16);
+static_assert(sizeof(shared::GpuDisplayPush) == 20);
 static_assert(kFateCount == BR_FATE_COUNT);
 
 const char* toString(Overlay overlay) {
@@ -42,7 +42,8 @@ DisplayPass::DisplayPass(VulkanRenderer& renderer, bool readable)
   kernel_ = std::make_unique<vk::ComputeKernel>(
       renderer.context(), kDisplaySpv, sizeof(kDisplaySpv),
       std::vector<std::uint32_t>{BR_DISPLAY_BINDING_PIXELS, BR_DISPLAY_BINDING_BGRA,
-                                 BR_DISPLAY_BINDING_STATS},
+                                 BR_DISPLAY_BINDING_STATS, BR_DISPLAY_BINDING_PIXELS_1,
+                                 BR_DISPLAY_BINDING_PIXELS_1 + 1, BR_DISPLAY_BINDING_PIXELS_1 + 2},
       static_cast<std::uint32_t>(sizeof(shared::GpuDisplayPush)));
 }
 
@@ -62,12 +63,15 @@ DisplayCounts DisplayPass::run(Overlay overlay, double colourScale, int samplesT
     stats_ = std::make_unique<vk::Buffer>(context, words * 4, "the display pass's counts",
                                           vk::Placement::Host);
   std::memset(stats_->data(), 0, BR_DISPLAY_STATS_SUMS * 4);
-  // The pixel buffer may have grown (setView): bound again every run.
-  kernel_->bind(BR_DISPLAY_BINDING_PIXELS, renderer_.sceneBuffer(BR_BINDING_PIXELS));
+  // The pixel buffers may have grown (setView): bound again every run.
+  for (int c = 0; c < BR_CHUNKS; ++c)
+    kernel_->bind(static_cast<std::uint32_t>(c == 0 ? BR_DISPLAY_BINDING_PIXELS
+                                                    : BR_DISPLAY_BINDING_PIXELS_1 + c - 1),
+                  renderer_.pixelChunk(c));
   kernel_->bind(BR_DISPLAY_BINDING_BGRA, *bgra_);
   kernel_->bind(BR_DISPLAY_BINDING_STATS, *stats_);
   shared::GpuDisplayPush push{static_cast<int>(pixels), static_cast<int>(overlay), 0,
-                              static_cast<float>(colourScale)};
+                              static_cast<float>(colourScale), renderer_.pixelChunkShift()};
   DisplayCounts out;
   out.width = w, out.height = h;
   kernel_->dispatch(groups, 1, &push);

@@ -166,7 +166,8 @@ static_assert(offsetof(GpuPixel, redshift) == 80);
 static_assert(offsetof(GpuPixel, diskRadius) == 84);
 static_assert(sizeof(GpuPixel) == 96);
 
-static_assert(sizeof(GpuPush) == 40);
+static_assert(sizeof(GpuPush) == 44);
+static_assert(offsetof(GpuPush, pixelChunkShift) == 40);
 static_assert(offsetof(GpuPush, passBudget) == 24);
 static_assert(offsetof(GpuPush, rayCapacity) == 36);
 static_assert(sizeof(GpuLiveHeader) == 16);

@@ -23,7 +23,7 @@ std::vector<ProbeRow> runKernelProbe(VulkanRenderer& renderer, const std::vector
   kernel.bind(BR_BINDING_PARAMS, renderer.sceneBuffer(BR_BINDING_PARAMS));
   kernel.bind(BR_BINDING_MASSES, renderer.sceneBuffer(BR_BINDING_MASSES));
   kernel.bind(BR_BINDING_PROBE, table);
-  const gpu::GpuPush push{0, 0, static_cast<int>(rows.size()), 1, 0, 0, 0, 0, 0, 0};
+  const gpu::GpuPush push{0, 0, static_cast<int>(rows.size()), 1, 0, 0, 0, 0, 0, 0, 0};
   kernel.dispatch(static_cast<std::uint32_t>((rows.size() + 63) / 64), 1, &push);
   table.download();
   std::vector<ProbeRow> out(rows.size());

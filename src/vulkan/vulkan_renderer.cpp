@@ -13,6 +13,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
+#include <cstring>
 
 #include "render_fp32.spv.h"
 #include "render_fp32_clock.spv.h"
@@ -32,8 +33,10 @@ std::string bufferPurpose(int binding) {
   if (binding == BR_BINDING_LIVE) return "the live-ray lists";
   if (binding >= BR_BINDING_NODES_1 && binding < BR_BINDING_TRIANGLES_1)
     return fmt::format("the BVH node buffer (chunk {})", binding - BR_BINDING_NODES_1 + 1);
-  if (binding >= BR_BINDING_TRIANGLES_1 && binding <= BR_BINDING_COUNT)
+  if (binding >= BR_BINDING_TRIANGLES_1 && binding < BR_BINDING_PIXELS_1)
     return fmt::format("the triangle buffer (chunk {})", binding - BR_BINDING_TRIANGLES_1 + 1);
+  if (binding >= BR_BINDING_PIXELS_1 && binding <= BR_BINDING_LAST_CHUNK)
+    return fmt::format("the pixel buffer (chunk {})", binding - BR_BINDING_PIXELS_1 + 1);
   static const char* const kNames[] = {
       "the scene parameters", "the mass buffer",     "the primitive buffer", "the material buffer",
       "the light buffer",     "the BVH node buffer", "the triangle buffer",  "the instance buffer",
@@ -66,6 +69,7 @@ VulkanRenderer::VulkanRenderer(RenderSetup setup, const VulkanOptions& options)
 VulkanRenderer::~VulkanRenderer() {
   kernel_.reset();
   buffers_.clear();
+  pixelBuffers_.clear();
   skyTexture_.reset();
   context_.reset();
 }
@@ -94,18 +98,14 @@ int passBudgetFromEnvironment() {
 
 void VulkanRenderer::prepareBuffers() {
   buffers_.resize(BR_BINDING_LIVE + 1);
-  // Scene data in device-local memory (staged where the host cannot map it), the pixels
-  // written there and read back (vk::Placement).
+  // Scene data in device-local memory (staged where the host cannot map it; vk::Placement).
   auto make = [&](int binding, const void* data, std::size_t bytes) {
-    const vk::Placement where =
-        binding == BR_BINDING_PIXELS ? vk::Placement::Readback : vk::Placement::Upload;
-    buffers_[static_cast<std::size_t>(binding)] =
-        std::make_unique<vk::Buffer>(*context_, bytes, bufferPurpose(binding), where);
+    buffers_[static_cast<std::size_t>(binding)] = std::make_unique<vk::Buffer>(
+        *context_, bytes, bufferPurpose(binding), vk::Placement::Upload);
     buffers_[static_cast<std::size_t>(binding)]->upload(data, bytes);
   };
   auto vecBytes = [](const auto& v) { return v.size() * sizeof(v[0]); };
-  std::uint64_t limit = std::min(context_->maxStorageBufferRange(), context_->maxAllocationBytes());
-  if (options_.chunkBytes > 0) limit = std::min<std::uint64_t>(limit, options_.chunkBytes);
+  const std::uint64_t limit = chunkLimit();
   gpu_.params.nodeChunkShift = gpuChunkShift(gpu_.nodes.size(), sizeof(GpuBvhNode), limit);
   gpu_.params.triangleChunkShift = gpuChunkShift(gpu_.triangles.size(), sizeof(GpuTriangle), limit);
   // The buffers of a split array (chunk 0 always, even empty), their count returned; the
@@ -136,7 +136,7 @@ void VulkanRenderer::prepareBuffers() {
   make(BR_BINDING_INSTANCES, gpu_.instances.data(), vecBytes(gpu_.instances));
   make(BR_BINDING_SKY, gpu_.sky.data(), vecBytes(gpu_.sky));
   const std::size_t pixels = static_cast<std::size_t>(scene_.render.width) * scene_.render.height;
-  make(BR_BINDING_PIXELS, nullptr, pixels * sizeof(GpuPixel));
+  makePixelBuffers(pixels);
   // The ray-state slots: one per pixel of the largest band, as many as the buffers' limit
   // holds (a real column of each field: BR_RAY_REALS of them), whole rows of workgroups.
   const bool fp64State = scene_.vulkan.precision == VulkanPrecision::Fp64;
@@ -180,7 +180,7 @@ void VulkanRenderer::prepareBuffers() {
   const bool fp64 = scene_.vulkan.precision == VulkanPrecision::Fp64;
   std::vector<std::uint32_t> bindings;
   for (std::uint32_t b = BR_BINDING_PARAMS; b <= BR_BINDING_PIXELS; ++b) bindings.push_back(b);
-  for (std::uint32_t b = BR_BINDING_NODES_1; b <= BR_BINDING_COUNT; ++b) bindings.push_back(b);
+  for (std::uint32_t b = BR_BINDING_NODES_1; b <= BR_BINDING_LAST_CHUNK; ++b) bindings.push_back(b);
   for (std::uint32_t b : {BR_BINDING_RAY_REALS, BR_BINDING_RAY_WORDS, BR_BINDING_LIVE})
     bindings.push_back(b);
   clocked_ = options_.clock && context_->shaderClock();
@@ -202,12 +202,54 @@ void VulkanRenderer::prepareBuffers() {
   else if (clocked_) makeKernel(kRenderFp32ClockSpv, sizeof(kRenderFp32ClockSpv));
   else makeKernel(kRenderFp32Spv, sizeof(kRenderFp32Spv));
   for (std::uint32_t b : bindings) {
+    if (b == BR_BINDING_PIXELS || (b >= BR_BINDING_PIXELS_1 && b <= BR_BINDING_LAST_CHUNK))
+      continue;  // makePixelBuffers binds them
     // An unused chunk binding (only chunks have no buffer of their own) takes chunk 0's.
     const std::uint32_t chunk0 =
         b < BR_BINDING_TRIANGLES_1 ? BR_BINDING_NODES : BR_BINDING_TRIANGLES;
     kernel_->bind(b, buffers_[b] ? *buffers_[b] : *buffers_[chunk0]);
   }
+  makePixelBuffers(static_cast<std::size_t>(scene_.render.width) * scene_.render.height);
   kernel_->bind(BR_BINDING_SKY_IMAGE, *skyTexture_);
+}
+
+std::uint64_t VulkanRenderer::chunkLimit() const {
+  std::uint64_t limit = std::min(context_->maxStorageBufferRange(), context_->maxAllocationBytes());
+  if (options_.chunkBytes > 0) limit = std::min<std::uint64_t>(limit, options_.chunkBytes);
+  return limit;
+}
+
+void VulkanRenderer::makePixelBuffers(std::size_t pixels) {
+  // Written by the kernel and read back (vk::Placement::Readback); kept where they hold
+  // `pixels` already; the kernel binds chunks past the last to chunk 0's buffer.
+  std::size_t held = 0;
+  for (const auto& b : pixelBuffers_) held += b->size() / sizeof(GpuPixel);
+  if (held < pixels || pixelBuffers_.empty()) {
+    pixelBuffers_.clear();
+    const int shift = gpuChunkShift(pixels, sizeof(GpuPixel), chunkLimit());
+    const std::size_t per = std::size_t{1} << shift;
+    for (std::size_t begin = 0; pixelBuffers_.empty() || begin < pixels; begin += per) {
+      const int c = static_cast<int>(pixelBuffers_.size());
+      const std::size_t count = std::max<std::size_t>(std::min(pixels, begin + per) - begin, 1);
+      pixelBuffers_.push_back(std::make_unique<vk::Buffer>(
+          *context_, count * sizeof(GpuPixel),
+          bufferPurpose(c == 0 ? BR_BINDING_PIXELS : BR_BINDING_PIXELS_1 + c - 1),
+          vk::Placement::Readback));
+    }
+    pixelChunkShift_ = shift;
+  }
+  if (!kernel_) return;
+  for (int c = 0; c < BR_CHUNKS; ++c)
+    kernel_->bind(
+        static_cast<std::uint32_t>(c == 0 ? BR_BINDING_PIXELS : BR_BINDING_PIXELS_1 + c - 1),
+        pixelChunk(c));
+}
+
+double VulkanRenderer::downloadPixels() {
+  const auto start = std::chrono::steady_clock::now();
+  for (auto& b : pixelBuffers_) b->download();
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
+      .count();
 }
 
 std::string loopCapWarning(const VulkanStats& stats) {
@@ -280,7 +322,7 @@ double VulkanRenderer::traceBand(int y, int rows, int s0, int s1, VulkanStats& s
   };
   constexpr std::uint32_t kGroupLanes = BR_LOCAL_SIZE * BR_LOCAL_SIZE;
   auto* live = static_cast<GpuLiveHeader*>(buffers_[BR_BINDING_LIVE]->data());
-  GpuPush push{0, y, w, rows, s0, s1, passBudget_, 0, 1, rayCapacity_};
+  GpuPush push{0, y, w, rows, s0, s1, passBudget_, 0, 1, rayCapacity_, pixelChunkShift_};
   double ms = 0;
   std::uint32_t alive = 0;
   do {
@@ -346,13 +388,12 @@ Film VulkanRenderer::render(VulkanStats* stats) {
     rows = wholeGroups(std::min(fitting(msPerRow), rows * std::max(options_.bandGrowth, 1)));
   }
   msPerRow_ = slowest;
-  const auto readStart = std::chrono::steady_clock::now();
-  buffers_[BR_BINDING_PIXELS]->download();
-  st.readbackMs =
-      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - readStart)
-          .count();
-  st.readbackStaged = buffers_[BR_BINDING_PIXELS]->staged();
-  const auto* out = static_cast<const GpuPixel*>(buffers_[BR_BINDING_PIXELS]->data());
+  st.readbackMs = downloadPixels();
+  st.readbackStaged = pixelBuffers_[0]->staged();
+  std::array<const GpuPixel*, BR_CHUNKS> chunks{};
+  for (int c = 0; c < BR_CHUNKS; ++c)
+    chunks[static_cast<std::size_t>(c)] = static_cast<const GpuPixel*>(pixelChunk(c).data());
+  const std::size_t chunkMask = (std::size_t{1} << pixelChunkShift_) - 1;
   Film film(w, h);
   const std::size_t pixels = static_cast<std::size_t>(w) * h;
   st.clocked = clocked_;
@@ -361,7 +402,7 @@ Film VulkanRenderer::render(VulkanStats* stats) {
   for (int j = 0; j < h; ++j)
     for (int i = 0; i < w; ++i) {
       const std::size_t k = static_cast<std::size_t>(j) * w + i;
-      const GpuPixel& g = out[k];
+      const GpuPixel& g = chunks[k >> pixelChunkShift_][k & chunkMask];
       PixelResult p;
       p.color = dvec3(g.color);
       p.alpha = g.alpha;
@@ -453,12 +494,7 @@ void VulkanRenderer::setView(const CameraSettings& camera, int width, int height
     p.segmentTolerance =
         static_cast<float>(0.25 * footprintSegmentTolerance(viewed, *spacetime_, *next));
   buffers_[BR_BINDING_PARAMS]->upload(&p, sizeof(p));
-  const std::size_t bytes = static_cast<std::size_t>(width) * height * sizeof(GpuPixel);
-  if (buffers_[BR_BINDING_PIXELS]->size() < bytes) {
-    buffers_[BR_BINDING_PIXELS] = std::make_unique<vk::Buffer>(
-        *context_, bytes, bufferPurpose(BR_BINDING_PIXELS), vk::Placement::Readback);
-    kernel_->bind(BR_BINDING_PIXELS, *buffers_[BR_BINDING_PIXELS]);
-  }
+  makePixelBuffers(static_cast<std::size_t>(width) * height);  // grown where it must
   camera_ = std::move(next);
   scene_.camera = camera;
 }
@@ -479,8 +515,16 @@ double VulkanRenderer::dispatchView(int sampleBegin, int sampleEnd, int firstRow
 }
 
 const GpuPixel* VulkanRenderer::viewPixels() {
-  buffers_[BR_BINDING_PIXELS]->download();
-  return static_cast<const GpuPixel*>(buffers_[BR_BINDING_PIXELS]->data());
+  downloadPixels();
+  if (pixelBuffers_.size() == 1) return static_cast<const GpuPixel*>(pixelBuffers_[0]->data());
+  // Several chunks: joined in one array, row-major.
+  const std::size_t pixels = static_cast<std::size_t>(viewWidth()) * viewHeight();
+  joinedPixels_.resize(pixels);
+  const std::size_t per = std::size_t{1} << pixelChunkShift_;
+  for (std::size_t c = 0, begin = 0; begin < pixels; ++c, begin += per)
+    std::memcpy(joinedPixels_.data() + begin, pixelBuffers_[c]->data(),
+                std::min(per, pixels - begin) * sizeof(GpuPixel));
+  return joinedPixels_.data();
 }
 
 Film VulkanRenderer::viewFilm(double colourScale) {

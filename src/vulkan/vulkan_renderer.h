@@ -175,10 +175,18 @@ class VulkanRenderer {
   Film viewFilm(double colourScale = 1);
   const Scene& scene() const { return scene_; }
 
-  // Buffers the BVH nodes and the triangles were split into (1 where they fit the
-  // device's maxStorageBufferRange; at most BR_CHUNKS).
+  // Buffers the BVH nodes, the triangles and the pixel records were split into (1 where
+  // they fit the device's maxStorageBufferRange; at most BR_CHUNKS).
   int nodeChunks() const { return nodeChunks_; }
   int triangleChunks() const { return triangleChunks_; }
+  int pixelChunks() const { return static_cast<int>(pixelBuffers_.size()); }
+  // Pixel record k lives in chunk k >> pixelChunkShift() (GpuPush::pixelChunkShift); the
+  // chunk's buffer, chunk 0's for c >= pixelChunks() (for kernels that read the pixels:
+  // vulkan/display_pass.h).
+  int pixelChunkShift() const { return pixelChunkShift_; }
+  vk::Buffer& pixelChunk(int c) {
+    return *pixelBuffers_.at(c < pixelChunks() ? static_cast<std::size_t>(c) : 0);
+  }
   // The driver compiler's statistics of the render kernel (registers, ...; empty where the
   // device does not report them: vk::ComputeKernel::statistics).
   const std::vector<std::pair<std::string, std::string>>& kernelStatistics() const {
@@ -186,7 +194,7 @@ class VulkanRenderer {
   }
 
   // The scene's buffer at binding BR_BINDING_* (gpu_scene.h), for kernels beside the
-  // render kernel that read the scene (vulkan/kernel_probe.h).
+  // render kernel that read the scene (vulkan/kernel_probe.h); the pixels are pixelChunk.
   vk::Buffer& sceneBuffer(int binding) { return *buffers_.at(binding); }
   VulkanPrecision precision() const { return scene_.vulkan.precision; }
 
@@ -202,6 +210,12 @@ class VulkanRenderer {
   double traceBand(int y, int rows, int s0, int s1, VulkanStats& st);
   VulkanRenderer(RenderSetup setup, const VulkanOptions& options);
   void prepareBuffers();
+  // The largest buffer a chunk may be (the device's limits, VulkanOptions::chunkBytes).
+  std::uint64_t chunkLimit() const;
+  // The pixel records of `pixels` pixels in chunks, bound to the kernel where it exists.
+  void makePixelBuffers(std::size_t pixels);
+  // Every chunk's records copied to host memory (where they are not mapped); the ms taken.
+  double downloadPixels();
 
   Scene scene_;
   VulkanOptions options_;
@@ -217,7 +231,10 @@ class VulkanRenderer {
 
   std::unique_ptr<vk::Context> context_;
   std::unique_ptr<vk::ComputeKernel> kernel_;
-  std::vector<std::unique_ptr<vk::Buffer>> buffers_;  // indexed by binding
+  std::vector<std::unique_ptr<vk::Buffer>> buffers_;       // indexed by binding; not the pixels
+  std::vector<std::unique_ptr<vk::Buffer>> pixelBuffers_;  // the pixel records' chunks
+  int pixelChunkShift_ = 0;                                // GpuPush::pixelChunkShift
+  std::vector<gpu::GpuPixel> joinedPixels_;  // viewPixels' copy where there are several chunks
   int rayCapacity_ = 0;  // slots of the ray-state and live-list buffers (a band's pixels at most)
   int passBudget_ = 0;   // GpuPush::passBudget (0: no bound)
   std::unique_ptr<vk::Image> skyTexture_;  // BR_BINDING_SKY_IMAGE

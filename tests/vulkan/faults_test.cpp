@@ -191,9 +191,13 @@ TEST_F(VulkanFaults, DeviceLostAfterABufferPastTheDeviceRangeWarned) {
     vk::Context context(o);
     range = context.maxStorageBufferRange();
   }
-  // An image whose pixel buffer just exceeds maxStorageBufferRange: a warning, and the
-  // render goes on (until the first submission is lost, so that it stays short).
-  const std::uint64_t pixels = range / sizeof(gpu::GpuPixel) + 1;
+  // An image whose pixel records just exceed BR_CHUNKS buffers of maxStorageBufferRange
+  // (the largest power of two of records that fits one): chunks past the range, a
+  // warning, and the render goes on (until the first submission is lost, so that it
+  // stays short).
+  std::uint64_t fit = 1;
+  while (2 * fit * sizeof(gpu::GpuPixel) <= range) fit *= 2;
+  const std::uint64_t pixels = BR_CHUNKS * fit + 1;
   if (pixels > 64ull * 1024 * 1024)
     GTEST_SKIP() << "maxStorageBufferRange " << range << " needs a huge image";
   const std::uint64_t w = 4096, hgt = (pixels + w - 1) / w;
@@ -201,8 +205,9 @@ TEST_F(VulkanFaults, DeviceLostAfterABufferPastTheDeviceRangeWarned) {
       render("BENDRAY_VK_FAULT=lost", "--width " + std::to_string(w) + " --height " +
                                           std::to_string(hgt) + " --set spacetime.model=flat");
   expectCleanFailure(r, "device lost (VK_ERROR_DEVICE_LOST) in vkQueueSubmit", 0, fileCount());
+  // The chunks hold twice `fit` records each: chunk 0 is past the range.
   EXPECT_NE(r.output.find("warning: Vulkan: the pixel buffer needs " +
-                          std::to_string(w * hgt * sizeof(gpu::GpuPixel)) + " bytes"),
+                          std::to_string(2 * fit * sizeof(gpu::GpuPixel)) + " bytes"),
             std::string::npos)
       << r.output;
   EXPECT_NE(r.output.find("maxStorageBufferRange"), std::string::npos) << r.output;
