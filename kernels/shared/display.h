@@ -50,7 +50,7 @@ struct GpuDisplayPush {
   int pixels;   // width x height
   int overlay;  // BR_OVERLAY_*
   int stage;
-  float colourScale;  // samples the colour is averaged over / samples traced so far
+  float colourScale;    // samples the colour is averaged over / samples traced so far
   int pixelChunkShift;  // log2 of the records per chunk (GpuPush::pixelChunkShift)
 };
 

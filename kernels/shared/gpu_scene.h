@@ -314,7 +314,7 @@ struct GpuPush {
   int passBudget;
   int resume;
   int liveIn;
-  int rayCapacity;  // slots per ray-state column and per live list
+  int rayCapacity;      // slots per ray-state column and per live list
   int pixelChunkShift;  // log2 of the pixel records per chunk buffer (BR_CHUNKS)
 };
 
