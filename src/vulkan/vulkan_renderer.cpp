@@ -203,13 +203,13 @@ void VulkanRenderer::prepareBuffers() {
   else makeKernel(kRenderFp32Spv, sizeof(kRenderFp32Spv));
   for (std::uint32_t b : bindings) {
     if (b == BR_BINDING_PIXELS || (b >= BR_BINDING_PIXELS_1 && b <= BR_BINDING_LAST_CHUNK))
-      continue;  // makePixelBuffers binds them
+      continue;  // bindPixelBuffers binds them
     // An unused chunk binding (only chunks have no buffer of their own) takes chunk 0's.
     const std::uint32_t chunk0 =
         b < BR_BINDING_TRIANGLES_1 ? BR_BINDING_NODES : BR_BINDING_TRIANGLES;
     kernel_->bind(b, buffers_[b] ? *buffers_[b] : *buffers_[chunk0]);
   }
-  makePixelBuffers(static_cast<std::size_t>(scene_.render.width) * scene_.render.height);
+  bindPixelBuffers();
   kernel_->bind(BR_BINDING_SKY_IMAGE, *skyTexture_);
 }
 
@@ -219,26 +219,31 @@ std::uint64_t VulkanRenderer::chunkLimit() const {
   return limit;
 }
 
-void VulkanRenderer::makePixelBuffers(std::size_t pixels) {
+bool VulkanRenderer::makePixelBuffers(std::size_t pixels) {
   // Written by the kernel and read back (vk::Placement::Readback); kept where they hold
-  // `pixels` already; the kernel binds chunks past the last to chunk 0's buffer.
+  // `pixels` already. The new chunks are made before the old are freed, so that a failed
+  // allocation leaves the old in place.
   std::size_t held = 0;
   for (const auto& b : pixelBuffers_) held += b->size() / sizeof(GpuPixel);
-  if (held < pixels || pixelBuffers_.empty()) {
-    pixelBuffers_.clear();
-    const int shift = gpuChunkShift(pixels, sizeof(GpuPixel), chunkLimit());
-    const std::size_t per = std::size_t{1} << shift;
-    for (std::size_t begin = 0; pixelBuffers_.empty() || begin < pixels; begin += per) {
-      const int c = static_cast<int>(pixelBuffers_.size());
-      const std::size_t count = std::max<std::size_t>(std::min(pixels, begin + per) - begin, 1);
-      pixelBuffers_.push_back(std::make_unique<vk::Buffer>(
-          *context_, count * sizeof(GpuPixel),
-          bufferPurpose(c == 0 ? BR_BINDING_PIXELS : BR_BINDING_PIXELS_1 + c - 1),
-          vk::Placement::Readback));
-    }
-    pixelChunkShift_ = shift;
+  if (held >= pixels && !pixelBuffers_.empty()) return false;
+  const int shift = gpuChunkShift(pixels, sizeof(GpuPixel), chunkLimit());
+  const std::size_t per = std::size_t{1} << shift;
+  std::vector<std::unique_ptr<vk::Buffer>> made;
+  for (std::size_t begin = 0; made.empty() || begin < pixels; begin += per) {
+    const int c = static_cast<int>(made.size());
+    const std::size_t count = std::max<std::size_t>(std::min(pixels, begin + per) - begin, 1);
+    made.push_back(std::make_unique<vk::Buffer>(
+        *context_, count * sizeof(GpuPixel),
+        bufferPurpose(c == 0 ? BR_BINDING_PIXELS : BR_BINDING_PIXELS_1 + c - 1),
+        vk::Placement::Readback));
   }
-  if (!kernel_) return;
+  pixelBuffers_ = std::move(made);
+  pixelChunkShift_ = shift;
+  return true;
+}
+
+void VulkanRenderer::bindPixelBuffers() {
+  // The kernel binds chunks past the last to chunk 0's buffer.
   for (int c = 0; c < BR_CHUNKS; ++c)
     kernel_->bind(
         static_cast<std::uint32_t>(c == 0 ? BR_BINDING_PIXELS : BR_BINDING_PIXELS_1 + c - 1),
@@ -468,6 +473,9 @@ void VulkanRenderer::setView(const CameraSettings& camera, int width, int height
   // The camera and its tetrad as the constructor's set-up builds them (render_setup.cpp);
   // Camera throws for a position inside a horizon before anything is changed.
   auto next = std::make_unique<Camera>(camera, width, height, *spacetime_);
+  // Then the pixel records, grown where they must be: a failed allocation leaves the view
+  // as it was too.
+  if (makePixelBuffers(static_cast<std::size_t>(width) * height)) bindPixelBuffers();
   const Tetrad& t = next->tetrad();
   const dmat4& g = t.metric;
   const dvec4 cov[4] = {g * (-t.u), g * t.right, g * t.up, g * t.forward};
@@ -494,7 +502,6 @@ void VulkanRenderer::setView(const CameraSettings& camera, int width, int height
     p.segmentTolerance =
         static_cast<float>(0.25 * footprintSegmentTolerance(viewed, *spacetime_, *next));
   buffers_[BR_BINDING_PARAMS]->upload(&p, sizeof(p));
-  makePixelBuffers(static_cast<std::size_t>(width) * height);  // grown where it must
   camera_ = std::move(next);
   scene_.camera = camera;
 }

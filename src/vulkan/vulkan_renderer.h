@@ -212,8 +212,10 @@ class VulkanRenderer {
   void prepareBuffers();
   // The largest buffer a chunk may be (the device's limits, VulkanOptions::chunkBytes).
   std::uint64_t chunkLimit() const;
-  // The pixel records of `pixels` pixels in chunks, bound to the kernel where it exists.
-  void makePixelBuffers(std::size_t pixels);
+  // The pixel records of `pixels` pixels in chunks, where the present ones hold fewer;
+  // true where it made them (then bindPixelBuffers binds them to the kernel).
+  bool makePixelBuffers(std::size_t pixels);
+  void bindPixelBuffers();
   // Every chunk's records copied to host memory (where they are not mapped); the ms taken.
   double downloadPixels();
 
