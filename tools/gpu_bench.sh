@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # The Vulkan renderer's benchmark at HEAD (docs/vulkan.md, docs/benchmarks.md): runs the
-# Vulkan test suite (test_vulkan) on the device, then renders each benchmark scene at the
-# timed size on the CPU (the reference) and on the device (adaptive with rays that resume,
-# adaptive as one invocation per ray, and uniform), compares each device image with the
-# reference, and prints one table: frame time without and with the read-back, the
+# Vulkan test suite (test_vulkan) on the device while the host's cores render each
+# benchmark scene at the timed size on the CPU (the references), then renders each scene
+# on the device (adaptive with rays that resume, adaptive as one invocation per ray, and
+# uniform), compares each device image with the reference, and prints one table: frame time without and with the read-back, the
 # megakernel's time, the uniform march's time over the adaptive one, and the error
 # (pixels of another fate, escape and hit p99 in pixels) at the timed size.
 #
@@ -104,9 +104,41 @@ fi
 commit="$(git rev-parse --short HEAD 2>/dev/null || echo unknown)"
 [ -z "$(git status --porcelain --untracked-files=no 2>/dev/null)" ] || commit="$commit+"
 
+# Files a scene reads (path = "..."), relative to it: the first missing one, if any.
+missing_asset() {
+  local scene="$1" dir p
+  dir="$(dirname "$scene")"
+  while read -r p; do
+    [ -e "$dir/$p" ] || { echo "$p"; return; }
+  done < <(sed -n 's/^[[:space:]]*path[[:space:]]*=[[:space:]]*"\([^"]*\)".*/\1/p' "$scene")
+}
+
+# The CPU references of the scenes to time, rendered on the host's cores while test_vulkan
+# runs on the device (the tests' results do not depend on time, the frames timed after
+# are rendered on a quiet machine): reference NAME is images/NAME.cpu.exr, its exit status
+# in logs/NAME.cpu.status.
+render_references() {
+  local entry name scene
+  renice -n 10 -p "$BASHPID" > /dev/null 2>&1  # before any render starts: they inherit it
+  for entry in "${scenes[@]}"; do
+    IFS='|' read -r name scene _ _ <<< "$entry"
+    if [ -n "$only" ] && [[ " $only " != *" $name "* ]]; then continue; fi
+    [ -z "$(missing_asset "$scene")" ] || continue
+    if [ -n "$references" ] && [ -f "$references/$name.exr" ]; then continue; fi
+    bendray render "$scene" --backend cpu --width "$width" --height "$height" --quiet \
+      "${sets[@]}" -o "$out/images/$name.cpu.exr" > "$out/logs/$name.cpu.txt" 2>&1
+    echo $? > "$out/logs/$name.cpu.status"
+  done
+}
+rm -f "$out"/logs/*.cpu.status
+echo "CPU references at ${width}x${height} in the background ..." >&2
+render_references & references_pid=$!
+# Interrupted or timed out: the references' renders end with the script.
+trap 'kill "$references_pid" 2> /dev/null; pkill -P "$references_pid" 2> /dev/null' EXIT
+
 tests_line="left out (--no-tests)"
 if [ "$tests" = 1 ]; then
-  echo "test_vulkan on $device ..." >&2
+  echo "test_vulkan on $device, beside them ..." >&2
   if BENDRAY_SOURCE_DIR="$root" BENDRAY_BINARY="$binary" test_vulkan --gtest_brief=1 \
       > "$out/logs/test_vulkan.txt" 2>&1; then
     tests_line="passed"
@@ -117,15 +149,7 @@ if [ "$tests" = 1 ]; then
   summary="$(grep -E '^\[  (PASSED|FAILED|SKIPPED) ' "$out/logs/test_vulkan.txt" | tr '\n' ' ')"
   tests_line="$tests_line: ${summary:-no summary (see logs/test_vulkan.txt)}"
 fi
-
-# Files a scene reads (path = "..."), relative to it: the first missing one, if any.
-missing_asset() {
-  local scene="$1" dir p
-  dir="$(dirname "$scene")"
-  while read -r p; do
-    [ -e "$dir/$p" ] || { echo "$p"; return; }
-  done < <(sed -n 's/^[[:space:]]*path[[:space:]]*=[[:space:]]*"\([^"]*\)".*/\1/p' "$scene")
-}
+wait "$references_pid"
 
 # From `bendray render --stats` on stderr: the median frame's GPU ms and the read-back ms.
 gpu_ms() {
@@ -171,12 +195,10 @@ for entry in "${scenes[@]}"; do
     rows+=("| $name | skipped: missing $missing |||||||||")
     continue
   fi
-  echo "$name: CPU reference at ${width}x${height} ..." >&2
   reference="$out/images/$name.cpu.exr"
   if [ -n "$references" ] && [ -f "$references/$name.exr" ]; then
     cp "$references/$name.exr" "$reference"
-  elif ! bendray render "$scene" --backend cpu --width "$width" --height "$height" --quiet \
-      "${sets[@]}" -o "$reference" > "$out/logs/$name.cpu.txt" 2>&1; then
+  elif [ "$(cat "$out/logs/$name.cpu.status" 2>/dev/null)" != 0 ]; then
     rows+=("| $name | the CPU reference failed (logs/$name.cpu.txt) |||||||||")
     status=1
     continue
