@@ -1,4 +1,5 @@
 // Scene buffers split into chunks (gpuChunkShift, VulkanOptions::chunkBytes).
+#include "core/error.h"
 #include "loader/scene_loader.h"
 #include "vulkan/display_pass.h"
 #include "vulkan/vulkan_renderer.h"
@@ -7,6 +8,7 @@
 #include <gtest/gtest.h>
 #include <glm/gtc/matrix_transform.hpp>
 
+#include <cstdlib>
 #include <cstring>
 #include <string>
 
@@ -114,6 +116,60 @@ TEST(GpuChunks, SplitPixelRecordsReadBackAndDisplayAsOneBuffer) {
     for (std::size_t k = 0; k < pixels; ++k) differ += wa[k] != wb[k];
     EXPECT_EQ(differ, 0);
   }
+}
+
+// A view that needs more pixel records than the device can allocate is refused
+// (RuntimeError) and leaves the view as it was: its size, its records and its image
+// (BENDRAY_VK_FAULT=oom:N fails the N-th allocation, here the first of setView's chunks).
+TEST(GpuChunks, AViewWhoseRecordsCannotBeAllocatedLeavesTheViewAsItWas) {
+  REQUIRE_DEVICE();
+  const Scene scene =
+      loadScene(scenePath("schwarzschild_checker.toml"), {"render.width=48", "render.height=36"});
+  const std::size_t pixels = 48 * 36;
+  std::vector<gpu::GpuPixel> before(pixels);
+  int made = 0;
+  {
+    VulkanRenderer plain(scene, validated());
+    made = plain.context().allocations();
+    plain.setView(scene.camera, 48, 36, 1);
+    plain.dispatchView(0, 1);
+    std::memcpy(before.data(), plain.viewPixels(), pixels * sizeof(gpu::GpuPixel));
+  }
+  // The constructor's allocations are `made` or a few more (staging copies freed again):
+  // the first N past them that the constructor survives fails setView's first chunk.
+  bool refused = false;
+  for (int n = made + 1; n <= made + 4 && !refused; ++n) {
+    const std::string plan = "oom:" + std::to_string(n);
+    setenv("BENDRAY_VK_FAULT", plan.c_str(), 1);
+    std::unique_ptr<VulkanRenderer> r;
+    try {
+      r = std::make_unique<VulkanRenderer>(scene, validated());
+    } catch (const RuntimeError&) {
+      continue;  // n was one of the constructor's own allocations
+    }
+    CameraSettings moved = scene.camera;
+    moved.position += dvec3(0, 2, 0);
+    try {
+      r->setView(moved, 97, 61, 1);
+    } catch (const RuntimeError& e) {
+      refused = true;
+      EXPECT_NE(std::string(e.what()).find("out of device memory"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("for the pixel buffer"), std::string::npos) << e.what();
+    }
+    unsetenv("BENDRAY_VK_FAULT");
+    if (!refused) break;
+    EXPECT_EQ(r->viewWidth(), 48);
+    EXPECT_EQ(r->viewHeight(), 36);
+    EXPECT_EQ(r->pixelChunks(), 1);
+    r->dispatchView(0, 1);  // the old view, as before the refusal
+    const gpu::GpuPixel* after = r->viewPixels();
+    for (std::size_t k = 0; k < pixels; ++k) {
+      ASSERT_EQ(after[k].fate, before[k].fate) << k;
+      ASSERT_EQ(after[k].escape.x, before[k].escape.x) << k;
+    }
+  }
+  unsetenv("BENDRAY_VK_FAULT");
+  EXPECT_TRUE(refused) << "no allocation past the constructor's failed setView";
 }
 
 }  // namespace
