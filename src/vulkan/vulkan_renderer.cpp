@@ -44,6 +44,9 @@ std::string bufferPurpose(int binding) {
   return binding >= 0 && binding <= BR_BINDING_PIXELS ? kNames[binding] : "a storage buffer";
 }
 
+// The binding of pixel chunk c (gpu_scene.h, BR_CHUNKS).
+int pixelChunkBinding(int c) { return c == 0 ? BR_BINDING_PIXELS : BR_BINDING_PIXELS_1 + c - 1; }
+
 }  // namespace
 
 VulkanRenderer::VulkanRenderer(const Scene& scene, const VulkanOptions& options)
@@ -232,10 +235,9 @@ bool VulkanRenderer::makePixelBuffers(std::size_t pixels) {
   for (std::size_t begin = 0; made.empty() || begin < pixels; begin += per) {
     const int c = static_cast<int>(made.size());
     const std::size_t count = std::max<std::size_t>(std::min(pixels, begin + per) - begin, 1);
-    made.push_back(std::make_unique<vk::Buffer>(
-        *context_, count * sizeof(GpuPixel),
-        bufferPurpose(c == 0 ? BR_BINDING_PIXELS : BR_BINDING_PIXELS_1 + c - 1),
-        vk::Placement::Readback));
+    made.push_back(std::make_unique<vk::Buffer>(*context_, count * sizeof(GpuPixel),
+                                                bufferPurpose(pixelChunkBinding(c)),
+                                                vk::Placement::Readback));
   }
   pixelBuffers_ = std::move(made);
   pixelChunkShift_ = shift;
@@ -245,9 +247,7 @@ bool VulkanRenderer::makePixelBuffers(std::size_t pixels) {
 void VulkanRenderer::bindPixelBuffers() {
   // The kernel binds chunks past the last to chunk 0's buffer.
   for (int c = 0; c < BR_CHUNKS; ++c)
-    kernel_->bind(
-        static_cast<std::uint32_t>(c == 0 ? BR_BINDING_PIXELS : BR_BINDING_PIXELS_1 + c - 1),
-        pixelChunk(c));
+    kernel_->bind(static_cast<std::uint32_t>(pixelChunkBinding(c)), pixelChunk(c));
 }
 
 double VulkanRenderer::downloadPixels() {
